@@ -1,0 +1,40 @@
+"""isocorrect: correct dynamometer torque for joint-axis offset and related effects.
+
+The public Python API is re-exported here lazily so that ``import isocorrect``
+(and the command-line start-up) stays fast.
+
+>>> import isocorrect as ic
+>>> model = ic.Model(["offset"], E=0.10, phi_deg=90, arm_length_m=0.40)
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+_LAZY = {
+    "Model": "isocorrect.model",
+    "Kinematics": "isocorrect.kinematics",
+    "Geometry": "isocorrect.geometry",
+    "geometry": "isocorrect.geometry",
+    "effects": "isocorrect.effects",
+    "simulate": "isocorrect.simulation",
+    "simulate_session": "isocorrect.simulation",
+    "SimulationSpec": "isocorrect.simulation",
+    "catalogue": "isocorrect.effects",
+    "IsocorrectError": "isocorrect.errors",
+    "ParameterError": "isocorrect.errors",
+    "InputError": "isocorrect.errors",
+}
+
+_MODULES = {"geometry", "effects"}
+
+__all__ = ["__version__", *_LAZY]
+
+
+def __getattr__(name: str):
+    import importlib
+
+    if name in _LAZY:
+        module = importlib.import_module(_LAZY[name])
+        return module if name in _MODULES else getattr(module, name)
+    raise AttributeError(f"module 'isocorrect' has no attribute {name!r}")

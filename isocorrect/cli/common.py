@@ -1,0 +1,100 @@
+"""What every command shares: error handling, consoles, output conventions.
+
+Conventions (clig.dev): data to stdout, messages to stderr; ``--json`` for
+machines; colour only on a terminal and never with ``NO_COLOR``; exit codes
+0 ok, 1 failed (bad input file, fit failed, some files of a batch failed),
+2 usage error (bad option or parameter value).
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import sys
+from typing import Any, Callable
+
+import typer
+
+from isocorrect.errors import IsocorrectError
+
+STATE: dict[str, Any] = {"debug": False, "quiet": False}
+
+
+def _use_color(stream) -> bool:
+    if os.environ.get("NO_COLOR"):
+        return False
+    return bool(getattr(stream, "isatty", lambda: False)())
+
+
+def err_console():
+    """A rich console on stderr (no colour unless a terminal and no NO_COLOR)."""
+    from rich.console import Console
+
+    return Console(stderr=True, no_color=not _use_color(sys.stderr),
+                   highlight=False, soft_wrap=False)
+
+
+def out_console():
+    """A rich console on stdout."""
+    from rich.console import Console
+
+    return Console(no_color=not _use_color(sys.stdout), highlight=False)
+
+
+def message(text: str) -> None:
+    """A line for the user, on stderr (silenced by ``--quiet``)."""
+    if not STATE["quiet"]:
+        sys.stderr.write(text.rstrip("\n") + "\n")
+
+
+def fail(exc: BaseException, code: int) -> None:
+    """Print one line for ``exc`` on stderr and exit with ``code``."""
+    sys.stderr.write(f"error: {exc}\n")
+    raise typer.Exit(code)
+
+
+def handle_errors(func: Callable) -> Callable:
+    """Turn library errors into one stderr line and an exit code (traceback with --debug)."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except typer.Exit:
+            raise
+        except IsocorrectError as exc:
+            if STATE["debug"]:
+                raise
+            fail(exc, exc.exit_code)
+        except KeyboardInterrupt:
+            sys.stderr.write("interrupted\n")
+            raise typer.Exit(130)
+        except Exception as exc:  # an isocorrect bug, or an OS error we did not foresee
+            if STATE["debug"]:
+                raise
+            name = type(exc).__name__
+            fail(f"{name}: {exc} (run with --debug for the traceback)", 1)
+
+    return wrapper
+
+
+def parse_set(items: list[str] | None) -> dict[str, Any]:
+    """``["E=0.1", "gravity_model=weigh"]`` → ``{"E": 0.1, "gravity_model": "weigh"}``.
+
+    Values that parse as numbers become floats; checking is the model's job.
+    """
+    from isocorrect.errors import ParameterError
+
+    out: dict[str, Any] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ParameterError(f"--set {item!r}: expected NAME=VALUE")
+        name, value = item.split("=", 1)
+        name, value = name.strip(), value.strip()
+        if not name:
+            raise ParameterError(f"--set {item!r}: the name is empty")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            out[name] = value
+    return out

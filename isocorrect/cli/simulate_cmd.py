@@ -1,0 +1,68 @@
+"""``isocorrect simulate``: write a virtual session."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from isocorrect.cli.common import handle_errors, message, parse_set
+
+
+def register(app: typer.Typer) -> None:
+    app.command("simulate", help=(
+        "Write a virtual session (the built-in virtual ergometer) with any mix of effects. "
+        "Columns: time_s, angle_deg (model frame), velocity_deg_s, torque_nm (the reading), "
+        "reference_torque_nm (true muscle torque), limb_angle_deg (true β), set, rep, phase."
+    ))(simulate)
+
+
+@handle_errors
+def simulate(
+    out: Path = typer.Option(..., "--out", "-o", help="Output file (.csv or .parquet); '-' for stdout."),
+    protocol: str = typer.Option("isokinetic", help="isometric | isokinetic | passive."),
+    range_deg: tuple[float, float] = typer.Option((-90.0, 0.0), "--range-deg", metavar="LO HI",
+                                                  help="Arm angle range, model frame, deg."),
+    speed_dps: Optional[List[float]] = typer.Option(None, "--speed-dps", help="Speed °/s (repeatable: one set each)."),
+    torque_nm: Optional[List[float]] = typer.Option(None, "--torque-nm", help="Muscle torque N·m (repeatable: one set each)."),
+    profile: str = typer.Option("constant", help="constant | physiological (a torque–angle bell peaking at --peak-angle-deg)."),
+    contraction: str = typer.Option("fixed", help="fixed | concentric | eccentric | con-ecc."),
+    peak_angle_deg: Optional[float] = typer.Option(None, help="Angle of peak torque (physiological)."),
+    reps: int = typer.Option(3, help="Repetitions per set."),
+    fs: float = typer.Option(100.0, "--fs", help="Sampling rate, Hz."),
+    noise_nm: float = typer.Option(0.0, help="Sensor noise SD as recorded, N·m."),
+    lowpass_hz: Optional[float] = typer.Option(None, help="Low-pass corner of the noise (2nd-order Butterworth), Hz."),
+    seed: int = typer.Option(0, help="Random seed (same seed, same file)."),
+    n_angles: int = typer.Option(7, help="Isometric: number of hold angles over the range."),
+    hold_s: float = typer.Option(2.0, help="Isometric plateau, s."),
+    ramp_s: float = typer.Option(0.1, help="Isokinetic acceleration ramp, s."),
+    effects: str = typer.Option("offset", help="Effects: offset,gravity,inertia,strap,friction (',' or '+')."),
+    set_: Optional[List[str]] = typer.Option(None, "--set", metavar="NAME=VALUE",
+                                             help="Any effect parameter, e.g. --set E=0.1 --set phi_deg=90."),
+    fmt: Optional[str] = typer.Option(None, "--format", help="csv | parquet (default from extension)."),
+) -> None:
+    from isocorrect.io.write import check_output_path, provenance, write_table
+    from isocorrect.model import Model
+    from isocorrect.simulation import SimulationSpec, simulate_session, spec_record
+
+    model = Model(effects, **parse_set(set_))
+    spec = SimulationSpec(
+        protocol=protocol.lower(), range_deg=tuple(range_deg),
+        speeds_dps=list(speed_dps) if speed_dps else [60.0],
+        torques_nm=list(torque_nm) if torque_nm else [50.0],
+        profile=profile.lower(), contraction=contraction.lower(), peak_angle_deg=peak_angle_deg,
+        reps=reps, fs_hz=fs, noise_nm=noise_nm, lowpass_hz=lowpass_hz, seed=seed,
+        n_angles=n_angles, hold_s=hold_s, ramp_s=ramp_s,
+    ).check()
+    if str(out) != "-":
+        check_output_path(out)
+    df = simulate_session(model, spec)
+    # No date in simulated files: the same command and seed give the same bytes.
+    prov = provenance(command="simulate", model=model.describe(), simulation=spec_record(spec))
+    prov.pop("created_utc", None)
+    write_table(df, out, prov, fmt=fmt, float_format="%.10g")
+    if str(out) != "-":
+        message(f"wrote {out} ({len(df)} samples, {df['rep'].max()} repetitions, "
+                f"model {model.spec})")
+        message(f"next: isocorrect apply {out} --offset-cm <d> --arm-length-cm <l> --phi-deg <φ>")

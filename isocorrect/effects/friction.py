@@ -1,0 +1,45 @@
+"""Coulomb friction between the limb and the pad (limb resting, not strapped).
+
+Formula
+-------
+The pad presses on the limb with F_n = −Q / s; as the limb slides along the
+pad at ṡ = (ds/dα) α̇ friction acts along the limb with F_t = f |F_n| sgn(ṡ),
+so (DESIGN §2)::
+
+    M = Q · (V − f · sgn(Q α̇) · |ds/dα| / s)
+
+Multiplicative and direction-dependent: it lowers the reading in concentric
+work (sgn(Q α̇) > 0) and raises it in eccentric work. Near ṡ = 0 the sign is
+regularised as tanh(ṡ / v_s) (stick below the stick speed v_s), so the model
+stays smooth for fitting and isometric holds see no friction.
+
+Parameters
+----------
+friction_coef : Coulomb coefficient f, dimensionless (plausible 0–1.5;
+tissue on pad about 0.3–0.7).
+friction_stick_m_s : stick speed v_s of the regularisation, m/s (default 1 mm/s).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from isocorrect.effects.base import Context, Effect, Parameter
+
+
+class Friction(Effect):
+    name = "friction"
+    summary = "Coulomb friction f·|F_n| of the limb sliding on the pad (∝ torque, by direction)"
+    parameters = (
+        Parameter("friction_coef", "1", "Coulomb friction coefficient limb/pad",
+                  default=0.0, plausible=(0.0, 1.5), bounds=(-5.0, 5.0), initial=0.3),
+        Parameter("friction_stick_m_s", "m/s", "sliding speed below which the limb sticks",
+                  default=1e-3, plausible=(1e-6, 0.05), bounds=(1e-9, 1.0)),
+    )
+
+    def friction_gain(self, ctx: Context):
+        p = ctx.params
+        f = p["friction_coef"]
+        if f == 0.0:
+            return 0.0
+        return f * np.tanh(ctx.s_dot_m_s / p["friction_stick_m_s"])

@@ -1,0 +1,53 @@
+"""Strap stiffness and damping along the limb.
+
+Formula
+-------
+The strap holds the limb at the pad; as the lever s changes the soft tissue
+under it stretches. A spring k and a damper c act along the limb::
+
+    F_t = k (s − s0) + c ṡ,    s0 = s(α0),   ṡ = (ds/dα) α̇
+    M   = V Q − F_t · ds/dα
+
+(exact form of the paper's Eqs. 24–27; its C_s + C_v). The term is additive and
+does not scale with the torque level: at C_m = 5 N·m it raises T_max well above
+the offset-only value; at 25 N·m it has nearly gone.
+
+Parameters
+----------
+strap_k_n_per_m : stiffness, N/m (plausible 0–5000; paper 500 and 1000).
+strap_c_ns_per_m : damping, N·s/m (plausible 0–500; paper c = k/10).
+strap_angle_deg : arm angle α0 at which the strap was fastened (s = s0), deg.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from isocorrect.effects.base import Context, Effect, Parameter
+from isocorrect.geometry import lever
+from isocorrect.units import DEG
+
+
+class Strap(Effect):
+    name = "strap"
+    summary = "strap stiffness k(s − s0) and damping c·ṡ along the limb (additive)"
+    parameters = (
+        Parameter("strap_k_n_per_m", "N/m", "stiffness of strap and soft tissue along the limb",
+                  default=0.0, plausible=(0.0, 5000.0), bounds=(-1e6, 1e6), initial=300.0),
+        Parameter("strap_c_ns_per_m", "N·s/m", "damping of strap and soft tissue along the limb",
+                  default=0.0, plausible=(0.0, 500.0), bounds=(-1e5, 1e5), initial=30.0),
+        Parameter("strap_angle_deg", "deg", "arm angle at which the strap was fastened",
+                  default=-45.0, plausible=(-math.inf, math.inf)),
+    )
+
+    def axial_force(self, ctx: Context):
+        p = ctx.params
+        k, c = p["strap_k_n_per_m"], p["strap_c_ns_per_m"]
+        if k == 0.0 and c == 0.0:
+            return 0.0
+        g = ctx.geom
+        s0 = float(lever(np.array([p["strap_angle_deg"] * DEG]), g.E, g.phi_rad,
+                         g.arm_length_m)[0])
+        return k * (g.s_m - s0) + c * ctx.s_dot_m_s

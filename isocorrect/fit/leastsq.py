@@ -1,0 +1,282 @@
+"""Generic least-squares fit of a model's parameters.
+
+Given kinematics, the known muscle torque C_m (a reference) and the reading R,
+find the free parameters θ minimising Σ ρ(r_i²) with r = forward(θ; C_m) − R,
+using :func:`scipy.optimize.least_squares` (trust-region reflective, inside the
+parameters' hard bounds), from one or several starts.
+
+Uncertainty: the Gauss–Newton covariance ``σ² (JᵀJ)⁻¹`` with σ² the residual
+variance. Residuals of real and filtered data are correlated, which makes
+that covariance too narrow; pass ``n_eff`` (the effective number of
+independent samples, see :func:`effective_sample_size`) to inflate it by
+n / n_eff. AIC and BIC use n_eff too, so that model comparisons are not
+dominated by sample count.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from isocorrect.errors import FitError, ParameterError
+from isocorrect.kinematics import Kinematics
+from isocorrect.model import Model
+
+
+@dataclass
+class FitResult:
+    """Outcome of :func:`fit_model`.
+
+    Attributes
+    ----------
+    model : Model
+        The model with the fitted values set.
+    free : list of str
+        Names of the fitted parameters.
+    values, stderr : dict
+        Fitted value and standard error of each free parameter.
+    covariance, correlation : ndarray
+        In the order of ``free``.
+    residuals_nm : ndarray
+        forward − reading at the fitted values.
+    rms_nm : float
+    n, n_eff : int, float
+        Samples and effective independent samples.
+    aic, bic : float
+        Gaussian information criteria using n_eff.
+    success : bool
+    message : str
+    nfev : int
+    starts_tried : int
+    all_costs : list of float
+        Final cost of every start (local minima show up here).
+    """
+
+    model: Model
+    free: list[str]
+    values: dict[str, float]
+    stderr: dict[str, float]
+    covariance: np.ndarray
+    correlation: np.ndarray
+    residuals_nm: np.ndarray
+    rms_nm: float
+    n: int
+    n_eff: float
+    aic: float
+    bic: float
+    success: bool
+    message: str
+    nfev: int
+    starts_tried: int = 1
+    all_costs: list[float] = field(default_factory=list)
+
+    def interval(self, name: str, level: float = 0.95) -> tuple[float, float]:
+        """Normal-approximation confidence interval of one parameter."""
+        from scipy.stats import norm
+
+        z = float(norm.ppf(0.5 + level / 2))
+        v, s = self.values[name], self.stderr[name]
+        return v - z * s, v + z * s
+
+    def report(self) -> str:
+        """A readable, lmfit-style report."""
+        lines = [f"[[Model]] {self.model.spec}",
+                 "[[Fit statistics]]",
+                 f"    samples            = {self.n} (effective {self.n_eff:.0f})",
+                 f"    free parameters    = {len(self.free)}",
+                 f"    residual RMS       = {self.rms_nm:.4g} N·m",
+                 f"    AIC                = {self.aic:.2f}",
+                 f"    BIC                = {self.bic:.2f}",
+                 f"    converged          = {self.success} ({self.message})",
+                 "[[Variables]]"]
+        specs = self.model.parameter_specs()
+        for name in self.free:
+            unit = specs[name].unit
+            v, s = self.values[name], self.stderr[name]
+            lo, hi = self.interval(name)
+            lines.append(f"    {name:<20s} = {v:.6g} +/- {s:.3g} {unit}"
+                         f"   [95%: {lo:.5g}, {hi:.5g}]")
+        if len(self.free) > 1:
+            lines.append("[[Correlations]] (|r| > 0.1)")
+            pairs = []
+            for i in range(len(self.free)):
+                for j in range(i + 1, len(self.free)):
+                    r = self.correlation[i, j]
+                    if abs(r) > 0.1:
+                        pairs.append((abs(r), f"    C({self.free[i]}, {self.free[j]}) = {r:+.3f}"))
+            lines.extend(t for _, t in sorted(pairs, reverse=True))
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-friendly summary."""
+        return {
+            "model": self.model.spec,
+            "free": list(self.free),
+            "values": dict(self.values),
+            "stderr": dict(self.stderr),
+            "correlation": self.correlation.tolist(),
+            "rms_nm": self.rms_nm, "n": self.n, "n_eff": self.n_eff,
+            "aic": self.aic, "bic": self.bic, "success": self.success,
+        }
+
+
+def effective_sample_size(residuals: np.ndarray, max_lag: int | None = None) -> float:
+    """Effective number of independent samples of a correlated series.
+
+    n_eff = n / (1 + 2 Σ_k ρ_k), summing the autocorrelation ρ_k until it first
+    drops below zero (initial positive sequence), capped to [1, n].
+
+    Parameters
+    ----------
+    residuals : ndarray
+        A series, e.g. fit residuals in time order.
+    max_lag : int, optional
+        Largest lag considered (default n // 4).
+
+    References
+    ----------
+    Geyer, C. J. (1992). Practical Markov chain Monte Carlo. Statist. Sci. 7, 473–483.
+    """
+    r = np.asarray(residuals, dtype=float)
+    r = r[np.isfinite(r)]
+    n = r.size
+    if n < 4:
+        return float(max(n, 1))
+    r = r - r.mean()
+    var = float(np.dot(r, r)) / n
+    if var == 0:
+        return float(n)
+    max_lag = max_lag or n // 4
+    nfft = 1 << int(math.ceil(math.log2(2 * n)))
+    f = np.fft.rfft(r, nfft)
+    acf = np.fft.irfft(f * np.conj(f), nfft)[: max_lag + 1] / (n * var)
+    tau = 1.0
+    for k in range(1, max_lag + 1):
+        if acf[k] <= 0:
+            break
+        tau += 2.0 * acf[k]
+    return float(min(max(n / tau, 1.0), n))
+
+
+def information_criteria(rss: float, n_eff: float, k: int, n: int) -> tuple[float, float]:
+    """Gaussian AIC and BIC with the sample count replaced by n_eff.
+
+    The log-likelihood of n samples with correlated errors carries about
+    n_eff independent samples' worth of information, so
+    ``AIC = n_eff ln(RSS/n) + 2k`` and ``BIC = n_eff ln(RSS/n) + k ln n_eff``.
+    """
+    mse = max(rss / max(n, 1), 1e-300)
+    return n_eff * math.log(mse) + 2 * k, n_eff * math.log(mse) + k * math.log(max(n_eff, 1.0))
+
+
+def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
+              free: Sequence[str], *, starts: Sequence[dict[str, float]] | None = None,
+              loss: str = "linear", f_scale: float = 1.0, n_eff: float | None = None,
+              bounds: dict[str, tuple[float, float]] | None = None,
+              residual_fn=None) -> FitResult:
+    """Fit the ``free`` parameters of ``model`` to the readings.
+
+    Parameters
+    ----------
+    model : Model
+        Fixed parameters are taken from it; free ones start from its values
+        (or from each dict of ``starts``).
+    kin : Kinematics
+    muscle_torque_nm, reading_nm : array_like
+        Known muscle torque and measured reading, N·m.
+    free : sequence of str
+        Parameter names to fit.
+    starts : sequence of dict, optional
+        Several starting points; the lowest final cost wins.
+    loss : str
+        ``linear`` (least squares) or a robust loss of
+        :func:`scipy.optimize.least_squares` (``soft_l1``, ``huber``, ``cauchy``).
+    f_scale : float
+        Residual scale of the robust loss, N·m.
+    n_eff : float, optional
+        Effective independent samples; estimated from the residuals when None.
+    bounds : dict, optional
+        Override the parameters' hard bounds.
+    residual_fn : callable, optional
+        ``residual_fn(model) -> residual array`` replacing forward − reading
+        (used for fits of other observables, e.g. a limb-angle channel).
+
+    Raises
+    ------
+    FitError
+        If no start converges to finite values.
+    ParameterError
+        For an unknown free parameter.
+    """
+    from scipy.optimize import least_squares
+
+    specs = model.parameter_specs()
+    for name in free:
+        if name not in specs:
+            raise ParameterError(f"cannot fit {name!r}: not a parameter of {model.spec}")
+    cm = np.broadcast_to(np.asarray(muscle_torque_nm, dtype=float), (len(kin),))
+    r_meas = np.asarray(reading_nm, dtype=float) if reading_nm is not None else None
+    lo = np.array([(bounds or {}).get(n, specs[n].bounds)[0] for n in free], dtype=float)
+    hi = np.array([(bounds or {}).get(n, specs[n].bounds)[1] for n in free], dtype=float)
+    # open upper bounds (E < 1) stay open
+    hi = np.where([specs[n].upper_open for n in free], np.nextafter(hi, -np.inf) - 1e-9, hi)
+
+    def make(x):
+        return model.with_params(**dict(zip(free, map(float, x))))
+
+    def resid(x):
+        try:
+            m = make(x)
+            r = residual_fn(m) if residual_fn is not None else m.forward(kin, cm) - r_meas
+        except ParameterError:
+            return np.full(len(kin), 1e6)
+        return np.where(np.isfinite(r), r, 1e6)
+
+    start_list = list(starts) if starts else [{}]
+    best = None
+    costs = []
+    for st in start_list:
+        x0 = np.array([float(st.get(n, model.params[n])) for n in free])
+        x0 = np.clip(x0, lo + 1e-12 * (np.abs(lo) + 1), hi - 1e-12 * (np.abs(hi) + 1))
+        try:
+            sol = least_squares(resid, x0, bounds=(lo, hi), loss=loss, f_scale=f_scale,
+                                x_scale="jac", method="trf")
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        costs.append(float(sol.cost))
+        if np.all(np.isfinite(sol.x)) and (best is None or sol.cost < best.cost):
+            best = sol
+    if best is None:
+        raise FitError(f"fit of {', '.join(free)} did not converge from any start")
+
+    fitted = make(best.x)
+    res = resid(best.x)
+    n = res.size
+    k = len(free)
+    rss = float(np.dot(res, res))
+    neff = effective_sample_size(res) if n_eff is None else float(n_eff)
+    dof = max(n - k, 1)
+    sigma2 = rss / dof
+    J = best.jac
+    try:
+        cov = np.linalg.pinv(J.T @ J) * sigma2 * (n / max(neff, 1.0))
+    except np.linalg.LinAlgError:
+        cov = np.full((k, k), np.nan)
+    sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    corr = np.where(np.isfinite(corr), corr, 0.0)
+    np.fill_diagonal(corr, 1.0)
+    aic, bic = information_criteria(rss, neff, k, n)
+    return FitResult(
+        model=fitted, free=list(free),
+        values={nm: float(v) for nm, v in zip(free, best.x)},
+        stderr={nm: float(s) for nm, s in zip(free, sd)},
+        covariance=cov, correlation=corr, residuals_nm=res,
+        rms_nm=float(math.sqrt(rss / max(n, 1))), n=n, n_eff=neff, aic=aic, bic=bic,
+        success=bool(best.success), message=str(best.message), nfev=int(best.nfev),
+        starts_tried=len(start_list), all_costs=costs,
+    )

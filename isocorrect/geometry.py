@@ -1,0 +1,181 @@
+"""Exact pad geometry when the joint centre is off the ergometer axis.
+
+Model frame (DESIGN §1): origin at the ergometer axis O_e, x horizontal, y up,
+angles counter-clockwise from +x. The pad sits on the arm at distance ``l_e``:
+P = l_e (cos α, sin α). The joint centre is O_m = d (cos φ, sin φ) with the
+relative offset E = d / l_e. All functions are pure, vectorised numpy
+expressions of α; angles in radians, lengths in metres.
+
+Writing u = α − φ and q = 1 − 2E cos u + E²:
+
+=================  =====================================================
+β                  α + atan2(E sin u, 1 − E cos u)   (paper Eq. 9, exact)
+V = dβ/dα          (1 − E cos u) / q                 (paper Eq. 17, exact)
+dV/dα              E sin u (E² − 1) / q²
+s                  l_e √q    (lever from joint centre to pad)
+ds/dα              d l_e sin u / s = l_e E sin u / √q
+=================  =====================================================
+
+The form of β avoids any unwrapping: for E < 1 the second term lies in
+(−π/2, π/2), so β is continuous wherever α is.
+
+References
+----------
+DESIGN.md §1; the paper's Eqs. 8–12 and 17 (its Eq. 19 has a sign slip:
+the exact lever is ``s`` above).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from isocorrect.errors import ParameterError
+
+
+def check_offset(E: float, phi_rad: float = 0.0, arm_length_m: float | None = None) -> None:
+    """Raise :class:`ParameterError` unless 0 ≤ E < 1, φ finite and l_e > 0.
+
+    Parameters
+    ----------
+    E
+        Relative offset d / l_e (dimensionless).
+    phi_rad
+        Direction of the joint centre from the ergometer axis, model frame, rad.
+    arm_length_m
+        Distance from the ergometer axis to the pad, m (optional).
+
+    Raises
+    ------
+    ParameterError
+        With a one-line message naming the bad value.
+    """
+    if not _finite(E):
+        raise ParameterError(f"E = {E!r} is not a finite number")
+    if E < 0 or E >= 1:
+        raise ParameterError(
+            f"E = {E:g} is out of range: the relative offset must satisfy 0 <= E < 1 "
+            "(the joint centre must be closer to the axis than the pad is)")
+    if not _finite(phi_rad):
+        raise ParameterError(f"phi = {phi_rad!r} is not a finite angle")
+    if arm_length_m is not None:
+        if not _finite(arm_length_m):
+            raise ParameterError(f"arm_length_m = {arm_length_m!r} is not a finite number")
+        if arm_length_m <= 0:
+            raise ParameterError(
+                f"arm_length_m = {arm_length_m:g} m: the arm length must be positive")
+
+
+def _finite(x) -> bool:
+    try:
+        return math.isfinite(float(x))
+    except (TypeError, ValueError):
+        return False
+
+
+def _alpha(alpha_rad) -> np.ndarray:
+    a = np.asarray(alpha_rad, dtype=float)
+    if a.size and not np.all(np.isfinite(a)):
+        bad = int(np.flatnonzero(~np.isfinite(a.ravel()))[0])
+        raise ParameterError(f"arm angle is not finite at sample {bad} (NaN or inf)")
+    return a
+
+
+def limb_angle(alpha_rad, E: float, phi_rad: float) -> np.ndarray:
+    """Limb angle β about the joint centre, rad.
+
+    ``β = α + atan2(E sin(α − φ), 1 − E cos(α − φ))``, equal to the paper's
+    ``atan2(sin α − E sin φ, cos α − E cos φ)`` but continuous in α.
+    """
+    check_offset(E, phi_rad)
+    a = _alpha(alpha_rad)
+    u = a - phi_rad
+    return a + np.arctan2(E * np.sin(u), 1.0 - E * np.cos(u))
+
+
+def velocity_ratio(alpha_rad, E: float, phi_rad: float) -> np.ndarray:
+    """V = dβ/dα = (1 − E cos(α − φ)) / (1 − 2E cos(α − φ) + E²), dimensionless.
+
+    The offset-only correction factor: reading = V × muscle torque.
+    """
+    check_offset(E, phi_rad)
+    u = _alpha(alpha_rad) - phi_rad
+    c = np.cos(u)
+    return (1.0 - E * c) / (1.0 - 2.0 * E * c + E * E)
+
+
+def velocity_ratio_derivative(alpha_rad, E: float, phi_rad: float) -> np.ndarray:
+    """dV/dα = E sin(α − φ) (E² − 1) / q², per rad."""
+    check_offset(E, phi_rad)
+    u = _alpha(alpha_rad) - phi_rad
+    q = 1.0 - 2.0 * E * np.cos(u) + E * E
+    return E * np.sin(u) * (E * E - 1.0) / (q * q)
+
+
+def lever(alpha_rad, E: float, phi_rad: float, arm_length_m: float) -> np.ndarray:
+    """s = l_e √(1 − 2E cos(α − φ) + E²): joint centre to pad, m."""
+    check_offset(E, phi_rad, arm_length_m)
+    u = _alpha(alpha_rad) - phi_rad
+    return arm_length_m * np.sqrt(1.0 - 2.0 * E * np.cos(u) + E * E)
+
+
+def lever_derivative(alpha_rad, E: float, phi_rad: float, arm_length_m: float) -> np.ndarray:
+    """ds/dα = l_e E sin(α − φ) / √q, m/rad."""
+    check_offset(E, phi_rad, arm_length_m)
+    u = _alpha(alpha_rad) - phi_rad
+    return arm_length_m * E * np.sin(u) / np.sqrt(1.0 - 2.0 * E * np.cos(u) + E * E)
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """All geometric quantities at a set of arm angles, computed once.
+
+    Attributes
+    ----------
+    alpha_rad, beta_rad : ndarray
+        Arm and limb angles, rad.
+    V, dV_dalpha : ndarray
+        Velocity ratio dβ/dα and its derivative (per rad).
+    s_m, ds_dalpha_m : ndarray
+        Lever joint centre → pad (m) and its derivative (m/rad).
+    E, phi_rad, arm_length_m : float
+        The offset that produced them.
+    """
+
+    alpha_rad: np.ndarray
+    beta_rad: np.ndarray
+    V: np.ndarray
+    dV_dalpha: np.ndarray
+    s_m: np.ndarray
+    ds_dalpha_m: np.ndarray
+    E: float
+    phi_rad: float
+    arm_length_m: float
+
+    @classmethod
+    def at(cls, alpha_rad, E: float, phi_rad: float, arm_length_m: float) -> "Geometry":
+        """Evaluate every quantity at ``alpha_rad`` in one pass."""
+        check_offset(E, phi_rad, arm_length_m)
+        a = _alpha(alpha_rad)
+        u = a - phi_rad
+        c, sn = np.cos(u), np.sin(u)
+        q = 1.0 - 2.0 * E * c + E * E
+        rq = np.sqrt(q)
+        return cls(
+            alpha_rad=a,
+            beta_rad=a + np.arctan2(E * sn, 1.0 - E * c),
+            V=(1.0 - E * c) / q,
+            dV_dalpha=E * sn * (E * E - 1.0) / (q * q),
+            s_m=arm_length_m * rq,
+            ds_dalpha_m=arm_length_m * E * sn / rq,
+            E=float(E),
+            phi_rad=float(phi_rad),
+            arm_length_m=float(arm_length_m),
+        )
+
+    @property
+    def offset_m(self) -> float:
+        """Offset distance d = E l_e, m."""
+        return self.E * self.arm_length_m

@@ -1,0 +1,122 @@
+"""The in-memory form of one recorded (or simulated) session.
+
+Every reader returns a :class:`Session`: samples in SI and in the model frame
+(DESIGN §1), plus what was detected about the file. Nothing downstream looks
+at vendor formats again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+@dataclass
+class Session:
+    """One session's samples and what is known about them.
+
+    Attributes
+    ----------
+    time_s, alpha_rad, alpha_dot_rad_s, torque_nm : ndarray
+        Sample time, arm angle (model frame), arm velocity and the ergometer's
+        torque reading (signed, model frame: positive counter-clockwise).
+    reference_torque_nm, limb_angle_rad : ndarray or None
+        Known muscle torque and true limb angle β, when the file has them
+        (simulated sessions, calibration rigs, motion capture).
+    source : Path or None
+        The file it came from.
+    dialect : str
+        ``plain``, ``simulated``, ``cybex-crc``, ``cybex-tim``, ``contrex-ctm``,
+        ``biodex``, ``isomed``...
+    columns : dict
+        Role → column name in the file.
+    units : dict
+        Role → unit as found in the file.
+    frame : dict
+        The angle-frame mapping used: ``{"name", "sign", "zero_deg"}`` with
+        α_model = sign·(angle_file − zero_deg)... see :mod:`isocorrect.io.frames`.
+    gravity_corrected : bool or None
+        Whether the reading already had the ergometer's gravity model removed.
+    gravity_table : tuple(ndarray, ndarray) or None
+        The ergometer's own gravity table (angles_deg model frame, torque N·m).
+    extra : dict of ndarray
+        Other per-sample channels (``status``, ``rep_marker``, ``phase``...).
+    metadata : dict
+        Non-personal facts (side, program, speeds, sampling rate...). Never
+        names or body data unless the user asked for them.
+    warnings : list of str
+        Things the user should know about the file.
+    sha256 : str
+        Hash of the input bytes.
+    provenance : dict
+        For files written by isocorrect: the record that made them.
+    """
+
+    time_s: np.ndarray
+    alpha_rad: np.ndarray
+    alpha_dot_rad_s: np.ndarray
+    torque_nm: np.ndarray
+    reference_torque_nm: np.ndarray | None = None
+    limb_angle_rad: np.ndarray | None = None
+    source: Path | None = None
+    dialect: str = "plain"
+    columns: dict[str, str] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict)
+    frame: dict[str, Any] = field(default_factory=lambda: {"name": "model", "sign": 1.0,
+                                                           "zero_deg": 0.0})
+    gravity_corrected: bool | None = None
+    gravity_table: tuple[np.ndarray, np.ndarray] | None = None
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    metadata: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+    sha256: str = ""
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.time_s.size)
+
+    @property
+    def sampling_rate_hz(self) -> float:
+        """Median sampling rate, Hz."""
+        if self.time_s.size < 2:
+            return float("nan")
+        return float(1.0 / np.median(np.diff(self.time_s)))
+
+    def kinematics(self, smooth_s: float = 0.02):
+        """:class:`~isocorrect.kinematics.Kinematics` of the arm (α̈ from smoothed velocity)."""
+        from isocorrect.kinematics import Kinematics
+
+        return Kinematics.from_samples(self.time_s, self.alpha_rad, self.alpha_dot_rad_s,
+                                       smooth_s=smooth_s)
+
+
+def session_from_frame(df, *, source=None, dialect: str = "simulated") -> Session:
+    """A :class:`Session` from a table with isocorrect's own column names.
+
+    Expects ``time_s, angle_deg, velocity_deg_s, torque_nm`` (model frame) and
+    uses ``reference_torque_nm``, ``limb_angle_deg`` and the ``set``, ``rep``,
+    ``phase`` columns when present. This is the form ``isocorrect simulate``
+    writes; files in other layouts go through :func:`isocorrect.io.read_session`.
+    """
+    from isocorrect.units import DEG
+
+    def col(name):
+        return None if name not in df.columns else df[name].to_numpy(dtype=float)
+
+    extra = {k: df[k].to_numpy() for k in ("set", "rep", "phase", "speed_dps",
+                                           "torque_level_nm") if k in df.columns}
+    limb = col("limb_angle_deg")
+    return Session(
+        time_s=col("time_s"), alpha_rad=col("angle_deg") * DEG,
+        alpha_dot_rad_s=col("velocity_deg_s") * DEG, torque_nm=col("torque_nm"),
+        reference_torque_nm=col("reference_torque_nm"),
+        limb_angle_rad=None if limb is None else limb * DEG,
+        source=source, dialect=dialect,
+        columns={r: r for r in ("time_s", "angle_deg", "velocity_deg_s", "torque_nm")},
+        units={"time": "s", "angle": "deg", "velocity": "deg/s", "torque": "N·m"},
+        gravity_corrected=True, extra=extra,
+        provenance=dict(df.attrs.get("isocorrect", {})),
+    )

@@ -1,0 +1,326 @@
+"""A model: a set of effects, its parameters, and the closed-form forward and
+inverse maps between muscle torque and ergometer reading (DESIGN §2).
+
+Forward (muscle torque C_m → reading R), with every term evaluated at the
+samples' α, α̇, α̈::
+
+    Q = C_m − Σ limb_torque                 (inertia I β̈, weight m g l_G cos β)
+    M = V·Q − S·ds/dα − g·|Q|·(ds/dα)/s     (S: strap force, g: friction gain)
+    R = M − G_erg(α) + Σ reading_term       (ergometer gravity model, plug-ins)
+
+Inverse (R → C_m), exact: with M_t = R + G_erg + S·ds/dα and w = g·(ds/dα)/s,
+``Q = M_t / (V − w·sgn(M_t))`` (the sign of Q is that of M_t while
+V − |w| > 0), then C_m = Q + Σ limb_torque. Plug-in terms that depend on C_m
+and bring no inverse of their own are inverted by fixed-point iteration.
+
+No ODE is solved and there is no per-sample Python loop.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from isocorrect import effects as _fx
+from isocorrect.effects.base import Context, Effect, Option, Parameter, as_array
+from isocorrect.errors import ParameterError
+from isocorrect.geometry import Geometry
+from isocorrect.kinematics import Kinematics
+from isocorrect.units import DEG
+
+#: Geometry parameters every model has (E is forced to 0 without ``offset``).
+GEOMETRY_PARAMS = ("E", "phi_deg", "arm_length_m")
+
+
+def parse_effects(spec: str | Iterable[str | Effect | type[Effect]]) -> list[Effect]:
+    """Turn ``"offset+friction"``, ``"offset,strap"`` or a list into effect instances.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name or a repeated effect.
+    """
+    if isinstance(spec, str):
+        items: list[Any] = [s for s in spec.replace("+", ",").split(",") if s.strip()]
+    else:
+        items = list(spec)
+    out: list[Effect] = []
+    for item in items:
+        if isinstance(item, Effect):
+            eff = item
+        elif isinstance(item, type) and issubclass(item, Effect):
+            eff = item()
+        else:
+            eff = _fx.get(str(item))()
+        if any(e.name == eff.name for e in out):
+            raise ParameterError(f"effect {eff.name!r} is listed twice")
+        out.append(eff)
+    # built-ins in catalogue order, plug-ins after them in the order given
+    order = {name: i for i, name in enumerate(_fx.CATALOGUE)}
+    out.sort(key=lambda e: order.get(e.name, len(order)))
+    return out
+
+
+@dataclass(frozen=True)
+class Model:
+    """A set of effects with parameter values.
+
+    Parameters
+    ----------
+    effects : str or iterable
+        ``"offset+strap"``, ``["offset", "gravity"]`` or effect instances
+        (plug-ins included).
+    **params
+        Parameter and option values by their public names (``E=0.1``,
+        ``phi_deg=90``, ``gravity_model="perfect"``...). Unset ones take the
+        effect's default.
+
+    Raises
+    ------
+    ParameterError
+        Unknown parameter, a value out of range, or a parameter of an effect
+        that is not in the model.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from isocorrect import Model, Kinematics
+    >>> m = Model("offset", E=0.1, phi_deg=90, arm_length_m=0.4)
+    >>> kin = Kinematics.static(np.deg2rad([90.0, -90.0]))
+    >>> m.forward(kin, 100.0).round(3)
+    array([111.111,  90.909])
+    """
+
+    effects: tuple[Effect, ...]
+    params: Mapping[str, Any]
+
+    def __init__(self, effects: str | Iterable = ("offset",), **params: Any):
+        effs = tuple(parse_effects(effects))
+        object.__setattr__(self, "effects", effs)
+        object.__setattr__(self, "params", self._resolve(effs, params))
+
+    # -- parameters ------------------------------------------------------
+    @staticmethod
+    def _specs(effs: Iterable[Effect]) -> dict[str, Parameter | Option]:
+        specs: dict[str, Parameter | Option] = {}
+        for p in _fx.Offset.parameters:  # geometry is always there
+            specs[p.name] = p
+        for e in effs:
+            for p in (*e.parameters, *e.options):
+                specs[p.name] = p
+        return specs
+
+    @classmethod
+    def _resolve(cls, effs, given: Mapping[str, Any]) -> dict[str, Any]:
+        specs = cls._specs(effs)
+        has_offset = any(e.name == "offset" for e in effs)
+        known_elsewhere = {p.name: name for name, c in _fx.CATALOGUE.items()
+                           for p in (*c.parameters, *c.options)}
+        out: dict[str, Any] = {}
+        for name, value in given.items():
+            if name not in specs:
+                if name in known_elsewhere:
+                    raise ParameterError(
+                        f"parameter {name!r} belongs to effect {known_elsewhere[name]!r}, "
+                        f"which is not in the model ({'+'.join(e.name for e in effs) or 'empty'})")
+                raise ParameterError(f"unknown parameter {name!r}; known: {', '.join(specs)}")
+            if name == "E" and not has_offset and float(value) != 0.0:
+                raise ParameterError("E is set but the model has no 'offset' effect")
+            out[name] = specs[name].check(value)
+        for name, spec in specs.items():
+            out.setdefault(name, spec.default)
+        if not has_offset:
+            out["E"] = 0.0
+        for e in (_fx.Offset(), *effs):
+            e.check_params(out)
+        return out
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Effect names, in application order."""
+        return tuple(e.name for e in self.effects)
+
+    @property
+    def spec(self) -> str:
+        """The model as ``offset+strap``."""
+        return "+".join(self.names)
+
+    def parameter_specs(self) -> dict[str, Parameter]:
+        """Numeric parameters of this model, by name."""
+        return {k: v for k, v in self._specs(self.effects).items() if isinstance(v, Parameter)}
+
+    def numeric_params(self) -> dict[str, float]:
+        """Current numeric parameter values."""
+        return {k: float(self.params[k]) for k in self.parameter_specs()}
+
+    def with_params(self, **params: Any) -> "Model":
+        """A copy with some parameters changed."""
+        merged = {k: v for k, v in self.params.items()}
+        merged.update(params)
+        if "offset" not in self.names:
+            merged.pop("E", None)
+        return Model(self.effects, **merged)
+
+    def with_effect(self, effect: str | Effect, **params: Any) -> "Model":
+        """A copy with one more effect (parameters kept)."""
+        merged = {k: v for k, v in self.params.items()}
+        merged.update(params)
+        if "offset" not in self.names:
+            merged.pop("E", None)
+        return Model([*self.effects, effect], **merged)
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-friendly record of the model: effects and every parameter value."""
+        params = {}
+        for k, v in self.params.items():
+            if isinstance(v, (int, float, str, bool)) or v is None:
+                params[k] = v
+            else:
+                params[k] = "<table>"
+        return {"effects": list(self.names), "params": params}
+
+    # -- evaluation ------------------------------------------------------
+    def geometry(self, alpha_rad) -> Geometry:
+        """β, V, s... at ``alpha_rad`` for this model's offset."""
+        p = self.params
+        return Geometry.at(alpha_rad, p["E"], p["phi_deg"] * DEG, p["arm_length_m"])
+
+    def context(self, kin: Kinematics, muscle_torque_nm=None) -> Context:
+        """The shared evaluation context for ``kin``."""
+        c = None if muscle_torque_nm is None else as_array(muscle_torque_nm, len(kin))
+        return Context(kin=kin, geom=self.geometry(kin.alpha_rad), params=dict(self.params),
+                       muscle_torque_nm=c)
+
+    def _parts(self, ctx: Context):
+        n = len(ctx.kin)
+        zero = np.zeros(n)
+        limb, axial, gain, erg = zero, zero, zero, zero
+        for e in self.effects:
+            limb = limb + e.limb_torque(ctx)
+            axial = axial + e.axial_force(ctx)
+            gain = gain + e.friction_gain(ctx)
+            erg = erg + e.ergometer_torque(ctx)
+        return limb, axial, gain, erg
+
+    def _reading_terms(self, ctx: Context) -> np.ndarray:
+        total = np.zeros(len(ctx.kin))
+        for e in self.effects:
+            if e.has_reading_term:
+                total = total + e.reading_term(ctx)
+        return total
+
+    def forward(self, kin: Kinematics, muscle_torque_nm) -> np.ndarray:
+        """Ergometer reading R (N·m) for muscle torque C_m (N·m) over ``kin``.
+
+        Parameters
+        ----------
+        kin : Kinematics
+            α, α̇, α̈ of every sample.
+        muscle_torque_nm : float or ndarray
+            C_m at the joint, N·m (positive counter-clockwise, model frame).
+
+        Returns
+        -------
+        ndarray
+            The reading, N·m, after the ergometer's own gravity model.
+        """
+        return self.components(kin, muscle_torque_nm)["reading_nm"]
+
+    def components(self, kin: Kinematics, muscle_torque_nm) -> dict[str, np.ndarray]:
+        """The forward model with every contribution to the reading, N·m.
+
+        ``reading_nm = muscle_torque_nm + Σ contribution_<effect>_nm``; also
+        ``V``, ``beta_rad``, ``transmitted_nm`` (Q) and ``strap_force_n``.
+        """
+        ctx = self.context(kin, muscle_torque_nm)
+        cm = ctx.muscle_torque_nm
+        g = ctx.geom
+        n = len(kin)
+        contrib: dict[str, np.ndarray] = {}
+        q = cm.copy()
+        for e in self.effects:
+            lt = as_array(e.limb_torque(ctx), n)
+            q = q - lt
+            contrib[e.name] = -g.V * lt
+        _, axial, gain, _ = self._parts(ctx)
+        fric = gain * np.abs(q) * g.ds_dalpha_m / g.s_m
+        for e in self.effects:
+            ax = as_array(e.axial_force(ctx), n)
+            contrib[e.name] = contrib[e.name] - ax * g.ds_dalpha_m
+            ga = as_array(e.friction_gain(ctx), n)
+            contrib[e.name] = contrib[e.name] - ga * np.abs(q) * g.ds_dalpha_m / g.s_m
+            contrib[e.name] = contrib[e.name] - as_array(e.ergometer_torque(ctx), n)
+            if e.has_reading_term:
+                contrib[e.name] = contrib[e.name] + as_array(e.reading_term(ctx), n)
+        contrib["offset"] = contrib.get("offset", np.zeros(n)) + (g.V - 1.0) * cm
+        reading = g.V * q - axial * g.ds_dalpha_m - fric
+        for e in self.effects:
+            reading = reading - as_array(e.ergometer_torque(ctx), n)
+            if e.has_reading_term:
+                reading = reading + as_array(e.reading_term(ctx), n)
+        out = {"reading_nm": reading, "muscle_torque_nm": cm, "transmitted_nm": q,
+               "V": g.V, "beta_rad": g.beta_rad, "strap_force_n": np.asarray(axial, float)}
+        for name, c in contrib.items():
+            out[f"contribution_{name}_nm"] = c
+        return out
+
+    def _inverse_core(self, ctx: Context, reading: np.ndarray, parts) -> np.ndarray:
+        limb, axial, gain, erg = parts
+        g = ctx.geom
+        mt = reading + erg + axial * g.ds_dalpha_m
+        w = gain * g.ds_dalpha_m / g.s_m
+        den = g.V - w * np.sign(mt)
+        if np.any(den <= 0):
+            raise ParameterError(
+                "friction too large for this offset: the reading no longer determines the "
+                "muscle torque (V − f·|ds/dα|/s ≤ 0)")
+        return mt / den + limb
+
+    def inverse(self, kin: Kinematics, reading_nm, *, max_iter: int = 60,
+                tol_nm: float = 1e-12) -> np.ndarray:
+        """Muscle torque C_m (N·m) from the ergometer reading R (N·m).
+
+        Exact and closed-form for the built-in effects; plug-in reading terms
+        that depend on C_m and have no inverse are removed by fixed-point
+        iteration (to ``tol_nm``).
+
+        Raises
+        ------
+        ParameterError
+            If friction is so large that the reading does not determine C_m.
+        """
+        r = as_array(reading_nm, len(kin)).astype(float)
+        ctx = self.context(kin)
+        parts = self._parts(ctx)
+        plugins = [e for e in self.effects if e.has_reading_term]
+        if not plugins:
+            return self._inverse_core(ctx, r, parts)
+        cm = self._inverse_core(ctx, r, parts)
+        for _ in range(max_iter):
+            ctx.muscle_torque_nm = cm
+            new = self._inverse_core(ctx, r - self._reading_terms(ctx), parts)
+            done = np.max(np.abs(new - cm)) <= tol_nm * max(1.0, float(np.max(np.abs(new))))
+            cm = new
+            if done:
+                break
+        return cm
+
+    def correction_factor(self, kin: Kinematics) -> np.ndarray:
+        """T = reading / muscle torque for the offset geometry alone (= V)."""
+        return self.geometry(kin.alpha_rad).V
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{k}={v:g}" for k, v in self.numeric_params().items())
+        return f"Model({self.spec!r}, {shown})"
+
+
+def max_correction(E: float) -> float:
+    """T_max = 1 / (1 − E): the largest offset correction factor (at α = φ)."""
+    return 1.0 / (1.0 - E)
+
+
+__all__ = ["Model", "parse_effects", "max_correction", "GEOMETRY_PARAMS"]
