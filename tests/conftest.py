@@ -1,0 +1,37 @@
+"""Shared test fixtures.
+
+Real exports live beside the project in ``../shared/data/real`` (never copied
+in). Tests that need them use the ``real_data`` fixture: it skips with a clear
+reason when the folder is absent, except under ``ISOCORRECT_REQUIRE_REAL_DATA=1``
+(set by CI), where a missing folder is a failure.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+REAL_DATA = ROOT.parent / "shared" / "data" / "real"
+
+
+def real_data_dir() -> Path:
+    """The real-data folder, or skip/fail as described above."""
+    if REAL_DATA.is_dir():
+        return REAL_DATA
+    if os.environ.get("ISOCORRECT_REQUIRE_REAL_DATA") == "1":
+        pytest.fail(f"real data required (ISOCORRECT_REQUIRE_REAL_DATA=1) but {REAL_DATA} is absent")
+    pytest.skip(f"real exports not available: {REAL_DATA} is absent (they sit beside the project "
+                "in ../shared/data/real)")
+
+
+@pytest.fixture
+def real_data() -> Path:
+    return real_data_dir()
+
+
+@pytest.fixture
+def root() -> Path:
+    return ROOT
