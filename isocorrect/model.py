@@ -195,16 +195,30 @@ class Model:
         return Context(kin=kin, geom=self.geometry(kin.alpha_rad), params=dict(self.params),
                        muscle_torque_nm=c)
 
-    def _parts(self, ctx: Context):
+    def _hooks(self, ctx: Context) -> dict[str, dict[str, np.ndarray]]:
+        """Every effect's hook values at ``ctx``, evaluated once."""
         n = len(ctx.kin)
-        zero = np.zeros(n)
-        limb, axial, gain, erg = zero, zero, zero, zero
+        out = {}
         for e in self.effects:
-            limb = limb + e.limb_torque(ctx)
-            axial = axial + e.axial_force(ctx)
-            gain = gain + e.friction_gain(ctx)
-            erg = erg + e.ergometer_torque(ctx)
-        return limb, axial, gain, erg
+            out[e.name] = {
+                "limb": as_array(e.limb_torque(ctx), n),
+                "axial": as_array(e.axial_force(ctx), n),
+                "gain": as_array(e.friction_gain(ctx), n),
+                "erg": as_array(e.ergometer_torque(ctx), n),
+            }
+        return out
+
+    @staticmethod
+    def _sum(hooks, key: str, n: int) -> np.ndarray:
+        total = np.zeros(n)
+        for h in hooks.values():
+            total = total + h[key]
+        return total
+
+    def _parts(self, ctx: Context):
+        hooks = self._hooks(ctx)
+        n = len(ctx.kin)
+        return tuple(self._sum(hooks, k, n) for k in ("limb", "axial", "gain", "erg"))
 
     def _reading_terms(self, ctx: Context) -> np.ndarray:
         total = np.zeros(len(ctx.kin))
@@ -233,37 +247,30 @@ class Model:
     def components(self, kin: Kinematics, muscle_torque_nm) -> dict[str, np.ndarray]:
         """The forward model with every contribution to the reading, N·m.
 
-        ``reading_nm = muscle_torque_nm + Σ contribution_<effect>_nm``; also
-        ``V``, ``beta_rad``, ``transmitted_nm`` (Q) and ``strap_force_n``.
+        ``reading_nm = muscle_torque_nm + Σ contribution_<effect>_nm`` (the
+        offset's share is (V − 1)·C_m); also ``V``, ``beta_rad``,
+        ``transmitted_nm`` (Q) and ``strap_force_n`` (all axial force, N).
         """
         ctx = self.context(kin, muscle_torque_nm)
         cm = ctx.muscle_torque_nm
         g = ctx.geom
         n = len(kin)
+        hooks = self._hooks(ctx)
+        q = cm - self._sum(hooks, "limb", n)
+        lever_ratio = g.ds_dalpha_m / g.s_m
         contrib: dict[str, np.ndarray] = {}
-        q = cm.copy()
         for e in self.effects:
-            lt = as_array(e.limb_torque(ctx), n)
-            q = q - lt
-            contrib[e.name] = -g.V * lt
-        _, axial, gain, _ = self._parts(ctx)
-        fric = gain * np.abs(q) * g.ds_dalpha_m / g.s_m
-        for e in self.effects:
-            ax = as_array(e.axial_force(ctx), n)
-            contrib[e.name] = contrib[e.name] - ax * g.ds_dalpha_m
-            ga = as_array(e.friction_gain(ctx), n)
-            contrib[e.name] = contrib[e.name] - ga * np.abs(q) * g.ds_dalpha_m / g.s_m
-            contrib[e.name] = contrib[e.name] - as_array(e.ergometer_torque(ctx), n)
+            h = hooks[e.name]
+            c = (-g.V * h["limb"] - h["axial"] * g.ds_dalpha_m
+                 - h["gain"] * np.abs(q) * lever_ratio - h["erg"])
             if e.has_reading_term:
-                contrib[e.name] = contrib[e.name] + as_array(e.reading_term(ctx), n)
+                c = c + as_array(e.reading_term(ctx), n)
+            contrib[e.name] = c
         contrib["offset"] = contrib.get("offset", np.zeros(n)) + (g.V - 1.0) * cm
-        reading = g.V * q - axial * g.ds_dalpha_m - fric
-        for e in self.effects:
-            reading = reading - as_array(e.ergometer_torque(ctx), n)
-            if e.has_reading_term:
-                reading = reading + as_array(e.reading_term(ctx), n)
+        reading = cm + sum(contrib.values())
         out = {"reading_nm": reading, "muscle_torque_nm": cm, "transmitted_nm": q,
-               "V": g.V, "beta_rad": g.beta_rad, "strap_force_n": np.asarray(axial, float)}
+               "V": g.V, "beta_rad": g.beta_rad,
+               "strap_force_n": self._sum(hooks, "axial", n)}
         for name, c in contrib.items():
             out[f"contribution_{name}_nm"] = c
         return out
