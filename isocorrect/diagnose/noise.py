@@ -1,0 +1,339 @@
+"""The noise floor of a run: how small a model's residual can possibly get.
+
+Method ``repeat`` (default when a run has repetitions)
+    Samples of two repetitions of the same condition (same set, same
+    movement direction, same place in the repetition) taken at the same arm
+    angle carry the same systematic error, whatever it is: the muscle torque,
+    every modelled or unmodelled effect. Their difference cancels it and
+    leaves only the two noise samples, so with d_i = r_b(α_i) − r_a(α_i)::
+
+        σ̂² = mean(d²) / 2
+
+    Differences beyond 5 robust SDs (1.4826 × MAD) are dropped first: they
+    come from pairs that do not match (run edges, a repetition that differs)
+    and would not occur in Gaussian noise. Repetitions are seconds apart, far longer than the correlation time of
+    filtered sensor noise, so the estimate is right for white and low-pass
+    noise alike. Pairs are matched by nearest angle (nearest time within an
+    isometric hold), never interpolated: interpolating noise averages it and
+    would bias σ̂ low. Matches further apart than ``tol`` are dropped.
+
+Method ``diff`` (fallback without repetitions)
+    The second difference of the residual removes any smooth systematic
+    part; for white noise ``var(r_{i+1} − 2 r_i + r_{i−1}) = 6 σ²``. Filtered
+    (low-pass) noise is smooth too, so this underestimates it: the result is
+    then a lower bound and is labelled so.
+
+The same difference series gives the noise's correlation: its normalised
+autocorrelation equals the noise's, so ``tau`` (integrated autocorrelation
+time, samples) gives the effective number of independent samples of any
+residual, ``n_eff = n / tau``, and ``decorrelation_lag`` the step at which
+decimated samples are nearly independent.
+
+References
+----------
+Rice, J. (1984). Bandwidth choice for nonparametric regression. Ann. Statist.
+12, 1215–1230 (difference-based variance estimators).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from isocorrect.errors import InputError
+
+
+@dataclass
+class NoiseFloor:
+    """A noise-floor estimate.
+
+    Attributes
+    ----------
+    sd_nm : float
+        Estimated noise standard deviation, N·m (or the unit of the input).
+    method : str
+        ``repeat`` or ``diff``.
+    n_pairs : int
+        Difference samples used.
+    tau : float
+        Integrated autocorrelation time of the noise, samples (1 = white).
+    decorrelation_lag : int
+        Smallest lag at which the noise autocorrelation falls below 0.1.
+    lower_bound : bool
+        True when the estimate can only be a lower bound (``diff`` method).
+    note : str
+        How it was obtained, in words.
+    """
+
+    sd_nm: float
+    method: str
+    n_pairs: int
+    tau: float = 1.0
+    decorrelation_lag: int = 1
+    lower_bound: bool = False
+    note: str = ""
+    extra: dict = field(default_factory=dict)
+
+    def n_eff(self, n: int) -> float:
+        """Effective independent samples among ``n`` noisy samples: n / tau."""
+        return float(max(1.0, n / max(self.tau, 1.0)))
+
+    def to_dict(self) -> dict:
+        return {"sd_nm": self.sd_nm, "method": self.method, "n_pairs": self.n_pairs,
+                "tau_samples": self.tau, "decorrelation_lag": self.decorrelation_lag,
+                "lower_bound": self.lower_bound, "note": self.note}
+
+
+def movement_direction(alpha_dot_rad_s, threshold_frac: float = 0.02) -> np.ndarray:
+    """−1, 0, +1 per sample: the sign of α̇, zero below ``threshold_frac`` × max |α̇|."""
+    v = np.asarray(alpha_dot_rad_s, dtype=float)
+    vmax = float(np.max(np.abs(v))) if v.size else 0.0
+    if vmax == 0.0:
+        return np.zeros(v.size, dtype=int)
+    out = np.sign(v).astype(int)
+    out[np.abs(v) <= threshold_frac * vmax] = 0
+    return out
+
+
+def _runs(keys: np.ndarray) -> np.ndarray:
+    """Run index per sample: increments whenever the (row-wise) key changes."""
+    if keys.shape[0] == 0:
+        return np.zeros(0, dtype=int)
+    change = np.any(keys[1:] != keys[:-1], axis=1)
+    return np.concatenate([[0], np.cumsum(change)]).astype(int)
+
+
+def _acf(x: np.ndarray, max_lag: int) -> np.ndarray:
+    x = x - x.mean()
+    n = x.size
+    var = float(np.dot(x, x)) / n
+    if var == 0 or n < 4:
+        return np.ones(1)
+    nfft = 1 << int(math.ceil(math.log2(2 * n)))
+    f = np.fft.rfft(x, nfft)
+    return np.fft.irfft(f * np.conj(f), nfft)[: max_lag + 1] / (n * var)
+
+
+def correlation_time(series_list: list[np.ndarray], max_lag: int = 200) -> tuple[float, int]:
+    """Integrated autocorrelation time (samples) and decorrelation lag of a noise.
+
+    ``tau = 1 + 2 Σ ρ_k`` summed while ρ_k > 0 (initial positive sequence),
+    the ACF averaged over the pieces weighted by length; the lag is the first
+    k with ρ_k < 0.1.
+    """
+    acc = np.zeros(max_lag + 1)
+    wsum = np.zeros(max_lag + 1)
+    for s in series_list:
+        s = np.asarray(s, float)
+        if s.size < 8:
+            continue
+        m = min(max_lag, s.size // 4)
+        a = _acf(s, m)
+        acc[: a.size] += a * s.size
+        wsum[: a.size] += s.size
+    ok = wsum > 0
+    if not ok[1:].any():
+        return 1.0, 1
+    rho = np.where(ok, acc / np.where(ok, wsum, 1), 0.0)
+    tau = 1.0
+    lag = 1
+    found = False
+    for k in range(1, rho.size):
+        if not ok[k]:
+            break
+        if not found and rho[k] < 0.1:
+            lag, found = k, True
+        if rho[k] <= 0:
+            if not found:
+                lag, found = k, True
+            break
+        tau += 2.0 * rho[k]
+    if not found:
+        lag = rho.size - 1
+    return float(tau), int(max(lag, 1))
+
+
+def estimate_noise_floor(residual_nm, alpha_rad, *, alpha_dot_rad_s=None, time_s=None,
+                         condition=None, rep=None, method: str = "auto",
+                         angle_tol_rad: float | None = None) -> NoiseFloor:
+    """Estimate the noise SD of a residual (or of any repeated signal).
+
+    Parameters
+    ----------
+    residual_nm : array_like
+        Model residual (model − reading), or the reading itself; N·m.
+    alpha_rad : array_like
+        Arm angle, rad.
+    alpha_dot_rad_s : array_like, optional
+        Arm velocity (movement direction); differentiated from the angle when absent.
+    time_s : array_like, optional
+        Sample times (needed to match samples inside isometric holds).
+    condition : array_like, optional
+        A label per sample that is equal for samples of the same condition
+        (e.g. the set number: speed × torque level × contraction mode).
+    rep : array_like, optional
+        Repetition number per sample (0: not in a repetition). Without it
+        every run of the same condition and direction counts as a repetition.
+    method : {"auto", "repeat", "diff"}
+        ``auto``: ``repeat`` when enough repeated samples exist, else ``diff``.
+    angle_tol_rad : float, optional
+        Largest angle mismatch of a matched pair (default: the larger of
+        0.5° and the median angle step of moving samples).
+
+    Returns
+    -------
+    NoiseFloor
+
+    Raises
+    ------
+    InputError
+        If the residual has fewer than 10 finite samples.
+    """
+    r = np.asarray(residual_nm, dtype=float)
+    a = np.asarray(alpha_rad, dtype=float)
+    n = r.size
+    if n < 10 or np.count_nonzero(np.isfinite(r)) < 10:
+        raise InputError("too few samples to estimate the noise floor")
+    if alpha_dot_rad_s is None:
+        t = np.arange(n, dtype=float) if time_s is None else np.asarray(time_s, float)
+        alpha_dot_rad_s = np.gradient(a, t)
+    t = np.arange(n, dtype=float) if time_s is None else np.asarray(time_s, float)
+    if method not in ("auto", "repeat", "diff"):
+        raise InputError(f"noise-floor method {method!r}: choose auto, repeat or diff")
+    if method in ("auto", "repeat"):
+        nf = _repeat(r, a, np.asarray(alpha_dot_rad_s, float), t, condition, rep, angle_tol_rad)
+        if nf is not None:
+            return nf
+        if method == "repeat":
+            raise InputError("no repeated samples to estimate the noise floor from "
+                             "(the run needs at least two repetitions of a condition)")
+    return _diff(r)
+
+
+def noise_floor_nm(residual_nm, alpha_rad, **kwargs) -> float:
+    """The noise SD, N·m: :func:`estimate_noise_floor` (...).sd_nm."""
+    return estimate_noise_floor(residual_nm, alpha_rad, **kwargs).sd_nm
+
+
+def _repeat(r, a, v, t, condition, rep, tol) -> NoiseFloor | None:
+    n = r.size
+    direction = movement_direction(v)
+    cond = np.zeros(n) if condition is None else _codes(condition)
+    repc = np.zeros(n) if rep is None else _codes(rep)
+    moving = direction != 0
+    if tol is None:
+        steps = np.abs(np.diff(a))[moving[1:] & moving[:-1]]
+        tol = max(0.5 * math.pi / 180, float(np.median(steps)) if steps.size else 0.0)
+    run = _runs(np.column_stack([cond, repc, direction]))
+    # per run: condition, rep, direction, ordinal among runs of the same rep
+    starts = np.flatnonzero(np.concatenate([[True], run[1:] != run[:-1]]))
+    ends = np.concatenate([starts[1:], [n]])
+    run_cond = cond[starts]
+    run_rep = repc[starts]
+    run_dir = direction[starts]
+    ordinal = np.zeros(starts.size, dtype=int)
+    if rep is not None:
+        # position of the run within its repetition (same rep, consecutive)
+        new_rep = np.concatenate([[True], (run_rep[1:] != run_rep[:-1])
+                                  | (run_cond[1:] != run_cond[:-1])])
+        grp = np.cumsum(new_rep)
+        first = np.flatnonzero(new_rep)
+        ordinal = np.arange(starts.size) - first[grp - 1]
+    else:
+        # without repetitions: isometric holds differ by angle; keep them apart
+        for i in np.flatnonzero(run_dir == 0):
+            ordinal[i] = int(round(float(np.mean(a[starts[i]:ends[i]])) / (math.pi / 180)))
+    rep_zero = 0.0 if (rep is not None and np.asarray(rep).dtype.kind in "fiub") else None
+    groups: dict[tuple, list[int]] = {}
+    for i in range(starts.size):
+        if rep is not None and run_rep[i] == rep_zero:
+            continue  # not in a repetition (rest, moves between holds)
+        groups.setdefault((run_cond[i], run_dir[i], ordinal[i]), []).append(i)
+    diffs: list[np.ndarray] = []
+    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
+    for (_, d, _), members in groups.items():
+        for i, j in zip(members[:-1], members[1:]):
+            sa, ea, sb, eb = starts[i], ends[i], starts[j], ends[j]
+            if ea - sa < 3 or eb - sb < 3:
+                continue
+            if d != 0:
+                ka, kb, tl = a[sa:ea], a[sb:eb], tol
+            else:
+                ka, kb, tl = t[sa:ea] - t[sa], t[sb:eb] - t[sb], 0.5 * dt
+                if abs(float(np.mean(a[sa:ea]) - np.mean(a[sb:eb]))) > tol:
+                    continue
+            order = np.argsort(ka, kind="stable")
+            ks = ka[order]
+            pos = np.clip(np.searchsorted(ks, kb), 1, ks.size - 1)
+            left = ks[pos - 1]
+            right = ks[pos]
+            pick = np.where(np.abs(kb - left) <= np.abs(right - kb), pos - 1, pos)
+            ok = np.abs(ks[pick] - kb) <= tl
+            if np.count_nonzero(ok) < 3:
+                continue
+            da = r[sa:ea][order[pick[ok]]]
+            db = r[sb:eb][ok]
+            dd = db - da
+            dd = dd[np.isfinite(dd)]
+            if dd.size:
+                diffs.append(dd)
+    total = sum(x.size for x in diffs)
+    if total < 20:
+        return None
+    allv = np.concatenate(diffs)
+    # mismatched pairs (run edges, a rep that differs) are gross outliers:
+    # drop differences beyond 5 robust SDs (no Gaussian sample is lost)
+    scale = 1.4826 * float(np.median(np.abs(allv - np.median(allv))))
+    keep = np.abs(allv) <= 5.0 * scale if scale > 0 else np.abs(allv) == 0
+    dropped = int(allv.size - np.count_nonzero(keep))
+    allv = allv[keep]
+    if allv.size < 20:
+        return None
+    sd = math.sqrt(float(np.mean(allv ** 2)) / 2.0)
+    total = int(allv.size)
+    tau, lag = correlation_time(diffs)
+    return NoiseFloor(sd_nm=sd, method="repeat", n_pairs=int(total), tau=tau,
+                      decorrelation_lag=lag,
+                      note=(f"from {total} differences between repetitions at the same angle "
+                            f"(systematic errors cancel; σ² = mean(d²)/2"
+                            + (f"; {dropped} mismatched pairs beyond 5 robust SD dropped)"
+                               if dropped else ")")),
+                      extra={"dropped": dropped})
+
+
+def _codes(x) -> np.ndarray:
+    arr = np.asarray(x)
+    if arr.dtype.kind in "fiub":
+        return arr.astype(float)
+    _, inv = np.unique(arr.astype(str), return_inverse=True)
+    return inv.astype(float)
+
+
+def _diff(r: np.ndarray) -> NoiseFloor:
+    d2 = r[2:] - 2.0 * r[1:-1] + r[:-2]
+    d2 = d2[np.isfinite(d2)]
+    sd = math.sqrt(float(np.mean(d2 ** 2)) / 6.0)
+    return NoiseFloor(sd_nm=sd, method="diff", n_pairs=int(d2.size), tau=1.0,
+                      decorrelation_lag=1, lower_bound=True,
+                      note=("from second differences of the residual (no repetitions to "
+                            "compare): right for white noise, a lower bound for filtered "
+                            "exports"))
+
+
+def session_noise_floor(session, residual_nm=None, **kwargs) -> NoiseFloor:
+    """:func:`estimate_noise_floor` with the session's angle, velocity, time, set and rep.
+
+    ``residual_nm`` defaults to the reading itself (differences between
+    repetitions then also contain the subject's rep-to-rep variation).
+    """
+    ex = session.extra or {}
+    r = session.torque_nm if residual_nm is None else residual_nm
+    return estimate_noise_floor(r, session.alpha_rad, alpha_dot_rad_s=session.alpha_dot_rad_s,
+                                time_s=session.time_s, condition=ex.get("set"),
+                                rep=ex.get("rep"), **kwargs)
+
+
+__all__ = ["NoiseFloor", "estimate_noise_floor", "noise_floor_nm", "session_noise_floor",
+           "movement_direction", "correlation_time"]
