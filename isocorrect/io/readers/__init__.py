@@ -1,0 +1,93 @@
+"""Readers for dynamometer exports: one entry point, one :class:`Session` out.
+
+``read_session(path)`` detects the dialect (:func:`detect_dialect`) and
+returns samples in SI and in the model frame (DESIGN §1): time s, arm angle
+α rad, α̇ rad/s, torque N·m signed (positive counter-clockwise).
+
+Dialects: plain CSV/TSV and Parquet (:mod:`.plain`), Cybex/HUMAC CSV
+(:mod:`.cybex`), CON-TREX MJ .CTM (:mod:`.contrex`), and, not verified against
+a real export, Biodex (:mod:`.biodex`) and IsoMed 2000 (:mod:`.isomed`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from isocorrect.io.readers.detect import DIALECTS, detect_dialect
+
+__all__ = ["read_session", "detect_dialect", "DIALECTS"]
+
+
+def read_session(path, *, columns: dict[str, str] | None = None,
+                 angle_frame: str | None = None, units: dict[str, str] | None = None,
+                 include_personal: bool = False, fs_hz: float | None = None,
+                 dialect: str | None = None):
+    """Read one session file into a :class:`~isocorrect.io.session.Session`.
+
+    Parameters
+    ----------
+    path : str, Path or bytes
+        The file; ``"-"`` reads stdin. The file is never modified.
+    columns : dict, optional
+        Role → column name (or 1-based number) overriding detection. Roles:
+        ``time, angle, velocity, torque, reference_torque, limb_angle``.
+    angle_frame : str, optional
+        A preset (``model``, ``knee``, ``contrex-knee``, ``elbow``, ``ankle``)
+        or ``"sign,zero"``; default per dialect (``model`` for plain tables,
+        ``knee`` for Cybex, ``contrex-knee`` for CON-TREX knee patterns).
+    units : dict, optional
+        Role → unit overriding what the header says (``{"torque": "ft-lb"}``).
+    include_personal : bool
+        Keep the subject's name, birth date, weight... in ``Session.metadata
+        ["personal"]`` (default False: they are dropped when reading).
+    fs_hz : float, optional
+        Sampling rate, for a table without a time column.
+    dialect : str, optional
+        Force a dialect instead of detecting it.
+
+    Returns
+    -------
+    Session
+
+    Raises
+    ------
+    InputError
+        The file cannot be read or holds no usable data (the message names the
+        file and, where known, the line and column).
+    ParameterError
+        A bad override (unknown role, unit or frame).
+    """
+    from isocorrect.errors import InputError
+    from isocorrect.io.readers._common import decode, load
+
+    raw = load(path)
+    if not raw.data.strip():
+        raise InputError("the file is empty", path=raw.name)
+    kind = dialect or detect_dialect(raw.data)
+    if kind == "parquet":
+        from isocorrect.io.readers.plain import read_parquet
+
+        return read_parquet(raw, columns=columns, units=units, angle_frame=angle_frame,
+                            fs_hz=fs_hz, include_personal=include_personal)
+    text, enc = decode(raw)
+    opts = dict(columns=columns, units=units, angle_frame=angle_frame,
+                include_personal=include_personal)
+    if kind == "contrex-ctm":
+        from isocorrect.io.readers.contrex import read_ctm
+
+        return read_ctm(raw, text, **opts)
+    if kind in ("cybex-crc", "cybex-tim"):
+        from isocorrect.io.readers.cybex import read_cybex
+
+        return read_cybex(raw, text, dialect=kind, **opts)
+    if kind == "biodex":
+        from isocorrect.io.readers.biodex import read_biodex
+
+        return read_biodex(raw, text, **opts)
+    if kind == "isomed":
+        from isocorrect.io.readers.isomed import read_isomed
+
+        return read_isomed(raw, text, fs_hz=fs_hz, **opts)
+    from isocorrect.io.readers.plain import read_plain_text
+
+    return read_plain_text(raw, text, fs_hz=fs_hz, encoding=enc, **opts)

@@ -1,0 +1,484 @@
+"""Shared machinery of the readers: bytes, text, tables of numbers, checks.
+
+Readers never modify their input: a file is read once into memory (its
+SHA-256 is taken from those bytes) and parsed from there.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from isocorrect.errors import InputError, ParameterError
+from isocorrect.units import ALIASES, canonical
+
+#: Dimension of each canonical unit.
+UNIT_KIND = {"nm": "torque", "ftlbf": "torque", "dnm": "torque",
+             "rad": "angle", "deg": "angle", "ddeg": "angle",
+             "rad/s": "velocity", "deg/s": "velocity", "ddeg/s": "velocity",
+             "s": "time", "ms": "time"}
+
+#: The dimension each role must have.
+ROLE_KIND = {"time": "time", "angle": "angle", "velocity": "velocity", "torque": "torque",
+             "reference_torque": "torque", "limb_angle": "angle"}
+
+ROLES = tuple(ROLE_KIND)
+
+#: Units assumed when a header does not say.
+DEFAULT_UNITS = {"time": "s", "angle": "deg", "velocity": "deg/s", "torque": "nm",
+                 "reference_torque": "nm", "limb_angle": "deg"}
+
+#: How units are printed.
+UNIT_LABEL = {"nm": "N·m", "ftlbf": "ft·lbf", "dnm": "0.1 N·m", "rad": "rad", "deg": "deg",
+              "ddeg": "0.1 deg", "rad/s": "rad/s", "deg/s": "deg/s", "ddeg/s": "0.1 deg/s",
+              "s": "s", "ms": "ms"}
+
+
+@dataclass
+class RawInput:
+    """The bytes of one input and how to name it in messages."""
+
+    data: bytes
+    name: str
+    path: Path | None
+    sha256: str
+
+
+def load(path) -> RawInput:
+    """Read a file (``-``: stdin; bytes: used as they are) into memory.
+
+    Raises
+    ------
+    InputError
+        Missing file, a folder, or unreadable.
+    """
+    if isinstance(path, (bytes, bytearray, memoryview)):
+        data = bytes(path)
+        return RawInput(data, "<bytes>", None, hashlib.sha256(data).hexdigest())
+    if str(path) == "-":
+        data = sys.stdin.buffer.read()
+        return RawInput(data, "<stdin>", None, hashlib.sha256(data).hexdigest())
+    p = Path(path)
+    if not p.exists():
+        raise InputError("file not found", path=p)
+    if p.is_dir():
+        raise InputError("is a folder, not a file", path=p)
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", path=p) from None
+    return RawInput(data, str(p), p, hashlib.sha256(data).hexdigest())
+
+
+def decode(raw: RawInput) -> tuple[str, str]:
+    """Bytes → text: UTF-8 (with or without BOM), UTF-16 with BOM, else cp1252.
+
+    Returns
+    -------
+    (text, encoding)
+
+    Raises
+    ------
+    InputError
+        Empty input, or bytes that are not text (NUL bytes, control characters).
+    """
+    data = raw.data
+    if not data.strip():
+        raise InputError("the file is empty", path=raw.name)
+    if data.startswith(b"\xef\xbb\xbf"):
+        text, enc = data[3:].decode("utf-8", errors="replace"), "utf-8-sig"
+    elif data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        text, enc = data.decode("utf-16", errors="replace"), "utf-16"
+    else:
+        if b"\x00" in data[:65536]:
+            raise InputError("not a text export (binary data); isocorrect reads CSV/TSV, "
+                             "CON-TREX .CTM, Cybex, Biodex, IsoMed text exports and Parquet",
+                             path=raw.name)
+        try:
+            text, enc = data.decode("utf-8"), "utf-8"
+        except UnicodeDecodeError:
+            try:
+                text, enc = data.decode("cp1252"), "cp1252"
+            except UnicodeDecodeError:
+                text, enc = data.decode("latin-1"), "latin-1"
+    sample = text[:65536]
+    ctrl = sum(1 for ch in sample if ord(ch) < 32 and ch not in "\t\r\n\f\v")
+    if ctrl > max(2, 0.01 * len(sample)):
+        raise InputError("not a text export (binary data); isocorrect reads CSV/TSV, "
+                         "CON-TREX .CTM, Cybex, Biodex, IsoMed text exports and Parquet",
+                         path=raw.name)
+    return text, enc
+
+
+# --------------------------------------------------------------------------- header names
+
+_BRACKET = re.compile(r"^(.*?)\s*[\(\[\{]\s*([^\)\]\}]*?)\s*[\)\]\}]\s*$")
+_TOKEN = re.compile(r"[^0-9a-zäöüß°]+")
+
+_ROLE_WORDS = {
+    "time": {"time", "t", "zeit", "aika", "msec", "millisec", "timestamp", "sec", "seconds",
+             "aikaleima"},
+    "angle": {"angle", "position", "pos", "kulma", "alpha", "winkel", "theta", "angle_deg"},
+    "velocity": {"velocity", "speed", "vel", "nopeus", "omega", "geschwindigkeit", "alphadot"},
+    "torque": {"torque", "moment", "trq", "vääntö", "drehmoment", "torq", "reading"},
+}
+_EXCLUDE = {"start", "end", "peak", "half", "target", "stim", "reaction", "found", "set", "rep",
+            "phase", "status", "acceleration", "accel", "level", "anat", "pnt", "marker"}
+
+
+def unit_from_name(name: str) -> tuple[str, str | None, str | None]:
+    """Split a header into (base name, canonical unit or None, unit text as written or None).
+
+    Understands ``Torque (N·m)``, ``Torque [ft-lb]``, ``Position(Degrees)``,
+    ``velocity_deg_s``, ``time_ms``, ``Torque Nm``. A bracketed unit that is
+    not known is returned with canonical None and its text, so the caller can
+    refuse it.
+    """
+    n = name.strip().strip('"').strip()
+    m = _BRACKET.match(n)
+    if m and m.group(2):
+        text = m.group(2)
+        try:
+            return m.group(1).strip(), canonical(text), text
+        except KeyError:
+            return m.group(1).strip(), None, text
+    parts = [p for p in re.split(r"[_\s]+", n) if p]
+    for k in (3, 2, 1):
+        if len(parts) > k:
+            tail = parts[-k:]
+            for cand in ("_".join(tail), "/".join(tail), "".join(tail), " ".join(tail)):
+                key = cand.lower()
+                if key in ALIASES or key in UNIT_KIND:
+                    try:
+                        return " ".join(parts[:-k]), canonical(key), cand
+                    except KeyError:
+                        pass
+    return n, None, None
+
+
+def guess_role(base: str) -> str | None:
+    """The role a header's base name suggests (None if none or ambiguous)."""
+    tokens = {t for t in _TOKEN.split(base.lower()) if t}
+    if not tokens or tokens & _EXCLUDE:
+        return None
+    torque_w = tokens & _ROLE_WORDS["torque"]
+    angle_w = tokens & _ROLE_WORDS["angle"]
+    if tokens & {"ref", "reference", "true", "muscle"} and torque_w:
+        return "reference_torque"
+    if ("limb" in tokens and angle_w) or "beta" in tokens:
+        return "limb_angle"
+    if tokens & {"ref", "reference", "limb"}:
+        return None
+    for role in ("time", "velocity", "torque", "angle"):
+        if tokens & _ROLE_WORDS[role]:
+            return role
+    return None
+
+
+# --------------------------------------------------------------------------- tables
+
+@dataclass
+class Table:
+    """A delimited text table: header names, cell strings, source line numbers."""
+
+    header: list[str]
+    rows: list[list[str]]
+    line_no: np.ndarray
+    header_line: int
+    delimiter: str
+    decimal_comma: bool = False
+    comments: list[str] = field(default_factory=list)
+    preamble: list[str] = field(default_factory=list)
+
+
+_NUMLIKE = re.compile(r'^[\s"\'0-9.,;:|+\-eE\t]*[0-9][\s"\'0-9.,;:|+\-eE\t]*$')
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell.strip().strip('"').replace(",", "."))
+        return True
+    except ValueError:
+        return False
+
+
+def _split(line: str, delim: str | None) -> list[str]:
+    if delim is None:
+        return line.split()
+    return next(csv.reader([line], delimiter=delim, quotechar='"', skipinitialspace=True))
+
+
+def sniff_delimiter(lines: list[str]) -> str | None:
+    """Pick ``\\t``, ``;``, ``,`` or ``|`` (None: whitespace) from a header and data lines."""
+    best, best_n = None, 0
+    for d in ("\t", ";", ",", "|"):
+        counts = [len(_split(ln, d)) for ln in lines]
+        n = counts[0]
+        if n >= 2 and all(c == n for c in counts) and n > best_n:
+            best, best_n = d, n
+    if best is None:
+        # a header with the delimiter and data with the same count but trailing junk
+        for d in ("\t", ";", ","):
+            if lines and len(_split(lines[0], d)) >= 2 and len(lines) > 1 and \
+                    len(_split(lines[1], d)) == len(_split(lines[0], d)):
+                return d
+    return best
+
+
+def split_table(text: str, name: str, first_line: int = 1) -> Table:
+    """Split text into a header and data rows.
+
+    Comment lines (``#`` first) are kept aside; blank lines skipped. The header
+    is the first non-comment line that has the same number of fields as the
+    line after it and holds a word, preceded by any preamble.
+
+    Raises
+    ------
+    InputError
+        Empty file, a header without data rows, no header at all.
+    """
+    all_lines = text.splitlines()
+    comments, body = [], []  # body: (line_no, text)
+    for i, ln in enumerate(all_lines, start=first_line):
+        s = ln.strip()
+        if not s:
+            continue
+        if s.startswith("#"):
+            comments.append(ln)
+            continue
+        body.append((i, ln))
+    if not body:
+        raise InputError("the file holds no data (only comments or blank lines)", path=name)
+    # header: the first line with a word in it, as many fields as the next line, and a
+    # number in that next line; lines before it are a preamble (never kept)
+    if _NUMLIKE.match(body[0][1]):
+        raise InputError("no header line: the first line already holds numbers; add a header "
+                         "naming the columns (e.g. time_s,angle_deg,torque_nm)",
+                         path=name, line=body[0][0])
+    hdr_idx = 0
+    for k in range(min(len(body) - 1, 200)):
+        probe = [body[k][1]] + [t for _, t in body[k + 1:k + 4]]
+        if _NUMLIKE.match(probe[0]):
+            continue
+        d = sniff_delimiter(probe)
+        f0, f1 = _split(probe[0], d), _split(probe[1], d)
+        if d is None and (len(f0) < 2 or len(f1) < 2):
+            continue
+        if len(f1) >= 2 and any(_is_number(c) for c in f1) and (
+                len(f0) == len(f1) or d is None):
+            hdr_idx = k
+            break
+    header_line_no, header_text = body[hdr_idx]
+    data = body[hdr_idx + 1:]
+    if not data:
+        raise InputError("a header but no data rows", path=name, line=header_line_no)
+    probe = [header_text] + [t for _, t in data[:5]]
+    delim = sniff_delimiter(probe)
+    header = [h.strip().strip('"').strip() for h in _split(header_text, delim)]
+    if delim is None:
+        n_data = len(data[0][1].split())
+        if len(header) != n_data:
+            alt = [h.strip() for h in re.split(r"\s{2,}", header_text.strip()) if h.strip()]
+            if len(alt) == n_data:
+                header = alt
+    if delim is None:
+        rows = [t.split() for _, t in data]
+    else:
+        rows = list(csv.reader([t for _, t in data], delimiter=delim, quotechar='"',
+                               skipinitialspace=True))
+    line_no = np.array([i for i, _ in data], dtype=int)
+    # decimal comma: data cells like 12,5 when the delimiter is not a comma
+    dec = False
+    if delim != ",":
+        sample = [c for r in rows[:50] for c in r]
+        dec = any(re.fullmatch(r"\s*[+-]?\d+,\d+\s*", c) for c in sample) and not any(
+            re.fullmatch(r"\s*[+-]?\d+\.\d+\s*", c) for c in sample)
+    return Table(header, rows, line_no, header_line_no, delim or "whitespace", dec, comments,
+                 [t for _, t in body[:hdr_idx]])
+
+
+def check_row_lengths(table: Table, name: str) -> None:
+    """Every data row as long as the header (a short last row: a truncated file)."""
+    n = len(table.header)
+    lens = np.fromiter((len(r) for r in table.rows), dtype=int, count=len(table.rows))
+    bad = np.flatnonzero(lens != n)
+    if bad.size:
+        i = int(bad[0])
+        what = "the file looks truncated (cut mid-row)" if i == len(lens) - 1 and lens[i] < n \
+            else "a row does not match the header"
+        raise InputError(f"{what}: {lens[i]} fields where the header has {n}",
+                         path=name, line=int(table.line_no[i]))
+
+
+def column_values(table: Table, j: int, name: str, *, required: bool,
+                  allow_empty: bool = False) -> np.ndarray | None:
+    """Column ``j`` as floats.
+
+    Required (role) columns must be all numbers and finite: otherwise an
+    InputError names the line and column. Other columns return None if any
+    cell is not a number (the caller keeps them as text).
+    """
+    import pandas as pd
+
+    cells = pd.Series([r[j] for r in table.rows], dtype=object).astype(str).str.strip()
+    if table.decimal_comma:
+        cells = cells.str.replace(",", ".", regex=False)
+    vals = pd.to_numeric(cells, errors="coerce").to_numpy(dtype=float)
+    empty = (cells == "").to_numpy()
+    colname = table.header[j] if j < len(table.header) else str(j + 1)
+    nan_text = cells.str.lower().isin(["nan", "-nan", "+nan", "inf", "-inf", "+inf", "infinity",
+                                        "-infinity", "na", "n/a", "null"]).to_numpy()
+    notnum = np.isnan(vals) & ~empty & ~nan_text
+    if not required:
+        if notnum.any():
+            return None
+        return vals
+    if notnum.any():
+        i = int(np.flatnonzero(notnum)[0])
+        raise InputError(f"not a number in column {colname!r}: {cells.iloc[i]!r}",
+                         path=name, line=int(table.line_no[i]), column=j + 1)
+    if empty.any() and not allow_empty:
+        i = int(np.flatnonzero(empty)[0])
+        raise InputError(f"empty cell in column {colname!r}", path=name,
+                         line=int(table.line_no[i]), column=j + 1)
+    check_finite(vals, colname, name, table.line_no, j + 1)
+    return vals
+
+
+def check_finite(vals: np.ndarray, colname: str, name: str, line_no=None, column=None) -> None:
+    """InputError at the first NaN/inf (with how many there are)."""
+    bad = ~np.isfinite(vals)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        n = int(bad.sum())
+        line = None if line_no is None else int(line_no[i])
+        raise InputError(f"column {colname!r} is not finite (NaN or inf) in {n} sample"
+                         f"{'s' if n > 1 else ''}, first here; remove or fill those rows",
+                         path=name, line=line, column=column)
+
+
+def check_time(t: np.ndarray, name: str, line_no=None, column=None) -> None:
+    """Time must be strictly increasing: duplicated or decreasing stamps are errors."""
+    if t.size < 2:
+        raise InputError("fewer than two samples", path=name)
+    d = np.diff(t)
+    bad = np.flatnonzero(~(d > 0))
+    if bad.size:
+        i = int(bad[0]) + 1
+        kind = "duplicated" if d[bad[0]] == 0 else "decreasing"
+        line = None if line_no is None else int(line_no[i])
+        raise InputError(f"time is {kind} here ({t[i - 1]:g} then {t[i]:g}); "
+                         f"samples must be in time order", path=name, line=line, column=column)
+
+
+def parse_unit_override(units: dict | None) -> dict[str, str]:
+    """``{"torque": "ft-lb"}`` → ``{"torque": "ftlbf"}`` (ParameterError on nonsense)."""
+    out = {}
+    for role, u in (units or {}).items():
+        if role not in ROLE_KIND:
+            raise ParameterError(f"--unit {role}=...: unknown role; roles are {', '.join(ROLES)}")
+        try:
+            c = canonical(str(u))
+        except KeyError:
+            raise ParameterError(f"--unit {role}={u}: unknown unit") from None
+        if UNIT_KIND.get(c) != ROLE_KIND[role]:
+            raise ParameterError(f"--unit {role}={u}: a {UNIT_KIND.get(c, '?')} unit, "
+                                 f"not a {ROLE_KIND[role]} unit")
+        out[role] = c
+    return out
+
+
+def check_roles(columns: dict | None) -> dict[str, str]:
+    """Validate a ``columns`` override's roles."""
+    out = {}
+    for role, col in (columns or {}).items():
+        if role not in ROLE_KIND:
+            raise ParameterError(f"--column {role}=...: unknown role; roles are "
+                                 f"{', '.join(ROLES)}")
+        out[role] = str(col)
+    return out
+
+
+def find_column(header: list[str], wanted: str, role: str, name: str) -> int:
+    """Index of a column given by name (exact, then case-insensitive, then 1-based number)."""
+    stripped = [h.strip() for h in header]
+    if wanted in stripped:
+        return stripped.index(wanted)
+    low = [h.lower() for h in stripped]
+    if wanted.strip().lower() in low:
+        return low.index(wanted.strip().lower())
+    bases = [unit_from_name(h)[0].lower() for h in stripped]
+    if wanted.strip().lower() in bases:
+        return bases.index(wanted.strip().lower())
+    if wanted.strip().isdigit() and 1 <= int(wanted) <= len(header):
+        return int(wanted) - 1
+    raise InputError(f"column {wanted!r} (given for {role}) is not in the header; columns are: "
+                     f"{', '.join(stripped)}", path=name)
+
+
+def radians_suspect(angle_deg: np.ndarray) -> bool:
+    """An angle said to be degrees that spans less than 1.2·2π and stays within ±1.2·2π."""
+    lim = 2 * np.pi * 1.2
+    span = float(np.nanmax(angle_deg) - np.nanmin(angle_deg))
+    return span < lim and float(np.nanmax(np.abs(angle_deg))) < lim and span > 0.05
+
+
+def direction_from_speed(speed: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Sign of the speed with zero-speed samples taking the last non-zero sign (then the next).
+
+    Returns (signs, known): ``known`` is False when the speed is zero throughout.
+    """
+    s = np.sign(np.asarray(speed, dtype=float))
+    nz = s != 0
+    if not nz.any():
+        return np.ones_like(s), False
+    idx = np.where(nz, np.arange(s.size), -1)
+    idx = np.maximum.accumulate(idx)
+    first = int(np.flatnonzero(nz)[0])
+    idx[idx < 0] = first
+    return s[idx], True
+
+
+def assemble(*, raw: RawInput, dialect: str, time_s, angle_file_deg, torque_file_nm,
+             frame, velocity_file_deg_s=None, reference_torque_file_nm=None,
+             limb_angle_file_deg=None, columns=None, units=None, extra=None,
+             metadata=None, warnings=None, gravity_corrected=None, gravity_table=None,
+             provenance=None):
+    """Apply the angle frame and build the :class:`~isocorrect.io.session.Session`.
+
+    α = frame.to_model_rad(angle_file); α̇ = sign·velocity_file (or dα/dt by
+    central differences when the file has no velocity); torque = sign·torque_file.
+    """
+    from isocorrect.io.session import Session
+    from isocorrect.units import DEG
+
+    warnings = list(warnings or [])
+    t = np.asarray(time_s, dtype=float)
+    alpha = frame.to_model_rad(angle_file_deg)
+    if velocity_file_deg_s is None:
+        alpha_dot = np.gradient(alpha, t) if t.size >= 2 else np.zeros_like(alpha)
+        warnings.append("no velocity column: velocity derived from the angle "
+                        "(central differences)")
+    else:
+        alpha_dot = frame.rate_to_model(velocity_file_deg_s) * DEG
+    torque = frame.rate_to_model(torque_file_nm)
+    ref = None if reference_torque_file_nm is None else frame.rate_to_model(
+        reference_torque_file_nm)
+    limb = None if limb_angle_file_deg is None else frame.to_model_rad(limb_angle_file_deg)
+    md = dict(metadata or {})
+    if t.size >= 2:
+        md.setdefault("sampling_rate_hz", float(1.0 / np.median(np.diff(t))))
+    return Session(
+        time_s=t, alpha_rad=alpha, alpha_dot_rad_s=alpha_dot, torque_nm=torque,
+        reference_torque_nm=ref, limb_angle_rad=limb, source=raw.path, dialect=dialect,
+        columns=dict(columns or {}), units=dict(units or {}), frame=frame.as_dict(),
+        gravity_corrected=gravity_corrected, gravity_table=gravity_table,
+        extra=dict(extra or {}), metadata=md, warnings=warnings, sha256=raw.sha256,
+        provenance=dict(provenance or {}),
+    )

@@ -1,0 +1,79 @@
+"""Which export a file is, from its first bytes.
+
+================  ===============================================================
+dialect           recognised by
+================  ===============================================================
+``parquet``       the ``PAR1`` magic bytes (a Parquet table; read as plain columns)
+``contrex-ctm``   a ``[Measurement]`` section and a ``[data]`` section marker
+``cybex-crc``     header ``"Status","Time(Seconds)","Position(Degrees)",...`` in N·m
+``cybex-tim``     the same header with ``Torque(Foot-Pounds)`` and ``End Pnt 0``
+``biodex``        a line ``Set Rep mSec TORQUE POSITION POS_ANAT VELOCITY``
+``isomed``        an ``IsoMed`` mention in the first lines and 10 numeric columns
+``plain``         anything else that is text (a table with a header is expected)
+================  ===============================================================
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from isocorrect.errors import InputError
+
+DIALECTS = ("plain", "simulated", "parquet", "contrex-ctm", "cybex-crc", "cybex-tim",
+            "biodex", "isomed")
+
+_BIODEX = re.compile(r"^\s*set\s+rep\s+msec\s+torque\s+position\s+pos_anat\s+velocity\b",
+                     re.I | re.M)
+
+
+def _head(path_or_bytes, n: int = 65536) -> tuple[bytes, str]:
+    if isinstance(path_or_bytes, (bytes, bytearray, memoryview)):
+        return bytes(path_or_bytes[:n]), "<bytes>"
+    p = Path(path_or_bytes)
+    if not p.exists():
+        raise InputError("file not found", path=p)
+    if p.is_dir():
+        raise InputError("is a folder, not a file", path=p)
+    with open(p, "rb") as fh:
+        return fh.read(n), str(p)
+
+
+def detect_dialect(path_or_bytes) -> str:
+    """Name the export dialect of a file (or of its bytes).
+
+    Parameters
+    ----------
+    path_or_bytes : str, Path or bytes
+
+    Returns
+    -------
+    str
+        One of :data:`DIALECTS` (``plain`` for any other text table).
+
+    Raises
+    ------
+    InputError
+        The file is missing or empty.
+    """
+    head, name = _head(path_or_bytes)
+    if head.startswith(b"PAR1"):
+        return "parquet"
+    if not head.strip():
+        raise InputError("the file is empty", path=name)
+    text = head.decode("cp1252", errors="replace") if not head.startswith(b"\xef\xbb\xbf") \
+        else head[3:].decode("utf-8", errors="replace")
+    low = text.lower()
+    if re.search(r"^\[measurement\]", low, re.M) and (
+            "[data]" in low or "[configuration]" in low or "samplingrate" in low):
+        return "contrex-ctm"
+    first = low.lstrip().splitlines()[0] if low.strip() else ""
+    if first.startswith('"status"') and "time(seconds)" in first and "position(degrees)" in first:
+        if "end pnt" in first or "foot-pounds" in first:
+            return "cybex-tim"
+        return "cybex-crc"
+    if _BIODEX.search(text):
+        return "biodex"
+    if "isomed" in low[:4096]:
+        return "isomed"
+    return "plain"
