@@ -2,8 +2,28 @@
 
 - :mod:`isocorrect.calibrate.schema`: the versioned calibration file and
   :func:`~isocorrect.calibrate.schema.load_calibration`.
+- :mod:`isocorrect.calibrate.methods`: reference, limb-angle and gravity fits
+  (exact geometry, linear starts, multi-start least squares).
+- :mod:`isocorrect.calibrate.uncertainty`: effective-sample-size covariance and
+  moving-block bootstrap.
+- :mod:`isocorrect.calibrate.identify`: can the runs pin E and φ?
+- :mod:`isocorrect.calibrate.estimate`: :func:`estimate_offset`, the whole pipeline.
+- :mod:`isocorrect.calibrate.runs`: reading calibration runs.
 """
 
 from isocorrect.calibrate.schema import Calibration, load_calibration
 
-__all__ = ["Calibration", "load_calibration"]
+
+def __getattr__(name):
+    if name in ("estimate_offset", "OffsetEstimate"):
+        from isocorrect.calibrate import estimate
+
+        return getattr(estimate, name)
+    if name == "read_runs":
+        from isocorrect.calibrate.runs import read_runs
+
+        return read_runs
+    raise AttributeError(name)
+
+
+__all__ = ["Calibration", "load_calibration", "estimate_offset", "OffsetEstimate", "read_runs"]

@@ -1,0 +1,471 @@
+"""``estimate_offset``: E and φ (and m·g·l_G) from calibration runs, with checks.
+
+Pipeline: pool the runs (one file per isometric angle is fine) → pick the
+samples the method can use → linear start → exact non-linear fit from several
+starts (:mod:`isocorrect.calibrate.methods`) → covariance that allows for
+correlated residuals (:mod:`isocorrect.calibrate.uncertainty`) →
+identifiability checks (:mod:`isocorrect.calibrate.identify`).
+
+Noise floor (reported next to the residual RMS): the robust scatter of the
+fit residual about a local quadratic (Savitzky–Golay, 0.2 s window) in each
+run, ``σ = 1.4826·MAD / √(1 − h₀)`` with h₀ the filter's centre weight,
+pooled over runs. It removes anything smooth (signal, slow model misfit) and
+keeps the sensor noise; right for white noise, somewhat low for noise
+filtered below ~5 Hz.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from isocorrect.calibrate import methods as M
+from isocorrect.calibrate.uncertainty import Z95, block_bootstrap_covariance, ess_covariance
+from isocorrect.errors import FitError, InputError, UsageError
+
+METHOD_NAMES = ("reference", "limb-angle", "gravity")
+LOSSES = ("linear", "soft_l1", "huber", "cauchy")
+#: Gravity method: samples with |α̈| above this are dropped (limb inertia in the ramps), rad/s².
+GRAVITY_MAX_ACCEL = 0.5
+
+
+@dataclass
+class Pooled:
+    """Samples of all runs, concatenated, with the run index of each."""
+
+    alpha_rad: np.ndarray
+    time_s: np.ndarray
+    reading_nm: np.ndarray
+    reference_nm: np.ndarray | None
+    beta_rad: np.ndarray | None
+    alpha_ddot: np.ndarray
+    run: np.ndarray
+    names: list[str]
+
+
+def _source_name(s, k: int) -> str:
+    return str(s.source) if s.source is not None else f"run {k + 1}"
+
+
+def pool(sessions: Sequence, need: str | None = None) -> Pooled:
+    """Concatenate sessions; ``need`` = ``reference``/``limb`` requires that channel in each."""
+    if not sessions:
+        raise UsageError("no calibration runs given")
+    names = [_source_name(s, k) for k, s in enumerate(sessions)]
+    for s, nm in zip(sessions, names):
+        if need == "reference" and s.reference_torque_nm is None:
+            raise InputError("no reference torque column (reference_torque_nm): the reference "
+                             "method needs the known joint torque; use --method limb-angle or "
+                             "gravity, or map the column with --columns", path=nm)
+        if need == "limb" and s.limb_angle_rad is None:
+            raise InputError("no limb-angle column (limb_angle_deg): the limb-angle method needs "
+                             "the measured limb angle β", path=nm)
+    acc = []
+    for s in sessions:
+        try:
+            acc.append(s.kinematics(smooth_s=0.05).alpha_ddot_rad_s2)
+        except Exception:
+            acc.append(np.zeros(len(s)))
+    cat = np.concatenate
+    return Pooled(
+        alpha_rad=cat([s.alpha_rad for s in sessions]),
+        time_s=cat([s.time_s for s in sessions]),
+        reading_nm=cat([s.torque_nm for s in sessions]),
+        reference_nm=(cat([s.reference_torque_nm for s in sessions])
+                      if all(s.reference_torque_nm is not None for s in sessions) else None),
+        beta_rad=(cat([s.limb_angle_rad for s in sessions])
+                  if all(s.limb_angle_rad is not None for s in sessions) else None),
+        alpha_ddot=cat(acc),
+        run=cat([np.full(len(s), k) for k, s in enumerate(sessions)]),
+        names=names)
+
+
+def default_min_reference(reference_nm: np.ndarray) -> float:
+    """|C_ref| threshold: 10 % of the 99th percentile of |C_ref|, at least 1 N·m."""
+    ref = np.abs(reference_nm[np.isfinite(reference_nm)])
+    if ref.size == 0:
+        return 1.0
+    return max(1.0, 0.1 * float(np.percentile(ref, 99)))
+
+
+def choose_method(sessions: Sequence) -> tuple[str, str]:
+    """``auto``: reference > limb-angle > gravity, from the channels present.
+
+    Returns
+    -------
+    method, reason
+    """
+    refs = [s.reference_torque_nm for s in sessions]
+    if all(r is not None for r in refs):
+        big = [np.nanmax(np.abs(r)) if r.size else 0.0 for r in refs]
+        if all(b >= 1.0 for b in big):
+            return "reference", "every run has a reference torque column"
+    if all(s.limb_angle_rad is not None for s in sessions):
+        return "limb-angle", "the runs have a limb-angle channel and no usable reference torque"
+    return "gravity", ("no reference torque and no limb-angle channel: fitting the passive "
+                       "gravity signature (the ergometer's gravity correction must be off)")
+
+
+def noise_floor(values: np.ndarray, time_s: np.ndarray, run: np.ndarray) -> float:
+    """Robust high-frequency scatter of ``values`` per run, pooled (see module docstring)."""
+    from scipy.signal import savgol_coeffs, savgol_filter
+
+    num, den = 0.0, 0
+    for k in np.unique(run):
+        sel = run == k
+        v = values[sel]
+        t = time_s[sel]
+        if v.size < 9:
+            continue
+        dt = float(np.median(np.diff(t))) if t.size > 1 else 0.01
+        w = int(round(0.2 / dt)) if dt > 0 else 21
+        w = max(7, w | 1)
+        if w >= v.size:
+            w = (v.size - 1) | 1
+            if w < 5:
+                continue
+        h0 = float(savgol_coeffs(w, 2)[w // 2])
+        hp = v - savgol_filter(v, w, 2, mode="interp")
+        sd = 1.4826 * float(np.median(np.abs(hp - np.median(hp)))) / math.sqrt(1 - h0)
+        num += sd * sd * v.size
+        den += v.size
+    return float(math.sqrt(num / den)) if den else float("nan")
+
+
+@dataclass
+class OffsetEstimate:
+    """The result of :func:`estimate_offset`.
+
+    ``cov`` is the covariance of (E, phi_deg); intervals are 95 %. For the
+    limb-angle method residuals and the noise floor are in degrees, otherwise N·m.
+    """
+
+    method: str
+    E: float
+    phi_deg: float
+    cov: np.ndarray
+    arm_length_m: float
+    E_interval: tuple[float, float]
+    phi_interval_deg: tuple[float, float]
+    n_samples: int
+    n_eff: float
+    residual_rms: float
+    noise_floor: float
+    residual_unit: str
+    loss: str
+    uncertainty: str
+    alpha_used_rad: np.ndarray
+    residual: np.ndarray
+    observed: np.ndarray
+    fitted: np.ndarray
+    run_used: np.ndarray
+    correlation: float
+    starts: int
+    start_costs: list[float]
+    mgl_nm: float | None = None
+    mgl_interval_nm: tuple[float, float] | None = None
+    full_cov: np.ndarray | None = None
+    names: list[str] = field(default_factory=list)
+    problems: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    block_lengths: list[int] | None = None
+    min_reference_nm: float | None = None
+    frame: dict[str, Any] = field(default_factory=dict)
+    sources: list[str] = field(default_factory=list)
+
+    @property
+    def identifiable(self) -> bool:
+        return not self.problems
+
+    @property
+    def d_cm(self) -> float:
+        return self.E * self.arm_length_m * 100
+
+    @property
+    def d_interval_cm(self) -> tuple[float, float]:
+        return (self.E_interval[0] * self.arm_length_m * 100,
+                self.E_interval[1] * self.arm_length_m * 100)
+
+    @property
+    def E_stderr(self) -> float:
+        return float(math.sqrt(max(self.cov[0, 0], 0)))
+
+    @property
+    def phi_stderr_deg(self) -> float:
+        return float(math.sqrt(max(self.cov[1, 1], 0)))
+
+    def anatomy(self) -> dict[str, float]:
+        """Joint centre relative to the axis for the knee set-up: +x anterior, +y superior, cm."""
+        d = self.d_cm
+        return {"anterior_cm": d * math.cos(math.radians(self.phi_deg)),
+                "superior_cm": d * math.sin(math.radians(self.phi_deg))}
+
+    def anatomy_words(self) -> str:
+        an = self.anatomy()
+        a, s = an["anterior_cm"], an["superior_cm"]
+        return (f"joint centre {abs(a):.1f} cm {'anterior' if a >= 0 else 'posterior'}, "
+                f"{abs(s):.1f} cm {'superior' if s >= 0 else 'inferior'} of the axis")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``--json`` record."""
+        d_lo, d_hi = self.d_interval_cm
+        out: dict[str, Any] = {
+            "method": self.method,
+            "E": self.E, "E_lo": self.E_interval[0], "E_hi": self.E_interval[1],
+            "E_se": self.E_stderr,
+            "phi_deg": self.phi_deg, "phi_lo_deg": self.phi_interval_deg[0],
+            "phi_hi_deg": self.phi_interval_deg[1], "phi_se_deg": self.phi_stderr_deg,
+            "d_cm": self.d_cm, "d_lo_cm": d_lo, "d_hi_cm": d_hi,
+            "arm_length_m": self.arm_length_m,
+            "cov": self.cov.tolist(), "correlation_E_phi": self.correlation,
+            "residual_rms": self.residual_rms, "noise_floor": self.noise_floor,
+            "residual_unit": self.residual_unit,
+            "n_samples": self.n_samples, "n_eff": self.n_eff,
+            "loss": self.loss, "uncertainty": self.uncertainty,
+            "interval_level": 0.95,
+            "identifiable": self.identifiable, "problems": list(self.problems),
+            "warnings": list(self.warnings), "notes": list(self.notes),
+            "anatomy_knee": self.anatomy(), "frame": dict(self.frame),
+        }
+        if self.residual_unit == "N·m":
+            out["residual_rms_nm"] = self.residual_rms
+            out["noise_floor_nm"] = self.noise_floor
+        else:
+            out["residual_rms_deg"] = self.residual_rms
+            out["noise_floor_deg"] = self.noise_floor
+            out["residual_rms_nm"] = None
+        if self.mgl_nm is not None:
+            out["mgl_nm"] = self.mgl_nm
+            out["mgl_lo_nm"], out["mgl_hi_nm"] = self.mgl_interval_nm
+        if self.block_lengths is not None:
+            out["block_lengths"] = list(self.block_lengths)
+        return out
+
+    def to_calibration(self, provenance: dict[str, Any] | None = None):
+        """The :class:`~isocorrect.calibrate.schema.Calibration` to write."""
+        from isocorrect.calibrate.schema import Calibration
+
+        fit = {"residual_rms": self.residual_rms, "noise_floor": self.noise_floor,
+               "residual_unit": self.residual_unit, "n_samples": self.n_samples,
+               "n_eff": self.n_eff, "loss": self.loss, "starts": self.starts,
+               "correlation_E_phi": self.correlation, "runs": len(self.sources)}
+        if self.residual_unit == "N·m":
+            fit["residual_rms_nm"] = self.residual_rms
+            fit["noise_floor_nm"] = self.noise_floor
+        if self.min_reference_nm is not None:
+            fit["min_reference_nm"] = self.min_reference_nm
+        grav = None
+        if self.mgl_nm is not None:
+            grav = {"mgl_nm": self.mgl_nm, "mgl_interval_nm": list(self.mgl_interval_nm)}
+        frame = dict(self.frame) or {"name": "model", "sign": 1.0, "zero_deg": 0.0}
+        return Calibration(
+            E=self.E, phi_deg=self.phi_deg, cov=self.cov, arm_length_m=self.arm_length_m,
+            angle_frame=str(frame.get("name", "model")), method=self.method, frame=frame,
+            interval={"level": 0.95, "method": self.uncertainty, "E": list(self.E_interval),
+                      "phi_deg": list(self.phi_interval_deg), "d_cm": list(self.d_interval_cm)},
+            fit=fit, gravity=grav,
+            anatomy={**self.anatomy(), "convention": "knee set-up: +x anterior (the direction "
+                     "the extended shank points), +y superior"},
+            identifiable=self.identifiable, warnings=[*self.problems, *self.warnings],
+            provenance=provenance or {})
+
+    def residual_table(self, n_bins: int = 8) -> list[dict[str, float]]:
+        """Residual binned by arm angle: lo_deg, hi_deg, n, mean, rms (residual unit)."""
+        a = np.rad2deg(self.alpha_used_rad)
+        r = self.residual
+        lo, hi = float(a.min()), float(a.max())
+        if hi - lo < 1e-9:
+            edges = np.array([lo - 0.5, hi + 0.5])
+        else:
+            edges = np.linspace(lo, hi, n_bins + 1)
+        k = np.clip(np.searchsorted(edges, a, side="right") - 1, 0, edges.size - 2)
+        rows = []
+        for j in range(edges.size - 1):
+            sel = k == j
+            if not np.any(sel):
+                continue
+            rows.append({"lo_deg": float(edges[j]), "hi_deg": float(edges[j + 1]),
+                         "n": int(sel.sum()), "mean": float(r[sel].mean()),
+                         "rms": float(np.sqrt(np.mean(r[sel] ** 2)))})
+        return rows
+
+
+def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: float = 0.4,
+                    loss: str = "linear", f_scale: float | None = None,
+                    min_reference_nm: float | None = None, uncertainty: str = "ess",
+                    n_boot: int = 200, seed: int = 0, fit_zero: bool = False,
+                    n_phi_starts: int = 8, max_nfev: int | None = None) -> OffsetEstimate:
+    """Estimate E and φ (and m·g·l_G for ``gravity``) from one or more runs.
+
+    Parameters
+    ----------
+    sessions : sequence of :class:`~isocorrect.io.session.Session`
+        Calibration runs, model frame; pooled into one fit.
+    method : {"auto", "reference", "limb-angle", "gravity"}
+    arm_length_m : float
+        Axis-to-pad distance l_e, m (for d = E·l_e).
+    loss : {"linear", "soft_l1", "huber", "cauchy"}
+        Robust losses down-weight outliers (residual scale ``f_scale``,
+        default 3 × the noise floor).
+    min_reference_nm : float, optional
+        Reference method: samples with |C_ref| below it are not used
+        (default :func:`default_min_reference`).
+    uncertainty : {"ess", "bootstrap"}
+        Effective-sample-size covariance or moving-block bootstrap.
+    n_boot, seed : int
+        Bootstrap replicates and random seed.
+    fit_zero : bool
+        Limb-angle method: also fit a constant zero offset of the β channel.
+    n_phi_starts : int
+        Extra starts on a ring of φ values.
+    max_nfev : int, optional
+        Evaluation budget per start.
+
+    Returns
+    -------
+    OffsetEstimate
+        Check :attr:`OffsetEstimate.problems`: non-empty means E and φ are not
+        identifiable from these runs (the CLI then refuses to write a file).
+
+    Raises
+    ------
+    InputError
+        Missing channel, constant angle, too few usable samples.
+    FitError
+        The fit did not converge, or ran to the bound E → 1.
+    UsageError
+        Unknown method, loss or uncertainty option.
+    """
+    from isocorrect.calibrate.identify import check
+
+    if method not in ("auto", *METHOD_NAMES):
+        raise UsageError(f"--method {method!r}: choose auto, reference, limb-angle or gravity")
+    if loss not in LOSSES:
+        raise UsageError(f"--loss {loss!r}: choose {', '.join(LOSSES)}")
+    if uncertainty not in ("ess", "bootstrap"):
+        raise UsageError(f"--uncertainty {uncertainty!r}: choose ess or bootstrap")
+    if not (arm_length_m > 0 and math.isfinite(arm_length_m)):
+        raise UsageError(f"arm length {arm_length_m!r} m: must be a positive number")
+    notes: list[str] = []
+    warnings: list[str] = []
+    if method == "auto":
+        method, why = choose_method(sessions)
+        notes.append(f"method: {method} (auto: {why})")
+    need = {"reference": "reference", "limb-angle": "limb"}.get(method)
+    data = pool(sessions, need)
+    where = data.names[0] if len(data.names) == 1 else f"{len(data.names)} runs"
+
+    ok = np.isfinite(data.alpha_rad) & np.isfinite(data.reading_nm)
+    thr = None
+    if method == "reference":
+        ref = data.reference_nm
+        ok &= np.isfinite(ref)
+        thr = default_min_reference(ref) if min_reference_nm is None else float(min_reference_nm)
+        ok &= np.abs(ref) > thr
+        if ok.sum() < 10:
+            raise InputError(f"fewer than 10 samples with a reference torque above {thr:.3g} N·m: "
+                             "nothing to calibrate against", path=where)
+    elif method == "limb-angle":
+        ok = np.isfinite(data.alpha_rad) & np.isfinite(data.beta_rad)
+    else:
+        dropped = ok & (np.abs(data.alpha_ddot) > GRAVITY_MAX_ACCEL)
+        if dropped.any():
+            notes.append(f"gravity: {int(dropped.sum())} samples of acceleration ramps left out "
+                         f"(|α̈| > {GRAVITY_MAX_ACCEL} rad/s²: limb inertia)")
+        ok &= ~dropped
+        for s in sessions:
+            if s.gravity_corrected and s.dialect not in ("simulated", "plain"):
+                warnings.append(f"{_source_name(s, 0)}: the file says the ergometer's gravity "
+                                "correction was on; the gravity method needs it off")
+    n_bad = int((~(np.isfinite(data.alpha_rad) & np.isfinite(data.reading_nm))).sum())
+    if n_bad:
+        warnings.append(f"{n_bad} samples with a missing angle or torque were left out")
+    if ok.sum() < 10:
+        raise InputError("fewer than 10 usable samples", path=where)
+    a = data.alpha_rad[ok]
+    span = float(np.ptp(a))
+    if span < math.radians(0.5):
+        raise InputError(f"the arm angle is constant ({math.degrees(float(np.median(a))):.1f}°) "
+                         "in every usable sample: one angle cannot give E and φ; record holds at "
+                         "≥ 5 angles spread over ≥ 60°", path=where)
+    run = data.run[ok]
+    t = data.time_s[ok]
+    if method == "reference":
+        prob = M.reference_problem(a, data.reference_nm[ok], data.reading_nm[ok])
+        obs_for_floor = data.reading_nm[ok]
+    elif method == "limb-angle":
+        prob = M.limb_angle_problem(a, data.beta_rad[ok], fit_zero=fit_zero)
+        obs_for_floor = data.beta_rad[ok]
+    else:
+        prob = M.gravity_problem(a, data.reading_nm[ok])
+        obs_for_floor = data.reading_nm[ok]
+    scale = 1.0 if method != "limb-angle" else 180 / math.pi
+    floor = noise_floor(obs_for_floor, t, run) * scale
+    fs = f_scale if f_scale is not None else (3 * floor / scale if floor > 0 else 1.0)
+    starts = prob.starts(n_phi_starts)
+    sol = M.solve(prob, starts, loss=loss, f_scale=fs, max_nfev=max_nfev)
+    x = sol.x
+    if x[0] >= M.E_FAIL:
+        raise FitError(f"the {method} fit ran to the bound E → 1 (E = {x[0]:.3f}: the joint "
+                       "centre at the pad): the data do not follow the offset model; check the "
+                       "reference torque's units and sign and the angle frame", path=where)
+    # E = 0 is a fold: reflect onto E ≥ 0 with φ + π never needed (E bounded ≥ 0)
+    if uncertainty == "ess":
+        cov_full, n_eff = ess_covariance(prob, x, run, loss)
+        blocks = None
+    else:
+        cov_full, draws, blocks = block_bootstrap_covariance(
+            prob, x, run, n_boot=n_boot, seed=seed, loss=loss, f_scale=fs)
+        _, n_eff = ess_covariance(prob, x, run, loss)
+        if len(draws) < 0.8 * n_boot:
+            warnings.append(f"only {len(draws)} of {n_boot} bootstrap refits converged")
+    res = prob.residual(x)
+    J = np.diag([1.0, 180 / math.pi])
+    cov = J @ cov_full[:2, :2] @ J
+    sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+    corr = float(cov[0, 1] / (sd[0] * sd[1])) if sd[0] > 0 and sd[1] > 0 else 0.0
+    E = float(x[0])
+    phi = float(M.wrap_deg(math.degrees(x[1])))
+    est = OffsetEstimate(
+        method=method, E=E, phi_deg=phi, cov=cov, arm_length_m=float(arm_length_m),
+        E_interval=(float(E - Z95 * sd[0]), float(E + Z95 * sd[0])),
+        phi_interval_deg=(float(phi - Z95 * sd[1]), float(phi + Z95 * sd[1])),
+        n_samples=int(a.size), n_eff=float(n_eff),
+        residual_rms=float(np.sqrt(np.mean(res ** 2))) * scale, noise_floor=floor,
+        residual_unit="deg" if method == "limb-angle" else "N·m", loss=loss,
+        uncertainty="effective-sample-size" if uncertainty == "ess" else "moving-block-bootstrap",
+        alpha_used_rad=a, residual=res * scale, observed=prob.observed * scale,
+        fitted=prob.model_values(x) * scale, run_used=run, correlation=corr,
+        starts=len(starts), start_costs=sol.all_costs, full_cov=cov_full, names=prob.names,
+        warnings=warnings, notes=notes, block_lengths=blocks, min_reference_nm=thr,
+        frame=dict(getattr(sessions[0], "frame", {}) or {}),
+        sources=list(data.names))
+    if method == "gravity":
+        sg = math.sqrt(max(cov_full[2, 2], 0))
+        est.mgl_nm = float(x[2])
+        est.mgl_interval_nm = (float(x[2] - Z95 * sg), float(x[2] + Z95 * sg))
+    if method == "limb-angle" and fit_zero:
+        est.notes.append(f"β channel zero offset: {math.degrees(x[2]):.2f}°")
+    ref_for_check = data.reference_nm[ok] if method == "reference" else None
+    est.problems, more = check(est, ref_for_check, data.alpha_rad[ok], _moving(data, ok))
+    est.warnings.extend(more)
+    return est
+
+
+def _moving(data: Pooled, ok: np.ndarray) -> np.ndarray:
+    """Samples where the arm moves (> 1 °/s), from the angle."""
+    out = np.zeros(ok.sum(), bool)
+    a, t, run = data.alpha_rad[ok], data.time_s[ok], data.run[ok]
+    for k in np.unique(run):
+        sel = run == k
+        if sel.sum() < 3:
+            continue
+        tt = t[sel]
+        if np.all(np.diff(tt) > 0):
+            out[sel] = np.abs(np.gradient(a[sel], tt)) > math.radians(1.0)
+    return out
