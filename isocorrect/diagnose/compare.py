@@ -1,0 +1,455 @@
+"""Fit a model to a run with a reference and say where it fails.
+
+The run must carry a reference: the known muscle torque C_m (phantom,
+calibration mass, second sensor, or a simulation) or the true limb angle β.
+
+With a reference torque the free parameters θ minimise
+Σ (forward(θ; C_m) − R)² (:func:`isocorrect.fit.leastsq.fit_model`); with
+only a limb angle, the geometry E, φ minimise Σ (β(α; θ) − β_measured)².
+
+Which parameters are free, per effect (unless the user fixed them):
+
+=========  ==========================================================
+offset     E, phi_deg (arm_length_m fixed: the lever the user gave)
+gravity    limb_mass_kg; only m·l_G is identifiable, so limb_com_m is
+           held at its value and the mass means m·l_G / limb_com_m
+inertia    limb_inertia_kgm2
+strap      strap_k_n_per_m, strap_c_ns_per_m; strap_angle_deg fixed at
+           the run's first angle (the strap is fastened at the start
+           position) unless set or freed
+friction   friction_coef (stick speed fixed)
+plug-ins   the effect's ``free_parameters`` (default: all its parameters)
+=========  ==========================================================
+
+Where it fails: the residual (model − measured) is averaged per cell of
+direction (con/ecc/iso) × speed × torque level × angle bin, and cells whose
+mean is both far from zero against its own uncertainty (|mean| > 3 SE, SE
+from the noise floor and the noise correlation time) and larger than half
+the noise floor are named in words, worst first.
+
+Whiteness: the Ljung–Box statistic Q = n(n+2) Σ_{k=1..h} ρ_k² / (n − k) of
+the residual decimated to nearly independent samples (every
+``decorrelation_lag``-th sample of the noise), compared with χ²(h).
+
+References
+----------
+Ljung, G. M., Box, G. E. P. (1978). On a measure of lack of fit in time
+series models. Biometrika 65, 297–303.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from isocorrect.diagnose.noise import NoiseFloor, estimate_noise_floor
+from isocorrect.diagnose.run import Run
+from isocorrect.errors import InputError, ParameterError
+from isocorrect.model import Model
+from isocorrect.units import DEG
+
+#: Free parameters per built-in effect.
+FREE_BY_EFFECT: dict[str, tuple[str, ...]] = {
+    "offset": ("E", "phi_deg"),
+    "gravity": ("limb_mass_kg",),
+    "inertia": ("limb_inertia_kgm2",),
+    "strap": ("strap_k_n_per_m", "strap_c_ns_per_m"),
+    "friction": ("friction_coef",),
+}
+
+#: Words for the direction labels.
+DIRECTION_WORDS = {"con": "concentric", "ecc": "eccentric", "iso": "isometric",
+                   "passive": "passive", "rest": "at rest", "moving": "moving"}
+
+#: "Reaches the noise floor": RMS at most this many times the noise floor.
+REACH_FACTOR = 1.1
+
+
+def effect_free_parameters(effect) -> tuple[str, ...]:
+    """Names of the parameters a fit frees for ``effect`` (built-in or plug-in)."""
+    if effect.name in FREE_BY_EFFECT:
+        return FREE_BY_EFFECT[effect.name]
+    declared = getattr(effect, "free_parameters", None)
+    if declared is not None:
+        return tuple(declared)
+    return tuple(p.name for p in effect.parameters)
+
+
+def free_parameters(model: Model, fixed: Sequence[str] = (), extra: Sequence[str] = ()) -> list[str]:
+    """Free parameters of ``model`` (see the module table), minus ``fixed``, plus ``extra``."""
+    out: list[str] = []
+    for e in model.effects:
+        for name in effect_free_parameters(e):
+            if name not in fixed and name not in out:
+                out.append(name)
+    specs = model.parameter_specs()
+    for name in extra:
+        if name not in specs:
+            raise ParameterError(f"--free {name}: not a parameter of {model.spec} "
+                                 f"(parameters: {', '.join(specs)})")
+        if name not in out:
+            out.append(name)
+    return out
+
+
+def prepare_model(model: Model, run: Run, user_set: Sequence[str] = ()) -> tuple[Model, list[str]]:
+    """Fix the parameters a fit cannot or should not free; return the notes saying so."""
+    notes = []
+    if "strap" in model.names and "strap_angle_deg" not in user_set:
+        a0 = float(run.kin.alpha_rad[0] / DEG)
+        model = model.with_params(strap_angle_deg=a0)
+        notes.append(f"strap fastened at the run's first angle, {a0:.1f}° (strap_angle_deg fixed; "
+                     "set it or free it with --free strap_angle_deg)")
+    if "gravity" in model.names:
+        notes.append(f"gravity: only m·l_G is identifiable; limb_com_m held at "
+                     f"{model.params['limb_com_m']:g} m, so limb_mass_kg means "
+                     f"m·l_G / {model.params['limb_com_m']:g} m "
+                     f"(ergometer gravity model: {model.params['gravity_model']})")
+    return model, notes
+
+
+def linear_offset_start(run: Run) -> dict[str, float]:
+    """E, φ start from R − C_m ≈ C_m (a cos α + b sin α): E = √(a² + b²), φ = atan2(b, a)."""
+    c = run.reference_nm
+    a = run.kin.alpha_rad
+    use = np.abs(c) > 0.05 * max(float(np.max(np.abs(c))), 1e-12)
+    if np.count_nonzero(use) < 3:
+        return {"E": 0.05, "phi_deg": 90.0}
+    X = np.column_stack([c[use] * np.cos(a[use]), c[use] * np.sin(a[use])])
+    y = run.reading_nm[use] - c[use]
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    E0 = float(np.clip(math.hypot(*coef), 0.005, 0.5))
+    return {"E": E0, "phi_deg": float(math.degrees(math.atan2(coef[1], coef[0])))}
+
+
+def fit_run(run: Run, model: Model, free: Sequence[str], *, n_eff: float | None = None,
+            starts: Sequence[dict[str, float]] | None = None):
+    """Fit ``free`` parameters of ``model`` to ``run`` (against its reference torque).
+
+    Returns
+    -------
+    FitResult
+        From :func:`isocorrect.fit.leastsq.fit_model`.
+
+    Raises
+    ------
+    InputError
+        If the run has no reference torque.
+    """
+    from isocorrect.fit.leastsq import fit_model
+
+    if run.reference_nm is None:
+        raise InputError("the run has no reference torque (reference_torque_nm): compare needs "
+                         "the true muscle torque, or use a limb-angle channel", path=run.source)
+    if not free:
+        free = []
+    if starts is None:
+        st = {}
+        if "E" in free and "phi_deg" in free:
+            st.update(linear_offset_start(run))
+        specs = model.parameter_specs()
+        for name in free:
+            if name not in st and name not in ("E", "phi_deg"):
+                cur = float(model.params[name])
+                st[name] = cur if cur != specs[name].default else specs[name].start
+        starts = [st]
+        if "E" in st:
+            alt = dict(st)
+            alt["phi_deg"] = st["phi_deg"] + 180.0
+            alt["E"] = 0.02
+            starts.append(alt)
+    if not free:
+        from isocorrect.fit.leastsq import FitResult, information_criteria
+
+        res = model.forward(run.kin, run.reference_nm) - run.reading_nm
+        rss = float(np.dot(res, res))
+        ne = float(n_eff or res.size)
+        aic, bic = information_criteria(rss, ne, 0, res.size)
+        return FitResult(model=model, free=[], values={}, stderr={}, covariance=np.zeros((0, 0)),
+                         correlation=np.zeros((0, 0)), residuals_nm=res,
+                         rms_nm=math.sqrt(rss / res.size), n=res.size, n_eff=ne, aic=aic,
+                         bic=bic, success=True, message="nothing to fit", nfev=1)
+    fit = fit_model(model, run.kin, run.reference_nm, run.reading_nm, list(free),
+                    starts=starts, n_eff=n_eff, bounds=finite_bounds(model, free))
+    return wrap_phi(fit)
+
+
+def wrap_phi(fit):
+    """Report φ in (−180°, 180°] (the fit may wander by whole turns)."""
+    if "phi_deg" not in fit.values:
+        return fit
+    v = fit.values["phi_deg"]
+    w = (v + 180.0) % 360.0 - 180.0
+    if w == -180.0:
+        w = 180.0
+    if w != v:
+        fit.values["phi_deg"] = w
+        fit.model = fit.model.with_params(phi_deg=w)
+    return fit
+
+
+def finite_bounds(model: Model, free: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """Finite fit bounds for parameters whose hard bounds are infinite.
+
+    Angles (``*_deg``) get ±720°, others ±1e9 in their unit: wide enough never
+    to bind, finite so the trust-region start is well defined.
+    """
+    specs = model.parameter_specs()
+    out = {}
+    for name in free:
+        lo, hi = specs[name].bounds
+        if math.isinf(lo) or math.isinf(hi):
+            w = 720.0 if name.endswith("_deg") else 1e9
+            out[name] = (max(lo, -w), min(hi, w))
+    return out
+
+
+def predict(model: Model, run: Run) -> np.ndarray:
+    """Model reading at the run's samples given its reference torque."""
+    return model.forward(run.kin, run.reference_nm)
+
+
+def whiteness(residual: np.ndarray, step: int = 1, lags: int = 20) -> dict[str, float]:
+    """Ljung–Box test of a residual decimated by ``step``.
+
+    Returns
+    -------
+    dict
+        ``q``, ``lags``, ``p_value``, ``step``, ``n`` and ``white`` (p > 0.01).
+    """
+    from scipy.stats import chi2
+
+    x = np.asarray(residual, float)[:: max(int(step), 1)]
+    x = x[np.isfinite(x)]
+    n = x.size
+    h = int(min(lags, max(n // 10, 1)))
+    if n < 20:
+        return {"q": float("nan"), "lags": h, "p_value": float("nan"), "step": int(step),
+                "n": n, "white": True}
+    x = x - x.mean()
+    denom = float(np.dot(x, x))
+    rho = np.array([np.dot(x[:-k], x[k:]) / denom for k in range(1, h + 1)])
+    q = float(n * (n + 2) * np.sum(rho ** 2 / (n - np.arange(1, h + 1))))
+    p = float(chi2.sf(q, h))
+    return {"q": q, "lags": h, "p_value": p, "step": int(step), "n": n, "white": bool(p > 0.01)}
+
+
+def angle_bins(alpha_deg: np.ndarray, width_deg: float = 15.0) -> np.ndarray:
+    """Bin edges, ``width_deg`` wide, covering the run's angles (whole multiples)."""
+    lo = math.floor(float(np.min(alpha_deg)) / width_deg) * width_deg
+    hi = math.ceil(float(np.max(alpha_deg)) / width_deg) * width_deg
+    if hi <= lo:
+        hi = lo + width_deg
+    return np.arange(lo, hi + 0.5 * width_deg, width_deg)
+
+
+def failure_table(run: Run, residual_nm: np.ndarray, noise: NoiseFloor,
+                  width_deg: float = 15.0):
+    """Residual per direction × speed × torque level × angle bin.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``direction, speed_dps, torque_level_nm, angle_lo_deg, angle_hi_deg, n,
+        mean_nm, rms_nm, se_nm, z`` (z = mean / se), rest samples excluded.
+    """
+    import pandas as pd
+
+    a = run.alpha_deg
+    edges = angle_bins(a, width_deg)
+    b = np.clip(np.digitize(a, edges) - 1, 0, edges.size - 2)
+    df = pd.DataFrame({"direction": run.direction, "speed_dps": run.speed_dps,
+                       "torque_level_nm": run.torque_level_nm, "bin": b,
+                       "r": residual_nm, "r2": residual_nm ** 2})
+    df = df[df["direction"] != "rest"]
+    g = df.groupby(["direction", "speed_dps", "torque_level_nm", "bin"], sort=True)
+    t = g.agg(n=("r", "size"), mean_nm=("r", "mean"), ms=("r2", "mean")).reset_index()
+    t["rms_nm"] = np.sqrt(t["ms"])
+    t["angle_lo_deg"] = edges[t["bin"].to_numpy()]
+    t["angle_hi_deg"] = edges[t["bin"].to_numpy() + 1]
+    t["se_nm"] = noise.sd_nm / np.sqrt(np.maximum(t["n"] / max(noise.tau, 1.0), 1.0))
+    t["z"] = t["mean_nm"] / np.where(t["se_nm"] > 0, t["se_nm"], np.inf)
+    t.loc[t["direction"] == "iso", "speed_dps"] = 0.0
+    return t[["direction", "speed_dps", "torque_level_nm", "angle_lo_deg", "angle_hi_deg", "n",
+              "mean_nm", "rms_nm", "se_nm", "z"]]
+
+
+def region_words(row) -> str:
+    """'eccentric at 300 °/s, 60 N·m, 60–80°: model reads 1.9 N·m low'."""
+    d = DIRECTION_WORDS.get(str(row["direction"]), str(row["direction"]))
+    parts = [d]
+    if row["direction"] not in ("iso", "rest") and row["speed_dps"] > 0:
+        parts.append(f"at {row['speed_dps']:g} °/s")
+    where = " ".join(parts)
+    if row["torque_level_nm"] > 0:
+        where += f", {row['torque_level_nm']:g} N·m"
+    m = float(row["mean_nm"])
+    return (f"{where}, {row['angle_lo_deg']:.0f}…{row['angle_hi_deg']:.0f}°: model reads "
+            f"{abs(m):.2g} N·m {'low' if m < 0 else 'high'}")
+
+
+def worst_regions(table, noise: NoiseFloor, k: int = 5) -> list[str]:
+    """The ``k`` worst cells in words (|z| > 3 and |mean| > noise/2), worst first."""
+    t = table[(table["z"].abs() > 3.0) & (table["mean_nm"].abs() > 0.5 * noise.sd_nm)
+              & (table["n"] >= 5)]
+    t = t.reindex(t["mean_nm"].abs().sort_values(ascending=False).index)
+    return [region_words(r) for _, r in t.head(k).iterrows()]
+
+
+@dataclass
+class Comparison:
+    """Outcome of :func:`compare_model`."""
+
+    model: Model
+    fit: Any
+    noise: NoiseFloor
+    residual_nm: np.ndarray
+    predicted_nm: np.ndarray
+    table: Any
+    worst: list[str]
+    whiteness: dict[str, float]
+    notes: list[str] = field(default_factory=list)
+    signature: Any = None
+
+    @property
+    def rms_nm(self) -> float:
+        return float(self.fit.rms_nm)
+
+    @property
+    def ratio(self) -> float:
+        """Residual RMS / noise floor."""
+        return self.rms_nm / self.noise.sd_nm if self.noise.sd_nm > 0 else float("inf")
+
+    @property
+    def reaches_floor(self) -> bool:
+        return self.rms_nm <= REACH_FACTOR * self.noise.sd_nm
+
+    def params(self, plausibility: bool = True) -> dict[str, dict[str, Any]]:
+        """Fitted parameters with 95 % bounds and plausibility."""
+        return fit_params(self.fit)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "model": self.model.spec,
+            "rms_nm": self.rms_nm,
+            "noise_floor_nm": self.noise.sd_nm,
+            "rms_over_noise": self.ratio,
+            "reaches_noise_floor": self.reaches_floor,
+            "n": int(self.fit.n), "n_eff": float(self.fit.n_eff),
+            "bic": float(self.fit.bic),
+            "params": fit_params(self.fit),
+            "fixed": {k: v for k, v in self.model.describe()["params"].items()
+                      if k not in self.fit.free},
+            "noise": self.noise.to_dict(),
+            "worst_regions": list(self.worst),
+            "whiteness": self.whiteness,
+            "signature": None if self.signature is None else self.signature.to_dict(),
+            "notes": list(self.notes),
+        }
+
+
+def fit_params(fit) -> dict[str, dict[str, Any]]:
+    """Value, SE, 95 % interval, unit and plausibility of each fitted parameter."""
+    specs = fit.model.parameter_specs()
+    out = {}
+    for name in fit.free:
+        v = fit.values[name]
+        lo, hi = fit.interval(name)
+        spec = specs[name]
+        out[name] = {"value": v, "stderr": fit.stderr[name], "ci95": [lo, hi],
+                     "unit": spec.unit, "plausible_range": list(spec.plausible),
+                     "plausible": bool(spec.is_plausible(v))}
+    return out
+
+
+def run_noise(run: Run, residual_nm: np.ndarray) -> NoiseFloor:
+    """Noise floor of ``run`` from the residual (see :mod:`.noise`)."""
+    return estimate_noise_floor(residual_nm, run.kin.alpha_rad,
+                                alpha_dot_rad_s=run.kin.alpha_dot_rad_s, time_s=run.kin.time_s,
+                                condition=run.condition, rep=run.rep)
+
+
+def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
+                  extra_free: Sequence[str] = (), noise: NoiseFloor | None = None,
+                  bin_deg: float = 15.0, signature: bool = True, fit=None) -> Comparison:
+    """Fit ``model`` to ``run`` and describe the residual.
+
+    Parameters
+    ----------
+    run : Run
+        With a reference torque.
+    model : Model
+        Effects and fixed parameter values.
+    fixed : sequence of str
+        Parameters the user set (kept fixed).
+    extra_free : sequence of str
+        More parameters to fit (``--free``).
+    noise : NoiseFloor, optional
+        Estimated from the run when not given.
+    bin_deg : float
+        Angle bin width of the failure table, deg.
+    fit : FitResult, optional
+        An existing fit of this model to this run (not refitted).
+
+    Returns
+    -------
+    Comparison
+    """
+    model, notes = prepare_model(model, run, fixed)
+    free = free_parameters(model, fixed, extra_free)
+    if noise is None:
+        raw = model.forward(run.kin, run.reference_nm) - run.reading_nm \
+            if run.reference_nm is not None else run.reading_nm
+        noise = run_noise(run, raw)
+    n_eff = noise.n_eff(len(run))
+    if fit is None:
+        fit = fit_run(run, model, free, n_eff=n_eff)
+    resid = fit.residuals_nm
+    table = failure_table(run, resid, noise, bin_deg)
+    worst = worst_regions(table, noise)
+    white = whiteness(resid, step=noise.decorrelation_lag)
+    notes = list(run.notes) + notes
+    if noise.lower_bound:
+        notes.append("noise floor from second differences (no repetitions): a lower bound "
+                     "if the export was filtered")
+    sig = None
+    if signature:
+        from isocorrect.diagnose.signatures import describe_residual
+
+        sig = describe_residual(run, resid, noise)
+    return Comparison(model=fit.model, fit=fit, noise=noise, residual_nm=resid,
+                      predicted_nm=resid + run.reading_nm, table=table, worst=worst,
+                      whiteness=white, notes=notes, signature=sig)
+
+
+def fit_limb_angle(run: Run, model: Model, fixed: Sequence[str] = ()) -> dict[str, Any]:
+    """Fit E, φ to a limb-angle channel: minimise Σ (β(α) − β_measured)², β in degrees.
+
+    Returns a dict with the fitted model, values, 95 % bounds and the RMS in degrees.
+    """
+    from isocorrect.fit.leastsq import fit_model
+
+    if run.limb_angle_rad is None:
+        raise InputError("the run has neither a reference torque nor a limb angle",
+                         path=run.source)
+    free = [p for p in ("E", "phi_deg") if p not in fixed]
+    if "offset" not in model.names:
+        raise ParameterError("a limb-angle channel only informs the offset: use --model offset")
+    meas = run.limb_angle_rad
+
+    def resid(m):
+        d = m.geometry(run.kin.alpha_rad).beta_rad - meas
+        return np.angle(np.exp(1j * d)) / DEG
+
+    starts = [{"E": 0.05, "phi_deg": p} for p in (0.0, 90.0, 180.0, 270.0)]
+    fit = fit_model(model, run.kin, np.zeros(len(run)), None, free, starts=starts,
+                    residual_fn=resid)
+    return {"fit": fit, "model": fit.model, "params": fit_params(fit), "rms_deg": fit.rms_nm}
+
+
+__all__ = ["compare_model", "Comparison", "fit_run", "failure_table", "worst_regions",
+           "whiteness", "free_parameters", "effect_free_parameters", "fit_params",
+           "prepare_model", "run_noise", "fit_limb_angle", "REACH_FACTOR", "FREE_BY_EFFECT"]

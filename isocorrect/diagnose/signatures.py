@@ -1,0 +1,228 @@
+"""Describe a residual by the signatures of DESIGN §3.
+
+The residual r (model − measured) is regressed on families of regressors,
+each a modulating factor times a small angle basis
+B(α) = [1, cos α, sin α, cos 2α, sin 2α]:
+
+==================  =====================  =======================================
+family              factor                 catalogue effects with this signature
+==================  =====================  =======================================
+``constant``        1                      residual gravity, strap stiffness
+``torque``          C_m                    offset, moving joint centre
+``torque_dir``      |C_m| · sgn(α̇)         Coulomb friction (con/ecc differ)
+``speed``           α̇                      strap damping (sign of α̇, ∝ speed)
+``speed2``          α̇²                     limb inertia at constant speed
+``accel``           α̈                      limb inertia in the ramps
+==================  =====================  =======================================
+
+The *share* of a family is the drop in the residual sum of squares when it
+is removed from the full regression (its unique contribution), divided by
+the systematic part of the residual, RSS₀ − n σ² (σ: noise floor). A family
+the run cannot separate (one torque level, one speed, one direction) is
+reported as such instead of guessed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+FAMILIES = ("constant", "torque", "torque_dir", "speed", "speed2", "accel")
+
+FAMILY_WORDS = {
+    "constant": "the same at every torque level, speed and direction",
+    "torque": "proportional to the torque level, the same in both directions",
+    "torque_dir": "proportional to the torque level, opposite in concentric and eccentric work",
+    "speed": "proportional to speed, its sign following the direction of motion",
+    "speed2": "growing with the square of speed",
+    "accel": "following the arm's acceleration (ramps)",
+}
+
+FAMILY_EFFECTS = {
+    "constant": ["gravity", "strap"],
+    "torque": ["offset", "moving joint centre (outside the catalogue)"],
+    "torque_dir": ["friction"],
+    "speed": ["strap"],
+    "speed2": ["inertia"],
+    "accel": ["inertia"],
+}
+
+
+def _basis(alpha_rad: np.ndarray) -> np.ndarray:
+    a = alpha_rad
+    return np.column_stack([np.ones_like(a), np.cos(a), np.sin(a), np.cos(2 * a), np.sin(2 * a)])
+
+
+def family_factors(run) -> dict[str, np.ndarray]:
+    """The modulating factor of each family at the run's samples."""
+    k = run.kin
+    c = run.reference_nm if run.reference_nm is not None else np.zeros(len(run))
+    return {
+        "constant": np.ones(len(run)),
+        "torque": c,
+        "torque_dir": np.abs(c) * np.sign(k.alpha_dot_rad_s),
+        "speed": k.alpha_dot_rad_s,
+        "speed2": k.alpha_dot_rad_s ** 2,
+        "accel": k.alpha_ddot_rad_s2,
+    }
+
+
+@dataclass
+class Signature:
+    """A residual described in DESIGN §3 terms."""
+
+    systematic_rms_nm: float
+    shares: dict[str, float]
+    separable: dict[str, bool]
+    grows_with_torque: bool | None
+    depends_on_direction: bool | None
+    grows_with_speed: bool | None
+    angle_shape: str
+    looks_like: list[str]
+    words: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"systematic_rms_nm": self.systematic_rms_nm, "shares": self.shares,
+                "separable": self.separable, "grows_with_torque": self.grows_with_torque,
+                "depends_on_direction": self.depends_on_direction,
+                "grows_with_speed": self.grows_with_speed, "angle_shape": self.angle_shape,
+                "looks_like": self.looks_like, "words": self.words}
+
+
+def _separability(run) -> dict[str, bool]:
+    active = run.direction != "rest"
+    levels = np.unique(np.round(run.torque_level_nm[active], 1))
+    levels = levels[levels > 0]
+    moving = run.motion != 0
+    speeds = np.unique(np.round(run.speed_dps[moving & active], 0))
+    dirs = set(np.unique(run.direction[moving]).tolist())
+    still = np.count_nonzero(~moving & active) > 0
+    return {
+        "torque": levels.size >= 2 or (still and moving.any()),
+        "direction": {"con", "ecc"} <= dirs,
+        "speed": speeds.size >= 2 or (still and moving.any()),
+    }
+
+
+def describe_residual(run, residual_nm: np.ndarray, noise) -> Signature:
+    """Regress the residual on the signature families and describe it in words.
+
+    Parameters
+    ----------
+    run : Run
+    residual_nm : ndarray
+        Model − measured, N·m.
+    noise : NoiseFloor
+        Its SD sets what counts as systematic.
+
+    Returns
+    -------
+    Signature
+    """
+    r = np.asarray(residual_nm, float)
+    n = r.size
+    B = _basis(run.kin.alpha_rad)
+    facs = family_factors(run)
+    cols: dict[str, np.ndarray] = {}
+    for name in FAMILIES:
+        f = facs[name]
+        scale = float(np.sqrt(np.mean(f ** 2)))
+        if scale == 0 or not np.isfinite(scale):
+            continue
+        cols[name] = (f / scale)[:, None] * B
+    # subsample long runs: the regression needs shapes, not every sample
+    step = max(1, n // 20000)
+    idx = np.arange(0, n, step)
+
+    def rss(names):
+        if not names:
+            return float(np.dot(r[idx], r[idx]))
+        X = np.hstack([cols[c][idx] for c in names])
+        coef, *_ = np.linalg.lstsq(X, r[idx], rcond=None)
+        e = r[idx] - X @ coef
+        return float(np.dot(e, e)), coef
+
+    names = list(cols)
+    rss0 = float(np.dot(r[idx], r[idx]))
+    full, coef = rss(names)
+    floor = idx.size * noise.sd_nm ** 2
+    systematic = max(rss0 - floor, 0.0)
+    shares: dict[str, float] = {}
+    for name in names:
+        rest = [c for c in names if c != name]
+        drop = (rss(rest)[0] if rest else rss0) - full
+        shares[name] = float(np.clip(drop / systematic, 0.0, 1.0)) if systematic > 0 else 0.0
+    for name in FAMILIES:
+        shares.setdefault(name, 0.0)
+    sep = _separability(run)
+    sys_rms = math.sqrt(systematic / idx.size)
+    small = sys_rms < 0.5 * noise.sd_nm
+    words = []
+    if small:
+        words.append(f"the residual is at the noise floor (systematic part {sys_rms:.2g} N·m "
+                     f"against noise {noise.sd_nm:.2g} N·m): nothing left to describe")
+    thr = 0.15
+
+    def verdict(val: float, separable: bool) -> bool | None:
+        if small:
+            return False
+        return None if not separable else bool(val > thr)
+
+    g_t = verdict(shares["torque"] + shares["torque_dir"], sep["torque"])
+    g_d = verdict(shares["torque_dir"] + shares["speed"], sep["direction"])
+    g_s = verdict(shares["speed"] + shares["speed2"] + shares["accel"], sep["speed"])
+    # angle shape of the dominant family
+    dominant = max(FAMILIES, key=lambda k: shares[k])
+    shape = "flat"
+    if not small and dominant in cols:
+        j = names.index(dominant)
+        c5 = coef[5 * j: 5 * j + 5]
+        shape = _shape_words(run, c5, dominant)
+    looks = []
+    if not small:
+        for fam in sorted(FAMILIES, key=lambda k: -shares[k]):
+            if shares[fam] > thr:
+                for e in FAMILY_EFFECTS[fam]:
+                    if e not in looks:
+                        looks.append(e)
+        for fam in sorted(FAMILIES, key=lambda k: -shares[k]):
+            if shares[fam] > thr:
+                words.append(f"{shares[fam]:.0%} of the systematic residual is "
+                             f"{FAMILY_WORDS[fam]}")
+        for key, label in (("torque", "torque level"), ("direction", "direction (con/ecc)"),
+                           ("speed", "speed")):
+            if not sep[key]:
+                words.append(f"the run does not vary {label}: effects that differ only in "
+                             f"their {label} dependence cannot be told apart")
+        words.append(f"angle shape: {shape}")
+    return Signature(systematic_rms_nm=sys_rms, shares=shares, separable=sep,
+                     grows_with_torque=g_t, depends_on_direction=g_d, grows_with_speed=g_s,
+                     angle_shape=shape, looks_like=looks, words=words)
+
+
+def _shape_words(run, c5: np.ndarray, family: str) -> str:
+    """Where the angle profile of a family peaks, where it changes sign, which harmonic."""
+    a = run.kin.alpha_rad
+    grid = np.linspace(float(np.min(a)), float(np.max(a)), 181)
+    prof = _basis(grid) @ c5
+    i = int(np.argmax(np.abs(prof)))
+    sign_changes = np.flatnonzero(np.diff(np.sign(prof)) != 0)
+    h1 = math.hypot(c5[1], c5[2])
+    h2 = math.hypot(c5[3], c5[4])
+    parts = [f"largest near {math.degrees(grid[i]):.0f}°"]
+    if sign_changes.size:
+        parts.append("changes sign near " + ", ".join(
+            f"{math.degrees(grid[k]):.0f}°" for k in sign_changes[:3]))
+    else:
+        parts.append("one sign over the range")
+    if h2 > 1.5 * h1:
+        parts.append("mostly a 2α harmonic (like E cos(φ − 2α))")
+    elif h1 > 1.5 * h2:
+        parts.append("mostly a 1α harmonic")
+    return ", ".join(parts)
+
+
+__all__ = ["describe_residual", "Signature", "FAMILIES", "family_factors"]
