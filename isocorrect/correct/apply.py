@@ -1,0 +1,564 @@
+"""The correction pipeline: a session in, corrected torque with bounds and outcomes out.
+
+Pipeline (:func:`correct_session`)
+----------------------------------
+1. Kinematics of the arm from the session (α, α̇ as read; α̈ from the
+   velocity smoothed over 20 ms).
+2. Corrected torque: the exact closed-form inverse of the model,
+   ``C = Model.inverse(kin, R)``. The model states what the ergometer already
+   did to its reading (``gravity_model``): with a reading gravity-corrected by
+   a weighing, the inverse gives C = R/V + ΔG (DESIGN §2); with ``none`` it
+   adds the limb's weight m g l_G cos β back.
+3. Per-sample columns: the offset correction factor T = V (reading = T × muscle
+   torque for the offset alone), the gravity residual (C minus the inverse of
+   the same model without gravity), the corrected torque and its bounds
+   (:mod:`isocorrect.correct.uncertainty`), the repetition, the phase and a
+   constant-velocity flag (:mod:`isocorrect.correct.reps`).
+4. Per movement: peak torque, angle of peak, work and mean power, raw (reading
+   over the arm angle α) and corrected (corrected torque over the limb angle
+   β), the corrected ones with bounds; cw/ccw peak ratios.
+
+:class:`ApplySettings` gathers everything the command line can set and builds
+the model and the uncertainty for each file (the gravity table, for instance,
+comes from the file itself); :func:`correct_file` reads, corrects and returns;
+:func:`write_result` writes the per-sample and per-movement tables
+atomically, each with its provenance record.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from isocorrect.correct import reps as _reps
+from isocorrect.correct.uncertainty import (Uncertainty, estimate_noise_sd, perturbed_models,
+                                            propagate)
+from isocorrect.errors import InputError, ParameterError, UsageError
+from isocorrect.units import DEG
+
+#: Per-sample output columns, in order.
+SAMPLE_COLUMNS = ("time_s", "angle_deg", "velocity_deg_s", "torque_raw_nm", "correction_factor",
+                  "gravity_residual_nm", "torque_corrected_nm", "torque_lo_nm", "torque_hi_nm",
+                  "torque_sd_nm", "limb_angle_deg", "rep", "movement", "phase",
+                  "constant_velocity")
+
+#: File extensions a folder scan picks up by default.
+READABLE_EXTENSIONS = (".csv", ".tsv", ".txt", ".ctm", ".parquet", ".pq", ".dat")
+
+
+# -- reading -------------------------------------------------------------------
+
+def _fallback_read(path: Path):
+    """Read a table with isocorrect's own column names (``# ...`` lines skipped) quickly."""
+    import pyarrow.csv as pcsv
+
+    from isocorrect.io.session import session_from_frame
+    from isocorrect.io.write import file_sha256
+
+    try:
+        with open(path, "rb") as fh:
+            skip = 0
+            for line in fh:
+                if line.startswith(b"#"):
+                    skip += 1
+                else:
+                    break
+        if path.stat().st_size == 0:
+            raise InputError("the file is empty (0 bytes)", path=path)
+        table = pcsv.read_csv(path, read_options=pcsv.ReadOptions(skip_rows=skip))
+    except InputError:
+        raise
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror or exc}", path=path) from None
+    except Exception as exc:  # pyarrow's parse errors
+        raise InputError(f"not a readable table: {str(exc).splitlines()[0]}", path=path) from None
+    df = table.to_pandas()
+    missing = [c for c in ("time_s", "angle_deg", "velocity_deg_s", "torque_nm") if c not in df]
+    if missing:
+        raise InputError(f"missing column(s) {', '.join(missing)}", path=path)
+    s = session_from_frame(df, source=path, dialect="plain")
+    s.sha256 = file_sha256(path)
+    return s
+
+
+def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: str | None = None,
+                 units: dict[str, str] | None = None):
+    """Read one file into a :class:`~isocorrect.io.session.Session`.
+
+    Uses :func:`isocorrect.io.readers.read_session` (every dialect, personal
+    data left out); without it, reads tables in isocorrect's own layout.
+
+    Raises
+    ------
+    InputError
+        Unreadable or unusable file (the message names it).
+    """
+    path = Path(path)
+    try:
+        from isocorrect.io.readers import read_session
+    except ImportError:  # pragma: no cover - readers not installed
+        read_session = None
+    if read_session is None:  # pragma: no cover
+        if columns or angle_frame or units:
+            raise UsageError("--column, --angle-frame and --units need isocorrect.io.readers")
+        return _fallback_read(path)
+    s = read_session(path, columns=columns, angle_frame=angle_frame, units=units,
+                     include_personal=False)
+    if not s.sha256:
+        from isocorrect.io.write import file_sha256
+
+        s.sha256 = file_sha256(path)
+    return s
+
+
+# -- settings -------------------------------------------------------------------
+
+@dataclass
+class ApplySettings:
+    """Everything that decides a correction, picklable (one instance serves a batch).
+
+    Attributes
+    ----------
+    params : dict
+        Model parameters by their public names (``E``, ``phi_deg``,
+        ``arm_length_m``, ``limb_mass_kg``, ``limb_com_m``, ``weigh_angle_deg``,
+        strap/friction/inertia parameters...).
+    sd : dict
+        Parameter name → SD (same units).
+    blocks : list of (names, cov)
+        Correlated uncertainties, e.g. (("E", "phi_deg"), calibration cov).
+    effects : tuple of str
+        Effects beyond offset and gravity (``strap``, ``friction``, ``inertia``).
+    gravity : str or None
+        The ergometer's gravity model (``none|perfect|weigh|table``); None:
+        ``none`` when the file says the reading is not gravity-corrected,
+        else ``perfect``.
+    noise_nm : float or None
+        Sensor noise SD (None: estimated per file).
+    level : float
+        Coverage of the bounds.
+    columns, angle_frame, units
+        Passed to the reader.
+    peak_smooth_s : float
+        Savitzky–Golay (cubic) window for peak torque.
+    notes : list of str
+        Where the values came from (calibration file, anthropometric table).
+    """
+
+    params: dict[str, Any] = field(default_factory=dict)
+    sd: dict[str, float] = field(default_factory=dict)
+    blocks: list[tuple[tuple[str, ...], Any]] = field(default_factory=list)
+    effects: tuple[str, ...] = ()
+    gravity: str | None = None
+    noise_nm: float | None = None
+    level: float = 0.95
+    columns: dict[str, str] | None = None
+    angle_frame: str | None = None
+    units: dict[str, str] | None = None
+    peak_smooth_s: float = 0.1
+    notes: list[str] = field(default_factory=list)
+
+    def model_for(self, session):
+        """The model for one session (its gravity table when ``gravity = table``).
+
+        Raises
+        ------
+        InputError
+            ``table`` asked for but the file has no gravity table.
+        ParameterError
+            Bad parameter values (E ≥ 1, negative mass...).
+        """
+        from isocorrect.model import Model
+
+        params = dict(self.params)
+        gravity = self.gravity
+        if gravity is None:
+            gravity = "none" if session.gravity_corrected is False else "perfect"
+        gravity = str(gravity).lower()
+        if gravity not in ("none", "perfect", "weigh", "table"):
+            raise ParameterError(f"--gravity {gravity!r}: choose none, perfect, weigh or table")
+        has_mass = float(params.get("limb_mass_kg", 0.0) or 0.0) > 0
+        if gravity in ("weigh", "table") and not has_mass:
+            raise ParameterError(
+                f"--gravity {gravity} needs the limb: give --limb-mass-kg and --limb-com-cm "
+                "(or --body-mass-kg with a segment length)")
+        effects = ["offset"]
+        if has_mass or gravity != "perfect":
+            effects.append("gravity")
+            params["gravity_model"] = gravity
+            if gravity == "table":
+                if session.gravity_table is None:
+                    raise InputError("--gravity table: this file holds no gravity table",
+                                     path=session.source)
+                params["gravity_table"] = session.gravity_table
+        else:
+            for k in ("limb_mass_kg", "limb_com_m", "weigh_angle_deg"):
+                params.pop(k, None)
+        effects.extend(e for e in self.effects if e not in effects)
+        return Model(effects, **params)
+
+    def uncertainty(self) -> Uncertainty:
+        """The :class:`Uncertainty` of these settings."""
+        return Uncertainty.build(self.sd, self.blocks, self.noise_nm, self.level)
+
+
+# -- the result -------------------------------------------------------------------
+
+@dataclass
+class CorrectionResult:
+    """What :func:`correct_session` returns.
+
+    Attributes
+    ----------
+    columns : dict of ndarray
+        The per-sample table (:data:`SAMPLE_COLUMNS`); :attr:`samples` as a DataFrame.
+    reps : pandas.DataFrame
+        One row per movement (see :mod:`isocorrect.correct.reps`).
+    summary : dict
+        Machine summary: model, noise, ratios, counts, warnings.
+    provenance : dict
+        Record written with every output.
+    model : Model
+    """
+
+    columns: dict[str, np.ndarray]
+    reps: Any
+    summary: dict[str, Any]
+    provenance: dict[str, Any]
+    model: Any
+    _samples: Any = None
+
+    @property
+    def samples(self):
+        """Per-sample table as a pandas DataFrame."""
+        if self._samples is None:
+            import pandas as pd
+
+            self._samples = pd.DataFrame(self.columns)
+        return self._samples
+
+
+def _without_gravity(model):
+    from isocorrect.model import Model
+
+    keep = [e for e in model.effects if e.name != "gravity"]
+    specs = Model._specs(keep)
+    params = {k: v for k, v in model.params.items() if k in specs}
+    if "offset" not in [e.name for e in keep]:
+        params.pop("E", None)
+    return Model(keep, **params)
+
+
+def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
+                    peak_smooth_s: float = 0.1, kin_smooth_s: float = 0.02,
+                    notes: list[str] | None = None) -> CorrectionResult:
+    """Correct one session, with error bounds and per-movement outcomes.
+
+    Parameters
+    ----------
+    session : Session
+        Samples in SI, model frame (from a reader).
+    model : Model
+        The physics to invert, including the ergometer's gravity model.
+    uncertainty : Uncertainty, optional
+        SDs/covariance of the parameters and the noise SD (None: parameters
+        exact, noise estimated from the data).
+    peak_smooth_s : float
+        Savitzky–Golay (cubic) window for peak torque, s.
+    kin_smooth_s : float
+        Velocity smoothing before it is differentiated for α̈, s.
+    notes : list of str, optional
+        Lines to keep in the summary (where the settings came from).
+
+    Returns
+    -------
+    CorrectionResult
+
+    Raises
+    ------
+    ParameterError
+        Parameters out of range, an uncertainty for a parameter not in the model.
+    InputError
+        A session with too few samples.
+    """
+    from isocorrect.io.write import provenance as _prov
+
+    unc = uncertainty or Uncertainty()
+    n = len(session)
+    if n < 2:
+        raise InputError(f"only {n} sample(s): nothing to correct", path=session.source)
+    kin = session.kinematics(smooth_s=kin_smooth_s)
+    r = np.asarray(session.torque_nm, dtype=float)
+    if not np.all(np.isfinite(r)):
+        i = int(np.flatnonzero(~np.isfinite(r))[0])
+        raise InputError(f"torque is not finite at sample {i}", path=session.source)
+    t = np.asarray(session.time_s, dtype=float)
+    fs = session.sampling_rate_hz
+    c = model.inverse(kin, r)
+    geom = model.geometry(kin.alpha_rad)
+    beta = geom.beta_rad
+    if "gravity" in model.names:
+        grav = c - _without_gravity(model).inverse(kin, r)
+    else:
+        grav = np.zeros(n)
+
+    warnings: list[str] = list(session.warnings)
+    if unc.noise_nm is None:
+        noise = estimate_noise_sd(r, fs)
+        noise_source = "estimated from the data (Savitzky–Golay residual)"
+    else:
+        noise = float(unc.noise_nm)
+        noise_source = "given"
+    delta = 1e-3
+    gain = (model.inverse(kin, r + delta) - c) / delta  # ∂C/∂R (1/V for the offset alone)
+
+    pert = perturbed_models(model, unc)
+    derivs, pert_c, pert_beta = [], [], []
+    for m_i, h in pert:
+        c_i = m_i.inverse(kin, r)
+        b_i = m_i.geometry(kin.alpha_rad).beta_rad
+        derivs.append((c_i - c) / h)
+        pert_c.append(c_i)
+        pert_beta.append(b_i)
+    var = propagate(derivs, unc.cov) + (gain * noise) ** 2
+    sd = np.sqrt(var)
+    z = unc.z
+
+    seg = _reps.segment(t, kin.alpha_dot_rad_s, c, session.extra, noise_nm=noise)
+    smooth_n = max(1, int(round(peak_smooth_s * fs)) | 1) if math.isfinite(fs) else 1
+    raw_o = _reps.outcomes(seg, kin.alpha_rad, r, t, smooth_n=smooth_n)
+    cor_o = _reps.outcomes(seg, beta, c, t, smooth_n=smooth_n)
+    pert_o = [_reps.outcomes(seg, b_i, c_i, t, smooth_n=smooth_n)
+              for c_i, b_i in zip(pert_c, pert_beta)]
+    hs = [h for _, h in pert]
+    reps_df, ratio_rows = _rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
+                                     kin.alpha_rad, beta, derivs)
+
+    cols = {
+        "time_s": t,
+        "angle_deg": kin.alpha_rad / DEG,
+        "velocity_deg_s": kin.alpha_dot_rad_s / DEG,
+        "torque_raw_nm": r,
+        "correction_factor": geom.V,
+        "gravity_residual_nm": grav,
+        "torque_corrected_nm": c,
+        "torque_lo_nm": c - z * sd,
+        "torque_hi_nm": c + z * sd,
+        "torque_sd_nm": sd,
+        "limb_angle_deg": beta / DEG,
+        "rep": seg.rep.astype(np.int64),
+        "movement": seg.movement.astype(np.int64),
+        "phase": seg.phase,
+        "constant_velocity": seg.constant_velocity.astype(np.int8),
+    }
+    name = session.source.name if session.source is not None else "<memory>"
+    if seg.n_movements == 0:
+        warnings.append("no repetition found (no movement or contraction above the thresholds)")
+    sd_params = unc.sd
+    summary = {
+        "input": name,
+        "dialect": session.dialect,
+        "frame": session.frame,
+        "n_samples": n,
+        "sampling_rate_hz": fs,
+        "model": model.describe(),
+        "uncertainty": unc.describe() | {"noise_nm": noise, "noise_source": noise_source},
+        "gravity_model": model.params.get("gravity_model") if "gravity" in model.names else None,
+        "segmentation": seg.method,
+        "n_movements": seg.n_movements,
+        "n_repetitions": int(np.unique(seg.movement_rep[seg.movement_rep > 0]).size),
+        "correction_factor_range": [float(np.min(geom.V)), float(np.max(geom.V))],
+        "max_gravity_residual_nm": float(np.max(np.abs(grav))) if n else 0.0,
+        "median_bound_halfwidth_nm": float(np.median(z * sd)),
+        "ratios": ratio_rows,
+        "notes": list(notes or []) + seg.notes,
+        "warnings": warnings,
+        "parameter_sd": sd_params,
+    }
+    prov = _prov(command="apply", inputs={name: session.sha256}, model=model.describe(),
+                 uncertainty=summary["uncertainty"], dialect=session.dialect,
+                 frame=session.frame, gravity_model=summary["gravity_model"],
+                 segmentation=seg.method, notes=summary["notes"])
+    return CorrectionResult(columns=cols, reps=reps_df, summary=summary, provenance=prov,
+                            model=model)
+
+
+def _majority_phase(phase: np.ndarray) -> str:
+    act = phase[np.isin(phase, ("con", "ecc", "iso"))]
+    if act.size == 0:
+        return "passive"
+    vals, counts = np.unique(act, return_counts=True)
+    return str(vals[np.argmax(counts)])
+
+
+def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, beta, derivs):
+    import pandas as pd
+
+    k = seg.n_movements
+    keys = ("peak_nm", "peak_angle_deg", "work_j", "power_w")
+    d = {key: [(po[key] - cor_o[key]) / h for po, h in zip(pert_o, hs)] for key in keys}
+    pidx = cor_o["peak_index"]
+    var_peak = propagate(d["peak_nm"], cov) + (gain[pidx] * noise) ** 2 if k else np.zeros(0)
+    # noise in the work: σ_n √(τ Σ (∂C/∂R Δβ)²), τ the noise correlation length (samples)
+    tau = _noise_correlation_samples(gain, noise, len(t))
+    active = np.isin(seg.phase, ("con", "ecc"))
+    same = (seg.movement[1:] == seg.movement[:-1]) & active[1:] & active[:-1]
+    incr = np.where(same, (gain[1:] * np.diff(beta)) ** 2, 0.0)
+    cum = np.concatenate(([0.0], np.cumsum(incr)))
+    w_noise = noise * np.sqrt(tau * (cum[seg.stops - 1] - cum[seg.starts])) if k else np.zeros(0)
+    var_work = propagate(d["work_j"], cov) + w_noise ** 2 if k else np.zeros(0)
+    dur = cor_o["duration_s"]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        var_power = propagate(d["power_w"], cov) + (w_noise / np.where(dur > 0, dur, np.nan)) ** 2
+    var_angle = propagate(d["peak_angle_deg"], cov) if k else np.zeros(0)
+    sp, sw, spw = np.sqrt(var_peak), np.sqrt(var_work), np.sqrt(var_power)
+    rows = {
+        "rep": seg.movement_rep,
+        "movement": np.arange(1, k + 1),
+        "kind": seg.kind,
+        "direction": np.where(seg.direction > 0, "ccw", "cw"),
+        "phase": [_majority_phase(seg.phase[a:b]) for a, b in zip(seg.starts, seg.stops)],
+        "speed_dps": seg.target_speed_dps,
+        "start_s": t[seg.starts] if k else np.zeros(0),
+        "end_s": t[seg.stops - 1] if k else np.zeros(0),
+        "peak_torque_raw_nm": raw_o["peak_nm"],
+        "peak_torque_nm": cor_o["peak_nm"],
+        "peak_torque_lo_nm": cor_o["peak_nm"] - z * sp,
+        "peak_torque_hi_nm": cor_o["peak_nm"] + z * sp,
+        "angle_of_peak_raw_deg": raw_o["peak_angle_deg"],
+        "angle_of_peak_limb_deg": cor_o["peak_angle_deg"],
+        "angle_of_peak_sd_deg": np.sqrt(var_angle),
+        "work_raw_j": raw_o["work_j"],
+        "work_j": cor_o["work_j"],
+        "work_lo_j": cor_o["work_j"] - z * sw,
+        "work_hi_j": cor_o["work_j"] + z * sw,
+        "power_raw_w": raw_o["power_w"],
+        "power_w": cor_o["power_w"],
+        "power_lo_w": cor_o["power_w"] - z * spw,
+        "power_hi_w": cor_o["power_w"] + z * spw,
+    }
+    df = pd.DataFrame(rows)
+    ratio_rows = []
+    base = _reps.ratios(seg, cor_o["peak_nm"])
+    raw_r = {r_["speed_dps"]: r_ for r_ in _reps.ratios(seg, raw_o["peak_nm"])}
+    for rr in base:
+        i, j = rr["cw_index"], rr["ccw_index"]
+        ratio = rr["ratio"]
+        dr = [((po["peak_nm"][i] / po["peak_nm"][j]) - ratio) / h for po, h in zip(pert_o, hs)]
+        # noise: relative errors of the two peaks add in quadrature
+        rel = math.hypot(gain[pidx[i]] * noise / max(rr["cw_peak_nm"], 1e-12),
+                         gain[pidx[j]] * noise / max(rr["ccw_peak_nm"], 1e-12))
+        v = float(propagate([np.asarray(x) for x in dr], cov)) if dr else 0.0
+        s = math.sqrt(v + (ratio * rel) ** 2)
+        raw = raw_r.get(rr["speed_dps"], {}).get("ratio", float("nan"))
+        ratio_rows.append({"speed_dps": rr["speed_dps"], "ratio_cw_ccw_raw": raw,
+                           "ratio_cw_ccw": ratio, "lo": ratio - z * s, "hi": ratio + z * s,
+                           "cw_phase": df["phase"].iloc[i], "ccw_phase": df["phase"].iloc[j]})
+    return df, ratio_rows
+
+
+def _noise_correlation_samples(gain, noise, n) -> float:
+    """Correlation length of the noise, samples (1: white). Conservative default 1..10."""
+    return 1.0 if noise == 0 else _TAU_DEFAULT
+
+
+#: Assumed integrated correlation length of sensor noise in samples for the work bound
+#: (exports are low-passed; 5 samples ≈ noise filtered near fs/10). The term is small.
+_TAU_DEFAULT = 5.0
+
+
+# -- one file ---------------------------------------------------------------------
+
+def correct_file(path, settings: ApplySettings) -> CorrectionResult:
+    """Read ``path`` and correct it with ``settings``.
+
+    Raises
+    ------
+    InputError, ParameterError
+        With one line naming the file.
+    """
+    session = load_session(path, columns=settings.columns, angle_frame=settings.angle_frame,
+                           units=settings.units)
+    model = settings.model_for(session)
+    res = correct_session(session, model, settings.uncertainty(),
+                          peak_smooth_s=settings.peak_smooth_s, notes=settings.notes)
+    return res
+
+
+# -- writing ------------------------------------------------------------------------
+
+def output_names(samples_out: Path) -> tuple[Path, Path]:
+    """The per-movement table's path beside the per-sample one (``<stem>_reps.csv``)."""
+    samples_out = Path(samples_out)
+    return samples_out, samples_out.with_name(samples_out.stem + "_reps.csv")
+
+
+def _arrow_table(cols: dict[str, np.ndarray]):
+    import pyarrow as pa
+
+    arrays, names = [], []
+    for k, v in cols.items():
+        v = np.asarray(v)
+        if v.dtype.kind == "f":
+            v = np.round(v, 6)
+            arrays.append(pa.array(v, type=pa.float64()))
+        elif v.dtype.kind in "iub":
+            arrays.append(pa.array(v))
+        else:
+            arrays.append(pa.array(v.astype(str), type=pa.string()))
+        names.append(k)
+    return pa.Table.from_arrays(arrays, names=names)
+
+
+def write_columns(cols: dict[str, np.ndarray], path: Path, prov: dict[str, Any],
+                  fmt: str | None = None) -> Path:
+    """Write a column dict as CSV (pyarrow, provenance first line) or Parquet, atomically."""
+    import json
+
+    from isocorrect.io.write import PROVENANCE_PREFIX, atomic_write
+
+    fmt = (fmt or ("parquet" if Path(path).suffix.lower() in (".parquet", ".pq") else "csv")).lower()
+    table = _arrow_table(cols)
+    if fmt == "csv":
+        import pyarrow.csv as pcsv
+
+        def writer(tmp: Path) -> None:
+            with open(tmp, "wb") as fh:
+                fh.write((PROVENANCE_PREFIX + json.dumps(prov, sort_keys=True,
+                                                         default=str) + "\n").encode())
+                pcsv.write_csv(table, fh, pcsv.WriteOptions(quoting_style="needed"))
+    elif fmt == "parquet":
+        import pyarrow.parquet as pq
+
+        def writer(tmp: Path) -> None:
+            meta = {b"isocorrect": json.dumps(prov, sort_keys=True, default=str).encode()}
+            pq.write_table(table.replace_schema_metadata(meta), tmp)
+    else:
+        raise UsageError(f"unknown output format {fmt!r}: use csv or parquet")
+    return atomic_write(path, writer)
+
+
+def write_result(result: CorrectionResult, samples_out, fmt: str | None = None) -> list[Path]:
+    """Write the per-sample table to ``samples_out`` and the per-movement table beside it.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    s_path, r_path = output_names(Path(samples_out))
+    prov = dict(result.provenance)
+    rep_cols = {k: result.reps[k].to_numpy() for k in result.reps.columns}
+    prov_r = prov | {"table": "per-movement outcomes", "ratios": result.summary["ratios"]}
+    write_columns(result.columns, s_path, prov | {"table": "per-sample"}, fmt)
+    write_columns(rep_cols, r_path, prov_r, "csv")
+    return [s_path, r_path]
+
+
+__all__ = ["ApplySettings", "CorrectionResult", "correct_session", "correct_file",
+           "load_session", "write_result", "write_columns", "output_names", "SAMPLE_COLUMNS",
+           "READABLE_EXTENSIONS"]

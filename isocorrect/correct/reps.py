@@ -1,0 +1,357 @@
+"""Repetitions, phases and the outcomes clinicians report.
+
+Segmentation
+------------
+A *movement* is one sweep of the arm in one direction (half of an
+extension–flexion cycle) or one isometric contraction. Without markers in the
+file, movements are found from the velocity sign and the torque:
+
+- moving: |α̇| > max(2 °/s, 10 % of the session's 99th-percentile speed);
+- active: |C| > max(0.5 N·m, 5 σ_n, 5 % of the 99th-percentile |C|), with C
+  the corrected torque (≈ 0 at rest once the limb's weight is accounted for);
+- a movement is a run of constant velocity sign that has ≥ 5 active samples;
+  an isometric contraction a run of active, non-moving samples ≥ 0.2 s long;
+- repetition numbers count cycles: a new repetition starts each time the arm
+  moves again in the direction of the session's first movement.
+
+When the reader found repetition markers (``Session.extra["rep"]`` or
+``["rep_marker"]``, e.g. Cybex half-repetition indices, CON-TREX markers,
+simulated files) they number the repetitions instead, and a valid
+``extra["phase"]`` replaces the computed phase.
+
+Phase per sample: ``con`` (active, moving, C·α̇ > 0), ``ecc`` (C·α̇ < 0),
+``iso`` (active, still), ``passive`` (moving, not active), ``rest``.
+Constant velocity: inside a movement, ||α̇| − ω| ≤ max(5 % ω, 1 °/s), with ω
+the movement's target speed (the file's nominal speed, or the median speed of
+its samples above 80 % of its top speed).
+
+Outcomes per movement
+---------------------
+- peak torque: the largest |C| in the movement's torque direction, taken on a
+  Savitzky–Golay smooth (cubic, ``peak_smooth_s`` wide, default 0.1 s) that
+  keeps the peak's height but damps the sensor noise that would otherwise
+  inflate the maximum; the angle of peak is read at that sample;
+- work ``W = ∫ C dθ`` over the movement's active samples (trapezoidal). Raw
+  work integrates the reading over the arm angle α; corrected work integrates
+  the corrected torque over the LIMB angle β, because the muscle works through
+  β, not α. Positive: the muscle does work (concentric); negative: eccentric;
+- mean power ``W / duration`` of the active samples;
+- per speed, the ratio of the largest cw peak to the largest ccw peak (for a
+  knee in the model frame, ccw is extension: the ratio is flexor/extensor).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from isocorrect.units import DEG
+
+PHASES = ("con", "ecc", "iso", "passive", "rest")
+
+
+@dataclass
+class Segmentation:
+    """Per-sample labels and the list of movements.
+
+    Attributes
+    ----------
+    phase : ndarray of str
+    rep : ndarray of int
+        Repetition number, 0 outside any movement.
+    movement : ndarray of int
+        Movement number (1-based), 0 outside.
+    constant_velocity : ndarray of bool
+    starts, stops : ndarray of int
+        Sample range [start, stop) of each movement.
+    movement_rep : ndarray of int
+    direction : ndarray of int
+        +1 (ccw torque) or −1 (cw) per movement.
+    kind : ndarray of str
+        ``dynamic`` or ``iso`` per movement.
+    target_speed_dps : ndarray
+        Per movement.
+    method : str
+        ``file markers`` or ``velocity and torque``.
+    """
+
+    phase: np.ndarray
+    rep: np.ndarray
+    movement: np.ndarray
+    constant_velocity: np.ndarray
+    starts: np.ndarray
+    stops: np.ndarray
+    movement_rep: np.ndarray
+    direction: np.ndarray
+    kind: np.ndarray
+    target_speed_dps: np.ndarray
+    method: str = "velocity and torque"
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def n_movements(self) -> int:
+        return int(self.starts.size)
+
+
+def _runs(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and stop indices of runs of equal values."""
+    n = values.size
+    if n == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    cut = np.flatnonzero(values[1:] != values[:-1]) + 1
+    starts = np.concatenate(([0], cut))
+    stops = np.concatenate((cut, [n]))
+    return starts, stops
+
+
+def _marker_array(extra: dict[str, Any], n: int) -> np.ndarray | None:
+    for key in ("rep", "rep_marker"):
+        if key in extra:
+            try:
+                arr = np.asarray(extra[key], dtype=float)
+            except (TypeError, ValueError):
+                continue
+            if arr.shape == (n,) and np.all(np.isfinite(arr)) and np.any(arr > 0):
+                return arr.astype(int)
+    return None
+
+
+def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = None, *,
+            noise_nm: float = 0.0) -> Segmentation:
+    """Split a session into movements and label every sample.
+
+    Parameters
+    ----------
+    time_s, alpha_dot_rad_s : ndarray
+        Sample times (s) and arm velocity (rad/s).
+    torque_nm : ndarray
+        Corrected torque C, N·m (used to tell active from passive samples).
+    extra : dict, optional
+        ``Session.extra``: ``rep``/``rep_marker``, ``phase``, ``speed_dps``.
+    noise_nm : float
+        Sensor-noise SD, for the activity threshold.
+
+    Returns
+    -------
+    Segmentation
+    """
+    extra = extra or {}
+    t = np.asarray(time_s, float)
+    vel_dps = np.asarray(alpha_dot_rad_s, float) / DEG
+    c = np.asarray(torque_nm, float)
+    n = c.size
+    speed = np.abs(vel_dps)
+    top = float(np.percentile(speed, 99)) if n else 0.0
+    v_thr = max(2.0, 0.1 * top) if top > 5.0 else np.inf
+    moving = speed > v_thr
+    a_thr = max(0.5, 5.0 * noise_nm, 0.05 * (float(np.percentile(np.abs(c), 99)) if n else 0.0))
+    active = np.abs(c) > a_thr
+    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
+
+    sgn = np.where(moving, np.sign(vel_dps), 0.0).astype(int)
+    starts, stops = _runs(sgn)
+    cum_active = np.concatenate(([0], np.cumsum(active)))
+    n_act = cum_active[stops] - cum_active[starts]
+    dyn = (sgn[starts] != 0) & (n_act >= 5)
+    # isometric contractions: active runs while still
+    still_active = (active & ~moving).astype(int)
+    s2, e2 = _runs(still_active)
+    iso = (still_active[s2] == 1) & ((e2 - s2) * dt >= 0.2)
+    m_start = np.concatenate((starts[dyn], s2[iso]))
+    m_stop = np.concatenate((stops[dyn], e2[iso]))
+    m_kind = np.array(["dynamic"] * int(dyn.sum()) + ["iso"] * int(iso.sum()), dtype=object)
+    order = np.argsort(m_start, kind="stable")
+    m_start, m_stop, m_kind = m_start[order], m_stop[order], m_kind[order]
+    k = m_start.size
+
+    movement = np.zeros(n, int)
+    if k:
+        mark = np.zeros(n + 1, int)
+        ids = np.arange(1, k + 1)
+        np.add.at(mark, m_start, ids)
+        np.add.at(mark, m_stop, -ids)
+        movement = np.cumsum(mark[:-1])
+
+    # direction of the torque in each movement (sum of C over active samples)
+    cum_c = np.concatenate(([0.0], np.cumsum(np.where(active, c, 0.0))))
+    csum = cum_c[m_stop] - cum_c[m_start]
+    direction = np.where(csum >= 0, 1, -1).astype(int)
+    move_dir = sgn[m_start] if k else np.zeros(0, int)
+
+    # repetition numbers
+    markers = _marker_array(extra, n)
+    notes: list[str] = []
+    if markers is not None:
+        method = "file markers"
+        m_rep = np.array([_mode_positive(markers[a:b]) for a, b in zip(m_start, m_stop)], int)
+        if k and np.any(m_rep == 0):
+            notes.append("some movements fall outside the file's repetition markers")
+    else:
+        method = "velocity and torque"
+        m_rep = np.zeros(k, int)
+        if k:
+            first = None
+            rep = 0
+            for i in range(k):  # per movement, not per sample
+                key = (m_kind[i], int(move_dir[i]))
+                if m_kind[i] == "iso" or first is None or key == first:
+                    rep += 1
+                    if first is None and m_kind[i] != "iso":
+                        first = key
+                m_rep[i] = rep
+    rep_arr = np.zeros(n, int)
+    if k:
+        rep_arr = np.where(movement > 0, m_rep[np.maximum(movement - 1, 0)], 0)
+
+    # phase
+    phase = np.full(n, "rest", dtype=object)
+    phase[moving & ~active] = "passive"
+    phase[active & ~moving] = "iso"
+    power = c * vel_dps
+    phase[active & moving & (power > 0)] = "con"
+    phase[active & moving & (power < 0)] = "ecc"
+    if "phase" in extra:
+        given = np.asarray(extra["phase"]).astype(str)
+        if given.shape == (n,) and np.all(np.isin(given, PHASES)):
+            phase = given.astype(object)
+            method = method + ", file phases"
+
+    # target speed and constant-velocity flag
+    nominal = None
+    if "speed_dps" in extra:
+        try:
+            nominal = np.abs(np.asarray(extra["speed_dps"], dtype=float))
+        except (TypeError, ValueError):
+            nominal = None
+    target = np.zeros(k)
+    for i, (a, b) in enumerate(zip(m_start, m_stop)):
+        if m_kind[i] == "iso":
+            continue
+        if nominal is not None and nominal.shape == (n,):
+            nom = float(np.median(nominal[a:b]))
+            if nom > 0:
+                target[i] = nom
+                continue
+        sp = speed[a:b]
+        target[i] = float(np.median(sp[sp >= 0.8 * sp.max()]))
+    tgt = np.zeros(n)
+    if k:
+        tgt = np.where(movement > 0, target[np.maximum(movement - 1, 0)], 0.0)
+    tol = np.maximum(0.05 * tgt, 1.0)
+    const = (movement > 0) & (tgt > 0) & moving & (np.abs(speed - tgt) <= tol)
+
+    return Segmentation(phase=np.asarray(phase, dtype=str), rep=rep_arr, movement=movement,
+                        constant_velocity=const, starts=m_start.astype(int),
+                        stops=m_stop.astype(int), movement_rep=m_rep, direction=direction,
+                        kind=np.asarray(m_kind, dtype=str), target_speed_dps=target,
+                        method=method, notes=notes)
+
+
+def _mode_positive(x: np.ndarray) -> int:
+    x = x[x > 0]
+    if x.size == 0:
+        return 0
+    vals, counts = np.unique(x, return_counts=True)
+    return int(vals[np.argmax(counts)])
+
+
+def peak_smooth(x: np.ndarray, width: int, order: int = 3) -> np.ndarray:
+    """Savitzky–Golay smooth (cubic, ``width`` samples, odd) with reflected ends.
+
+    A local cubic keeps the height of a smooth peak (no curvature bias, unlike a
+    moving average) while averaging out part of the sensor noise.
+    """
+    from isocorrect.correct.uncertainty import savgol_centre_weights
+
+    x = np.asarray(x, float)
+    width = int(width) | 1
+    if width <= order + 1 or x.size < width:
+        return x
+    h = savgol_centre_weights(width, order)
+    half = width // 2
+    padded = np.concatenate((x[half:0:-1], x, x[-2:-half - 2:-1]))
+    return np.convolve(padded, h[::-1], mode="valid")
+
+
+def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
+             time_s: np.ndarray, *, smooth_n: int = 1) -> dict[str, np.ndarray]:
+    """Peak, angle of peak, work and mean power of every movement.
+
+    Parameters
+    ----------
+    seg : Segmentation
+    angle_rad : ndarray
+        The angle the torque works through: α for the raw reading, β for the
+        corrected torque.
+    torque_nm : ndarray
+        Raw reading or corrected torque, N·m.
+    time_s : ndarray
+    smooth_n : int
+        Savitzky–Golay (cubic) window for the peak, samples.
+
+    Returns
+    -------
+    dict of ndarray (one value per movement)
+        ``peak_nm`` (magnitude), ``peak_index``, ``peak_angle_deg``,
+        ``work_j`` = ∫ C dθ over the active samples (trapezoidal; positive
+        concentric), ``power_w`` = work / active duration, ``duration_s``.
+    """
+    k = seg.n_movements
+    c = np.asarray(torque_nm, float)
+    th = np.asarray(angle_rad, float)
+    sm = peak_smooth(c, smooth_n)
+    active = np.isin(seg.phase, ("con", "ecc"))
+    # trapezoid increments between consecutive active samples of one movement
+    same = (seg.movement[1:] == seg.movement[:-1]) & active[1:] & active[:-1] & (seg.movement[1:] > 0)
+    dw = np.where(same, 0.5 * (c[1:] + c[:-1]) * np.diff(th), 0.0)
+    dtt = np.where(same, np.diff(time_s), 0.0)
+    cw = np.concatenate(([0.0], np.cumsum(dw)))
+    ct = np.concatenate(([0.0], np.cumsum(dtt)))
+    peak = np.full(k, np.nan)
+    pidx = np.zeros(k, int)
+    work = np.full(k, np.nan)
+    dur = np.zeros(k)
+    for i in range(k):  # per movement
+        a, b = int(seg.starts[i]), int(seg.stops[i])
+        seg_vals = seg.direction[i] * sm[a:b]
+        j = int(np.argmax(seg_vals))
+        peak[i] = seg_vals[j]
+        pidx[i] = a + j
+        if seg.kind[i] != "iso":
+            work[i] = cw[b - 1] - cw[a]
+            dur[i] = ct[b - 1] - ct[a]
+    power = np.where(dur > 0, work / np.where(dur > 0, dur, 1.0), np.nan)
+    return {"peak_nm": peak, "peak_index": pidx, "peak_angle_deg": th[pidx] / DEG if k else peak,
+            "work_j": work, "power_w": power, "duration_s": dur}
+
+
+def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
+    """Largest cw peak / largest ccw peak, per target speed (5 °/s bins).
+
+    Returns
+    -------
+    list of dict
+        ``speed_dps``, ``ratio``, ``cw_peak_nm``, ``ccw_peak_nm``, and the
+        movement indices used (``cw_index``, ``ccw_index``).
+    """
+    out = []
+    if seg.n_movements == 0:
+        return out
+    keys = np.round(seg.target_speed_dps / 5.0) * 5.0
+    for key in np.unique(keys):
+        sel = keys == key
+        cw = np.flatnonzero(sel & (seg.direction < 0))
+        ccw = np.flatnonzero(sel & (seg.direction > 0))
+        if cw.size == 0 or ccw.size == 0:
+            continue
+        i = int(cw[np.argmax(peak_nm[cw])])
+        j = int(ccw[np.argmax(peak_nm[ccw])])
+        out.append({"speed_dps": float(key), "cw_index": i, "ccw_index": j,
+                    "cw_peak_nm": float(peak_nm[i]), "ccw_peak_nm": float(peak_nm[j]),
+                    "ratio": float(peak_nm[i] / peak_nm[j]) if peak_nm[j] > 0 else float("nan")})
+    return out
+
+
+__all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "PHASES"]
