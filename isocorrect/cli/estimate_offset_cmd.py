@@ -1,0 +1,205 @@
+"""``isocorrect estimate-offset``: calibrate E and φ from calibration runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from isocorrect.cli.common import handle_errors, message
+
+HELP = (
+    "Estimate the joint-centre offset (E = d/l_e and direction φ) from calibration runs and "
+    "write the calibration file that 'isocorrect apply --calibration' reads. Methods: "
+    "reference (reading vs a known reference torque), limb-angle (a measured limb angle β), "
+    "gravity (a slow passive sweep with the ergometer's gravity correction off), auto (picks "
+    "from the columns present and says which). Several runs (e.g. one file per isometric "
+    "angle) combine into one fit. Exit codes: 0 ok; 1 bad input, fit failed, or the runs "
+    "cannot pin E and φ (nothing is written unless --force); 2 usage error."
+)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("estimate-offset", help=HELP)(estimate_offset)
+
+
+def _parse_columns(items):
+    from isocorrect.errors import UsageError
+
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise UsageError(f"--column {item!r}: expected ROLE=NAME (e.g. reference=Ref_Nm)")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out or None
+
+
+@handle_errors
+def estimate_offset(
+    runs: List[Path] = typer.Argument(..., help="Calibration run files (combined into one fit)."),
+    method: str = typer.Option("auto", help="auto | reference | limb-angle | gravity."),
+    arm_length_cm: float = typer.Option(..., "--arm-length-cm",
+                                        help="Axis-to-pad distance l_e, cm (d = E·l_e)."),
+    angle_frame: Optional[str] = typer.Option(
+        None, "--angle-frame", help="Angle frame of the files (e.g. model, knee-right); "
+        "φ is reported in the model frame reached through it."),
+    column: Optional[List[str]] = typer.Option(None, "--column", metavar="ROLE=NAME",
+                                               help="Map a file column to a role."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o",
+                                       help="Calibration file to write (.toml or .json)."),
+    as_json: bool = typer.Option(False, "--json", help="Print the result as JSON on stdout."),
+    loss: str = typer.Option("linear", help="linear | soft_l1 | huber | cauchy (robust)."),
+    f_scale_nm: Optional[float] = typer.Option(
+        None, "--f-scale", help="Residual scale of a robust loss (default 3 × noise floor)."),
+    min_reference_nm: Optional[float] = typer.Option(
+        None, "--min-reference-nm", help="Reference method: ignore samples with |C_ref| below "
+        "this (default 10 % of the 99th percentile, at least 1 N·m)."),
+    uncertainty: str = typer.Option("ess", help="ess (effective sample size) | bootstrap "
+                                    "(moving-block bootstrap)."),
+    n_boot: int = typer.Option(200, "--bootstrap", help="Bootstrap replicates."),
+    seed: int = typer.Option(0, help="Bootstrap random seed."),
+    fit_zero: bool = typer.Option(False, "--fit-zero",
+                                  help="Limb-angle: also fit a zero offset of the β channel."),
+    force: bool = typer.Option(False, "--force", help="Write the file even when the runs cannot "
+                               "pin E and φ (marked identifiable = false)."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="PNG of residual against angle."),
+    bins: int = typer.Option(8, help="Angle bins of the residual table."),
+    max_nfev: Optional[int] = typer.Option(None, "--max-nfev", hidden=True,
+                                           help="Evaluation budget per start (advanced)."),
+) -> None:
+    import json
+    import math
+
+    from isocorrect.calibrate.estimate import estimate_offset as run_estimate
+    from isocorrect.calibrate.runs import read_runs
+    from isocorrect.errors import UsageError
+    from isocorrect.io.write import check_output_path, file_sha256, provenance
+
+    if not (arm_length_cm > 0 and math.isfinite(arm_length_cm)):
+        raise UsageError(f"--arm-length-cm {arm_length_cm:g}: must be a positive length")
+    if out is not None:
+        check_output_path(out, list(runs))
+        if out.suffix.lower() not in (".toml", ".json"):
+            raise UsageError(f"--out {out}: use a .toml or .json name")
+    if plot is not None:
+        check_output_path(plot, list(runs))
+    sessions = read_runs(runs, angle_frame=angle_frame, columns=_parse_columns(column))
+    for s in sessions:
+        for w in getattr(s, "warnings", []) or []:
+            message(f"warning: {s.source}: {w}")
+    est = run_estimate(sessions, method=method.lower(), arm_length_m=arm_length_cm / 100,
+                       loss=loss, f_scale=f_scale_nm, min_reference_nm=min_reference_nm,
+                       uncertainty=uncertainty, n_boot=n_boot, seed=seed, fit_zero=fit_zero,
+                       max_nfev=max_nfev)
+    for n in est.notes:
+        message(n)
+    for w in est.warnings:
+        message(f"warning: {w}")
+    if est.problems:
+        for p in est.problems:
+            message(f"problem: {p}")
+        if not force:
+            if as_json:
+                rec = est.to_dict()
+                for k in ("E", "E_lo", "E_hi", "phi_deg", "phi_lo_deg", "phi_hi_deg", "d_cm",
+                          "d_lo_cm", "d_hi_cm", "cov", "mgl_nm", "mgl_lo_nm", "mgl_hi_nm"):
+                    if k in rec:
+                        rec[k] = None
+                typer.echo(json.dumps(rec, indent=2))
+            import sys
+
+            sys.stderr.write(f"error: these runs cannot pin E and φ ({len(est.problems)} "
+                             "problem(s) above); nothing written (--force writes the numbers "
+                             "anyway, marked identifiable = false)\n")
+            raise typer.Exit(1)
+        message("warning: --force: writing numbers the runs do not support")
+    inputs = {}
+    for p, s in zip(runs, sessions):
+        inputs[p.name] = getattr(s, "sha256", "") or file_sha256(p)
+    prov = provenance(command="estimate-offset", inputs=inputs,
+                      settings={"method": est.method, "loss": loss, "uncertainty": est.uncertainty,
+                                "arm_length_cm": arm_length_cm, "angle_frame": angle_frame,
+                                "min_reference_nm": est.min_reference_nm, "fit_zero": fit_zero})
+    if out is not None:
+        est.to_calibration(prov).write(out)
+    if plot is not None:
+        _plot(est, plot)
+    if as_json:
+        rec = est.to_dict()
+        if out is not None:
+            rec["calibration_file"] = str(out)
+        typer.echo(json.dumps(rec, indent=2))
+    else:
+        typer.echo(report(est, bins))
+    if out is not None:
+        message(f"wrote {out}")
+        message(f"next: isocorrect apply SESSION --calibration {out}")
+
+
+def report(est, bins: int = 8) -> str:
+    """The human-readable report."""
+    u = est.residual_unit
+    E_lo, E_hi = est.E_interval
+    d_lo, d_hi = est.d_interval_cm
+    p_lo, p_hi = est.phi_interval_deg
+    lines = [
+        f"method       {est.method} ({est.n_samples} samples, {est.n_eff:.0f} effective; "
+        f"95 % intervals by {est.uncertainty})",
+        f"E            {100 * est.E:.2f} %   [{100 * E_lo:.2f}, {100 * E_hi:.2f}]",
+        f"d            {est.d_cm:.2f} cm  [{d_lo:.2f}, {d_hi:.2f}]   (l_e = "
+        f"{100 * est.arm_length_m:.1f} cm)",
+        f"phi          {est.phi_deg:.1f}°   [{p_lo:.1f}, {p_hi:.1f}]   (model frame: x horizontal, "
+        "y up, counter-clockwise)",
+        f"in words     {est.anatomy_words()}",
+        "             (knee set-up: +x anterior = direction the extended shank points, "
+        "+y superior)",
+    ]
+    if est.mgl_nm is not None:
+        lo, hi = est.mgl_interval_nm
+        lines.append(f"m·g·l_G      {est.mgl_nm:.3f} N·m  [{lo:.3f}, {hi:.3f}]")
+    lines.append(f"corr(E, φ)   {est.correlation:+.3f}")
+    ratio = est.residual_rms / est.noise_floor if est.noise_floor > 0 else float("nan")
+    lines.append(f"residual     RMS {est.residual_rms:.3g} {u}; noise floor {est.noise_floor:.3g} "
+                 f"{u} (ratio {ratio:.2f})")
+    lines.append("")
+    lines.append(f"residual (model − measured, {u}) by arm angle:")
+    lines.append(f"  {'angle, deg':>16}  {'n':>6}  {'mean':>9}  {'rms':>9}")
+    for row in est.residual_table(bins):
+        lines.append(f"  {row['lo_deg']:7.1f} … {row['hi_deg']:6.1f}  {row['n']:6d}  "
+                     f"{row['mean']:+9.3f}  {row['rms']:9.3f}")
+    return "\n".join(lines)
+
+
+def _plot(est, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from isocorrect.io.write import atomic_write
+
+    a = np.degrees(est.alpha_used_rad)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    step = max(1, a.size // 5000)
+    ax.plot(a[::step], est.residual[::step], ".", ms=2, alpha=0.4, label="residual")
+    rows = est.residual_table(12)
+    ax.plot([(r["lo_deg"] + r["hi_deg"]) / 2 for r in rows], [r["mean"] for r in rows], "o-",
+            color="k", label="binned mean")
+    ax.axhline(0, color="grey", lw=0.8)
+    ax.set_xlabel("arm angle α, deg (model frame)")
+    ax.set_ylabel(f"model − measured, {est.residual_unit}")
+    ax.set_title(f"{est.method}: E = {100 * est.E:.2f} %, φ = {est.phi_deg:.1f}°")
+    ax.legend(loc="best")
+    fig.tight_layout()
+    fmt = path.suffix.lstrip(".").lower() or "png"
+
+    def writer(tmp):
+        fig.savefig(tmp, format=fmt, dpi=120)
+
+    try:
+        atomic_write(path, writer)
+    finally:
+        plt.close(fig)
