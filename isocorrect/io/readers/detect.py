@@ -76,4 +76,6 @@ def detect_dialect(path_or_bytes) -> str:
         return "biodex"
     if "isomed" in low[:4096]:
         return "isomed"
+    if first and re.fullmatch(r"(\s*[+-]?\d+(?:[.,]\d+)?){10}\s*", first):
+        return "isomed"  # ten bare numeric columns and no header: the IsoMed layout
     return "plain"

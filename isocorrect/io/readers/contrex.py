@@ -1,0 +1,262 @@
+"""CON-TREX MJ ``.CTM`` exports (verified against real exports, "human kinetics 1.7.5").
+
+Layout: INI-like sections ``[Measurement]`` (sampling rate, sample count,
+parameter names and units), ``[session]`` (the subject: PERSONAL), ``[Configuration]``
+(side, program, speeds, ``gravity 0 off``), ``[SetUp]`` (``anatomical zero``,
+movement limits ``mov1``/``mov2``), ``[markers by index]`` (``move 1``/``move 2``:
+sample indices where each movement starts), ``[system strings]`` (``gravity 0``
+… ``gravity 17``: 18 rows × 20 = 360 values, the machine's gravity table per
+system degree in 0.1 N·m) and ``[data]`` (tab separated: torque N·m, speed °/s,
+angle in anatomical degrees). cp1252, CRLF, decimal commas in the header but
+points in the data, 256 Hz, a final all-zero row (dropped).
+
+Conventions found in the files:
+
+- The angle column counts knee extension positive with 0 at full extension
+  (about −87 … −5 over the knee range), and speed = d angle/dt. That is the
+  model frame already: the default frame is ``contrex-knee`` (α = angle) for
+  knee patterns (``polv``/``knee`` in the pattern name) and for others too,
+  with a warning when the pattern does not name the knee.
+- Torque is signed in the same sense (concentric extension: torque and speed
+  both positive), so it maps to the model frame with the frame's sign.
+- The first samples of some files hold the angle −(anatomical zero) − 0.3
+  (about −260°) before the arm position is valid: leading samples more than
+  180° away from the rest of the file are dropped with a warning (sample
+  times keep their original index / fs).
+- Gravity table. System degree k (0…359) relates to the anatomical angle a by
+  k = zero + a for a right side and k = zero − a for a left side (the rule
+  of an open-source reader, DESIGN §6). Checked here against the passive CPM
+  trial CTM387 (right; a 30 °/s passive extension, 2687 samples): the passive
+  torque reads from about −2.5 N·m near 85° flexion to about −21 N·m near 15°,
+  and the table at k = zero + a holds about −0.7 … +24 N·m over the same
+  angles. Adding the table to the reading lowers the RMS of the passive-phase
+  torque from 14.7 N·m to 7.9 N·m (subtracting it raises it to 26.7 N·m;
+  shifting the table by ±4° changes the RMS by < 0.1 N·m). So for a right side
+  the table is the passive weighing with the sign of a limb *lifted*:
+  G_erg(α) = −table, and R − G_erg = R + table. The table is stored in the
+  machine's rotation sense, which is reversed for a left side: on the left
+  file (CTM389, no passive trial) its values are negative where the right ones
+  are positive, so G_erg = +table there (R − table, "subtract for left"), the
+  sign that makes G_erg the weight of a limb pulling into flexion. The left
+  rule is checked by that physical sign only, not by a passive trial.
+  ``Session.gravity_table`` is (α_deg model frame, G_erg N·m), ready for
+  ``gravity_model=table`` (the reading model R = M − G_erg).
+- ``gravity 0 off`` in [Configuration]: the data are not gravity corrected
+  (``gravity_corrected`` False); ``gravity 1 on`` gives True.
+- ``[session]`` holds the subject's name, birth date, sex, weight, height,
+  operator: never put in the Session unless ``include_personal`` (then in
+  ``metadata["personal"]``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from isocorrect.errors import InputError
+from isocorrect.io.frames import get_frame
+from isocorrect.io.readers._common import RawInput, assemble, check_time
+
+
+def _num(text: str) -> float | None:
+    try:
+        return float(text.strip().replace(",", "."))
+    except (ValueError, AttributeError):
+        return None
+
+
+def parse_sections(text: str, name: str):
+    """Sections → list of (line_no, key, [values]); plus the [data] lines with their numbers."""
+    sections: dict[str, list] = {}
+    data_lines: list[tuple[int, str]] | None = None
+    current = None
+    for i, ln in enumerate(text.splitlines(), start=1):
+        s = ln.strip()
+        if s.startswith("[") and s.endswith("]"):
+            current = s[1:-1].strip().lower()
+            if current == "data":
+                data_lines = []
+            else:
+                sections.setdefault(current, [])
+            continue
+        if current == "data":
+            if s:
+                data_lines.append((i, ln))
+            continue
+        if current is None or not s:
+            continue
+        parts = ln.split("\t")
+        sections[current].append((i, parts[0].strip().lower(), [p.strip() for p in parts[1:]]))
+    return sections, data_lines
+
+
+def _get(sections, sec, key):
+    for _, k, vals in sections.get(sec, []):
+        if k == key:
+            return vals
+    return None
+
+
+def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
+             include_personal=False):
+    """Read a CON-TREX MJ .CTM file (see the module docstring).
+
+    Raises
+    ------
+    InputError
+        No [data] section, a row cut short or not numeric (line and column
+        named), fewer rows than the header's sample count, or no sampling rate.
+    """
+    name = raw.name
+    sections, data_lines = parse_sections(text, name)
+    if data_lines is None:
+        raise InputError("CON-TREX file without a [data] section (truncated?)", path=name)
+    if not data_lines:
+        raise InputError("CON-TREX file with an empty [data] section", path=name)
+    fs_vals = _get(sections, "measurement", "samplingrate")
+    fs = _num(fs_vals[0]) if fs_vals else None
+    if not fs or fs <= 0:
+        raise InputError("CON-TREX file without a sampling rate ([Measurement] samplingrate)",
+                         path=name)
+    n_said = _get(sections, "measurement", "samples")
+    n_said = int(_num(n_said[0])) if n_said and _num(n_said[0]) is not None else None
+
+    # [data]: three tab-separated numbers per row
+    rows = [ln.split("\t") for _, ln in data_lines]
+    lines = np.array([i for i, _ in data_lines])
+    lens = np.fromiter((len([c for c in r if c.strip()]) for r in rows), int, len(rows))
+    bad = np.flatnonzero(lens != 3)
+    if bad.size:
+        i = int(bad[0])
+        what = "the file looks truncated (last row cut short)" if i == len(rows) - 1 \
+            else "a [data] row does not have 3 values"
+        raise InputError(f"{what}: {lens[i]} values", path=name, line=int(lines[i]))
+    import pandas as pd
+
+    cells = pd.DataFrame([[c.strip() for c in r if c.strip()] for r in rows])
+    arr = np.empty((len(rows), 3))
+    for j in range(3):
+        v = pd.to_numeric(cells[j].str.replace(",", ".", regex=False), errors="coerce")
+        v = v.to_numpy(dtype=float)
+        if np.isnan(v).any():
+            i = int(np.flatnonzero(np.isnan(v))[0])
+            raise InputError(f"not a number in [data] column {j + 1}: {cells[j].iloc[i]!r}",
+                             path=name, line=int(lines[i]), column=j + 1)
+        if not np.isfinite(v).all():
+            i = int(np.flatnonzero(~np.isfinite(v))[0])
+            raise InputError(f"[data] column {j + 1} is not finite", path=name,
+                             line=int(lines[i]), column=j + 1)
+        arr[:, j] = v
+    index = np.arange(len(rows))
+    if len(rows) and np.all(arr[-1] == 0):
+        arr, index, lines = arr[:-1], index[:-1], lines[:-1]
+    if n_said is not None and arr.shape[0] < n_said:
+        raise InputError(f"the file looks truncated: [Measurement] says {n_said} samples, "
+                         f"[data] holds {arr.shape[0]}", path=name)
+    torque, speed, angle = arr[:, 0], arr[:, 1], arr[:, 2]
+    warnings: list[str] = []
+    med = float(np.median(angle))
+    invalid = np.abs(angle - med) > 180.0
+    if invalid.any():
+        keep = ~invalid
+        warnings.append(f"dropped {int(invalid.sum())} samples whose angle ({angle[invalid][0]:g}°) "
+                        f"is not a valid arm position (before the position was read)")
+        torque, speed, angle, index, lines = (x[keep] for x in (torque, speed, angle, index,
+                                                                 lines))
+    t = index / fs
+    check_time(t, name, lines)
+
+    # metadata (never [session] unless asked)
+    md: dict = {"vendor": "CON-TREX MJ", "sampling_rate_hz": fs}
+    for key, sec, label in (("system name", "measurement", "system"),
+                            ("software", "measurement", "software"),
+                            ("name", "measurement", "protocol_name"),
+                            ("date (dd/mm/yyyy)", "measurement", "date")):
+        v = _get(sections, sec, key)
+        if v:
+            md[label] = v[0]
+    side = _get(sections, "configuration", "side")
+    side_name = None
+    if side:
+        side_name = (side[1] if len(side) > 1 else side[0]).strip().lower()
+        md["side"] = side_name
+    for key in ("pattern", "program"):
+        v = _get(sections, "configuration", key)
+        if v:
+            md[key] = " ".join(x for x in v[1:] if x) or v[0]
+    sp = _get(sections, "configuration", "speed")
+    if sp:
+        md["speeds_dps"] = [x for x in (_num(s) for s in sp) if x is not None]
+    zero_v = _get(sections, "setup", "anatomical zero")
+    zero = _num(zero_v[0]) if zero_v else None
+    md["anatomical_zero_deg"] = zero
+    for key in ("mov1", "mov2", "end position"):
+        v = _get(sections, "setup", key)
+        if v and _num(v[0]) is not None:
+            md[f"{key.replace(' ', '_')}_deg"] = _num(v[0])
+    grav = _get(sections, "configuration", "gravity")
+    gravity_corrected = None
+    if grav:
+        flag = " ".join(grav).lower()
+        gravity_corrected = False if ("off" in flag or grav[0] == "0") else True
+        md["gravity_setting"] = " ".join(g for g in grav if g)
+
+    # movement markers → per-sample movement index
+    extra: dict = {}
+    m1 = [int(x) for x in (_get(sections, "markers by index", "move 1") or []) if x.strip()]
+    m2 = [int(x) for x in (_get(sections, "markers by index", "move 2") or []) if x.strip()]
+    if m1 or m2:
+        starts = np.array(sorted(m1 + m2))
+        kinds = np.array([1 if s in set(m1) else 2 for s in starts])
+        pos = np.searchsorted(starts, index, side="right") - 1
+        extra["rep_marker"] = pos.astype(int)
+        extra["move"] = np.where(pos >= 0, kinds[np.maximum(pos, 0)], 0).astype(int)
+        md["markers"] = {"move 1": m1, "move 2": m2}
+        md["repetitions"] = min(len(m1), len(m2)) if m1 and m2 else max(len(m1), len(m2))
+        md["movements"] = len(starts)
+
+    pattern = (md.get("pattern", "") + " " + md.get("protocol_name", "")).lower()
+    if angle_frame is None:
+        frame = get_frame("contrex-knee")
+        if not any(w in pattern for w in ("polv", "knee", "knie")):
+            warnings.append("the pattern does not name the knee: the angle column is read in "
+                            "the CON-TREX knee convention (α = angle); use --angle-frame")
+    else:
+        frame = get_frame(angle_frame)
+
+    # gravity table: system degree k, 0.1 N·m, → (α_deg model frame, G_erg = −table)
+    table_vals = []
+    for r in range(18):
+        v = _get(sections, "system strings", f"gravity {r}")
+        if v is None:
+            table_vals = []
+            break
+        table_vals.extend(_num(x) or 0.0 for x in v if x.strip())
+    gravity_table = None
+    if len(table_vals) == 360 and zero is not None and any(table_vals):
+        k = np.arange(360, dtype=float)
+        a_anat = (zero - k) if side_name == "left" else (k - zero)
+        a_anat = (a_anat + 180.0) % 360.0 - 180.0
+        alpha_deg = np.degrees(frame.to_model_rad(a_anat))
+        side_sign = 1.0 if side_name == "left" else -1.0
+        g_erg = side_sign * np.asarray(table_vals) * 0.1 * frame.sign
+        order = np.argsort(alpha_deg)
+        gravity_table = (alpha_deg[order], g_erg[order])
+        md["gravity_table_note"] = (
+            "the machine's per-degree passive weighing at system degree = zero "
+            f"{'−' if side_name == 'left' else '+'} angle; G_erg = "
+            f"{'+' if side_name == 'left' else '−'}table (right: checked on a passive trial)")
+    elif len(table_vals) not in (0, 360):
+        warnings.append(f"gravity table has {len(table_vals)} values, not 360: ignored")
+    pnames = (_get(sections, "measurement", "parameter names") or []) + ["", "", ""]
+    pnames = [p or f"column {i + 1}" for i, p in enumerate(pnames[:3])]
+    if include_personal:
+        md["personal"] = {k: " ".join(v) for _, k, v in sections.get("session", [])}
+    return assemble(
+        raw=raw, dialect="contrex-ctm", time_s=t, angle_file_deg=angle,
+        torque_file_nm=torque, frame=frame, velocity_file_deg_s=speed,
+        columns={"torque": f"{pnames[0]} (column 1)", "velocity": f"{pnames[1]} (column 2)",
+                 "angle": f"{pnames[2]} (column 3)", "time": "sample index / samplingrate"},
+        units={"time": "s", "angle": "deg", "velocity": "deg/s", "torque": "N·m"},
+        extra=extra, metadata=md, warnings=warnings, gravity_corrected=gravity_corrected,
+        gravity_table=gravity_table,
+    )

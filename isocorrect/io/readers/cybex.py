@@ -1,0 +1,174 @@
+"""Cybex/HUMAC CSV exports (verified against real exports of both dialects).
+
+Two dialects, both 100 Hz, comma separated, one header line:
+
+``cybex-crc``
+    Five all-quoted columns ``Status, Time(Seconds), Position(Degrees),
+    Torque(Newton-Meters), Speed(deg/sec)``.
+``cybex-tim``
+    Sixteen columns, torque in ``Foot-Pounds``, speed ``Speed(d/s)``, plus
+    ``End Pnt 0`` (the half-repetition index: 0, 1, ... one per movement) and
+    event columns (``Pos Start``, ``Pos End``, ``Trq Start``, ``Peak Trq Start``...)
+    that hold a half-repetition index on the sample where the event happens.
+
+Conventions found in the files and how they are mapped:
+
+- ``Position`` is knee flexion in degrees (≈ 90 seated start, ≈ 0 full
+  extension), so the default angle frame is ``knee`` (α = −position). The
+  files do not name the joint: the frame is recorded and a warning says it
+  was assumed; give ``angle_frame`` for another joint.
+- ``Speed`` is signed but its sense relative to the position differs between
+  exports (the right-side "CRC" sample has speed = +d position/dt, the
+  left-side "Tim" sample speed = −d position/dt). The reader measures it from
+  the data (the sign of Σ speed · d position/dt) and records it in
+  ``metadata["speed_sense"]``; velocity is then taken in the position's sense.
+- ``Torque`` is unsigned. Its direction is the direction of motion (the sign
+  of the velocity, holding the last non-zero sign through stops): true for
+  concentric work, which is what these exports hold. For eccentric Cybex work
+  this rule gives the wrong sign; for an isometric file (speed zero
+  throughout) the direction is unknown and the torque is taken as positive in
+  the model frame (knee extension for the ``knee`` frame), with a warning.
+- ``Status``: 1 active, 5 deceleration, 9 change of direction, 11/15 end,
+  0 finished; kept per sample in ``extra["status"]``. The last row is all
+  zeros (status 0) and is dropped.
+- The file name carries time of day, speed, repetitions, side and set
+  (``CRC 10_38_18 AM 60 4 Right 10.csv``); they go to ``metadata``. Its first
+  word may be the subject's initials or name: it is kept only with
+  ``include_personal``.
+- Gravity: the export does not say whether the reading was gravity
+  corrected (``gravity_corrected`` None).
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from isocorrect.errors import InputError
+from isocorrect.io.frames import get_frame
+from isocorrect.io.readers._common import (
+    RawInput, assemble, check_row_lengths, check_time, column_values, direction_from_speed,
+    split_table, unit_from_name,
+)
+from isocorrect.units import TO_SI, canonical
+
+_NAME = re.compile(r"^(?P<who>.*?)\s*(?P<h>\d{1,2})_(?P<m>\d{2})_(?P<s>\d{2})\s*(?P<ampm>AM|PM)?"
+                   r"\s+(?P<speed>\d+(?:\.\d+)?)\s+(?P<reps>\d+)\s+(?P<side>Left|Right)\s+"
+                   r"(?P<set>\d+)\s*$", re.I)
+
+
+def _from_file_name(stem: str, include_personal: bool) -> dict:
+    m = _NAME.match(stem)
+    if not m:
+        return {}
+    md = {"time_of_day": f"{m['h']}:{m['m']}:{m['s']}{(' ' + m['ampm'].upper()) if m['ampm'] else ''}",
+          "name_speed_or_angle": float(m["speed"]), "repetitions_in_name": int(m["reps"]),
+          "side": m["side"].lower(), "set_in_name": int(m["set"])}
+    if include_personal and m["who"].strip():
+        md["personal"] = {"file_name_prefix": m["who"].strip()}
+    return md
+
+
+def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=None,
+               angle_frame=None, include_personal=False):
+    """Read a Cybex/HUMAC CSV export (see the module docstring).
+
+    Raises
+    ------
+    InputError
+        Missing columns, a non-numeric cell (line and column named), a
+        truncated row, time out of order.
+    """
+    name = raw.name
+    table = split_table(text, name)
+    check_row_lengths(table, name)
+    hdr = table.header
+    low = [h.lower() for h in hdr]
+
+    def idx(prefix: str) -> int:
+        for j, h in enumerate(low):
+            if h.startswith(prefix):
+                return j
+        raise InputError(f"Cybex export without a {prefix!r} column", path=name)
+
+    js, jt, jp, jq, jv = (idx("status"), idx("time"), idx("position"), idx("torque"),
+                          idx("speed"))
+    # drop the final all-zero row (status 0): it is the end-of-file marker, not a sample
+    status = column_values(table, js, name, required=True)
+    if status.size and status[-1] == 0:
+        keep = np.arange(status.size - 1)
+        table.rows = table.rows[:-1]
+        table.line_no = table.line_no[keep]
+        status = status[keep]
+    if not table.rows:
+        raise InputError("a header but no data rows", path=name, line=table.header_line)
+    get = {j: column_values(table, j, name, required=True) for j in (jt, jp, jq, jv)}
+    t_unit = unit_from_name(hdr[jt])[1] or "s"
+    q_unit = unit_from_name(hdr[jq])[1] or "nm"
+    if units and "torque" in units:
+        q_unit = canonical(units["torque"])
+    t = get[jt] * TO_SI[t_unit]
+    check_time(t, name, table.line_no, jt + 1)
+    pos = get[jp]
+    speed = get[jv]
+    torque_abs = np.abs(get[jq] * TO_SI[q_unit])
+    warnings: list[str] = []
+    md = {"vendor": "Cybex/HUMAC", "dialect_note": "5 quoted columns, N·m" if dialect ==
+          "cybex-crc" else "16 columns, ft·lbf, half-repetition index"}
+    md.update(_from_file_name(raw.path.stem if raw.path else "", include_personal))
+
+    # the speed's sense relative to the position, from the data
+    dpos = np.gradient(pos, t)
+    moving = np.abs(speed) > 1.0
+    sense = 1.0
+    if moving.sum() > 10:
+        c = float(np.sum(speed[moving] * dpos[moving]))
+        sense = 1.0 if c >= 0 else -1.0
+    md["speed_sense"] = "speed = +d(position)/dt" if sense > 0 else "speed = −d(position)/dt"
+    vel_pos = sense * speed  # deg/s in the position's sense
+    direction, known = direction_from_speed(vel_pos)
+
+    if angle_frame is None:
+        frame = get_frame("knee")
+        warnings.append("the export does not name the joint: position read as knee flexion "
+                        "(angle frame 'knee', α = −position); use --angle-frame for another "
+                        "joint")
+    else:
+        frame = get_frame(angle_frame)
+    if known:
+        torque_file = torque_abs * direction
+    else:
+        torque_file = torque_abs * frame.sign  # positive in the model frame
+        warnings.append("torque direction unknown (speed zero throughout, isometric): torque "
+                        "taken as positive in the model frame (knee extension for 'knee')")
+    warnings.append("Cybex torque is unsigned: its sign is taken from the direction of motion, "
+                    "which is right for concentric work only")
+
+    extra = {"status": status.astype(int)}
+    md["repetitions"] = None
+    if "end pnt 0" in low:
+        jh = low.index("end pnt 0")
+        hv = column_values(table, jh, name, required=True)
+        extra["half_rep"] = hv.astype(int)
+        extra["rep_marker"] = hv.astype(int)
+        n_moves = int(np.unique(hv).size)
+        md["movements"] = n_moves
+        md["repetitions"] = int(np.ceil(n_moves / 2))
+        events = {}
+        for j in range(len(hdr)):
+            if j in (js, jt, jp, jq, jv, jh):
+                continue
+            cells = np.array([r[j].strip() for r in table.rows], dtype=object)
+            hit = np.flatnonzero(cells != "")
+            events[hdr[j]] = [int(i) for i in hit]
+        md["events_sample_index"] = events
+    return assemble(
+        raw=raw, dialect=dialect, time_s=t, angle_file_deg=pos, torque_file_nm=torque_file,
+        frame=frame, velocity_file_deg_s=vel_pos,
+        columns={"status": hdr[js], "time": hdr[jt], "angle": hdr[jp], "torque": hdr[jq],
+                 "velocity": hdr[jv]},
+        units={"time": "s", "angle": "deg", "velocity": "deg/s",
+               "torque": "ft·lbf" if q_unit == "ftlbf" else "N·m"},
+        extra=extra, metadata=md, warnings=warnings, gravity_corrected=None,
+    )

@@ -1,0 +1,127 @@
+"""What a session holds, in numbers a person can check (used by ``isocorrect inspect``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from isocorrect.units import DEG
+
+
+def movement_runs(time_s, alpha_dot_rad_s, *, frac: float = 0.3, min_s: float = 0.1):
+    """Runs of one sign of velocity with |α̇| above ``frac`` of its peak, lasting ``min_s``.
+
+    Returns
+    -------
+    list of (start_index, stop_index, sign)
+    """
+    v = np.asarray(alpha_dot_rad_s, dtype=float)
+    t = np.asarray(time_s, dtype=float)
+    peak = float(np.max(np.abs(v))) if v.size else 0.0
+    if peak < 1.0 * DEG:
+        return []
+    s = np.where(np.abs(v) > frac * peak, np.sign(v), 0).astype(int)
+    edges = np.flatnonzero(np.diff(s)) + 1
+    starts = np.r_[0, edges]
+    stops = np.r_[edges, s.size]
+    runs = [(int(a), int(b), int(s[a])) for a, b in zip(starts, stops)
+            if s[a] != 0 and t[b - 1] - t[a] >= min_s]
+    return runs
+
+
+def count_repetitions(session) -> tuple[int | None, str]:
+    """Repetitions and where the count came from (markers, rep column, velocity, torque)."""
+    md, ex = session.metadata, session.extra
+    if md.get("repetitions") is not None:
+        return int(md["repetitions"]), "file markers"
+    if "rep" in ex:
+        r = np.asarray(ex["rep"])
+        try:
+            r = r.astype(float)
+            n = int(np.unique(r[r > 0]).size) if "set" not in ex else int(
+                np.unique(np.stack([np.asarray(ex["set"], float), r], 1)[r > 0], axis=0).shape[0])
+            return n, "rep column"
+        except (TypeError, ValueError):
+            pass
+    runs = movement_runs(session.time_s, session.alpha_dot_rad_s)
+    if runs:
+        n_pos = sum(1 for r in runs if r[2] > 0)
+        n_neg = sum(1 for r in runs if r[2] < 0)
+        return max(n_pos, n_neg), "velocity sign changes"
+    tq = np.abs(session.torque_nm)
+    if tq.size and tq.max() > 0:
+        on = (tq > 0.3 * tq.max()).astype(int)
+        n = int(np.count_nonzero(np.diff(np.r_[0, on]) == 1))
+        return n, "torque above 30 % of its peak (isometric)"
+    return None, "none found"
+
+
+def phase_counts(session) -> dict[str, int]:
+    """Samples per phase: the file's phase column if any, else from torque × velocity."""
+    ex = session.extra
+    if "phase" in ex:
+        vals, counts = np.unique(np.asarray(ex["phase"]).astype(str), return_counts=True)
+        return {str(v): int(c) for v, c in zip(vals, counts)}
+    v, q = session.alpha_dot_rad_s, session.torque_nm
+    peak = float(np.max(np.abs(v))) if v.size else 0.0
+    moving = np.abs(v) > max(0.1 * peak, 2 * DEG)
+    power = v * q
+    return {"concentric": int(np.count_nonzero(moving & (power > 0))),
+            "eccentric": int(np.count_nonzero(moving & (power < 0))),
+            "still or slow": int(np.count_nonzero(~moving))}
+
+
+def summarize(session, include_personal: bool = False) -> dict:
+    """A plain dict describing ``session`` (no personal data unless asked).
+
+    Keys: source, dialect, verified, sha256, columns, units, samples,
+    sampling_rate_hz, duration_s, repetitions, repetitions_from, phases,
+    angle_file_deg (min, max), angle_model_deg (min, max), velocity_deg_s,
+    torque_nm (min, max), frame, gravity_corrected, gravity_table, metadata,
+    warnings, provenance_command.
+    """
+    from isocorrect.io.frames import AngleFrame
+
+    fr = session.frame
+    frame = AngleFrame(fr.get("name", "model"), fr.get("sign", 1.0), fr.get("zero_deg", 0.0))
+    a_model = session.alpha_rad / DEG
+    a_file = frame.from_model_deg(session.alpha_rad)
+    n_reps, src = count_repetitions(session)
+    md = {k: v for k, v in session.metadata.items()
+          if k != "personal" or include_personal}
+    verified = not any("not verified" in w for w in session.warnings)
+    t = session.time_s
+    gt = None
+    if session.gravity_table is not None:
+        ang, trq = session.gravity_table
+        nz = np.asarray(trq) != 0
+        gt = {"points": int(len(ang)), "nonzero_from_deg": float(np.min(ang[nz])) if nz.any()
+              else None, "nonzero_to_deg": float(np.max(ang[nz])) if nz.any() else None,
+              "torque_min_nm": float(np.min(trq)), "torque_max_nm": float(np.max(trq))}
+    return {
+        "source": None if session.source is None else str(session.source),
+        "dialect": session.dialect,
+        "verified": verified,
+        "sha256": session.sha256,
+        "columns": dict(session.columns),
+        "units": dict(session.units),
+        "samples": len(session),
+        "sampling_rate_hz": session.sampling_rate_hz,
+        "duration_s": float(t[-1] - t[0]) if t.size else 0.0,
+        "repetitions": n_reps,
+        "repetitions_from": src,
+        "phases": phase_counts(session),
+        "angle_file_deg": [float(np.min(a_file)), float(np.max(a_file))],
+        "angle_model_deg": [float(np.min(a_model)), float(np.max(a_model))],
+        "velocity_deg_s": [float(np.min(session.alpha_dot_rad_s / DEG)),
+                           float(np.max(session.alpha_dot_rad_s / DEG))],
+        "torque_nm": [float(np.min(session.torque_nm)), float(np.max(session.torque_nm))],
+        "frame": dict(fr),
+        "gravity_corrected": session.gravity_corrected,
+        "gravity_table": gt,
+        "reference_torque": session.reference_torque_nm is not None,
+        "limb_angle": session.limb_angle_rad is not None,
+        "extra_channels": sorted(session.extra),
+        "metadata": md,
+        "warnings": list(session.warnings),
+        "provenance_command": session.provenance.get("command"),
+    }
