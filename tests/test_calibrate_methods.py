@@ -88,8 +88,9 @@ def test_gravity_accuracy_and_mgl():
     df = gravity_run(seed=4)
     est = estimate_offset([session(df)], method="gravity", arm_length_m=0.4)
     mgl = 4.5 * 9.80665 * 0.2
-    assert abs(est.E - 0.08) <= 0.005
-    assert _dphi(est.phi_deg, 110.0) <= 5.0
+    # 20 seeds of this run: RMS error of E 0.003, of φ 0.5° (white noise 0.3 N·m)
+    assert abs(est.E - 0.08) <= 0.01
+    assert _dphi(est.phi_deg, 110.0) <= 3.0
     assert est.mgl_nm == pytest.approx(mgl, rel=0.01)
     lo, hi = est.mgl_interval_nm
     assert lo < mgl < hi
