@@ -352,16 +352,23 @@ class Comparison:
 
 
 def fit_params(fit) -> dict[str, dict[str, Any]]:
-    """Value, SE, 95 % interval, unit and plausibility of each fitted parameter."""
+    """Value, SE, 95 % interval, unit and plausibility of each fitted parameter.
+
+    A parameter is plausible when its 95 % interval overlaps the
+    ``Parameter.plausible`` range: −2 ± 15 N·s/m of damping is consistent with
+    none, −260 ± 90 N/m of stiffness is not.
+    """
     specs = fit.model.parameter_specs()
     out = {}
     for name in fit.free:
         v = fit.values[name]
         lo, hi = fit.interval(name)
         spec = specs[name]
+        plo, phi = spec.plausible
+        ok = bool(spec.is_plausible(v) or (hi >= plo and lo <= phi))
         out[name] = {"value": v, "stderr": fit.stderr[name], "ci95": [lo, hi],
                      "unit": spec.unit, "plausible_range": list(spec.plausible),
-                     "plausible": bool(spec.is_plausible(v))}
+                     "plausible": ok}
     return out
 
 

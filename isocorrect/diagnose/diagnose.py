@@ -35,7 +35,8 @@ import numpy as np
 from isocorrect import effects as _fx
 from isocorrect.diagnose.compare import (REACH_FACTOR, Comparison, compare_model,
                                          effect_free_parameters, fit_params, fit_run,
-                                         free_parameters, prepare_model)
+                                         free_parameters, linear_offset_start,
+                                         prepare_model)
 from isocorrect.diagnose.run import Run
 from isocorrect.errors import FitError, ParameterError
 from isocorrect.model import Model
@@ -179,7 +180,14 @@ def score_candidate(run: Run, current: Comparison, current_model: Model, effect,
         for k in effect_free_parameters(effect):
             if k in free and k not in extra_params:
                 start[k] = specs[k].start
-        fit = fit_run(run, aug, free, n_eff=n_eff, starts=[start])
+        starts = [start]
+        if "E" in free and "phi_deg" in free:
+            # the base fit's geometry may have absorbed part of the missing effect:
+            # also start from the linear offset estimate and from φ a quarter turn away
+            lin = linear_offset_start(run)
+            for phi in (lin["phi_deg"], start["phi_deg"] + 90.0, start["phi_deg"] - 90.0):
+                starts.append({**start, "E": lin["E"], "phi_deg": phi})
+        fit = fit_run(run, aug, free, n_eff=n_eff, starts=starts)
         cv = cross_validated_rms(run, aug, free, dict(fit.values), folds)
     except (FitError, ParameterError) as exc:
         return Candidate(effect=effect.name, model=current_model, fit=None,
@@ -276,7 +284,8 @@ def _summary(base, final, ranked, added, explained, floor) -> list[str]:
         w.append("the model already reaches the noise floor: no effect is missing")
         return w
     for eff in added:
-        w.append(f"adding {eff}")
+        w.append(f"adding {eff}" if explained else
+                 f"adding {eff} lowers the error, but not to the noise floor")
     if added:
         w.append(f"{final.model.spec}: residual RMS {final.rms_nm:.3g} N·m "
                  f"({final.rms_nm / floor:.2f}× the noise floor)")
