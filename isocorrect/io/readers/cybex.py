@@ -25,8 +25,8 @@ Conventions found in the files and how they are mapped:
 - ``Torque`` is unsigned. Its direction is the direction of motion (the sign
   of the velocity, holding the last non-zero sign through stops): true for
   concentric work, which is what these exports hold. For eccentric Cybex work
-  this rule gives the wrong sign; for an isometric file (speed zero
-  throughout) the direction is unknown and the torque is taken as positive in
+  this rule gives the wrong sign; for an isometric file (|speed| below
+  5 °/s throughout) the direction is unknown and the torque is taken as positive in
   the model frame (knee extension for the ``knee`` frame), with a warning.
 - ``Status``: 1 active, 5 deceleration, 9 change of direction, 11/15 end,
   0 finished; kept per sample in ``extra["status"]``. The last row is all
@@ -127,7 +127,8 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
         sense = 1.0 if c >= 0 else -1.0
     md["speed_sense"] = "speed = +d(position)/dt" if sense > 0 else "speed = −d(position)/dt"
     vel_pos = sense * speed  # deg/s in the position's sense
-    direction, known = direction_from_speed(vel_pos)
+    # below 5 deg/s the speed is noise and arm compliance (isometric files reach 1.6 deg/s)
+    direction, known = direction_from_speed(np.where(np.abs(vel_pos) > 5.0, vel_pos, 0.0))
 
     if angle_frame is None:
         frame = get_frame("knee")
