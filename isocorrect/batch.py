@@ -1,0 +1,269 @@
+"""Batches: correct every session of a clinic folder, in parallel, resumably.
+
+- :func:`discover` walks a folder (recursively) for readable files, optionally
+  filtered by glob patterns, skipping the output folder and hidden files;
+- :func:`plan` mirrors the input tree under the output folder
+  (``<out>/<sub/folders>/<stem>_corrected.csv`` and ``<stem>_corrected_reps.csv``);
+- :func:`run_batch` runs :func:`run_one` on N worker processes
+  (:class:`concurrent.futures.ProcessPoolExecutor`; on Linux the workers are
+  forked from a parent that has already imported the correction code, so they
+  start without importing anything); a file whose outputs are newer than it is
+  skipped unless ``force`` (an interrupted batch resumes where it stopped);
+  each file's failure is caught in its worker and reported as one line.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from isocorrect.errors import IsocorrectError, UsageError
+
+#: Default extensions picked up by a folder scan (case-insensitive).
+DEFAULT_EXTENSIONS = (".csv", ".tsv", ".txt", ".ctm", ".parquet", ".pq", ".dat")
+OUTPUT_SUFFIX = "_corrected"
+
+
+@dataclass(frozen=True)
+class Job:
+    """One file to correct: where it is, where its outputs go."""
+
+    input: Path
+    output: Path
+    label: str
+
+    @property
+    def outputs(self) -> tuple[Path, Path]:
+        return self.output, self.output.with_name(self.output.stem + "_reps.csv")
+
+
+@dataclass
+class Outcome:
+    """What happened to one file.
+
+    Attributes
+    ----------
+    label : str
+        The file, relative to the folder it was found in.
+    status : {"ok", "skipped", "failed"}
+    reason : str
+        One line: why it failed or was skipped, or a short result.
+    outputs : list of str
+    seconds : float
+    info : dict
+        Short summary for ``ok`` (movements, largest corrected peak...).
+    """
+
+    label: str
+    status: str
+    reason: str = ""
+    outputs: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"file": self.label, "status": self.status, "reason": self.reason,
+                "outputs": self.outputs, "seconds": round(self.seconds, 4), **self.info}
+
+
+def _matches(name: str, patterns: Sequence[str] | None) -> bool:
+    if patterns:
+        return any(fnmatch.fnmatch(name, p) or fnmatch.fnmatch(name.lower(), p.lower())
+                   for p in patterns)
+    return Path(name).suffix.lower() in DEFAULT_EXTENSIONS
+
+
+def discover(root: Path, patterns: Sequence[str] | None = None,
+             exclude: Iterable[Path] = ()) -> list[Path]:
+    """Readable files under ``root`` (sorted), recursing into sub-folders.
+
+    Parameters
+    ----------
+    root : Path
+        A folder.
+    patterns : sequence of str, optional
+        Glob patterns on the file name (``*.CTM``); default: the readable
+        extensions (:data:`DEFAULT_EXTENSIONS`).
+    exclude : iterable of Path
+        Folders not to enter (the output folder, when it lies inside ``root``).
+
+    Returns
+    -------
+    list of Path
+        Hidden files and folders, and isocorrect's own outputs
+        (``*_corrected*``), are left out.
+    """
+    root = Path(root)
+    skip = {Path(p).resolve() for p in exclude}
+    found: list[Path] = []
+    for dirpath, dirnames, filenames in os.walk(root):
+        here = Path(dirpath)
+        dirnames[:] = sorted(d for d in dirnames if not d.startswith(".")
+                             and (here / d).resolve() not in skip)
+        for f in sorted(filenames):
+            if f.startswith(".") or OUTPUT_SUFFIX in Path(f).stem:
+                continue
+            if _matches(f, patterns):
+                found.append(here / f)
+    return found
+
+
+def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
+         fmt: str = "csv") -> list[Job]:
+    """Output paths mirroring the input tree.
+
+    Parameters
+    ----------
+    inputs : sequence of Path
+        Files (from :func:`discover`, or given one by one).
+    out_dir : Path
+        Output folder.
+    root : Path, optional
+        The folder the inputs were found in (its tree is mirrored); without
+        it, outputs go straight into ``out_dir``.
+    fmt : {"csv", "parquet"}
+
+    Raises
+    ------
+    UsageError
+        Two inputs would write the same output.
+    """
+    ext = ".parquet" if fmt == "parquet" else ".csv"
+    jobs: list[Job] = []
+    seen: dict[Path, Path] = {}
+    for p in inputs:
+        p = Path(p)
+        rel = p.relative_to(root) if root is not None else Path(p.name)
+        out = Path(out_dir) / rel.parent / f"{rel.stem}{OUTPUT_SUFFIX}{ext}"
+        if out in seen:
+            raise UsageError(f"{seen[out]} and {p} would both write {out}; "
+                             "give them different names or separate --out folders")
+        seen[out] = p
+        jobs.append(Job(p, out, str(rel)))
+    return jobs
+
+
+def up_to_date(job: Job) -> bool:
+    """True when every output exists and is at least as new as the input."""
+    try:
+        t_in = job.input.stat().st_mtime
+        return all(o.exists() and o.stat().st_mtime >= t_in for o in job.outputs)
+    except OSError:
+        return False
+
+
+def run_one(job: Job, settings, fmt: str | None = None) -> Outcome:
+    """Correct one file and write its outputs; never raises for a bad file.
+
+    Runs in a worker process: imports the correction code on first use only.
+    """
+    t0 = time.perf_counter()
+    try:
+        from isocorrect.correct.apply import correct_file, write_result
+        from isocorrect.io.write import check_output_path
+
+        job.output.parent.mkdir(parents=True, exist_ok=True)
+        check_output_path(job.output, [job.input])
+        res = correct_file(job.input, settings)
+        written = write_result(res, job.output, fmt)
+        reps = res.reps
+        info = {"movements": int(len(reps))}
+        if len(reps):
+            info["max_peak_raw_nm"] = float(reps["peak_torque_raw_nm"].max())
+            info["max_peak_nm"] = float(reps["peak_torque_nm"].max())
+        n_w = len(res.summary["warnings"])
+        reason = f"{len(reps)} movements" + (f", {n_w} warning(s)" if n_w else "")
+        return Outcome(job.label, "ok", reason, [str(w) for w in written],
+                       time.perf_counter() - t0, info)
+    except IsocorrectError as exc:
+        return Outcome(job.label, "failed", str(exc), seconds=time.perf_counter() - t0)
+    except MemoryError:
+        return Outcome(job.label, "failed", "out of memory", seconds=time.perf_counter() - t0)
+    except Exception as exc:  # a bug or an OS error: isolate it to this file
+        msg = str(exc).splitlines()[0] if str(exc) else ""
+        return Outcome(job.label, "failed", f"{type(exc).__name__}: {msg}",
+                       seconds=time.perf_counter() - t0)
+
+
+def _context():
+    import multiprocessing as mp
+
+    if sys.platform.startswith("linux"):
+        return mp.get_context("fork")
+    return mp.get_context()
+
+
+def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = False,
+              fmt: str | None = None,
+              on_start: Callable[[int], None] | None = None,
+              on_done: Callable[[Outcome], None] | None = None) -> list[Outcome]:
+    """Correct every job; return the outcomes in the jobs' order.
+
+    Parameters
+    ----------
+    jobs : sequence of Job
+    settings : ApplySettings
+    workers : int
+        Processes (1: in this process).
+    force : bool
+        Redo files whose outputs are already newer than the input.
+    fmt : str, optional
+        Output format.
+    on_start : callable, optional
+        Called once with the number of files to run (after the workers started).
+    on_done : callable, optional
+        Called with each :class:`Outcome` as it finishes (progress display).
+    """
+    if workers < 1:
+        raise UsageError(f"--workers {workers}: give at least 1")
+    results: list[Outcome | None] = [None] * len(jobs)
+    todo: list[int] = []
+    for i, job in enumerate(jobs):
+        if not force and up_to_date(job):
+            results[i] = Outcome(job.label, "skipped", "outputs newer than the input (--force redoes)",
+                                 [str(o) for o in job.outputs])
+        else:
+            todo.append(i)
+    for r in results:
+        if r is not None and on_done:
+            on_done(r)
+    if workers == 1 or len(todo) <= 1:
+        if on_start:
+            on_start(len(todo))
+        for i in todo:
+            results[i] = run_one(jobs[i], settings, fmt)
+            if on_done:
+                on_done(results[i])
+        return [r for r in results if r is not None]
+    import isocorrect.correct.apply  # noqa: F401  (imported once, inherited by forked workers)
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=_context()) as ex:
+        # submit before any display thread starts: the workers fork at the first submit
+        futures = {ex.submit(run_one, jobs[i], settings, fmt): i for i in todo}
+        if on_start:
+            on_start(len(todo))
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                results[i] = fut.result()
+            except Exception as exc:  # a worker died (killed, out of memory)
+                results[i] = Outcome(jobs[i].label, "failed", f"worker failed: {type(exc).__name__}")
+            if on_done:
+                on_done(results[i])
+    return [r for r in results if r is not None]
+
+
+def exit_code(outcomes: Sequence[Outcome]) -> int:
+    """0 when nothing failed, 1 when some file failed."""
+    return 1 if any(o.status == "failed" for o in outcomes) else 0
+
+
+__all__ = ["Job", "Outcome", "discover", "plan", "up_to_date", "run_one", "run_batch",
+           "exit_code", "DEFAULT_EXTENSIONS"]

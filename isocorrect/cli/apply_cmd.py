@@ -1,0 +1,475 @@
+"""``isocorrect apply``: correct sessions (one file, several, or whole folders)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from isocorrect.cli.common import STATE, err_console, handle_errors, message, out_console, parse_set
+
+HELP = (
+    "Correct recorded torque for the joint-axis offset (and gravity, inertia, strap, friction): "
+    "corrected torque per sample with error bounds, and per repetition peak torque, angle of "
+    "peak, work and power, raw and corrected. INPUT may be files or folders (recursed; outputs "
+    "mirror the tree under --out). Give the offset with --calibration FILE, or --offset-cm with "
+    "--arm-length-cm and --phi-deg (or --E). Exit codes: 0 ok, 1 some file failed, 2 usage error."
+)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("apply", help=HELP)(apply)
+
+
+def _kv(items: list[str] | None, what: str) -> dict[str, str] | None:
+    from isocorrect.errors import UsageError
+
+    if not items:
+        return None
+    out = {}
+    for it in items:
+        if "=" not in it:
+            raise UsageError(f"{what} {it!r}: expected ROLE=VALUE")
+        k, v = it.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+@handle_errors
+def apply(
+    inputs: List[Path] = typer.Argument(..., metavar="INPUT...", help="Session files or folders."),
+    calibration: Optional[Path] = typer.Option(None, "--calibration", help="Calibration file from 'isocorrect estimate-offset' (E, φ and their covariance)."),
+    offset_cm: Optional[float] = typer.Option(None, "--offset-cm", help="Offset d of the joint centre from the axis, cm."),
+    arm_length_cm: Optional[float] = typer.Option(None, "--arm-length-cm", help="Axis-to-pad distance l_e, cm."),
+    phi_deg: Optional[float] = typer.Option(None, "--phi-deg", help="Direction of the joint centre from the axis, model frame, deg."),
+    e_rel: Optional[float] = typer.Option(None, "--E", help="Relative offset E = d/l_e (instead of --offset-cm)."),
+    offset_sd_cm: Optional[float] = typer.Option(None, "--offset-sd-cm", help="SD of the offset, cm."),
+    e_sd: Optional[float] = typer.Option(None, "--E-sd", help="SD of E."),
+    phi_sd_deg: Optional[float] = typer.Option(None, "--phi-sd-deg", help="SD of φ, deg."),
+    limb_mass_kg: Optional[float] = typer.Option(None, "--limb-mass-kg", help="Limb (segment + foot) mass, kg."),
+    limb_mass_sd_kg: Optional[float] = typer.Option(None, "--limb-mass-sd-kg", help="SD of the limb mass, kg."),
+    limb_com_cm: Optional[float] = typer.Option(None, "--limb-com-cm", help="Joint centre to limb centre of mass, cm."),
+    limb_com_sd_cm: Optional[float] = typer.Option(None, "--limb-com-sd-cm", help="SD of the centre of mass, cm."),
+    body_mass_kg: Optional[float] = typer.Option(None, "--body-mass-kg", help="Body mass, kg: limb mass, COM and inertia from --anthropometry."),
+    anthropometry: str = typer.Option("dempster-winter:leg-foot", "--anthropometry", help="Segment table TABLE:SEGMENT (Dempster via Winter 2009, Table 4.1): leg-foot, leg, thigh, forearm-hand, forearm, upper-arm, total-arm."),
+    segment_length_cm: Optional[float] = typer.Option(None, "--segment-length-cm", help="Segment length for the table (knee: femoral condyle to malleolus), cm."),
+    height_cm: Optional[float] = typer.Option(None, "--height-cm", help="Body height, cm (segment length from it when not measured)."),
+    gravity: Optional[str] = typer.Option(None, "--gravity", help="What the ergometer did about gravity: none | perfect | weigh | table (the file's own table). Default: none if the file says it is not gravity-corrected, else perfect."),
+    weigh_angle_deg: Optional[float] = typer.Option(None, "--weigh-angle-deg", help="Arm angle of the ergometer's weighing (--gravity weigh), model frame, deg."),
+    effects: Optional[str] = typer.Option(None, "--effects", help="More effects: strap,friction,inertia (parameters with --set)."),
+    set_: Optional[List[str]] = typer.Option(None, "--set", metavar="NAME=VALUE", help="Any effect parameter, e.g. --set strap_k_n_per_m=500."),
+    noise_nm: Optional[float] = typer.Option(None, "--noise-nm", help="Sensor-noise SD, N·m (default: estimated from each file)."),
+    level: float = typer.Option(0.95, "--level", help="Coverage of the error bounds."),
+    angle_frame: Optional[str] = typer.Option(None, "--angle-frame", help="Angle frame preset or 'sign,zero' (passed to the reader)."),
+    column: Optional[List[str]] = typer.Option(None, "--column", metavar="ROLE=NAME", help="Column for a role (time, angle, velocity, torque...)."),
+    unit: Optional[List[str]] = typer.Option(None, "--unit", metavar="ROLE=UNIT", help="Unit for a role, overriding the header."),
+    out: Optional[str] = typer.Option(None, "--out", "-o", help="Output file (one input), or folder (ends with '/', exists, or several inputs); '-' writes the samples to stdout."),
+    fmt: Optional[str] = typer.Option(None, "--format", help="csv | parquet (default from the extension; csv for folders)."),
+    json_: bool = typer.Option(False, "--json", help="Machine summary (JSON) on stdout."),
+    force: bool = typer.Option(False, "--force", help="Redo files whose outputs are newer than the input."),
+    workers: int = typer.Option(1, "--workers", "-j", help="Worker processes for folders and several files."),
+    glob: Optional[List[str]] = typer.Option(None, "--glob", help="File-name pattern for folders (repeatable); default: readable extensions."),
+) -> None:
+    from isocorrect.errors import UsageError
+
+    settings = build_settings(
+        calibration=calibration, offset_cm=offset_cm, arm_length_cm=arm_length_cm,
+        phi_deg=phi_deg, e_rel=e_rel, offset_sd_cm=offset_sd_cm, e_sd=e_sd,
+        phi_sd_deg=phi_sd_deg, limb_mass_kg=limb_mass_kg, limb_mass_sd_kg=limb_mass_sd_kg,
+        limb_com_cm=limb_com_cm, limb_com_sd_cm=limb_com_sd_cm, body_mass_kg=body_mass_kg,
+        anthropometry=anthropometry, segment_length_cm=segment_length_cm, height_cm=height_cm,
+        gravity=gravity, weigh_angle_deg=weigh_angle_deg, effects=effects, set_=set_,
+        noise_nm=noise_nm, level=level, angle_frame=angle_frame,
+        columns=_kv(column, "--column"), units=_kv(unit, "--unit"))
+    if fmt is not None and fmt.lower() not in ("csv", "parquet"):
+        raise UsageError(f"--format {fmt!r}: choose csv or parquet")
+    for p in inputs:
+        if not p.exists():
+            from isocorrect.errors import InputError
+
+            raise InputError("no such file or folder", path=p)
+    out_is_dir = out is not None and out.endswith(("/", "\\"))
+    out_path = None if out is None else Path(out)
+    batch = len(inputs) > 1 or any(p.is_dir() for p in inputs)
+    if batch:
+        out = out_path if out != "-" else "-"
+        code = _run_batch(inputs, settings, out=out, fmt=fmt, json_=json_, force=force,
+                          workers=workers, glob=glob)
+        raise typer.Exit(code)
+    _run_single(inputs[0], settings, out=out_path, out_is_dir=out_is_dir, fmt=fmt, json_=json_,
+                force=force)
+
+
+# -- settings from the options ------------------------------------------------------
+
+def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, offset_sd_cm,
+                   e_sd, phi_sd_deg, limb_mass_kg, limb_mass_sd_kg, limb_com_cm,
+                   limb_com_sd_cm, body_mass_kg, anthropometry, segment_length_cm, height_cm,
+                   gravity, weigh_angle_deg, effects, set_, noise_nm, level, angle_frame,
+                   columns, units):
+    """Turn command-line options into :class:`~isocorrect.correct.apply.ApplySettings`.
+
+    Raises
+    ------
+    UsageError, ParameterError
+        Conflicting or missing options, values out of range (checked before
+        any file is read).
+    """
+    import numpy as np
+
+    from isocorrect.correct.apply import ApplySettings
+    from isocorrect.errors import ParameterError, UsageError
+    from isocorrect.model import Model
+
+    params: dict = {}
+    sd: dict = {}
+    blocks: list = []
+    notes: list[str] = []
+    manual = offset_cm is not None or e_rel is not None
+    if calibration is not None and manual:
+        raise UsageError("give the offset either with --calibration or with --offset-cm/--E, not both")
+    if offset_cm is not None and e_rel is not None:
+        raise UsageError("give either --offset-cm (with --arm-length-cm) or --E, not both")
+    arm_m = None if arm_length_cm is None else arm_length_cm / 100.0
+    if arm_m is not None and not arm_m > 0:
+        raise ParameterError(f"--arm-length-cm {arm_length_cm:g}: the arm length must be positive")
+    if calibration is not None:
+        try:
+            from isocorrect.calibrate.schema import load_calibration
+        except ImportError:  # pragma: no cover
+            raise UsageError("--calibration needs isocorrect.calibrate, which is not installed")
+        if phi_deg is not None:
+            raise UsageError("--phi-deg conflicts with --calibration (the file holds φ)")
+        cal = load_calibration(calibration)
+        E, phi, cov = float(cal.E), float(cal.phi_deg), np.asarray(cal.cov, float)
+        arm_cal = float(cal.arm_length_m)
+        if arm_m is not None and abs(arm_m - arm_cal) > 1e-9:
+            # the joint centre stays where it is: E scales with 1 / l_e
+            k = arm_cal / arm_m
+            E *= k
+            cov = cov * np.array([[k * k, k], [k, 1.0]])
+            notes.append(f"E rescaled from the calibration's arm length {arm_cal * 100:g} cm "
+                         f"to {arm_m * 100:g} cm")
+        else:
+            arm_m = arm_cal
+        params.update(E=E, phi_deg=phi, arm_length_m=arm_m)
+        if e_sd is not None or phi_sd_deg is not None or offset_sd_cm is not None:
+            raise UsageError("the SDs of E and φ come from --calibration; do not also give "
+                             "--E-sd/--phi-sd-deg/--offset-sd-cm")
+        blocks.append((("E", "phi_deg"), cov))
+        if angle_frame is None and getattr(cal, "angle_frame", None):
+            angle_frame = None if cal.angle_frame in ("model", "") else cal.angle_frame
+        elif angle_frame is not None and cal.angle_frame and angle_frame != cal.angle_frame:
+            raise UsageError(f"--angle-frame {angle_frame} differs from the calibration's frame "
+                             f"{cal.angle_frame}: φ would be in the wrong frame")
+        notes.append(f"offset from {Path(calibration).name} ({cal.method}): "
+                     f"E = {E:.4f}, φ = {phi:.1f}°")
+        if not getattr(cal, "identifiable", True):
+            notes.append("the calibration says its data could not pin E and φ")
+    elif manual:
+        if phi_deg is None:
+            raise UsageError("--phi-deg is needed with --offset-cm/--E (direction of the joint "
+                             "centre from the axis, model frame)")
+        if offset_cm is not None:
+            if arm_m is None:
+                raise UsageError("--offset-cm needs --arm-length-cm (E = offset / arm length)")
+            E = offset_cm / 100.0 / arm_m
+        else:
+            E = float(e_rel)
+            if arm_m is None:
+                arm_m = 0.40
+                notes.append("arm length not given: 40 cm assumed (matters only for strap "
+                             "and friction)")
+        params.update(E=E, phi_deg=float(phi_deg), arm_length_m=arm_m)
+        if offset_sd_cm is not None and e_sd is not None:
+            raise UsageError("give either --offset-sd-cm or --E-sd, not both")
+        if offset_sd_cm is not None:
+            sd["E"] = offset_sd_cm / 100.0 / arm_m
+        if e_sd is not None:
+            sd["E"] = e_sd
+        if phi_sd_deg is not None:
+            sd["phi_deg"] = phi_sd_deg
+    else:
+        raise UsageError("give the offset: --calibration FILE, or --offset-cm D --arm-length-cm "
+                         "L --phi-deg PHI (or --E with --phi-deg); --E 0 --phi-deg 0 for none")
+
+    # limb
+    if body_mass_kg is not None:
+        from isocorrect.correct.anthropometry import get_segment, segment_parameters
+
+        seg = segment_parameters(
+            body_mass_kg, anthropometry,
+            segment_length_m=None if segment_length_cm is None else segment_length_cm / 100.0,
+            height_m=None if height_cm is None else height_cm / 100.0)
+        if limb_mass_kg is None:
+            params["limb_mass_kg"] = seg["limb_mass_kg"]
+            sd.setdefault("limb_mass_kg", seg["limb_mass_sd_kg"])
+        if limb_com_cm is None:
+            if "limb_com_m" not in seg:
+                raise UsageError("--body-mass-kg needs --segment-length-cm or --height-cm for "
+                                 "the centre of mass (or give --limb-com-cm)")
+            params["limb_com_m"] = seg["limb_com_m"]
+            sd.setdefault("limb_com_m", seg["limb_com_sd_m"])
+        if "limb_inertia_kgm2" in seg:
+            seg_inertia = seg["limb_inertia_kgm2"]
+        else:
+            seg_inertia = None
+        # body data are personal: keep only the derived limb values and the table's name
+        notes.append(f"limb from the {get_segment(anthropometry).name} row of Dempster via "
+                     "Winter (2009) Table 4.1 (SD 10 % mass, 5 % COM unless given)")
+    else:
+        seg_inertia = None
+    if limb_mass_kg is not None:
+        params["limb_mass_kg"] = limb_mass_kg
+    if limb_com_cm is not None:
+        params["limb_com_m"] = limb_com_cm / 100.0
+    if limb_mass_sd_kg is not None:
+        sd["limb_mass_kg"] = limb_mass_sd_kg
+    if limb_com_sd_cm is not None:
+        sd["limb_com_m"] = limb_com_sd_cm / 100.0
+    if "limb_mass_kg" in params and "limb_com_m" not in params:
+        raise UsageError("--limb-mass-kg needs --limb-com-cm (distance joint centre → limb "
+                         "centre of mass)")
+    if weigh_angle_deg is not None:
+        params["weigh_angle_deg"] = weigh_angle_deg
+        if gravity is None:
+            gravity = "weigh"
+    extra_effects = tuple(e.strip().lower() for e in (effects or "").replace("+", ",").split(",")
+                          if e.strip())
+    for e in extra_effects:
+        if e in ("offset", "gravity"):
+            raise UsageError(f"--effects {e}: offset and gravity are set by their own options")
+    params.update(parse_set(set_))
+    if "inertia" in extra_effects and "limb_inertia_kgm2" not in params and seg_inertia:
+        params["limb_inertia_kgm2"] = seg_inertia
+    settings = ApplySettings(params=params, sd=sd, blocks=blocks, effects=extra_effects,
+                             gravity=gravity, noise_nm=noise_nm, level=level,
+                             columns=columns, angle_frame=angle_frame, units=units, notes=notes)
+    # check every value now, before any file is read
+    check = dict(params)
+    g = (gravity or "perfect").lower()
+    fx = ["offset", "gravity", *extra_effects]
+    check["gravity_model"] = "perfect" if g == "table" else g
+    if g in ("weigh", "table") and float(check.get("limb_mass_kg", 0) or 0) <= 0:
+        raise ParameterError(f"--gravity {g} needs --limb-mass-kg and --limb-com-cm")
+    m = Model(fx, **check)
+    unc = settings.uncertainty()
+    from isocorrect.correct.uncertainty import parameter_steps
+
+    parameter_steps(m, unc)
+    return settings
+
+
+# -- one file -----------------------------------------------------------------------------
+
+def _fmt(x, nd=1):
+    import math
+
+    return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{nd}f}"
+
+
+def _print_result(res, console) -> None:
+    from rich.table import Table
+
+    s = res.summary
+    p = s["model"]["params"]
+    unc = s["uncertainty"]
+    sdv = unc.get("sd", {})
+    head = (f"{s['input']}: {s['n_samples']} samples at {s['sampling_rate_hz']:.0f} Hz, "
+            f"dialect {s['dialect']}, angle frame {s['frame'].get('name', 'model')}")
+    console.print(head)
+    console.print(
+        f"model {'+'.join(s['model']['effects'])}: E = {p['E']:.4f}"
+        + (f" ± {sdv['E']:.4f}" if "E" in sdv else "")
+        + f", φ = {p['phi_deg']:.1f}°" + (f" ± {sdv['phi_deg']:.1f}°" if "phi_deg" in sdv else "")
+        + (f", limb {p['limb_mass_kg']:.2f} kg at {p['limb_com_m'] * 100:.1f} cm, gravity "
+           f"{s['gravity_model']}" if s["gravity_model"] else ", no limb weight")
+        + f"; correction factor {s['correction_factor_range'][0]:.3f}–"
+          f"{s['correction_factor_range'][1]:.3f}")
+    console.print(f"noise {unc['noise_nm']:.2f} N·m ({unc['noise_source']}); "
+                  f"{int(unc['level'] * 100)} % bounds ±{s['median_bound_halfwidth_nm']:.2f} N·m "
+                  f"(median); repetitions from {s['segmentation']}")
+    t = Table(title="per repetition: raw → corrected [95 % bounds]; work ∫C dθ over the arm "
+                    "angle α raw, over the limb angle β corrected", title_justify="left")
+    for c in ("rep", "dir", "phase", "°/s", "peak raw", "peak N·m [95 %]", "at β°",
+              "work raw", "work J [95 %]", "power raw→corr W"):
+        t.add_column(c, justify="left" if c in ("dir", "phase") else "right")
+    for _, r in res.reps.iterrows():
+        t.add_row(str(r["rep"]), r["direction"], r["phase"], _fmt(r["speed_dps"], 0),
+                  _fmt(r["peak_torque_raw_nm"]),
+                  f"{_fmt(r['peak_torque_nm'])} [{_fmt(r['peak_torque_lo_nm'])}, "
+                  f"{_fmt(r['peak_torque_hi_nm'])}]",
+                  _fmt(r["angle_of_peak_limb_deg"]), _fmt(r["work_raw_j"]),
+                  f"{_fmt(r['work_j'])} [{_fmt(r['work_lo_j'])}, {_fmt(r['work_hi_j'])}]",
+                  f"{_fmt(r['power_raw_w'])} → {_fmt(r['power_w'])}")
+    console.print(t)
+    for rr in s["ratios"]:
+        console.print(f"cw/ccw peak ratio at {rr['speed_dps']:g} °/s ({rr['cw_phase']}/"
+                      f"{rr['ccw_phase']}; knee in the model frame: flexor/extensor): raw "
+                      f"{rr['ratio_cw_ccw_raw']:.3f} → corrected {rr['ratio_cw_ccw']:.3f} "
+                      f"[{rr['lo']:.3f}, {rr['hi']:.3f}]")
+    for n in s["notes"]:
+        console.print(f"note: {n}")
+    for w in s["warnings"]:
+        console.print(f"warning: {w}")
+
+
+def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: bool) -> Path | None:
+    if out is None or str(out) == "-":
+        return out
+    as_dir = out.is_dir() or out_is_dir
+    if as_dir:
+        out.mkdir(parents=True, exist_ok=True)
+        ext = ".parquet" if (fmt or "").lower() == "parquet" else ".csv"
+        return out / f"{inp.stem}_corrected{ext}"
+    return out
+
+
+def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> None:
+    import json
+
+    from isocorrect.correct.apply import correct_file, output_names, write_columns, write_result
+    from isocorrect.errors import InputError
+    from isocorrect.io.write import check_output_path
+
+    if inp.is_file() and inp.stat().st_size == 0:
+        raise InputError("the file is empty (0 bytes)", path=inp)
+    target = _single_target(inp, out, fmt, out_is_dir)
+    if target is not None and str(target) != "-":
+        for o in output_names(target):
+            check_output_path(o, [inp])
+    res = correct_file(inp, settings)
+    data_on_stdout = json_ or (target is not None and str(target) == "-")
+    console = err_console() if data_on_stdout else out_console()
+    if not console.is_terminal:
+        console.width = max(console.width, 150)
+    if not STATE["quiet"]:
+        _print_result(res, console)
+    written = []
+    if target is not None:
+        if str(target) == "-":
+            import io
+
+            import pyarrow as pa  # noqa: F401
+            from isocorrect.correct.apply import _arrow_table
+            from isocorrect.io.write import PROVENANCE_PREFIX
+            import pyarrow.csv as pcsv
+
+            sys.stdout.write(PROVENANCE_PREFIX + json.dumps(res.provenance, sort_keys=True,
+                                                            default=str) + "\n")
+            sys.stdout.flush()
+            buf = io.BytesIO()
+            pcsv.write_csv(_arrow_table(res.columns), buf)
+            sys.stdout.buffer.write(buf.getvalue())
+            sys.stdout.flush()
+        else:
+            written = write_result(res, target, fmt)
+            message(f"wrote {written[0]} (per sample) and {written[1]} (per repetition)")
+    if json_:
+        doc = dict(res.summary)
+        doc["outputs"] = [str(w) for w in written]
+        doc["repetitions"] = json.loads(res.reps.to_json(orient="records"))
+        doc["provenance"] = res.provenance
+        sys.stdout.write(json.dumps(doc, indent=2, default=str) + "\n")
+    if target is None:
+        message(f"next: add --out out/ to write the corrected samples with bounds and the "
+                f"per-repetition table; a whole folder: isocorrect apply FOLDER --out out/ "
+                f"--workers 2 (same options)")
+    elif str(target) != "-":
+        message(f"next: plot {written[0]} (torque_corrected_nm with torque_lo_nm/torque_hi_nm "
+                f"against limb_angle_deg), or correct a whole folder: isocorrect apply FOLDER "
+                f"--out out/ --workers 2 (same options)")
+
+
+# -- batches ---------------------------------------------------------------------------
+
+def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> int:
+    import json
+
+    from isocorrect import batch as B
+    from isocorrect.errors import InputError, UsageError
+
+    if out is None or str(out) == "-":
+        raise UsageError("a folder or several inputs need --out FOLDER (outputs mirror the tree)")
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out} is a file; a batch needs a folder")
+    fmt_ = (fmt or "csv").lower()
+    jobs = []
+    for p in inputs:
+        if p.is_dir():
+            files = B.discover(p, glob, exclude=[out])
+            jobs.extend(B.plan(files, out / p.resolve().name if len(inputs) > 1 else out,
+                               root=p, fmt=fmt_))
+        else:
+            jobs.extend(B.plan([p], out, fmt=fmt_))
+    seen = {}
+    for j in jobs:
+        if j.output in seen:
+            raise UsageError(f"{seen[j.output]} and {j.input} would both write {j.output}")
+        seen[j.output] = j.input
+    if not jobs:
+        raise InputError("no readable files found (see --glob)", path=inputs[0])
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the output folder: {exc.strerror}", path=out) from None
+    import os
+
+    if not os.access(out, os.W_OK):
+        raise InputError("output folder is not writable", path=out)
+
+    show = (not STATE["quiet"]) and sys.stderr.isatty()
+    progress = None
+    task = None
+    state = {"n": 0}
+
+    def on_start(n):
+        nonlocal progress, task
+        if show and n:
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                       TimeRemainingColumn)
+
+            progress = Progress(TextColumn("correcting"), BarColumn(), MofNCompleteColumn(),
+                                TimeRemainingColumn(), console=err_console(), transient=True)
+            progress.start()
+            task = progress.add_task("files", total=n)
+
+    def on_done(o):
+        if progress is not None and o.status != "skipped":
+            progress.advance(task)
+
+    try:
+        outcomes = B.run_batch(jobs, settings, workers=workers, force=force, fmt=fmt_,
+                               on_start=on_start, on_done=on_done)
+    finally:
+        if progress is not None:
+            progress.stop()
+    counts = {k: sum(o.status == k for o in outcomes) for k in ("ok", "skipped", "failed")}
+    if json_:
+        sys.stdout.write(json.dumps({"counts": counts, "files": [o.to_dict() for o in outcomes]},
+                                    indent=2) + "\n")
+    if not STATE["quiet"]:
+        from rich.table import Table
+
+        con = err_console()
+        if not con.is_terminal:
+            con.width = max(con.width, 150)
+        t = Table(title=f"{len(outcomes)} files: {counts['ok']} ok, {counts['skipped']} "
+                        f"skipped, {counts['failed']} failed", title_justify="left")
+        for c in ("file", "status", "detail"):
+            t.add_column(c)
+        for o in outcomes:
+            detail = o.reason
+            if o.status == "ok" and "max_peak_nm" in o.info:
+                detail += (f"; largest peak {o.info['max_peak_raw_nm']:.1f} → "
+                           f"{o.info['max_peak_nm']:.1f} N·m")
+            t.add_row(o.label, o.status, detail)
+        con.print(t)
+        message(f"outputs under {out}/ (<name>_corrected.{fmt_} per sample, "
+                f"<name>_corrected_reps.csv per repetition)")
+        if counts["failed"]:
+            message("next: fix or remove the failed files and run the same command again "
+                    "(finished files are skipped)")
+    return B.exit_code(outcomes)
