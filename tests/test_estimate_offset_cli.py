@@ -154,3 +154,13 @@ def test_several_files_one_fit(tmp_path, capsys):
     assert code == 0, stderr
     cal = load_calibration(out)
     assert len(cal.provenance["inputs"]) == 6 and abs(cal.E - 0.08) < 0.005
+
+
+def test_real_exports_without_calibration_evidence_fail_cleanly(tmp_path, real_data, capsys):
+    # clinical exports carry no reference torque, no β and no passive sweep: a clear
+    # one-line refusal, exit 1, nothing written, and no personal data echoed
+    cybex = sorted((real_data / "cybex").glob("*.csv"))[0]
+    contrex = sorted((real_data / "contrex").glob("*.CTM"))[0]
+    for f in (cybex, contrex):
+        stderr = _fails(tmp_path, capsys, [str(f)], 1, f.name)
+        assert "Traceback" not in stderr

@@ -402,7 +402,10 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
         prob = M.limb_angle_problem(a, data.beta_rad[ok], fit_zero=fit_zero)
         obs_for_floor = data.beta_rad[ok]
     else:
-        prob = M.gravity_problem(a, data.reading_nm[ok])
+        try:
+            prob = M.gravity_problem(a, data.reading_nm[ok])
+        except FitError as exc:
+            raise FitError(exc.message, path=where) from None
         obs_for_floor = data.reading_nm[ok]
     scale = 1.0 if method != "limb-angle" else 180 / math.pi
     floor = noise_floor(obs_for_floor, t, run) * scale

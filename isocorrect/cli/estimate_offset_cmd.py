@@ -89,11 +89,21 @@ def estimate_offset(
     for s in sessions:
         for w in getattr(s, "warnings", []) or []:
             message(f"warning: {s.source}: {w}")
-    est = run_estimate(sessions, method=method.lower(), arm_length_m=arm_length_cm / 100,
+    method = method.lower()
+    auto_note = None
+    if method == "auto":
+        from isocorrect.calibrate.estimate import choose_method
+
+        method, why = choose_method(sessions)
+        auto_note = f"method: {method} (auto: {why})"
+        message(auto_note)
+    est = run_estimate(sessions, method=method, arm_length_m=arm_length_cm / 100,
                        loss=loss, f_scale=f_scale_nm, min_reference_nm=min_reference_nm,
                        uncertainty=uncertainty, n_boot=n_boot, seed=seed, fit_zero=fit_zero,
                        max_nfev=max_nfev)
-    for n in est.notes:
+    if auto_note:
+        est.notes.insert(0, auto_note)
+    for n in est.notes[1 if auto_note else 0:]:
         message(n)
     for w in est.warnings:
         message(f"warning: {w}")
