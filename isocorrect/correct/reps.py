@@ -14,9 +14,11 @@ file, movements are found from the velocity sign and the torque:
 - repetition numbers count cycles: a new repetition starts each time the arm
   moves again in the direction of the session's first movement.
 
-When the reader found repetition markers (``Session.extra["rep"]`` or
-``["rep_marker"]``, e.g. Cybex half-repetition indices, CON-TREX markers,
-simulated files) they number the repetitions instead, and a valid
+When the reader found repetition markers (``Session.extra["rep"]``, 1-based,
+simulated files and Biodex; or ``["rep_marker"]``, a 0-based movement index,
+Cybex "End Pnt 0" and CON-TREX movement markers, two movements per
+repetition) they number the repetitions instead, movements outside every
+marker (positioning before the test) are left out, and a valid
 ``extra["phase"]`` replaces the computed phase.
 
 Phase per sample: ``con`` (active, moving, C·α̇ > 0), ``ecc`` (C·α̇ < 0),
@@ -107,14 +109,30 @@ def _runs(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _marker_array(extra: dict[str, Any], n: int) -> np.ndarray | None:
-    for key in ("rep", "rep_marker"):
-        if key in extra:
-            try:
-                arr = np.asarray(extra[key], dtype=float)
-            except (TypeError, ValueError):
-                continue
-            if arr.shape == (n,) and np.all(np.isfinite(arr)) and np.any(arr > 0):
-                return arr.astype(int)
+    """Repetition number per sample from the reader's markers (0: outside), or None.
+
+    ``rep``: 1-based repetition numbers as written (simulated files, Biodex).
+    ``rep_marker``: 0-based movement (half-repetition) index, negative before
+    the first marker (CON-TREX movement markers, Cybex "End Pnt 0"); two
+    movements make one repetition.
+    """
+    def as_int(key):
+        try:
+            arr = np.asarray(extra[key], dtype=float)
+        except (TypeError, ValueError):
+            return None
+        if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+            return None
+        return arr.astype(int)
+
+    if "rep" in extra:
+        arr = as_int("rep")
+        if arr is not None and np.any(arr > 0):
+            return np.maximum(arr, 0)
+    if "rep_marker" in extra:
+        arr = as_int("rep_marker")
+        if arr is not None and np.any(arr >= 0):
+            return np.where(arr >= 0, arr // 2 + 1, 0)
     return None
 
 
@@ -186,8 +204,22 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     if markers is not None:
         method = "file markers"
         m_rep = np.array([_mode_positive(markers[a:b]) for a, b in zip(m_start, m_stop)], int)
-        if k and np.any(m_rep == 0):
-            notes.append("some movements fall outside the file's repetition markers")
+        outside = m_rep == 0
+        if k and np.any(outside):
+            notes.append(f"{int(outside.sum())} movement(s) outside the file's repetition "
+                         "markers left out (positioning before the test)")
+            keep = ~outside
+            m_start, m_stop, m_kind, m_rep = (m_start[keep], m_stop[keep], m_kind[keep],
+                                             m_rep[keep])
+            direction, move_dir = direction[keep], move_dir[keep]
+            k = int(m_start.size)
+            movement = np.zeros(n, int)
+            if k:
+                mark = np.zeros(n + 1, int)
+                ids = np.arange(1, k + 1)
+                np.add.at(mark, m_start, ids)
+                np.add.at(mark, m_stop, -ids)
+                movement = np.cumsum(mark[:-1])
     else:
         method = "velocity and torque"
         m_rep = np.zeros(k, int)
