@@ -452,8 +452,8 @@ def fit_limb_angle(run: Run, model: Model, fixed: Sequence[str] = ()) -> dict[st
         return np.angle(np.exp(1j * d)) / DEG
 
     starts = [{"E": 0.05, "phi_deg": p} for p in (0.0, 90.0, 180.0, 270.0)]
-    fit = fit_model(model, run.kin, np.zeros(len(run)), None, free, starts=starts,
-                    residual_fn=resid)
+    fit = wrap_phi(fit_model(model, run.kin, np.zeros(len(run)), None, free, starts=starts,
+                             residual_fn=resid, bounds=finite_bounds(model, free)))
     return {"fit": fit, "model": fit.model, "params": fit_params(fit), "rms_deg": fit.rms_nm}
 
 
