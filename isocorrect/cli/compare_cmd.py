@@ -104,7 +104,7 @@ def _print_comparison(c, out) -> None:
     w = c.whiteness
     if w["q"] == w["q"]:
         p = "p < 0.001" if w["p_value"] < 1e-3 else f"p = {w['p_value']:.3f}"
-        every = "all samples" if w["step"] == 1 else f"every {w['step']}th sample"
+        every = "all samples" if w["step"] == 1 else f"one sample in {w['step']}"
         out(f"whiteness (Ljung–Box on {every}, {w['lags']} lags): "
             f"Q = {w['q']:.0f}, {p}: {'white' if w['white'] else 'NOT white (structure left)'}")
     if c.worst:
