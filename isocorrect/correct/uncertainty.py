@@ -307,9 +307,22 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
     h = savgol_centre_weights(w, order)
     smooth = np.convolve(r, h[::-1], mode="valid")
     resid = r[w // 2: w // 2 + smooth.size] - smooth
-    med = np.median(resid)
-    mad = float(np.median(np.abs(resid - med)))
-    return 1.4826 * mad / math.sqrt(max(1.0 - h[w // 2], 1e-12))
+    keep = np.ones(resid.size, bool)
+    sd = _robust_sd(resid)
+    for _ in range(2):
+        # leave out the neighbourhood of jumps the smooth cannot follow (torque onsets)
+        bad = (np.abs(resid) > 4.0 * sd).astype(float)
+        near = np.convolve(bad, np.ones(w), mode="same") > 0
+        if np.count_nonzero(~near) < max(w, resid.size // 4):
+            break
+        keep = ~near
+        sd = _robust_sd(resid[keep])
+    return sd / math.sqrt(max(1.0 - h[w // 2], 1e-12))
+
+
+def _robust_sd(x: np.ndarray) -> float:
+    med = np.median(x)
+    return 1.4826 * float(np.median(np.abs(x - med)))
 
 
 __all__ = ["Uncertainty", "z_value", "parameter_steps", "perturbed_models", "propagate",
