@@ -2,8 +2,9 @@
 
 Each session has its own true offset, direction, limb mass and centre of
 mass; the correction is given values drawn from their stated uncertainty
-around the truth (the calibration itself is uncertain), and the true sensor
-noise SD. The bounds must contain the true muscle torque 93–97 % of the time,
+around the truth (the calibration itself is uncertain), and either the true
+sensor-noise SD or none (then it is estimated from each session; the noise is
+low-passed at 20 Hz as in real exports). The bounds must contain the true muscle torque 93–97 % of the time,
 pooled over samples, and contain the true peak torque of each movement
 93–97 % of the time.
 """
@@ -22,7 +23,7 @@ from isocorrect.simulation import SimulationSpec, simulate_session
 N_SESSIONS = 300
 
 
-def _one(rng, i):
+def _one(rng, i, noise_given=True):
     truth = dict(E=rng.uniform(0.02, 0.12), phi_deg=rng.uniform(60, 130), arm_length_m=0.4,
                  limb_mass_kg=rng.uniform(3.0, 6.0), limb_com_m=rng.uniform(0.15, 0.25))
     sd_E, sd_phi = 0.01, 6.0
@@ -40,7 +41,8 @@ def _one(rng, i):
                   limb_mass_kg=float(truth["limb_mass_kg"] + sd_m * rng.standard_normal()),
                   limb_com_m=float(truth["limb_com_m"] + sd_l * rng.standard_normal()))
     unc = Uncertainty.build({"limb_mass_kg": sd_m, "limb_com_m": sd_l},
-                            [(("E", "phi_deg"), cov)], noise_nm=noise)
+                            [(("E", "phi_deg"), cov)],
+                            noise_nm=noise if noise_given else None)
     res = correct_session(session_from_frame(df), Model("offset+gravity", **stated), unc)
     truth_c = df["reference_torque_nm"].to_numpy()
     cols = res.columns
@@ -57,11 +59,12 @@ def _one(rng, i):
 
 
 @pytest.mark.slow
-def test_bounds_cover_true_torque_95_percent():
+@pytest.mark.parametrize("noise_given", [True, False], ids=["noise-given", "noise-estimated"])
+def test_bounds_cover_true_torque_95_percent(noise_given):
     rng = np.random.default_rng(20240601)
     samples, peaks = [], []
     for i in range(N_SESSIONS):
-        s, p = _one(rng, i)
+        s, p = _one(rng, i, noise_given)
         samples.append(s)
         peaks.append(p)
     sample_cov = float(np.mean(np.concatenate(samples)))
