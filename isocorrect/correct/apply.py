@@ -404,7 +404,7 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
     pidx = cor_o["peak_index"]
     var_peak = propagate(d["peak_nm"], cov) + (gain[pidx] * noise) ** 2 if k else np.zeros(0)
     # noise in the work: σ_n √(τ Σ (∂C/∂R Δβ)²), τ the noise correlation length (samples)
-    tau = _noise_correlation_samples(gain, noise, len(t))
+    tau = NOISE_CORRELATION_SAMPLES if noise > 0 else 1.0
     active = np.isin(seg.phase, ("con", "ecc"))
     same = (seg.movement[1:] == seg.movement[:-1]) & active[1:] & active[:-1]
     incr = np.where(same, (gain[1:] * np.diff(beta)) ** 2, 0.0)
@@ -461,14 +461,10 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
     return df, ratio_rows
 
 
-def _noise_correlation_samples(gain, noise, n) -> float:
-    """Correlation length of the noise, samples (1: white). Conservative default 1..10."""
-    return 1.0 if noise == 0 else _TAU_DEFAULT
-
-
-#: Assumed integrated correlation length of sensor noise in samples for the work bound
-#: (exports are low-passed; 5 samples ≈ noise filtered near fs/10). The term is small.
-_TAU_DEFAULT = 5.0
+#: Integrated correlation length of the sensor noise assumed for the noise part of the work
+#: bound, samples (exports are low-passed: 5 samples ≈ noise filtered near fs/10). The work
+#: integrates hundreds of samples, so this term is small beside the calibration's.
+NOISE_CORRELATION_SAMPLES = 5.0
 
 
 # -- one file ---------------------------------------------------------------------
