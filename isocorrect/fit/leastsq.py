@@ -240,7 +240,10 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
     costs = []
     for st in start_list:
         x0 = np.array([float(st.get(n, model.params[n])) for n in free])
-        x0 = np.clip(x0, lo + 1e-12 * (np.abs(lo) + 1), hi - 1e-12 * (np.abs(hi) + 1))
+        with np.errstate(invalid="ignore"):  # keep starts strictly inside finite bounds
+            inner_lo = np.where(np.isfinite(lo), lo + 1e-12 * (np.abs(lo) + 1), -np.inf)
+            inner_hi = np.where(np.isfinite(hi), hi - 1e-12 * (np.abs(hi) + 1), np.inf)
+        x0 = np.clip(x0, inner_lo, inner_hi)
         try:
             sol = least_squares(resid, x0, bounds=(lo, hi), loss=loss, f_scale=f_scale,
                                 x_scale="jac", method="trf")
