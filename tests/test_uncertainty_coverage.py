@@ -73,3 +73,34 @@ def test_bounds_cover_true_torque_95_percent(noise_given):
     assert n_peaks >= 4 * N_SESSIONS
     assert 0.93 <= sample_cov <= 0.97, f"per-sample coverage {sample_cov:.3f}"
     assert 0.93 <= peak_cov <= 0.97, f"per-movement peak coverage {peak_cov:.3f} (n={n_peaks})"
+
+
+@pytest.mark.slow
+def test_isometric_peak_bounds_are_at_least_nominal():
+    # a plateau lets noise inflate the maximum most; the bound is conservative there
+    rng = np.random.default_rng(5)
+    inside = []
+    for i in range(150):
+        truth = dict(E=rng.uniform(0.02, 0.12), phi_deg=rng.uniform(60, 130), arm_length_m=0.4,
+                     limb_mass_kg=rng.uniform(3, 6), limb_com_m=rng.uniform(0.15, 0.25))
+        noise = rng.uniform(0.3, 1.5)
+        cov = np.diag([0.01 ** 2, 36.0])
+        spec = SimulationSpec(protocol="isometric", range_deg=(-80, -10), n_angles=4,
+                              torques_nm=[float(rng.uniform(40, 200))], reps=1, noise_nm=noise,
+                              lowpass_hz=20.0, seed=i)
+        df = simulate_session(Model("offset+gravity", **truth), spec)
+        e = rng.multivariate_normal([truth["E"], truth["phi_deg"]], cov)
+        sd_m = 0.1 * truth["limb_mass_kg"]
+        stated = dict(truth, E=float(max(e[0], 0.0)), phi_deg=float(e[1]),
+                      limb_mass_kg=truth["limb_mass_kg"] + sd_m * rng.standard_normal(),
+                      limb_com_m=truth["limb_com_m"] + 0.015 * rng.standard_normal())
+        unc = Uncertainty.build({"limb_mass_kg": sd_m, "limb_com_m": 0.015},
+                                [(("E", "phi_deg"), cov)], noise_nm=noise)
+        res = correct_session(session_from_frame(df), Model("offset+gravity", **stated), unc)
+        truth_c = df["reference_torque_nm"].to_numpy()
+        for _, r in res.reps.iterrows():
+            tp = float(np.max(truth_c[res.columns["movement"] == r["movement"]]))
+            inside.append(r["peak_torque_lo_nm"] <= tp <= r["peak_torque_hi_nm"])
+    cov_ = float(np.mean(inside))
+    assert len(inside) == 600
+    assert 0.93 <= cov_ <= 0.995, f"isometric peak coverage {cov_:.3f}"

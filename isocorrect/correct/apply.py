@@ -46,6 +46,9 @@ SAMPLE_COLUMNS = ("time_s", "angle_deg", "velocity_deg_s", "torque_raw_nm", "cor
                   "torque_sd_nm", "limb_angle_deg", "rep", "movement", "phase",
                   "constant_velocity")
 
+#: Moving-average window for the peak of isometric contractions, s.
+ISO_PEAK_SMOOTH_S = 0.3
+
 #: File extensions a folder scan picks up by default.
 READABLE_EXTENSIONS = (".csv", ".tsv", ".txt", ".ctm", ".parquet", ".pq", ".dat")
 
@@ -330,10 +333,11 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
 
     seg = _reps.segment(t, kin.alpha_dot_rad_s, c, session.extra, noise_nm=noise)
     smooth_n = max(1, int(round(peak_smooth_s * fs)) | 1) if math.isfinite(fs) else 1
-    raw_o = _reps.outcomes(seg, kin.alpha_rad, r, t, smooth_n=smooth_n)
-    cor_o = _reps.outcomes(seg, beta, c, t, smooth_n=smooth_n)
-    pert_o = [_reps.outcomes(seg, b_i, c_i, t, smooth_n=smooth_n)
-              for c_i, b_i in zip(pert_c, pert_beta)]
+    iso_n = max(1, int(round(ISO_PEAK_SMOOTH_S * fs)) | 1) if math.isfinite(fs) else 1
+    sm = dict(smooth_n=smooth_n, smooth_n_iso=iso_n)
+    raw_o = _reps.outcomes(seg, kin.alpha_rad, r, t, **sm)
+    cor_o = _reps.outcomes(seg, beta, c, t, **sm)
+    pert_o = [_reps.outcomes(seg, b_i, c_i, t, **sm) for c_i, b_i in zip(pert_c, pert_beta)]
     hs = [h for _, h in pert]
     reps_df, ratio_rows = _rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
                                      kin.alpha_rad, beta, derivs)

@@ -32,7 +32,8 @@ Outcomes per movement
 - peak torque: the largest |C| in the movement's torque direction, taken on a
   Savitzky–Golay smooth (cubic, ``peak_smooth_s`` wide, default 0.1 s) that
   keeps the peak's height but damps the sensor noise that would otherwise
-  inflate the maximum; the angle of peak is read at that sample;
+  inflate the maximum (isometric contractions: a 0.3 s moving average, which
+  cannot overshoot a plateau); the angle of peak is read at that sample;
 - work ``W = ∫ C dθ`` over the movement's active samples (trapezoidal). Raw
   work integrates the reading over the arm angle α; corrected work integrates
   the corrected torque over the LIMB angle β, because the muscle works through
@@ -289,6 +290,22 @@ def _mode_positive(x: np.ndarray) -> int:
     return int(vals[np.argmax(counts)])
 
 
+def moving_average(x: np.ndarray, width: int) -> np.ndarray:
+    """Centred moving average over ``width`` samples (edges average what exists).
+
+    Never exceeds the signal's own maximum, so it cannot overshoot a plateau.
+    """
+    x = np.asarray(x, float)
+    if width <= 1 or x.size == 0:
+        return x
+    half = width // 2
+    cs = np.concatenate(([0.0], np.cumsum(x)))
+    idx = np.arange(x.size)
+    lo = np.maximum(idx - half, 0)
+    hi = np.minimum(idx + half + 1, x.size)
+    return (cs[hi] - cs[lo]) / (hi - lo)
+
+
 def peak_smooth(x: np.ndarray, width: int, order: int = 3) -> np.ndarray:
     """Savitzky–Golay smooth (cubic, ``width`` samples, odd) with reflected ends.
 
@@ -308,7 +325,8 @@ def peak_smooth(x: np.ndarray, width: int, order: int = 3) -> np.ndarray:
 
 
 def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
-             time_s: np.ndarray, *, smooth_n: int = 1) -> dict[str, np.ndarray]:
+             time_s: np.ndarray, *, smooth_n: int = 1,
+             smooth_n_iso: int | None = None) -> dict[str, np.ndarray]:
     """Peak, angle of peak, work and mean power of every movement.
 
     Parameters
@@ -322,6 +340,11 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
     time_s : ndarray
     smooth_n : int
         Savitzky–Golay (cubic) window for the peak, samples.
+    smooth_n_iso : int, optional
+        Moving-average window for isometric contractions (default: the
+        Savitzky–Golay smooth): a plateau lets noise inflate the maximum most,
+        and a moving average cannot overshoot it as a local cubic does at the
+        plateau's corners.
 
     Returns
     -------
@@ -334,6 +357,7 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
     c = np.asarray(torque_nm, float)
     th = np.asarray(angle_rad, float)
     sm = peak_smooth(c, smooth_n)
+    sm_iso = moving_average(c, smooth_n_iso) if smooth_n_iso and smooth_n_iso > 1 else sm
     active = np.isin(seg.phase, ("con", "ecc"))
     # trapezoid increments between consecutive active samples of one movement
     same = (seg.movement[1:] == seg.movement[:-1]) & active[1:] & active[:-1] & (seg.movement[1:] > 0)
@@ -347,7 +371,7 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
     dur = np.zeros(k)
     for i in range(k):  # per movement
         a, b = int(seg.starts[i]), int(seg.stops[i])
-        seg_vals = seg.direction[i] * sm[a:b]
+        seg_vals = seg.direction[i] * (sm_iso if seg.kind[i] == "iso" else sm)[a:b]
         j = int(np.argmax(seg_vals))
         peak[i] = seg_vals[j]
         pidx[i] = a + j
@@ -386,4 +410,4 @@ def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
     return out
 
 
-__all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "PHASES"]
+__all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "moving_average", "PHASES"]
