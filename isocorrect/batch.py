@@ -172,13 +172,14 @@ def run_one(job: Job, settings, fmt: str | None = None) -> Outcome:
         check_output_path(job.output, [job.input])
         res = correct_file(job.input, settings)
         written = write_result(res, job.output, fmt)
-        reps = res.reps
-        info = {"movements": int(len(reps))}
-        if len(reps):
+        reps = res.rep_columns
+        n_mov = int(len(reps["movement"]))
+        info = {"movements": n_mov}
+        if n_mov:
             info["max_peak_raw_nm"] = float(reps["peak_torque_raw_nm"].max())
             info["max_peak_nm"] = float(reps["peak_torque_nm"].max())
         n_w = len(res.summary["warnings"])
-        reason = f"{len(reps)} movements" + (f", {n_w} warning(s)" if n_w else "")
+        reason = f"{n_mov} movements" + (f", {n_w} warning(s)" if n_w else "")
         return Outcome(job.label, "ok", reason, [str(w) for w in written],
                        time.perf_counter() - t0, info)
     except IsocorrectError as exc:

@@ -74,6 +74,7 @@ def apply(
 ) -> None:
     from isocorrect.errors import UsageError
 
+    _tune_malloc()
     settings = build_settings(
         calibration=calibration, offset_cm=offset_cm, arm_length_cm=arm_length_cm,
         phi_deg=phi_deg, e_rel=e_rel, offset_sd_cm=offset_sd_cm, e_sd=e_sd,
@@ -100,6 +101,23 @@ def apply(
         raise typer.Exit(code)
     _run_single(inputs[0], settings, out=out_path, out_is_dir=out_is_dir, fmt=fmt, json_=json_,
                 force=force)
+
+
+def _tune_malloc() -> None:
+    """Keep freed memory for reuse (glibc): a correction allocates and drops many
+    large arrays, and returning each to the system makes the next one page-fault
+    afresh. Saves about a third of the time on a million rows; no-op elsewhere."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6")
+        libc.mallopt(-3, 1 << 30)  # M_MMAP_THRESHOLD: large arrays from the heap
+        libc.mallopt(-1, 1 << 31)  # M_TRIM_THRESHOLD: do not hand freed memory back at once
+        libc.mallopt(-2, 1 << 26)  # M_TOP_PAD: grow the heap in 64 MB steps
+    except (OSError, AttributeError):
+        pass
 
 
 # -- settings from the options ------------------------------------------------------
@@ -296,7 +314,7 @@ def _print_result(res, console) -> None:
     for c in ("rep", "dir", "phase", "°/s", "peak raw", "peak N·m [95 %]", "at β°",
               "work raw", "work J [95 %]", "power raw→corr W"):
         t.add_column(c, justify="left" if c in ("dir", "phase") else "right")
-    for _, r in res.reps.iterrows():
+    for r in res.rep_records():
         t.add_row(str(r["rep"]), r["direction"], r["phase"], _fmt(r["speed_dps"], 0),
                   _fmt(r["peak_torque_raw_nm"]),
                   f"{_fmt(r['peak_torque_nm'])} [{_fmt(r['peak_torque_lo_nm'])}, "
@@ -370,7 +388,7 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
     if json_:
         doc = dict(res.summary)
         doc["outputs"] = [str(w) for w in written]
-        doc["repetitions"] = json.loads(res.reps.to_json(orient="records"))
+        doc["repetitions"] = res.rep_records()
         doc["provenance"] = res.provenance
         sys.stdout.write(json.dumps(doc, indent=2, default=str) + "\n")
     if target is None:

@@ -55,36 +55,113 @@ READABLE_EXTENSIONS = (".csv", ".tsv", ".txt", ".ctm", ".parquet", ".pq", ".dat"
 
 # -- reading -------------------------------------------------------------------
 
-def _fallback_read(path: Path):
-    """Read a table with isocorrect's own column names (``# ...`` lines skipped) quickly."""
+OWN_COLUMNS = ("time_s", "angle_deg", "velocity_deg_s", "torque_nm")
+
+
+def _own_layout_header(path: Path) -> tuple[int, dict] | None:
+    """(comment lines to skip, provenance) when ``path`` is a comma-separated table in
+    isocorrect's own column names (what ``simulate`` and ``apply`` write), else None."""
+    import json
+
+    from isocorrect.io.write import PROVENANCE_PREFIX
+
+    if path.suffix.lower() != ".csv":
+        return None
+    try:
+        with open(path, "rb") as fh:
+            skip, prov = 0, {}
+            for raw in fh:
+                if raw.startswith(b"#"):
+                    line = raw.decode("utf-8", "replace")
+                    if line.startswith(PROVENANCE_PREFIX):
+                        try:
+                            prov = json.loads(line[len(PROVENANCE_PREFIX):])
+                        except ValueError:
+                            pass
+                    skip += 1
+                    continue
+                header = [h.strip().strip('"') for h in raw.decode("utf-8", "replace").split(",")]
+                break
+            else:
+                return None
+    except OSError:
+        return None
+    if not all(c in header for c in OWN_COLUMNS) or len(set(header)) != len(header):
+        return None
+    return skip, prov
+
+
+def _to_numpy(col) -> np.ndarray:
+    """A pyarrow column as numpy; dictionary-encoded text as a fixed-width str array."""
+    import pyarrow as pa
+
+    if pa.types.is_dictionary(col.type):
+        col = col.combine_chunks()
+        labels = np.asarray(col.dictionary.to_pylist(), dtype=str)
+        return labels[col.indices.to_numpy(zero_copy_only=False)]
+    return col.to_numpy()
+
+
+class _Columns(dict):
+    """The little of a DataFrame that :func:`session_from_frame` uses, over numpy arrays."""
+
+    attrs: dict = {}
+
+    @property
+    def columns(self):
+        return list(self)
+
+    def __getitem__(self, key):
+        return _Column(dict.__getitem__(self, key))
+
+
+class _Column:
+    def __init__(self, values):
+        self.values = values
+
+    def to_numpy(self, dtype=None):
+        return self.values if dtype is None else self.values.astype(dtype, copy=False)
+
+
+def _fast_read(path: Path, skip: int, prov: dict):
+    """Read a table in isocorrect's own layout with pyarrow (model frame, SI after deg → rad).
+
+    Returns None when pyarrow cannot parse it (the full reader then reports the problem).
+    """
+    import pyarrow as pa
     import pyarrow.csv as pcsv
 
     from isocorrect.io.session import session_from_frame
     from isocorrect.io.write import file_sha256
 
+    wanted = [*OWN_COLUMNS, "reference_torque_nm", "limb_angle_deg", "set", "rep", "phase",
+              "speed_dps", "torque_level_nm"]
     try:
-        with open(path, "rb") as fh:
-            skip = 0
-            for line in fh:
-                if line.startswith(b"#"):
-                    skip += 1
-                else:
-                    break
-        if path.stat().st_size == 0:
-            raise InputError("the file is empty (0 bytes)", path=path)
-        table = pcsv.read_csv(path, read_options=pcsv.ReadOptions(skip_rows=skip))
-    except InputError:
-        raise
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror or exc}", path=path) from None
-    except Exception as exc:  # pyarrow's parse errors
-        raise InputError(f"not a readable table: {str(exc).splitlines()[0]}", path=path) from None
-    df = table.to_pandas()
-    missing = [c for c in ("time_s", "angle_deg", "velocity_deg_s", "torque_nm") if c not in df]
-    if missing:
-        raise InputError(f"missing column(s) {', '.join(missing)}", path=path)
-    s = session_from_frame(df, source=path, dialect="plain")
+        table = pcsv.read_csv(path, read_options=pcsv.ReadOptions(skip_rows=skip,
+                                                                  block_size=1 << 24),
+                              convert_options=pcsv.ConvertOptions(
+                                  include_columns=wanted, include_missing_columns=False,
+                                  auto_dict_encode=True))
+        present = set(table.column_names)
+        wanted = [c for c in wanted if c in present]
+        for c in OWN_COLUMNS:
+            t = table.schema.field(c).type
+            if not (pa.types.is_floating(t) or pa.types.is_integer(t)) or table.column(c).null_count:
+                return None
+        if table.num_rows < 2:
+            return None
+        df = _Columns({c: _to_numpy(table.column(c)) for c in wanted})
+    except Exception:
+        return None
+    dialect = "plain"
+    if prov.get("tool") == "isocorrect":
+        dialect = "simulated" if prov.get("command") == "simulate" else "isocorrect"
+    s = session_from_frame(df, source=path, dialect=dialect)
+    s.gravity_corrected = True if dialect == "simulated" else None
+    s.provenance = prov
     s.sha256 = file_sha256(path)
+    s.frame = {"name": "model", "sign": 1.0, "zero_deg": 0.0,
+               "description": "model frame already (isocorrect's own columns)"}
     return s
 
 
@@ -92,8 +169,12 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
                  units: dict[str, str] | None = None):
     """Read one file into a :class:`~isocorrect.io.session.Session`.
 
-    Uses :func:`isocorrect.io.readers.read_session` (every dialect, personal
-    data left out); without it, reads tables in isocorrect's own layout.
+    Tables in isocorrect's own column names (``time_s, angle_deg,
+    velocity_deg_s, torque_nm``: what ``simulate`` writes) are read with
+    pyarrow directly when no override is given; everything else, and any such
+    table pyarrow cannot parse, goes through
+    :func:`isocorrect.io.readers.read_session` (every dialect, personal data
+    left out).
 
     Raises
     ------
@@ -101,14 +182,16 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
         Unreadable or unusable file (the message names it).
     """
     path = Path(path)
-    try:
-        from isocorrect.io.readers import read_session
-    except ImportError:  # pragma: no cover - readers not installed
-        read_session = None
-    if read_session is None:  # pragma: no cover
-        if columns or angle_frame or units:
-            raise UsageError("--column, --angle-frame and --units need isocorrect.io.readers")
-        return _fallback_read(path)
+    if path.is_file() and path.stat().st_size == 0:
+        raise InputError("the file is empty (0 bytes)", path=path)
+    if not (columns or angle_frame or units):
+        head = _own_layout_header(path)
+        if head is not None:
+            s = _fast_read(path, *head)
+            if s is not None:
+                return s
+    from isocorrect.io.readers import read_session
+
     s = read_session(path, columns=columns, angle_frame=angle_frame, units=units,
                      include_personal=False)
     if not s.sha256:
@@ -219,8 +302,9 @@ class CorrectionResult:
     ----------
     columns : dict of ndarray
         The per-sample table (:data:`SAMPLE_COLUMNS`); :attr:`samples` as a DataFrame.
-    reps : pandas.DataFrame
-        One row per movement (see :mod:`isocorrect.correct.reps`).
+    rep_columns : dict of ndarray
+        One entry per movement (see :mod:`isocorrect.correct.reps`);
+        :attr:`reps` as a DataFrame.
     summary : dict
         Machine summary: model, noise, ratios, counts, warnings.
     provenance : dict
@@ -229,11 +313,12 @@ class CorrectionResult:
     """
 
     columns: dict[str, np.ndarray]
-    reps: Any
+    rep_columns: dict[str, np.ndarray]
     summary: dict[str, Any]
     provenance: dict[str, Any]
     model: Any
     _samples: Any = None
+    _reps: Any = None
 
     @property
     def samples(self):
@@ -243,6 +328,40 @@ class CorrectionResult:
 
             self._samples = pd.DataFrame(self.columns)
         return self._samples
+
+    @property
+    def reps(self):
+        """Per-movement table as a pandas DataFrame."""
+        if self._reps is None:
+            import pandas as pd
+
+            self._reps = pd.DataFrame(self.rep_columns)
+        return self._reps
+
+    def rep_records(self) -> list[dict[str, Any]]:
+        """Per-movement rows as JSON-friendly dicts (NaN → None)."""
+        keys = list(self.rep_columns)
+        n = len(self.rep_columns[keys[0]]) if keys else 0
+        out = []
+        for i in range(n):  # per movement
+            row = {}
+            for k in keys:
+                v = self.rep_columns[k][i]
+                v = v.item() if hasattr(v, "item") else v
+                if isinstance(v, float) and not math.isfinite(v):
+                    v = None
+                row[k] = v
+            out.append(row)
+        return out
+
+
+def _blocks(x: np.ndarray, n_blocks: int, size: int) -> np.ndarray:
+    """``n_blocks`` evenly spaced contiguous blocks of ``x`` (for a noise estimate), joined.
+
+    The joins are jumps the estimator's outlier rule leaves out.
+    """
+    starts = np.linspace(0, x.size - size, n_blocks).astype(int)
+    return x[(starts[:, None] + np.arange(size)[None, :]).ravel()]
 
 
 def _without_gravity(model):
@@ -294,7 +413,13 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     n = len(session)
     if n < 2:
         raise InputError(f"only {n} sample(s): nothing to correct", path=session.source)
-    kin = session.kinematics(smooth_s=kin_smooth_s)
+    if "inertia" in model.names or any(e.has_reading_term for e in model.effects):
+        kin = session.kinematics(smooth_s=kin_smooth_s)
+    else:  # α̈ enters only through limb inertia: skip differentiating the velocity
+        from isocorrect.kinematics import Kinematics
+
+        kin = Kinematics(session.alpha_rad, session.alpha_dot_rad_s,
+                         np.zeros(len(session)), session.time_s)
     r = np.asarray(session.torque_nm, dtype=float)
     if not np.all(np.isfinite(r)):
         i = int(np.flatnonzero(~np.isfinite(r))[0])
@@ -311,19 +436,22 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
 
     warnings: list[str] = list(session.warnings)
     if unc.noise_nm is None:
-        noise = estimate_noise_sd(r, fs)
+        noise = estimate_noise_sd(r if n <= 200_000 else _blocks(r, 100, 2000), fs)
         noise_source = "estimated from the data (Savitzky–Golay residual)"
     else:
         noise = float(unc.noise_nm)
         noise_source = "given"
-    delta = 1e-3
-    gain = (model.inverse(kin, r + delta) - c) / delta  # ∂C/∂R (1/V for the offset alone)
+    if "friction" in model.names or any(e.has_reading_term for e in model.effects):
+        delta = 1e-3
+        gain = (model.inverse(kin, r + delta) - c) / delta  # ∂C/∂R, numerically
+    else:
+        gain = 1.0 / geom.V  # C = (R + G_erg + S ds/dα) / V + limb terms: ∂C/∂R = 1/V
 
     pert = perturbed_models(model, unc)
     derivs, pert_c, pert_beta = [], [], []
-    for m_i, h in pert:
+    for (m_i, h), name in zip(pert, unc.names):
         c_i = m_i.inverse(kin, r)
-        b_i = m_i.geometry(kin.alpha_rad).beta_rad
+        b_i = m_i.geometry(kin.alpha_rad).beta_rad if name in ("E", "phi_deg") else beta
         derivs.append((c_i - c) / h)
         pert_c.append(c_i)
         pert_beta.append(b_i)
@@ -337,9 +465,17 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     sm = dict(smooth_n=smooth_n, smooth_n_iso=iso_n)
     raw_o = _reps.outcomes(seg, kin.alpha_rad, r, t, **sm)
     cor_o = _reps.outcomes(seg, beta, c, t, **sm)
-    pert_o = [_reps.outcomes(seg, b_i, c_i, t, **sm) for c_i, b_i in zip(pert_c, pert_beta)]
+    pidx = cor_o["peak_index"]
+    pert_o = []
+    for c_i, b_i in zip(pert_c, pert_beta):  # at the base peak sample (envelope theorem)
+        w_i, _ = _reps.work_values(seg, b_i, c_i, t)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            p_i = np.where(cor_o["duration_s"] > 0, w_i / np.where(cor_o["duration_s"] > 0,
+                                                               cor_o["duration_s"], 1.0), np.nan)
+        pert_o.append({"peak_nm": _reps.peak_at(seg, c_i, pidx, **sm),
+                       "peak_angle_deg": b_i[pidx] / DEG, "work_j": w_i, "power_w": p_i})
     hs = [h for _, h in pert]
-    reps_df, ratio_rows = _rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
+    rep_cols, ratio_rows = _rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
                                      kin.alpha_rad, beta, derivs)
 
     cols = {
@@ -387,21 +523,29 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
                  uncertainty=summary["uncertainty"], dialect=session.dialect,
                  frame=session.frame, gravity_model=summary["gravity_model"],
                  segmentation=seg.method, notes=summary["notes"])
-    return CorrectionResult(columns=cols, reps=reps_df, summary=summary, provenance=prov,
-                            model=model)
+    return CorrectionResult(columns=cols, rep_columns=rep_cols, summary=summary,
+                            provenance=prov, model=model)
 
 
-def _majority_phase(phase: np.ndarray) -> str:
-    act = phase[np.isin(phase, ("con", "ecc", "iso"))]
-    if act.size == 0:
-        return "passive"
-    vals, counts = np.unique(act, return_counts=True)
-    return str(vals[np.argmax(counts)])
+_PHASE_CODES = ("con", "ecc", "iso")
+
+
+def _majority_phases(seg) -> np.ndarray:
+    """Most frequent of con/ecc/iso among each movement's samples (``passive`` if none)."""
+    k = seg.n_movements
+    if k == 0:
+        return np.zeros(0, dtype=str)
+    code = np.full(seg.phase.size, -1)
+    for i, name in enumerate(_PHASE_CODES):
+        code[seg.phase == name] = i
+    sel = (seg.movement > 0) & (code >= 0)
+    counts = np.bincount((seg.movement[sel] - 1) * 3 + code[sel], minlength=3 * k).reshape(k, 3)
+    out = np.array(_PHASE_CODES, dtype=object)[np.argmax(counts, axis=1)]
+    out[counts.sum(axis=1) == 0] = "passive"
+    return out.astype(str)
 
 
 def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, beta, derivs):
-    import pandas as pd
-
     k = seg.n_movements
     keys = ("peak_nm", "peak_angle_deg", "work_j", "power_w")
     d = {key: [(po[key] - cor_o[key]) / h for po, h in zip(pert_o, hs)] for key in keys}
@@ -425,7 +569,7 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
         "movement": np.arange(1, k + 1),
         "kind": seg.kind,
         "direction": np.where(seg.direction > 0, "ccw", "cw"),
-        "phase": [_majority_phase(seg.phase[a:b]) for a, b in zip(seg.starts, seg.stops)],
+        "phase": _majority_phases(seg),
         "speed_dps": seg.target_speed_dps,
         "start_s": t[seg.starts] if k else np.zeros(0),
         "end_s": t[seg.stops - 1] if k else np.zeros(0),
@@ -445,7 +589,8 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
         "power_lo_w": cor_o["power_w"] - z * spw,
         "power_hi_w": cor_o["power_w"] + z * spw,
     }
-    df = pd.DataFrame(rows)
+    rows = {key: (np.broadcast_to(np.asarray(v), (k,)).copy() if np.ndim(v) == 0
+                  else np.asarray(v)) for key, v in rows.items()}
     ratio_rows = []
     base = _reps.ratios(seg, cor_o["peak_nm"])
     raw_r = {r_["speed_dps"]: r_ for r_ in _reps.ratios(seg, raw_o["peak_nm"])}
@@ -461,8 +606,8 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
         raw = raw_r.get(rr["speed_dps"], {}).get("ratio", float("nan"))
         ratio_rows.append({"speed_dps": rr["speed_dps"], "ratio_cw_ccw_raw": raw,
                            "ratio_cw_ccw": ratio, "lo": ratio - z * s, "hi": ratio + z * s,
-                           "cw_phase": df["phase"].iloc[i], "ccw_phase": df["phase"].iloc[j]})
-    return df, ratio_rows
+                           "cw_phase": str(rows["phase"][i]), "ccw_phase": str(rows["phase"][j])})
+    return rows, ratio_rows
 
 
 #: Integrated correlation length of the sensor noise assumed for the noise part of the work
@@ -552,7 +697,7 @@ def write_result(result: CorrectionResult, samples_out, fmt: str | None = None) 
     """
     s_path, r_path = output_names(Path(samples_out))
     prov = dict(result.provenance)
-    rep_cols = {k: result.reps[k].to_numpy() for k in result.reps.columns}
+    rep_cols = result.rep_columns
     prov_r = prov | {"table": "per-movement outcomes", "ratios": result.summary["ratios"]}
     write_columns(result.columns, s_path, prov | {"table": "per-sample"}, fmt)
     write_columns(rep_cols, r_path, prov_r, "csv")

@@ -24,8 +24,8 @@ marker (positioning before the test) are left out, and a valid
 Phase per sample: ``con`` (active, moving, C·α̇ > 0), ``ecc`` (C·α̇ < 0),
 ``iso`` (active, still), ``passive`` (moving, not active), ``rest``.
 Constant velocity: inside a movement, ||α̇| − ω| ≤ max(5 % ω, 1 °/s), with ω
-the movement's target speed (the file's nominal speed, or the median speed of
-its samples above 80 % of its top speed).
+the movement's target speed (the file's nominal speed, or the mean speed of
+its samples above 90 % of its top speed).
 
 Outcomes per movement
 ---------------------
@@ -204,7 +204,9 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     notes: list[str] = []
     if markers is not None:
         method = "file markers"
-        m_rep = np.array([_mode_positive(markers[a:b]) for a, b in zip(m_start, m_stop)], int)
+        m_rep = markers[(m_start + m_stop) // 2] if k else np.zeros(0, int)
+        for i in np.flatnonzero(m_rep == 0):  # rare: the middle sample is unmarked
+            m_rep[i] = _mode_positive(markers[m_start[i]:m_stop[i]])
         outside = m_rep == 0
         if k and np.any(outside):
             notes.append(f"{int(outside.sum())} movement(s) outside the file's repetition "
@@ -259,16 +261,18 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
         except (TypeError, ValueError):
             nominal = None
     target = np.zeros(k)
-    for i, (a, b) in enumerate(zip(m_start, m_stop)):
-        if m_kind[i] == "iso":
-            continue
+    if k:
+        mov0 = np.maximum(movement - 1, 0)
+        inside = movement > 0
+        top = segment_max(speed, m_start, m_stop)
+        near_top = inside & (speed >= 0.9 * top[mov0])
+        cnt = np.bincount(mov0[near_top], minlength=k)
+        tot = np.bincount(mov0[near_top], weights=speed[near_top], minlength=k)
+        target = np.where(cnt > 0, tot / np.maximum(cnt, 1), 0.0)
         if nominal is not None and nominal.shape == (n,):
-            nom = float(np.median(nominal[a:b]))
-            if nom > 0:
-                target[i] = nom
-                continue
-        sp = speed[a:b]
-        target[i] = float(np.median(sp[sp >= 0.8 * sp.max()]))
+            nom = nominal[(m_start + m_stop) // 2]
+            target = np.where(nom > 0, nom, target)
+        target = np.where(m_kind == "iso", 0.0, target)
     tgt = np.zeros(n)
     if k:
         tgt = np.where(movement > 0, target[np.maximum(movement - 1, 0)], 0.0)
@@ -324,6 +328,107 @@ def peak_smooth(x: np.ndarray, width: int, order: int = 3) -> np.ndarray:
     return np.convolve(padded, h[::-1], mode="valid")
 
 
+def segment_max(x: np.ndarray, starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
+    """Maximum of ``x`` over each [start, stop) (non-empty, increasing, non-overlapping)."""
+    if starts.size == 0:
+        return np.zeros(0)
+    xs = np.concatenate((x, [x[-1]]))
+    idx = np.empty(2 * starts.size, int)
+    idx[0::2] = starts
+    idx[1::2] = stops
+    return np.maximum.reduceat(xs, idx)[0::2]
+
+
+def _smoothers(seg: Segmentation, smooth_n: int, smooth_n_iso: int | None):
+    iso = smooth_n_iso is not None and smooth_n_iso > 1 and bool(np.any(seg.kind == "iso"))
+    return iso
+
+
+def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
+                smooth_n_iso: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Peak (in each movement's torque direction, smoothed) and its sample index.
+
+    Returns
+    -------
+    (peak_nm, index) : ndarray, ndarray
+    """
+    k = seg.n_movements
+    if k == 0:
+        return np.zeros(0), np.zeros(0, int)
+    c = np.asarray(torque_nm, float)
+    sm = peak_smooth(c, smooth_n)
+    if _smoothers(seg, smooth_n, smooth_n_iso):
+        is_iso = np.isin(seg.movement, np.flatnonzero(seg.kind == "iso") + 1)
+        sm = np.where(is_iso, moving_average(c, smooth_n_iso), sm)
+    mov0 = np.maximum(seg.movement - 1, 0)
+    inside = seg.movement > 0
+    vals = np.where(inside, seg.direction[mov0] * sm, -np.inf)
+    peak = segment_max(vals, seg.starts, seg.stops)
+    hit = np.flatnonzero(inside & (vals == peak[mov0]))
+    _, first = np.unique(seg.movement[hit], return_index=True)
+    return peak, hit[first]
+
+
+def peak_at(seg: Segmentation, torque_nm: np.ndarray, index: np.ndarray, *, smooth_n: int = 1,
+            smooth_n_iso: int | None = None) -> np.ndarray:
+    """The smoothed torque, signed by each movement's direction, at given samples.
+
+    The same smooth as :func:`peak_values`, evaluated only at ``index`` (one
+    per movement): how a peak moves when the torque curve is perturbed.
+    """
+    k = seg.n_movements
+    if k == 0:
+        return np.zeros(0)
+    c = np.asarray(torque_nm, float)
+    n = c.size
+    out = np.empty(k)
+    w = int(smooth_n) | 1
+    from isocorrect.correct.uncertainty import savgol_centre_weights
+
+    if w > 4 and n >= w:
+        h = savgol_centre_weights(w, 3)
+        half = w // 2
+        padded = np.concatenate((c[half:0:-1], c, c[-2:-half - 2:-1]))
+        win = padded[index[:, None] + np.arange(w)[None, :]]
+        out[:] = win @ h
+    else:
+        out[:] = c[index]
+    if _smoothers(seg, smooth_n, smooth_n_iso):
+        iso = seg.kind == "iso"
+        half = int(smooth_n_iso) // 2
+        cs = np.concatenate(([0.0], np.cumsum(c)))
+        lo = np.maximum(index - half, 0)
+        hi = np.minimum(index + half + 1, n)
+        out[iso] = ((cs[hi] - cs[lo]) / (hi - lo))[iso]
+    return seg.direction * out
+
+
+def work_values(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
+                time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Work ∫ C dθ over each movement's active (con/ecc) samples, and their duration.
+
+    Trapezoidal over consecutive active samples of the same movement; NaN for
+    isometric contractions.
+    """
+    k = seg.n_movements
+    if k == 0:
+        return np.zeros(0), np.zeros(0)
+    c = np.asarray(torque_nm, float)
+    th = np.asarray(angle_rad, float)
+    active = (seg.phase == "con") | (seg.phase == "ecc")
+    same = ((seg.movement[1:] == seg.movement[:-1]) & active[1:] & active[:-1]
+            & (seg.movement[1:] > 0))
+    dw = np.where(same, 0.5 * (c[1:] + c[:-1]) * np.diff(th), 0.0)
+    dtt = np.where(same, np.diff(time_s), 0.0)
+    cw = np.concatenate(([0.0], np.cumsum(dw)))
+    ct = np.concatenate(([0.0], np.cumsum(dtt)))
+    a, b = seg.starts, seg.stops - 1
+    iso = seg.kind == "iso"
+    work = np.where(iso, np.nan, cw[b] - cw[a])
+    dur = np.where(iso, 0.0, ct[b] - ct[a])
+    return work, dur
+
+
 def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
              time_s: np.ndarray, *, smooth_n: int = 1,
              smooth_n_iso: int | None = None) -> dict[str, np.ndarray]:
@@ -353,33 +458,12 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
         ``work_j`` = ∫ C dθ over the active samples (trapezoidal; positive
         concentric), ``power_w`` = work / active duration, ``duration_s``.
     """
-    k = seg.n_movements
-    c = np.asarray(torque_nm, float)
     th = np.asarray(angle_rad, float)
-    sm = peak_smooth(c, smooth_n)
-    sm_iso = moving_average(c, smooth_n_iso) if smooth_n_iso and smooth_n_iso > 1 else sm
-    active = np.isin(seg.phase, ("con", "ecc"))
-    # trapezoid increments between consecutive active samples of one movement
-    same = (seg.movement[1:] == seg.movement[:-1]) & active[1:] & active[:-1] & (seg.movement[1:] > 0)
-    dw = np.where(same, 0.5 * (c[1:] + c[:-1]) * np.diff(th), 0.0)
-    dtt = np.where(same, np.diff(time_s), 0.0)
-    cw = np.concatenate(([0.0], np.cumsum(dw)))
-    ct = np.concatenate(([0.0], np.cumsum(dtt)))
-    peak = np.full(k, np.nan)
-    pidx = np.zeros(k, int)
-    work = np.full(k, np.nan)
-    dur = np.zeros(k)
-    for i in range(k):  # per movement
-        a, b = int(seg.starts[i]), int(seg.stops[i])
-        seg_vals = seg.direction[i] * (sm_iso if seg.kind[i] == "iso" else sm)[a:b]
-        j = int(np.argmax(seg_vals))
-        peak[i] = seg_vals[j]
-        pidx[i] = a + j
-        if seg.kind[i] != "iso":
-            work[i] = cw[b - 1] - cw[a]
-            dur[i] = ct[b - 1] - ct[a]
-    power = np.where(dur > 0, work / np.where(dur > 0, dur, 1.0), np.nan)
-    return {"peak_nm": peak, "peak_index": pidx, "peak_angle_deg": th[pidx] / DEG if k else peak,
+    peak, pidx = peak_values(seg, torque_nm, smooth_n=smooth_n, smooth_n_iso=smooth_n_iso)
+    work, dur = work_values(seg, th, torque_nm, time_s)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        power = np.where(dur > 0, work / np.where(dur > 0, dur, 1.0), np.nan)
+    return {"peak_nm": peak, "peak_index": pidx, "peak_angle_deg": th[pidx] / DEG,
             "work_j": work, "power_w": power, "duration_s": dur}
 
 
@@ -410,4 +494,5 @@ def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
     return out
 
 
-__all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "moving_average", "PHASES"]
+__all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "moving_average", "peak_values", "peak_at",
+           "work_values", "segment_max", "PHASES"]

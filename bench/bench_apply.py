@@ -1,0 +1,142 @@
+"""Speed of ``isocorrect apply``, as ratios against baselines timed in the same run.
+
+Run from the project root (any Python with isocorrect installed)::
+
+    python bench/bench_apply.py            # full run (1,000,000 rows; 1,000 files)
+    python bench/bench_apply.py --quick    # smaller sizes, to try it out
+
+What it measures (each a fresh process, best of ``--repeat`` runs):
+
+1. ``isocorrect apply`` on a 1,000,000-row CSV, writing the per-sample CSV with
+   bounds, against a floor: a separate Python process that reads the same file
+   with pyarrow and writes a table of the output's shape (rows × 15 columns,
+   one of them text) with pyarrow. Target: ≤ 1.5 × the floor.
+2. A batch of 1,000 files of 6,000 rows: files per second with 1 and with 2
+   workers. Target: ≥ 1.7 × faster with 2 (on a machine with ≥ 2 cores).
+3. ``isocorrect --help`` against ``python -c "import typer"``. Target ≤ 2 ×.
+
+Nothing here is a unit test: the numbers depend on the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+PY = sys.executable
+APPLY_OPTS = ["--offset-cm", "3", "--arm-length-cm", "40", "--phi-deg", "100",
+              "--offset-sd-cm", "0.4", "--phi-sd-deg", "5", "--limb-mass-kg", "4.5",
+              "--limb-com-cm", "20", "--limb-mass-sd-kg", "0.45"]
+
+FLOOR = r"""
+import sys
+import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pcsv
+src, dst = sys.argv[1], sys.argv[2]
+t = pcsv.read_csv(src, read_options=pcsv.ReadOptions(skip_rows=1))
+n = t.num_rows
+num = [c for c in t.column_names if pa.types.is_floating(t.schema.field(c).type)]
+cols, names = [], []
+for i in range(14):
+    cols.append(t.column(num[i % len(num)]))
+    names.append(f"c{i}")
+cols.append(pa.array(np.where(np.arange(n) % 3 == 0, "con", "rest")))
+names.append("phase")
+with open(dst, "wb") as fh:
+    fh.write(b"# provenance\n")
+    pcsv.write_csv(pa.Table.from_arrays(cols, names=names), fh)
+"""
+
+
+def timed(cmd: list[str], repeat: int, env=None) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        res = subprocess.run(cmd, capture_output=True, env=env)
+        dt = time.perf_counter() - t0
+        if res.returncode not in (0,):
+            sys.stderr.write(res.stderr.decode(errors="replace")[-2000:])
+            raise SystemExit(f"failed: {' '.join(cmd[:6])}...")
+        best = min(best, dt)
+    return best
+
+
+def make_session(path: Path, rows: int, fs_hz: float, seed: int = 1) -> None:
+    """A simulated knee session of about ``rows`` rows (offset+gravity, noise)."""
+    from isocorrect.correct.apply import write_columns
+    from isocorrect.model import Model
+    from isocorrect.simulation import SimulationSpec, simulate_session
+
+    per_rep = 2 * (90 / 60 + 0.3) * fs_hz + 2 * (90 / 180 + 0.3) * fs_hz
+    reps = max(1, int(rows / per_rep) + 1)
+    model = Model("offset+gravity", E=0.075, phi_deg=100, limb_mass_kg=4.5, limb_com_m=0.2)
+    spec = SimulationSpec(speeds_dps=[60.0, 180.0], torques_nm=[150.0], reps=reps,
+                          profile="physiological", contraction="concentric", fs_hz=fs_hz,
+                          noise_nm=0.5, lowpass_hz=min(20.0, fs_hz / 4), seed=seed)
+    df = simulate_session(model, spec).iloc[:rows]
+    cols = {k: df[k].to_numpy() for k in df.columns}
+    write_columns(cols, path, {"tool": "isocorrect", "command": "simulate"})
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smaller sizes")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--keep", action="store_true", help="keep the temporary folder")
+    args = ap.parse_args()
+    rows = 200_000 if args.quick else 1_000_000
+    n_files = 100 if args.quick else 1000
+    tmp = Path(tempfile.mkdtemp(prefix="isocorrect-bench-"))
+    env = dict(os.environ, NO_COLOR="1")
+    try:
+        print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs, folder {tmp}")
+        # 1. one big file
+        big = tmp / "big.csv"
+        make_session(big, rows, fs_hz=1000.0)
+        print(f"\n[1] apply on {rows:,} rows ({big.stat().st_size / 1e6:.0f} MB CSV)")
+        floor = timed([PY, "-c", FLOOR, str(big), str(tmp / "floor.csv")], args.repeat)
+        app = timed([PY, "-m", "isocorrect", "--quiet", "apply", str(big), *APPLY_OPTS,
+                     "--out", str(tmp / "big_out.csv"), "--force"], args.repeat, env)
+        print(f"    floor (pyarrow read + write, separate process): {floor:6.2f} s")
+        print(f"    isocorrect apply (samples + bounds + reps):     {app:6.2f} s")
+        print(f"    ratio apply / floor: {app / floor:.2f}  (target ≤ 1.5)")
+
+        # 2. a batch
+        one = tmp / "one.csv"
+        make_session(one, 6000, fs_hz=100.0, seed=2)
+        folder = tmp / "clinic"
+        for i in range(n_files):
+            sub = folder / f"patient {i // 50:02d}"
+            sub.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(one, sub / f"session {i:04d}.csv")
+        print(f"\n[2] batch of {n_files} files of 6,000 rows")
+        rates = {}
+        for w in (1, 2):
+            out = tmp / f"out{w}"
+            dt = timed([PY, "-m", "isocorrect", "--quiet", "apply", str(folder), *APPLY_OPTS,
+                        "--out", str(out), "--workers", str(w), "--force"], 1, env)
+            rates[w] = n_files / dt
+            print(f"    {w} worker{'s' if w > 1 else ' '}: {dt:6.2f} s, {rates[w]:6.1f} files/s")
+        print(f"    speed-up with 2 workers: {rates[2] / rates[1]:.2f}×  (target ≥ 1.7)")
+
+        # 3. start-up
+        base = timed([PY, "-c", "import typer"], max(args.repeat, 5))
+        helpt = timed([PY, "-m", "isocorrect", "--help"], max(args.repeat, 5), env)
+        print(f"\n[3] start-up: python -c 'import typer' {base:.3f} s, "
+              f"isocorrect --help {helpt:.3f} s, ratio {helpt / base:.2f}  (target ≤ 2)")
+    finally:
+        if args.keep:
+            print(f"kept {tmp}")
+        else:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
