@@ -449,7 +449,20 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
 
     pert = perturbed_models(model, unc)
     derivs, pert_c, pert_beta = [], [], []
+    # With a weighing (or none) and no friction, every gravity term is ∝ m·l_G, so
+    # ∂C/∂m = ΔG_total/m and ∂C/∂l_G = ΔG_total/l_G exactly: no extra evaluation.
+    scales_with_mgl = ("gravity" in model.names and "friction" not in model.names
+                       and model.params.get("gravity_model") in ("none", "perfect", "weigh")
+                       and not any(e.has_reading_term for e in model.effects))
     for (m_i, h), name in zip(pert, unc.names):
+        val = float(model.params.get(name, 0.0) or 0.0)
+        if scales_with_mgl and name in ("limb_mass_kg", "limb_com_m") and val > 0:
+            d_i = grav / val
+            c_i = c + h * d_i
+            derivs.append(d_i)
+            pert_c.append(c_i)
+            pert_beta.append(beta)
+            continue
         c_i = m_i.inverse(kin, r)
         b_i = m_i.geometry(kin.alpha_rad).beta_rad if name in ("E", "phi_deg") else beta
         derivs.append((c_i - c) / h)
