@@ -206,3 +206,48 @@ def test_help_is_fast_to_import():
             "print(','.join(bad))")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.stdout.strip() == "", res.stdout
+
+
+def test_parquet_output_keeps_provenance(session_csv, tmp_path, capsys):
+    import pyarrow.parquet as pq
+
+    out = tmp_path / "s.parquet"
+    code, _, err = run(["apply", session_csv, *OPTS, "--out", out], capsys)
+    assert code == 0, err
+    t = pq.read_table(out)
+    assert "torque_corrected_nm" in t.column_names and t.num_rows == 1070
+    assert read_provenance(out)["command"] == "apply"
+    assert (tmp_path / "s_reps.csv").exists()
+
+
+def test_columns_and_units_go_to_the_reader(session_csv, tmp_path, capsys):
+    import pandas as pd
+
+    df = pd.read_csv(session_csv)
+    lab = pd.DataFrame({"Zeit": df["time_s"] * 1000, "Winkel": df["angle_deg"],
+                        "Geschw": df["velocity_deg_s"], "Moment": df["torque_nm"] / 1.3558179483314004})
+    path = tmp_path / "lab export.csv"
+    lab.to_csv(path, index=False)
+    code, out, err = run(["apply", path, *OPTS, "--column", "time=Zeit", "--column", "angle=Winkel",
+                          "--column", "velocity=Geschw", "--column", "torque=Moment",
+                          "--unit", "time=ms", "--unit", "torque=ft-lb", "--angle-frame", "model",
+                          "--json"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    peaks = [r["peak_torque_nm"] for r in doc["repetitions"]]
+    assert len(peaks) == 6 and all(abs(p - 150.0) < 2.0 for p in peaks)
+
+
+def test_real_contrex_with_its_gravity_table(real_data, capsys):
+    f = real_data / "contrex" / "CTM380.CTM"
+    before = file_sha256(f)
+    code, out, err = run(["apply", f, "--offset-cm", "2", "--arm-length-cm", "40", "--phi-deg",
+                          "100", "--limb-mass-kg", "4.5", "--limb-com-cm", "20", "--gravity",
+                          "table", "--json"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["dialect"] == "contrex-ctm" and doc["gravity_model"] == "table"
+    assert doc["n_repetitions"] >= 3
+    assert file_sha256(f) == before
+    text = json.dumps(doc)
+    assert "jonni" not in text.lower()  # the subject's name never leaves the file
