@@ -355,6 +355,17 @@ class CorrectionResult:
         return out
 
 
+def _map_threads(fn, args: list[tuple], parallel: bool) -> list:
+    """``[fn(*a) for a in args]``, on a few threads when ``parallel``."""
+    if not parallel or len(args) < 2:
+        return [fn(*a) for a in args]
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=min(len(args), os.cpu_count() or 1, 4)) as ex:
+        return list(ex.map(lambda a: fn(*a), args))
+
+
 def _blocks(x: np.ndarray, n_blocks: int, size: int) -> np.ndarray:
     """``n_blocks`` evenly spaced contiguous blocks of ``x`` (for a noise estimate), joined.
 
@@ -426,13 +437,36 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         raise InputError(f"torque is not finite at sample {i}", path=session.source)
     t = np.asarray(session.time_s, dtype=float)
     fs = session.sampling_rate_hz
-    c = model.inverse(kin, r)
-    geom = model.geometry(kin.alpha_rad)
-    beta = geom.beta_rad
+    pert = perturbed_models(model, unc)
+    # With a weighing (or none) and no friction, every gravity term is ∝ m·l_G, so
+    # ∂C/∂m = ΔG_total/m and ∂C/∂l_G = ΔG_total/l_G exactly: no extra evaluation.
+    scales_with_mgl = ("gravity" in model.names and "friction" not in model.names
+                       and model.params.get("gravity_model") in ("none", "perfect", "weigh")
+                       and not any(e.has_reading_term for e in model.effects))
+    analytic = {name for name in unc.names
+                if scales_with_mgl and name in ("limb_mass_kg", "limb_com_m")
+                and float(model.params.get(name, 0.0) or 0.0) > 0}
+
+    def evaluate(what, m_i, name):
+        if what == "geometry":
+            return m_i.geometry(kin.alpha_rad)
+        if what == "beta":
+            return m_i.inverse(kin, r), m_i.geometry(kin.alpha_rad).beta_rad
+        return m_i.inverse(kin, r)
+
+    jobs = [("inverse", model, ""), ("geometry", model, "")]
     if "gravity" in model.names:
-        grav = c - _without_gravity(model).inverse(kin, r)
-    else:
-        grav = np.zeros(n)
+        jobs.append(("inverse", _without_gravity(model), ""))
+    for (m_i, h), name in zip(pert, unc.names):
+        if name not in analytic:
+            jobs.append(("beta" if name in ("E", "phi_deg") else "inverse", m_i, name))
+    # independent array programs (numpy releases the GIL): on threads for long sessions
+    out = _map_threads(evaluate, jobs, parallel=n >= 100_000)
+    c, geom = out[0], out[1]
+    beta = geom.beta_rad
+    grav = c - out[2] if "gravity" in model.names else np.zeros(n)
+    pert_out = dict(zip([j[2] for j in jobs[3 if "gravity" in model.names else 2:]],
+                        out[3 if "gravity" in model.names else 2:]))
 
     warnings: list[str] = list(session.warnings)
     if unc.noise_nm is None:
@@ -447,24 +481,16 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     else:
         gain = 1.0 / geom.V  # C = (R + G_erg + S ds/dα) / V + limb terms: ∂C/∂R = 1/V
 
-    pert = perturbed_models(model, unc)
     derivs, pert_c, pert_beta = [], [], []
-    # With a weighing (or none) and no friction, every gravity term is ∝ m·l_G, so
-    # ∂C/∂m = ΔG_total/m and ∂C/∂l_G = ΔG_total/l_G exactly: no extra evaluation.
-    scales_with_mgl = ("gravity" in model.names and "friction" not in model.names
-                       and model.params.get("gravity_model") in ("none", "perfect", "weigh")
-                       and not any(e.has_reading_term for e in model.effects))
     for (m_i, h), name in zip(pert, unc.names):
-        val = float(model.params.get(name, 0.0) or 0.0)
-        if scales_with_mgl and name in ("limb_mass_kg", "limb_com_m") and val > 0:
-            d_i = grav / val
-            c_i = c + h * d_i
+        if name in analytic:
+            d_i = grav / float(model.params[name])
             derivs.append(d_i)
-            pert_c.append(c_i)
+            pert_c.append(c + h * d_i)
             pert_beta.append(beta)
             continue
-        c_i = m_i.inverse(kin, r)
-        b_i = m_i.geometry(kin.alpha_rad).beta_rad if name in ("E", "phi_deg") else beta
+        res_i = pert_out[name]
+        c_i, b_i = res_i if name in ("E", "phi_deg") else (res_i, beta)
         derivs.append((c_i - c) / h)
         pert_c.append(c_i)
         pert_beta.append(b_i)
@@ -672,6 +698,36 @@ def _arrow_table(cols: dict[str, np.ndarray]):
     return pa.Table.from_arrays(arrays, names=names)
 
 
+def _write_csv_parallel(table, fh, min_rows: int = 200_000) -> None:
+    """CSV of ``table`` into ``fh``: large tables are formatted in parts on several
+    threads (pyarrow releases the GIL), then written in order; same bytes as one pass."""
+    import io
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    import pyarrow.csv as pcsv
+
+    n = table.num_rows
+    parts = min(os.cpu_count() or 1, 4, max(1, n // min_rows))
+    if parts <= 1:
+        pcsv.write_csv(table, fh, pcsv.WriteOptions(quoting_style="needed"))
+        return
+    bounds = np.linspace(0, n, parts + 1).astype(int)
+
+    def fmt(i: int) -> bytes:
+        buf = io.BytesIO()
+        opts = pcsv.WriteOptions(quoting_style="needed", include_header=(i == 0))
+        pcsv.write_csv(table.slice(bounds[i], bounds[i + 1] - bounds[i]), buf, opts)
+        return buf.getvalue()
+
+    with ThreadPoolExecutor(max_workers=parts - 1) as ex:
+        later = [ex.submit(fmt, i) for i in range(1, parts)]
+        opts = pcsv.WriteOptions(quoting_style="needed")
+        pcsv.write_csv(table.slice(0, bounds[1]), fh, opts)
+        for f in later:
+            fh.write(f.result())
+
+
 def write_columns(cols: dict[str, np.ndarray], path: Path, prov: dict[str, Any],
                   fmt: str | None = None) -> Path:
     """Write a column dict as CSV (pyarrow, provenance first line) or Parquet, atomically."""
@@ -688,7 +744,7 @@ def write_columns(cols: dict[str, np.ndarray], path: Path, prov: dict[str, Any],
             with open(tmp, "wb") as fh:
                 fh.write((PROVENANCE_PREFIX + json.dumps(prov, sort_keys=True,
                                                          default=str) + "\n").encode())
-                pcsv.write_csv(table, fh, pcsv.WriteOptions(quoting_style="needed"))
+                _write_csv_parallel(table, fh)
     elif fmt == "parquet":
         import pyarrow.parquet as pq
 
