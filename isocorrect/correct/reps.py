@@ -339,9 +339,9 @@ def segment_max(x: np.ndarray, starts: np.ndarray, stops: np.ndarray) -> np.ndar
     return np.maximum.reduceat(xs, idx)[0::2]
 
 
-def _smoothers(seg: Segmentation, smooth_n: int, smooth_n_iso: int | None):
-    iso = smooth_n_iso is not None and smooth_n_iso > 1 and bool(np.any(seg.kind == "iso"))
-    return iso
+def _smoothers(seg: Segmentation, smooth_n: int, smooth_n_iso: int | None) -> bool:
+    """True when isometric contractions get their own (moving-average) smooth."""
+    return smooth_n_iso is not None and smooth_n_iso > 1 and bool(np.any(seg.kind == "iso"))
 
 
 def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
