@@ -8,7 +8,8 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import STATE, err_console, handle_errors, message, out_console, parse_set
+from isocorrect.cli.common import (STATE, err_console, handle_errors, message, out_console,
+                                   parse_pairs, parse_set)
 
 HELP = (
     "Correct recorded torque for the joint-axis offset (and gravity, inertia, strap, friction): "
@@ -21,20 +22,6 @@ HELP = (
 
 def register(app: typer.Typer) -> None:
     app.command("apply", help=HELP)(apply)
-
-
-def _kv(items: list[str] | None, what: str) -> dict[str, str] | None:
-    from isocorrect.errors import UsageError
-
-    if not items:
-        return None
-    out = {}
-    for it in items:
-        if "=" not in it:
-            raise UsageError(f"{what} {it!r}: expected ROLE=VALUE")
-        k, v = it.split("=", 1)
-        out[k.strip()] = v.strip()
-    return out
 
 
 @handle_errors
@@ -83,7 +70,7 @@ def apply(
         anthropometry=anthropometry, segment_length_cm=segment_length_cm, height_cm=height_cm,
         gravity=gravity, weigh_angle_deg=weigh_angle_deg, effects=effects, set_=set_,
         noise_nm=noise_nm, level=level, angle_frame=angle_frame,
-        columns=_kv(column, "--column"), units=_kv(unit, "--unit"))
+        columns=parse_pairs(column, "--column"), units=parse_pairs(unit, "--unit"))
     if fmt is not None and fmt.lower() not in ("csv", "parquet"):
         raise UsageError(f"--format {fmt!r}: choose csv or parquet")
     for p in inputs:

@@ -78,6 +78,27 @@ def handle_errors(func: Callable) -> Callable:
     return wrapper
 
 
+def parse_pairs(items: list[str] | None, flag: str) -> dict[str, str] | None:
+    """``["torque=Moment", "time=t"]`` → ``{"torque": "Moment", "time": "t"}`` (None if empty).
+
+    For the repeatable ``--column ROLE=NAME`` and ``--unit ROLE=UNIT`` options.
+
+    Raises
+    ------
+    UsageError
+        For an item without ``=``, naming ``flag``.
+    """
+    from isocorrect.errors import UsageError
+
+    out: dict[str, str] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise UsageError(f"{flag} {item!r}: expected ROLE=VALUE (e.g. {flag} torque=Moment)")
+        key, value = item.split("=", 1)
+        out[key.strip()] = value.strip()
+    return out or None
+
+
 def parse_set(items: list[str] | None) -> dict[str, Any]:
     """``["E=0.1", "gravity_model=weigh"]`` → ``{"E": 0.1, "gravity_model": "weigh"}``.
 

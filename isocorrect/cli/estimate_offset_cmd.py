@@ -7,7 +7,7 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import handle_errors, message
+from isocorrect.cli.common import handle_errors, message, parse_pairs
 
 HELP = (
     "Estimate the joint-centre offset (E = d/l_e and direction φ) from calibration runs and "
@@ -22,18 +22,6 @@ HELP = (
 
 def register(app: typer.Typer) -> None:
     app.command("estimate-offset", help=HELP)(estimate_offset)
-
-
-def _parse_columns(items):
-    from isocorrect.errors import UsageError
-
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise UsageError(f"--column {item!r}: expected ROLE=NAME (e.g. reference=Ref_Nm)")
-        k, v = item.split("=", 1)
-        out[k.strip()] = v.strip()
-    return out or None
 
 
 @handle_errors
@@ -85,7 +73,7 @@ def estimate_offset(
             raise UsageError(f"--out {out}: use a .toml or .json name")
     if plot is not None:
         check_output_path(plot, list(runs))
-    sessions = read_runs(runs, angle_frame=angle_frame, columns=_parse_columns(column))
+    sessions = read_runs(runs, angle_frame=angle_frame, columns=parse_pairs(column, "--column"))
     for s in sessions:
         for w in getattr(s, "warnings", []) or []:
             message(f"warning: {s.source}: {w}")

@@ -7,7 +7,7 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import handle_errors
+from isocorrect.cli.common import handle_errors, parse_pairs
 
 
 def register(app: typer.Typer) -> None:
@@ -17,18 +17,6 @@ def register(app: typer.Typer) -> None:
         "the angle-frame mapping, gravity correction, warnings. Personal data (names, birth "
         "dates, body data) are not shown unless --show-personal."
     ))(inspect)
-
-
-def _pairs(items, flag):
-    from isocorrect.errors import ParameterError
-
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ParameterError(f"{flag} {item!r}: expected ROLE=VALUE")
-        k, v = item.split("=", 1)
-        out[k.strip()] = v.strip()
-    return out
 
 
 @handle_errors
@@ -53,8 +41,8 @@ def inspect(
     from isocorrect.io.readers import read_session
     from isocorrect.io.readers.summary import summarize
 
-    s = read_session(file, columns=_pairs(column, "--column") or None,
-                     units=_pairs(unit, "--unit") or None, angle_frame=angle_frame,
+    s = read_session(file, columns=parse_pairs(column, "--column"),
+                     units=parse_pairs(unit, "--unit"), angle_frame=angle_frame,
                      include_personal=show_personal, fs_hz=fs)
     info = summarize(s, include_personal=show_personal)
     if info["source"] is None:
