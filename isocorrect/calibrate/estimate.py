@@ -111,8 +111,12 @@ def choose_method(sessions: Sequence) -> tuple[str, str]:
 
 
 def noise_floor(values: np.ndarray, time_s: np.ndarray, run: np.ndarray) -> float:
-    """Robust high-frequency scatter of ``values`` per run, pooled (see module docstring)."""
-    from scipy.signal import savgol_coeffs, savgol_filter
+    """Robust high-frequency scatter of ``values`` per run, pooled (see module docstring).
+
+    Each run's scatter is :func:`isocorrect.correct.uncertainty.estimate_noise_sd`
+    (a 0.2 s quadratic Savitzky–Golay residual); runs are pooled by sample count.
+    """
+    from isocorrect.correct.uncertainty import estimate_noise_sd
 
     num, den = 0.0, 0
     for k in np.unique(run):
@@ -122,15 +126,9 @@ def noise_floor(values: np.ndarray, time_s: np.ndarray, run: np.ndarray) -> floa
         if v.size < 9:
             continue
         dt = float(np.median(np.diff(t))) if t.size > 1 else 0.01
-        w = int(round(0.2 / dt)) if dt > 0 else 21
-        w = max(7, w | 1)
-        if w >= v.size:
-            w = (v.size - 1) | 1
-            if w < 5:
-                continue
-        h0 = float(savgol_coeffs(w, 2)[w // 2])
-        hp = v - savgol_filter(v, w, 2, mode="interp")
-        sd = 1.4826 * float(np.median(np.abs(hp - np.median(hp)))) / math.sqrt(1 - h0)
+        sd = estimate_noise_sd(v, 1.0 / dt if dt > 0 else 100.0, window_s=0.2, order=2)
+        if not sd > 0:
+            continue
         num += sd * sd * v.size
         den += v.size
     return float(math.sqrt(num / den)) if den else float("nan")
