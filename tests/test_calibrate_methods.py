@@ -150,3 +150,27 @@ def test_auto_picks_and_says_which():
     s.reference_torque_nm = None
     est = estimate_offset([s], arm_length_m=0.4)
     assert est.method == "gravity" and "gravity" in est.notes[0]
+
+
+def test_gravity_method_leaves_out_fast_active_movements():
+    """A passive sweep followed by fast active work in one file: only the sweep is fitted."""
+    import pandas as pd
+
+    import isocorrect as ic
+    from isocorrect.calibrate.estimate import estimate_offset
+    from isocorrect.io.session import session_from_frame
+
+    truth = {"E": 0.08, "phi_deg": 110, "limb_mass_kg": 4.5, "limb_com_m": 0.2,
+             "gravity_model": "none"}
+    sweep = ic.simulate("offset+gravity", params=truth, protocol="passive", speeds_dps=[10],
+                        range_deg=(-100, 10), reps=2, noise_nm=0.2, seed=5)
+    active = ic.simulate("offset+gravity", params=truth, protocol="isokinetic",
+                         speeds_dps=[300], torques_nm=[-60], range_deg=(-100, 10), reps=3,
+                         contraction="eccentric", seed=6)
+    active["time_s"] = active["time_s"] + sweep["time_s"].iloc[-1] + 0.01
+    both = pd.concat([sweep, active], ignore_index=True)
+    est = estimate_offset([session_from_frame(both)], method="gravity", arm_length_m=0.4)
+    # with the fast eccentric set in the fit, E would be known only to ±0.5 (not identifiable)
+    assert not est.problems
+    assert abs(est.E - 0.08) < 0.005 and abs(est.phi_deg - 110) < 2
+    assert any("faster than 60" in n for n in est.notes)

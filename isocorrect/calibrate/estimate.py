@@ -31,6 +31,9 @@ METHOD_NAMES = ("reference", "limb-angle", "gravity")
 LOSSES = ("linear", "soft_l1", "huber", "cauchy")
 #: Gravity method: samples with |α̈| above this are dropped (limb inertia in the ramps), rad/s².
 GRAVITY_MAX_ACCEL = 0.5
+#: Gravity method: only slow samples are used (a passive sweep), rad/s (60 °/s). Faster
+#: movements in the same file (e.g. an eccentric set after a CPM sweep) are likely active.
+GRAVITY_MAX_SPEED = math.radians(60.0)
 
 
 @dataclass
@@ -42,6 +45,7 @@ class Pooled:
     reading_nm: np.ndarray
     reference_nm: np.ndarray | None
     beta_rad: np.ndarray | None
+    alpha_dot: np.ndarray
     alpha_ddot: np.ndarray
     run: np.ndarray
     names: list[str]
@@ -60,7 +64,7 @@ def pool(sessions: Sequence, need: str | None = None) -> Pooled:
         if need == "reference" and s.reference_torque_nm is None:
             raise InputError("no reference torque column (reference_torque_nm): the reference "
                              "method needs the known joint torque; use --method limb-angle or "
-                             "gravity, or map the column with --columns", path=nm)
+                             "gravity, or map the column with --column reference_torque=NAME", path=nm)
         if need == "limb" and s.limb_angle_rad is None:
             raise InputError("no limb-angle column (limb_angle_deg): the limb-angle method needs "
                              "the measured limb angle β", path=nm)
@@ -79,6 +83,7 @@ def pool(sessions: Sequence, need: str | None = None) -> Pooled:
                       if all(s.reference_torque_nm is not None for s in sessions) else None),
         beta_rad=(cat([s.limb_angle_rad for s in sessions])
                   if all(s.limb_angle_rad is not None for s in sessions) else None),
+        alpha_dot=cat([s.alpha_dot_rad_s for s in sessions]),
         alpha_ddot=cat(acc),
         run=cat([np.full(len(s), k) for k, s in enumerate(sessions)]),
         names=names)
@@ -376,6 +381,12 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
             notes.append(f"gravity: {int(dropped.sum())} samples of acceleration ramps left out "
                          f"(|α̈| > {GRAVITY_MAX_ACCEL} rad/s²: limb inertia)")
         ok &= ~dropped
+        fast = ok & (np.abs(data.alpha_dot) > GRAVITY_MAX_SPEED)
+        if fast.any():
+            notes.append(f"gravity: {int(fast.sum())} samples faster than "
+                         f"{math.degrees(GRAVITY_MAX_SPEED):.0f} °/s left out (the method needs "
+                         "a slow passive sweep; fast movements are likely active)")
+        ok &= ~fast
         for s in sessions:
             if s.gravity_corrected and s.dialect not in ("simulated", "plain"):
                 warnings.append(f"{_source_name(s, 0)}: the file says the ergometer's gravity "
