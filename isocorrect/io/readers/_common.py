@@ -89,7 +89,7 @@ def decode(raw: RawInput) -> tuple[str, str]:
         Empty input, or bytes that are not text (NUL bytes, control characters).
     """
     data = raw.data
-    if not data.strip():
+    if not data[:4096].strip() and not data.strip():  # (no copy of a large file)
         raise InputError("the file is empty", path=raw.name)
     if data.startswith(b"\xef\xbb\xbf"):
         text, enc = data[3:].decode("utf-8", errors="replace"), "utf-8-sig"

@@ -28,6 +28,7 @@ missing time column needs the sampling rate (``fs_hz``, CLI ``--fs``).
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 
@@ -155,17 +156,219 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
 
 def read_plain_text(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
                     fs_hz=None, include_personal=False, encoding="utf-8"):
-    """Read a delimited text table (see the module docstring)."""
+    """Read a delimited text table (see the module docstring).
+
+    Large clean tables (one delimiter, every cell a finite number or a plain
+    text cell) are parsed with pyarrow (:func:`_read_plain_fast`); anything
+    else, and any table that path cannot take exactly, is read by the exact
+    line-by-line path, which also gives every error its line and column.
+    """
+    if len(text) >= FAST_MIN_CHARS:
+        s = _read_plain_fast(raw, text, columns=columns, units=units, angle_frame=angle_frame,
+                             fs_hz=fs_hz, encoding=encoding)
+        if s is not None:
+            return s
+    return _read_plain_exact(raw, text, columns=columns, units=units, angle_frame=angle_frame,
+                             fs_hz=fs_hz, encoding=encoding)
+
+
+#: Texts shorter than this go straight to the exact path (pyarrow gains nothing there).
+FAST_MIN_CHARS = 1 << 16
+
+#: Body lines the header search and the delimiter / decimal-comma sniffing look at
+#: (:func:`~isocorrect.io.readers._common.split_table`: up to 200 header candidates,
+#: then 50 data rows), with a margin.
+_PREFIX_BODY_LINES = 300
+
+#: Characters :meth:`str.splitlines` breaks lines at and pyarrow does not (and NUL,
+#: which :mod:`csv` and pyarrow may not treat alike).
+_ODD_BREAKS = re.compile("[\v\f\x1c\x1d\x1e\x85\u2028\u2029\x00]")
+_ODD_BREAK_BYTES = (b"\x0b", b"\x0c", b"\x1c", b"\x1d", b"\x1e", b"\x00")
+
+
+def _prefix_table(text: str, name: str):
+    """:func:`split_table` on the first lines of ``text``: the same header, delimiter and
+    decimal comma as on the whole text, plus where the first data row starts.
+
+    Returns (table, offset of the first data row in ``text``) or None when the prefix
+    is too short to decide as the whole text would, or line breaks are unusual.
+    """
+    n_lines = 4 * _PREFIX_BODY_LINES
+    while True:
+        end = -1
+        for _ in range(n_lines):
+            end = text.find("\n", end + 1)
+            if end < 0:
+                break
+        if end < 0:
+            return None  # a short text: the exact path is fast enough
+        prefix = text[:end + 1]
+        if _ODD_BREAKS.search(prefix) or re.search("\r(?!\n)", prefix):
+            return None
+        table = split_table(prefix, name)
+        n_body = len(table.preamble) + 1 + len(table.rows)
+        if n_body >= _PREFIX_BODY_LINES:
+            break
+        if n_lines > 64 * _PREFIX_BODY_LINES:
+            return None  # mostly comments or blank lines
+        n_lines *= 4
+    first = int(table.line_no[0])  # 1-based; lines are "\n"-separated here
+    off = 0
+    for _ in range(first - 1):
+        off = text.index("\n", off) + 1
+    return table, off
+
+
+def _non_empty_lines(data: bytes) -> int:
+    """Lines of ``data`` (``\n`` or ``\r\n`` ended) that are not empty."""
+    a = np.frombuffer(data, dtype=np.uint8)
+    nl = np.flatnonzero(a == 10)
+    starts = np.concatenate(([0], nl + 1))
+    ends = np.concatenate((nl, [a.size]))
+    length = ends - starts
+    cr = (length == 1) & (a[np.minimum(starts, a.size - 1)] == 13)
+    return int(np.count_nonzero((length > 0) & ~cr))
+
+
+def _read_plain_fast(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
+                     fs_hz=None, encoding="utf-8"):
+    """The same Session as the exact path, for clean tables, parsed with pyarrow.
+
+    Returns None whenever the table is not one this path reads exactly as the
+    exact path does: whitespace-delimited, comment or blank-with-spaces lines
+    among the data, rows of the wrong length, a cell that is not a number in a
+    role column, NaN/inf anywhere, text cells with spaces or quotes, quoted
+    line breaks, time not increasing... The caller then reads the file with
+    the exact path, which raises the precise error where there is one.
+    """
+    try:
+        return _fast(raw, text, columns=columns, units=units, angle_frame=angle_frame,
+                     fs_hz=fs_hz, encoding=encoding)
+    except Exception:  # any surprise: the exact path decides (and names the error)
+        return None
+
+
+def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding):
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    from isocorrect.io.readers._common import Table, _is_number
+
     name = raw.name
-    table = split_table(text, name)
+    got = _prefix_table(text, name)
+    if got is None:
+        return None
+    table, off = got
+    if table.delimiter == "whitespace" or len(table.header) < 2:
+        return None
+    data = text[off:].encode("utf-8")
+    if data.isascii():
+        if any(b in data for b in _ODD_BREAK_BYTES):
+            return None
+    elif _ODD_BREAKS.search(text, off):
+        return None
+    header = table.header
+    ncol = len(header)
+    index, _, _ = assign_roles(header, columns, units, name)
+    role_cols = set(index.values())
+    names = [f"c{j}" for j in range(ncol)]
+
+    def read(types):
+        return pcsv.read_csv(
+            pa.py_buffer(data),
+            read_options=pcsv.ReadOptions(column_names=names, block_size=1 << 24),
+            parse_options=pcsv.ParseOptions(delimiter=table.delimiter, quote_char='"',
+                                            double_quote=True, escape_char=False,
+                                            newlines_in_values=False, ignore_empty_lines=True),
+            convert_options=pcsv.ConvertOptions(
+                column_types=types, null_values=[], strings_can_be_null=False,
+                quoted_strings_can_be_null=False,
+                decimal_point="," if table.decimal_comma else "."))
+
+    # columns without a role that hold text in the first rows are read as text
+    # (a hint only: a wrong guess costs a second read or the exact rule on that column)
+    text_cols = {j for j in range(ncol) if j not in role_cols
+                 and not all(_is_number(r[j]) for r in table.rows)}
+    text_type = pa.dictionary(pa.int32(), pa.string())
+    try:
+        arrow = read({c: text_type if j in text_cols else pa.float64()
+                      for j, c in enumerate(names)})
+    except pa.ArrowInvalid:
+        # text further down in a column without a role? (a cell that is not a number
+        # in a role column fails again here, and the exact path names it)
+        arrow = read({c: (pa.float64() if j in role_cols else text_type)
+                      for j, c in enumerate(names)})
+    arrow = arrow.unify_dictionaries()
+    n = arrow.num_rows
+    if arrow.num_columns != ncol or n < len(table.rows):
+        return None
+    lines = data.count(b"\n") + (not data.endswith(b"\n"))
+    if lines != n and _non_empty_lines(data) != n:
+        return None  # a quoted line break (or lone CR line ends): rows are not lines
+    vals: dict[int, np.ndarray] = {}
+    extra = {}
+    for j, h in enumerate(header):
+        col = arrow.column(j)
+        if pa.types.is_floating(col.type):
+            v = col.to_numpy()
+            if not np.isfinite(v).all():
+                return None
+            vals[j] = v
+            if j not in role_cols:
+                extra[h] = v
+            continue
+        # a text column without a role: the exact path's own rule (cell by cell) on
+        # each distinct cell, then spread over the rows
+        col = col.combine_chunks()
+        cells = col.dictionary.to_pylist()
+        if any(c[:1] == " " or '"' in c for c in cells):
+            return None  # cells csv would have cut differently
+        codes = col.indices.to_numpy(zero_copy_only=False)
+        one = Table([h], [[c] for c in cells], table.line_no[:0], table.header_line,
+                    table.delimiter, table.decimal_comma)
+        v = column_values(one, 0, name, required=False)
+        extra[h] = (v if v is not None else np.array(cells, dtype=object))[codes]
+    prov = _provenance(table.comments)
+    dialect, gc = _dialect(prov)
+    md = {"delimiter": table.delimiter, "decimal_comma": table.decimal_comma,
+          "encoding": encoding}
+    try:
+        return build_from_columns(raw, header, vals.__getitem__, n=n, columns=columns,
+                                  units=units, angle_frame=angle_frame, fs_hz=fs_hz,
+                                  dialect=dialect, line_no=None, provenance=prov,
+                                  extra_cols=extra, metadata=md, gravity_corrected=gc)
+    except InputError:
+        return None  # e.g. time not increasing: the exact path names the line
+
+
+def _provenance(comments: list[str]) -> dict:
+    """isocorrect's provenance record from the comment lines (the last readable one)."""
     prov = {}
-    for c in table.comments:
+    for c in comments:
         s = c.strip()
         if s.startswith(PROVENANCE_PREFIX.strip()):
             try:
                 prov = json.loads(s[len(PROVENANCE_PREFIX.strip()):].strip())
             except json.JSONDecodeError:
                 pass
+    return prov
+
+
+def _dialect(prov: dict) -> tuple[str, bool | None]:
+    """(dialect, gravity_corrected) from a provenance record."""
+    if prov.get("tool") == "isocorrect":
+        if prov.get("command") == "simulate":
+            return "simulated", True
+        return "isocorrect", None
+    return "plain", None
+
+
+def _read_plain_exact(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
+                      fs_hz=None, encoding="utf-8"):
+    """The line-by-line reader: every cell checked, errors with line and column."""
+    name = raw.name
+    table = split_table(text, name)
+    prov = _provenance(table.comments)
     check_row_lengths(table, name)
 
     def get(j):
@@ -179,11 +382,7 @@ def read_plain_text(raw: RawInput, text: str, *, columns=None, units=None, angle
             continue
         v = column_values(table, j, name, required=False)
         extra[h] = v if v is not None else np.array([r[j] for r in table.rows], dtype=object)
-    dialect = "plain"
-    gc = None
-    if prov.get("tool") == "isocorrect":
-        dialect = "simulated" if prov.get("command") == "simulate" else "isocorrect"
-        gc = True if prov.get("command") == "simulate" else None
+    dialect, gc = _dialect(prov)
     md = {"delimiter": table.delimiter, "decimal_comma": table.decimal_comma,
           "encoding": encoding}
     return build_from_columns(raw, table.header, get, n=len(table.rows), columns=columns,
