@@ -114,6 +114,33 @@ def discover(root: Path, patterns: Sequence[str] | None = None,
     return found
 
 
+def check_out_folder(inputs: Sequence[Path], out_dir: Path) -> None:
+    """Refuse an output folder that is one of the input folders.
+
+    The outputs would land beside the clinic's files. An output folder inside
+    an input tree (a sub-folder) is fine: :func:`discover` does not enter it.
+
+    Parameters
+    ----------
+    inputs : sequence of Path
+        Folders, or files (their folder counts).
+    out_dir : Path
+
+    Raises
+    ------
+    UsageError
+        ``out_dir`` is an input folder.
+    """
+    out_r = Path(out_dir).resolve()
+    for p in inputs:
+        p = Path(p)
+        folder = p if p.is_dir() else p.parent
+        if folder.resolve() == out_r:
+            raise UsageError(f"--out {out_dir} is an input folder ({p}): the outputs would be "
+                             "written among the inputs; choose another folder (a sub-folder "
+                             "is fine)")
+
+
 def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
          fmt: str = "csv") -> list[Job]:
     """Output paths mirroring the input tree.
@@ -266,5 +293,5 @@ def exit_code(outcomes: Sequence[Outcome]) -> int:
     return 1 if any(o.status == "failed" for o in outcomes) else 0
 
 
-__all__ = ["Job", "Outcome", "discover", "plan", "up_to_date", "run_one", "run_batch",
+__all__ = ["Job", "Outcome", "discover", "check_out_folder", "plan", "up_to_date", "run_one", "run_batch",
            "exit_code", "DEFAULT_EXTENSIONS"]

@@ -246,7 +246,8 @@ def test_real_contrex_with_its_gravity_table(real_data, capsys):
                           "table", "--json"], capsys)
     assert code == 0, err
     doc = json.loads(out)
-    assert doc["dialect"] == "contrex-ctm" and doc["gravity_model"] == "table"
+    # "gravity 0 off" in the file: its table is removed from the reading (no limb mass used)
+    assert doc["dialect"] == "contrex-ctm" and doc["gravity_model"] == "table_in_reading"
     assert doc["n_repetitions"] >= 3
     assert file_sha256(f) == before
     text = json.dumps(doc)

@@ -43,7 +43,7 @@ def apply(
     anthropometry: str = typer.Option("dempster-winter:leg-foot", "--anthropometry", help="Segment table TABLE:SEGMENT (Dempster via Winter 2009, Table 4.1): leg-foot, leg, thigh, forearm-hand, forearm, upper-arm, total-arm."),
     segment_length_cm: Optional[float] = typer.Option(None, "--segment-length-cm", help="Segment length for the table (knee: femoral condyle to malleolus), cm."),
     height_cm: Optional[float] = typer.Option(None, "--height-cm", help="Body height, cm (segment length from it when not measured)."),
-    gravity: Optional[str] = typer.Option(None, "--gravity", help="What the ergometer did about gravity: none | perfect | weigh | table (the file's own table). Default: none if the file says it is not gravity-corrected, else perfect."),
+    gravity: Optional[str] = typer.Option(None, "--gravity", help="What the ergometer did about gravity: none (limb weight added back from --limb-mass-kg) | perfect | weigh | table. 'table' uses the file's own per-degree table: a file that is not gravity-corrected (CON-TREX 'gravity off') has the table removed from its reading, C = (R - table)/V, no limb mass needed; a file corrected by its table keeps R = M - table and needs the limb. Default: the table removed when the file is not corrected and holds one; none when it is not corrected (warns if no limb mass: the weight stays in the torque); perfect otherwise (warns when the file does not say)."),
     weigh_angle_deg: Optional[float] = typer.Option(None, "--weigh-angle-deg", help="Arm angle of the ergometer's weighing (--gravity weigh), model frame, deg."),
     effects: Optional[str] = typer.Option(None, "--effects", help="More effects: strap,friction,inertia (parameters with --set)."),
     set_: Optional[List[str]] = typer.Option(None, "--set", metavar="NAME=VALUE", help="Any effect parameter, e.g. --set strap_k_n_per_m=500."),
@@ -58,6 +58,7 @@ def apply(
     force: bool = typer.Option(False, "--force", help="Redo files whose outputs are newer than the input."),
     workers: int = typer.Option(1, "--workers", "-j", help="Worker processes for folders and several files."),
     glob: Optional[List[str]] = typer.Option(None, "--glob", help="File-name pattern for folders (repeatable); default: readable extensions."),
+    show_personal: bool = typer.Option(False, "--show-personal", help="Keep a personal prefix of the input's file name (a Cybex export's subject name) in the summary and provenance. Output file names mirror the input names either way."),
 ) -> None:
     from isocorrect.errors import UsageError
 
@@ -71,6 +72,7 @@ def apply(
         gravity=gravity, weigh_angle_deg=weigh_angle_deg, effects=effects, set_=set_,
         noise_nm=noise_nm, level=level, angle_frame=angle_frame,
         columns=parse_pairs(column, "--column"), units=parse_pairs(unit, "--unit"))
+    settings.include_personal = show_personal
     if fmt is not None and fmt.lower() not in ("csv", "parquet"):
         raise UsageError(f"--format {fmt!r}: choose csv or parquet")
     for p in inputs:
@@ -167,8 +169,10 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
         if angle_frame is None and getattr(cal, "angle_frame", None):
             angle_frame = None if cal.angle_frame in ("model", "") else cal.angle_frame
         elif angle_frame is not None and cal.angle_frame and angle_frame != cal.angle_frame:
-            raise UsageError(f"--angle-frame {angle_frame} differs from the calibration's frame "
-                             f"{cal.angle_frame}: φ would be in the wrong frame")
+            # φ is in the model frame whatever the files' frames: a calibration made on one
+            # machine applies to files read in another frame
+            notes.append(f"--angle-frame {angle_frame} differs from the calibration run's frame "
+                         f"{cal.angle_frame}; φ is in the model frame either way")
         notes.append(f"offset from {Path(calibration).name} ({cal.method}): "
                      f"E = {E:.4f}, φ = {phi:.1f}°")
         if not getattr(cal, "identifiable", True):
@@ -246,7 +250,15 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
     for e in extra_effects:
         if e in ("offset", "gravity"):
             raise UsageError(f"--effects {e}: offset and gravity are set by their own options")
-    params.update(parse_set(set_))
+    given = parse_set(set_)
+    for name in given:
+        if name in DEDICATED:
+            raise UsageError(f"--set {name}=…: {name} has its own option ({DEDICATED[name]}); "
+                             "give it there")
+    params.update(given)
+    if any(k in sd for k in ("limb_mass_kg", "limb_com_m")) and "limb_mass_kg" not in params:
+        raise UsageError("--limb-mass-sd-kg/--limb-com-sd-cm need the limb: give --limb-mass-kg "
+                         "and --limb-com-cm (or --body-mass-kg)")
     if "inertia" in extra_effects and "limb_inertia_kgm2" not in params and seg_inertia:
         params["limb_inertia_kgm2"] = seg_inertia
     settings = ApplySettings(params=params, sd=sd, blocks=blocks, effects=extra_effects,
@@ -255,10 +267,22 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
     # check every value now, before any file is read
     check = dict(params)
     g = (gravity or "perfect").lower()
-    fx = ["offset", "gravity", *extra_effects]
-    check["gravity_model"] = "perfect" if g == "table" else g
-    if g in ("weigh", "table") and float(check.get("limb_mass_kg", 0) or 0) <= 0:
+    from isocorrect.correct.apply import GRAVITY_MODELS
+
+    if g not in GRAVITY_MODELS:
+        raise ParameterError(f"--gravity {g!r}: choose none, perfect, weigh or table")
+    has_mass = float(check.get("limb_mass_kg", 0) or 0) > 0
+    if g == "weigh" and not has_mass:
         raise ParameterError(f"--gravity {g} needs --limb-mass-kg and --limb-com-cm")
+    # the same effects as the per-file model (gravity only where it is used), so that an
+    # error names the model the user asked for; the table itself comes with each file
+    with_gravity = "limb_mass_kg" in check or g != "perfect"
+    fx = ["offset", *(["gravity"] if with_gravity else []), *extra_effects]
+    if with_gravity:
+        check["gravity_model"] = "perfect" if g.startswith("table") else g
+    else:
+        for k in ("limb_mass_kg", "limb_com_m", "weigh_angle_deg"):
+            check.pop(k, None)
     m = Model(fx, **check)
     unc = settings.uncertainty()
     from isocorrect.correct.uncertainty import parameter_steps
@@ -267,12 +291,38 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
     return settings
 
 
+#: Parameters with a dedicated option (``--set`` refuses them: no silent override).
+DEDICATED = {
+    "E": "--E or --offset-cm with --arm-length-cm, or --calibration",
+    "phi_deg": "--phi-deg, or --calibration",
+    "arm_length_m": "--arm-length-cm",
+    "limb_mass_kg": "--limb-mass-kg or --body-mass-kg",
+    "limb_com_m": "--limb-com-cm or --body-mass-kg with a segment length",
+    "weigh_angle_deg": "--weigh-angle-deg",
+    "gravity_model": "--gravity",
+    "gravity_table": "--gravity table: the table comes from each file",
+}
+
+
 # -- one file -----------------------------------------------------------------------------
 
 def _fmt(x, nd=1):
     import math
 
     return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{nd}f}"
+
+
+def _gravity_text(gravity_model, p) -> str:
+    """The gravity part of the model line."""
+    if gravity_model == "table_in_reading":
+        return ", gravity: the file's own table removed from the reading (no limb mass used)"
+    if not gravity_model:
+        return ", no limb weight modelled"
+    mass = float(p.get("limb_mass_kg", 0.0) or 0.0)
+    if mass <= 0:
+        return f", gravity {gravity_model}, no limb mass (the limb's weight is not removed)"
+    return (f", limb {mass:.2f} kg at {p['limb_com_m'] * 100:.1f} cm, gravity "
+            f"{gravity_model}")
 
 
 def _print_result(res, console) -> None:
@@ -289,15 +339,18 @@ def _print_result(res, console) -> None:
         f"model {'+'.join(s['model']['effects'])}: E = {p['E']:.4f}"
         + (f" ± {sdv['E']:.4f}" if "E" in sdv else "")
         + f", φ = {p['phi_deg']:.1f}°" + (f" ± {sdv['phi_deg']:.1f}°" if "phi_deg" in sdv else "")
-        + (f", limb {p['limb_mass_kg']:.2f} kg at {p['limb_com_m'] * 100:.1f} cm, gravity "
-           f"{s['gravity_model']}" if s["gravity_model"] else ", no limb weight")
+        + _gravity_text(s["gravity_model"], p)
         + f"; correction factor {s['correction_factor_range'][0]:.3f}–"
           f"{s['correction_factor_range'][1]:.3f}")
     console.print(f"noise {unc['noise_nm']:.2f} N·m ({unc['noise_source']}); "
                   f"{int(unc['level'] * 100)} % bounds ±{s['median_bound_halfwidth_nm']:.2f} N·m "
                   f"(median); repetitions from {s['segmentation']}")
+    console.print(s["bounds_scope"])
+    fr = s["frame"] or {}
+    frame_txt = fr.get("description") or fr.get("name", "model")
     t = Table(title="per repetition: raw → corrected [95 % bounds]; work ∫C dθ over the arm "
-                    "angle α raw, over the limb angle β corrected", title_justify="left")
+                    "angle α raw, over the limb angle β corrected; angle of peak β in the "
+                    f"file's frame ({frame_txt})", title_justify="left")
     for c in ("rep", "dir", "phase", "°/s", "peak raw", "peak N·m [95 %]", "at β°",
               "work raw", "work J [95 %]", "power raw→corr W"):
         t.add_column(c, justify="left" if c in ("dir", "phase") else "right")
@@ -306,7 +359,7 @@ def _print_result(res, console) -> None:
                   _fmt(r["peak_torque_raw_nm"]),
                   f"{_fmt(r['peak_torque_nm'])} [{_fmt(r['peak_torque_lo_nm'])}, "
                   f"{_fmt(r['peak_torque_hi_nm'])}]",
-                  _fmt(r["angle_of_peak_limb_deg"]), _fmt(r["work_raw_j"]),
+                  _fmt(r["angle_of_peak_limb_file_deg"]), _fmt(r["work_raw_j"]),
                   f"{_fmt(r['work_j'])} [{_fmt(r['work_lo_j'])}, {_fmt(r['work_hi_j'])}]",
                   f"{_fmt(r['power_raw_w'])} → {_fmt(r['power_w'])}")
     console.print(t)
@@ -400,6 +453,7 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
         raise UsageError("a folder or several inputs need --out FOLDER (outputs mirror the tree)")
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out} is a file; a batch needs a folder")
+    B.check_out_folder(inputs, out)
     fmt_ = (fmt or "csv").lower()
     jobs = []
     for p in inputs:

@@ -8,10 +8,19 @@ Pipeline (:func:`correct_session`)
    ``C = Model.inverse(kin, R)``. The model states what the ergometer already
    did to its reading (``gravity_model``): with a reading gravity-corrected by
    a weighing, the inverse gives C = R/V + ΔG (DESIGN §2); with ``none`` it
-   adds the limb's weight m g l_G cos β back.
+   adds the limb's weight m g l_G cos β back. A reading that is NOT
+   gravity-corrected from a file holding the machine's own per-degree table
+   (CON-TREX, "gravity off") has that table removed (``table_in_reading``,
+   the default there and what ``--gravity table`` means for such a file):
+   the table is the machine's passive weighing with the offset present,
+   G_table = −V m g l_G cos β (arm and pad included), so
+   C = (R − G_table)/V (+ other effects) with no limb mass.
+   :meth:`ApplySettings.gravity_for` decides, and says why (notes, warnings).
 3. Per-sample columns: the offset correction factor T = V (reading = T × muscle
-   torque for the offset alone), the gravity residual (C minus the inverse of
-   the same model without gravity), the corrected torque and its bounds
+   torque for the offset alone), the gravity part of the correction (C minus
+   the inverse of the same model without gravity: ΔG with a weighing, the
+   whole limb weight with ``none``, −G_table/V with the table removed), the
+   angles in the model frame and in the file's own, the corrected torque and its bounds
    (:mod:`isocorrect.correct.uncertainty`), the repetition, the phase and a
    constant-velocity flag (:mod:`isocorrect.correct.reps`).
 4. Per movement: peak torque, angle of peak, work and mean power, raw (reading
@@ -41,10 +50,24 @@ from isocorrect.errors import InputError, ParameterError, UsageError
 from isocorrect.units import DEG
 
 #: Per-sample output columns, in order.
-SAMPLE_COLUMNS = ("time_s", "angle_deg", "velocity_deg_s", "torque_raw_nm", "correction_factor",
-                  "gravity_residual_nm", "torque_corrected_nm", "torque_lo_nm", "torque_hi_nm",
-                  "torque_sd_nm", "limb_angle_deg", "rep", "movement", "phase",
-                  "constant_velocity")
+#:
+#: ``angle_deg``/``limb_angle_deg`` are in the model frame, ``angle_file_deg``/
+#: ``limb_angle_file_deg`` the same angles in the file's own frame (``Session.frame``,
+#: named in the provenance). ``gravity_residual_nm`` is the gravity part of the
+#: correction: the corrected torque minus that of the same model without gravity.
+#: With a weighing it is the residual ΔG the ergometer left; with ``none`` it is
+#: the whole limb weight m g l_G cos β added back; with the file's table removed
+#: (``table_in_reading``) it is −G_table/V.
+SAMPLE_COLUMNS = ("time_s", "angle_deg", "angle_file_deg", "velocity_deg_s", "torque_raw_nm",
+                  "correction_factor", "gravity_residual_nm", "torque_corrected_nm",
+                  "torque_lo_nm", "torque_hi_nm", "torque_sd_nm", "limb_angle_deg",
+                  "limb_angle_file_deg", "rep", "movement", "phase", "constant_velocity")
+
+#: The ergometer gravity models ``--gravity`` accepts (see :meth:`ApplySettings.gravity_for`).
+GRAVITY_MODELS = ("none", "perfect", "weigh", "table", "table_in_reading")
+
+#: The limb's gravity parameters (unused when the file's own table is removed).
+LIMB_PARAMS = ("limb_mass_kg", "limb_com_m", "weigh_angle_deg")
 
 #: Moving-average window for the peak of isometric contractions, s.
 ISO_PEAK_SMOOTH_S = 0.3
@@ -220,9 +243,10 @@ class ApplySettings:
     effects : tuple of str
         Effects beyond offset and gravity (``strap``, ``friction``, ``inertia``).
     gravity : str or None
-        The ergometer's gravity model (``none|perfect|weigh|table``); None:
-        ``none`` when the file says the reading is not gravity-corrected,
-        else ``perfect``.
+        What the ergometer did about gravity (``none|perfect|weigh|table``,
+        or ``table_in_reading``); None: decided from the file, see
+        :meth:`gravity_for` (a file that is not gravity-corrected but holds
+        the machine's table has that table removed from its reading).
     noise_nm : float or None
         Sensor noise SD (None: estimated per file).
     level : float
@@ -233,6 +257,9 @@ class ApplySettings:
         Savitzky–Golay (cubic) window for peak torque.
     notes : list of str
         Where the values came from (calibration file, anthropometric table).
+    include_personal : bool
+        Keep a personal prefix of the input's file name (a Cybex export's
+        subject name) in the summary and provenance (default False).
     """
 
     params: dict[str, Any] = field(default_factory=dict)
@@ -247,49 +274,126 @@ class ApplySettings:
     units: dict[str, str] | None = None
     peak_smooth_s: float = 0.1
     notes: list[str] = field(default_factory=list)
+    include_personal: bool = False
+
+    def gravity_for(self, session) -> tuple[str, list[str], list[str]]:
+        """The ergometer's gravity model for one session, with the notes and
+        warnings that say why.
+
+        Rules (DESIGN §2; R the file's reading, M the torque on the arm):
+
+        - the file is NOT gravity-corrected (``session.gravity_corrected`` is
+          False) and holds the machine's own per-degree table: by default, and
+          with ``gravity = "table"``, the table is removed from the reading,
+          ``table_in_reading``: C = (R − G_table(α))/V (+ other effects). The
+          table is the machine's passive weighing with the offset present,
+          −V m g l_G cos β (arm and pad included), so no limb mass is used;
+        - the file IS corrected by its table: ``table`` keeps its meaning
+          R = M − G_table (the limb weight modelled with ``limb_mass_kg``);
+        - not corrected, no table: ``none`` (the limb weight m g l_G cos β is
+          added back; without a limb mass it stays in the torque, and
+          :func:`correct_session` warns);
+        - the file does not say (Cybex/HUMAC, plain tables): ``perfect``, with
+          a warning that this was assumed;
+        - corrected: ``perfect`` (C = R/V + ΔG with a limb mass, R/V without).
+
+        Returns
+        -------
+        (gravity_model, notes, warnings)
+
+        Raises
+        ------
+        ParameterError
+            Unknown gravity model.
+        InputError
+            A table asked for but the file has none.
+        """
+        notes: list[str] = []
+        warns: list[str] = []
+        has_mass = float(self.params.get("limb_mass_kg", 0.0) or 0.0) > 0
+        has_table = session.gravity_table is not None
+        corrected = session.gravity_corrected
+        gravity = self.gravity
+        removed = ("the file is not gravity-corrected, so the machine's own gravity table (its "
+                   "passive weighing per degree, arm and pad included) is removed from the "
+                   "reading: C = (R − G_table)/V; no limb mass needed")
+        if gravity is None:
+            if corrected is False and has_table:
+                gravity = "table_in_reading"
+                notes.append(removed + (" (the limb mass given is not used; --gravity none "
+                                        "would add m·g·l_G·cos β back instead)" if has_mass
+                                        else ""))
+            elif corrected is False:
+                gravity = "none"
+            else:
+                gravity = "perfect"
+                if corrected is None:
+                    warns.append(
+                        "the file does not say whether the ergometer removed the limb's "
+                        "weight: assumed it did, as a perfect weighing (--gravity perfect"
+                        + (", C = R/V + ΔG" if has_mass else "; without a limb mass C = R/V")
+                        + "); if it did not, the weight stays in the corrected torque: give "
+                        "--gravity none with the limb (or --gravity weigh/table) to state it")
+        gravity = str(gravity).lower()
+        if gravity not in GRAVITY_MODELS:
+            raise ParameterError(f"--gravity {gravity!r}: choose none, perfect, weigh or table")
+        if gravity in ("table", "table_in_reading") and not has_table:
+            raise InputError(f"--gravity {gravity}: this file holds no gravity table",
+                             path=session.source)
+        if gravity == "table" and corrected is False:
+            gravity = "table_in_reading"
+            notes.append("--gravity table: " + removed
+                         + (" (the limb mass given is not used)" if has_mass else ""))
+        elif gravity == "table" and corrected is None:
+            warns.append("the file does not say whether its gravity table was applied: taken "
+                         "as applied (R = M − G_table), the limb weight modelled from the mass")
+        return gravity, notes, warns
 
     def model_for(self, session):
-        """The model for one session (its gravity table when ``gravity = table``).
+        """The model for one session (its gravity table when the gravity model uses it;
+        see :meth:`gravity_for`).
 
         Raises
         ------
         InputError
             ``table`` asked for but the file has no gravity table.
         ParameterError
-            Bad parameter values (E ≥ 1, negative mass...).
+            Bad parameter values (E ≥ 1, negative mass...), or ``weigh`` or a
+            table applied by the machine without a limb mass.
         """
         from isocorrect.model import Model
 
         params = dict(self.params)
-        gravity = self.gravity
-        if gravity is None:
-            gravity = "none" if session.gravity_corrected is False else "perfect"
-        gravity = str(gravity).lower()
-        if gravity not in ("none", "perfect", "weigh", "table"):
-            raise ParameterError(f"--gravity {gravity!r}: choose none, perfect, weigh or table")
+        gravity, _, _ = self.gravity_for(session)
         has_mass = float(params.get("limb_mass_kg", 0.0) or 0.0) > 0
         if gravity in ("weigh", "table") and not has_mass:
             raise ParameterError(
                 f"--gravity {gravity} needs the limb: give --limb-mass-kg and --limb-com-cm "
                 "(or --body-mass-kg with a segment length)")
         effects = ["offset"]
+        if gravity == "table_in_reading":
+            for k in LIMB_PARAMS:
+                params.pop(k, None)
         if has_mass or gravity != "perfect":
             effects.append("gravity")
             params["gravity_model"] = gravity
-            if gravity == "table":
-                if session.gravity_table is None:
-                    raise InputError("--gravity table: this file holds no gravity table",
-                                     path=session.source)
+            if gravity in ("table", "table_in_reading"):
                 params["gravity_table"] = session.gravity_table
         else:
-            for k in ("limb_mass_kg", "limb_com_m", "weigh_angle_deg"):
+            for k in LIMB_PARAMS:
                 params.pop(k, None)
         effects.extend(e for e in self.effects if e not in effects)
         return Model(effects, **params)
 
-    def uncertainty(self) -> Uncertainty:
-        """The :class:`Uncertainty` of these settings."""
-        return Uncertainty.build(self.sd, self.blocks, self.noise_nm, self.level)
+    def uncertainty(self, model=None) -> Uncertainty:
+        """The :class:`Uncertainty` of these settings; for ``model``, without the SDs of
+        the limb when that model does not use the limb (no gravity effect, or the
+        file's own table removed: ``table_in_reading``)."""
+        sd = self.sd
+        if model is not None and ("gravity" not in model.names
+                                  or model.params.get("gravity_model") == "table_in_reading"):
+            sd = {k: v for k, v in sd.items() if k not in LIMB_PARAMS}
+        return Uncertainty.build(sd, self.blocks, self.noise_nm, self.level)
 
 
 # -- the result -------------------------------------------------------------------
@@ -388,7 +492,8 @@ def _without_gravity(model):
 
 def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
                     peak_smooth_s: float = 0.1, kin_smooth_s: float = 0.02,
-                    notes: list[str] | None = None) -> CorrectionResult:
+                    notes: list[str] | None = None, warnings: list[str] | None = None,
+                    include_personal: bool = False) -> CorrectionResult:
     """Correct one session, with error bounds and per-movement outcomes.
 
     Parameters
@@ -406,6 +511,12 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         Velocity smoothing before it is differentiated for α̈, s.
     notes : list of str, optional
         Lines to keep in the summary (where the settings came from).
+    warnings : list of str, optional
+        Warnings to keep with the session's own (e.g. an assumed gravity model).
+    include_personal : bool
+        Keep a personal prefix of the input's file name (a Cybex export's
+        subject name) in the summary and provenance; default: left out
+        (:func:`public_input_name`).
 
     Returns
     -------
@@ -468,7 +579,8 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     pert_out = dict(zip([j[2] for j in jobs[3 if "gravity" in model.names else 2:]],
                         out[3 if "gravity" in model.names else 2:]))
 
-    warnings: list[str] = list(session.warnings)
+    warnings: list[str] = list(session.warnings) + list(warnings or [])
+    warnings.extend(_gravity_warnings(session, model))
     if unc.noise_nm is None:
         noise = estimate_noise_sd(r if n <= 200_000 else _blocks(r, 100, 2000), fs)
         noise_source = "estimated from the data (Savitzky–Golay residual)"
@@ -516,10 +628,12 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     hs = [h for _, h in pert]
     rep_cols, ratio_rows = _rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
                                      kin.alpha_rad, beta, derivs)
+    rep_cols = _with_file_angles(rep_cols, session.frame)
 
     cols = {
         "time_s": t,
         "angle_deg": kin.alpha_rad / DEG,
+        "angle_file_deg": file_angle_deg(session.frame, kin.alpha_rad / DEG),
         "velocity_deg_s": kin.alpha_dot_rad_s / DEG,
         "torque_raw_nm": r,
         "correction_factor": geom.V,
@@ -529,12 +643,14 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         "torque_hi_nm": c + z * sd,
         "torque_sd_nm": sd,
         "limb_angle_deg": beta / DEG,
+        "limb_angle_file_deg": file_angle_deg(session.frame, beta / DEG),
         "rep": seg.rep.astype(np.int64),
         "movement": seg.movement.astype(np.int64),
         "phase": seg.phase,
         "constant_velocity": seg.constant_velocity.astype(np.int8),
     }
-    name = session.source.name if session.source is not None else "<memory>"
+    name = public_input_name(session, include_personal)
+    bounds_scope = _bounds_scope(unc, model)
     if seg.n_movements == 0:
         warnings.append("no repetition found (no movement or contraction above the thresholds)")
     sd_params = unc.sd
@@ -553,6 +669,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         "correction_factor_range": [float(np.min(geom.V)), float(np.max(geom.V))],
         "max_gravity_residual_nm": float(np.max(np.abs(grav))) if n else 0.0,
         "median_bound_halfwidth_nm": float(np.median(z * sd)),
+        "bounds_scope": bounds_scope,
         "ratios": ratio_rows,
         "notes": list(notes or []) + seg.notes,
         "warnings": warnings,
@@ -561,9 +678,108 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     prov = _prov(command="apply", inputs={name: session.sha256}, model=model.describe(),
                  uncertainty=summary["uncertainty"], dialect=session.dialect,
                  frame=session.frame, gravity_model=summary["gravity_model"],
-                 segmentation=seg.method, notes=summary["notes"])
+                 segmentation=seg.method, bounds_scope=bounds_scope, notes=summary["notes"],
+                 warnings=warnings)
     return CorrectionResult(columns=cols, rep_columns=rep_cols, summary=summary,
                             provenance=prov, model=model)
+
+
+def file_angle_deg(frame: dict, angle_model_deg):
+    """An angle of the model frame in the file's own frame, degrees.
+
+    ``angle_file = sign · α_model + zero_deg`` (the inverse of the reader's
+    ``α_model = sign · (angle_file − zero_deg)``, :mod:`isocorrect.io.frames`),
+    ``sign`` and ``zero_deg`` from ``Session.frame``. Applied to the limb angle
+    β it gives the limb's anatomical angle in the file's convention (e.g. knee
+    flexion, positive, for a Cybex export).
+
+    Parameters
+    ----------
+    frame : dict
+        ``Session.frame`` (``sign`` ±1, ``zero_deg``).
+    angle_model_deg : array_like
+        Angle in the model frame, degrees.
+
+    Returns
+    -------
+    ndarray
+        The same angle in the file's frame, degrees.
+    """
+    sign = float((frame or {}).get("sign", 1.0))
+    zero = float((frame or {}).get("zero_deg", 0.0))
+    return sign * np.asarray(angle_model_deg, dtype=float) + zero
+
+
+def _with_file_angles(rep_cols: dict, frame: dict) -> dict:
+    """The per-movement columns with the angles of peak also in the file's frame
+    (``angle_of_peak_raw_file_deg``, ``angle_of_peak_limb_file_deg``), each after
+    its model-frame column."""
+    out = {}
+    for k, v in rep_cols.items():
+        out[k] = v
+        if k in ("angle_of_peak_raw_deg", "angle_of_peak_limb_deg"):
+            out[k.replace("_deg", "_file_deg")] = file_angle_deg(frame, v)
+    return out
+
+
+def public_input_name(session, include_personal: bool = False) -> str:
+    """The input's file name as recorded in summaries and provenance.
+
+    A Cybex/HUMAC export's name starts with the subject's name
+    (``"Tim 10_59_09 AM 60 5 Left 1.csv"``); that prefix is personal data and is
+    left out unless ``include_personal`` (``"10_59_09 AM 60 5 Left 1.csv"``). The
+    input is identified by its SHA-256 in the provenance either way.
+    """
+    if session.source is None:
+        return "<memory>"
+    src = Path(session.source)
+    if include_personal or not str(session.dialect or "").startswith("cybex"):
+        return src.name
+    from isocorrect.io.readers.cybex import _NAME
+
+    m = _NAME.match(src.stem)
+    if m and m["who"].strip():
+        return src.stem[m.end("who"):].lstrip() + src.suffix
+    return src.name
+
+
+def _bounds_scope(unc: Uncertainty, model) -> str:
+    """One line saying what the error bounds cover (what was taken as exact)."""
+    names = set(unc.names)
+    exact = [n for n, label in (("E", "E"), ("phi_deg", "φ")) if n not in names]
+    labels = {"E": "E", "phi_deg": "φ", "limb_mass_kg": "limb mass", "limb_com_m": "limb COM"}
+    covered = ["sensor noise"] + [labels.get(n, n) for n in unc.names]
+    text = "bounds: " + (" and ".join(covered) if len(covered) < 3
+                         else ", ".join(covered[:-1]) + " and " + covered[-1])
+    if len(covered) == 1:
+        text = "bounds: sensor noise only"
+    if exact:
+        what = " and ".join("E" if n == "E" else "φ" for n in exact)
+        text += (f"; {what} taken as exact (give --offset-sd-cm/--E-sd and --phi-sd-deg, or a "
+                 "calibration file, to include them)")
+    return text
+
+
+def _gravity_warnings(session, model) -> list[str]:
+    """Warnings when a reading that is not gravity-corrected keeps the limb's weight."""
+    if session.gravity_corrected is not False:
+        return []
+    gm = model.params.get("gravity_model") if "gravity" in model.names else None
+    mass = float(model.params.get("limb_mass_kg", 0.0) or 0.0) if gm else 0.0
+    if gm == "table_in_reading" or (gm == "none" and mass > 0):
+        return []
+    size = ""
+    if session.gravity_table is not None:
+        size = (f" (up to {float(np.max(np.abs(np.asarray(session.gravity_table[1])))):.0f} "
+                "N·m by the file's own table)")
+    if gm in (None, "none"):
+        hint = ("give --limb-mass-kg and --limb-com-cm (or --body-mass-kg)"
+                + (", or --gravity table to remove the file's table" if size else ""))
+        return [f"the file is not gravity-corrected and no limb mass was given: the limb's "
+                f"weight stays in the corrected torque{size}; {hint}"]
+    return [f"the file says its reading is not gravity-corrected, but gravity model {gm!r} "
+            f"assumes the ergometer removed the limb's weight: it stays in the corrected "
+            f"torque{size}"]
 
 
 _PHASE_CODES = ("con", "ecc", "iso")
@@ -668,8 +884,11 @@ def correct_file(path, settings: ApplySettings) -> CorrectionResult:
     session = load_session(path, columns=settings.columns, angle_frame=settings.angle_frame,
                            units=settings.units)
     model = settings.model_for(session)
-    res = correct_session(session, model, settings.uncertainty(),
-                          peak_smooth_s=settings.peak_smooth_s, notes=settings.notes)
+    _, g_notes, g_warns = settings.gravity_for(session)
+    res = correct_session(session, model, settings.uncertainty(model),
+                          peak_smooth_s=settings.peak_smooth_s,
+                          notes=list(settings.notes) + g_notes, warnings=g_warns,
+                          include_personal=settings.include_personal)
     return res
 
 

@@ -20,15 +20,25 @@ G_erg its own gravity model (DESIGN §2), built while the offset is present:
 ``table``
     A per-degree table of G_erg recorded by the machine (CON-TREX), given as
     ``gravity_table`` = (angles_deg, torque_nm) in the model frame and
-    interpolated linearly (periodically over 360°).
+    interpolated linearly (periodically over 360°). The machine subtracted
+    it: R = M − G_table; the limb weight m g l_G cos β is modelled on the
+    limb side (``limb_mass_kg``).
+``table_in_reading``
+    The reading is NOT gravity-corrected, and the file holds the machine's
+    per-degree table: its passive weighing at every angle, recorded with the
+    offset present, so G_table(α) = −V m g l_G cos β exactly (plus the arm
+    and pad). The limb's weight is then in the reading as the table itself:
+    R = M₀ + G_table(α), M₀ the torque without limb weight, so
+    C_m = (R − G_table(α))/V for the offset alone. No limb mass is used (the
+    limb torque is zero in this mode; ``limb_mass_kg`` is ignored).
 
 Parameters
 ----------
 limb_mass_kg : limb (segment + foot) mass, kg (plausible 0.5–15).
 limb_com_m : joint centre to limb centre of mass, m (plausible 0.05–0.5).
-gravity_model : none | perfect | weigh | table (default perfect).
+gravity_model : none | perfect | weigh | table | table_in_reading (default perfect).
 weigh_angle_deg : arm angle of the one-angle weighing, model frame, deg.
-gravity_table : (angles_deg, torque_nm) for ``table``.
+gravity_table : (angles_deg, torque_nm) for ``table`` and ``table_in_reading``.
 """
 
 from __future__ import annotations
@@ -56,7 +66,7 @@ class Gravity(Effect):
     )
     options = (
         Option("gravity_model", "the ergometer's gravity correction", "perfect",
-               ("none", "perfect", "weigh", "table")),
+               ("none", "perfect", "weigh", "table", "table_in_reading")),
         Option("gravity_table", "(angles_deg, torque_nm) of the ergometer's table", None),
     )
 
@@ -66,8 +76,8 @@ class Gravity(Effect):
             raise ParameterError(
                 f"weigh_angle_deg = {params['weigh_angle_deg']:g}: a weighing with the limb "
                 "nearly vertical cannot be scaled by cos α; weigh nearer horizontal")
-        if model == "table" and params.get("gravity_table") is None:
-            raise ParameterError("gravity_model = table needs a gravity_table")
+        if model in ("table", "table_in_reading") and params.get("gravity_table") is None:
+            raise ParameterError(f"gravity_model = {model} needs a gravity_table")
 
     @staticmethod
     def weight_moment(ctx: Context) -> np.ndarray:
@@ -77,8 +87,8 @@ class Gravity(Effect):
 
     def limb_torque(self, ctx: Context):
         p = ctx.params
-        if p["limb_mass_kg"] == 0.0:
-            return 0.0
+        if p["limb_mass_kg"] == 0.0 or p["gravity_model"] == "table_in_reading":
+            return 0.0  # table_in_reading: the weight is in the reading as the table
         return self.weight_moment(ctx)
 
     def ergometer_torque(self, ctx: Context):
@@ -97,6 +107,8 @@ class Gravity(Effect):
             return m_w * np.cos(alpha) / math.cos(aw)
         if model == "table":
             return table_torque(p["gravity_table"], alpha)
+        if model == "table_in_reading":  # R = M₀ + G_table, i.e. G_erg = −G_table
+            return -table_torque(p["gravity_table"], alpha)
         raise ParameterError(f"unknown gravity_model {model!r}")  # pragma: no cover
 
 
