@@ -787,17 +787,9 @@ _PHASE_CODES = ("con", "ecc", "iso")
 
 def _majority_phases(seg) -> np.ndarray:
     """Most frequent of con/ecc/iso among each movement's samples (``passive`` if none)."""
-    k = seg.n_movements
-    if k == 0:
-        return np.zeros(0, dtype=str)
-    code = np.full(seg.phase.size, -1)
-    for i, name in enumerate(_PHASE_CODES):
-        code[seg.phase == name] = i
-    sel = (seg.movement > 0) & (code >= 0)
-    counts = np.bincount((seg.movement[sel] - 1) * 3 + code[sel], minlength=3 * k).reshape(k, 3)
-    out = np.array(_PHASE_CODES, dtype=object)[np.argmax(counts, axis=1)]
-    out[counts.sum(axis=1) == 0] = "passive"
-    return out.astype(str)
+    if seg.movement_phase is not None:
+        return np.asarray(seg.movement_phase, dtype=str)
+    return _reps.majority_phases(seg.phase, seg.movement, seg.n_movements)
 
 
 def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, beta, derivs):
@@ -823,9 +815,19 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
         "rep": seg.movement_rep,
         "movement": np.arange(1, k + 1),
         "kind": seg.kind,
+        # the TORQUE's direction (``direction``: the same, kept for older readers of the table)
+        "torque_direction": np.where(seg.direction > 0, "ccw", "cw"),
+        "motion_direction": (np.where(seg.motion > 0, "ccw", np.where(seg.motion < 0, "cw",
+                                                                       "still"))
+                             if seg.motion is not None else np.full(k, "")),
         "direction": np.where(seg.direction > 0, "ccw", "cw"),
         "phase": _majority_phases(seg),
+        "mode": seg.mode if seg.mode is not None else np.full(k, ""),
         "speed_dps": seg.target_speed_dps,
+        "measured_speed_dps": (seg.measured_speed_dps if seg.measured_speed_dps is not None
+                               else seg.target_speed_dps),
+        "programmed_speed_dps": (seg.programmed_speed_dps
+                                 if seg.programmed_speed_dps is not None else np.zeros(k)),
         "start_s": t[seg.starts] if k else np.zeros(0),
         "end_s": t[seg.stops - 1] if k else np.zeros(0),
         "peak_torque_raw_nm": raw_o["peak_nm"],
@@ -848,7 +850,8 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
                   else np.asarray(v)) for key, v in rows.items()}
     ratio_rows = []
     base = _reps.ratios(seg, cor_o["peak_nm"])
-    raw_r = {r_["speed_dps"]: r_ for r_ in _reps.ratios(seg, raw_o["peak_nm"])}
+    raw_r = {(r_["speed_dps"], r_["cw_phase"], r_["ccw_phase"]): r_
+             for r_ in _reps.ratios(seg, raw_o["peak_nm"])}
     for rr in base:
         i, j = rr["cw_index"], rr["ccw_index"]
         ratio = rr["ratio"]
@@ -858,10 +861,11 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
                          gain[pidx[j]] * noise / max(rr["ccw_peak_nm"], 1e-12))
         v = float(propagate([np.asarray(x) for x in dr], cov)) if dr else 0.0
         s = math.sqrt(v + (ratio * rel) ** 2)
-        raw = raw_r.get(rr["speed_dps"], {}).get("ratio", float("nan"))
+        raw = raw_r.get((rr["speed_dps"], rr["cw_phase"], rr["ccw_phase"]),
+                        {}).get("ratio", float("nan"))
         ratio_rows.append({"speed_dps": rr["speed_dps"], "ratio_cw_ccw_raw": raw,
                            "ratio_cw_ccw": ratio, "lo": ratio - z * s, "hi": ratio + z * s,
-                           "cw_phase": str(rows["phase"][i]), "ccw_phase": str(rows["phase"][j])})
+                           "cw_phase": rr["cw_phase"], "ccw_phase": rr["ccw_phase"]})
     return rows, ratio_rows
 
 

@@ -3,29 +3,57 @@
 Segmentation
 ------------
 A *movement* is one sweep of the arm in one direction (half of an
-extension–flexion cycle) or one isometric contraction. Without markers in the
-file, movements are found from the velocity sign and the torque:
+extension–flexion cycle) or one isometric contraction. Movements are found
+from the velocity and the torque, each against its own scale, so that a file
+mixing speeds (a 30 °/s passive sweep and a 300 °/s eccentric return, say)
+keeps every sweep whole:
 
-- moving: |α̇| > max(2 °/s, 10 % of the session's 99th-percentile speed);
+- a *sweep* is a run of one velocity sign with |α̇| > 2 °/s (still gaps
+  shorter than 0.05 s inside it bridged), whose top speed reaches 5 °/s;
+  it is trimmed at both ends to the samples above 10 % of its OWN top speed
+  (hysteresis: inside the trimmed sweep the arm counts as moving even where
+  it slows down);
 - active: |C| > max(0.5 N·m, 5 σ_n, 5 % of the 99th-percentile |C|), with C
   the corrected torque (≈ 0 at rest once the limb's weight is accounted for);
-- a movement is a run of constant velocity sign that has ≥ 5 active samples;
-  an isometric contraction a run of active, non-moving samples ≥ 0.2 s long;
+- a dynamic movement is a sweep with ≥ 5 active samples (with the file's
+  markers, every marked sweep, passive ones too);
+- an isometric contraction is a run of active, still samples ≥ 0.2 s long.
+  In a file with dynamic movements it must also be ≥ 0.5 s away from every
+  sweep on both sides: torque held against the end stop at a reversal is not
+  an isometric contraction;
+- a *return* is a sweep more than 1.5 × faster than the programmed speed
+  (``extra["speed_dps"]``, or ``metadata["speeds_dps"]``): the machine
+  bringing the arm back (Cybex fast returns). Returns are not movements:
+  their samples get the phase ``return`` (movement 0) and stay out of the
+  outcomes and ratios (on a Cybex export the torque sign is unknown there);
 - repetition numbers count cycles: a new repetition starts each time the arm
   moves again in the direction of the session's first movement.
 
 When the reader found repetition markers (``Session.extra["rep"]``, 1-based,
 simulated files and Biodex; or ``["rep_marker"]``, a 0-based movement index,
 Cybex "End Pnt 0" and CON-TREX movement markers, two movements per
-repetition) they number the repetitions instead, movements outside every
-marker (positioning before the test) are left out, and a valid
-``extra["phase"]`` replaces the computed phase.
+repetition) they number the repetitions instead; movements outside every
+marker (positioning before the test) are left out, and so is the lone
+movement marker after the last complete repetition (a CON-TREX file marks
+the start of the return to the end position: beyond ``2 × repetitions`` of
+``metadata["repetitions"]``, or the last of an odd number of markers); one
+movement-index marker holds at most one movement (the longest sweep). A
+valid ``extra["phase"]`` replaces the computed phase.
 
-Phase per sample: ``con`` (active, moving, C·α̇ > 0), ``ecc`` (C·α̇ < 0),
-``iso`` (active, still), ``passive`` (moving, not active), ``rest``.
-Constant velocity: inside a movement, ||α̇| − ω| ≤ max(5 % ω, 1 °/s), with ω
-the movement's target speed (the file's nominal speed, or the mean speed of
-its samples above 90 % of its top speed).
+Phase per sample: ``con`` (active, moving, C·(direction of motion) > 0),
+``ecc`` (< 0), ``iso`` (active, still), ``passive`` (moving, not active),
+``return``, ``rest``. Constant velocity: inside a movement,
+||α̇| − ω| ≤ max(5 % ω, 1 °/s), with ω the movement's target speed.
+
+Speeds and modes
+----------------
+Each movement has a measured speed (the mean of its samples above 90 % of
+its top speed), a programmed speed where the file gives one (per sample in
+``extra["speed_dps"]``; ``metadata["speeds_dps"]``: one speed, or one per
+CON-TREX movement kind ``extra["move"]`` = 1, 2) and a programmed mode where
+the protocol names it (CON-TREX ``metadata["program"]`` such as
+``kons/kons``, ``eks/eks``, ``CPM/eks``: con, ecc, passive per movement
+kind). The target speed is the programmed one, else the measured one.
 
 Outcomes per movement
 ---------------------
@@ -39,12 +67,16 @@ Outcomes per movement
   the corrected torque over the LIMB angle β, because the muscle works through
   β, not α. Positive: the muscle does work (concentric); negative: eccentric;
 - mean power ``W / duration`` of the active samples;
-- per speed, the ratio of the largest cw peak to the largest ccw peak (for a
-  knee in the model frame, ccw is extension: the ratio is flexor/extensor).
+- per target speed and mode, the ratio of the largest cw peak to the largest
+  ccw peak (for a knee in the model frame, ccw is extension: the ratio is
+  flexor/extensor), only between movements of the same kind (dynamic with
+  dynamic; isometric only in a file without dynamic movements), never with a
+  passive movement or one whose phase contradicts its programmed mode.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -52,7 +84,29 @@ import numpy as np
 
 from isocorrect.units import DEG
 
-PHASES = ("con", "ecc", "iso", "passive", "rest")
+PHASES = ("con", "ecc", "iso", "passive", "rest", "return")
+
+#: Below this speed the arm is still (°/s).
+STILL_DPS = 2.0
+#: A sweep whose top speed stays below this is compliance or noise (°/s).
+SWEEP_MIN_TOP_DPS = 5.0
+#: A sweep is trimmed to the samples above this fraction of its own top speed.
+SWEEP_EDGE_FRACTION = 0.1
+#: Still gaps shorter than this inside a sweep are bridged (s).
+SWEEP_GAP_S = 0.05
+#: Shortest isometric contraction (s).
+ISO_MIN_S = 0.2
+#: In a dynamic file, an isometric contraction is this far from every sweep (s).
+ISO_SEPARATION_S = 0.5
+#: A sweep faster than this multiple of the programmed speed is a return.
+RETURN_SPEED_FACTOR = 1.5
+#: Target speeds within this relative distance are one speed for the ratios.
+SPEED_GROUP_REL = 0.1
+
+_MODE_WORDS = {"con": "con", "kons": "con", "konz": "con", "conc": "con", "concentric": "con",
+               "ecc": "ecc", "eks": "ecc", "exz": "ecc", "exc": "ecc", "eccentric": "ecc",
+               "cpm": "passive", "pas": "passive", "passive": "passive",
+               "iso": "iso", "isom": "iso", "isometric": "iso"}
 
 
 @dataclass
@@ -65,19 +119,35 @@ class Segmentation:
     rep : ndarray of int
         Repetition number, 0 outside any movement.
     movement : ndarray of int
-        Movement number (1-based), 0 outside.
+        Movement number (1-based), 0 outside (returns included).
     constant_velocity : ndarray of bool
     starts, stops : ndarray of int
         Sample range [start, stop) of each movement.
     movement_rep : ndarray of int
     direction : ndarray of int
-        +1 (ccw torque) or −1 (cw) per movement.
+        Direction of the TORQUE per movement: +1 ccw, −1 cw.
     kind : ndarray of str
         ``dynamic`` or ``iso`` per movement.
     target_speed_dps : ndarray
-        Per movement.
+        Per movement: the programmed speed where known, else the measured one
+        (0 for isometric contractions).
     method : str
         ``file markers`` or ``velocity and torque``.
+    notes : list of str
+    motion : ndarray of int
+        Direction of the MOTION per movement: +1 ccw, −1 cw, 0 still (isometric).
+    measured_speed_dps : ndarray
+        Mean speed of the samples above 90 % of the movement's top speed.
+    programmed_speed_dps : ndarray
+        The file's programmed speed (0: not known).
+    mode : ndarray of str
+        The programmed mode (``con``, ``ecc``, ``passive``, ``iso``; ``""``
+        not known).
+    movement_phase : ndarray of str
+        Most frequent of con/ecc/iso among the movement's samples
+        (``passive`` if none).
+    n_returns : int
+        Sweeps taken as returns (left out).
     """
 
     phase: np.ndarray
@@ -92,6 +162,12 @@ class Segmentation:
     target_speed_dps: np.ndarray
     method: str = "velocity and torque"
     notes: list[str] = field(default_factory=list)
+    motion: np.ndarray | None = None
+    measured_speed_dps: np.ndarray | None = None
+    programmed_speed_dps: np.ndarray | None = None
+    mode: np.ndarray | None = None
+    movement_phase: np.ndarray | None = None
+    n_returns: int = 0
 
     @property
     def n_movements(self) -> int:
@@ -109,36 +185,169 @@ def _runs(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return starts, stops
 
 
-def _marker_array(extra: dict[str, Any], n: int) -> np.ndarray | None:
+def _as_int_array(extra: dict[str, Any], key: str, n: int) -> np.ndarray | None:
+    try:
+        arr = np.asarray(extra[key], dtype=float)
+    except (KeyError, TypeError, ValueError):
+        return None
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        return None
+    return arr.astype(int)
+
+
+def _marker_array(extra: dict[str, Any], n: int) -> tuple[np.ndarray, np.ndarray | None] | None:
     """Repetition number per sample from the reader's markers (0: outside), or None.
 
     ``rep``: 1-based repetition numbers as written (simulated files, Biodex).
     ``rep_marker``: 0-based movement (half-repetition) index, negative before
     the first marker (CON-TREX movement markers, Cybex "End Pnt 0"); two
     movements make one repetition.
-    """
-    def as_int(key):
-        try:
-            arr = np.asarray(extra[key], dtype=float)
-        except (TypeError, ValueError):
-            return None
-        if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-            return None
-        return arr.astype(int)
 
+    Returns
+    -------
+    (rep, movement_index) or None
+        ``movement_index`` (−1 outside) only for ``rep_marker``.
+    """
     if "rep" in extra:
-        arr = as_int("rep")
+        arr = _as_int_array(extra, "rep", n)
         if arr is not None and np.any(arr > 0):
-            return np.maximum(arr, 0)
+            return np.maximum(arr, 0), None
     if "rep_marker" in extra:
-        arr = as_int("rep_marker")
+        arr = _as_int_array(extra, "rep_marker", n)
         if arr is not None and np.any(arr >= 0):
-            return np.where(arr >= 0, arr // 2 + 1, 0)
+            return np.where(arr >= 0, arr // 2 + 1, 0), np.where(arr >= 0, arr, -1)
     return None
 
 
+def program_modes(program: str | None) -> list[str]:
+    """Programmed mode per movement kind from a protocol name.
+
+    ``"isokin. ballistinen CPM/eks"`` → ``["passive", "ecc"]``;
+    ``"kons/kons"`` → ``["con", "con"]``; unknown words give ``""``.
+    """
+    if not program:
+        return []
+    m = re.search(r"([A-Za-zäöü]+)\s*/\s*([A-Za-zäöü]+)\s*$", str(program).strip())
+    if not m:
+        return []
+    return [_MODE_WORDS.get(w.lower(), "") for w in (m.group(1), m.group(2))]
+
+
+def _programmed(extra: dict[str, Any], metadata: dict[str, Any], n: int, mid: np.ndarray):
+    """Programmed speed (0: unknown) and mode ("" unknown) for movements with middle sample ``mid``."""
+    k = mid.size
+    speed = np.zeros(k)
+    mode = np.full(k, "", dtype=object)
+    if "speed_dps" in extra:
+        try:
+            nominal = np.abs(np.asarray(extra["speed_dps"], dtype=float))
+        except (TypeError, ValueError):
+            nominal = None
+        if nominal is not None and nominal.shape == (n,):
+            speed = np.where(np.isfinite(nominal[mid]), nominal[mid], 0.0) if k else speed
+    move = _as_int_array(extra, "move", n)
+    kind = move[mid] if (move is not None and k) else np.zeros(k, int)
+    speeds = []
+    try:
+        speeds = [abs(float(x)) for x in (metadata.get("speeds_dps") or [])]
+    except (TypeError, ValueError):
+        speeds = []
+    if k and not np.any(speed > 0) and speeds:
+        if len(speeds) == 1 or len(set(speeds)) == 1:
+            speed = np.full(k, speeds[0])
+        elif len(speeds) >= 2 and move is not None:
+            sp = np.array([0.0] + speeds[:2])
+            speed = sp[np.clip(kind, 0, 2)]
+    modes = program_modes(metadata.get("program"))
+    if k and modes:
+        if modes[0] == modes[1]:
+            mode[:] = modes[0]
+        elif move is not None:
+            md = np.array(["", modes[0], modes[1]], dtype=object)
+            mode = md[np.clip(kind, 0, 2)]
+    return speed, mode
+
+
+def _sweeps(t: np.ndarray, vel_dps: np.ndarray):
+    """Sweeps: trimmed runs of one velocity sign (see the module docstring).
+
+    Returns
+    -------
+    (starts, stops, sign, top_dps) : ndarrays, one entry per sweep
+    """
+    n = vel_dps.size
+    speed = np.abs(vel_dps)
+    sgn = np.where(speed > STILL_DPS, np.sign(vel_dps), 0.0).astype(int)
+    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
+    s, e = _runs(sgn)
+    if s.size >= 3:  # bridge short still gaps between runs of the same sign
+        v = sgn[s]
+        short = np.zeros(s.size, bool)
+        short[1:-1] = ((v[1:-1] == 0) & (v[:-2] == v[2:]) & (v[:-2] != 0)
+                       & ((e[1:-1] - s[1:-1]) * dt < SWEEP_GAP_S))
+        if np.any(short):
+            fill = np.zeros(n + 1, int)
+            np.add.at(fill, s[short], 1)
+            np.add.at(fill, e[short], -1)
+            gap = np.cumsum(fill[:-1]) > 0
+            prev = np.maximum.accumulate(np.where(sgn != 0, np.arange(n), 0))
+            sgn = np.where(gap, sgn[prev], sgn)
+            s, e = _runs(sgn)
+    keep = sgn[s] != 0
+    s, e = s[keep], e[keep]
+    if s.size == 0:
+        return (np.zeros(0, int),) * 3 + (np.zeros(0),)
+    top = segment_max(speed, s, e)
+    ok = top >= SWEEP_MIN_TOP_DPS
+    s, e, top = s[ok], e[ok], top[ok]
+    # trim each sweep to the samples above 10 % of its own top speed
+    run_id = np.full(n, -1)
+    for i, (a, b) in enumerate(zip(s, e)):  # per sweep, not per sample
+        run_id[a:b] = i
+    above = (run_id >= 0) & (speed >= SWEEP_EDGE_FRACTION * np.where(run_id >= 0,
+                                                                      top[run_id], np.inf))
+    idx = np.flatnonzero(above)
+    rid = run_id[idx]
+    first = np.full(s.size, -1)
+    last = np.full(s.size, -1)
+    if idx.size:
+        u, fi = np.unique(rid, return_index=True)
+        first[u] = idx[fi]
+        u2, li = np.unique(rid[::-1], return_index=True)
+        last[u2] = idx[::-1][li]
+    good = first >= 0
+    return first[good], last[good] + 1, sgn[first[good]], top[good]
+
+
+def _label(n: int, starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
+    """1-based interval number per sample (0 outside), intervals non-overlapping."""
+    lab = np.zeros(n, int)
+    if starts.size:
+        mark = np.zeros(n + 1, int)
+        ids = np.arange(1, starts.size + 1)
+        np.add.at(mark, starts, ids)
+        np.add.at(mark, stops, -ids)
+        lab = np.cumsum(mark[:-1])
+    return lab
+
+
+def majority_phases(phase: np.ndarray, movement: np.ndarray, k: int) -> np.ndarray:
+    """Most frequent of con/ecc/iso among each movement's samples (``passive`` if none)."""
+    if k == 0:
+        return np.zeros(0, dtype=str)
+    codes = ("con", "ecc", "iso")
+    code = np.full(phase.size, -1)
+    for i, name in enumerate(codes):
+        code[phase == name] = i
+    sel = (movement > 0) & (code >= 0)
+    counts = np.bincount((movement[sel] - 1) * 3 + code[sel], minlength=3 * k).reshape(k, 3)
+    out = np.array(codes, dtype=object)[np.argmax(counts, axis=1)]
+    out[counts.sum(axis=1) == 0] = "passive"
+    return out.astype(str)
+
+
 def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = None, *,
-            noise_nm: float = 0.0) -> Segmentation:
+            noise_nm: float = 0.0, metadata: dict[str, Any] | None = None) -> Segmentation:
     """Split a session into movements and label every sample.
 
     Parameters
@@ -148,105 +357,169 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     torque_nm : ndarray
         Corrected torque C, N·m (used to tell active from passive samples).
     extra : dict, optional
-        ``Session.extra``: ``rep``/``rep_marker``, ``phase``, ``speed_dps``.
+        ``Session.extra``: ``rep``/``rep_marker``, ``move``, ``phase``, ``speed_dps``.
     noise_nm : float
         Sensor-noise SD, for the activity threshold.
+    metadata : dict, optional
+        ``Session.metadata``: ``speeds_dps``, ``program``, ``repetitions``
+        (programmed speeds and modes, the number of repetitions).
 
     Returns
     -------
     Segmentation
     """
     extra = extra or {}
+    metadata = metadata or {}
     t = np.asarray(time_s, float)
     vel_dps = np.asarray(alpha_dot_rad_s, float) / DEG
     c = np.asarray(torque_nm, float)
     n = c.size
     speed = np.abs(vel_dps)
-    top = float(np.percentile(speed, 99)) if n else 0.0
-    v_thr = max(2.0, 0.1 * top) if top > 5.0 else np.inf
-    moving = speed > v_thr
+    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
     a_thr = max(0.5, 5.0 * noise_nm, 0.05 * (float(np.percentile(np.abs(c), 99)) if n else 0.0))
     active = np.abs(c) > a_thr
-    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
+    notes: list[str] = []
 
-    sgn = np.where(moving, np.sign(vel_dps), 0.0).astype(int)
-    starts, stops = _runs(sgn)
+    s_st, s_sp, s_sg, s_top = _sweeps(t, vel_dps) if n else (np.zeros(0, int),) * 3 + (np.zeros(0),)
+    sweep_id = _label(n, s_st, s_sp)  # 1-based
+    moving = sweep_id > 0
+    move_sign = np.where(moving, s_sg[np.maximum(sweep_id - 1, 0)] if s_st.size else 0, 0)
     cum_active = np.concatenate(([0], np.cumsum(active)))
-    n_act = cum_active[stops] - cum_active[starts]
-    dyn = (sgn[starts] != 0) & (n_act >= 5)
-    # isometric contractions: active runs while still
+    s_act = cum_active[s_sp] - cum_active[s_st]
+
+    # measured and programmed speed per sweep; returns
+    if s_st.size:
+        near = moving & (speed >= 0.9 * s_top[np.maximum(sweep_id - 1, 0)])
+        cnt = np.bincount(sweep_id[near] - 1, minlength=s_st.size)
+        tot = np.bincount(sweep_id[near] - 1, weights=speed[near], minlength=s_st.size)
+        s_meas = np.where(cnt > 0, tot / np.maximum(cnt, 1), s_top)
+    else:
+        s_meas = np.zeros(0)
+    s_prog, s_mode = _programmed(extra, metadata, n, (s_st + s_sp) // 2)
+    s_return = (s_prog > 0) & (s_meas > RETURN_SPEED_FACTOR * s_prog)
+
+    markers = _marker_array(extra, n)
+    s_dyn = ~s_return & ((s_act >= 5) | (markers is not None))
+    dynamic_file = bool(np.any(~s_return & (s_act >= 5)))
+
+    # isometric contractions: active, still runs
     still_active = (active & ~moving).astype(int)
     s2, e2 = _runs(still_active)
-    iso = (still_active[s2] == 1) & ((e2 - s2) * dt >= 0.2)
-    m_start = np.concatenate((starts[dyn], s2[iso]))
-    m_stop = np.concatenate((stops[dyn], e2[iso]))
-    m_kind = np.array(["dynamic"] * int(dyn.sum()) + ["iso"] * int(iso.sum()), dtype=object)
+    iso = (still_active[s2] == 1) & ((e2 - s2) * dt >= ISO_MIN_S) if n else np.zeros(0, bool)
+    if dynamic_file and np.any(iso) and s_st.size:
+        # far from every sweep (returns included) on both sides
+        j = np.searchsorted(s_st, s2)  # first sweep starting at or after the run's start
+        prev_stop = np.where(j > 0, t[np.maximum(s_sp[np.maximum(j - 1, 0)] - 1, 0)], -np.inf)
+        next_start = np.where(j < s_st.size, t[s_st[np.minimum(j, s_st.size - 1)]], np.inf)
+        sep = ((t[s2] - prev_stop >= ISO_SEPARATION_S)
+               & (next_start - t[np.maximum(e2 - 1, 0)] >= ISO_SEPARATION_S))
+        n_near = int(np.sum(iso & ~sep))
+        iso = iso & sep
+        if n_near:
+            notes.append(f"{n_near} still stretch(es) with torque next to a reversal not counted "
+                         "as isometric contractions")
+
+    d_idx = np.flatnonzero(s_dyn)
+    m_start = np.concatenate((s_st[d_idx], s2[iso]))
+    m_stop = np.concatenate((s_sp[d_idx], e2[iso]))
+    k_dyn = d_idx.size
+    m_kind = np.array(["dynamic"] * k_dyn + ["iso"] * int(iso.sum()), dtype=object)
+    m_motion = np.concatenate((s_sg[d_idx], np.zeros(int(iso.sum()), int)))
+    m_meas = np.concatenate((s_meas[d_idx], np.zeros(int(iso.sum()))))
+    m_prog = np.concatenate((s_prog[d_idx], np.zeros(int(iso.sum()))))
+    m_mode = np.concatenate((s_mode[d_idx], np.full(int(iso.sum()), "", dtype=object)))
     order = np.argsort(m_start, kind="stable")
-    m_start, m_stop, m_kind = m_start[order], m_stop[order], m_kind[order]
-    k = m_start.size
-
-    movement = np.zeros(n, int)
-    if k:
-        mark = np.zeros(n + 1, int)
-        ids = np.arange(1, k + 1)
-        np.add.at(mark, m_start, ids)
-        np.add.at(mark, m_stop, -ids)
-        movement = np.cumsum(mark[:-1])
-
-    # direction of the torque in each movement (sum of C over active samples)
-    cum_c = np.concatenate(([0.0], np.cumsum(np.where(active, c, 0.0))))
-    csum = cum_c[m_stop] - cum_c[m_start]
-    direction = np.where(csum >= 0, 1, -1).astype(int)
-    move_dir = sgn[m_start] if k else np.zeros(0, int)
+    m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode = (
+        x[order] for x in (m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode))
 
     # repetition numbers
-    markers = _marker_array(extra, n)
-    notes: list[str] = []
+    keep = np.ones(m_start.size, bool)
     if markers is not None:
         method = "file markers"
-        m_rep = markers[(m_start + m_stop) // 2] if k else np.zeros(0, int)
+        rep_mark, mov_mark = markers
+        mid = (m_start + m_stop) // 2
+        m_rep = rep_mark[mid] if mid.size else np.zeros(0, int)
         for i in np.flatnonzero(m_rep == 0):  # rare: the middle sample is unmarked
-            m_rep[i] = _mode_positive(markers[m_start[i]:m_stop[i]])
+            m_rep[i] = _mode_positive(rep_mark[m_start[i]:m_stop[i]])
         outside = m_rep == 0
-        if k and np.any(outside):
+        if np.any(outside):
             notes.append(f"{int(outside.sum())} movement(s) outside the file's repetition "
                          "markers left out (positioning before the test)")
-            keep = ~outside
-            m_start, m_stop, m_kind, m_rep = (m_start[keep], m_stop[keep], m_kind[keep],
-                                             m_rep[keep])
-            direction, move_dir = direction[keep], move_dir[keep]
-            k = int(m_start.size)
-            movement = np.zeros(n, int)
-            if k:
-                mark = np.zeros(n + 1, int)
-                ids = np.arange(1, k + 1)
-                np.add.at(mark, m_start, ids)
-                np.add.at(mark, m_stop, -ids)
-                movement = np.cumsum(mark[:-1])
+        keep &= ~outside
+        if mov_mark is not None and m_start.size:
+            mi = mov_mark[mid]
+            marked = np.unique(mov_mark[mov_mark >= 0])
+            reps_md = metadata.get("repetitions")
+            try:
+                limit = 2 * int(reps_md) if reps_md else None
+            except (TypeError, ValueError):
+                limit = None
+            if limit is None and marked.size > 1 and marked.size % 2 == 1:
+                limit = int(marked.max())
+            if limit is not None:
+                after = keep & (mi >= limit)
+                if np.any(after):
+                    notes.append(f"{int(after.sum())} movement(s) after the last complete "
+                                 "repetition left out (the return to the end position)")
+                keep &= ~after
+            # at most one dynamic movement per movement marker: the longest
+            dyn = keep & (m_kind == "dynamic")
+            if np.any(dyn):
+                length = np.where(dyn, m_stop - m_start, -1)
+                best = {}
+                for i in np.flatnonzero(dyn):  # per movement
+                    if mi[i] not in best or length[i] > length[best[mi[i]]]:
+                        best[mi[i]] = i
+                extra_mv = dyn.copy()
+                extra_mv[list(best.values())] = False
+                if np.any(extra_mv):
+                    notes.append(f"{int(extra_mv.sum())} short sweep(s) inside a marked movement "
+                                 "left out")
+                keep &= ~extra_mv
+        m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode, m_rep = (
+            x[keep] for x in (m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode, m_rep))
     else:
         method = "velocity and torque"
+        k = m_start.size
         m_rep = np.zeros(k, int)
-        if k:
-            first = None
-            rep = 0
-            for i in range(k):  # per movement, not per sample
-                key = (m_kind[i], int(move_dir[i]))
-                if m_kind[i] == "iso" or first is None or key == first:
-                    rep += 1
-                    if first is None and m_kind[i] != "iso":
-                        first = key
-                m_rep[i] = rep
-    rep_arr = np.zeros(n, int)
-    if k:
-        rep_arr = np.where(movement > 0, m_rep[np.maximum(movement - 1, 0)], 0)
+        first = None
+        rep = 0
+        for i in range(k):  # per movement, not per sample
+            key = (m_kind[i], int(m_motion[i]))
+            if m_kind[i] == "iso" or first is None or key == first:
+                rep += 1
+                if first is None and m_kind[i] != "iso":
+                    first = key
+            m_rep[i] = rep
+    k = int(m_start.size)
+    movement = _label(n, m_start, m_stop)
+    mov0 = np.maximum(movement - 1, 0)
+    inside = movement > 0
+    rep_arr = np.where(inside, m_rep[mov0], 0) if k else np.zeros(n, int)
+
+    # direction of the torque in each movement (sum of C over active samples; all if none)
+    cum_c = np.concatenate(([0.0], np.cumsum(np.where(active, c, 0.0))))
+    cum_all = np.concatenate(([0.0], np.cumsum(c)))
+    csum = cum_c[m_stop] - cum_c[m_start]
+    n_act = cum_active[m_stop] - cum_active[m_start]
+    csum = np.where(n_act > 0, csum, cum_all[m_stop] - cum_all[m_start])
+    direction = np.where(csum >= 0, 1, -1).astype(int)
 
     # phase
+    returning = moving & s_return[np.maximum(sweep_id - 1, 0)] if s_st.size else np.zeros(n, bool)
     phase = np.full(n, "rest", dtype=object)
     phase[moving & ~active] = "passive"
     phase[active & ~moving] = "iso"
-    power = c * vel_dps
+    power = c * move_sign
     phase[active & moving & (power > 0)] = "con"
     phase[active & moving & (power < 0)] = "ecc"
+    phase[returning] = "return"
+    n_ret = int(np.sum(s_return))
+    if n_ret:
+        notes.append(f"{n_ret} return movement(s) faster than the programmed speed "
+                     f"(median {float(np.median(s_meas[s_return])):.0f} °/s against "
+                     f"{float(np.median(s_prog[s_return])):.0f} °/s) left out of the outcomes "
+                     "(phase 'return')")
     if "phase" in extra:
         given = np.asarray(extra["phase"]).astype(str)
         if given.shape == (n,) and np.all(np.isin(given, PHASES)):
@@ -254,36 +527,22 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
             method = method + ", file phases"
 
     # target speed and constant-velocity flag
-    nominal = None
-    if "speed_dps" in extra:
-        try:
-            nominal = np.abs(np.asarray(extra["speed_dps"], dtype=float))
-        except (TypeError, ValueError):
-            nominal = None
-    target = np.zeros(k)
-    if k:
-        mov0 = np.maximum(movement - 1, 0)
-        inside = movement > 0
-        top = segment_max(speed, m_start, m_stop)
-        near_top = inside & (speed >= 0.9 * top[mov0])
-        cnt = np.bincount(mov0[near_top], minlength=k)
-        tot = np.bincount(mov0[near_top], weights=speed[near_top], minlength=k)
-        target = np.where(cnt > 0, tot / np.maximum(cnt, 1), 0.0)
-        if nominal is not None and nominal.shape == (n,):
-            nom = nominal[(m_start + m_stop) // 2]
-            target = np.where(nom > 0, nom, target)
-        target = np.where(m_kind == "iso", 0.0, target)
-    tgt = np.zeros(n)
-    if k:
-        tgt = np.where(movement > 0, target[np.maximum(movement - 1, 0)], 0.0)
+    target = np.where(m_prog > 0, m_prog, m_meas) if k else np.zeros(0)
+    target = np.where(m_kind == "iso", 0.0, target) if k else target
+    tgt = np.where(inside, target[mov0], 0.0) if k else np.zeros(n)
     tol = np.maximum(0.05 * tgt, 1.0)
-    const = (movement > 0) & (tgt > 0) & moving & (np.abs(speed - tgt) <= tol)
-
-    return Segmentation(phase=np.asarray(phase, dtype=str), rep=rep_arr, movement=movement,
+    const = inside & (tgt > 0) & moving & (np.abs(speed - tgt) <= tol)
+    phase_arr = np.asarray(phase, dtype=str)
+    return Segmentation(phase=phase_arr, rep=rep_arr, movement=movement,
                         constant_velocity=const, starts=m_start.astype(int),
-                        stops=m_stop.astype(int), movement_rep=m_rep, direction=direction,
-                        kind=np.asarray(m_kind, dtype=str), target_speed_dps=target,
-                        method=method, notes=notes)
+                        stops=m_stop.astype(int), movement_rep=m_rep.astype(int),
+                        direction=direction, kind=np.asarray(m_kind, dtype=str),
+                        target_speed_dps=target.astype(float), method=method, notes=notes,
+                        motion=m_motion.astype(int), measured_speed_dps=m_meas.astype(float),
+                        programmed_speed_dps=m_prog.astype(float),
+                        mode=np.asarray(m_mode, dtype=str),
+                        movement_phase=majority_phases(phase_arr, movement, k),
+                        n_returns=n_ret)
 
 
 def _mode_positive(x: np.ndarray) -> int:
@@ -466,33 +725,85 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
     return {"peak_nm": peak, "peak_index": pidx, "peak_angle_deg": th[pidx] / DEG,
             "work_j": work, "power_w": power, "duration_s": dur}
 
+def _speed_groups(speed_dps: np.ndarray) -> np.ndarray:
+    """Group label per movement: target speeds within 10 % of each other are one speed.
+
+    The label is the group's median speed, rounded to 5 °/s above 20 °/s
+    (178 °/s measured on a 180 °/s protocol → 180), to 1 °/s below.
+    """
+    out = np.zeros(speed_dps.size)
+    if speed_dps.size == 0:
+        return out
+    order = np.argsort(speed_dps, kind="stable")
+    v = speed_dps[order]
+    new = np.concatenate(([True], v[1:] > (1 + SPEED_GROUP_REL) * np.maximum(v[:-1], 1e-9)))
+    gid = np.cumsum(new) - 1
+    for g in np.unique(gid):  # per group
+        med = float(np.median(v[gid == g]))
+        out[order[gid == g]] = round(med / 5.0) * 5.0 if med > 20 else round(med)
+    return out
+
 
 def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
-    """Largest cw peak / largest ccw peak, per target speed (5 °/s bins).
+    """Largest cw peak / largest ccw peak, per target speed and mode.
+
+    Only movements that can be compared: dynamic movements with a
+    concentric or eccentric majority phase that agrees with their programmed
+    mode (when the protocol names one) and is not passive; isometric
+    contractions only in a file without dynamic movements (speed 0). Per
+    speed, one ratio per phase both directions share (con/con, ecc/ecc);
+    when they share none, a mixed ratio (e.g. ecc/con) only where the
+    protocol programmed those modes (never from the measured phases alone: a
+    passive sweep with some residual torque would pass for one).
 
     Returns
     -------
     list of dict
-        ``speed_dps``, ``ratio``, ``cw_peak_nm``, ``ccw_peak_nm``, and the
-        movement indices used (``cw_index``, ``ccw_index``).
+        ``speed_dps``, ``ratio``, ``cw_peak_nm``, ``ccw_peak_nm``,
+        ``cw_phase``, ``ccw_phase`` and the movement indices used
+        (``cw_index``, ``ccw_index``).
     """
-    out = []
-    if seg.n_movements == 0:
+    out: list[dict[str, Any]] = []
+    k = seg.n_movements
+    if k == 0:
         return out
-    keys = np.round(seg.target_speed_dps / 5.0) * 5.0
-    for key in np.unique(keys):
-        sel = keys == key
-        cw = np.flatnonzero(sel & (seg.direction < 0))
-        ccw = np.flatnonzero(sel & (seg.direction > 0))
-        if cw.size == 0 or ccw.size == 0:
+    mph = (seg.movement_phase if seg.movement_phase is not None
+           else majority_phases(seg.phase, seg.movement, k))
+    mode = seg.mode if seg.mode is not None else np.full(k, "")
+    dyn = (seg.kind == "dynamic") & np.isin(mph, ("con", "ecc"))
+    dyn &= (mode == "") | (mode == mph)
+    if np.any(seg.kind == "dynamic"):
+        ok = dyn
+    else:
+        ok = (seg.kind == "iso") & (mph == "iso")
+    if not np.any(ok):
+        return out
+    groups = np.full(k, np.nan)
+    groups[ok] = _speed_groups(seg.target_speed_dps[ok])
+    for key in np.unique(groups[ok]):
+        sel = ok & (groups == key)
+        cw_all = sel & (seg.direction < 0)
+        ccw_all = sel & (seg.direction > 0)
+        if not (np.any(cw_all) and np.any(ccw_all)):
             continue
-        i = int(cw[np.argmax(peak_nm[cw])])
-        j = int(ccw[np.argmax(peak_nm[ccw])])
-        out.append({"speed_dps": float(key), "cw_index": i, "ccw_index": j,
-                    "cw_peak_nm": float(peak_nm[i]), "ccw_peak_nm": float(peak_nm[j]),
-                    "ratio": float(peak_nm[i] / peak_nm[j]) if peak_nm[j] > 0 else float("nan")})
+        shared = [p for p in ("con", "ecc", "iso")
+                  if np.any(cw_all & (mph == p)) and np.any(ccw_all & (mph == p))]
+        pairs = [(cw_all & (mph == p), ccw_all & (mph == p)) for p in shared]
+        if not pairs and np.all(mode[cw_all] != "") and np.all(mode[ccw_all] != ""):
+            pairs = [(cw_all, ccw_all)]  # programmed modes that differ (con/ecc protocol)
+        for cw_sel, ccw_sel in pairs:
+            cw = np.flatnonzero(cw_sel)
+            ccw = np.flatnonzero(ccw_sel)
+            i = int(cw[np.argmax(peak_nm[cw])])
+            j = int(ccw[np.argmax(peak_nm[ccw])])
+            out.append({"speed_dps": float(key), "cw_index": i, "ccw_index": j,
+                        "cw_phase": str(mph[i]), "ccw_phase": str(mph[j]),
+                        "cw_peak_nm": float(peak_nm[i]), "ccw_peak_nm": float(peak_nm[j]),
+                        "ratio": float(peak_nm[i] / peak_nm[j]) if peak_nm[j] > 0
+                        else float("nan")})
     return out
 
 
-__all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "moving_average", "peak_values", "peak_at",
-           "work_values", "segment_max", "PHASES"]
+__all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "moving_average",
+           "peak_values", "peak_at", "work_values", "segment_max", "majority_phases",
+           "program_modes", "PHASES"]

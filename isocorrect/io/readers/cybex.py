@@ -35,6 +35,16 @@ Conventions found in the files and how they are mapped:
   (``CRC 10_38_18 AM 60 4 Right 10.csv``); they go to ``metadata``. Its first
   word may be the subject's initials or name: it is kept only with
   ``include_personal``.
+- Speed: the file name's number after the time of day is the programmed
+  speed of an isokinetic export (the angle of an isometric one). Where the
+  data run at it, it goes to ``metadata["speeds_dps"]`` and, per sample, to
+  ``extra["speed_dps"]``. The machine brings the arm back much faster (the
+  "fast returns", about 175 °/s in a 60 °/s test): the segmentation takes
+  sweeps faster than 1.5 × the programmed speed as returns, with phase
+  ``return``, out of the outcomes and ratios; the unsigned torque's sign is
+  unknown there (the motion rule above would call them concentric).
+- Units: the torque unit comes from the header (``--unit torque=...``
+  overrides it: N·m or ft·lbf; anything else is refused naming those).
 - Gravity: the export does not say whether the reading was gravity
   corrected (``gravity_corrected`` None).
 """
@@ -45,7 +55,7 @@ import re
 
 import numpy as np
 
-from isocorrect.errors import InputError
+from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import (
     RawInput, assemble, check_row_lengths, check_time, column_values, direction_from_speed,
@@ -68,6 +78,62 @@ def _from_file_name(stem: str, include_personal: bool) -> dict:
     if include_personal and m["who"].strip():
         md["personal"] = {"file_name_prefix": m["who"].strip()}
     return md
+
+
+#: Torque units a Cybex export (or ``--unit torque=...``) may be in: canonical → how it is printed.
+TORQUE_UNITS = {"nm": "N·m", "ftlbf": "ft·lbf"}
+
+
+def _torque_unit_override(units, header_unit: str) -> str:
+    """The torque unit to read: ``units["torque"]`` if given, else the header's.
+
+    Raises
+    ------
+    ParameterError
+        An unknown unit, a unit that is not a torque unit, or an override for
+        another role (the export fixes time in s, position in degrees and
+        speed in deg/s): one line naming what is accepted.
+    """
+    accepted = ", ".join(f"{v} ({k})" for k, v in TORQUE_UNITS.items())
+    out = header_unit
+    for role, u in (units or {}).items():
+        if role != "torque":
+            raise ParameterError(f"--unit {role}={u}: a Cybex export states its {role} unit "
+                                 "itself; only the torque unit can be overridden (accepted: "
+                                 f"{accepted})")
+        try:
+            c = canonical(str(u))
+        except KeyError:
+            c = None
+        if c not in TORQUE_UNITS:
+            raise ParameterError(f"--unit torque={u}: unknown torque unit for a Cybex export; "
+                                 f"accepted: {accepted} (also spelled Nm, N-m, ft-lb, "
+                                 "foot-pounds)")
+        out = c
+    return out
+
+
+def _programmed_speed(md: dict, vel_dps: np.ndarray, dynamic: bool, warnings: list[str]):
+    """The programmed speed from the file name, if the data agree (else None).
+
+    The number after the time of day is the speed of an isokinetic export
+    (``CRC 10_38_18 AM 60 4 Right 10``: 60 °/s) and the angle of an isometric
+    one. It is taken as the speed only when the file moves and at least a
+    quarter of its moving samples run within 10 % of it.
+    """
+    v = md.get("name_speed_or_angle")
+    if not dynamic or not v or v <= 0:
+        return None
+    speed = np.abs(vel_dps)
+    moving = speed > 5.0
+    if moving.sum() < 10:
+        return None
+    share = float(np.mean(np.abs(speed[moving] - v) <= 0.1 * v))
+    if share < 0.25:
+        warnings.append(f"the file name gives {v:g} °/s but only {share:.0%} of the moving "
+                        "samples run at that speed: not taken as the programmed speed")
+        return None
+    return float(v)
 
 
 def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=None,
@@ -106,8 +172,7 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
     get = {j: column_values(table, j, name, required=True) for j in (jt, jp, jq, jv)}
     t_unit = unit_from_name(hdr[jt])[1] or "s"
     q_unit = unit_from_name(hdr[jq])[1] or "nm"
-    if units and "torque" in units:
-        q_unit = canonical(units["torque"])
+    q_unit = _torque_unit_override(units, q_unit)
     t = get[jt] * TO_SI[t_unit]
     check_time(t, name, table.line_no, jt + 1)
     pos = get[jp]
@@ -147,6 +212,12 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
                     "which is right for concentric work only")
 
     extra = {"status": status.astype(int)}
+    prog = _programmed_speed(md, vel_pos, known, warnings)
+    if prog is not None:
+        # the programmed speed, per sample as in simulated files: a sweep much faster than it
+        # is the machine's return (its torque sign unknown: see the segmentation)
+        md["speeds_dps"] = [prog]
+        extra["speed_dps"] = np.full(t.size, prog)
     md["repetitions"] = None
     if "end pnt 0" in low:
         jh = low.index("end pnt 0")
