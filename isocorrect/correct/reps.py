@@ -47,7 +47,7 @@ Phase per sample: ``con`` (active, moving, C·(direction of motion) > 0),
 
 Speeds and modes
 ----------------
-Each movement has a measured speed (the mean of its samples above 90 % of
+Each movement has a measured speed (the mean of its samples above 95 % of
 its top speed), a programmed speed where the file gives one (per sample in
 ``extra["speed_dps"]``; ``metadata["speeds_dps"]``: one speed, or one per
 CON-TREX movement kind ``extra["move"]`` = 1, 2) and a programmed mode where
@@ -137,7 +137,7 @@ class Segmentation:
     motion : ndarray of int
         Direction of the MOTION per movement: +1 ccw, −1 cw, 0 still (isometric).
     measured_speed_dps : ndarray
-        Mean speed of the samples above 90 % of the movement's top speed.
+        Mean speed of the samples above 95 % of the movement's top speed.
     programmed_speed_dps : ndarray
         The file's programmed speed (0: not known).
     mode : ndarray of str
@@ -389,7 +389,7 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
 
     # measured and programmed speed per sweep; returns
     if s_st.size:
-        near = moving & (speed >= 0.9 * s_top[np.maximum(sweep_id - 1, 0)])
+        near = moving & (speed >= 0.95 * s_top[np.maximum(sweep_id - 1, 0)])
         cnt = np.bincount(sweep_id[near] - 1, minlength=s_st.size)
         tot = np.bincount(sweep_id[near] - 1, weights=speed[near], minlength=s_st.size)
         s_meas = np.where(cnt > 0, tot / np.maximum(cnt, 1), s_top)
