@@ -28,7 +28,8 @@ def cases(draw):
     if "gravity" in effects:
         params["limb_mass_kg"] = draw(st.floats(0.0, 12.0, **finite))
         params["limb_com_m"] = draw(st.floats(0.05, 0.4, **finite))
-        params["gravity_model"] = draw(st.sampled_from(["none", "perfect", "weigh", "table"]))
+        params["gravity_model"] = draw(st.sampled_from(
+            ["none", "perfect", "weigh", "table", "table_in_reading"]))
         params["weigh_angle_deg"] = draw(st.floats(-60, 60, **finite))
         ang = np.arange(0.0, 360.0, 1.0)
         params["gravity_table"] = (ang, 20 * np.cos(np.deg2rad(ang)) + 3)
