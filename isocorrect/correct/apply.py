@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect.correct import reps as _reps
+from isocorrect.correct.uncertainty import monte_carlo_bounds, nonlinearity_index, use_monte_carlo
 from isocorrect.correct.uncertainty import (Uncertainty, estimate_noise_sd, perturbed_models,
                                             propagate)
 from isocorrect.errors import InputError, ParameterError, UsageError
@@ -628,6 +629,17 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     hs = [h for _, h in pert]
     rep_cols, ratio_rows = _rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
                                      kin.alpha_rad, beta, derivs)
+    # (E, φ) poorly known: first order misses the curvature; Monte Carlo bounds instead
+    mc, nonlin = None, (nonlinearity_index(model, unc) if unc.names else 0.0)
+    if use_monte_carlo(model, unc):
+        noise_cols, noise_ratios = _rep_table(seg, raw_o, cor_o, pert_o, hs, 0.0 * unc.cov, gain,
+                                              noise, z, t, kin.alpha_rad, beta, derivs)
+        mc = monte_carlo_bounds(model, unc, kin, r, t, seg, c, np.abs(gain) * noise,
+                                noise_cols, noise_ratios, smooth=sm)
+        rep_cols.update(mc["rep_columns"])
+        for row, (lo_r, hi_r) in zip(ratio_rows, mc["ratio_bounds"]):
+            row["lo"], row["hi"] = lo_r, hi_r
+        sd = mc["sd"]
     rep_cols = _with_file_angles(rep_cols, session.frame)
 
     cols = {
@@ -675,6 +687,11 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         "warnings": warnings,
         "parameter_sd": sd_params,
     }
+    summary["uncertainty"] = summary["uncertainty"] | {"nonlinearity_index": nonlin}
+    if mc is not None:
+        cols["torque_lo_nm"], cols["torque_hi_nm"] = mc["lo"], mc["hi"]
+        summary["uncertainty"] = summary["uncertainty"] | mc["record"]
+        summary["median_bound_halfwidth_nm"] = float(np.median(0.5 * (mc["hi"] - mc["lo"])))
     prov = _prov(command="apply", inputs={name: session.sha256}, model=model.describe(),
                  uncertainty=summary["uncertainty"], dialect=session.dialect,
                  frame=session.frame, gravity_model=summary["gravity_model"],

@@ -1,4 +1,4 @@
-"""Error bounds of a correction: first-order propagation (delta method).
+"""Error bounds of a correction: first-order propagation, Monte Carlo when that is not enough.
 
 Method
 ------
@@ -23,6 +23,44 @@ The same perturbed evaluations give the sensitivities of every derived
 outcome (peak torque, angle of peak, work, power, ratios), so their bounds
 follow the same rule; see :mod:`isocorrect.correct.reps`.
 
+When first order is not enough
+------------------------------
+To first order in E the offset enters every term through the vector
+E·(cos φ, sin φ), i.e. through E·cos(α − φ) and E·sin(α − φ). In the polar
+pair (E, φ) this is curved: at α = φ the derivative ∂C/∂φ is zero, so a
+poorly known direction contributes nothing to first order exactly where its
+effect is one-sided (cos(α − φ) ≤ 1), and the product δE·δφ is missed where
+E is not large beside its SD. :func:`nonlinearity_index` measures this
+before anything is evaluated: for f = E·cos ψ (ψ = α − φ, the worst ψ taken),
+the ratio of the second-order SD, √(½ tr((HΣ)²)) with H the Hessian of f in
+(E, φ), to the first-order SD √(J Σ Jᵀ) (floored at
+:data:`NONLINEAR_FLOOR` = 0.2 % of the torque, below which neither matters);
+and for a limb mass and centre of mass both uncertain (gravity ∝ m·l_G), the
+relative second-order SD of the product, r_m·r_l/√(r_m² + r_l²). For
+σ_φ·E large beside σ_E (the second order grows as E·σ_φ²/√2) or E below
+about 3 σ_E (δE·δφ), the index exceeds :data:`NONLINEAR_THRESHOLD` = 0.3
+(first-order SD short by 4 % or more somewhere) and the bounds come instead
+from a Monte Carlo propagation (JCGM 101:2008, GUM Supplement 1): all
+uncertain parameters are drawn jointly from their normal distribution
+(:data:`MC_DRAWS` = 256 scrambled Sobol points with a fixed seed, mapped
+through the normal quantile and the covariance's square root, so the same
+input always gives the same bounds); a draw with E < 0 is the same offset
+as (|E|, φ + 180°) and is folded there (the polar normal continued through
+the axis); other draws are kept inside the parameters' bounds. Each draw is
+corrected exactly (one vectorised inverse per draw); the sensor noise
+(for which first order is exact) is one more dimension of the same points:
+draw j gives ``y_j = C(R, θ_j) + σ_n·∂C/∂R·ε_j``. The bounds are the
+probabilistically symmetric interval of the y_j (the (1 − level)/2 and
+(1 + level)/2 quantiles, linear between order statistics), so they may be
+asymmetric, and the reported SD is the SD of the y_j. The movement outcomes
+follow the same rule, each draw's peak, angle of peak, work, power and cw/ccw
+ratio taken on that draw's own corrected curve, plus the outcome's
+noise SD (as in the first-order path) times ε_j. The per-sample draws
+are evaluated in blocks of samples (memory ≈ 256 × 16,384 values at a time).
+Typical cost: 256 evaluations of the model, a fraction of a second for a
+session of ten thousand samples; the first-order path is used whenever the
+index is small (e.g. σ_E ≤ 0.01 with E ≥ 0.04 and σ_φ ≤ 10°).
+
 Sensor noise: given by the user, or estimated from the data by
 :func:`estimate_noise_sd`: the robust SD (1.4826 × MAD) of the reading minus a
 Savitzky–Golay smooth (cubic, 0.25 s window), divided by √(1 − h₀) (h₀: the
@@ -30,20 +68,30 @@ smoother's centre weight), which is exact for white noise. Noise that the
 ergometer already low-passed below about 10 Hz is partly taken for signal and
 so underestimated: give ``noise_nm`` when it is known.
 
-Limits: first order (the bounds are symmetric; V is smooth in E and φ, so
-this is accurate for SDs of E up to a few per cent); E and φ as Gaussian
-(poor when the offset is smaller than its own uncertainty: the direction φ is
-then undefined); kinematics (angle, velocity) taken as exact.
+Limits: E and φ taken as normal in the polar pair (when the offset is smaller
+than its own uncertainty the direction is nearly undefined and a normal φ is
+only a convention); the bounds propagate the stated distribution around the
+stated values (a Bayesian-style propagation, as in the GUM), which is not a
+guarantee of frequentist coverage for every true direction; the index looks
+only at the (E, φ) block and the mass × centre-of-mass product (other
+parameters enter C nearly linearly in the built-in effects); kinematics
+(angle, velocity) taken as exact.
 
 References
 ----------
 JCGM 100:2008 (GUM), Evaluation of measurement data — Guide to the expression
-of uncertainty in measurement, §5 (law of propagation of uncertainty).
+of uncertainty in measurement, §5 (law of propagation of uncertainty) and
+§5.1.2 (higher-order terms).
+JCGM 101:2008, Evaluation of measurement data — Supplement 1 to the GUM —
+Propagation of distributions using a Monte Carlo method, §7.
+Owen, A. B. (1998). Scrambling Sobol' and Niederreiter–Xing points.
+J. Complexity 14, 466–489.
 Savitzky, A., Golay, M. J. E. (1964). Anal. Chem. 36, 1627–1639.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -52,6 +100,7 @@ from statistics import NormalDist
 import numpy as np
 
 from isocorrect.errors import ParameterError
+from isocorrect.units import DEG
 
 #: Relative step of the finite differences (fraction of each parameter's SD).
 STEP_FRACTION = 1e-3
@@ -261,11 +310,15 @@ def savgol_centre_weights(window: int, order: int) -> np.ndarray:
     The row of the hat matrix X (XᵀX)⁻¹ Xᵀ for the centre sample of a window of
     ``window`` (odd) samples and a polynomial of degree ``order``.
     """
+    return _savgol_centre_weights(int(window), int(order)).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _savgol_centre_weights(window: int, order: int) -> np.ndarray:
     half = window // 2
     x = np.arange(-half, half + 1, dtype=float)
     X = np.vander(x, order + 1, increasing=True)
-    hat_row = X[half] @ np.linalg.pinv(X)
-    return hat_row
+    return X[half] @ np.linalg.pinv(X)
 
 
 def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3) -> float:
@@ -325,5 +378,307 @@ def _robust_sd(x: np.ndarray) -> float:
     return 1.4826 * float(np.median(np.abs(x - med)))
 
 
+#: Non-linearity index above which the bounds come from Monte Carlo (see the module notes).
+NONLINEAR_THRESHOLD = 0.3
+#: Relative torque below which a first-order SD counts as no spread (0.2 % of the torque).
+NONLINEAR_FLOOR = 2e-3
+#: Monte Carlo draws (a power of two: scrambled Sobol points).
+MC_DRAWS = 256
+#: Seed of the scrambling: fixed, so the same input gives the same bounds.
+MC_SEED = 20080901
+#: Samples per block in the per-sample Monte Carlo (memory: MC_DRAWS × this many values).
+MC_BLOCK_SAMPLES = 16_384
+
+
+def nonlinearity_index(model, unc: Uncertainty) -> float:
+    """How far first-order propagation is from the truth, before evaluating anything.
+
+    For the offset, with f = E·cos ψ (ψ = α − φ: every offset term is, to first
+    order in E, a combination of E·cos ψ and E·sin ψ), Σ the covariance of
+    (E, φ in rad), J = (cos ψ, E sin ψ) and H = [[0, sin ψ], [sin ψ, −E cos ψ]]
+    its gradient and Hessian::
+
+        ν_offset = max_ψ √( ½ tr((HΣ)²) / max(J Σ Jᵀ, f₀²) )
+
+    (the SD of the second-order term of a normal vector over the first-order
+    SD; f₀ = :data:`NONLINEAR_FLOOR`). For a limb mass and centre of mass both
+    uncertain (gravity ∝ m·l_G), with relative SDs r_m, r_l::
+
+        ν_gravity = r_m r_l / √(r_m² + r_l²)
+
+    Parameters
+    ----------
+    model : Model
+    unc : Uncertainty
+
+    Returns
+    -------
+    float
+        max(ν_offset, ν_gravity); 0 when nothing non-linear is uncertain.
+
+    References
+    ----------
+    JCGM 100:2008 (GUM), §5.1.2 (the second-order term ½ tr((HΣ)²)).
+    """
+    sd = unc.sd
+    names = list(unc.names)
+    nu = 0.0
+    if "offset" in model.names and "phi_deg" in sd:
+        E = abs(float(model.params.get("E", 0.0)))
+        ip = names.index("phi_deg")
+        cov = np.zeros((2, 2))
+        cov[1, 1] = unc.cov[ip, ip] * DEG ** 2
+        if "E" in sd:
+            ie = names.index("E")
+            cov[0, 0] = unc.cov[ie, ie]
+            cov[0, 1] = cov[1, 0] = unc.cov[ie, ip] * DEG
+        psi = np.linspace(0.0, 2.0 * math.pi, 361)
+        cs, sn = np.cos(psi), np.sin(psi)
+        jac = np.stack((cs, E * sn), axis=1)
+        var1 = np.einsum("mi,ij,mj->m", jac, cov, jac)
+        hess = np.zeros((psi.size, 2, 2))
+        hess[:, 0, 1] = hess[:, 1, 0] = sn
+        hess[:, 1, 1] = -E * cs
+        hs = hess @ cov
+        var2 = 0.5 * np.einsum("mij,mji->m", hs, hs)
+        nu = max(nu, float(np.sqrt(np.max(var2 / np.maximum(var1, NONLINEAR_FLOOR ** 2)))))
+    if "gravity" in model.names and "limb_mass_kg" in sd and "limb_com_m" in sd:
+        m = float(model.params.get("limb_mass_kg", 0.0) or 0.0)
+        lg = float(model.params.get("limb_com_m", 0.0) or 0.0)
+        if m > 0 and lg > 0:
+            rm, rl = sd["limb_mass_kg"] / m, sd["limb_com_m"] / lg
+            nu = max(nu, rm * rl / math.hypot(rm, rl))
+    return nu
+
+
+def use_monte_carlo(model, unc: Uncertainty) -> bool:
+    """True when :func:`nonlinearity_index` exceeds :data:`NONLINEAR_THRESHOLD`."""
+    return len(unc.names) > 0 and nonlinearity_index(model, unc) > NONLINEAR_THRESHOLD
+
+
+def _sobol_normal(d: int, n: int, seed: int) -> np.ndarray:
+    """``n`` × ``d`` standard-normal points: scrambled Sobol mapped by the normal quantile."""
+    from scipy.special import ndtri
+    from scipy.stats import qmc
+
+    try:
+        eng = qmc.Sobol(d, scramble=True, rng=seed)
+    except TypeError:  # scipy < 1.15
+        eng = qmc.Sobol(d, scramble=True, seed=seed)
+    m = max(1, int(math.ceil(math.log2(max(n, 2)))))
+    u = eng.random_base2(m)[:n]
+    return ndtri(np.clip(u, 1e-12, 1.0 - 1e-12))
+
+
+def parameter_draws(model, unc: Uncertainty, n_draws: int = MC_DRAWS,
+                    seed: int = MC_SEED) -> list[dict[str, float]]:
+    """Parameter values drawn jointly from N(θ̂, Σ), as keyword dicts for ``with_params``.
+
+    θ = θ̂ + L z, z from :func:`_sobol_normal`, L = U √Λ from the eigen-decomposition
+    Σ = U Λ Uᵀ (semi-definite covariances allowed). A draw with E < 0 becomes
+    (−E, φ + 180°), the same offset; every value is then kept inside its
+    parameter's bounds (E below 1).
+
+    Raises
+    ------
+    ParameterError
+        An uncertainty for a parameter not in the model.
+    """
+    return _draws(model, unc, n_draws, seed)[0]
+
+
+def _draws(model, unc: Uncertainty, n_draws: int, seed: int):
+    """The parameter values of :func:`parameter_draws` and the noise normals ε_j."""
+    specs = model.parameter_specs()
+    for name in unc.names:
+        if name not in specs:
+            raise ParameterError(
+                f"an uncertainty is given for {name!r}, which is not a parameter of the model "
+                f"{model.spec}")
+    k = len(unc.names)
+    zs = _sobol_normal(k + 1, n_draws, seed)  # the last column: the sensor noise
+    if k == 0:
+        return [{} for _ in range(n_draws)], zs[:, k]
+    w, u = np.linalg.eigh(unc.cov)
+    root = u * np.sqrt(np.maximum(w, 0.0))
+    centre = np.array([float(model.params[nm]) for nm in unc.names])
+    theta = centre + zs[:, :k] @ root.T
+    cols = {nm: theta[:, i].copy() for i, nm in enumerate(unc.names)}
+    if "E" in cols:
+        neg = cols["E"] < 0
+        if np.any(neg):
+            phi = cols.get("phi_deg", np.full(n_draws, float(model.params["phi_deg"])))
+            cols["E"] = np.abs(cols["E"])
+            cols["phi_deg"] = np.where(neg, phi + 180.0, phi)
+    for nm, v in cols.items():
+        lo, hi = specs[nm].bounds
+        if nm == "E" or getattr(specs[nm], "upper_open", False):
+            hi = (min(hi, 1.0) if nm == "E" else hi) - 1e-6 * max(1.0, abs(hi))
+        cols[nm] = np.clip(v, lo, hi)
+    keys = list(cols)
+    return [{nm: float(cols[nm][j]) for nm in keys} for j in range(n_draws)], zs[:, k]
+
+
+def drawn_models(model, unc: Uncertainty, n_draws: int = MC_DRAWS, seed: int = MC_SEED) -> list:
+    """One model per draw of :func:`parameter_draws`."""
+    return [model.with_params(**p) for p in parameter_draws(model, unc, n_draws, seed)]
+
+
+def interval_from_draws(central, draws, level: float, noise_sd=0.0, noise_normals=None):
+    """Bounds from Monte Carlo draws: the (1 ∓ level)/2 quantiles of y_j = x_j + σ ε_j.
+
+    Parameters
+    ----------
+    central : ndarray, shape (m,)
+        Value at the stated parameters (kept inside the bounds).
+    draws : ndarray, shape (N, m)
+        Values x_j at the drawn parameters.
+    level : float
+    noise_sd : float or ndarray, shape (m,)
+        SD σ of a normal noise term added to each draw (σ_n·∂C/∂R for a sample).
+    noise_normals : ndarray, shape (N,), optional
+        The standard normals ε_j (one per draw); needed when ``noise_sd`` is
+        not zero.
+
+    Returns
+    -------
+    (lo, hi, sd) : ndarray
+        Quantiles of the y_j (linear between order statistics), widened to
+        hold ``central`` if need be, and the SD of the y_j.
+
+    References
+    ----------
+    JCGM 101:2008, §7.7 (probabilistically symmetric coverage interval).
+    """
+    central = np.asarray(central, dtype=float)
+    y = np.asarray(draws, dtype=float)
+    w = np.asarray(noise_sd, dtype=float)
+    if np.any(w != 0):
+        if noise_normals is None:
+            raise ValueError("noise_normals are needed with a noise SD")
+        y = y + np.asarray(noise_normals, dtype=float)[:, None] * w
+    q_lo, q_hi = np.quantile(y, [(1.0 - level) / 2.0, (1.0 + level) / 2.0], axis=0)
+    return np.minimum(q_lo, central), np.maximum(q_hi, central), np.std(y, axis=0)
+
+
+#: Movement outcomes bounded by :func:`monte_carlo_bounds`: outcome key → (value, lo, hi) columns.
+_OUTCOME_COLUMNS = {"peak_nm": ("peak_torque_nm", "peak_torque_lo_nm", "peak_torque_hi_nm"),
+                    "work_j": ("work_j", "work_lo_j", "work_hi_j"),
+                    "power_w": ("power_w", "power_lo_w", "power_hi_w")}
+
+
+def monte_carlo_bounds(model, unc: Uncertainty, kin, reading_nm, time_s, seg, central_nm,
+                       sample_noise_sd_nm, noise_rep_columns: Mapping[str, np.ndarray],
+                       noise_ratio_rows: Sequence[Mapping], *, smooth: Mapping | None = None,
+                       n_draws: int = MC_DRAWS, seed: int = MC_SEED,
+                       block_samples: int = MC_BLOCK_SAMPLES) -> dict:
+    """Monte Carlo bounds of every sample and movement outcome (see the module notes).
+
+    Parameters
+    ----------
+    model : Model
+        At the stated parameters.
+    unc : Uncertainty
+    kin : Kinematics
+    reading_nm, time_s : ndarray
+        Reading and sample times.
+    seg : Segmentation
+        Movements (:func:`isocorrect.correct.reps.segment`), kept fixed across draws.
+    central_nm : ndarray
+        Corrected torque at the stated parameters.
+    sample_noise_sd_nm : ndarray
+        σ_n·∂C/∂R per sample.
+    noise_rep_columns : mapping
+        The per-movement table with bounds from sensor noise alone (the
+        columns of ``_OUTCOME_COLUMNS``): their distance from the value is the
+        noise half-width of each outcome.
+    noise_ratio_rows : sequence of dict
+        cw/ccw ratio rows with noise-only ``lo``/``hi`` and the ``ratio``.
+    smooth : mapping
+        Peak smoothing keywords of :func:`isocorrect.correct.reps.outcomes`.
+    n_draws, seed, block_samples
+        See :data:`MC_DRAWS`, :data:`MC_SEED`, :data:`MC_BLOCK_SAMPLES`.
+
+    Returns
+    -------
+    dict
+        ``lo``, ``hi``, ``sd`` (per sample); ``rep_columns`` (lo/hi columns of
+        the outcomes, ``angle_of_peak_sd_deg``); ``ratio_bounds`` (list of
+        (lo, hi), in the order of ``noise_ratio_rows``); ``record`` (the
+        method, for the summary and provenance).
+
+    References
+    ----------
+    JCGM 101:2008 (GUM Supplement 1), §7.
+    """
+    from isocorrect.correct import reps as _reps
+    from isocorrect.kinematics import Kinematics
+
+    r = np.asarray(reading_nm, dtype=float)
+    t = np.asarray(time_s, dtype=float)
+    c = np.asarray(central_nm, dtype=float)
+    n = r.size
+    smooth = dict(smooth or {})
+    params, eps = _draws(model, unc, n_draws, seed)
+    models = [model.with_params(**p) for p in params]
+    z = unc.z
+    nd = len(models)
+    one_block = n <= block_samples
+    per_sample = np.empty((nd, n)) if one_block else None
+    keys = ("peak_nm", "work_j", "power_w", "peak_angle_deg")
+    out = {k: np.empty((nd, seg.n_movements)) for k in keys}
+    for j, m_j in enumerate(models):  # per draw (each draw vectorised over samples)
+        c_j = m_j.inverse(kin, r)
+        if one_block:
+            per_sample[j] = c_j
+        if seg.n_movements:
+            o = _reps.outcomes(seg, m_j.geometry(kin.alpha_rad).beta_rad, c_j, t, **smooth)
+            for k in keys:
+                out[k][j] = o[k]
+    lo, hi, sd = np.empty(n), np.empty(n), np.empty(n)
+    w = np.broadcast_to(np.asarray(sample_noise_sd_nm, dtype=float), (n,))
+    for a in range(0, n, block_samples):
+        b = min(n, a + block_samples)
+        if one_block:
+            block = per_sample
+        else:
+            sub = Kinematics(kin.alpha_rad[a:b], kin.alpha_dot_rad_s[a:b],
+                             kin.alpha_ddot_rad_s2[a:b])
+            block = np.empty((nd, b - a))
+            for j, m_j in enumerate(models):
+                block[j] = m_j.inverse(sub, r[a:b])
+        lo[a:b], hi[a:b], sd[a:b] = interval_from_draws(c[a:b], block, unc.level, w[a:b], eps)
+    rep_columns: dict[str, np.ndarray] = {}
+    for k, (val, lo_col, hi_col) in _OUTCOME_COLUMNS.items():
+        v = np.asarray(noise_rep_columns[val], dtype=float)
+        w_k = (np.asarray(noise_rep_columns[hi_col], dtype=float) - v) / z
+        with np.errstate(invalid="ignore"):
+            lo_k, hi_k, _ = interval_from_draws(v, out[k], unc.level,
+                                                np.where(np.isfinite(w_k), w_k, 0.0), eps)
+        rep_columns[lo_col], rep_columns[hi_col] = lo_k, hi_k
+    rep_columns["angle_of_peak_sd_deg"] = (np.std(out["peak_angle_deg"], axis=0)
+                                           if seg.n_movements else np.zeros(0))
+    ratio_bounds = []
+    if noise_ratio_rows:
+        base = _reps.ratios(seg, np.asarray(noise_rep_columns["peak_torque_nm"], dtype=float))
+        for rr, nr in zip(base, noise_ratio_rows):
+            i, j = rr["cw_index"], rr["ccw_index"]
+            ratio = float(nr["ratio_cw_ccw"])
+            rd = out["peak_nm"][:, i] / out["peak_nm"][:, j]
+            lo_r, hi_r, _ = interval_from_draws(np.array([ratio]), rd[:, None], unc.level,
+                                                np.array([(float(nr["hi"]) - ratio) / z]), eps)
+            ratio_bounds.append((float(lo_r[0]), float(hi_r[0])))
+    record = {"method": "Monte Carlo (JCGM 101): scrambled Sobol draws of all uncertain "
+                        "parameters and the sensor noise, quantile bounds",
+              "draws": nd, "seed": seed,
+              "nonlinearity_index": nonlinearity_index(model, unc),
+              "nonlinearity_threshold": NONLINEAR_THRESHOLD}
+    return {"lo": lo, "hi": hi, "sd": sd, "rep_columns": rep_columns,
+            "ratio_bounds": ratio_bounds, "record": record}
+
+
 __all__ = ["Uncertainty", "z_value", "parameter_steps", "perturbed_models", "propagate",
-           "estimate_noise_sd", "savgol_centre_weights", "STEP_FRACTION"]
+           "estimate_noise_sd", "savgol_centre_weights", "STEP_FRACTION",
+           "nonlinearity_index", "use_monte_carlo", "parameter_draws", "drawn_models",
+           "interval_from_draws", "monte_carlo_bounds", "NONLINEAR_THRESHOLD",
+           "NONLINEAR_FLOOR", "MC_DRAWS", "MC_SEED", "MC_BLOCK_SAMPLES"]
