@@ -65,7 +65,7 @@ def test_offset_alone_leaves_work_unchanged_and_fixes_peak():
     truth = df["reference_torque_nm"].to_numpy()
     for _, r in dyn.iterrows():
         sel = res.columns["movement"] == r["movement"]
-        sign = 1 if r["direction"] == "ccw" else -1
+        sign = 1 if r["torque_direction"] == "ccw" else -1
         assert r["peak_torque_nm"] == pytest.approx(np.max(sign * truth[sel]), abs=1e-9)
     # concentric work positive, eccentric negative
     assert (dyn.loc[dyn["phase"] == "con", "work_j"] > 0).all()

@@ -52,7 +52,7 @@ def _one(rng, i, noise_given=True):
     mov = cols["movement"]
     for _, row in reps.iterrows():
         sel = mov == row["movement"]
-        sign = 1.0 if row["direction"] == "ccw" else -1.0
+        sign = 1.0 if row["torque_direction"] == "ccw" else -1.0
         true_peak = float(np.max(sign * truth_c[sel]))
         peak_in.append(row["peak_torque_lo_nm"] <= true_peak <= row["peak_torque_hi_nm"])
     return inside, np.array(peak_in)

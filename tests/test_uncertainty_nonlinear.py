@@ -64,7 +64,7 @@ def _coverage(sessions):
         inside.append(((cols["torque_lo_nm"] <= truth) & (truth <= cols["torque_hi_nm"]))[active])
         for k in range(len(rc["movement"])):
             sel = cols["movement"] == rc["movement"][k]
-            sign = 1.0 if rc["direction"][k] == "ccw" else -1.0
+            sign = 1.0 if rc["torque_direction"][k] == "ccw" else -1.0
             true_peak = float(np.max(sign * truth[sel]))
             peaks.append(rc["peak_torque_lo_nm"][k] <= true_peak <= rc["peak_torque_hi_nm"][k])
     return float(np.mean(np.concatenate(inside))), float(np.mean(peaks)), len(peaks)

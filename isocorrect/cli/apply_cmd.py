@@ -343,19 +343,22 @@ def _print_result(res, console) -> None:
         + f"; correction factor {s['correction_factor_range'][0]:.3f}–"
           f"{s['correction_factor_range'][1]:.3f}")
     console.print(f"noise {unc['noise_nm']:.2f} N·m ({unc['noise_source']}); "
-                  f"{int(unc['level'] * 100)} % bounds ±{s['median_bound_halfwidth_nm']:.2f} N·m "
-                  f"(median); repetitions from {s['segmentation']}")
+                  f"{int(unc['level'] * 100)} % bounds: median half-width "
+                  f"{s['median_bound_halfwidth_nm']:.2f} N·m; repetitions from {s['segmentation']}")
     console.print(s["bounds_scope"])
     fr = s["frame"] or {}
     frame_txt = fr.get("description") or fr.get("name", "model")
-    t = Table(title="per repetition: raw → corrected [95 % bounds]; work ∫C dθ over the arm "
-                    "angle α raw, over the limb angle β corrected; angle of peak β in the "
-                    f"file's frame ({frame_txt})", title_justify="left")
-    for c in ("rep", "dir", "phase", "°/s", "peak raw", "peak N·m [95 %]", "at β°",
+    console.print(f"angle of peak β in the file's frame ({frame_txt}); work ∫C dθ over the "
+                  "arm angle α raw, over the limb angle β corrected")
+    t = Table(title="per repetition: raw → corrected [95 % bounds]", title_justify="left")
+    for c in ("rep", "torque", "motion", "phase", "°/s", "peak raw", "peak N·m [95 %]", "at β°",
               "work raw", "work J [95 %]", "power raw→corr W"):
-        t.add_column(c, justify="left" if c in ("dir", "phase") else "right")
+        t.add_column(c, justify="left" if c in ("torque", "motion", "phase") else "right")
     for r in res.rep_records():
-        t.add_row(str(r["rep"]), r["direction"], r["phase"], _fmt(r["speed_dps"], 0),
+        phase = r["phase"] + (f" ({r['mode']})" if r.get("mode") and r["mode"] != r["phase"]
+                              else "")
+        t.add_row(str(r["rep"]), r["torque_direction"], r["motion_direction"], phase,
+                  _fmt(r["speed_dps"], 0),
                   _fmt(r["peak_torque_raw_nm"]),
                   f"{_fmt(r['peak_torque_nm'])} [{_fmt(r['peak_torque_lo_nm'])}, "
                   f"{_fmt(r['peak_torque_hi_nm'])}]",

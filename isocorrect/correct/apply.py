@@ -611,7 +611,8 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     sd = np.sqrt(var)
     z = unc.z
 
-    seg = _reps.segment(t, kin.alpha_dot_rad_s, c, session.extra, noise_nm=noise)
+    seg = _reps.segment(t, kin.alpha_dot_rad_s, c, session.extra, noise_nm=noise,
+                        metadata=session.metadata)
     smooth_n = max(1, int(round(peak_smooth_s * fs)) | 1) if math.isfinite(fs) else 1
     iso_n = max(1, int(round(ISO_PEAK_SMOOTH_S * fs)) | 1) if math.isfinite(fs) else 1
     sm = dict(smooth_n=smooth_n, smooth_n_iso=iso_n)
@@ -799,7 +800,6 @@ def _gravity_warnings(session, model) -> list[str]:
             f"torque{size}"]
 
 
-_PHASE_CODES = ("con", "ecc", "iso")
 
 
 def _majority_phases(seg) -> np.ndarray:
@@ -832,12 +832,10 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
         "rep": seg.movement_rep,
         "movement": np.arange(1, k + 1),
         "kind": seg.kind,
-        # the TORQUE's direction (``direction``: the same, kept for older readers of the table)
         "torque_direction": np.where(seg.direction > 0, "ccw", "cw"),
         "motion_direction": (np.where(seg.motion > 0, "ccw", np.where(seg.motion < 0, "cw",
                                                                        "still"))
                              if seg.motion is not None else np.full(k, "")),
-        "direction": np.where(seg.direction > 0, "ccw", "cw"),
         "phase": _majority_phases(seg),
         "mode": seg.mode if seg.mode is not None else np.full(k, ""),
         "speed_dps": seg.target_speed_dps,
