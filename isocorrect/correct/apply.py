@@ -641,6 +641,10 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         for row, (lo_r, hi_r) in zip(ratio_rows, mc["ratio_bounds"]):
             row["lo"], row["hi"] = lo_r, hi_r
         sd = mc["sd"]
+    # when and how fast the arm moved at the raw peak (the reading's own peak sample)
+    raw_peak = np.asarray(raw_o["peak_index"], dtype=np.int64)
+    rep_cols["time_of_peak_raw_s"] = t[raw_peak]
+    rep_cols["velocity_at_peak_raw_dps"] = kin.alpha_dot_rad_s[raw_peak] / DEG
     rep_cols = _with_file_angles(rep_cols, session.frame)
 
     cols = {
