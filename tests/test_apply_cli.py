@@ -251,4 +251,11 @@ def test_real_contrex_with_its_gravity_table(real_data, capsys):
     assert doc["n_repetitions"] >= 3
     assert file_sha256(f) == before
     text = json.dumps(doc)
-    assert "jonni" not in text.lower()  # the subject's name never leaves the file
+    # the subject's names, read from the file's [session] section here, never leave the file
+    head = f.read_bytes().decode("cp1252").split("[Configuration]")[0]
+    names = [ln.split("\t", 1)[1].strip() for ln in head.splitlines()
+             if ln.startswith("subject name") and "\t" in ln]
+    names = [n for n in names if n]
+    assert names
+    for n in names:
+        assert n.lower() not in text.lower()
