@@ -75,8 +75,11 @@ def apply(
     settings.include_personal = show_personal
     if fmt is not None and fmt.lower() not in ("csv", "parquet"):
         raise UsageError(f"--format {fmt!r}: choose csv or parquet")
+    stdin = [p for p in inputs if str(p) == "-"]
+    if stdin and len(inputs) > 1:
+        raise UsageError("'-' (standard input) must be the only input")
     for p in inputs:
-        if not p.exists():
+        if not p.exists() and str(p) != "-":
             from isocorrect.errors import InputError
 
             raise InputError("no such file or folder", path=p)
@@ -384,7 +387,8 @@ def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: boo
     if as_dir:
         out.mkdir(parents=True, exist_ok=True)
         ext = ".parquet" if (fmt or "").lower() == "parquet" else ".csv"
-        return out / f"{inp.stem}_corrected{ext}"
+        stem = "stdin" if str(inp) == "-" else inp.stem
+        return out / f"{stem}_corrected{ext}"
     return out
 
 

@@ -208,7 +208,7 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
     path = Path(path)
     if path.is_file() and path.stat().st_size == 0:
         raise InputError("the file is empty (0 bytes)", path=path)
-    if not (columns or angle_frame or units):
+    if str(path) != "-" and not (columns or angle_frame or units):
         head = _own_layout_header(path)
         if head is not None:
             s = _fast_read(path, *head)
