@@ -75,3 +75,18 @@ def test_every_command_has_help(capsys):
     import importlib.util
     present = [m for m in COMMAND_MODULES if importlib.util.find_spec(f"isocorrect.cli.{m}")]
     assert len(names) >= len(present)
+
+
+def test_public_api_names_resolve_and_import_lazily():
+    import subprocess
+    import sys
+
+    import isocorrect as ic
+
+    for name in ic.__all__:
+        assert getattr(ic, name) is not None, name
+    # importing the package itself loads none of the numerical libraries
+    code = ("import sys, isocorrect; "
+            "print(','.join(m for m in ('numpy', 'pandas', 'scipy') if m in sys.modules))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.stdout.strip() == ""
