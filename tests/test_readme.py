@@ -1,0 +1,23 @@
+"""The README's Python example runs, and prints what the README says it prints."""
+
+import os
+import re
+
+import numpy as np
+
+
+def test_readme_python_example_runs(root):
+    text = (root / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"## Python API\s+```python\n(.*?)```", text, re.S).group(1)
+    here = os.getcwd()
+    os.chdir(root)
+    try:
+        env: dict = {}
+        exec(compile(block, "README.md", "exec"), env)
+    finally:
+        os.chdir(here)
+    # the values the README shows in its comments
+    assert np.allclose(env["reading"], [90.91, 93.82, 99.14], atol=0.01)
+    assert np.allclose(env["model"].inverse(env["kin"], env["reading"]), 100.0)
+    reps = env["result"].reps
+    assert len(reps) == 6 and np.all(np.abs(reps["peak_torque_nm"] - 150) < 2.5)
