@@ -273,6 +273,9 @@ def test_bounds_scope_printed(real_data, capsys):
 # -- P3-10: no personal prefix of a Cybex file name in the outputs ---------------------------
 
 class _FakeSession:
+    from isocorrect.io.session import Session
+    public_name = Session.public_name
+
     def __init__(self, name, dialect):
         self.source = Path("/clinic") / name
         self.dialect = dialect

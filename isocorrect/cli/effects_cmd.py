@@ -19,27 +19,44 @@ def effects(json_: bool = typer.Option(False, "--json", help="Machine-readable o
 
     from isocorrect.effects import CATALOGUE
 
+    import math
+
+    def finite(x):  # JSON has no infinity: an open end of a range is null
+        return x if math.isfinite(x) else None
+
     rows = []
     for name, cls in CATALOGUE.items():
         for p in cls.parameters:
             rows.append({"effect": name, "parameter": p.name, "unit": p.unit,
-                         "default": p.default, "plausible": list(p.plausible),
+                         "default": p.default, "plausible": [finite(x) for x in p.plausible],
                          "meaning": p.description})
         for o in cls.options:
             rows.append({"effect": name, "parameter": o.name, "unit": "",
                          "default": o.default, "plausible": list(o.choices or []),
                          "meaning": o.description})
     if json_:
-        sys.stdout.write(json.dumps(rows, indent=2) + "\n")
+        sys.stdout.write(json.dumps(rows, indent=2, allow_nan=False) + "\n")
         return
     from rich.table import Table
 
-    t = Table(title="isocorrect effect catalogue")
-    for c in ("effect", "parameter", "unit", "default", "plausible", "meaning"):
-        t.add_column(c)
+    def rng(pl):
+        if pl and isinstance(pl[0], str):
+            return " | ".join(pl)
+        if not pl or pl == [None, None]:
+            return "any"
+        return f"{'…' if pl[0] is None else format(pl[0], 'g')} … {'' if pl[1] is None else format(pl[1], 'g')}"
+
+    console = out_console()
+    t = Table(title="isocorrect effect catalogue (set any with --set NAME=VALUE)",
+              title_justify="left")
+    # names are what users type: never cut them; the meaning column wraps instead
+    t.add_column("effect", no_wrap=True)
+    t.add_column("parameter", no_wrap=True, min_width=max(len(r["parameter"]) for r in rows))
+    t.add_column("unit", no_wrap=True)
+    t.add_column("default", no_wrap=True)
+    t.add_column("plausible")
+    t.add_column("meaning", ratio=1)
     for r in rows:
-        pl = r["plausible"]
-        pl = (" | ".join(pl) if pl and isinstance(pl[0], str)
-              else (f"{pl[0]:g} … {pl[1]:g}" if pl else ""))
-        t.add_row(r["effect"], r["parameter"], r["unit"], str(r["default"]), pl, r["meaning"])
-    out_console().print(t)
+        t.add_row(r["effect"], r["parameter"], r["unit"], str(r["default"]), rng(r["plausible"]),
+                  r["meaning"])
+    console.print(t)

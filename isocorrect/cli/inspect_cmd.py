@@ -47,6 +47,8 @@ def inspect(
     info = summarize(s, include_personal=show_personal)
     if info["source"] is None:
         info["source"] = "<stdin>" if file == "-" else file
+    elif s.source is not None:  # no subject name from a vendor's file name unless asked
+        info["source"] = s.public_name(show_personal, full_path=True)
     if as_json:
         from isocorrect.io.write import _json_default
 

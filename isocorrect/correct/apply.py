@@ -752,17 +752,7 @@ def public_input_name(session, include_personal: bool = False) -> str:
     left out unless ``include_personal`` (``"10_59_09 AM 60 5 Left 1.csv"``). The
     input is identified by its SHA-256 in the provenance either way.
     """
-    if session.source is None:
-        return "<memory>"
-    src = Path(session.source)
-    if include_personal or not str(session.dialect or "").startswith("cybex"):
-        return src.name
-    from isocorrect.io.readers.cybex import _NAME
-
-    m = _NAME.match(src.stem)
-    if m and m["who"].strip():
-        return src.stem[m.end("who"):].lstrip() + src.suffix
-    return src.name
+    return session.public_name(include_personal)
 
 
 def _bounds_scope(unc: Uncertainty, model) -> str:

@@ -85,6 +85,22 @@ class Session:
             return float("nan")
         return float(1.0 / np.median(np.diff(self.time_s)))
 
+    def public_name(self, include_personal: bool = False, *, full_path: bool = False) -> str:
+        """The source's name as isocorrect prints and records it.
+
+        Vendor exports whose file names start with the subject's name (Cybex/HUMAC)
+        lose that prefix unless ``include_personal``; ``full_path`` keeps the folder.
+        """
+        if self.source is None:
+            return "<memory>"
+        src = Path(self.source)
+        name = src.name
+        if not include_personal and str(self.dialect or "").startswith("cybex"):
+            from isocorrect.io.readers.cybex import public_file_name
+
+            name = public_file_name(name)
+        return str(src.with_name(name)) if full_path else name
+
     def kinematics(self, smooth_s: float = 0.02):
         """:class:`~isocorrect.kinematics.Kinematics` of the arm (α̈ from smoothed velocity)."""
         from isocorrect.kinematics import Kinematics

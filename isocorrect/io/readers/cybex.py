@@ -52,6 +52,7 @@ Conventions found in the files and how they are mapped:
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 
@@ -66,6 +67,19 @@ from isocorrect.units import TO_SI, canonical
 _NAME = re.compile(r"^(?P<who>.*?)\s*(?P<h>\d{1,2})_(?P<m>\d{2})_(?P<s>\d{2})\s*(?P<ampm>AM|PM)?"
                    r"\s+(?P<speed>\d+(?:\.\d+)?)\s+(?P<reps>\d+)\s+(?P<side>Left|Right)\s+"
                    r"(?P<set>\d+)\s*$", re.I)
+
+
+def public_file_name(name: str) -> str:
+    """A Cybex/HUMAC export's file name without the subject's name in front.
+
+    ``"Tim 10_59_09 AM 60 5 Left 1.csv"`` → ``"10_59_09 AM 60 5 Left 1.csv"``; names
+    that do not follow the export pattern are returned unchanged.
+    """
+    p = Path(name)
+    m = _NAME.match(p.stem)
+    if m and m["who"].strip():
+        return p.stem[m.end("who"):].lstrip() + p.suffix
+    return p.name
 
 
 def _from_file_name(stem: str, include_personal: bool) -> dict:
