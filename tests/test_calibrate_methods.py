@@ -174,3 +174,28 @@ def test_gravity_method_leaves_out_fast_active_movements():
     assert not est.problems
     assert abs(est.E - 0.08) < 0.005 and abs(est.phi_deg - 110) < 2
     assert any("faster than 60" in n for n in est.notes)
+
+
+def test_noise_free_limb_angle_run_has_no_misfit_warning():
+    import isocorrect as ic
+    from isocorrect.calibrate.estimate import estimate_offset
+    from isocorrect.io.session import session_from_frame
+
+    df = ic.simulate("offset", params={"E": 0.08, "phi_deg": 110}, protocol="isometric",
+                     n_angles=7, range_deg=(-100, 20), torques_nm=[50], reps=1, hold_s=0.5)
+    est = estimate_offset([session_from_frame(df)], method="limb-angle", arm_length_m=0.4)
+    assert abs(est.E - 0.08) < 1e-6
+    assert not [w for w in est.warnings if "noise floor" in w]
+
+
+def test_gravity_sweep_over_90_degrees_is_not_called_narrow():
+    import isocorrect as ic
+    from isocorrect.calibrate.estimate import estimate_offset
+    from isocorrect.io.session import session_from_frame
+
+    df = ic.simulate("offset+gravity", params={"E": 0.08, "phi_deg": 110, "limb_mass_kg": 4.5,
+                                               "gravity_model": "none"},
+                     protocol="passive", speeds_dps=[10], range_deg=(-90, 0), reps=2,
+                     noise_nm=0.2, seed=3)
+    est = estimate_offset([session_from_frame(df)], method="gravity", arm_length_m=0.4)
+    assert not [w for w in est.warnings if "narrow range" in w]

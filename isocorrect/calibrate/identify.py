@@ -8,7 +8,8 @@ stands but something is worth knowing.
 check                          rule                                          kind
 =============================  ============================================  =========
 range of motion                < 20° (gravity: < 45°)                        problem
-                               < 60° (gravity: < 90°)                        warning
+                               < 60° (gravity: < 80°, after the ramps are   warning
+                               left out of a 90° sweep)
 hold angles (isometric runs)   < 3 distinct angles                           problem
                                < 5 distinct angles                           warning
 E and φ entangled              |corr(E, φ)| > 0.95 (E clearly above 0)       problem
@@ -18,7 +19,8 @@ precision                      95 % half-width of E > 0.02                   pro
 direction                      95 % half-width of φ > 30° with E clearly > 0  problem
 offset indistinguishable       E interval reaches 0 (φ then means nothing)   warning
 plausibility                   E > 0.25                                      warning
-misfit                         residual RMS > 2 × noise floor                warning
+misfit                         residual RMS > 2 × noise floor (not for       warning
+                               noise-free data)
 =============================  ============================================  =========
 """
 
@@ -29,7 +31,10 @@ import math
 import numpy as np
 
 RANGE_PROBLEM_DEG = {"reference": 20.0, "limb-angle": 20.0, "gravity": 45.0}
-RANGE_WARN_DEG = {"reference": 60.0, "limb-angle": 60.0, "gravity": 90.0}
+RANGE_WARN_DEG = {"reference": 60.0, "limb-angle": 60.0, "gravity": 80.0}
+#: A noise floor below this (in the residual's unit) means numerically noise-free data:
+#: a ratio against it says nothing.
+NOISE_FREE = 1e-9
 MAX_CORR = 0.95
 MAX_E_HALF = 0.02
 MAX_PHI_HALF_DEG = 30.0
@@ -100,7 +105,7 @@ def check(est, reference_nm, alpha_rad, moving) -> tuple[list[str], list[str]]:
     if est.E > 0.25:
         warnings.append(f"E = {est.E:.3f} is outside the plausible 0–0.25 (d = {est.d_cm:.1f} cm): "
                         "check the arm length, the reference scaling and the angle frame")
-    if (est.noise_floor > 0 and math.isfinite(est.noise_floor)
+    if (est.noise_floor > NOISE_FREE and math.isfinite(est.noise_floor)
             and est.residual_rms > 2 * est.noise_floor):
         warnings.append(f"residual RMS {est.residual_rms:.3g} {est.residual_unit} is "
                         f"{est.residual_rms / est.noise_floor:.1f}× the noise floor "

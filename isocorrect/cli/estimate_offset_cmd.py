@@ -31,7 +31,7 @@ def estimate_offset(
     arm_length_cm: float = typer.Option(..., "--arm-length-cm",
                                         help="Axis-to-pad distance l_e, cm (d = E·l_e)."),
     angle_frame: Optional[str] = typer.Option(
-        None, "--angle-frame", help="Angle frame of the files (e.g. model, knee-right); "
+        None, "--angle-frame", help="Angle frame of the files (model, knee, contrex-knee, elbow, ankle, or 'sign,zero'); "
         "φ is reported in the model frame reached through it."),
     column: Optional[List[str]] = typer.Option(None, "--column", metavar="ROLE=NAME",
                                                help="Map a file column to a role."),
@@ -134,6 +134,9 @@ def estimate_offset(
     if out is not None:
         message(f"wrote {out}")
         message(f"next: isocorrect apply SESSION --calibration {out}")
+    else:
+        message("nothing written: add -o calibration.toml to keep this calibration for "
+                "'isocorrect apply --calibration'")
 
 
 def report(est, bins: int = 8) -> str:
