@@ -129,3 +129,10 @@ def test_con_ecc_contraction_gives_both_modes_with_the_right_signs():
     moving = df[df.velocity_deg_s.abs() > 1]
     by_set = moving.groupby("set").phase.agg(lambda p: set(p))
     assert by_set.iloc[0] == {"con"} and by_set.iloc[1] == {"ecc"}
+
+
+@pytest.mark.parametrize("name", ["s.xlsx", "s.tsv"])
+def test_unknown_output_extension_is_refused_before_any_work(tmp_path, name):
+    res = cli(["simulate", "-o", str(tmp_path / name)])
+    assert res.returncode == 2 and "extension" in res.stderr
+    assert not (tmp_path / name).exists()

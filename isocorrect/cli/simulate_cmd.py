@@ -42,7 +42,7 @@ def simulate(
                                              help="Any effect parameter, e.g. --set E=0.1 --set phi_deg=90."),
     fmt: Optional[str] = typer.Option(None, "--format", help="csv | parquet (default from extension)."),
 ) -> None:
-    from isocorrect.io.write import check_output_path, provenance, write_table
+    from isocorrect.io.write import check_output_path, output_format, provenance, write_table
     from isocorrect.model import Model
     from isocorrect.simulation import SimulationSpec, simulate_session, spec_record
 
@@ -55,6 +55,7 @@ def simulate(
         reps=reps, fs_hz=fs, noise_nm=noise_nm, lowpass_hz=lowpass_hz, seed=seed,
         n_angles=n_angles, hold_s=hold_s, ramp_s=ramp_s,
     ).check()
+    output_format(out, fmt)  # before the work: .xlsx and friends are refused
     if str(out) != "-":
         check_output_path(out)
     df = simulate_session(model, spec)
@@ -65,4 +66,9 @@ def simulate(
     if str(out) != "-":
         message(f"wrote {out} ({len(df)} samples, {df['rep'].max()} repetitions, "
                 f"model {model.spec})")
-        message(f"next: isocorrect apply {out} --offset-cm <d> --arm-length-cm <l> --phi-deg <φ>")
+        p = model.params
+        q = f'"{out}"' if " " in str(out) else str(out)
+        message(f"next: isocorrect apply {q} --E {p['E']:g} --phi-deg {p['phi_deg']:g} "
+                f"--arm-length-cm {100 * p['arm_length_m']:g} --out out/   (correct it)")
+        message(f"  or: isocorrect diagnose {q} --model offset   (the file holds the true muscle "
+                "torque: find which effect the offset model misses)")

@@ -135,7 +135,7 @@ def write_table(df, path: str | Path, prov: dict[str, Any], fmt: str | None = No
     """
     import sys
 
-    fmt = (fmt or _format_from_suffix(path)).lower()
+    fmt = output_format(path, fmt)
     if str(path) == "-":
         sys.stdout.write(PROVENANCE_PREFIX + json.dumps(prov, sort_keys=True) + "\n")
         df.to_csv(sys.stdout, index=False, float_format=float_format, lineterminator="\n")
@@ -203,5 +203,31 @@ def read_provenance(path: str | Path) -> dict[str, Any]:
     return {}
 
 
+#: Output extensions and the format they mean.
+SUFFIX_FORMATS = {".csv": "csv", "": "csv", ".parquet": "parquet", ".pq": "parquet"}
+
+
+def output_format(path: str | Path, fmt: str | None = None) -> str:
+    """The table format for ``path``: ``fmt`` if given, else from the extension.
+
+    Raises
+    ------
+    UsageError
+        An unknown format or extension (e.g. ``.xlsx``).
+    """
+    if fmt is not None:
+        if fmt.lower() not in ("csv", "parquet"):
+            raise UsageError(f"unknown output format {fmt!r}: use csv or parquet")
+        return fmt.lower()
+    return _format_from_suffix(path)
+
+
 def _format_from_suffix(path: str | Path) -> str:
-    return "parquet" if Path(str(path)).suffix.lower() in (".parquet", ".pq") else "csv"
+    """csv or parquet from the file name; an unknown extension is a usage error."""
+    suffix = Path(str(path)).suffix.lower()
+    if str(path) == "-":
+        return "csv"
+    if suffix not in SUFFIX_FORMATS:
+        raise UsageError(f"cannot tell the output format from the extension {suffix!r}: "
+                         "use .csv or .parquet, or give --format", path=path)
+    return SUFFIX_FORMATS[suffix]
