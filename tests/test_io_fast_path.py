@@ -286,3 +286,22 @@ def test_bad_file_gives_the_exact_error_with_line_and_column(tmp_path, variant):
         assert "in 7 samples" in str(e)
     if variant == "decreasing_time":
         assert "decreasing" in str(e)
+
+
+@pytest.mark.parametrize("comment", ["#c,3.9990,-70.005,60.0,1.0", "#,3.9990,1,2,3",
+                                     "  # indented,1,2,3,4"])
+def test_comment_with_as_many_delimiters_as_a_row_is_not_data(tmp_path, comment):
+    # a comment line that pyarrow would cut into the right number of cells: the first
+    # column has no role, so "#c" would pass as one of its text cells
+    t, a, v, q = _signal(seed=8)
+    aux = np.array([f"a{i % 3}" for i in range(N)], dtype=object)
+    lines = _table(["aux", "time_s", "angle_deg", "velocity_deg_s", "torque_nm"],
+                   [aux, t, a, v, q], ["%s", "%.4f", "%.3f", "%.3f", "%.3f"])
+    lines.insert(2001, comment)  # between the rows at t = 3.998 s and 4.000 s
+    p = _write(tmp_path, "comment_delims.csv", lines)
+    assert _fast(p) is None
+    s = read_session(p)
+    _same_session(s, _exact(p))
+    assert s.time_s.size == N  # the comment lines are not samples
+    assert list(s.extra["aux"][:4]) == ["a0", "a1", "a2", "a0"]
+    assert not any("#" in c for c in s.extra["aux"])

@@ -183,6 +183,8 @@ _PREFIX_BODY_LINES = 300
 #: Characters :meth:`str.splitlines` breaks lines at and pyarrow does not (and NUL,
 #: which :mod:`csv` and pyarrow may not treat alike).
 _ODD_BREAKS = re.compile("[\v\f\x1c\x1d\x1e\x85\u2028\u2029\x00]")
+#: A line that starts with ``#`` (after blanks): a comment, never a data row.
+_COMMENT_LINE = re.compile(r"\n[^\S\n]*#")
 _ODD_BREAK_BYTES = (b"\x0b", b"\x0c", b"\x1c", b"\x1d", b"\x1e", b"\x00")
 
 
@@ -235,9 +237,10 @@ def _read_plain_fast(raw: RawInput, text: str, *, columns=None, units=None, angl
     """The same Session as the exact path, for clean tables, parsed with pyarrow.
 
     Returns None whenever the table is not one this path reads exactly as the
-    exact path does: whitespace-delimited, comment or blank-with-spaces lines
-    among the data, rows of the wrong length, a cell that is not a number in a
-    role column, NaN/inf anywhere, text cells with spaces or quotes, quoted
+    exact path does: whitespace-delimited, comment lines (``#`` first, even
+    with as many delimiters as a row) or blank-with-spaces lines among the
+    data, rows of the wrong length, a cell that is not a number in a role
+    column, NaN/inf anywhere, text cells with spaces or quotes, quoted
     line breaks, time not increasing... The caller then reads the file with
     the exact path, which raises the precise error where there is one.
     """
@@ -267,6 +270,8 @@ def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding):
             return None
     elif _ODD_BREAKS.search(text, off):
         return None
+    if b"#" in data and _COMMENT_LINE.search(text, off):
+        return None  # a comment line among the data rows: the exact path sets it aside
     header = table.header
     ncol = len(header)
     index, _, _ = assign_roles(header, columns, units, name)
