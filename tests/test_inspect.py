@@ -78,3 +78,21 @@ def test_inspect_not_verified_note(tmp_path, capsys):
     p.write_text("IsoMed 2000\n" + rows + "\n")
     code, out, _ = _run(["inspect", str(p)], capsys)
     assert code == 0 and "NOT VERIFIED" in out
+
+
+def test_inspect_letter_is_not_a_table(tmp_path, capsys):
+    p = tmp_path / "letter.txt"
+    p.write_text("Dear colleague,\nplease find the session attached.\n")
+    code, out, err = _run(["inspect", str(p)], capsys)
+    assert code == 1 and out == ""
+    assert err.count("\n") == 1 and str(p) in err and "no table of numbers found" in err
+
+
+def test_inspect_preamble_not_header_and_not_printed(tmp_path, capsys):
+    p = tmp_path / "pre.csv"
+    p.write_text("Name: Jane Doe\nWeight: 72 kg\ntime_s,angle_deg,torque_nm\n"
+                 + "".join(f"{i / 10},{i},{i % 4}\n" for i in range(20)))
+    code, out, err = _run(["inspect", str(p), "--json"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["samples"] == 20
+    assert "Jane" not in out + err

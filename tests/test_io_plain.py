@@ -246,3 +246,64 @@ def test_preamble_is_skipped_and_not_kept(tmp_path):
     s = read_session(p)
     np.testing.assert_allclose(s.torque_nm, [2, 3])
     assert "Jane" not in repr(s.metadata) and "Jane" not in repr(s.extra)
+
+
+_TABLE = "time_s,angle_deg,torque_nm\n0,1,2\n0.1,2,3\n0.2,3,4\n0.3,4,5\n0.4,5,6\n"
+
+
+@pytest.mark.parametrize("preamble", [
+    "Name: Jane Doe\nWeight: 72 kg\n",          # whitespace-split lines of equal length
+    "Session 2 of 3\nWeight: 72 kg\n",
+    "Session 2 of 3\n",
+    "Name: Jane Doe\nWeight: 72 kg\nHeight: 180 cm\nAge: 40 years\n",
+    "Name:\tJane Doe\nWeight:\t72\n",            # key<TAB>value lines
+    "Name; Jane Doe\nWeight; 72\n",
+])
+def test_preamble_of_words_and_numbers_is_not_the_header(tmp_path, preamble):
+    p = _write(tmp_path, "pre.csv", preamble + _TABLE)
+    s = read_session(p)
+    np.testing.assert_allclose(s.time_s, [0, 0.1, 0.2, 0.3, 0.4])
+    np.testing.assert_allclose(s.torque_nm, [2, 3, 4, 5, 6])
+    assert s.columns["torque"] == "torque_nm"
+    text = repr(s.metadata) + repr(s.extra) + repr(s.warnings) + repr(s.provenance)
+    assert "Jane" not in text and "72" not in text and "Session" not in text
+
+
+def test_whitespace_table_after_a_preamble(tmp_path):
+    p = _write(tmp_path, "ws.txt", "Name: Jane Doe\nWeight: 72 kg\n"
+               "time_s  angle_deg  torque_nm\n0 1 2\n0.1 2 3\n0.2 3 4\n")
+    s = read_session(p)
+    np.testing.assert_allclose(s.torque_nm, [2, 3, 4])
+    assert "Jane" not in repr(s.metadata) + repr(s.extra)
+
+
+def test_whitespace_header_with_spaced_names_still_read(tmp_path):
+    p = _write(tmp_path, "ws2.txt", "Time (s)   Angle (deg)   Torque (Nm)\n0 1 2\n0.1 2 3\n"
+               "0.2 3 4\n")
+    s = read_session(p)
+    np.testing.assert_allclose(s.torque_nm, [2, 3, 4])
+    assert s.columns["angle"] == "Angle (deg)"
+
+
+@pytest.mark.parametrize("text", [
+    "Dear colleague,\nplease find the session attached.\n",
+    "Dear colleague,\nplease find the session attached.\nBest regards,\nthe lab\n",
+])
+def test_text_without_numbers_is_not_a_table(tmp_path, text):
+    p = _write(tmp_path, "letter.txt", text)
+    with pytest.raises(InputError) as e:
+        read_session(p)
+    msg = str(e.value)
+    assert "no table of numbers found" in msg and "not a dynamometer export" in msg
+    assert msg.startswith(f"{p}:") and "\n" not in msg
+    assert "Dear" not in msg and "colleague" not in msg
+
+
+def test_overlong_cell_is_one_line_error_not_a_crash(tmp_path):
+    big = "a" * 200_000  # over the csv module's field size limit
+    rows = "".join(f"0.{i},1,2\n" for i in range(1, 8))
+    p = _write(tmp_path, "long.csv", f"time_s,angle_deg,torque_nm\n{rows}0.8,\"{big},2\n0.9,1,2\n")
+    with pytest.raises(InputError) as e:
+        read_session(p)
+    assert e.value.line == 9 and "cannot split this line" in str(e.value)
+    assert big not in str(e.value)

@@ -211,7 +211,10 @@ def _is_number(cell: str) -> bool:
 def _split(line: str, delim: str | None) -> list[str]:
     if delim is None:
         return line.split()
-    return next(csv.reader([line], delimiter=delim, quotechar='"', skipinitialspace=True))
+    try:
+        return next(csv.reader([line], delimiter=delim, quotechar='"', skipinitialspace=True))
+    except csv.Error:  # e.g. a field over the csv module's size limit: not a table line
+        return [line]
 
 
 def sniff_delimiter(lines: list[str]) -> str | None:
@@ -231,17 +234,80 @@ def sniff_delimiter(lines: list[str]) -> str | None:
     return best
 
 
+#: Lines looked at as header candidates.
+_HEADER_SEARCH = 200
+
+
+def _wide_split(line: str) -> list[str]:
+    """Fields of a whitespace table's header whose names hold single spaces (2+ apart)."""
+    return [h.strip() for h in re.split(r"\s{2,}", line.strip()) if h.strip()]
+
+
+def _numbers_row(cells: list[str]) -> bool:
+    """At least two cells, more than half of them numbers."""
+    return len(cells) >= 2 and 2 * sum(_is_number(c) for c in cells) > len(cells)
+
+
+def _data_like(line: str) -> bool:
+    """A line that reads as a row of numbers with any of the delimiters (or whitespace)."""
+    if _NUMLIKE.match(line):
+        return True
+    return any(_numbers_row(_split(line, d)) for d in (None, "\t", ";", ",", "|"))
+
+
+def _find_header(body: list[tuple[int, str]]) -> int | None:
+    """Index in ``body`` of the header line, None if no line qualifies.
+
+    A candidate is a line that is not all numbers, read with the delimiter
+    sniffed from it and the three lines after it:
+
+    - with a delimiter, the next line must have as many fields (at least two)
+      and a number. The first candidate whose fields are all words and whose
+      count every following line matches wins; failing that, the first
+      candidate that only matches the next line (so that a table with a bad
+      row still gets its precise error).
+    - without one (whitespace), the lines after it must all be rows of numbers
+      of one length, matched by the candidate's fields (split at blanks, or at
+      runs of two or more blanks), which must not be numbers themselves. A
+      preamble line such as ``Weight: 72 kg`` followed by ``Height: 180 cm``
+      is therefore not a header.
+    """
+    weak = None
+    for k in range(min(len(body) - 1, _HEADER_SEARCH)):
+        probe = [body[k][1]] + [t for _, t in body[k + 1:k + 4]]
+        if _NUMLIKE.match(probe[0]):
+            continue
+        d = sniff_delimiter(probe)
+        f0 = _split(probe[0], d)
+        after = [_split(t, d) for t in probe[1:]]
+        n = len(after[0])
+        words = not any(_is_number(c) for c in f0)
+        if d is None:
+            if n >= 2 and words and all(len(r) == n and _numbers_row(r) for r in after) and (
+                    len(f0) == n or len(_wide_split(probe[0])) == n):
+                return k
+            continue
+        if n >= 2 and len(f0) == n and any(_is_number(c) for c in after[0]):
+            if words and all(len(r) == n for r in after):
+                return k
+            if weak is None:
+                weak = k
+    return weak
+
+
 def split_table(text: str, name: str, first_line: int = 1) -> Table:
     """Split text into a header and data rows.
 
     Comment lines (``#`` first) are kept aside; blank lines skipped. The header
-    is the first non-comment line that has the same number of fields as the
-    line after it and holds a word, preceded by any preamble.
+    is found by :func:`_find_header`: a line of names with as many fields as
+    the data rows after it, preceded by any preamble (in ``Table.preamble``;
+    readers never put it in a Session).
 
     Raises
     ------
     InputError
-        Empty file, a header without data rows, no header at all.
+        Empty file, a header without data rows, no header at all, or no line
+        that reads as a row of numbers (a letter, a note: not a table).
     """
     all_lines = text.splitlines()
     comments, body = [], []  # body: (line_no, text)
@@ -255,25 +321,18 @@ def split_table(text: str, name: str, first_line: int = 1) -> Table:
         body.append((i, ln))
     if not body:
         raise InputError("the file holds no data (only comments or blank lines)", path=name)
-    # header: the first line with a word in it, as many fields as the next line, and a
-    # number in that next line; lines before it are a preamble (never kept)
+    # header: a line with words, as many fields as the data rows after it, preceded by any
+    # preamble (skipped, never kept: it may hold the subject's name and body data)
     if _NUMLIKE.match(body[0][1]):
         raise InputError("no header line: the first line already holds numbers; add a header "
                          "naming the columns (e.g. time_s,angle_deg,torque_nm)",
                          path=name, line=body[0][0])
-    hdr_idx = 0
-    for k in range(min(len(body) - 1, 200)):
-        probe = [body[k][1]] + [t for _, t in body[k + 1:k + 4]]
-        if _NUMLIKE.match(probe[0]):
-            continue
-        d = sniff_delimiter(probe)
-        f0, f1 = _split(probe[0], d), _split(probe[1], d)
-        if d is None and (len(f0) < 2 or len(f1) < 2):
-            continue
-        if len(f1) >= 2 and any(_is_number(c) for c in f1) and (
-                len(f0) == len(f1) or d is None):
-            hdr_idx = k
-            break
+    hdr_idx = _find_header(body)
+    if hdr_idx is None:
+        if len(body) > 1 and not any(_data_like(t) for _, t in body[:_HEADER_SEARCH + 1]):
+            raise InputError("no table of numbers found (not a dynamometer export isocorrect "
+                             "knows)", path=name)
+        hdr_idx = 0  # the checks below then name what is wrong with the first line's table
     header_line_no, header_text = body[hdr_idx]
     data = body[hdr_idx + 1:]
     if not data:
@@ -290,8 +349,13 @@ def split_table(text: str, name: str, first_line: int = 1) -> Table:
     if delim is None:
         rows = [t.split() for _, t in data]
     else:
-        rows = list(csv.reader([t for _, t in data], delimiter=delim, quotechar='"',
-                               skipinitialspace=True))
+        reader = csv.reader([t for _, t in data], delimiter=delim, quotechar='"',
+                            skipinitialspace=True)
+        try:
+            rows = list(reader)
+        except csv.Error as exc:
+            raise InputError(f"cannot split this line into cells: {exc}", path=name,
+                             line=data[max(reader.line_num - 1, 0)][0]) from None
     line_no = np.array([i for i, _ in data], dtype=int)
     # decimal comma: data cells like 12,5 when the delimiter is not a comma
     dec = False
