@@ -119,6 +119,62 @@ def _print_comparison(c, out) -> None:
         out(f"note: {n}")
 
 
+def _diagnose_hint(run_path: Path, spec: str, set_, free, effect_files) -> str:
+    """``next: isocorrect diagnose RUN --model SPEC ...`` with the user's own options."""
+    from shlex import quote
+
+    parts = ["isocorrect diagnose", quote(str(run_path)), "--model", quote(spec)]
+    for v in set_ or []:
+        parts += ["--set", quote(v)]
+    for v in free or []:
+        parts += ["--free", quote(v)]
+    for f in effect_files or []:
+        parts += ["--effect-file", quote(str(f))]
+    return "next: " + " ".join(parts) + "   # which effect is missing?"
+
+
+def _num(x: float) -> str:
+    return f"{x:.4g}"
+
+
+def _apply_hint(model) -> str:
+    """How to correct sessions with a fitted model: an ``isocorrect apply`` command line.
+
+    Offset and gravity go through apply's own options (--E, --phi-deg,
+    --arm-length-cm, --limb-mass-kg, --limb-com-cm, --gravity), other catalogue
+    effects through --effects and --set. A model holding plug-in effects cannot
+    be applied from the command line (apply loads no plug-ins): the hint says so.
+    """
+    from isocorrect import effects as fx
+
+    p = model.params
+    plugins = [e.name for e in model.effects if e.name not in fx.CATALOGUE]
+    if plugins:
+        return (f"next: {', '.join(plugins)} is a plug-in, which isocorrect apply does not "
+                f"load: correct in Python with Model([...], **params).inverse(kin, reading) "
+                f"(docs/plugins.md)")
+    parts = ["isocorrect apply SESSION"]
+    if "offset" in model.names:
+        parts.append(f"--E {_num(p['E'])} --phi-deg {_num(p['phi_deg'])} "
+                     f"--arm-length-cm {_num(p['arm_length_m'] * 100)}")
+    else:
+        parts.append("--E 0 --phi-deg 0")
+    if "gravity" in model.names:
+        parts.append(f"--limb-mass-kg {_num(p['limb_mass_kg'])} "
+                     f"--limb-com-cm {_num(p['limb_com_m'] * 100)} --gravity {p['gravity_model']}")
+        if p["gravity_model"] == "weigh":
+            parts.append(f"--weigh-angle-deg {_num(p['weigh_angle_deg'])}")
+    others = [e for e in model.effects if e.name not in ("offset", "gravity")]
+    if others:
+        parts.append("--effects " + ",".join(e.name for e in others))
+        for e in others:
+            for par in e.parameters:
+                v = float(p[par.name])
+                if v != par.default or par.name == "strap_angle_deg":
+                    parts.append(f"--set {par.name}={_num(v)}")
+    return "next: " + " ".join(parts)
+
+
 @handle_errors
 def compare(
     run_path: Path = _RUN,
@@ -168,8 +224,10 @@ def compare(
     folds = run.folds(5)
     rows = []
     for m, fixed in models:
+        # the previous rung's fit is one more start (the same starts as diagnose)
         c = compare_model(run, m, fixed=fixed, extra_free=free or [], noise=noise,
-                          bin_deg=bin_deg)
+                          bin_deg=bin_deg,
+                          previous=dict(comps[-1].fit.values) if comps else None)
         noise = c.noise  # one noise floor (and n_eff) for every model of the ladder
         cv = cross_validated_rms(run, c.model, free_parameters(c.model, fixed, free or []),
                                  dict(c.fit.values), folds)
@@ -202,6 +260,11 @@ def compare(
                            summary=[f"{c.model.spec}: RMS {c.rms_nm:.3g} N·m "
                                     f"({c.ratio:.2f}× the noise floor)" for c in comps])
         message(f"wrote {out} and its PNG figures")
+    last = comps[-1]
+    if last.reaches_floor:
+        message(_apply_hint(last.model))
+    else:
+        message(_diagnose_hint(run_path, last.model.spec, set_, free, effect_file))
 
 
 @handle_errors
@@ -277,6 +340,8 @@ def diagnose(
                            candidates=[c.to_dict() for c in d.candidates if c.fit is not None],
                            summary=d.words)
         message(f"wrote {out} and its PNG figures")
+    if d.explained:
+        message(_apply_hint(d.final.model))
 
 
 def _finite(obj):

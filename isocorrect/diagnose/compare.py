@@ -15,11 +15,24 @@ gravity    limb_mass_kg; only m·l_G is identifiable, so limb_com_m is
            held at its value and the mass means m·l_G / limb_com_m
 inertia    limb_inertia_kgm2
 strap      strap_k_n_per_m, strap_c_ns_per_m; strap_angle_deg fixed at
-           the run's first angle (the strap is fastened at the start
-           position) unless set or freed
+           the value the run's provenance records (a file written by
+           ``isocorrect simulate``), else at the run's first angle (the
+           strap is fastened at the start position, a guess) unless set
+           or freed
 friction   friction_coef (stick speed fixed)
 plug-ins   the effect's ``free_parameters`` (default: all its parameters)
 =========  ==========================================================
+
+Every other parameter stays fixed: at the value the user set, else at the
+value recorded in the run's provenance when an isocorrect simulation made
+the run (``provenance["model"]["params"]``), else at its default.
+
+Starts: a nonlinear fit of E, φ with other effects can settle in a wrong
+minimum (the other effect absorbs part of the offset). Every fit starts from
+the linear offset estimate (:func:`linear_offset_start`), from φ a quarter
+turn either side of it and half a turn away, and, when given, from a previous
+fit (the model one rung down the ladder) and a quarter turn either side of
+that; the lowest cost wins (:func:`fit_starts`).
 
 Where it fails: the residual (model − measured) is averaged per cell of
 direction (con/ecc/iso) × speed × torque level × angle bin, and cells whose
@@ -64,8 +77,14 @@ FREE_BY_EFFECT: dict[str, tuple[str, ...]] = {
 DIRECTION_WORDS = {"con": "concentric", "ecc": "eccentric", "iso": "isometric",
                    "passive": "passive", "rest": "at rest", "moving": "moving"}
 
-#: "Reaches the noise floor": RMS at most this many times the noise floor.
+#: "Reaches the noise floor": RMS at most this many times the noise floor. The one
+#: threshold for compare, diagnose and the residual's signature.
 REACH_FACTOR = 1.1
+
+
+def at_noise_floor(rms_nm: float, floor_nm: float) -> bool:
+    """Whether a residual RMS reaches the noise floor: RMS ≤ REACH_FACTOR × floor."""
+    return bool(rms_nm <= REACH_FACTOR * floor_nm)
 
 
 def effect_free_parameters(effect) -> tuple[str, ...]:
@@ -95,19 +114,87 @@ def free_parameters(model: Model, fixed: Sequence[str] = (), extra: Sequence[str
     return out
 
 
-def prepare_model(model: Model, run: Run, user_set: Sequence[str] = ()) -> tuple[Model, list[str]]:
-    """Fix the parameters a fit cannot or should not free; return the notes saying so."""
-    notes = []
-    if "strap" in model.names and "strap_angle_deg" not in user_set:
+def recorded_parameters(run: Run) -> dict[str, Any]:
+    """Parameter values recorded by the isocorrect simulation that made ``run``.
+
+    A file written by ``isocorrect simulate`` (or a frame from
+    :func:`isocorrect.simulate`) carries its model in its provenance,
+    ``provenance["model"]["params"]``. Any other run gives an empty dict.
+    """
+    prov = getattr(run.session, "provenance", None) or {}
+    if not isinstance(prov, dict):
+        return {}
+    if prov.get("command") != "simulate" and "simulation" not in prov:
+        return {}
+    params = (prov.get("model") or {}).get("params") if isinstance(prov.get("model"), dict) \
+        else None
+    return dict(params) if isinstance(params, dict) else {}
+
+
+def prepare_fixed(model: Model, run: Run, user_set: Sequence[str] = ()
+                  ) -> tuple[Model, list[str], list[str]]:
+    """Fix the parameters a fit cannot or should not free.
+
+    Fixed parameters the user did not set take the value the run's
+    provenance records (:func:`recorded_parameters`); the strap's fastening
+    angle, when not recorded, is guessed as the run's first angle.
+
+    Returns
+    -------
+    model : Model
+    notes : list of str
+        What was fixed, and from where.
+    guessed : list of str
+        Names of fixed parameters whose value is a guess.
+    """
+    notes: list[str] = []
+    guessed: list[str] = []
+    recorded = recorded_parameters(run)
+    fitted = set(free_parameters(model))
+    take = {}
+    for name, value in recorded.items():
+        if (name in model.params and name not in user_set and name not in fitted
+                and value is not None):
+            if isinstance(value, list):
+                value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+            take[name] = value
+    if take:
+        try:
+            trial = model.with_params(**take)
+        except (ParameterError, TypeError, ValueError):
+            trial = None
+        if trial is not None:
+            changed = [k for k, v in take.items() if v != model.params[k]
+                       or k == "strap_angle_deg"]
+            model = trial
+            if changed:
+                notes.append("fixed from the run's provenance (the simulation that made it): "
+                             + ", ".join(f"{k} = {_fmt_value(take[k])}" for k in changed))
+    if ("strap" in model.names and "strap_angle_deg" not in user_set
+            and "strap_angle_deg" not in take):
         a0 = float(run.kin.alpha_rad[0] / DEG)
         model = model.with_params(strap_angle_deg=a0)
-        notes.append(f"strap fastened at the run's first angle, {a0:.1f}° (strap_angle_deg fixed; "
-                     "set it or free it with --free strap_angle_deg)")
+        guessed.append("strap_angle_deg")
+        notes.append(f"strap fastened at the run's first angle, {a0:.1f}° (a guess: "
+                     "strap_angle_deg fixed; set the real angle with --set strap_angle_deg=…)")
     if "gravity" in model.names:
         notes.append(f"gravity: only m·l_G is identifiable; limb_com_m held at "
                      f"{model.params['limb_com_m']:g} m, so limb_mass_kg means "
                      f"m·l_G / {model.params['limb_com_m']:g} m "
                      f"(ergometer gravity model: {model.params['gravity_model']})")
+    return model, notes, guessed
+
+
+def _fmt_value(v) -> str:
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def prepare_model(model: Model, run: Run, user_set: Sequence[str] = ()) -> tuple[Model, list[str]]:
+    """Fix the parameters a fit cannot or should not free; return the notes saying so.
+
+    See :func:`prepare_fixed` (which also names the guessed ones).
+    """
+    model, notes, _ = prepare_fixed(model, run, user_set)
     return model, notes
 
 
@@ -125,9 +212,61 @@ def linear_offset_start(run: Run) -> dict[str, float]:
     return {"E": E0, "phi_deg": float(math.degrees(math.atan2(coef[1], coef[0])))}
 
 
+def fit_starts(run: Run, model: Model, free: Sequence[str],
+               previous: dict[str, float] | None = None) -> list[dict[str, float]]:
+    """Starting points for fitting ``free`` parameters of ``model`` to ``run``.
+
+    Parameters other than E, φ start at their value in ``model`` (or their
+    ``Parameter.start`` when at the default), or at ``previous`` (an earlier
+    fit's values, e.g. the model one rung down the ladder) when it has them.
+    With E and φ free the starts are: ``previous``'s E, φ (when given), the
+    linear offset estimate (:func:`linear_offset_start`), φ a quarter turn
+    either side of the first of these (with the linear E), and half a turn
+    from the linear φ with E = 0.02.
+
+    Returns
+    -------
+    list of dict
+    """
+    specs = model.parameter_specs()
+    base: dict[str, float] = {}
+    for name in free:
+        if name in ("E", "phi_deg"):
+            continue
+        if previous is not None and name in previous:
+            base[name] = float(previous[name])
+            continue
+        cur = float(model.params[name])
+        base[name] = cur if cur != specs[name].default else specs[name].start
+    if not ("E" in free and "phi_deg" in free):
+        for name in ("E", "phi_deg"):
+            if name in free:
+                base[name] = float(previous[name]) if previous and name in previous \
+                    else float(model.params[name])
+        return [base]
+    lin = linear_offset_start(run)
+    starts = []
+    if previous is not None and "E" in previous and "phi_deg" in previous:
+        starts.append({**base, "E": float(previous["E"]), "phi_deg": float(previous["phi_deg"])})
+    starts.append({**base, **lin})
+    phi0 = starts[0]["phi_deg"]
+    for phi in (phi0 + 90.0, phi0 - 90.0):
+        starts.append({**base, "E": lin["E"], "phi_deg": phi})
+    starts.append({**base, "E": 0.02, "phi_deg": lin["phi_deg"] + 180.0})
+    return starts
+
+
 def fit_run(run: Run, model: Model, free: Sequence[str], *, n_eff: float | None = None,
-            starts: Sequence[dict[str, float]] | None = None):
+            starts: Sequence[dict[str, float]] | None = None,
+            previous: dict[str, float] | None = None):
     """Fit ``free`` parameters of ``model`` to ``run`` (against its reference torque).
+
+    Parameters
+    ----------
+    starts : sequence of dict, optional
+        Starting points; default :func:`fit_starts` (with ``previous``).
+    previous : dict, optional
+        An earlier fit's values, used as one more start.
 
     Returns
     -------
@@ -146,21 +285,8 @@ def fit_run(run: Run, model: Model, free: Sequence[str], *, n_eff: float | None 
                          "the true muscle torque, or use a limb-angle channel", path=run.source)
     if not free:
         free = []
-    if starts is None:
-        st = {}
-        if "E" in free and "phi_deg" in free:
-            st.update(linear_offset_start(run))
-        specs = model.parameter_specs()
-        for name in free:
-            if name not in st and name not in ("E", "phi_deg"):
-                cur = float(model.params[name])
-                st[name] = cur if cur != specs[name].default else specs[name].start
-        starts = [st]
-        if "E" in st:
-            alt = dict(st)
-            alt["phi_deg"] = st["phi_deg"] + 180.0
-            alt["E"] = 0.02
-            starts.append(alt)
+    if starts is None and free:
+        starts = fit_starts(run, model, free, previous)
     if not free:
         from isocorrect.fit.leastsq import FitResult, information_criteria
 
@@ -313,6 +439,8 @@ class Comparison:
     whiteness: dict[str, float]
     notes: list[str] = field(default_factory=list)
     signature: Any = None
+    #: Fixed parameters whose value is a guess (e.g. the strap's fastening angle).
+    guessed: list[str] = field(default_factory=list)
 
     @property
     def rms_nm(self) -> float:
@@ -325,7 +453,7 @@ class Comparison:
 
     @property
     def reaches_floor(self) -> bool:
-        return self.rms_nm <= REACH_FACTOR * self.noise.sd_nm
+        return at_noise_floor(self.rms_nm, self.noise.sd_nm)
 
     def params(self, plausibility: bool = True) -> dict[str, dict[str, Any]]:
         """Fitted parameters with 95 % bounds and plausibility."""
@@ -347,6 +475,7 @@ class Comparison:
             "worst_regions": list(self.worst),
             "whiteness": self.whiteness,
             "signature": None if self.signature is None else self.signature.to_dict(),
+            "guessed": list(self.guessed),
             "notes": list(self.notes),
         }
 
@@ -381,7 +510,8 @@ def run_noise(run: Run, residual_nm: np.ndarray) -> NoiseFloor:
 
 def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
                   extra_free: Sequence[str] = (), noise: NoiseFloor | None = None,
-                  bin_deg: float = 15.0, signature: bool = True, fit=None) -> Comparison:
+                  bin_deg: float = 15.0, signature: bool = True, fit=None,
+                  previous: dict[str, float] | None = None) -> Comparison:
     """Fit ``model`` to ``run`` and describe the residual.
 
     Parameters
@@ -400,12 +530,15 @@ def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
         Angle bin width of the failure table, deg.
     fit : FitResult, optional
         An existing fit of this model to this run (not refitted).
+    previous : dict, optional
+        Fitted values of another model on this run (one rung down the ladder):
+        one more start for the fit (:func:`fit_starts`).
 
     Returns
     -------
     Comparison
     """
-    model, notes = prepare_model(model, run, fixed)
+    model, notes, guessed = prepare_fixed(model, run, fixed)
     free = free_parameters(model, fixed, extra_free)
     if noise is None:
         raw = model.forward(run.kin, run.reference_nm) - run.reading_nm \
@@ -413,7 +546,7 @@ def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
         noise = run_noise(run, raw)
     n_eff = noise.n_eff(len(run))
     if fit is None:
-        fit = fit_run(run, model, free, n_eff=n_eff)
+        fit = fit_run(run, model, free, n_eff=n_eff, previous=previous)
     resid = fit.residuals_nm
     table = failure_table(run, resid, noise, bin_deg)
     worst = worst_regions(table, noise)
@@ -422,6 +555,11 @@ def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
     if noise.lower_bound:
         notes.append("noise floor from second differences (no repetitions): a lower bound "
                      "if the export was filtered")
+    guessed = [g for g in guessed if g not in fit.free]
+    if guessed and at_noise_floor(fit.rms_nm, noise.sd_nm):
+        notes.append("the fit reaches the noise floor, but " + ", ".join(guessed)
+                     + " was guessed: a wrong value is absorbed by the fitted parameters "
+                     "without raising the error, so their values depend on the guess")
     sig = None
     if signature:
         from isocorrect.diagnose.signatures import describe_residual
@@ -429,7 +567,7 @@ def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
         sig = describe_residual(run, resid, noise)
     return Comparison(model=fit.model, fit=fit, noise=noise, residual_nm=resid,
                       predicted_nm=resid + run.reading_nm, table=table, worst=worst,
-                      whiteness=white, notes=notes, signature=sig)
+                      whiteness=white, notes=notes, signature=sig, guessed=guessed)
 
 
 def fit_limb_angle(run: Run, model: Model, fixed: Sequence[str] = ()) -> dict[str, Any]:
@@ -459,4 +597,5 @@ def fit_limb_angle(run: Run, model: Model, fixed: Sequence[str] = ()) -> dict[st
 
 __all__ = ["compare_model", "Comparison", "fit_run", "failure_table", "worst_regions",
            "whiteness", "free_parameters", "effect_free_parameters", "fit_params",
-           "prepare_model", "run_noise", "fit_limb_angle", "REACH_FACTOR", "FREE_BY_EFFECT"]
+           "prepare_model", "prepare_fixed", "recorded_parameters", "fit_starts",
+           "at_noise_floor", "run_noise", "fit_limb_angle", "REACH_FACTOR", "FREE_BY_EFFECT"]

@@ -33,10 +33,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from isocorrect import effects as _fx
-from isocorrect.diagnose.compare import (REACH_FACTOR, Comparison, compare_model,
-                                         effect_free_parameters, fit_params, fit_run,
-                                         free_parameters, linear_offset_start,
-                                         prepare_model)
+from isocorrect.diagnose.compare import (REACH_FACTOR, Comparison, at_noise_floor,
+                                         compare_model, fit_params, fit_run,
+                                         free_parameters, prepare_model)
 from isocorrect.diagnose.run import Run
 from isocorrect.errors import FitError, ParameterError
 from isocorrect.model import Model
@@ -175,19 +174,10 @@ def score_candidate(run: Run, current: Comparison, current_model: Model, effect,
         aug = _augment(current_model, effect, extra_params)
         aug, _ = prepare_model(aug, run, fixed)
         free = free_parameters(aug, fixed, extra_free)
-        specs = aug.parameter_specs()
-        start = {k: float(current.fit.values.get(k, aug.params[k])) for k in free}
-        for k in effect_free_parameters(effect):
-            if k in free and k not in extra_params:
-                start[k] = specs[k].start
-        starts = [start]
-        if "E" in free and "phi_deg" in free:
-            # the base fit's geometry may have absorbed part of the missing effect:
-            # also start from the linear offset estimate and from φ a quarter turn away
-            lin = linear_offset_start(run)
-            for phi in (lin["phi_deg"], start["phi_deg"] + 90.0, start["phi_deg"] - 90.0):
-                starts.append({**start, "E": lin["E"], "phi_deg": phi})
-        fit = fit_run(run, aug, free, n_eff=n_eff, starts=starts)
+        # the current fit is one start; the base fit's geometry may have absorbed part of
+        # the missing effect, so the linear offset estimate and φ a quarter turn away are
+        # others (compare.fit_starts: the same starts as compare's ladder)
+        fit = fit_run(run, aug, free, n_eff=n_eff, previous=dict(current.fit.values))
         cv = cross_validated_rms(run, aug, free, dict(fit.values), folds)
     except (FitError, ParameterError) as exc:
         return Candidate(effect=effect.name, model=current_model, fit=None,
@@ -198,7 +188,7 @@ def score_candidate(run: Run, current: Comparison, current_model: Model, effect,
     return Candidate(effect=effect.name, model=fit.model, fit=fit,
                      delta_bic=float(fit.bic - current.fit.bic), cv_rms_nm=cv,
                      rms_nm=fit.rms_nm, params=params, plausible=plausible,
-                     reaches_floor=fit.rms_nm <= REACH_FACTOR * current.noise.sd_nm)
+                     reaches_floor=at_noise_floor(fit.rms_nm, current.noise.sd_nm))
 
 
 def rank(cands: list[Candidate]) -> list[Candidate]:
@@ -285,7 +275,8 @@ def _summary(base, final, ranked, added, explained, floor) -> list[str]:
         return w
     for eff in added:
         w.append(f"adding {eff}" if explained else
-                 f"adding {eff} lowers the error, but not to the noise floor")
+                 f"adding {eff} lowers the error, but not to the noise floor "
+                 f"(RMS ≤ {REACH_FACTOR:g}× the floor)")
     if added:
         w.append(f"{final.model.spec}: residual RMS {final.rms_nm:.3g} N·m "
                  f"({final.rms_nm / floor:.2f}× the noise floor)")

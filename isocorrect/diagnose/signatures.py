@@ -20,6 +20,11 @@ is removed from the full regression (its unique contribution), divided by
 the systematic part of the residual, RSS₀ − n σ² (σ: noise floor). A family
 the run cannot separate (one torque level, one speed, one direction) is
 reported as such instead of guessed.
+
+The residual counts as at the noise floor with the same rule as compare and
+diagnose (RMS ≤ ``REACH_FACTOR`` × noise floor,
+:func:`isocorrect.diagnose.compare.at_noise_floor`); otherwise its
+signature is always described.
 """
 
 from __future__ import annotations
@@ -29,6 +34,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from isocorrect.diagnose.compare import REACH_FACTOR, at_noise_floor
 
 FAMILIES = ("constant", "torque", "torque_dir", "speed", "speed2", "accel")
 
@@ -159,11 +166,13 @@ def describe_residual(run, residual_nm: np.ndarray, noise) -> Signature:
         shares.setdefault(name, 0.0)
     sep = _separability(run)
     sys_rms = math.sqrt(systematic / idx.size)
-    small = sys_rms < 0.5 * noise.sd_nm
+    rms = math.sqrt(float(np.dot(r, r)) / max(n, 1))
+    small = at_noise_floor(rms, noise.sd_nm)
     words = []
     if small:
-        words.append(f"the residual is at the noise floor (systematic part {sys_rms:.2g} N·m "
-                     f"against noise {noise.sd_nm:.2g} N·m): nothing left to describe")
+        words.append(f"the residual is at the noise floor (RMS {rms:.2g} N·m against noise "
+                     f"{noise.sd_nm:.2g} N·m, within {REACH_FACTOR:g}×): nothing left to "
+                     "describe")
     thr = 0.15
 
     def verdict(val: float, separable: bool) -> bool | None:
@@ -198,6 +207,8 @@ def describe_residual(run, residual_nm: np.ndarray, noise) -> Signature:
                 words.append(f"the run does not vary {label}: effects that differ only in "
                              f"their {label} dependence cannot be told apart")
         words.append(f"angle shape: {shape}")
+        words.insert(0, f"systematic part {sys_rms:.2g} N·m RMS on top of the noise "
+                        f"{noise.sd_nm:.2g} N·m")
     return Signature(systematic_rms_nm=sys_rms, shares=shares, separable=sep,
                      grows_with_torque=g_t, depends_on_direction=g_d, grows_with_speed=g_s,
                      angle_shape=shape, looks_like=looks, words=words)
