@@ -7,9 +7,13 @@
 - :func:`run_batch` runs :func:`run_one` on N worker processes
   (:class:`concurrent.futures.ProcessPoolExecutor`; on Linux the workers are
   forked from a parent that has already imported the correction code, so they
-  start without importing anything); a file whose outputs are newer than it is
-  skipped unless ``force`` (an interrupted batch resumes where it stopped);
-  each file's failure is caught in its worker and reported as one line.
+  start without importing anything); a file is skipped unless ``force`` when
+  its outputs are newer than it and their provenance records the same input
+  (SHA-256), the same settings (:meth:`ApplySettings.fingerprint`) and the
+  same tool version, so an interrupted batch resumes where it stopped and a
+  batch run again with other parameters redoes every file, saying why
+  (:func:`stale_reason`); each file's failure is caught in its worker and
+  reported as one line.
 """
 
 from __future__ import annotations
@@ -176,21 +180,105 @@ def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
     return jobs
 
 
-def up_to_date(job: Job) -> bool:
-    """True when every output exists and is at least as new as the input."""
+def shown_label(label: str, include_personal: bool = False) -> str:
+    """A job's label as printed and recorded: without the subject's name in front of
+    a Cybex/HUMAC export's file name (``cybex/Tim 10_59_09 AM 60 5 Left 1.csv`` →
+    ``cybex/10_59_09 AM 60 5 Left 1.csv``) unless ``include_personal``.
+
+    The folders are kept (they are the user's own layout); output files still
+    mirror the input names.
+    """
+    if include_personal:
+        return label
+    from isocorrect.io.readers.cybex import public_file_name
+
+    p = Path(label)
+    public = public_file_name(p.name)
+    return label if public == p.name else str(p.with_name(public))
+
+
+def stale_reason(job: Job, settings=None) -> str | None:
+    """Why ``job`` must be (re)done, or None when its outputs are current.
+
+    Current means: both outputs exist, are at least as new as the input, and
+    their provenance records the input's SHA-256, the tool version, and
+    (``settings`` given) the same :meth:`ApplySettings.fingerprint_sha256`.
+
+    Returns
+    -------
+    str or None
+        ``""`` when there are no earlier outputs (a first run), a short reason
+        (``"settings changed (E, phi_deg)"``, ``"input changed"``...) when
+        earlier outputs are out of date, None when they are current.
+    """
+    from isocorrect import __version__
+    from isocorrect.io.write import file_sha256, read_provenance
+
+    outs = job.outputs
+    present = [o.exists() for o in outs]
+    if not any(present):
+        return ""
+    if not all(present):
+        return "an earlier output is missing"
     try:
         t_in = job.input.stat().st_mtime
-        return all(o.exists() and o.stat().st_mtime >= t_in for o in job.outputs)
+        if any(o.stat().st_mtime < t_in for o in outs):
+            return "input newer than its outputs"
+        provs = [read_provenance(o) for o in outs]
+    except (OSError, ValueError):
+        return "earlier outputs unreadable"
+    if any(p.get("tool") != "isocorrect" for p in provs):
+        return "earlier outputs have no provenance"
+    versions = {str(p.get("version")) for p in provs}
+    if versions != {__version__}:
+        return f"made by isocorrect {', '.join(sorted(versions))}, this is {__version__}"
+    if settings is not None:
+        want = settings.fingerprint_sha256()
+        if any(p.get("settings_sha256") is None for p in provs):
+            return "earlier outputs do not record their settings"
+        if any(p.get("settings_sha256") != want for p in provs):
+            return "settings changed" + _changed(provs[0].get("settings"),
+                                                 settings.fingerprint())
+    try:
+        h = file_sha256(job.input)
     except OSError:
-        return False
+        return "input unreadable"
+    if any(list((p.get("inputs") or {}).values()) != [h] for p in provs):
+        return "input changed"
+    return None
 
 
-def run_one(job: Job, settings, fmt: str | None = None) -> Outcome:
+def _changed(old, new) -> str:
+    """`` (E, phi_deg)``: the settings (parameters by name) that differ, for a reason."""
+    if not isinstance(old, dict):
+        return ""
+    keys = []
+    for k in sorted(set(old) | set(new)):
+        a, b = old.get(k), new.get(k)
+        if a == b:
+            continue
+        if isinstance(a, dict) and isinstance(b, dict) and k in ("params", "sd"):
+            keys += [n if k == "params" else f"SD of {n}" for n in sorted(set(a) | set(b))
+                     if a.get(n) != b.get(n)]
+        else:
+            keys.append(k)
+    return f" ({', '.join(keys)})" if keys else ""
+
+
+def up_to_date(job: Job, settings=None) -> bool:
+    """True when the outputs of ``job`` are current (:func:`stale_reason` is None)."""
+    return stale_reason(job, settings) is None
+
+
+def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcome:
     """Correct one file and write its outputs; never raises for a bad file.
 
     Runs in a worker process: imports the correction code on first use only.
+    ``why`` (from :func:`stale_reason`) is said in the outcome when earlier
+    outputs are replaced.
     """
     t0 = time.perf_counter()
+    label = shown_label(job.label, getattr(settings, "include_personal", False))
     try:
         from isocorrect.correct.apply import correct_file, write_result
         from isocorrect.io.write import check_output_path
@@ -205,18 +293,32 @@ def run_one(job: Job, settings, fmt: str | None = None) -> Outcome:
         if n_mov:
             info["max_peak_raw_nm"] = float(reps["peak_torque_raw_nm"].max())
             info["max_peak_nm"] = float(reps["peak_torque_nm"].max())
-        n_w = len(res.summary["warnings"])
-        reason = f"{n_mov} movements" + (f", {n_w} warning(s)" if n_w else "")
-        return Outcome(job.label, "ok", reason, [str(w) for w in written],
+        warnings = [str(w) for w in res.summary["warnings"]]
+        info["warnings"] = warnings
+        n_w = len(warnings)
+        reason = ((f"redone, {why}: " if why else "") + f"{n_mov} movements"
+                  + (f", {n_w} warning(s)" if n_w else ""))
+        return Outcome(label, "ok", reason, [str(w) for w in written],
                        time.perf_counter() - t0, info)
     except IsocorrectError as exc:
-        return Outcome(job.label, "failed", str(exc), seconds=time.perf_counter() - t0)
+        return Outcome(label, "failed", _public_text(str(exc), job, settings),
+                       seconds=time.perf_counter() - t0)
     except MemoryError:
-        return Outcome(job.label, "failed", "out of memory", seconds=time.perf_counter() - t0)
+        return Outcome(label, "failed", "out of memory", seconds=time.perf_counter() - t0)
     except Exception as exc:  # a bug or an OS error: isolate it to this file
         msg = str(exc).splitlines()[0] if str(exc) else ""
-        return Outcome(job.label, "failed", f"{type(exc).__name__}: {msg}",
+        return Outcome(label, "failed", _public_text(f"{type(exc).__name__}: {msg}", job,
+                                                     settings),
                        seconds=time.perf_counter() - t0)
+
+
+def _public_text(text: str, job: Job, settings) -> str:
+    """``text`` with the input's file name replaced by its public form."""
+    if getattr(settings, "include_personal", False):
+        return text
+    name = job.input.name
+    public = shown_label(name)
+    return text if public == name else text.replace(name, public)
 
 
 def _context():
@@ -240,7 +342,7 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
     workers : int
         Processes (1: in this process).
     force : bool
-        Redo files whose outputs are already newer than the input.
+        Redo files whose outputs are current (see :func:`stale_reason`).
     fmt : str, optional
         Output format.
     on_start : callable, optional
@@ -252,11 +354,16 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
         raise UsageError(f"--workers {workers}: give at least 1")
     results: list[Outcome | None] = [None] * len(jobs)
     todo: list[int] = []
+    why: dict[int, str] = {}
+    personal = getattr(settings, "include_personal", False)
     for i, job in enumerate(jobs):
-        if not force and up_to_date(job):
-            results[i] = Outcome(job.label, "skipped", "outputs newer than the input (--force redoes)",
-                                 [str(o) for o in job.outputs])
+        reason = "" if force else stale_reason(job, settings)
+        if reason is None:
+            results[i] = Outcome(shown_label(job.label, personal), "skipped",
+                                 "outputs current: same input, settings and version "
+                                 "(--force redoes)", [str(o) for o in job.outputs])
         else:
+            why[i] = reason
             todo.append(i)
     for r in results:
         if r is not None and on_done:
@@ -265,7 +372,7 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
         if on_start:
             on_start(len(todo))
         for i in todo:
-            results[i] = run_one(jobs[i], settings, fmt)
+            results[i] = run_one(jobs[i], settings, fmt, why[i])
             if on_done:
                 on_done(results[i])
         return [r for r in results if r is not None]
@@ -274,7 +381,7 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
 
     with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=_context()) as ex:
         # submit before any display thread starts: the workers fork at the first submit
-        futures = {ex.submit(run_one, jobs[i], settings, fmt): i for i in todo}
+        futures = {ex.submit(run_one, jobs[i], settings, fmt, why[i]): i for i in todo}
         if on_start:
             on_start(len(todo))
         for fut in as_completed(futures):
@@ -282,7 +389,8 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
             try:
                 results[i] = fut.result()
             except Exception as exc:  # a worker died (killed, out of memory)
-                results[i] = Outcome(jobs[i].label, "failed", f"worker failed: {type(exc).__name__}")
+                results[i] = Outcome(shown_label(jobs[i].label, personal), "failed",
+                                     f"worker failed: {type(exc).__name__}")
             if on_done:
                 on_done(results[i])
     return [r for r in results if r is not None]
@@ -293,5 +401,5 @@ def exit_code(outcomes: Sequence[Outcome]) -> int:
     return 1 if any(o.status == "failed" for o in outcomes) else 0
 
 
-__all__ = ["Job", "Outcome", "discover", "check_out_folder", "plan", "up_to_date", "run_one", "run_batch",
-           "exit_code", "DEFAULT_EXTENSIONS"]
+__all__ = ["Job", "Outcome", "discover", "check_out_folder", "plan", "up_to_date", "stale_reason",
+           "shown_label", "run_one", "run_batch", "exit_code", "DEFAULT_EXTENSIONS"]

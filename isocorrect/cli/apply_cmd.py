@@ -264,16 +264,26 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
                          "and --limb-com-cm (or --body-mass-kg)")
     if "inertia" in extra_effects and "limb_inertia_kgm2" not in params and seg_inertia:
         params["limb_inertia_kgm2"] = seg_inertia
+    if gravity is not None:
+        gravity = gravity.strip().lower()
+        if gravity not in CLI_GRAVITY:
+            # table_in_reading is chosen by 'table' itself, only for a file that is not
+            # gravity-corrected: asked for directly it could remove a table twice
+            raise ParameterError(f"--gravity {gravity!r}: choose none, perfect, weigh or table "
+                                 "('table' removes the file's own table from the reading by "
+                                 "itself when the file is not gravity-corrected)")
+    cal_sha = None
+    if calibration is not None:
+        from isocorrect.io.write import file_sha256
+
+        cal_sha = file_sha256(calibration)
     settings = ApplySettings(params=params, sd=sd, blocks=blocks, effects=extra_effects,
                              gravity=gravity, noise_nm=noise_nm, level=level,
-                             columns=columns, angle_frame=angle_frame, units=units, notes=notes)
+                             columns=columns, angle_frame=angle_frame, units=units, notes=notes,
+                             calibration_sha256=cal_sha)
     # check every value now, before any file is read
     check = dict(params)
-    g = (gravity or "perfect").lower()
-    from isocorrect.correct.apply import GRAVITY_MODELS
-
-    if g not in GRAVITY_MODELS:
-        raise ParameterError(f"--gravity {g!r}: choose none, perfect, weigh or table")
+    g = gravity or "perfect"
     has_mass = float(check.get("limb_mass_kg", 0) or 0) > 0
     if g == "weigh" and not has_mass:
         raise ParameterError(f"--gravity {g} needs --limb-mass-kg and --limb-com-cm")
@@ -293,6 +303,9 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
     parameter_steps(m, unc)
     return settings
 
+
+#: What ``--gravity`` accepts (the ergometer's gravity models a user states).
+CLI_GRAVITY = ("none", "perfect", "weigh", "table")
 
 #: Parameters with a dedicated option (``--set`` refuses them: no silent override).
 DEDICATED = {
@@ -319,9 +332,9 @@ def _gravity_text(gravity_model, p) -> str:
     """The gravity part of the model line."""
     if gravity_model == "table_in_reading":
         return ", gravity: the file's own table removed from the reading (no limb mass used)"
-    if not gravity_model:
-        return ", no limb weight modelled"
     mass = float(p.get("limb_mass_kg", 0.0) or 0.0)
+    if not gravity_model or (gravity_model == "perfect" and mass <= 0):
+        return ", gravity perfect (the ergometer removed the limb's weight: none modelled)"
     if mass <= 0:
         return f", gravity {gravity_model}, no limb mass (the limb's weight is not removed)"
     return (f", limb {mass:.2f} kg at {p['limb_com_m'] * 100:.1f} cm, gravity "
@@ -329,8 +342,6 @@ def _gravity_text(gravity_model, p) -> str:
 
 
 def _print_result(res, console) -> None:
-    from rich.table import Table
-
     s = res.summary
     p = s["model"]["params"]
     unc = s["uncertainty"]
@@ -353,22 +364,7 @@ def _print_result(res, console) -> None:
     frame_txt = fr.get("description") or fr.get("name", "model")
     console.print(f"angle of peak β in the file's frame ({frame_txt}); work ∫C dθ over the "
                   "arm angle α raw, over the limb angle β corrected")
-    t = Table(title="per repetition: raw → corrected [95 % bounds]", title_justify="left")
-    for c in ("rep", "torque", "motion", "phase", "°/s", "peak raw", "peak N·m [95 %]", "at β°",
-              "work raw", "work J [95 %]", "power raw→corr W"):
-        t.add_column(c, justify="left" if c in ("torque", "motion", "phase") else "right")
-    for r in res.rep_records():
-        phase = r["phase"] + (f" ({r['mode']})" if r.get("mode") and r["mode"] != r["phase"]
-                              else "")
-        t.add_row(str(r["rep"]), r["torque_direction"], r["motion_direction"], phase,
-                  _fmt(r["speed_dps"], 0),
-                  _fmt(r["peak_torque_raw_nm"]),
-                  f"{_fmt(r['peak_torque_nm'])} [{_fmt(r['peak_torque_lo_nm'])}, "
-                  f"{_fmt(r['peak_torque_hi_nm'])}]",
-                  _fmt(r["angle_of_peak_limb_file_deg"]), _fmt(r["work_raw_j"]),
-                  f"{_fmt(r['work_j'])} [{_fmt(r['work_lo_j'])}, {_fmt(r['work_hi_j'])}]",
-                  f"{_fmt(r['power_raw_w'])} → {_fmt(r['power_w'])}")
-    console.print(t)
+    _print_rep_table(res.rep_records(), console, level=float(unc["level"]))
     for rr in s["ratios"]:
         console.print(f"cw/ccw peak ratio at {rr['speed_dps']:g} °/s ({rr['cw_phase']}/"
                       f"{rr['ccw_phase']}; knee in the model frame: flexor/extensor): raw "
@@ -378,6 +374,69 @@ def _print_result(res, console) -> None:
         console.print(f"note: {n}")
     for w in s["warnings"]:
         console.print(f"warning: {w}")
+
+
+def _rep_cells(r: dict) -> dict[str, str]:
+    """One movement's printed values (never cut: the layout adapts to the width)."""
+    phase = r["phase"] + (f" ({r['mode']})" if r.get("mode") and r["mode"] != r["phase"] else "")
+    return {
+        "rep": str(r["rep"]), "torque": r["torque_direction"], "motion": r["motion_direction"],
+        "phase": phase, "speed": _fmt(r["speed_dps"], 0),
+        "peak_raw": _fmt(r["peak_torque_raw_nm"]), "peak": _fmt(r["peak_torque_nm"]),
+        "peak_b": f"[{_fmt(r['peak_torque_lo_nm'])}, {_fmt(r['peak_torque_hi_nm'])}]",
+        "angle": _fmt(r["angle_of_peak_limb_file_deg"]),
+        "work_raw": _fmt(r["work_raw_j"]), "work": _fmt(r["work_j"]),
+        "work_b": f"[{_fmt(r['work_lo_j'])}, {_fmt(r['work_hi_j'])}]",
+        "power": f"{_fmt(r['power_raw_w'])} → {_fmt(r['power_w'])}",
+    }
+
+
+def _print_rep_table(records: list[dict], console, level: float = 0.95) -> None:
+    """The per-movement outcomes in the layout that fits the console without cutting
+    a number: the full table; without the motion and power columns; or, narrower
+    than that (an 80-column terminal), two plain lines per movement."""
+    from rich.measure import Measurement
+    from rich.table import Table
+
+    pct = f"{level * 100:g} %"
+    cells = [_rep_cells(r) for r in records]
+    layouts = (
+        [("rep", "rep"), ("torque", "torque"), ("motion", "motion"), ("phase", "phase"),
+         ("°/s", "speed"), ("peak raw", "peak_raw"), (f"peak N·m [{pct}]", "peak+"),
+         ("at β°", "angle"), ("work raw", "work_raw"), (f"work J [{pct}]", "work+"),
+         ("power raw→corr W", "power")],
+        [("rep", "rep"), ("torque", "torque"), ("phase", "phase"), ("°/s", "speed"),
+         ("peak raw", "peak_raw"), (f"peak N·m [{pct}]", "peak+"), ("at β°", "angle"),
+         ("work raw", "work_raw"), (f"work J [{pct}]", "work+")],
+    )
+    title = f"per repetition: raw → corrected [{pct} bounds]"
+    for cols in layouts:
+        t = Table(title=title, title_justify="left")
+        for head, _ in cols:
+            t.add_column(head, justify="left" if head in ("torque", "motion", "phase")
+                         else "right", no_wrap=True)
+        for c in cells:
+            t.add_row(*[f"{c['peak']} {c['peak_b']}" if k == "peak+" else
+                        f"{c['work']} {c['work_b']}" if k == "work+" else c[k] for _, k in cols])
+        if Measurement.get(console, console.options.update_width(10_000),
+                           t).maximum <= console.width:
+            console.print(t)
+            return
+    console.print(f"per repetition, raw → corrected [{pct} bounds]:")
+    for c in cells:
+        console.print(f"rep {c['rep']} {c['torque']} {c['phase']} {c['speed']} °/s: peak "
+                      f"{c['peak_raw']} → {c['peak']} N·m {c['peak_b']} at β {c['angle']}°")
+        console.print(f"    work {c['work_raw']} → {c['work']} J {c['work_b']}; "
+                      f"mean power {c['power']} W")
+
+
+def _wide_when_piped(console) -> None:
+    """Outside a terminal, lines up to 150 columns (logs keep whole rows) unless
+    COLUMNS says otherwise."""
+    import os
+
+    if not console.is_terminal and not os.environ.get("COLUMNS"):
+        console.width = max(console.width, 150)
 
 
 def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: bool) -> Path | None:
@@ -403,13 +462,19 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
         raise InputError("the file is empty (0 bytes)", path=inp)
     target = _single_target(inp, out, fmt, out_is_dir)
     if target is not None and str(target) != "-":
+        folder = target.parent if str(target.parent) else Path(".")
+        if not folder.exists():
+            # a mistyped --out: a usage error, like any other bad option value
+            from isocorrect.errors import UsageError
+
+            raise UsageError(f"--out {out}: the output folder {folder} does not exist (create "
+                             "it, or end --out with '/' to have a folder made)")
         for o in output_names(target):
             check_output_path(o, [inp])
     res = correct_file(inp, settings)
     data_on_stdout = json_ or (target is not None and str(target) == "-")
     console = err_console() if data_on_stdout else out_console()
-    if not console.is_terminal:
-        console.width = max(console.width, 150)
+    _wide_when_piped(console)
     if not STATE["quiet"]:
         _print_result(res, console)
     written = []
@@ -520,8 +585,7 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
         from rich.table import Table
 
         con = err_console()
-        if not con.is_terminal:
-            con.width = max(con.width, 150)
+        _wide_when_piped(con)
         t = Table(title=f"{len(outcomes)} files: {counts['ok']} ok, {counts['skipped']} "
                         f"skipped, {counts['failed']} failed", title_justify="left")
         for c in ("file", "status", "detail"):
@@ -533,6 +597,9 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
                            f"{o.info['max_peak_nm']:.1f} N·m")
             t.add_row(o.label, o.status, detail)
         con.print(t)
+        for o in outcomes:  # the warnings the table counts, one line each
+            for w in o.info.get("warnings", []):
+                message(f"warning: {o.label}: {w}")
         message(f"outputs under {out}/ (<name>_corrected.{fmt_} per sample, "
                 f"<name>_corrected_reps.csv per repetition)")
         if counts["failed"]:

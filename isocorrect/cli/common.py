@@ -53,8 +53,24 @@ def fail(exc: BaseException, code: int) -> None:
     raise typer.Exit(code)
 
 
+def quiet_broken_pipe() -> None:
+    """The reader of stdout went away (``isocorrect ... -o - | head -1``): point stdout
+    at the null device so that nothing more (not even Python's flush at exit) fails,
+    like standard tools that stop quietly when their output is closed."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # no real stdout (captured in tests)
+        pass
+
+
 def handle_errors(func: Callable) -> Callable:
-    """Turn library errors into one stderr line and an exit code (traceback with --debug)."""
+    """Turn library errors into one stderr line and an exit code (traceback with --debug).
+
+    A closed stdout (``BrokenPipeError``, e.g. piped into ``head``) ends the command
+    quietly with exit code 0.
+    """
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
@@ -62,6 +78,9 @@ def handle_errors(func: Callable) -> Callable:
             return func(*args, **kwargs)
         except typer.Exit:
             raise
+        except BrokenPipeError:
+            quiet_broken_pipe()
+            raise typer.Exit(0)
         except IsocorrectError as exc:
             if STATE["debug"]:
                 raise

@@ -77,4 +77,9 @@ def main(argv: list[str] | None = None) -> None:
     except typer.Abort:
         sys.stderr.write("aborted\n")
         sys.exit(1)
+    except BrokenPipeError:  # stdout closed by its reader (help piped into head)
+        from isocorrect.cli.common import quiet_broken_pipe
+
+        quiet_broken_pipe()
+        sys.exit(0)
     sys.exit(rv if isinstance(rv, int) else 0)

@@ -261,6 +261,9 @@ class ApplySettings:
     include_personal : bool
         Keep a personal prefix of the input's file name (a Cybex export's
         subject name) in the summary and provenance (default False).
+    calibration_sha256 : str or None
+        SHA-256 of the calibration file the offset came from (recorded in the
+        provenance; part of :meth:`fingerprint`).
     """
 
     params: dict[str, Any] = field(default_factory=dict)
@@ -276,6 +279,49 @@ class ApplySettings:
     peak_smooth_s: float = 0.1
     notes: list[str] = field(default_factory=list)
     include_personal: bool = False
+    calibration_sha256: str | None = None
+
+    def fingerprint(self) -> dict[str, Any]:
+        """Everything in these settings that changes an output, JSON-friendly.
+
+        Model parameters, their SDs and covariance blocks, effects, gravity
+        model, noise, coverage, reader options, peak smoothing, whether personal
+        name prefixes are kept, the calibration file's hash, and the tool
+        version. Recorded in every output's provenance (``settings``), so that a
+        batch redoes a file whose outputs were made with other settings.
+        """
+        from isocorrect import __version__
+
+        def plain(x):
+            if isinstance(x, dict):
+                return {str(k): plain(v) for k, v in sorted(x.items())}
+            if isinstance(x, (list, tuple)):
+                return [plain(v) for v in x]
+            if isinstance(x, np.ndarray):
+                return plain(x.tolist())
+            if isinstance(x, np.generic):
+                return x.item()
+            if isinstance(x, Path):
+                return str(x)
+            return x
+
+        return plain({
+            "params": self.params, "sd": self.sd,
+            "blocks": [[list(names), cov] for names, cov in self.blocks],
+            "effects": list(self.effects), "gravity": self.gravity,
+            "noise_nm": self.noise_nm, "level": self.level, "columns": self.columns,
+            "angle_frame": self.angle_frame, "units": self.units,
+            "peak_smooth_s": self.peak_smooth_s, "include_personal": self.include_personal,
+            "calibration_sha256": self.calibration_sha256, "version": __version__,
+        })
+
+    def fingerprint_sha256(self) -> str:
+        """SHA-256 of :meth:`fingerprint` (canonical JSON: sorted keys)."""
+        import hashlib
+        import json
+
+        text = json.dumps(self.fingerprint(), sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()
 
     def gravity_for(self, session) -> tuple[str, list[str], list[str]]:
         """The ergometer's gravity model for one session, with the notes and
@@ -341,10 +387,17 @@ class ApplySettings:
         if gravity in ("table", "table_in_reading") and not has_table:
             raise InputError(f"--gravity {gravity}: this file holds no gravity table",
                              path=session.source)
+        if gravity == "table_in_reading" and corrected is True:
+            # the machine already removed its table: removing it again doubles the weight
+            raise ParameterError(
+                "gravity model 'table_in_reading' removes the file's table from the reading, "
+                "but the file says its reading is already gravity-corrected; use 'table'",
+                path=session.source)
         if gravity == "table" and corrected is False:
             gravity = "table_in_reading"
             notes.append("--gravity table: " + removed
-                         + (" (the limb mass given is not used)" if has_mass else ""))
+                         + (" (--limb-mass-kg/--limb-com-cm given are not used)" if has_mass
+                            else ""))
         elif gravity == "table" and corrected is None:
             warns.append("the file does not say whether its gravity table was applied: taken "
                          "as applied (R = M − G_table), the limb weight modelled from the mass")
@@ -679,7 +732,9 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         "sampling_rate_hz": fs,
         "model": model.describe(),
         "uncertainty": unc.describe() | {"noise_nm": noise, "noise_source": noise_source},
-        "gravity_model": model.params.get("gravity_model") if "gravity" in model.names else None,
+        # a model without gravity takes the reading as free of the limb's weight: perfect
+        "gravity_model": model.params.get("gravity_model") if "gravity" in model.names
+        else "perfect",
         "segmentation": seg.method,
         "n_movements": seg.n_movements,
         "n_repetitions": int(np.unique(seg.movement_rep[seg.movement_rep > 0]).size),
@@ -902,6 +957,11 @@ def correct_file(path, settings: ApplySettings) -> CorrectionResult:
                           peak_smooth_s=settings.peak_smooth_s,
                           notes=list(settings.notes) + g_notes, warnings=g_warns,
                           include_personal=settings.include_personal)
+    # what made these outputs, so that a batch can tell whether they are still current
+    res.provenance["settings"] = settings.fingerprint()
+    res.provenance["settings_sha256"] = settings.fingerprint_sha256()
+    if settings.calibration_sha256:
+        res.provenance["calibration_sha256"] = settings.calibration_sha256
     return res
 
 
