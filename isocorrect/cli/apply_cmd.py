@@ -55,7 +55,7 @@ def apply(
     out: Optional[str] = typer.Option(None, "--out", "-o", help="Output file (one input), or folder (ends with '/', exists, or several inputs); '-' writes the samples to stdout."),
     fmt: Optional[str] = typer.Option(None, "--format", help="csv | parquet (default from the extension; csv for folders)."),
     json_: bool = typer.Option(False, "--json", help="Machine summary (JSON) on stdout."),
-    force: bool = typer.Option(False, "--force", help="Redo files whose outputs are newer than the input."),
+    force: bool = typer.Option(False, "--force", help="Redo every file of a batch, also those whose outputs are current (newer than the input, same input hash, settings and version in their provenance)."),
     workers: int = typer.Option(1, "--workers", "-j", help="Worker processes for folders and several files."),
     glob: Optional[List[str]] = typer.Option(None, "--glob", help="File-name pattern for folders (repeatable); default: readable extensions."),
     show_personal: bool = typer.Option(False, "--show-personal", help="Keep a personal prefix of the input's file name (a Cybex export's subject name) in the summary and provenance. Output file names mirror the input names either way."),
