@@ -90,3 +90,21 @@ def test_public_api_names_resolve_and_import_lazily():
             "print(','.join(m for m in ('numpy', 'pandas', 'scipy') if m in sys.modules))")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.stdout.strip() == ""
+
+
+def test_no_color_means_no_escape_codes_even_on_a_terminal(monkeypatch):
+    import io
+
+    from isocorrect.cli import common
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    buf = Tty()
+    monkeypatch.setattr(common.sys, "stdout", buf)
+    monkeypatch.setenv("NO_COLOR", "1")
+    con = common.out_console()
+    con.file = buf
+    con.print("[bold]peak[/bold] [red]150[/red]")
+    assert "\x1b[" not in buf.getvalue() and "peak 150" in buf.getvalue()

@@ -30,15 +30,22 @@ def err_console():
     """A rich console on stderr (no colour unless a terminal and no NO_COLOR)."""
     from rich.console import Console
 
-    return Console(stderr=True, no_color=not _use_color(sys.stderr),
-                   highlight=False, soft_wrap=False)
+    return Console(stderr=True, highlight=False, soft_wrap=False,
+                   **_style_options(sys.stderr))
 
 
 def out_console():
     """A rich console on stdout."""
     from rich.console import Console
 
-    return Console(no_color=not _use_color(sys.stdout), highlight=False)
+    return Console(highlight=False, **_style_options(sys.stdout))
+
+
+def _style_options(stream) -> dict:
+    """No escape codes at all (colour, bold, italic) with NO_COLOR or off a terminal."""
+    if _use_color(stream):
+        return {}
+    return {"no_color": True, "color_system": None}
 
 
 def message(text: str) -> None:
