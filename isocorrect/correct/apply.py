@@ -666,6 +666,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
 
     seg = _reps.segment(t, kin.alpha_dot_rad_s, c, session.extra, noise_nm=noise,
                         metadata=session.metadata)
+    warnings.extend(seg.warnings)
     smooth_n = max(1, int(round(peak_smooth_s * fs)) | 1) if math.isfinite(fs) else 1
     iso_n = max(1, int(round(ISO_PEAK_SMOOTH_S * fs)) | 1) if math.isfinite(fs) else 1
     sm = dict(smooth_n=smooth_n, smooth_n_iso=iso_n)

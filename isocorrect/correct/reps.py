@@ -12,15 +12,25 @@ keeps every sweep whole:
   shorter than 0.05 s inside it bridged), whose top speed reaches 5 °/s;
   it is trimmed at both ends to the samples above 10 % of its OWN top speed
   (hysteresis: inside the trimmed sweep the arm counts as moving even where
-  it slows down);
+  it slows down), and must then cover ≥ 3° (∫|α̇| dt: velocity noise on a
+  still arm makes short runs above 5 °/s that cover a fraction of a degree);
 - active: |C| > max(0.5 N·m, 5 σ_n, 5 % of the 99th-percentile |C|), with C
   the corrected torque (≈ 0 at rest once the limb's weight is accounted for);
-- a dynamic movement is a sweep with ≥ 5 active samples (with the file's
-  markers, every marked sweep, passive ones too);
+- a dynamic movement is a sweep with ≥ 5 active samples that are more than
+  half of its samples or reach ≥ 0.2 s inside both of its ends (torque that
+  only builds while the arm arrives at a hold is no movement); with the file's
+  markers, every marked sweep, passive ones too;
+- a *passive* movement is a dynamic movement the protocol programs as passive
+  (CPM), or whose largest |C| stays below 10 % of the largest in the file's
+  contractions (a residual limb weight): its samples get the phase
+  ``passive``, it joins the repetition it is in and never enters a ratio;
 - an isometric contraction is a run of active, still samples ≥ 0.2 s long.
-  In a file with dynamic movements it must also be ≥ 0.5 s away from every
-  sweep on both sides: torque held against the end stop at a reversal is not
-  an isometric contraction;
+  In a file with dynamic contractions (not passive) it must also be ≥ 0.5 s
+  away from every sweep on both sides, unless its plateau (median |C|) is
+  more than twice the largest |C| of the sweep(s) next to it: torque held
+  against the end stop at a reversal is not an isometric contraction. A
+  stretch ≥ 1 s left out that way, with a plateau ≥ half the file's largest
+  torque, inside the file's markers, gives a warning (it may be a hold);
 - a *return* is a sweep more than 1.5 × faster than the programmed speed
   (``extra["speed_dps"]``, or ``metadata["speeds_dps"]``): the machine
   bringing the arm back (Cybex fast returns). Returns are not movements:
@@ -47,8 +57,10 @@ Phase per sample: ``con`` (active, moving, C·(direction of motion) > 0),
 
 Speeds and modes
 ----------------
-Each movement has a measured speed (the mean of its samples above 95 % of
-its top speed), a programmed speed where the file gives one (per sample in
+Each movement has a measured speed (the median raw speed over its
+constant-velocity part: the samples whose speed, smoothed over 0.1 s, is
+within 5 % of the smoothed top; velocity noise would raise a mean of the
+fastest raw samples), a programmed speed where the file gives one (per sample in
 ``extra["speed_dps"]``; ``metadata["speeds_dps"]``: one speed, or one per
 CON-TREX movement kind ``extra["move"]`` = 1, 2) and a programmed mode where
 the protocol names it (CON-TREX ``metadata["program"]`` such as
@@ -61,7 +73,10 @@ Outcomes per movement
   Savitzky–Golay smooth (cubic, ``peak_smooth_s`` wide, default 0.1 s) that
   keeps the peak's height but damps the sensor noise that would otherwise
   inflate the maximum (isometric contractions: a 0.3 s moving average, which
-  cannot overshoot a plateau); the angle of peak is read at that sample;
+  cannot overshoot a plateau); no smoothing window runs past the movement's
+  ends (mirrored there), and the peak is capped at the movement's largest
+  sample, so it never exceeds every sample it comes from (a cubic overshoots
+  a step by ≈ 8 %); the angle of peak is read at the smoothed maximum;
 - work ``W = ∫ C dθ`` over the movement's active samples (trapezoidal). Raw
   work integrates the reading over the arm angle α; corrected work integrates
   the corrected torque over the LIMB angle β, because the muscle works through
@@ -70,7 +85,7 @@ Outcomes per movement
 - per target speed and mode, the ratio of the largest cw peak to the largest
   ccw peak (for a knee in the model frame, ccw is extension: the ratio is
   flexor/extensor), only between movements of the same kind (dynamic with
-  dynamic; isometric only in a file without dynamic movements), never with a
+  dynamic; isometric only in a file without dynamic contractions), never with a
   passive movement or one whose phase contradicts its programmed mode.
 """
 
@@ -102,6 +117,21 @@ ISO_SEPARATION_S = 0.5
 RETURN_SPEED_FACTOR = 1.5
 #: Target speeds within this relative distance are one speed for the ratios.
 SPEED_GROUP_REL = 0.1
+#: A sweep covers at least this angle (°): velocity noise alone covers a fraction of it.
+SWEEP_MIN_RANGE_DEG = 3.0
+#: Moving-average width of the velocity for the measured speed (s).
+SPEED_SMOOTH_S = 0.1
+#: A sweep is a contraction when torque is active over more than this fraction of it ...
+SWEEP_ACTIVE_FRACTION = 0.5
+#: ... or at least this far (s) from both of its ends (not only while the arm arrives or leaves).
+SWEEP_CORE_S = 0.2
+#: A contraction sweep whose largest |C| stays below this fraction of the file's largest is passive.
+PASSIVE_FRACTION = 0.1
+#: A still stretch next to a sweep is still an isometric contraction when its plateau (median
+#: |C|) is more than this multiple of the largest |C| in the adjacent sweep(s).
+ISO_PLATEAU_FACTOR = 2.0
+#: Still stretches with torque at least this long (s) that are left out give a warning.
+ISO_WARN_S = 1.0
 
 _MODE_WORDS = {"con": "con", "kons": "con", "konz": "con", "conc": "con", "concentric": "con",
                "ecc": "ecc", "eks": "ecc", "exz": "ecc", "exc": "ecc", "eccentric": "ecc",
@@ -137,7 +167,7 @@ class Segmentation:
     motion : ndarray of int
         Direction of the MOTION per movement: +1 ccw, −1 cw, 0 still (isometric).
     measured_speed_dps : ndarray
-        Mean speed of the samples above 95 % of the movement's top speed.
+        Median speed over the movement's constant-velocity part (module docstring).
     programmed_speed_dps : ndarray
         The file's programmed speed (0: not known).
     mode : ndarray of str
@@ -148,6 +178,8 @@ class Segmentation:
         (``passive`` if none).
     n_returns : int
         Sweeps taken as returns (left out).
+    warnings : list of str
+        What the user must check (isometric holds left out).
     """
 
     phase: np.ndarray
@@ -168,6 +200,7 @@ class Segmentation:
     mode: np.ndarray | None = None
     movement_phase: np.ndarray | None = None
     n_returns: int = 0
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def n_movements(self) -> int:
@@ -316,7 +349,30 @@ def _sweeps(t: np.ndarray, vel_dps: np.ndarray):
         u2, li = np.unique(rid[::-1], return_index=True)
         last[u2] = idx[::-1][li]
     good = first >= 0
-    return first[good], last[good] + 1, sgn[first[good]], top[good]
+    first, stop, top = first[good], last[good] + 1, top[good]
+    # the angle each sweep covers, ∫|α̇| dt: velocity noise on a still arm makes runs that
+    # reach 5 °/s but cover a fraction of a degree
+    cum_deg = np.concatenate(([0.0], np.cumsum(speed * dt)))
+    far = cum_deg[stop] - cum_deg[first] >= SWEEP_MIN_RANGE_DEG
+    first, stop, top = first[far], stop[far], top[far]
+    return first, stop, sgn[first], top
+
+
+def _label_median(values: np.ndarray, label0: np.ndarray, k: int,
+                  default: np.ndarray) -> np.ndarray:
+    """Median of ``values`` per 0-based label (``k`` labels; ``default`` where a label is empty)."""
+    out = np.asarray(default, float).copy()
+    if values.size == 0:
+        return out
+    order = np.lexsort((values, label0))
+    v, lab = values[order], label0[order]
+    cnt = np.bincount(lab, minlength=k)
+    first = np.concatenate(([0], np.cumsum(cnt)[:-1]))
+    has = cnt > 0
+    lo = first[has] + (cnt[has] - 1) // 2
+    hi = first[has] + cnt[has] // 2
+    out[has] = 0.5 * (v[lo] + v[hi])
+    return out
 
 
 def _label(n: int, starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
@@ -379,6 +435,7 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     a_thr = max(0.5, 5.0 * noise_nm, 0.05 * (float(np.percentile(np.abs(c), 99)) if n else 0.0))
     active = np.abs(c) > a_thr
     notes: list[str] = []
+    seg_warnings: list[str] = []
 
     s_st, s_sp, s_sg, s_top = _sweeps(t, vel_dps) if n else (np.zeros(0, int),) * 3 + (np.zeros(0),)
     sweep_id = _label(n, s_st, s_sp)  # 1-based
@@ -389,35 +446,82 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
 
     # measured and programmed speed per sweep; returns
     if s_st.size:
-        near = moving & (speed >= 0.95 * s_top[np.maximum(sweep_id - 1, 0)])
-        cnt = np.bincount(sweep_id[near] - 1, minlength=s_st.size)
-        tot = np.bincount(sweep_id[near] - 1, weights=speed[near], minlength=s_st.size)
-        s_meas = np.where(cnt > 0, tot / np.maximum(cnt, 1), s_top)
+        # the constant-velocity part: samples whose SMOOTHED speed is within 5 % of the
+        # sweep's smoothed top; the speed is the median of the raw speed there (velocity
+        # noise would push a mean of the fastest raw samples above the true speed)
+        w_v = max(1, int(round(SPEED_SMOOTH_S / dt)) | 1) if dt > 0 else 1
+        speed_s = moving_average(speed, w_v)
+        top_s = segment_max(speed_s, s_st, s_sp)
+        sid0 = np.maximum(sweep_id - 1, 0)
+        near = moving & (speed_s >= 0.95 * top_s[sid0])
+        s_meas = _label_median(speed[near], sweep_id[near] - 1, s_st.size, s_top)
     else:
         s_meas = np.zeros(0)
     s_prog, s_mode = _programmed(extra, metadata, n, (s_st + s_sp) // 2)
     s_return = (s_prog > 0) & (s_meas > RETURN_SPEED_FACTOR * s_prog)
 
     markers = _marker_array(extra, n)
-    s_dyn = ~s_return & ((s_act >= 5) | (markers is not None))
-    dynamic_file = bool(np.any(~s_return & (s_act >= 5)))
+    # a sweep is a contraction when its torque is active over most of it, or also away from
+    # its ends: torque that only builds while the arm arrives at a hold (or fades as it
+    # leaves one) does not make a dynamic movement
+    core = int(round(SWEEP_CORE_S / dt)) if dt > 0 else 0
+    c_lo = np.minimum(s_st + core, s_sp)
+    c_hi = np.maximum(s_sp - core, c_lo)
+    s_core = cum_active[c_hi] - cum_active[c_lo]
+    s_substantial = (s_act >= 5) & ((s_act > SWEEP_ACTIVE_FRACTION * (s_sp - s_st))
+                                    | (s_core > 0))
+    abs_c = np.abs(c)
+    s_peak = segment_max(abs_c, s_st, s_sp) if s_st.size else np.zeros(0)
 
-    # isometric contractions: active, still runs
+    # isometric candidates: active, still runs
     still_active = (active & ~moving).astype(int)
     s2, e2 = _runs(still_active)
     iso = (still_active[s2] == 1) & ((e2 - s2) * dt >= ISO_MIN_S) if n else np.zeros(0, bool)
+    # weak sweeps: torque small against the file's contractions (residual limb weight)
+    iso_peak = segment_max(abs_c, s2[iso], e2[iso]) if np.any(iso) else np.zeros(0)
+    largest = max(float(np.max(s_peak[~s_return & s_substantial], initial=0.0)),
+                  float(np.max(iso_peak, initial=0.0)))
+    s_weak = s_peak < PASSIVE_FRACTION * largest
+    s_dyn = ~s_return & (s_substantial | (markers is not None))
+    dynamic_file = bool(np.any(~s_return & s_substantial & ~s_weak))
+
     if dynamic_file and np.any(iso) and s_st.size:
-        # far from every sweep (returns included) on both sides
+        # far from every sweep (returns included) on both sides, unless the plateau is far
+        # above the torque of the sweep(s) next to it (a hold, not torque kept at a reversal)
         j = np.searchsorted(s_st, s2)  # first sweep starting at or after the run's start
-        prev_stop = np.where(j > 0, t[np.maximum(s_sp[np.maximum(j - 1, 0)] - 1, 0)], -np.inf)
-        next_start = np.where(j < s_st.size, t[s_st[np.minimum(j, s_st.size - 1)]], np.inf)
-        sep = ((t[s2] - prev_stop >= ISO_SEPARATION_S)
-               & (next_start - t[np.maximum(e2 - 1, 0)] >= ISO_SEPARATION_S))
-        n_near = int(np.sum(iso & ~sep))
-        iso = iso & sep
+        jp, jn = np.maximum(j - 1, 0), np.minimum(j, s_st.size - 1)
+        prev_stop = np.where(j > 0, t[np.maximum(s_sp[jp] - 1, 0)], -np.inf)
+        next_start = np.where(j < s_st.size, t[s_st[jn]], np.inf)
+        prev_near = t[s2] - prev_stop < ISO_SEPARATION_S
+        next_near = next_start - t[np.maximum(e2 - 1, 0)] < ISO_SEPARATION_S
+        sep = ~prev_near & ~next_near
+        adjacent = np.maximum(np.where(prev_near, s_peak[jp], 0.0),
+                              np.where(next_near, s_peak[jn], 0.0))
+        cand = np.flatnonzero(iso & ~sep)
+        plateau = np.zeros(s2.size)
+        if cand.size:  # median |C| of each candidate run
+            run_lab = _label(n, s2[cand], e2[cand])
+            plateau[cand] = _label_median(abs_c[run_lab > 0], run_lab[run_lab > 0] - 1,
+                                          cand.size, np.zeros(cand.size))
+        held = ~sep & (plateau > ISO_PLATEAU_FACTOR * adjacent)
+        dropped = iso & ~sep & ~held
+        # a warning for what looks like a real hold: long, with a plateau comparable to the
+        # file's contractions, inside the file's markers (not positioning before the test)
+        long_drop = dropped & ((e2 - s2) * dt >= ISO_WARN_S) & (plateau >= 0.5 * largest)
+        if markers is not None:
+            long_drop &= markers[0][(s2 + e2) // 2] > 0
+        n_near = int(np.sum(dropped & ~long_drop))
+        iso = iso & (sep | held)
         if n_near:
             notes.append(f"{n_near} still stretch(es) with torque next to a reversal not counted "
                          "as isometric contractions")
+        if np.any(long_drop):
+            dur = (e2 - s2)[long_drop] * dt
+            seg_warnings.append(
+                f"{int(long_drop.sum())} still stretch(es) with torque of "
+                f"{float(dur.min()):.1f}–{float(dur.max()):.1f} s (isometric holds?) within "
+                f"{ISO_SEPARATION_S:g} s of a movement left out: taken as torque kept at a "
+                "reversal; check the per-sample phases")
 
     d_idx = np.flatnonzero(s_dyn)
     m_start = np.concatenate((s_st[d_idx], s2[iso]))
@@ -428,9 +532,10 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     m_meas = np.concatenate((s_meas[d_idx], np.zeros(int(iso.sum()))))
     m_prog = np.concatenate((s_prog[d_idx], np.zeros(int(iso.sum()))))
     m_mode = np.concatenate((s_mode[d_idx], np.full(int(iso.sum()), "", dtype=object)))
+    m_weak = np.concatenate((s_weak[d_idx], np.zeros(int(iso.sum()), bool)))
     order = np.argsort(m_start, kind="stable")
-    m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode = (
-        x[order] for x in (m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode))
+    m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode, m_weak = (
+        x[order] for x in (m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode, m_weak))
 
     # repetition numbers
     keep = np.ones(m_start.size, bool)
@@ -476,20 +581,27 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
                     notes.append(f"{int(extra_mv.sum())} short sweep(s) inside a marked movement "
                                  "left out")
                 keep &= ~extra_mv
-        m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode, m_rep = (
-            x[keep] for x in (m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode, m_rep))
+        m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode, m_rep, m_weak = (
+            x[keep] for x in (m_start, m_stop, m_kind, m_motion, m_meas, m_prog, m_mode, m_rep,
+                              m_weak))
     else:
         method = "velocity and torque"
         k = m_start.size
         m_rep = np.zeros(k, int)
         first = None
         rep = 0
+        passive_mv = m_weak | (m_mode == "passive")
+        contractions = 0
         for i in range(k):  # per movement, not per sample
             key = (m_kind[i], int(m_motion[i]))
-            if m_kind[i] == "iso" or first is None or key == first:
-                rep += 1
-                if first is None and m_kind[i] != "iso":
-                    first = key
+            if passive_mv[i]:  # a passive sweep joins the repetition it is in
+                rep = max(rep, 1)
+            else:
+                if m_kind[i] == "iso" or first is None or key == first:
+                    rep = rep if (contractions == 0 and rep == 1) else rep + 1
+                    if first is None and m_kind[i] != "iso":
+                        first = key
+                contractions += 1
             m_rep[i] = rep
     k = int(m_start.size)
     movement = _label(n, m_start, m_stop)
@@ -514,6 +626,17 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     phase[active & moving & (power > 0)] = "con"
     phase[active & moving & (power < 0)] = "ecc"
     phase[returning] = "return"
+    # passive movements: programmed passive (CPM), or torque small against the file's
+    # contractions (a residual limb weight is not a contraction)
+    passive_m = (m_kind == "dynamic") & (m_weak | (m_mode == "passive")) if k else np.zeros(0,
+                                                                                          bool)
+    if np.any(passive_m):
+        in_passive = inside & passive_m[mov0]
+        phase[in_passive & np.isin(phase, ("con", "ecc"))] = "passive"
+        n_weak = int(np.sum(passive_m & m_weak & (m_mode != "passive")))
+        if n_weak:
+            notes.append(f"{n_weak} movement(s) with torque below {PASSIVE_FRACTION:.0%} of the "
+                         "file's largest taken as passive (no contraction; out of the ratios)")
     n_ret = int(np.sum(s_return))
     if n_ret:
         notes.append(f"{n_ret} return movement(s) faster than the programmed speed "
@@ -542,7 +665,7 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
                         programmed_speed_dps=m_prog.astype(float),
                         mode=np.asarray(m_mode, dtype=str),
                         movement_phase=majority_phases(phase_arr, movement, k),
-                        n_returns=n_ret)
+                        n_returns=n_ret, warnings=seg_warnings)
 
 
 def _mode_positive(x: np.ndarray) -> int:
@@ -603,9 +726,81 @@ def _smoothers(seg: Segmentation, smooth_n: int, smooth_n_iso: int | None) -> bo
     return smooth_n_iso is not None and smooth_n_iso > 1 and bool(np.any(seg.kind == "iso"))
 
 
+def _reflect_into(idx: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Indices mirrored into [lo, hi) about its end samples (j < lo → 2 lo − j), clipped."""
+    idx = np.where(idx < lo, 2 * lo - idx, idx)
+    idx = np.where(idx >= hi, 2 * (hi - 1) - idx, idx)
+    return np.clip(idx, lo, hi - 1)
+
+
+def _window_smooth(c: np.ndarray, seg: Segmentation, index: np.ndarray, width: int,
+                   mov0: np.ndarray) -> np.ndarray:
+    """The cubic Savitzky–Golay smooth at samples ``index``, each window kept inside the
+    movement ``mov0`` (0-based) by mirroring at the movement's ends."""
+    from isocorrect.correct.uncertainty import savgol_centre_weights
+
+    h = savgol_centre_weights(width, 3)
+    half = width // 2
+    win = index[:, None] + np.arange(-half, half + 1)[None, :]
+    win = _reflect_into(win, seg.starts[mov0][:, None], seg.stops[mov0][:, None])
+    return c[win] @ h
+
+
+def _edge_weights(width: int) -> np.ndarray:
+    """``H[r, m]``: weight of sample ``a + m`` in the smooth at ``a + r`` (``r`` < half a
+    window from a movement's first sample ``a``), the window mirrored about ``a``.
+
+    By the symmetry of the centred weights, the same matrix serves the last sample ``b − 1``
+    with ``b − 1 − r`` and ``b − 1 − m``.
+    """
+    from isocorrect.correct.uncertainty import savgol_centre_weights
+
+    h = savgol_centre_weights(width, 3)
+    half = width // 2
+    r = np.arange(half)[:, None]
+    j = np.arange(-half, half + 1)[None, :]
+    H = np.zeros((half, width))
+    np.add.at(H, (np.broadcast_to(r, (half, width)), np.abs(r + j)),
+              np.broadcast_to(h[None, :], (half, width)))
+    return H
+
+
+def movement_smooth(seg: Segmentation, torque_nm: np.ndarray, width: int) -> np.ndarray:
+    """The peak smooth (:func:`peak_smooth`) with no window running past a movement's ends.
+
+    Inside a movement, the samples within half a window of its first or last sample are
+    smoothed over the movement's own samples mirrored at that end: a cubic fitted across
+    the step from rest to effort would overshoot the plateau (≈ 8 % at a clean step).
+    """
+    c = np.asarray(torque_nm, float)
+    width = int(width) | 1
+    sm = peak_smooth(c, width)
+    if width <= 4 or c.size < width or seg.n_movements == 0:
+        return sm
+    sm = sm.copy()
+    half = width // 2
+    a, b = seg.starts, seg.stops
+    long = b - a >= width  # both ends apart: fixed edge weights
+    if np.any(long):
+        H = _edge_weights(width)
+        al, bl = a[long], b[long]
+        offs = np.arange(width)
+        sm[al[:, None] + np.arange(half)] = c[al[:, None] + offs] @ H.T
+        sm[bl[:, None] - 1 - np.arange(half)] = c[bl[:, None] - 1 - offs] @ H.T
+    if np.any(~long):  # short movements: every sample, windows mirrored at both ends
+        lab = np.isin(seg.movement, np.flatnonzero(~long) + 1)
+        idx = np.flatnonzero(lab)
+        sm[idx] = _window_smooth(c, seg, idx, width, seg.movement[idx] - 1)
+    return sm
+
+
 def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
                 smooth_n_iso: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Peak (in each movement's torque direction, smoothed) and its sample index.
+
+    The smooth stays inside each movement (:func:`movement_smooth`), and the peak is capped
+    at the movement's largest sample in that direction: a smoothed peak never exceeds
+    every sample it comes from.
 
     Returns
     -------
@@ -615,7 +810,7 @@ def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
     if k == 0:
         return np.zeros(0), np.zeros(0, int)
     c = np.asarray(torque_nm, float)
-    sm = peak_smooth(c, smooth_n)
+    sm = movement_smooth(seg, c, smooth_n)
     if _smoothers(seg, smooth_n, smooth_n_iso):
         is_iso = np.isin(seg.movement, np.flatnonzero(seg.kind == "iso") + 1)
         sm = np.where(is_iso, moving_average(c, smooth_n_iso), sm)
@@ -625,14 +820,15 @@ def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
     peak = segment_max(vals, seg.starts, seg.stops)
     hit = np.flatnonzero(inside & (vals == peak[mov0]))
     _, first = np.unique(seg.movement[hit], return_index=True)
-    return peak, hit[first]
+    cap = segment_max(np.where(inside, seg.direction[mov0] * c, -np.inf), seg.starts, seg.stops)
+    return np.minimum(peak, cap), hit[first]
 
 
 def peak_at(seg: Segmentation, torque_nm: np.ndarray, index: np.ndarray, *, smooth_n: int = 1,
             smooth_n_iso: int | None = None) -> np.ndarray:
     """The smoothed torque, signed by each movement's direction, at given samples.
 
-    The same smooth as :func:`peak_values`, evaluated only at ``index`` (one
+    The same smooth and cap as :func:`peak_values`, evaluated only at ``index`` (one
     per movement): how a peak moves when the torque curve is perturbed.
     """
     k = seg.n_movements
@@ -642,14 +838,9 @@ def peak_at(seg: Segmentation, torque_nm: np.ndarray, index: np.ndarray, *, smoo
     n = c.size
     out = np.empty(k)
     w = int(smooth_n) | 1
-    from isocorrect.correct.uncertainty import savgol_centre_weights
-
+    index = np.asarray(index, dtype=np.int64)
     if w > 4 and n >= w:
-        h = savgol_centre_weights(w, 3)
-        half = w // 2
-        padded = np.concatenate((c[half:0:-1], c, c[-2:-half - 2:-1]))
-        win = padded[index[:, None] + np.arange(w)[None, :]]
-        out[:] = win @ h
+        out[:] = _window_smooth(c, seg, index, w, np.arange(k))
     else:
         out[:] = c[index]
     if _smoothers(seg, smooth_n, smooth_n_iso):
@@ -659,7 +850,10 @@ def peak_at(seg: Segmentation, torque_nm: np.ndarray, index: np.ndarray, *, smoo
         lo = np.maximum(index - half, 0)
         hi = np.minimum(index + half + 1, n)
         out[iso] = ((cs[hi] - cs[lo]) / (hi - lo))[iso]
-    return seg.direction * out
+    mov0 = np.maximum(seg.movement - 1, 0)
+    inside = seg.movement > 0
+    cap = segment_max(np.where(inside, seg.direction[mov0] * c, -np.inf), seg.starts, seg.stops)
+    return np.minimum(seg.direction * out, cap)
 
 
 def work_values(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
@@ -750,7 +944,7 @@ def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
     Only movements that can be compared: dynamic movements with a
     concentric or eccentric majority phase that agrees with their programmed
     mode (when the protocol names one) and is not passive; isometric
-    contractions only in a file without dynamic movements (speed 0). Per
+    contractions only in a file without dynamic contractions (speed 0). Per
     speed, one ratio per phase both directions share (con/con, ecc/ecc);
     when they share none, a mixed ratio (e.g. ecc/con) only where the
     protocol programmed those modes (never from the measured phases alone: a
@@ -772,7 +966,7 @@ def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
     mode = seg.mode if seg.mode is not None else np.full(k, "")
     dyn = (seg.kind == "dynamic") & np.isin(mph, ("con", "ecc"))
     dyn &= (mode == "") | (mode == mph)
-    if np.any(seg.kind == "dynamic"):
+    if np.any((seg.kind == "dynamic") & np.isin(mph, ("con", "ecc"))):
         ok = dyn
     else:
         ok = (seg.kind == "iso") & (mph == "iso")
@@ -805,5 +999,5 @@ def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
 
 
 __all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "moving_average",
-           "peak_values", "peak_at", "work_values", "segment_max", "majority_phases",
-           "program_modes", "PHASES"]
+           "peak_values", "peak_at", "work_values", "movement_smooth", "segment_max",
+           "majority_phases", "program_modes", "PHASES"]
