@@ -160,8 +160,9 @@ def _apply_hint(model) -> str:
     else:
         parts.append("--E 0 --phi-deg 0")
     if "gravity" in model.names:
+        g = "table" if str(p["gravity_model"]).startswith("table") else p["gravity_model"]
         parts.append(f"--limb-mass-kg {_num(p['limb_mass_kg'])} "
-                     f"--limb-com-cm {_num(p['limb_com_m'] * 100)} --gravity {p['gravity_model']}")
+                     f"--limb-com-cm {_num(p['limb_com_m'] * 100)} --gravity {g}")
         if p["gravity_model"] == "weigh":
             parts.append(f"--weigh-angle-deg {_num(p['weigh_angle_deg'])}")
     others = [e for e in model.effects if e.name not in ("offset", "gravity")]
