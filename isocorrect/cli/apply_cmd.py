@@ -356,9 +356,11 @@ def _print_result(res, console) -> None:
         + _gravity_text(s["gravity_model"], p)
         + f"; correction factor {s['correction_factor_range'][0]:.3f}–"
           f"{s['correction_factor_range'][1]:.3f}")
-    console.print(f"noise {unc['noise_nm']:.2f} N·m ({unc['noise_source']}); "
+    noise = "unknown" if unc["noise_nm"] is None else f"{unc['noise_nm']:.2f} N·m"
+    console.print(f"noise {noise} ({unc['noise_source']}); "
                   f"{int(unc['level'] * 100)} % bounds: median half-width "
-                  f"{s['median_bound_halfwidth_nm']:.2f} N·m; repetitions from {s['segmentation']}")
+                  f"{_fmt(s['median_bound_halfwidth_nm'], 2)} N·m; repetitions from "
+                  f"{s['segmentation']}")
     console.print(s["bounds_scope"])
     fr = s["frame"] or {}
     frame_txt = fr.get("description") or fr.get("name", "model")

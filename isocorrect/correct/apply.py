@@ -45,8 +45,8 @@ import numpy as np
 
 from isocorrect.correct import reps as _reps
 from isocorrect.correct.uncertainty import monte_carlo_bounds, nonlinearity_index, use_monte_carlo
-from isocorrect.correct.uncertainty import (Uncertainty, estimate_noise_sd, perturbed_models,
-                                            propagate)
+from isocorrect.correct.uncertainty import (Uncertainty, estimate_noise_sd, noise_min_samples,
+                                            perturbed_models, propagate)
 from isocorrect.errors import InputError, ParameterError, UsageError
 from isocorrect.units import DEG
 
@@ -635,9 +635,19 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
 
     warnings: list[str] = list(session.warnings) + list(warnings or [])
     warnings.extend(_gravity_warnings(session, model))
+    noise_known = True
     if unc.noise_nm is None:
         noise = estimate_noise_sd(r if n <= 200_000 else _blocks(r, 100, 2000), fs)
         noise_source = "estimated from the data (Savitzky–Golay residual)"
+        if not math.isfinite(noise):  # too short for the smoother: say so, claim nothing
+            noise_known, noise = False, 0.0
+            need = noise_min_samples(fs)
+            why = (f"{n} samples are too few to estimate it, {need} are needed at {fs:g} Hz"
+                   if need else "no regular sampling rate to estimate it from")
+            noise_source = f"{why}; give --noise-nm"
+            warnings.append(f"sensor noise not estimated: {why}; the error bounds leave it out"
+                            + (" (parameters only)" if unc.names else " (no bounds given)")
+                            + ": give --noise-nm to include it")
     else:
         noise = float(unc.noise_nm)
         noise_source = "given"
@@ -695,6 +705,13 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         for row, (lo_r, hi_r) in zip(ratio_rows, mc["ratio_bounds"]):
             row["lo"], row["hi"] = lo_r, hi_r
         sd = mc["sd"]
+    if not noise_known and not unc.names:  # nothing the bounds could cover: none claimed
+        sd = np.full(n, np.nan)
+        for key in ("peak_torque_lo_nm", "peak_torque_hi_nm", "work_lo_j", "work_hi_j",
+                    "power_lo_w", "power_hi_w"):
+            rep_cols[key] = np.full(seg.n_movements, np.nan)
+        for row in ratio_rows:
+            row["lo"] = row["hi"] = float("nan")
     # when and how fast the arm moved at the raw peak (the reading's own peak sample)
     raw_peak = np.asarray(raw_o["peak_index"], dtype=np.int64)
     rep_cols["time_of_peak_raw_s"] = t[raw_peak]
@@ -721,7 +738,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         "constant_velocity": seg.constant_velocity.astype(np.int8),
     }
     name = public_input_name(session, include_personal)
-    bounds_scope = _bounds_scope(unc, model)
+    bounds_scope = _bounds_scope(unc, model, noise_known)
     if seg.n_movements == 0:
         warnings.append("no repetition found (no movement or contraction above the thresholds)")
     sd_params = unc.sd
@@ -732,7 +749,8 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         "n_samples": n,
         "sampling_rate_hz": fs,
         "model": model.describe(),
-        "uncertainty": unc.describe() | {"noise_nm": noise, "noise_source": noise_source},
+        "uncertainty": unc.describe() | {"noise_nm": noise if noise_known else None,
+                                         "noise_source": noise_source},
         # a model without gravity takes the reading as free of the limb's weight: perfect
         "gravity_model": model.params.get("gravity_model") if "gravity" in model.names
         else "perfect",
@@ -741,7 +759,8 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         "n_repetitions": int(np.unique(seg.movement_rep[seg.movement_rep > 0]).size),
         "correction_factor_range": [float(np.min(geom.V)), float(np.max(geom.V))],
         "max_gravity_residual_nm": float(np.max(np.abs(grav))) if n else 0.0,
-        "median_bound_halfwidth_nm": float(np.median(z * sd)),
+        "median_bound_halfwidth_nm": (float(np.median(z * sd)) if np.all(np.isfinite(sd))
+                                      else None),
         "bounds_scope": bounds_scope,
         "ratios": ratio_rows,
         "notes": list(notes or []) + seg.notes,
@@ -753,6 +772,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         cols["torque_lo_nm"], cols["torque_hi_nm"] = mc["lo"], mc["hi"]
         summary["uncertainty"] = summary["uncertainty"] | mc["record"]
         summary["median_bound_halfwidth_nm"] = float(np.median(0.5 * (mc["hi"] - mc["lo"])))
+        summary["notes"].append("Monte Carlo bounds: " + mc["record"]["resolution"])
     prov = _prov(command="apply", inputs={name: session.sha256}, model=model.describe(),
                  uncertainty=summary["uncertainty"], dialect=session.dialect,
                  frame=session.frame, gravity_model=summary["gravity_model"],
@@ -811,16 +831,19 @@ def public_input_name(session, include_personal: bool = False) -> str:
     return session.public_name(include_personal)
 
 
-def _bounds_scope(unc: Uncertainty, model) -> str:
+def _bounds_scope(unc: Uncertainty, model, noise_known: bool = True) -> str:
     """One line saying what the error bounds cover (what was taken as exact)."""
     names = set(unc.names)
     exact = [n for n, label in (("E", "E"), ("phi_deg", "φ")) if n not in names]
     labels = {"E": "E", "phi_deg": "φ", "limb_mass_kg": "limb mass", "limb_com_m": "limb COM"}
-    covered = ["sensor noise"] + [labels.get(n, n) for n in unc.names]
+    covered = ["sensor noise"] * noise_known + [labels.get(n, n) for n in unc.names]
     text = "bounds: " + (" and ".join(covered) if len(covered) < 3
                          else ", ".join(covered[:-1]) + " and " + covered[-1])
-    if len(covered) == 1:
+    if covered == ["sensor noise"]:
         text = "bounds: sensor noise only"
+    if not noise_known:
+        text = ("no bounds" if not covered else text) + (
+            " (sensor noise unknown: too few samples to estimate it; give --noise-nm)")
     if exact:
         what = " and ".join("E" if n == "E" else "φ" for n in exact)
         text += (f"; {what} taken as exact (give --offset-sd-cm/--E-sd and --phi-sd-deg, or a "

@@ -53,20 +53,42 @@ draw j gives ``y_j = C(R, θ_j) + σ_n·∂C/∂R·ε_j``. The bounds are the
 probabilistically symmetric interval of the y_j (the (1 − level)/2 and
 (1 + level)/2 quantiles, linear between order statistics), so they may be
 asymmetric, and the reported SD is the SD of the y_j. The movement outcomes
-follow the same rule, each draw's peak, angle of peak, work, power and cw/ccw
-ratio taken on that draw's own corrected curve, plus the outcome's
-noise SD (as in the first-order path) times ε_j. The per-sample draws
-are evaluated in blocks of samples (memory ≈ 256 × 16,384 values at a time).
-Typical cost: 256 evaluations of the model, a fraction of a second for a
-session of ten thousand samples; the first-order path is used whenever the
-index is small (e.g. σ_E ≤ 0.01 with E ≥ 0.04 and σ_φ ≤ 10°).
+follow the same rule, each draw's peak, angle of peak, work and power taken on
+that draw's own corrected curve, and its cw/ccw ratio from its own largest
+cw and ccw peaks (the movement that is largest at the stated values need not
+be in every draw), plus the outcome's noise SD (as in the first-order path)
+times ε_j.
+
+Resolution: with N = 256 draws each 2.5 % tail rests on about 6 draws. For
+independent draws the probability held between the two sample quantiles is
+Beta-distributed (Wilks), 94.3 % ± 1.4 % (one SD) at N = 256, 94.9 % ± 0.7 %
+at 1024; scrambled Sobol points do somewhat better, and the coverage tests
+find 93–97 %. The summary's ``resolution`` says this for each result. A
+bound is therefore good to about a tenth of its distance from the value, not
+to the printed digits.
+
+Cost: one evaluation of the model per draw and sample. The session is cut
+into blocks of :data:`MC_BLOCK_SAMPLES` samples that never split a movement;
+in each block every draw's inverse (β from the same geometry) gives both the
+block's per-sample deviations (256 × 32,768 single-precision values, 32 MB,
+per block at a time) and the outcomes of its movements. Measured on a
+2-core machine: a session of 10⁴ samples about 0.3 s (first order 0.02 s);
+10⁶ samples (1,000 s at 1 kHz, offset + gravity) 21 s for the whole
+``apply`` (reading and writing included) against 4.4 s with first order;
+long sessions run two blocks at a time on threads.
+The first-order path is used whenever the index is small (e.g. σ_E ≤ 0.01
+with E ≥ 0.04 and σ_φ ≤ 10°).
 
 Sensor noise: given by the user, or estimated from the data by
 :func:`estimate_noise_sd`: the robust SD (1.4826 × MAD) of the reading minus a
 Savitzky–Golay smooth (cubic, 0.25 s window), divided by √(1 − h₀) (h₀: the
 smoother's centre weight), which is exact for white noise. Noise that the
 ergometer already low-passed below about 10 Hz is partly taken for signal and
-so underestimated: give ``noise_nm`` when it is known.
+so underestimated: give ``noise_nm`` when it is known. A session shorter than
+two windows (0.5 s: :func:`noise_min_samples`) gives no estimate: the noise is
+then reported as unknown (``None`` in the summary, with a warning), the
+bounds cover the parameters only, and with no uncertain parameter no bounds
+are given (NaN) rather than bounds of zero width.
 
 Limits: E and φ taken as normal in the polar pair (when the offset is smaller
 than its own uncertainty the direction is nearly undefined and a normal φ is
@@ -321,6 +343,20 @@ def _savgol_centre_weights(window: int, order: int) -> np.ndarray:
     return X[half] @ np.linalg.pinv(X)
 
 
+def noise_min_samples(fs_hz: float, window_s: float = 0.25, order: int = 3) -> int | None:
+    """Fewest samples :func:`estimate_noise_sd` can work with: two smoothing windows.
+
+    The window is ``window_s · fs_hz`` samples, made odd and at least
+    ``order + 3`` (0.25 s: 50 samples at 100 Hz, 502 at 1 kHz). None when the
+    sampling rate is not a positive finite number.
+    """
+    if not (fs_hz > 0 and math.isfinite(fs_hz)):
+        return None
+    w = int(round(window_s * fs_hz)) | 1
+    w = max(w, order + 3 if (order + 3) % 2 else order + 4)
+    return 2 * w
+
+
 def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3) -> float:
     """Sensor-noise SD estimated from the reading itself, N·m.
 
@@ -343,7 +379,8 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
     Returns
     -------
     float
-        The estimate (0 for fewer samples than one window).
+        The estimate; NaN when it cannot be made: fewer samples than
+        :func:`noise_min_samples` (two windows), or no sampling rate.
 
     Notes
     -----
@@ -351,12 +388,10 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
     taken as signal and underestimated.
     """
     r = np.asarray(torque_nm, dtype=float)
-    if not (fs_hz > 0 and math.isfinite(fs_hz)):
-        return 0.0
-    w = int(round(window_s * fs_hz)) | 1
-    w = max(w, order + 3 if (order + 3) % 2 else order + 4)
-    if r.size < 2 * w:
-        return 0.0
+    need = noise_min_samples(fs_hz, window_s, order)
+    if need is None or r.size < need:
+        return float("nan")
+    w = need // 2
     h = savgol_centre_weights(w, order)
     smooth = np.convolve(r, h[::-1], mode="valid")
     resid = r[w // 2: w // 2 + smooth.size] - smooth
@@ -386,8 +421,9 @@ NONLINEAR_FLOOR = 2e-3
 MC_DRAWS = 256
 #: Seed of the scrambling: fixed, so the same input gives the same bounds.
 MC_SEED = 20080901
-#: Samples per block in the per-sample Monte Carlo (memory: MC_DRAWS × this many values).
-MC_BLOCK_SAMPLES = 16_384
+#: Samples per block in the Monte Carlo (memory: MC_DRAWS × this many single-precision
+#: values per block; blocks are cut between movements).
+MC_BLOCK_SAMPLES = 32_768
 
 
 def nonlinearity_index(model, unc: Uncertainty) -> float:
@@ -524,6 +560,102 @@ def drawn_models(model, unc: Uncertainty, n_draws: int = MC_DRAWS, seed: int = M
     return [model.with_params(**p) for p in parameter_draws(model, unc, n_draws, seed)]
 
 
+def _inverse_and_beta(model, kin, reading_nm):
+    """Corrected torque and limb angle β of one model, its geometry evaluated once.
+
+    The same as ``(model.inverse(kin, R), model.geometry(kin.alpha_rad).beta_rad)``:
+    for the built-in effects (no reading terms) the geometry of the inverse's
+    own evaluation context gives β; with plug-in reading terms, the two calls.
+    """
+    if any(e.has_reading_term for e in model.effects):
+        return model.inverse(kin, reading_nm), model.geometry(kin.alpha_rad).beta_rad
+    r = np.asarray(reading_nm, dtype=float)
+    ctx = model.context(kin)
+    return model._inverse_core(ctx, r, model._parts(ctx)), ctx.geom.beta_rad
+
+
+def _sample_blocks(seg, n: int, block_samples: int, halo: int) -> list[tuple[int, int]]:
+    """Contiguous sample ranges [a, b) covering 0..n, none cutting through a movement.
+
+    Each range holds about ``block_samples`` samples (at least half that, more
+    where one movement is longer); a single range when ``n`` is not larger.
+    """
+    size = max(int(block_samples), 4 * halo + 4)
+    if n <= size:
+        return [(0, n)]
+    starts = np.asarray(seg.starts, dtype=np.int64)
+    stops = np.asarray(seg.stops, dtype=np.int64)
+    out, a = [], 0
+    while a < n:
+        p = a + size
+        if p >= n - size // 2:
+            p = n
+        else:
+            i = int(np.searchsorted(stops, p, side="right"))  # first movement ending after p
+            if i < starts.size and starts[i] < p:  # it spans p: cut before or after it
+                p = int(starts[i]) if starts[i] - a >= size // 2 else int(stops[i])
+                if n - p < size // 2:
+                    p = n
+        out.append((a, p))
+        a = p
+    return out
+
+
+def _sub_segmentation(seg, a: int, b: int, m0: int, m1: int):
+    """The segmentation of samples [a, b) keeping movements m0..m1−1 (0-based) only.
+
+    Per-sample arrays are sliced, per-movement arrays cut to the kept
+    movements, their sample ranges shifted; samples of other movements (the
+    margins of a block) become "outside any movement".
+    """
+    import dataclasses
+
+    n, k = seg.movement.size, seg.n_movements
+    changes = {}
+    for f in dataclasses.fields(seg):
+        v = getattr(seg, f.name)
+        if f.name in ("movement", "starts", "stops") or not isinstance(v, np.ndarray) or v.ndim == 0:
+            continue
+        if v.shape[0] == n:
+            changes[f.name] = v[a:b]
+        elif v.shape[0] == k:
+            changes[f.name] = v[m0:m1]
+    mov = seg.movement[a:b]
+    changes["movement"] = np.where((mov > m0) & (mov <= m1), mov - m0, 0)
+    changes["starts"] = seg.starts[m0:m1] - a
+    changes["stops"] = seg.stops[m0:m1] - a
+    return dataclasses.replace(seg, **changes)
+
+
+def _interval_of_deviations(dev, central, level: float):
+    """Bounds from draws given as deviations ``d_j = y_j − central`` (shape (N, m)).
+
+    Quantiles as :func:`numpy.quantile` (linear between order statistics) of
+    the deviations, sorted in single precision (their size, not the torque's,
+    sets the rounding: 10⁻⁷ of the spread), added back to ``central``; NaN
+    where a draw is not finite.
+    """
+    d = np.asarray(dev)
+    central = np.asarray(central, dtype=float)
+    nd = d.shape[0]
+    sd = np.std(d, axis=0, dtype=np.float64)
+    s = np.ascontiguousarray(d.T, dtype=np.float32)
+    s.sort(axis=1)
+    bounds = []
+    for q in ((1.0 - level) / 2.0, (1.0 + level) / 2.0):
+        pos = q * (nd - 1)
+        i = min(int(math.floor(pos)), nd - 1)
+        f = pos - i
+        j = min(i + 1, nd - 1)
+        bounds.append(s[:, i].astype(np.float64) * (1.0 - f) + s[:, j].astype(np.float64) * f)
+    bad = ~np.all(np.isfinite(d), axis=0)
+    lo = central + np.minimum(bounds[0], 0.0)
+    hi = central + np.maximum(bounds[1], 0.0)
+    if np.any(bad):
+        lo, hi, sd = (np.where(bad, np.nan, x) for x in (lo, hi, sd))
+    return lo, hi, sd
+
+
 def interval_from_draws(central, draws, level: float, noise_sd=0.0, noise_normals=None):
     """Bounds from Monte Carlo draws: the (1 ∓ level)/2 quantiles of y_j = x_j + σ ε_j.
 
@@ -543,8 +675,9 @@ def interval_from_draws(central, draws, level: float, noise_sd=0.0, noise_normal
     Returns
     -------
     (lo, hi, sd) : ndarray
-        Quantiles of the y_j (linear between order statistics), widened to
-        hold ``central`` if need be, and the SD of the y_j.
+        Quantiles of the y_j (linear between order statistics, as
+        :func:`numpy.quantile`), widened to hold ``central`` if need be, and
+        the SD of the y_j; NaN where a draw is not finite.
 
     References
     ----------
@@ -553,12 +686,13 @@ def interval_from_draws(central, draws, level: float, noise_sd=0.0, noise_normal
     central = np.asarray(central, dtype=float)
     y = np.asarray(draws, dtype=float)
     w = np.asarray(noise_sd, dtype=float)
+    dev = y - central
     if np.any(w != 0):
         if noise_normals is None:
             raise ValueError("noise_normals are needed with a noise SD")
-        y = y + np.asarray(noise_normals, dtype=float)[:, None] * w
-    q_lo, q_hi = np.quantile(y, [(1.0 - level) / 2.0, (1.0 + level) / 2.0], axis=0)
-    return np.minimum(q_lo, central), np.maximum(q_hi, central), np.std(y, axis=0)
+        dev = dev + np.asarray(noise_normals, dtype=float)[:, None] * w
+    with np.errstate(invalid="ignore"):
+        return _interval_of_deviations(dev, central, level)
 
 
 #: Movement outcomes bounded by :func:`monte_carlo_bounds`: outcome key → (value, lo, hi) columns.
@@ -573,6 +707,16 @@ def monte_carlo_bounds(model, unc: Uncertainty, kin, reading_nm, time_s, seg, ce
                        n_draws: int = MC_DRAWS, seed: int = MC_SEED,
                        block_samples: int = MC_BLOCK_SAMPLES) -> dict:
     """Monte Carlo bounds of every sample and movement outcome (see the module notes).
+
+    One pass per draw: the session is cut into blocks of about
+    ``block_samples`` samples that never split a movement; in each block every
+    draw's model is evaluated once (its inverse, and β from the same
+    geometry), giving both the per-sample deviations from the central value
+    (kept for all draws of the block: ``n_draws`` × ``block_samples`` single
+    precision values) and the outcomes of the block's movements (evaluated
+    with a margin of samples either side, so that the peak's smooth sees the
+    same neighbours as over the whole file). Long sessions run two blocks at a
+    time on threads.
 
     Parameters
     ----------
@@ -604,8 +748,10 @@ def monte_carlo_bounds(model, unc: Uncertainty, kin, reading_nm, time_s, seg, ce
     dict
         ``lo``, ``hi``, ``sd`` (per sample); ``rep_columns`` (lo/hi columns of
         the outcomes, ``angle_of_peak_sd_deg``); ``ratio_bounds`` (list of
-        (lo, hi), in the order of ``noise_ratio_rows``); ``record`` (the
-        method, for the summary and provenance).
+        (lo, hi), in the order of ``noise_ratio_rows``: each draw's ratio is
+        its own largest cw peak over its own largest ccw peak, among the
+        movements the ratio compares); ``record`` (the method and its
+        resolution, for the summary and provenance).
 
     References
     ----------
@@ -619,66 +765,134 @@ def monte_carlo_bounds(model, unc: Uncertainty, kin, reading_nm, time_s, seg, ce
     c = np.asarray(central_nm, dtype=float)
     n = r.size
     smooth = dict(smooth or {})
+    halo = max(int(smooth.get("smooth_n") or 1), int(smooth.get("smooth_n_iso") or 1)) // 2 + 1
     params, eps = _draws(model, unc, n_draws, seed)
     models = [model.with_params(**p) for p in params]
     z = unc.z
     nd = len(models)
-    one_block = n <= block_samples
-    per_sample = np.empty((nd, n)) if one_block else None
+    k = seg.n_movements
     keys = ("peak_nm", "work_j", "power_w", "peak_angle_deg")
-    out = {k: np.empty((nd, seg.n_movements)) for k in keys}
-    for j, m_j in enumerate(models):  # per draw (each draw vectorised over samples)
-        c_j = m_j.inverse(kin, r)
-        if one_block:
-            per_sample[j] = c_j
-        if seg.n_movements:
-            o = _reps.outcomes(seg, m_j.geometry(kin.alpha_rad).beta_rad, c_j, t, **smooth)
-            for k in keys:
-                out[k][j] = o[k]
-    lo, hi, sd = np.empty(n), np.empty(n), np.empty(n)
+    out = {key: np.empty((nd, k)) for key in keys}
     w = np.broadcast_to(np.asarray(sample_noise_sd_nm, dtype=float), (n,))
-    for a in range(0, n, block_samples):
-        b = min(n, a + block_samples)
-        if one_block:
-            block = per_sample
+    noisy = bool(np.any(w != 0))
+    lo, hi, sd = np.empty(n), np.empty(n), np.empty(n)
+    blocks = (_sample_blocks(seg, n, block_samples, halo)
+              if seg.movement.size == n and k != n else [(0, n)])
+
+    def run(a: int, b: int) -> None:
+        if (a, b) == (0, n):
+            ea, eb, m0, m1, sub_kin, sub_seg = 0, n, 0, k, kin, seg
         else:
-            sub = Kinematics(kin.alpha_rad[a:b], kin.alpha_dot_rad_s[a:b],
-                             kin.alpha_ddot_rad_s2[a:b])
-            block = np.empty((nd, b - a))
-            for j, m_j in enumerate(models):
-                block[j] = m_j.inverse(sub, r[a:b])
-        lo[a:b], hi[a:b], sd[a:b] = interval_from_draws(c[a:b], block, unc.level, w[a:b], eps)
+            ea, eb = max(0, a - halo), min(n, b + halo)
+            m0, m1 = (int(x) for x in np.searchsorted(seg.starts, [a, b]))
+            sub_kin = Kinematics(kin.alpha_rad[ea:eb], kin.alpha_dot_rad_s[ea:eb],
+                                 kin.alpha_ddot_rad_s2[ea:eb])
+            sub_seg = _sub_segmentation(seg, ea, eb, m0, m1)
+        dev = np.empty((nd, b - a), dtype=np.float32)
+        for j, m_j in enumerate(models):  # per draw (each draw vectorised over samples)
+            c_j, beta_j = _inverse_and_beta(m_j, sub_kin, r[ea:eb])
+            if m1 > m0:
+                o = _reps.outcomes(sub_seg, beta_j, c_j, t[ea:eb], **smooth)
+                for key in keys:
+                    out[key][j, m0:m1] = o[key]
+            d_j = c_j[a - ea:b - ea] - c[a:b]
+            if noisy:
+                d_j += eps[j] * w[a:b]
+            dev[j] = d_j
+        with np.errstate(invalid="ignore"):
+            lo[a:b], hi[a:b], sd[a:b] = _interval_of_deviations(dev, c[a:b], unc.level)
+
+    if len(blocks) > 1 and n >= 100_000:  # independent array programs: numpy releases the GIL
+        import os
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as ex:
+            list(ex.map(lambda ab: run(*ab), blocks))
+    else:
+        for a, b in blocks:
+            run(a, b)
     rep_columns: dict[str, np.ndarray] = {}
-    for k, (val, lo_col, hi_col) in _OUTCOME_COLUMNS.items():
+    for key, (val, lo_col, hi_col) in _OUTCOME_COLUMNS.items():
         v = np.asarray(noise_rep_columns[val], dtype=float)
         w_k = (np.asarray(noise_rep_columns[hi_col], dtype=float) - v) / z
         with np.errstate(invalid="ignore"):
-            lo_k, hi_k, _ = interval_from_draws(v, out[k], unc.level,
+            lo_k, hi_k, _ = interval_from_draws(v, out[key], unc.level,
                                                 np.where(np.isfinite(w_k), w_k, 0.0), eps)
         rep_columns[lo_col], rep_columns[hi_col] = lo_k, hi_k
     rep_columns["angle_of_peak_sd_deg"] = (np.std(out["peak_angle_deg"], axis=0)
-                                           if seg.n_movements else np.zeros(0))
+                                           if k else np.zeros(0))
     ratio_bounds = []
     if noise_ratio_rows:
-        base = _reps.ratios(seg, np.asarray(noise_rep_columns["peak_torque_nm"], dtype=float))
-        for rr, nr in zip(base, noise_ratio_rows):
-            i, j = rr["cw_index"], rr["ccw_index"]
+        # each draw compares its own largest peaks: the movement with the largest peak at
+        # the stated parameters need not be the largest in every draw
+        per_draw = _draw_ratios(_reps, seg, out["peak_nm"], len(noise_ratio_rows))
+        for q, nr in enumerate(noise_ratio_rows):
             ratio = float(nr["ratio_cw_ccw"])
-            rd = out["peak_nm"][:, i] / out["peak_nm"][:, j]
+            rd = per_draw[:, q]
             lo_r, hi_r, _ = interval_from_draws(np.array([ratio]), rd[:, None], unc.level,
                                                 np.array([(float(nr["hi"]) - ratio) / z]), eps)
             ratio_bounds.append((float(lo_r[0]), float(hi_r[0])))
+    tail = (1.0 - unc.level) / 2.0 * nd
     record = {"method": "Monte Carlo (JCGM 101): scrambled Sobol draws of all uncertain "
                         "parameters and the sensor noise, quantile bounds",
               "draws": nd, "seed": seed,
+              "draws_per_tail": tail,
+              "resolution": (f"{nd} draws: each {100 * (1 - unc.level) / 2:g} % tail rests on "
+                             f"about {tail:.0f} draws; the stated level holds to about "
+                             f"±{100 * _content_sd(nd, unc.level):.1f} percentage points "
+                             "(one SD, for independent draws)"),
               "nonlinearity_index": nonlinearity_index(model, unc),
               "nonlinearity_threshold": NONLINEAR_THRESHOLD}
     return {"lo": lo, "hi": hi, "sd": sd, "rep_columns": rep_columns,
             "ratio_bounds": ratio_bounds, "record": record}
 
 
+def _draw_ratios(reps_mod, seg, peaks: np.ndarray, n_rows: int) -> np.ndarray:
+    """cw/ccw ratios of :func:`isocorrect.correct.reps.ratios` for every draw, (N, rows).
+
+    Which movements each ratio compares does not depend on the peaks, only the
+    largest of them does: the movements of each ratio are found once, by
+    letting each movement in turn stand out, then every draw's ratio is its
+    largest cw peak over its largest ccw peak (NaN when that is not positive).
+    With more movements than draws, ``ratios`` is simply called per draw.
+    """
+    nd, k = peaks.shape
+    if k > nd:
+        return np.array([[r["ratio"] for r in reps_mod.ratios(seg, peaks[j])]
+                         for j in range(nd)]).reshape(nd, n_rows)
+    cw = np.zeros((n_rows, k), bool)
+    ccw = np.zeros((n_rows, k), bool)
+    for m in range(k):  # per movement: is it among those a ratio compares?
+        probe = np.ones(k)
+        probe[m] = 2.0
+        rows = reps_mod.ratios(seg, probe)
+        for q, row in enumerate(rows[:n_rows]):
+            cw[q, m] |= row["cw_index"] == m
+            ccw[q, m] |= row["ccw_index"] == m
+    out = np.full((nd, n_rows), np.nan)
+    for q in range(n_rows):
+        if cw[q].any() and ccw[q].any():
+            num = peaks[:, cw[q]].max(axis=1)
+            den = peaks[:, ccw[q]].max(axis=1)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out[:, q] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.nan)
+    return out
+
+
+def _content_sd(n_draws: int, level: float) -> float:
+    """SD of the probability held between the two sample quantiles of ``n_draws`` draws.
+
+    For independent draws the content between order statistics r < s is
+    Beta(s − r, N − s + r + 1) (Wilks); r, s the (1-based, fractional) ranks
+    of the quantiles, 1 + q(N − 1).
+    """
+    a = (n_draws - 1) * level
+    b = n_draws + 1 - a
+    return math.sqrt(a * b / ((a + b) ** 2 * (a + b + 1)))
+
+
 __all__ = ["Uncertainty", "z_value", "parameter_steps", "perturbed_models", "propagate",
-           "estimate_noise_sd", "savgol_centre_weights", "STEP_FRACTION",
+           "estimate_noise_sd", "noise_min_samples", "savgol_centre_weights", "STEP_FRACTION",
            "nonlinearity_index", "use_monte_carlo", "parameter_draws", "drawn_models",
            "interval_from_draws", "monte_carlo_bounds", "NONLINEAR_THRESHOLD",
            "NONLINEAR_FLOOR", "MC_DRAWS", "MC_SEED", "MC_BLOCK_SAMPLES"]
