@@ -117,13 +117,9 @@ def _own_layout_header(path: Path) -> tuple[int, dict] | None:
 
 def _to_numpy(col) -> np.ndarray:
     """A pyarrow column as numpy; dictionary-encoded text as a fixed-width str array."""
-    import pyarrow as pa
+    from isocorrect.io.arrow import to_numpy
 
-    if pa.types.is_dictionary(col.type):
-        col = col.combine_chunks()
-        labels = np.asarray(col.dictionary.to_pylist(), dtype=str)
-        return labels[col.indices.to_numpy(zero_copy_only=False)]
-    return col.to_numpy()
+    return to_numpy(col)
 
 
 class _Columns(dict):
@@ -1000,16 +996,12 @@ def output_names(samples_out: Path) -> tuple[Path, Path]:
 def _arrow_table(cols: dict[str, np.ndarray]):
     import pyarrow as pa
 
+    from isocorrect.io.arrow import from_numpy
+
     arrays, names = [], []
     for k, v in cols.items():
         v = np.asarray(v)
-        if v.dtype.kind == "f":
-            v = np.round(v, 6)
-            arrays.append(pa.array(v, type=pa.float64()))
-        elif v.dtype.kind in "iub":
-            arrays.append(pa.array(v))
-        else:
-            arrays.append(pa.array(v.astype(str), type=pa.string()))
+        arrays.append(from_numpy(np.round(v, 6) if v.dtype.kind == "f" else v))
         names.append(k)
     return pa.Table.from_arrays(arrays, names=names)
 

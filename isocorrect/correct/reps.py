@@ -619,20 +619,22 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
 
     # phase
     returning = moving & s_return[np.maximum(sweep_id - 1, 0)] if s_st.size else np.zeros(n, bool)
-    phase = np.full(n, "rest", dtype=object)
-    phase[moving & ~active] = "passive"
-    phase[active & ~moving] = "iso"
+    # phases as small integer codes (indices into PHASES), turned into text once at the end
+    P = {name: i for i, name in enumerate(PHASES)}
+    code = np.full(n, P["rest"], dtype=np.int8)
+    code[moving & ~active] = P["passive"]
+    code[active & ~moving] = P["iso"]
     power = c * move_sign
-    phase[active & moving & (power > 0)] = "con"
-    phase[active & moving & (power < 0)] = "ecc"
-    phase[returning] = "return"
+    code[active & moving & (power > 0)] = P["con"]
+    code[active & moving & (power < 0)] = P["ecc"]
+    code[returning] = P["return"]
     # passive movements: programmed passive (CPM), or torque small against the file's
     # contractions (a residual limb weight is not a contraction)
     passive_m = (m_kind == "dynamic") & (m_weak | (m_mode == "passive")) if k else np.zeros(0,
                                                                                           bool)
     if np.any(passive_m):
         in_passive = inside & passive_m[mov0]
-        phase[in_passive & np.isin(phase, ("con", "ecc"))] = "passive"
+        code[in_passive & ((code == P["con"]) | (code == P["ecc"]))] = P["passive"]
         n_weak = int(np.sum(passive_m & m_weak & (m_mode != "passive")))
         if n_weak:
             notes.append(f"{n_weak} movement(s) with torque below {PASSIVE_FRACTION:.0%} of the "
@@ -644,10 +646,16 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
                      f"{float(np.median(s_prog[s_return])):.0f} °/s) left out of the outcomes "
                      "(phase 'return')")
     if "phase" in extra:
-        given = np.asarray(extra["phase"]).astype(str)
-        if given.shape == (n,) and np.all(np.isin(given, PHASES)):
-            phase = given.astype(object)
-            method = method + ", file phases"
+        given = np.asarray(extra["phase"])
+        if given.shape == (n,):
+            if given.dtype.kind not in "US":
+                given = given.astype(str)
+            g_code = np.full(n, -1, dtype=np.int8)
+            for name, i in P.items():
+                g_code[given == name] = i
+            if np.all(g_code >= 0):
+                code = g_code
+                method = method + ", file phases"
 
     # target speed and constant-velocity flag
     target = np.where(m_prog > 0, m_prog, m_meas) if k else np.zeros(0)
@@ -655,7 +663,7 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     tgt = np.where(inside, target[mov0], 0.0) if k else np.zeros(n)
     tol = np.maximum(0.05 * tgt, 1.0)
     const = inside & (tgt > 0) & moving & (np.abs(speed - tgt) <= tol)
-    phase_arr = np.asarray(phase, dtype=str)
+    phase_arr = np.asarray(PHASES)[code]
     return Segmentation(phase=phase_arr, rep=rep_arr, movement=movement,
                         constant_velocity=const, starts=m_start.astype(int),
                         stops=m_stop.astype(int), movement_rep=m_rep.astype(int),
