@@ -15,22 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from isocorrect.cli.main import main
 from isocorrect.io.write import file_sha256, read_provenance
+from _cli import run
 
 OPTS = ["--offset-cm", "3", "--arm-length-cm", "40", "--phi-deg", "100", "--noise-nm", "0.5"]
 CYBEX_NAME = "Doe Jane 10_59_09 AM 60 5 Left 1.csv"
 PUBLIC_NAME = "10_59_09 AM 60 5 Left 1.csv"
-
-
-def run(args, capsys):
-    try:
-        main([str(a) for a in args])
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 1
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def _session_df(seed=0, speed=60.0):

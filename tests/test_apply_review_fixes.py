@@ -14,26 +14,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from isocorrect.cli.main import main
 from isocorrect.correct.apply import ApplySettings, correct_file, correct_session, load_session
 from isocorrect.io.session import session_from_frame
 from isocorrect.io.write import file_sha256, read_provenance
 from isocorrect.model import Model
 from isocorrect.simulation import SimulationSpec, simulate_session
+from _cli import run
 
 G = 9.80665
 OFFSET = dict(E=0.08, phi_deg=100.0, arm_length_m=0.4)
 LIMB = dict(limb_mass_kg=4.5, limb_com_m=0.22)
-
-
-def run(args, capsys):
-    try:
-        main([str(a) for a in args])
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 1
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def _v_beta(alpha_rad, E, phi_deg):

@@ -10,21 +10,11 @@ from pathlib import Path
 import pytest
 
 from isocorrect.batch import discover, plan
-from isocorrect.cli.main import main
 from isocorrect.io.write import file_sha256
+from _cli import run
 
 OPTS = ["--offset-cm", "3", "--arm-length-cm", "40", "--phi-deg", "100", "--limb-mass-kg", "4.5",
         "--limb-com-cm", "20", "--noise-nm", "0.5"]
-
-
-def run(args, capsys):
-    try:
-        main([str(a) for a in args])
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 1
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture()
