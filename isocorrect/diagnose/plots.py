@@ -55,6 +55,23 @@ def _label(speed, level):
     return f"{what}, {level:g} N·m"
 
 
+def _label_axes(ax, speed, level, ylabel: str) -> None:
+    ax.set_title(_label(speed, level), fontsize=9)
+    ax.set_xlabel("arm angle α (°)")
+    ax.set_ylabel(ylabel)
+
+
+def _finish(fig, axes, n_used: int, title: str):
+    """Blank the unused panels, add legends and the title."""
+    for ax in list(axes.flat)[n_used:]:
+        ax.axis("off")
+    for ax in list(axes.flat)[:n_used]:
+        ax.legend(fontsize=7, markerscale=6, loc="best")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 def measured_vs_model(run, predicted_nm, title: str):
     """Measured reading and model reading against angle, one panel per condition."""
     plt = _plt()
@@ -70,16 +87,8 @@ def measured_vs_model(run, predicted_nm, title: str):
                 continue
             ax.plot(a[k], run.reading_nm[k], ".", ms=1.5, color="0.6")
             ax.plot(a[k], predicted_nm[k], ".", ms=1.0, color=colour, label=f"model, {d}")
-        ax.set_title(_label(sp, lv), fontsize=9)
-        ax.set_xlabel("arm angle α (°)")
-        ax.set_ylabel("torque reading (N·m)")
-    for ax in list(axes.flat)[len(conds):]:
-        ax.axis("off")
-    for ax in list(axes.flat)[:len(conds)]:
-        ax.legend(fontsize=7, markerscale=6, loc="best")
-    fig.suptitle(f"{title}: measured (grey) and model", fontsize=10)
-    fig.tight_layout()
-    return fig
+        _label_axes(ax, sp, lv, "torque reading (N·m)")
+    return _finish(fig, axes, len(conds), f"{title}: measured (grey) and model")
 
 
 def residual_vs_angle(run, residual_nm, noise_sd_nm: float, title: str):
@@ -98,16 +107,8 @@ def residual_vs_angle(run, residual_nm, noise_sd_nm: float, title: str):
             k = m & (run.direction == d)
             if k.any():
                 ax.plot(a[k], residual_nm[k], ".", ms=1.2, color=colour, label=d)
-        ax.set_title(_label(sp, lv), fontsize=9)
-        ax.set_xlabel("arm angle α (°)")
-        ax.set_ylabel("model − measured (N·m)")
-    for ax in list(axes.flat)[len(conds):]:
-        ax.axis("off")
-    for ax in list(axes.flat)[:len(conds)]:
-        ax.legend(fontsize=7, markerscale=6, loc="best")
-    fig.suptitle(f"{title}: residual (grey band: ±1 noise SD)", fontsize=10)
-    fig.tight_layout()
-    return fig
+        _label_axes(ax, sp, lv, "model − measured (N·m)")
+    return _finish(fig, axes, len(conds), f"{title}: residual (grey band: ±1 noise SD)")
 
 
 def png_bytes(fig, dpi: int = 110) -> bytes:
