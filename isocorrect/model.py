@@ -300,21 +300,30 @@ class Model:
         ParameterError
             If friction is so large that the reading does not determine C_m.
         """
+        return self.inverse_and_limb_angle(kin, reading_nm, max_iter=max_iter,
+                                           tol_nm=tol_nm)[0]
+
+    def inverse_and_limb_angle(self, kin: Kinematics, reading_nm, *, max_iter: int = 60,
+                               tol_nm: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`inverse` and the limb angle β (rad) from the same evaluation.
+
+        Returns
+        -------
+        (muscle_torque_nm, beta_rad) : ndarray, ndarray
+        """
         r = as_array(reading_nm, len(kin)).astype(float)
         ctx = self.context(kin)
         parts = self._parts(ctx)
-        plugins = [e for e in self.effects if e.has_reading_term]
-        if not plugins:
-            return self._inverse_core(ctx, r, parts)
         cm = self._inverse_core(ctx, r, parts)
-        for _ in range(max_iter):
-            ctx.muscle_torque_nm = cm
-            new = self._inverse_core(ctx, r - self._reading_terms(ctx), parts)
-            done = np.max(np.abs(new - cm)) <= tol_nm * max(1.0, float(np.max(np.abs(new))))
-            cm = new
-            if done:
-                break
-        return cm
+        if any(e.has_reading_term for e in self.effects):
+            for _ in range(max_iter):
+                ctx.muscle_torque_nm = cm
+                new = self._inverse_core(ctx, r - self._reading_terms(ctx), parts)
+                done = np.max(np.abs(new - cm)) <= tol_nm * max(1.0, float(np.max(np.abs(new))))
+                cm = new
+                if done:
+                    break
+        return cm, ctx.geom.beta_rad
 
     def correction_factor(self, kin: Kinematics) -> np.ndarray:
         """T = reading / muscle torque for the offset geometry alone (= V)."""

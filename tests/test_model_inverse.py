@@ -62,3 +62,16 @@ def test_inverse_of_forward_is_identity(case):
 
 def test_every_combination_is_covered():
     assert len(COMBOS) == 2 * 2 ** len(OPTIONAL) - 1
+
+
+def test_inverse_and_limb_angle_agree_with_the_separate_calls():
+    rng = np.random.default_rng(5)
+    kin = Kinematics(rng.uniform(-2, 0.5, 300), rng.uniform(-5, 5, 300), rng.uniform(-30, 30, 300))
+    model = Model("offset+gravity+inertia+strap+friction", E=0.12, phi_deg=75, limb_mass_kg=4,
+                  limb_inertia_kgm2=0.3, strap_k_n_per_m=600, friction_coef=0.4)
+    reading = model.forward(kin, rng.uniform(-150, 150, 300))
+    cm, beta = model.inverse_and_limb_angle(kin, reading)
+    assert np.array_equal(cm, model.inverse(kin, reading))
+    exact = np.arctan2(np.sin(kin.alpha_rad) - 0.12 * np.sin(np.deg2rad(75)),
+                       np.cos(kin.alpha_rad) - 0.12 * np.cos(np.deg2rad(75)))
+    assert np.allclose(np.angle(np.exp(1j * (beta - exact))), 0, atol=1e-12)

@@ -612,7 +612,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         if what == "geometry":
             return m_i.geometry(kin.alpha_rad)
         if what == "beta":
-            return m_i.inverse(kin, r), m_i.geometry(kin.alpha_rad).beta_rad
+            return m_i.inverse_and_limb_angle(kin, r)
         return m_i.inverse(kin, r)
 
     jobs = [("inverse", model, ""), ("geometry", model, "")]

@@ -560,20 +560,6 @@ def drawn_models(model, unc: Uncertainty, n_draws: int = MC_DRAWS, seed: int = M
     return [model.with_params(**p) for p in parameter_draws(model, unc, n_draws, seed)]
 
 
-def _inverse_and_beta(model, kin, reading_nm):
-    """Corrected torque and limb angle β of one model, its geometry evaluated once.
-
-    The same as ``(model.inverse(kin, R), model.geometry(kin.alpha_rad).beta_rad)``:
-    for the built-in effects (no reading terms) the geometry of the inverse's
-    own evaluation context gives β; with plug-in reading terms, the two calls.
-    """
-    if any(e.has_reading_term for e in model.effects):
-        return model.inverse(kin, reading_nm), model.geometry(kin.alpha_rad).beta_rad
-    r = np.asarray(reading_nm, dtype=float)
-    ctx = model.context(kin)
-    return model._inverse_core(ctx, r, model._parts(ctx)), ctx.geom.beta_rad
-
-
 def _sample_blocks(seg, n: int, block_samples: int, halo: int) -> list[tuple[int, int]]:
     """Contiguous sample ranges [a, b) covering 0..n, none cutting through a movement.
 
@@ -790,7 +776,7 @@ def monte_carlo_bounds(model, unc: Uncertainty, kin, reading_nm, time_s, seg, ce
             sub_seg = _sub_segmentation(seg, ea, eb, m0, m1)
         dev = np.empty((nd, b - a), dtype=np.float32)
         for j, m_j in enumerate(models):  # per draw (each draw vectorised over samples)
-            c_j, beta_j = _inverse_and_beta(m_j, sub_kin, r[ea:eb])
+            c_j, beta_j = m_j.inverse_and_limb_angle(sub_kin, r[ea:eb])
             if m1 > m0:
                 o = _reps.outcomes(sub_seg, beta_j, c_j, t[ea:eb], **smooth)
                 for key in keys:
