@@ -146,8 +146,14 @@ def check_out_folder(inputs: Sequence[Path], out_dir: Path) -> None:
 
 
 def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
-         fmt: str = "csv") -> list[Job]:
+         fmt: str = "csv", include_personal: bool = False) -> list[Job]:
     """Output paths mirroring the input tree.
+
+    An output is named after its input's public name (:mod:`isocorrect.io.privacy`):
+    ``Doe 10_59_09 AM 60 5 Left 1.csv`` → ``10_59_09 AM 60 5 Left 1_corrected.csv``.
+    When two inputs of one folder have the same public name (two subjects
+    exported at the same second), each such output gets the first 8 hex digits
+    of its input's SHA-256: stable across runs and unrelated to the name.
 
     Parameters
     ----------
@@ -159,42 +165,68 @@ def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
         The folder the inputs were found in (its tree is mirrored); without
         it, outputs go straight into ``out_dir``.
     fmt : {"csv", "parquet"}
+    include_personal : bool
+        Name outputs after the inputs' full names.
 
     Raises
     ------
     UsageError
         Two inputs would write the same output.
     """
+    from isocorrect.io.privacy import public_file_name
+
     ext = ".parquet" if fmt == "parquet" else ".csv"
+    rels = [Path(p).relative_to(root) if root is not None else Path(Path(p).name) for p in inputs]
+
+    def stem(rel: Path) -> str:
+        return rel.stem if include_personal else Path(public_file_name(rel.name)).stem
+
+    groups: dict[Path, list[int]] = {}
+    for k, rel in enumerate(rels):
+        groups.setdefault(rel.parent / stem(rel), []).append(k)
     jobs: list[Job] = []
     seen: dict[Path, Path] = {}
-    for p in inputs:
+    for k, (p, rel) in enumerate(zip(inputs, rels)):
         p = Path(p)
-        rel = p.relative_to(root) if root is not None else Path(p.name)
-        out = Path(out_dir) / rel.parent / f"{rel.stem}{OUTPUT_SUFFIX}{ext}"
+        base = stem(rel)
+        clash = groups[rel.parent / base]
+        if len(clash) > 1 and len({rels[j].name for j in clash}) == len(clash):
+            tag = _tag(p)  # an unreadable file fails on its own line
+            base = f"{base}_{tag}"
+            # byte-identical copies: numbered in the (sorted) order they were found
+            same = [j for j in clash[:clash.index(k)] if _tag(inputs[j]) == tag]
+            if same:
+                base = f"{base}_{len(same) + 1}"
+        out = Path(out_dir) / rel.parent / f"{base}{OUTPUT_SUFFIX}{ext}"
         if out in seen:
-            raise UsageError(f"{seen[out]} and {p} would both write {out}; "
-                             "give them different names or separate --out folders")
+            raise UsageError(f"{shown_label(str(seen[out]), include_personal)} and "
+                             f"{shown_label(str(p), include_personal)} would both write "
+                             f"{out}; give them different names or separate --out folders")
         seen[out] = p
         jobs.append(Job(p, out, str(rel)))
     return jobs
 
 
+def _tag(path) -> str:
+    from isocorrect.io.write import file_sha256
+
+    try:
+        return file_sha256(path)[:8]
+    except OSError:
+        return "unreadable"
+
+
 def shown_label(label: str, include_personal: bool = False) -> str:
     """A job's label as printed and recorded: without the subject's name in front of
-    a Cybex/HUMAC export's file name (``cybex/Tim 10_59_09 AM 60 5 Left 1.csv`` →
+    a Cybex/HUMAC export's file name (``cybex/Doe 10_59_09 AM 60 5 Left 1.csv`` →
     ``cybex/10_59_09 AM 60 5 Left 1.csv``) unless ``include_personal``.
 
-    The folders are kept (they are the user's own layout); output files still
-    mirror the input names.
+    The folders are kept (they are the user's own layout); output files are
+    named the same way (:func:`plan`).
     """
-    if include_personal:
-        return label
-    from isocorrect.io.readers.cybex import public_file_name
+    from isocorrect.io.privacy import public_path
 
-    p = Path(label)
-    public = public_file_name(p.name)
-    return label if public == p.name else str(p.with_name(public))
+    return public_path(label, include_personal)
 
 
 def stale_reason(job: Job, settings=None) -> str | None:
@@ -316,9 +348,9 @@ def _public_text(text: str, job: Job, settings) -> str:
     """``text`` with the input's file name replaced by its public form."""
     if getattr(settings, "include_personal", False):
         return text
-    name = job.input.name
-    public = shown_label(name)
-    return text if public == name else text.replace(name, public)
+    from isocorrect.io.privacy import scrub
+
+    return scrub(text, [job.input])
 
 
 def _context():

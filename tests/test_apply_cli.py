@@ -195,7 +195,7 @@ def test_real_cybex_export(real_data, tmp_path, capsys):
                           "100", "--json"], capsys)
     assert code == 0, err
     doc = json.loads(out)
-    assert doc["dialect"] == "cybex-crc" and doc["n_movements"] == 4  # 4 extensions; fast returns left out
+    assert doc["dialect"] == "cybex-5col" and doc["n_movements"] == 4  # 4 extensions; fast returns left out
     assert file_sha256(f) == before
 
 

@@ -138,13 +138,14 @@ def test_batch_table_and_json_leave_out_the_subject_prefix(clinic, tmp_path, cap
         "P1/09_00_00 AM 60 5 Right 2.csv", f"P1/{PUBLIC_NAME}", "P1/knee.csv"]
     for who in ("Doe", "Jane", "Roe", "Max"):
         assert who not in err, err
-        assert who not in json.dumps([{k: v for k, v in f.items() if k != "outputs"}
-                                      for f in doc["files"]])
-    # output names mirror the input names (documented)
-    assert (out / "P1" / "Doe Jane 10_59_09 AM 60 5 Left 1_corrected.csv").exists()
+        assert who not in json.dumps(doc["files"])
+    # outputs are named after the public name too
+    assert (out / "P1" / "10_59_09 AM 60 5 Left 1_corrected.csv").exists()
+    assert not any("Doe" in p.name for p in out.rglob("*"))
     code, stdout, err = run(["apply", clinic, *OPTS, "--out", tmp_path / "o2", "--json",
                              "--show-personal"], capsys)
     assert f"P1/{CYBEX_NAME}" in [f["file"] for f in json.loads(stdout)["files"]]
+    assert (tmp_path / "o2" / "P1" / "Doe Jane 10_59_09 AM 60 5 Left 1_corrected.csv").exists()
 
 
 def test_real_tim_batch_table_has_no_subject_name(real_data, tmp_path, capsys):

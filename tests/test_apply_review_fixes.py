@@ -275,9 +275,9 @@ def test_public_input_name_drops_the_subject_prefix_of_cybex_names():
     from isocorrect.correct.apply import public_input_name
 
     name = "Doe Jane 10_59_09 AM 60 5 Left 1.csv"
-    assert public_input_name(_FakeSession(name, "cybex-tim")) == "10_59_09 AM 60 5 Left 1.csv"
-    assert public_input_name(_FakeSession(name, "cybex-tim"), include_personal=True) == name
-    assert public_input_name(_FakeSession("10_59_09 AM 60 5 Left 1.csv", "cybex-crc")) == \
+    assert public_input_name(_FakeSession(name, "cybex-16col")) == "10_59_09 AM 60 5 Left 1.csv"
+    assert public_input_name(_FakeSession(name, "cybex-16col"), include_personal=True) == name
+    assert public_input_name(_FakeSession("10_59_09 AM 60 5 Left 1.csv", "cybex-5col")) == \
         "10_59_09 AM 60 5 Left 1.csv"
     assert public_input_name(_FakeSession("Doe knee.csv", "plain")) == "Doe knee.csv"
 

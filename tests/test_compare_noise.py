@@ -66,3 +66,18 @@ def test_repeat_required_but_absent():
     a = np.linspace(0, 1, 100)
     with pytest.raises(InputError):
         estimate_noise_floor(np.zeros(100), a, rep=np.ones(100), method="repeat")
+
+
+def test_noise_free_run_gets_the_numerical_floor_and_a_diagnosis():
+    from isocorrect import Model
+    from isocorrect.diagnose.diagnose import diagnose_run
+    from isocorrect.diagnose.noise import MIN_FLOOR_NM
+    from isocorrect.diagnose.run import run_from_session
+
+    df = simulate("offset", params=dict(E=0.1, phi_deg=80), speeds_dps=[60], torques_nm=[40],
+                  reps=2, noise_nm=0.0, seed=4)
+    s = session_from_frame(df)
+    nf = session_noise_floor(s)
+    assert nf.sd_nm == MIN_FLOOR_NM and "numerical floor" in nf.note
+    d = diagnose_run(run_from_session(s), Model("offset"))
+    assert d.base.reaches_floor and d.explained and d.noise_floor_nm == MIN_FLOOR_NM

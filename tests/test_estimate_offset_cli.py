@@ -161,6 +161,10 @@ def test_real_exports_without_calibration_evidence_fail_cleanly(tmp_path, real_d
     # one-line refusal, exit 1, nothing written, and no personal data echoed
     cybex = sorted((real_data / "cybex").glob("*.csv"))[0]
     contrex = sorted((real_data / "contrex").glob("*.CTM"))[0]
+    from isocorrect.io.privacy import personal_prefix, public_file_name
+
     for f in (cybex, contrex):
-        stderr = _fails(tmp_path, capsys, [str(f)], 1, f.name)
+        stderr = _fails(tmp_path, capsys, [str(f)], 1, public_file_name(f.name))
         assert "Traceback" not in stderr
+        if personal_prefix(f.name):
+            assert personal_prefix(f.name) not in stderr

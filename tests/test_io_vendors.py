@@ -26,8 +26,8 @@ def _cybex_rows(path):
 
 
 @pytest.mark.parametrize("fname,dialect,reps", [
-    ("CRC 10_38_18 AM 60 4 Right 10.csv", "cybex-crc", 4),
-    ("Tim 10_59_09 AM 60 5 Left 1.csv", "cybex-tim", 5),
+    ("CRC 10_38_18 AM 60 4 Right 10.csv", "cybex-5col", 4),
+    ("Tim 10_59_09 AM 60 5 Left 1.csv", "cybex-16col", 5),
 ])
 def test_cybex_peak_per_movement_matches_independent_reading(real_data, fname, dialect, reps):
     path = real_data / "cybex" / fname
@@ -75,7 +75,7 @@ def test_cybex_peak_per_movement_matches_independent_reading(real_data, fname, d
         n_checked += 1
     assert n_checked >= 2 * reps - 1
     assert s.frame["name"] == "knee"
-    if dialect == "cybex-tim":
+    if dialect == "cybex-16col":
         assert s.metadata["repetitions"] == reps
         np.testing.assert_array_equal(s.extra["half_rep"], move)
 

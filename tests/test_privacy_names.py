@@ -8,7 +8,8 @@ import pytest
 
 from isocorrect.cli.main import main
 
-NAME = "Tim 10_59_09 AM 60 5 Left 1.csv"
+CYBEX = ["Tim 10_59_09 AM 60 5 Left 1.csv", "CRC 10_38_18 AM 55 1 Right 1.csv",
+         "CRC 10_38_18 AM 60 4 Right 10.csv"]
 
 
 def prefix(name):
@@ -23,19 +24,33 @@ def run(args, capsys):
     return out + err
 
 
+def word(who):
+    """The subject's name as a whole word, in any case (``Tim`` also as ``cybex-tim``)."""
+    return re.compile(rf"(?<![A-Za-z]){re.escape(who)}(?![A-Za-z])", re.IGNORECASE)
+
+
+@pytest.mark.parametrize("name", CYBEX)
 @pytest.mark.parametrize("extra", [[], ["--json"]])
-def test_inspect_leaves_the_subject_name_out(real_data, capsys, extra):
-    who = prefix(NAME)
+def test_inspect_leaves_the_subject_name_out(real_data, capsys, extra, name):
+    who = prefix(name)
     assert who
-    text = run(["inspect", str(real_data / "cybex" / NAME), *extra], capsys)
-    assert f"{who} " not in text and "10_59_09 AM 60 5 Left 1.csv" in text
-    shown = run(["inspect", str(real_data / "cybex" / NAME), "--show-personal", *extra], capsys)
-    assert f"{who} 10_59_09" in shown
+    text = run(["inspect", str(real_data / "cybex" / name), *extra], capsys)
+    assert not word(who).search(text), f"{who!r} printed"
+    # the rest of the file name is printed whole, on one line, however long the path
+    public = name[len(who):].strip()
+    assert public in text
+    shown = run(["inspect", str(real_data / "cybex" / name), "--show-personal", *extra], capsys)
+    assert f"{who} {public}" in shown
 
 
-def test_apply_summary_and_batch_table_leave_the_subject_name_out(real_data, tmp_path, capsys):
-    who = prefix(NAME)
-    text = run(["apply", str(real_data / "cybex" / NAME), "--E", "0.05", "--phi-deg", "90",
-                "--gravity", "perfect", "--json"], capsys)
-    doc = json.loads(text[: text.rindex("}") + 1])
-    assert f"{who} " not in json.dumps(doc["provenance"]) and f"{who} " not in doc["input"]
+@pytest.mark.parametrize("name", CYBEX)
+def test_apply_outputs_leave_the_subject_name_out(real_data, tmp_path, capsys, name):
+    who = prefix(name)
+    text = run(["apply", str(real_data / "cybex" / name), "--E", "0.05", "--phi-deg", "90",
+                "--gravity", "perfect", "--json", "--out", str(tmp_path) + "/"], capsys)
+    assert not word(who).search(text), f"{who!r} printed"
+    written = sorted(tmp_path.iterdir())
+    assert written
+    for f in written:
+        assert not word(who).search(f.name)
+        assert not word(who).search(f.read_text(encoding="utf-8", errors="replace")), f.name

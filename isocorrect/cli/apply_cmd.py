@@ -9,7 +9,7 @@ from typing import List, Optional
 import typer
 
 from isocorrect.cli.common import (STATE, err_console, handle_errors, message, out_console,
-                                   parse_pairs, parse_set)
+                                   parse_pairs, parse_set, register_inputs)
 
 HELP = (
     "Correct recorded torque for the joint-axis offset (and gravity, inertia, strap, friction): "
@@ -58,7 +58,7 @@ def apply(
     force: bool = typer.Option(False, "--force", help="Redo every file of a batch, also those whose outputs are current (newer than the input, same input hash, settings and version in their provenance)."),
     workers: int = typer.Option(1, "--workers", "-j", help="Worker processes for folders and several files."),
     glob: Optional[List[str]] = typer.Option(None, "--glob", help="File-name pattern for folders (repeatable); default: readable extensions."),
-    show_personal: bool = typer.Option(False, "--show-personal", help="Keep a personal prefix of the input's file name (a Cybex export's subject name) in the summary and provenance. Output file names mirror the input names either way."),
+    show_personal: bool = typer.Option(False, "--show-personal", help="Keep a personal prefix of the input's file name (a Cybex export's subject name) in messages, the summary, the provenance and the output file names. Without it that prefix is left out everywhere."),
 ) -> None:
     from isocorrect.errors import UsageError
 
@@ -441,14 +441,17 @@ def _wide_when_piped(console) -> None:
         console.width = max(console.width, 150)
 
 
-def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: bool) -> Path | None:
+def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: bool,
+                   include_personal: bool = False) -> Path | None:
     if out is None or str(out) == "-":
         return out
     as_dir = out.is_dir() or out_is_dir
     if as_dir:
         out.mkdir(parents=True, exist_ok=True)
         ext = ".parquet" if (fmt or "").lower() == "parquet" else ".csv"
-        stem = "stdin" if str(inp) == "-" else inp.stem
+        from isocorrect.io.privacy import public_path
+
+        stem = "stdin" if str(inp) == "-" else Path(public_path(inp.name, include_personal)).stem
         return out / f"{stem}_corrected{ext}"
     return out
 
@@ -462,7 +465,7 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
 
     if inp.is_file() and inp.stat().st_size == 0:
         raise InputError("the file is empty (0 bytes)", path=inp)
-    target = _single_target(inp, out, fmt, out_is_dir)
+    target = _single_target(inp, out, fmt, out_is_dir, settings.include_personal)
     if target is not None and str(target) != "-":
         folder = target.parent if str(target.parent) else Path(".")
         if not folder.exists():
@@ -529,18 +532,23 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
         raise UsageError(f"--out {out} is a file; a batch needs a folder")
     B.check_out_folder(inputs, out)
     fmt_ = (fmt or "csv").lower()
+    personal = settings.include_personal
     jobs = []
     for p in inputs:
         if p.is_dir():
             files = B.discover(p, glob, exclude=[out])
             jobs.extend(B.plan(files, out / p.resolve().name if len(inputs) > 1 else out,
-                               root=p, fmt=fmt_))
-        else:
-            jobs.extend(B.plan([p], out, fmt=fmt_))
+                               root=p, fmt=fmt_, include_personal=personal))
+    loose = [p for p in inputs if not p.is_dir()]
+    if loose:
+        jobs.extend(B.plan(loose, out, fmt=fmt_, include_personal=personal))
+    register_inputs(j.input for j in jobs)
     seen = {}
     for j in jobs:
         if j.output in seen:
-            raise UsageError(f"{seen[j.output]} and {j.input} would both write {j.output}")
+            raise UsageError(f"{B.shown_label(str(seen[j.output]), personal)} and "
+                             f"{B.shown_label(str(j.input), personal)} would both write "
+                             f"{j.output}")
         seen[j.output] = j.input
     if not jobs:
         raise InputError("no readable files found (see --glob)", path=inputs[0])

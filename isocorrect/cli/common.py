@@ -17,7 +17,54 @@ import typer
 
 from isocorrect.errors import IsocorrectError
 
-STATE: dict[str, Any] = {"debug": False, "quiet": False}
+STATE: dict[str, Any] = {"debug": False, "quiet": False, "inputs": [], "personal": False}
+
+
+# -- personal data ---------------------------------------------------------------------
+
+def register_inputs(paths) -> None:
+    """Input files whose names the guarded streams print in public form
+    (:func:`isocorrect.io.privacy.scrub`); every path on the command line is
+    registered by :func:`guard_streams`, files found in a folder by the command."""
+    STATE["inputs"].extend(str(p) for p in paths)
+
+
+class _Scrubbed:
+    """A text stream that writes every input's name in public form."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text):
+        from isocorrect.io.privacy import scrub
+
+        if STATE["personal"] or not STATE["inputs"]:
+            return self._stream.write(text)
+        return self._stream.write(scrub(text, STATE["inputs"]))
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def guard_streams(argv: list[str]):
+    """Wrap ``sys.stdout`` and ``sys.stderr`` so that no subject name from a file name
+    reaches the terminal unless ``--show-personal`` is on the command line.
+
+    Returns a function that restores the streams. Binary output through
+    ``sys.stdout.buffer`` (corrected data on stdout) carries no file names and is
+    not touched.
+    """
+    STATE["inputs"] = [a for a in argv if not a.startswith("-")]
+    STATE["personal"] = "--show-personal" in argv
+    saved = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = _Scrubbed(sys.stdout), _Scrubbed(sys.stderr)
+
+    def restore() -> None:
+        sys.stdout, sys.stderr = saved
+        STATE["inputs"] = []
+        STATE["personal"] = False
+
+    return restore
 
 
 def _use_color(stream) -> bool:

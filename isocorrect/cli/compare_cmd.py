@@ -79,9 +79,10 @@ def _setup(run_path: Path, specs: list[str], set_: list[str] | None, effect_file
 
 
 def _prov(command: str, run, model, **extra):
+    from isocorrect.io.privacy import public_file_name
     from isocorrect.io.write import provenance
 
-    return provenance(command=command, inputs={Path(run.source).name: run.sha256},
+    return provenance(command=command, inputs={public_file_name(Path(run.source).name): run.sha256},
                       model=model.describe(), **extra)
 
 

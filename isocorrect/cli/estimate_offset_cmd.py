@@ -63,6 +63,7 @@ def estimate_offset(
     from isocorrect.calibrate.estimate import estimate_offset as run_estimate
     from isocorrect.calibrate.runs import read_runs
     from isocorrect.errors import UsageError
+    from isocorrect.io.privacy import public_file_name
     from isocorrect.io.write import check_output_path, file_sha256, provenance
 
     if not (arm_length_cm > 0 and math.isfinite(arm_length_cm)):
@@ -115,7 +116,7 @@ def estimate_offset(
         message("warning: --force: writing numbers the runs do not support")
     inputs = {}
     for p, s in zip(runs, sessions):
-        inputs[p.name] = getattr(s, "sha256", "") or file_sha256(p)
+        inputs[public_file_name(p.name)] = getattr(s, "sha256", "") or file_sha256(p)
     prov = provenance(command="estimate-offset", inputs=inputs,
                       settings={"method": est.method, "loss": loss, "uncertainty": est.uncertainty,
                                 "arm_length_cm": arm_length_cm, "angle_frame": angle_frame,

@@ -76,12 +76,13 @@ def _print_human(info: dict) -> None:
             super().add_row(*(Text(str(c)) for c in cells))
 
     t = _T(show_header=False, box=None, pad_edge=False)
-    t.add_column(style="bold")
+    t.add_column(style="bold", min_width=len("gravity corrected"))
     t.add_column()
     dialect = info["dialect"]
     if not info["verified"]:
         dialect += "  (NOT VERIFIED against a real export)"
-    t.add_row("file", str(info["source"]))
+    # The path goes on a line of its own, never wrapped: a reader can copy it whole.
+    con.print(Text(f"{'file':<{len('gravity corrected')}}  {info['source']}"), soft_wrap=True)
     t.add_row("dialect", dialect)
     cols = ", ".join(f"{r}: {c} [{info['units'].get(r, '-')}]" for r, c in info["columns"].items()
                      if r in info["units"])

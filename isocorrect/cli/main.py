@@ -64,7 +64,20 @@ def main(argv: list[str] | None = None) -> None:
     """
     import sys
 
+    from isocorrect.cli.common import guard_streams
+
     click_error = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
+    restore = guard_streams(list(sys.argv[1:] if argv is None else argv))
+    try:
+        rv = _run(argv, click_error)
+    finally:
+        restore()
+    sys.exit(rv)
+
+
+def _run(argv, click_error) -> int:
+    import sys
+
     try:
         rv = app(args=argv, prog_name="isocorrect", standalone_mode=False)
     except click_error as exc:
@@ -73,13 +86,13 @@ def main(argv: list[str] | None = None) -> None:
         text = exc.format_message().strip()
         if text:
             sys.stderr.write(f"error: {text}{hint}\n")
-        sys.exit(exc.exit_code)
+        return exc.exit_code
     except typer.Abort:
         sys.stderr.write("aborted\n")
-        sys.exit(1)
+        return 1
     except BrokenPipeError:  # stdout closed by its reader (help piped into head)
         from isocorrect.cli.common import quiet_broken_pipe
 
         quiet_broken_pipe()
-        sys.exit(0)
-    sys.exit(rv if isinstance(rv, int) else 0)
+        return 0
+    return rv if isinstance(rv, int) else 0

@@ -820,7 +820,7 @@ def public_input_name(session, include_personal: bool = False) -> str:
     """The input's file name as recorded in summaries and provenance.
 
     A Cybex/HUMAC export's name starts with the subject's name
-    (``"Tim 10_59_09 AM 60 5 Left 1.csv"``); that prefix is personal data and is
+    (``"Doe 10_59_09 AM 60 5 Left 1.csv"``); that prefix is personal data and is
     left out unless ``include_personal`` (``"10_59_09 AM 60 5 Left 1.csv"``). The
     input is identified by its SHA-256 in the provenance either way.
     """

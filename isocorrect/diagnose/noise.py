@@ -23,6 +23,13 @@ Method ``diff`` (fallback without repetitions)
     (low-pass) noise is smooth too, so this underestimates it: the result is
     then a lower bound and is labelled so.
 
+Numerical floor
+    A noise-free run (a virtual session without ``--noise-nm``) would give
+    σ̂ = 0, and no model could "reach" a zero floor through the rounding of
+    the numbers in its file. The estimate is therefore never below
+    ``MIN_FLOOR_NM`` = 1e-6 N·m, far below any ergometer's resolution
+    (0.01–0.1 N·m); the note says when this limit was used.
+
 The same difference series gives the noise's correlation: its normalised
 autocorrelation equals the noise's, so ``tau`` (integrated autocorrelation
 time, samples) gives the effective number of independent samples of any
@@ -38,11 +45,14 @@ Rice, J. (1984). Bandwidth choice for nonparametric regression. Ann. Statist.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from isocorrect.errors import InputError
+
+#: The smallest noise floor reported, N·m (numerical precision of a noise-free file).
+MIN_FLOOR_NM = 1e-6
 
 
 @dataclass
@@ -202,14 +212,21 @@ def estimate_noise_floor(residual_nm, alpha_rad, *, alpha_dot_rad_s=None, time_s
     t = np.arange(n, dtype=float) if time_s is None else np.asarray(time_s, float)
     if method not in ("auto", "repeat", "diff"):
         raise InputError(f"noise-floor method {method!r}: choose auto, repeat or diff")
+    nf = None
     if method in ("auto", "repeat"):
         nf = _repeat(r, a, np.asarray(alpha_dot_rad_s, float), t, condition, rep, angle_tol_rad)
-        if nf is not None:
-            return nf
-        if method == "repeat":
+        if nf is None and method == "repeat":
             raise InputError("no repeated samples to estimate the noise floor from "
                              "(the run needs at least two repetitions of a condition)")
-    return _diff(r)
+    return _at_least_numerical(nf if nf is not None else _diff(r))
+
+
+def _at_least_numerical(nf: NoiseFloor) -> NoiseFloor:
+    if nf.sd_nm >= MIN_FLOOR_NM:
+        return nf
+    return replace(nf, sd_nm=MIN_FLOOR_NM,
+                   note=f"{nf.note}; {nf.sd_nm:.2g} N·m raised to the numerical floor "
+                        f"{MIN_FLOOR_NM:g} N·m (a noise-free run)")
 
 
 def noise_floor_nm(residual_nm, alpha_rad, **kwargs) -> float:

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from isocorrect.errors import InputError
+from isocorrect.io.privacy import public_file_name
 
 
 def _slug(text: str) -> str:
@@ -74,7 +75,7 @@ def write_report(folder: str | Path, run, stages: Sequence[tuple[str, Any]], *,
     elif not folder.is_dir():
         raise InputError("--report must be a folder", path=folder)
     parts = [f"<h1>isocorrect {html.escape(prov.get('command', 'compare'))}: "
-             f"{html.escape(Path(run.source).name if run.source else '')}</h1>"]
+             f"{html.escape(public_file_name(Path(run.source).name) if run.source else '')}</h1>"]
     if summary:
         parts.append("<h2>Summary</h2><ul>" + "".join(
             f"<li>{html.escape(s)}</li>" for s in summary) + "</ul>")

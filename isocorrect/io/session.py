@@ -29,7 +29,7 @@ class Session:
     source : Path or None
         The file it came from.
     dialect : str
-        ``plain``, ``simulated``, ``cybex-crc``, ``cybex-tim``, ``contrex-ctm``,
+        ``plain``, ``simulated``, ``cybex-5col``, ``cybex-16col``, ``contrex-ctm``,
         ``biodex``, ``isomed``...
     columns : dict
         Role → column name in the file.
@@ -88,18 +88,16 @@ class Session:
     def public_name(self, include_personal: bool = False, *, full_path: bool = False) -> str:
         """The source's name as isocorrect prints and records it.
 
-        Vendor exports whose file names start with the subject's name (Cybex/HUMAC)
-        lose that prefix unless ``include_personal``; ``full_path`` keeps the folder.
+        A file name that starts with the subject's name, as Cybex/HUMAC exports'
+        do, loses that prefix unless ``include_personal``
+        (:mod:`isocorrect.io.privacy`); ``full_path`` keeps the folder.
         """
         if self.source is None:
             return "<memory>"
-        src = Path(self.source)
-        name = src.name
-        if not include_personal and str(self.dialect or "").startswith("cybex"):
-            from isocorrect.io.readers.cybex import public_file_name
+        from isocorrect.io.privacy import public_path
 
-            name = public_file_name(name)
-        return str(src.with_name(name)) if full_path else name
+        shown = public_path(self.source, include_personal)
+        return shown if full_path else Path(shown).name
 
     def kinematics(self, smooth_s: float = 0.02):
         """:class:`~isocorrect.kinematics.Kinematics` of the arm (α̈ from smoothed velocity)."""

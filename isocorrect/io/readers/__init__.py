@@ -76,7 +76,7 @@ def read_session(path, *, columns: dict[str, str] | None = None,
         from isocorrect.io.readers.contrex import read_ctm
 
         return read_ctm(raw, text, **opts)
-    if kind in ("cybex-crc", "cybex-tim"):
+    if kind in ("cybex-5col", "cybex-16col"):
         from isocorrect.io.readers.cybex import read_cybex
 
         return read_cybex(raw, text, dialect=kind, **opts)

@@ -2,10 +2,10 @@
 
 Two dialects, both 100 Hz, comma separated, one header line:
 
-``cybex-crc``
+``cybex-5col``
     Five all-quoted columns ``Status, Time(Seconds), Position(Degrees),
     Torque(Newton-Meters), Speed(deg/sec)``.
-``cybex-tim``
+``cybex-16col``
     Sixteen columns, torque in ``Foot-Pounds``, speed ``Speed(d/s)``, plus
     ``End Pnt 0`` (the half-repetition index: 0, 1, ... one per movement) and
     event columns (``Pos Start``, ``Pos End``, ``Trq Start``, ``Peak Trq Start``...)
@@ -18,8 +18,8 @@ Conventions found in the files and how they are mapped:
   files do not name the joint: the frame is recorded and a warning says it
   was assumed; give ``angle_frame`` for another joint.
 - ``Speed`` is signed but its sense relative to the position differs between
-  exports (the right-side "CRC" sample has speed = +d position/dt, the
-  left-side "Tim" sample speed = −d position/dt). The reader measures it from
+  exports (a right-side 5-column sample has speed = +d position/dt, a
+  left-side 16-column sample speed = −d position/dt). The reader measures it from
   the data (the sign of Σ speed · d position/dt) and records it in
   ``metadata["speed_sense"]``; velocity is then taken in the position's sense.
 - ``Torque`` is unsigned. Its direction is the direction of motion (the sign
@@ -32,7 +32,7 @@ Conventions found in the files and how they are mapped:
   0 finished; kept per sample in ``extra["status"]``. The last row is all
   zeros (status 0) and is dropped.
 - The file name carries time of day, speed, repetitions, side and set
-  (``CRC 10_38_18 AM 60 4 Right 10.csv``); they go to ``metadata``. Its first
+  (``Doe 10_38_18 AM 60 4 Right 10.csv``); they go to ``metadata``. Its first
   word may be the subject's initials or name: it is kept only with
   ``include_personal``.
 - Speed: the file name's number after the time of day is the programmed
@@ -51,35 +51,20 @@ Conventions found in the files and how they are mapped:
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
+from isocorrect.io.privacy import EXPORT_NAME, public_file_name  # noqa: F401 (re-exported)
 from isocorrect.io.readers._common import (
     RawInput, assemble, check_row_lengths, check_time, column_values, direction_from_speed,
     split_table, unit_from_name,
 )
 from isocorrect.units import TO_SI, canonical
 
-_NAME = re.compile(r"^(?P<who>.*?)\s*(?P<h>\d{1,2})_(?P<m>\d{2})_(?P<s>\d{2})\s*(?P<ampm>AM|PM)?"
-                   r"\s+(?P<speed>\d+(?:\.\d+)?)\s+(?P<reps>\d+)\s+(?P<side>Left|Right)\s+"
-                   r"(?P<set>\d+)\s*$", re.I)
-
-
-def public_file_name(name: str) -> str:
-    """A Cybex/HUMAC export's file name without the subject's name in front.
-
-    ``"Tim 10_59_09 AM 60 5 Left 1.csv"`` → ``"10_59_09 AM 60 5 Left 1.csv"``; names
-    that do not follow the export pattern are returned unchanged.
-    """
-    p = Path(name)
-    m = _NAME.match(p.stem)
-    if m and m["who"].strip():
-        return p.stem[m.end("who"):].lstrip() + p.suffix
-    return p.name
+_NAME = EXPORT_NAME
 
 
 def _from_file_name(stem: str, include_personal: bool) -> dict:
@@ -131,7 +116,7 @@ def _programmed_speed(md: dict, vel_dps: np.ndarray, dynamic: bool, warnings: li
     """The programmed speed from the file name, if the data agree (else None).
 
     The number after the time of day is the speed of an isokinetic export
-    (``CRC 10_38_18 AM 60 4 Right 10``: 60 °/s) and the angle of an isometric
+    (``Doe 10_38_18 AM 60 4 Right 10``: 60 °/s) and the angle of an isometric
     one. It is taken as the speed only when the file moves and at least a
     quarter of its moving samples run within 10 % of it.
     """
@@ -194,7 +179,7 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
     torque_abs = np.abs(get[jq] * TO_SI[q_unit])
     warnings: list[str] = []
     md = {"vendor": "Cybex/HUMAC", "dialect_note": "5 quoted columns, N·m" if dialect ==
-          "cybex-crc" else "16 columns, ft·lbf, half-repetition index"}
+          "cybex-5col" else "16 columns, ft·lbf, half-repetition index"}
     md.update(_from_file_name(raw.path.stem if raw.path else "", include_personal))
 
     # the speed's sense relative to the position, from the data

@@ -5,8 +5,8 @@ dialect           recognised by
 ================  ===============================================================
 ``parquet``       the ``PAR1`` magic bytes (a Parquet table; read as plain columns)
 ``contrex-ctm``   a ``[Measurement]`` section and a ``[data]`` section marker
-``cybex-crc``     header ``"Status","Time(Seconds)","Position(Degrees)",...`` in N·m
-``cybex-tim``     the same header with ``Torque(Foot-Pounds)`` and ``End Pnt 0``
+``cybex-5col``     header ``"Status","Time(Seconds)","Position(Degrees)",...`` in N·m
+``cybex-16col``     the same header with ``Torque(Foot-Pounds)`` and ``End Pnt 0``
 ``biodex``        a line ``Set Rep mSec TORQUE POSITION POS_ANAT VELOCITY``
 ``isomed``        an ``IsoMed`` mention in the first lines and 10 numeric columns
 ``plain``         anything else that is text (a table with a header is expected)
@@ -20,7 +20,7 @@ from pathlib import Path
 
 from isocorrect.errors import InputError
 
-DIALECTS = ("plain", "simulated", "parquet", "contrex-ctm", "cybex-crc", "cybex-tim",
+DIALECTS = ("plain", "simulated", "parquet", "contrex-ctm", "cybex-5col", "cybex-16col",
             "biodex", "isomed")
 
 _BIODEX = re.compile(r"^\s*set\s+rep\s+msec\s+torque\s+position\s+pos_anat\s+velocity\b",
@@ -70,8 +70,8 @@ def detect_dialect(path_or_bytes) -> str:
     first = low.lstrip().splitlines()[0] if low.strip() else ""
     if first.startswith('"status"') and "time(seconds)" in first and "position(degrees)" in first:
         if "end pnt" in first or "foot-pounds" in first:
-            return "cybex-tim"
-        return "cybex-crc"
+            return "cybex-16col"
+        return "cybex-5col"
     if _BIODEX.search(text):
         return "biodex"
     if "isomed" in low[:4096]:

@@ -1,0 +1,93 @@
+"""Personal data in file names: what isocorrect prints and records instead.
+
+Cybex/HUMAC exports are named ``<subject> <time of day> <speed> <reps> <side>
+<set>.csv`` (``Doe 10_59_09 AM 60 5 Left 1.csv``): the first words are the
+subject's name or initials. isocorrect never prints, records or copies that
+prefix unless asked (``--show-personal`` on the command line,
+``include_personal=True`` in the library). The rule is applied to any file whose
+name follows that pattern, whatever its format, so a renamed or broken export is
+covered too. The input is still identified exactly, by its SHA-256, in every
+output's provenance.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Iterable
+
+#: A Cybex/HUMAC export's file name (without extension): who, time, speed, reps, side, set.
+EXPORT_NAME = re.compile(
+    r"^(?P<who>.*?)\s*(?P<h>\d{1,2})_(?P<m>\d{2})_(?P<s>\d{2})\s*(?P<ampm>AM|PM)?"
+    r"\s+(?P<speed>\d+(?:\.\d+)?)\s+(?P<reps>\d+)\s+(?P<side>Left|Right)\s+"
+    r"(?P<set>\d+)\s*$", re.I)
+
+
+def public_file_name(name: str) -> str:
+    """A file name without the subject's name in front.
+
+    Parameters
+    ----------
+    name : str
+        A file name (a path's folders are dropped).
+
+    Returns
+    -------
+    str
+        ``"Doe 10_59_09 AM 60 5 Left 1.csv"`` → ``"10_59_09 AM 60 5 Left 1.csv"``;
+        names that do not follow the export pattern are returned unchanged.
+    """
+    p = Path(name)
+    m = EXPORT_NAME.match(p.stem)
+    if m and m["who"].strip():
+        return p.stem[m.end("who"):].lstrip() + p.suffix
+    return p.name
+
+
+def personal_prefix(name: str) -> str:
+    """The subject's name in front of an export's file name ('' if none)."""
+    m = EXPORT_NAME.match(Path(name).stem)
+    return m["who"].strip() if m else ""
+
+
+def public_path(path: str | Path, include_personal: bool = False) -> str:
+    """``path`` as printed and recorded: its folders kept, the file's name public.
+
+    Parameters
+    ----------
+    path : str or Path
+    include_personal : bool
+        Keep the name as it is.
+
+    Returns
+    -------
+    str
+    """
+    s = str(path)
+    if include_personal or s == "-":
+        return s
+    p = Path(s)
+    public = public_file_name(p.name)
+    return s if public == p.name else str(p.with_name(public))
+
+
+def scrub(text: str, paths: Iterable[str | Path]) -> str:
+    """``text`` with every one of ``paths`` (whole, or its file name) in public form.
+
+    For messages that name input files: errors, warnings, summaries.
+    """
+    pairs: dict[str, str] = {}
+    for path in paths:
+        s = str(path)
+        name = Path(s).name
+        public = public_file_name(name)
+        if public != name:
+            pairs[s] = public_path(s)
+            pairs[name] = public
+            pairs[Path(name).stem] = Path(public).stem
+    for old in sorted(pairs, key=len, reverse=True):
+        text = text.replace(old, pairs[old])
+    return text
+
+
+__all__ = ["EXPORT_NAME", "public_file_name", "personal_prefix", "public_path", "scrub"]
