@@ -44,7 +44,8 @@ def clinic(tmp_path) -> Path:
 
 # -- a batch redoes files whose outputs were made with other settings -----------------------
 
-def test_batch_redoes_files_when_the_settings_change(clinic, tmp_path, capsys):
+def test_batch_redoes_files_when_the_settings_change(clinic, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "200")  # the summary table's reason cell on one line
     out = tmp_path / "out"
     code, stdout, err = run(["apply", clinic, *OPTS, "--out", out, "--json"], capsys)
     assert code == 0, err
