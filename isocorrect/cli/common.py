@@ -17,30 +17,28 @@ import typer
 
 from isocorrect.errors import IsocorrectError
 
-STATE: dict[str, Any] = {"debug": False, "quiet": False, "inputs": [], "personal": False}
+STATE: dict[str, Any] = {"debug": False, "quiet": False, "scrubber": None}
 
 
 # -- personal data ---------------------------------------------------------------------
 
 def register_inputs(paths) -> None:
     """Input files whose names the guarded streams print in public form
-    (:func:`isocorrect.io.privacy.scrub`); every path on the command line is
+    (:class:`isocorrect.io.privacy.Scrubber`); every path on the command line is
     registered by :func:`guard_streams`, files found in a folder by the command."""
-    STATE["inputs"].extend(str(p) for p in paths)
+    if STATE["scrubber"] is not None:
+        STATE["scrubber"].add(paths)
 
 
 class _Scrubbed:
-    """A text stream that writes every input's name in public form."""
+    """A text stream that writes every registered input's name in public form."""
 
-    def __init__(self, stream):
+    def __init__(self, stream, scrubber):
         self._stream = stream
+        self._scrub = scrubber
 
     def write(self, text):
-        from isocorrect.io.privacy import scrub
-
-        if STATE["personal"] or not STATE["inputs"]:
-            return self._stream.write(text)
-        return self._stream.write(scrub(text, STATE["inputs"]))
+        return self._stream.write(self._scrub(text))
 
     def __getattr__(self, name):
         return getattr(self._stream, name)
@@ -54,15 +52,18 @@ def guard_streams(argv: list[str]):
     ``sys.stdout.buffer`` (corrected data on stdout) carries no file names and is
     not touched.
     """
-    STATE["inputs"] = [a for a in argv if not a.startswith("-")]
-    STATE["personal"] = "--show-personal" in argv
+    if "--show-personal" in argv:
+        return lambda: None
+    from isocorrect.io.privacy import Scrubber
+
+    scrubber = Scrubber(a for a in argv if not a.startswith("-"))
+    STATE["scrubber"] = scrubber
     saved = sys.stdout, sys.stderr
-    sys.stdout, sys.stderr = _Scrubbed(sys.stdout), _Scrubbed(sys.stderr)
+    sys.stdout, sys.stderr = _Scrubbed(sys.stdout, scrubber), _Scrubbed(sys.stderr, scrubber)
 
     def restore() -> None:
         sys.stdout, sys.stderr = saved
-        STATE["inputs"] = []
-        STATE["personal"] = False
+        STATE["scrubber"] = None
 
     return restore
 

@@ -71,23 +71,47 @@ def public_path(path: str | Path, include_personal: bool = False) -> str:
     return s if public == p.name else str(p.with_name(public))
 
 
+class Scrubber:
+    """Replaces the names of known input files by their public form in any text.
+
+    Parameters
+    ----------
+    paths : iterable of str or Path, optional
+        Input files (more with :meth:`add`). Only names that carry a subject's
+        name are kept, so the cost of a call grows with those alone.
+    """
+
+    def __init__(self, paths: Iterable[str | Path] = ()):
+        self._pairs: dict[str, str] = {}
+        self._order: list[str] = []
+        self.add(paths)
+
+    def add(self, paths: Iterable[str | Path]) -> None:
+        """Learn more input files."""
+        for path in paths:
+            s = str(path)
+            name = Path(s).name
+            public = public_file_name(name)
+            if public != name:
+                self._pairs[s] = public_path(s)
+                self._pairs[name] = public
+                self._pairs[Path(name).stem] = Path(public).stem
+        self._order = sorted(self._pairs, key=len, reverse=True)  # whole paths first
+
+    def __call__(self, text: str) -> str:
+        for old in self._order:
+            if old in text:
+                text = text.replace(old, self._pairs[old])
+        return text
+
+
 def scrub(text: str, paths: Iterable[str | Path]) -> str:
     """``text`` with every one of ``paths`` (whole, or its file name) in public form.
 
     For messages that name input files: errors, warnings, summaries.
     """
-    pairs: dict[str, str] = {}
-    for path in paths:
-        s = str(path)
-        name = Path(s).name
-        public = public_file_name(name)
-        if public != name:
-            pairs[s] = public_path(s)
-            pairs[name] = public
-            pairs[Path(name).stem] = Path(public).stem
-    for old in sorted(pairs, key=len, reverse=True):
-        text = text.replace(old, pairs[old])
-    return text
+    return Scrubber(paths)(text)
 
 
-__all__ = ["EXPORT_NAME", "public_file_name", "personal_prefix", "public_path", "scrub"]
+__all__ = ["EXPORT_NAME", "public_file_name", "personal_prefix", "public_path", "Scrubber",
+           "scrub"]
