@@ -54,3 +54,28 @@ def test_apply_outputs_leave_the_subject_name_out(real_data, tmp_path, capsys, n
     for f in written:
         assert not word(who).search(f.name)
         assert not word(who).search(f.read_text(encoding="utf-8", errors="replace")), f.name
+
+
+def _contrex_first_name(path):
+    """The subject's first name, read from the file's [session] section independently."""
+    for line in path.read_bytes().decode("cp1252").splitlines():
+        if line.startswith("subject name first\t"):
+            return line.split("\t")[1].strip()
+    return ""
+
+
+@pytest.mark.parametrize("ctm", ["CTM380.CTM", "CTM387.CTM"])
+def test_contrex_session_section_stays_out(real_data, tmp_path, capsys, ctm):
+    path = real_data / "contrex" / ctm
+    first = _contrex_first_name(path)
+    assert first  # the sample files carry one
+    pattern = word(first)
+    for extra in ([], ["--json"]):
+        text = run(["inspect", str(path), *extra], capsys)
+        assert not pattern.search(text) and "subject weight" not in text
+    text = run(["apply", str(path), "--E", "0.05", "--phi-deg", "90", "--json",
+                "--out", str(tmp_path) + "/"], capsys)
+    assert not pattern.search(text)
+    for f in tmp_path.iterdir():
+        assert not pattern.search(f.read_text(encoding="utf-8", errors="replace")), f.name
+    assert pattern.search(run(["inspect", str(path), "--show-personal"], capsys))
