@@ -52,6 +52,10 @@ def session(tmp_path):
 def test_public_names():
     assert public_file_name(NAME) == "10_59_09 AM 60 5 Left 1.csv"
     assert public_file_name("knee 60.csv") == "knee 60.csv"
+    # copies and repeated downloads keep the pattern
+    for copy in (" (1)", " - Copy", " - Copy (2)", " copy 2"):
+        assert public_file_name(f"{NAME[:-4]}{copy}.csv") == f"10_59_09 AM 60 5 Left 1{copy}.csv"
+    assert public_file_name(f"Copy of {NAME}") == "10_59_09 AM 60 5 Left 1.csv"
     assert public_path(f"/a b/{NAME}") == "/a b/10_59_09 AM 60 5 Left 1.csv"
     assert public_path(f"/a b/{NAME}", include_personal=True) == f"/a b/{NAME}"
     text = f"error: /x/{NAME}:3:2: bad; see {NAME} ({NAME[:-4]}_corrected.csv)"
@@ -76,6 +80,17 @@ def test_inspect_apply_and_outputs(session, tmp_path, capsys):
                           "--out", f"{tmp_path / 'named'}/"], capsys)
     assert code == 0, err
     assert (tmp_path / "named" / f"{NAME[:-4]}_corrected.csv").is_file()
+
+
+def test_a_downloaded_copy_is_covered_too(session, tmp_path, capsys):
+    copy = session.with_name(f"{NAME[:-4]} (1).csv")
+    shutil.copy(session, copy)
+    dest = tmp_path / "out"
+    code, out, err = run(["apply", copy, "--E", "0.08", "--phi-deg", "100", "--json",
+                          "--out", f"{dest}/"], capsys)
+    assert code == 0, err
+    _no_leak(out, err, *_tree(dest))
+    assert (dest / "10_59_09 AM 60 5 Left 1 (1)_corrected.csv").is_file()
 
 
 def test_batch_two_subjects_same_second(session, tmp_path, capsys):

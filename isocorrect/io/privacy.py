@@ -20,7 +20,9 @@ from typing import Iterable
 EXPORT_NAME = re.compile(
     r"^(?P<who>.*?)\s*(?P<h>\d{1,2})_(?P<m>\d{2})_(?P<s>\d{2})\s*(?P<ampm>AM|PM)?"
     r"\s+(?P<speed>\d+(?:\.\d+)?)\s+(?P<reps>\d+)\s+(?P<side>Left|Right)\s+"
-    r"(?P<set>\d+)\s*$", re.I)
+    r"(?P<set>\d+)"
+    # what a copy or a repeated download adds: " (1)", " - Copy", " - Copy (2)", " copy 2"
+    r"(?P<copy>\s*(?:\(\d+\)|-\s*copy(?:\s*\(\d+\))?|copy(?:\s*\d+)?))*\s*$", re.I)
 
 
 def public_file_name(name: str) -> str:
