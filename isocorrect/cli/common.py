@@ -193,3 +193,52 @@ def parse_set(items: list[str] | None) -> dict[str, Any]:
         except ValueError:
             out[name] = value
     return out
+
+
+# -- hints ---------------------------------------------------------------------------
+
+def _num(x: float) -> str:
+    return f"{x:.4g}"
+
+
+def apply_hint(model, session: str = "SESSION", out: str | None = None) -> str:
+    """How to correct sessions with a model: an ``isocorrect apply`` command line.
+
+    Offset and gravity go through apply's own options (--E, --phi-deg,
+    --arm-length-cm, --limb-mass-kg, --limb-com-cm, --gravity), other catalogue
+    effects through --effects and --set. A model holding plug-in effects cannot
+    be applied from the command line (apply loads no plug-ins): the hint says so.
+    """
+    from isocorrect import effects as fx
+
+    p = model.params
+    plugins = [e.name for e in model.effects if e.name not in fx.CATALOGUE]
+    if plugins:
+        return (f"next: {', '.join(plugins)} is a plug-in, which isocorrect apply does not "
+                f"load: correct in Python with Model([...], **params).inverse(kin, reading) "
+                f"(docs/plugins.md)")
+    parts = [f"isocorrect apply {session}"]
+    if "offset" in model.names:
+        parts.append(f"--E {_num(p['E'])} --phi-deg {_num(p['phi_deg'])} "
+                     f"--arm-length-cm {_num(p['arm_length_m'] * 100)}")
+    else:
+        parts.append("--E 0 --phi-deg 0")
+    weightless = float(p.get("limb_mass_kg", 0.0)) == 0.0 and \
+        not str(p.get("gravity_model", "")).startswith("table")
+    if "gravity" in model.names and not weightless:  # a 0 kg limb contributes nothing
+        g = "table" if str(p["gravity_model"]).startswith("table") else p["gravity_model"]
+        parts.append(f"--limb-mass-kg {_num(p['limb_mass_kg'])} "
+                     f"--limb-com-cm {_num(p['limb_com_m'] * 100)} --gravity {g}")
+        if p["gravity_model"] == "weigh":
+            parts.append(f"--weigh-angle-deg {_num(p['weigh_angle_deg'])}")
+    others = [e for e in model.effects if e.name not in ("offset", "gravity")]
+    if others:
+        parts.append("--effects " + ",".join(e.name for e in others))
+        for e in others:
+            for par in e.parameters:
+                v = float(p[par.name])
+                if v != par.default or par.name == "strap_angle_deg":
+                    parts.append(f"--set {par.name}={_num(v)}")
+    if out:
+        parts.append(f"--out {out}")
+    return "next: " + " ".join(parts)

@@ -8,7 +8,7 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import handle_errors, message, parse_set
+from isocorrect.cli.common import apply_hint, handle_errors, message, parse_set
 
 
 def register(app: typer.Typer) -> None:
@@ -134,49 +134,6 @@ def _diagnose_hint(run_path: Path, spec: str, set_, free, effect_files) -> str:
     return "next: " + " ".join(parts) + "   # which effect is missing?"
 
 
-def _num(x: float) -> str:
-    return f"{x:.4g}"
-
-
-def _apply_hint(model) -> str:
-    """How to correct sessions with a fitted model: an ``isocorrect apply`` command line.
-
-    Offset and gravity go through apply's own options (--E, --phi-deg,
-    --arm-length-cm, --limb-mass-kg, --limb-com-cm, --gravity), other catalogue
-    effects through --effects and --set. A model holding plug-in effects cannot
-    be applied from the command line (apply loads no plug-ins): the hint says so.
-    """
-    from isocorrect import effects as fx
-
-    p = model.params
-    plugins = [e.name for e in model.effects if e.name not in fx.CATALOGUE]
-    if plugins:
-        return (f"next: {', '.join(plugins)} is a plug-in, which isocorrect apply does not "
-                f"load: correct in Python with Model([...], **params).inverse(kin, reading) "
-                f"(docs/plugins.md)")
-    parts = ["isocorrect apply SESSION"]
-    if "offset" in model.names:
-        parts.append(f"--E {_num(p['E'])} --phi-deg {_num(p['phi_deg'])} "
-                     f"--arm-length-cm {_num(p['arm_length_m'] * 100)}")
-    else:
-        parts.append("--E 0 --phi-deg 0")
-    if "gravity" in model.names:
-        g = "table" if str(p["gravity_model"]).startswith("table") else p["gravity_model"]
-        parts.append(f"--limb-mass-kg {_num(p['limb_mass_kg'])} "
-                     f"--limb-com-cm {_num(p['limb_com_m'] * 100)} --gravity {g}")
-        if p["gravity_model"] == "weigh":
-            parts.append(f"--weigh-angle-deg {_num(p['weigh_angle_deg'])}")
-    others = [e for e in model.effects if e.name not in ("offset", "gravity")]
-    if others:
-        parts.append("--effects " + ",".join(e.name for e in others))
-        for e in others:
-            for par in e.parameters:
-                v = float(p[par.name])
-                if v != par.default or par.name == "strap_angle_deg":
-                    parts.append(f"--set {par.name}={_num(v)}")
-    return "next: " + " ".join(parts)
-
-
 @handle_errors
 def compare(
     run_path: Path = _RUN,
@@ -264,7 +221,7 @@ def compare(
         message(f"wrote {out} and its PNG figures")
     last = comps[-1]
     if last.reaches_floor:
-        message(_apply_hint(last.model))
+        message(apply_hint(last.model))
     else:
         message(_diagnose_hint(run_path, last.model.spec, set_, free, effect_file))
 
@@ -343,7 +300,7 @@ def diagnose(
                            summary=d.words)
         message(f"wrote {out} and its PNG figures")
     if d.explained:
-        message(_apply_hint(d.final.model))
+        message(apply_hint(d.final.model))
 
 
 def _finite(obj):

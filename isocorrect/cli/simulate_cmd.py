@@ -7,7 +7,7 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import handle_errors, message, parse_set
+from isocorrect.cli.common import apply_hint, handle_errors, message, parse_set
 
 
 def register(app: typer.Typer) -> None:
@@ -66,9 +66,7 @@ def simulate(
     if str(out) != "-":
         message(f"wrote {out} ({len(df)} samples, {df['rep'].max()} repetitions, "
                 f"model {model.spec})")
-        p = model.params
         q = f'"{out}"' if " " in str(out) else str(out)
-        message(f"next: isocorrect apply {q} --E {p['E']:g} --phi-deg {p['phi_deg']:g} "
-                f"--arm-length-cm {100 * p['arm_length_m']:g} --out out/   (correct it)")
+        message(apply_hint(model, q, out="out/") + "   (correct it with the model that made it)")
         message(f"  or: isocorrect diagnose {q} --model offset   (the file holds the true muscle "
                 "torque: find which effect the offset model misses)")
