@@ -328,7 +328,8 @@ def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcom
         warnings = [str(w) for w in res.summary["warnings"]]
         info["warnings"] = warnings
         n_w = len(warnings)
-        reason = ((f"redone, {why}: " if why else "") + f"{n_mov} movements"
+        reason = ((f"redone, {why}: " if why else "")
+                  + f"{n_mov} movement{'' if n_mov == 1 else 's'}"
                   + (f", {n_w} warning(s)" if n_w else ""))
         return Outcome(label, "ok", reason, [str(w) for w in written],
                        time.perf_counter() - t0, info)

@@ -72,17 +72,20 @@ def _print_human(info: dict) -> None:
     con = out_console()
 
     class _T(Table):
+        def __init__(self, **kw):
+            super().__init__(**kw)
+            self.labels: list[str] = []
+
         def add_row(self, *cells):  # plain text: no rich markup from file contents
+            self.labels.append(str(cells[0]))
             super().add_row(*(Text(str(c)) for c in cells))
 
     t = _T(show_header=False, box=None, pad_edge=False)
-    t.add_column(style="bold", min_width=len("gravity corrected"))
+    t.add_column(style="bold")
     t.add_column()
     dialect = info["dialect"]
     if not info["verified"]:
         dialect += "  (NOT VERIFIED against a real export)"
-    # The path goes on a line of its own, never wrapped: a reader can copy it whole.
-    con.print(Text(f"{'file':<{len('gravity corrected')}}  {info['source']}"), soft_wrap=True)
     t.add_row("dialect", dialect)
     cols = ", ".join(f"{r}: {c} [{info['units'].get(r, '-')}]" for r, c in info["columns"].items()
                      if r in info["units"])
@@ -122,6 +125,10 @@ def _print_human(info: dict) -> None:
             t.add_row(f"personal: {k}", str(v))
     if info["provenance_command"]:
         t.add_row("written by", f"isocorrect {info['provenance_command']}")
+    # The path goes on a line of its own, never wrapped: a reader can copy it whole.
+    width = max(len(x) for x in t.labels)
+    t.columns[0].min_width = width
+    con.print(Text(f"{'file':<{width}}  {info['source']}"), soft_wrap=True)
     con.print(t)
     for w in info["warnings"]:
         con.print(Text(f"warning: {w}"))
