@@ -26,6 +26,7 @@ import numpy as np
 from isocorrect.calibrate import methods as M
 from isocorrect.calibrate.uncertainty import Z95, block_bootstrap_covariance, ess_covariance
 from isocorrect.errors import FitError, InputError, UsageError
+from isocorrect.units import G
 
 METHOD_NAMES = ("reference", "limb-angle", "gravity")
 LOSSES = ("linear", "soft_l1", "huber", "cauchy")
@@ -34,6 +35,13 @@ GRAVITY_MAX_ACCEL = 0.5
 #: Gravity method: only slow samples are used (a passive sweep), rad/s (60 °/s). Faster
 #: movements in the same file (e.g. an eccentric set after a CPM sweep) are likely active.
 GRAVITY_MAX_SPEED = math.radians(60.0)
+#: The example limb a report uses to size an unmodelled gravity residual: a shank and
+#: foot, 4.5 kg at 20 cm from the knee (DESIGN §5: ΔG_max ≈ m g l_G E = 0.9 N·m at E = 10 %).
+EXAMPLE_LIMB = (4.5, 0.20)
+#: The ergometer's gravity models in words.
+GRAVITY_WORDS = {"none": "no gravity correction by the ergometer",
+                 "perfect": "perfect weighing by the ergometer",
+                 "weigh": "one-angle weighing by the ergometer"}
 
 
 @dataclass
@@ -180,6 +188,11 @@ class OffsetEstimate:
     min_reference_nm: float | None = None
     frame: dict[str, Any] = field(default_factory=dict)
     sources: list[str] = field(default_factory=list)
+    #: How the limb's weight entered the fit (reference method): ``modelled``, ``model``
+    #: (the ergometer's gravity model), ``limb_mass_kg``, ``limb_com_m``, ``mgl_nm``,
+    #: ``fitted`` (m·g·l_G free), ``weigh_angle_deg``; or, when not modelled, the size
+    #: of what an example limb would leave (``example_*``).
+    gravity: dict[str, Any] = field(default_factory=dict)
 
     @property
     def identifiable(self) -> bool:
@@ -245,6 +258,8 @@ class OffsetEstimate:
         if self.mgl_nm is not None:
             out["mgl_nm"] = self.mgl_nm
             out["mgl_lo_nm"], out["mgl_hi_nm"] = self.mgl_interval_nm
+        if self.gravity:
+            out["gravity"] = dict(self.gravity)
         if self.block_lengths is not None:
             out["block_lengths"] = list(self.block_lengths)
         return out
@@ -263,8 +278,11 @@ class OffsetEstimate:
         if self.min_reference_nm is not None:
             fit["min_reference_nm"] = self.min_reference_nm
         grav = None
+        if self.gravity.get("modelled"):
+            grav = {k: v for k, v in self.gravity.items() if v is not None}
         if self.mgl_nm is not None:
-            grav = {"mgl_nm": self.mgl_nm, "mgl_interval_nm": list(self.mgl_interval_nm)}
+            grav = {**(grav or {}), "mgl_nm": self.mgl_nm,
+                    "mgl_interval_nm": list(self.mgl_interval_nm)}
         frame = dict(self.frame) or {"name": "model", "sign": 1.0, "zero_deg": 0.0}
         return Calibration(
             E=self.E, phi_deg=self.phi_deg, cov=self.cov, arm_length_m=self.arm_length_m,
@@ -302,7 +320,10 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
                     loss: str = "linear", f_scale: float | None = None,
                     min_reference_nm: float | None = None, uncertainty: str = "ess",
                     n_boot: int = 200, seed: int = 0, fit_zero: bool = False,
-                    n_phi_starts: int = 8, max_nfev: int | None = None) -> OffsetEstimate:
+                    n_phi_starts: int = 8, max_nfev: int | None = None,
+                    limb_mass_kg: float | None = None, limb_com_m: float | None = None,
+                    gravity_model: str | None = None, weigh_angle_deg: float | None = None,
+                    fit_mgl: bool = False) -> OffsetEstimate:
     """Estimate E and φ (and m·g·l_G for ``gravity``) from one or more runs.
 
     Parameters
@@ -328,6 +349,24 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
         Extra starts on a ring of φ values.
     max_nfev : int, optional
         Evaluation budget per start.
+    limb_mass_kg, limb_com_m : float, optional
+        Reference method: the limb on the pad (mass, kg; joint centre to its
+        centre of mass, m). The fit is then the forward model offset+gravity
+        with m·g·l_G held, ``R = V·(C_ref − m g l_G cos β) − G_erg(α)``, so the
+        gravity residual follows E and φ (:func:`~isocorrect.calibrate.methods.reading_with_gravity`).
+        Without them the weight is not modelled, and the estimate says how far an
+        example limb (:data:`EXAMPLE_LIMB`) would move E and φ.
+    gravity_model : {"none", "perfect", "weigh"}, optional
+        The ergometer's gravity model in the runs. Default: ``none`` when every
+        run says it is not gravity-corrected, else ``perfect`` (as ``apply``);
+        ``weigh`` when only ``weigh_angle_deg`` is given. The gravity method
+        needs ``none`` (a sweep with the correction off).
+    weigh_angle_deg : float, optional
+        Arm angle of the ergometer's one-angle weighing (``weigh``), model frame.
+    fit_mgl : bool
+        Reference method: fit m·g·l_G as a third parameter (start: the limb
+        given, else the example limb). Identifiable only when the gravity term
+        does not mimic the offset term: several torque levels, or a wide range.
 
     Returns
     -------
@@ -342,9 +381,10 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
     FitError
         The fit did not converge, or ran to the bound E → 1.
     UsageError
-        Unknown method, loss or uncertainty option.
+        Unknown method, loss or uncertainty option; a limb mass without its
+        centre of mass; a gravity model the method cannot use.
     """
-    from isocorrect.calibrate.identify import check
+    from isocorrect.calibrate.identify import check, plausibility_warnings
 
     if method not in ("auto", *METHOD_NAMES):
         raise UsageError(f"--method {method!r}: choose auto, reference, limb-angle or gravity")
@@ -355,10 +395,14 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
     if not (arm_length_m > 0 and math.isfinite(arm_length_m)):
         raise UsageError(f"arm length {arm_length_m!r} m: must be a positive number")
     notes: list[str] = []
-    warnings: list[str] = []
+    warnings: list[str] = plausibility_warnings(arm_length_m, limb_mass_kg, limb_com_m)
     if method == "auto":
         method, why = choose_method(sessions)
         notes.append(f"method: {method} (auto: {why})")
+    grav_model, grav_note = resolve_gravity(sessions, method, gravity_model, weigh_angle_deg,
+                                            limb_mass_kg, limb_com_m, fit_mgl)
+    if grav_note:
+        notes.append(grav_note)
     need = {"reference": "reference", "limb-angle": "limb"}.get(method)
     data = pool(sessions, need)
     where = data.names[0] if len(data.names) == 1 else f"{len(data.names)} runs"
@@ -404,8 +448,13 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
                          "≥ 5 angles spread over ≥ 60°", path=where)
     run = data.run[ok]
     t = data.time_s[ok]
+    gterm = None
+    if method == "reference" and (limb_mass_kg is not None or fit_mgl):
+        mass, com = ((limb_mass_kg, limb_com_m) if limb_mass_kg is not None else EXAMPLE_LIMB)
+        gterm = M.GravityTerm(mgl_nm=float(mass * G * com), model=grav_model,
+                              weigh_angle_rad=math.radians(weigh_angle_deg or 0.0), fit=fit_mgl)
     if method == "reference":
-        prob = M.reference_problem(a, data.reference_nm[ok], data.reading_nm[ok])
+        prob = M.reference_problem(a, data.reference_nm[ok], data.reading_nm[ok], gravity=gterm)
         obs_for_floor = data.reading_nm[ok]
     elif method == "limb-angle":
         prob = M.limb_angle_problem(a, data.beta_rad[ok], fit_zero=fit_zero)
@@ -457,16 +506,205 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
         warnings=warnings, notes=notes, block_lengths=blocks, min_reference_nm=thr,
         frame=dict(getattr(sessions[0], "frame", {}) or {}),
         sources=list(data.names))
-    if method == "gravity":
+    if method == "gravity" or (gterm is not None and gterm.fit):
         sg = math.sqrt(max(cov_full[2, 2], 0))
         est.mgl_nm = float(x[2])
         est.mgl_interval_nm = (float(x[2] - Z95 * sg), float(x[2] + Z95 * sg))
+    if method == "gravity" and limb_mass_kg is not None:
+        given = limb_mass_kg * G * limb_com_m
+        est.notes.append(f"gravity: the sweep fits m·g·l_G itself ({x[2]:.2f} N·m); the limb "
+                         f"given is {given:.2f} N·m (not used in the fit)")
+    if method == "reference":
+        est.gravity = _gravity_record(gterm, limb_mass_kg, limb_com_m, weigh_angle_deg, x)
+        if gterm is None:
+            est.gravity.update(unmodelled_gravity(a, data.reference_nm[ok], x, grav_model,
+                                                  weigh_angle_deg))
     if method == "limb-angle" and fit_zero:
         est.notes.append(f"β channel zero offset: {math.degrees(x[2]):.2f}°")
     ref_for_check = data.reference_nm[ok] if method == "reference" else None
     est.problems, more = check(est, ref_for_check, data.alpha_rad[ok], _moving(data, ok))
     est.warnings.extend(more)
+    if method == "reference" and gterm is None:
+        _gravity_hint(est, prob, run, loss, fs, grav_model, weigh_angle_deg)
+    if gterm is not None and gterm.fit:
+        _mgl_checks(est)
     return est
+
+
+def resolve_gravity(sessions, method, gravity_model, weigh_angle_deg, limb_mass_kg,
+                    limb_com_m, fit_mgl) -> tuple[str, str | None]:
+    """The ergometer's gravity model for the fit, and a note saying why.
+
+    Default as ``apply``: ``none`` when every run says its reading is not
+    gravity-corrected, ``weigh`` when only a weighing angle is given,
+    ``perfect`` otherwise.
+
+    Raises
+    ------
+    UsageError
+        Unknown model; a limb mass without its centre of mass (or the
+        reverse); ``weigh`` without a weighing angle that can be scaled; a
+        gravity model other than ``none`` for the gravity method.
+    """
+    if (limb_mass_kg is None) != (limb_com_m is None):
+        raise UsageError("--limb-mass-kg and --limb-com-cm go together (the limb's weight "
+                         "about the joint is m·g·l_G)")
+    for name, v in (("--limb-mass-kg", limb_mass_kg), ("--limb-com-cm", limb_com_m)):
+        if v is not None and not (v > 0 and math.isfinite(v)):
+            raise UsageError(f"{name} {v * (100 if 'com' in name else 1):g}: must be positive")
+    if gravity_model is not None:
+        gravity_model = str(gravity_model).strip().lower()
+        if gravity_model not in M.GRAVITY_MODELS:
+            raise UsageError(f"--gravity {gravity_model!r}: choose none, perfect or weigh")
+    if method == "gravity":
+        if gravity_model not in (None, "none"):
+            raise UsageError(f"--gravity {gravity_model}: the gravity method fits a passive "
+                             "sweep recorded with the ergometer's gravity correction off "
+                             "(--gravity none)")
+        if fit_mgl:
+            raise UsageError("--fit-limb-weight is for the reference method; the gravity "
+                             "method always fits m·g·l_G")
+        return "none", None
+    if method == "limb-angle":
+        if limb_mass_kg is not None or gravity_model is not None or fit_mgl:
+            return "none", ("limb-angle: the limb's weight does not enter the fit (β follows "
+                            "from the geometry alone); the limb options are not used")
+        return "none", None
+    why = None
+    if gravity_model is None:
+        if weigh_angle_deg is not None:
+            gravity_model, why = "weigh", "--weigh-angle-deg given"
+        elif sessions and all(getattr(s, "gravity_corrected", None) is False for s in sessions):
+            gravity_model, why = "none", "the runs say they are not gravity-corrected"
+        else:
+            says = [getattr(s, "gravity_corrected", None) for s in sessions]
+            gravity_model = "perfect"
+            why = ("the runs say they are gravity-corrected" if all(v is True for v in says)
+                   else "assumed: the runs do not say whether the ergometer removed the "
+                   "limb's weight; --gravity none|weigh states it")
+    if gravity_model == "weigh":
+        aw = 0.0 if weigh_angle_deg is None else float(weigh_angle_deg)
+        if abs(math.cos(math.radians(aw))) < 0.05:
+            raise UsageError(f"--weigh-angle-deg {aw:g}: a weighing with the limb nearly "
+                             "vertical cannot be scaled by cos α; weigh nearer horizontal")
+    if limb_mass_kg is None and not fit_mgl:
+        return gravity_model, None
+    return gravity_model, f"gravity: {GRAVITY_WORDS[gravity_model]} ({why or 'as given'})"
+
+
+def _gravity_record(gterm, limb_mass_kg, limb_com_m, weigh_angle_deg, x) -> dict[str, Any]:
+    if gterm is None:
+        return {"modelled": False}
+    rec: dict[str, Any] = {
+        "modelled": True, "model": gterm.model, "fitted": bool(gterm.fit),
+        "limb_mass_kg": None if limb_mass_kg is None else float(limb_mass_kg),
+        "limb_com_m": None if limb_com_m is None else float(limb_com_m),
+        "mgl_nm": float(x[2]) if gterm.fit else float(gterm.mgl_nm)}
+    if gterm.model == "weigh":
+        rec["weigh_angle_deg"] = float(weigh_angle_deg or 0.0)
+    return rec
+
+
+def unmodelled_gravity(alpha_rad, reference_nm, x, model, weigh_angle_deg=None,
+                       limb=EXAMPLE_LIMB) -> dict[str, Any]:
+    """What an unmodelled limb weight could do to this reference fit.
+
+    The reading the fitted (E, φ) and the example limb would give
+    (:func:`~isocorrect.calibrate.methods.reading_with_gravity`, the same
+    ergometer gravity model) is refitted without gravity; the shift of the
+    refit from (E, φ) is the bias such a limb would cause, and the largest
+    |R_with − V·C_ref| the size of the term left out.
+
+    Returns
+    -------
+    dict
+        ``example_limb_mass_kg``, ``example_limb_com_m``, ``example_model``,
+        ``example_peak_nm``, ``example_dE``, ``example_dphi_deg``.
+    """
+    mass, com = limb
+    mgl = mass * G * com
+    a = np.asarray(alpha_rad, float)
+    c = np.asarray(reference_nm, float)
+    aw = math.radians(weigh_angle_deg or 0.0)
+    synth = M.reading_with_gravity(a, c, x[0], x[1], mgl, model, aw)
+    V, _ = M._geom(a, x[0], x[1])
+    prob = M.reference_problem(a, c, synth)
+    try:
+        sol = M.solve(prob, [np.asarray(x[:2], float)])
+        dE = float(sol.x[0] - x[0])
+        dphi = float(M.wrap_deg(math.degrees(sol.x[1] - x[1])))
+    except FitError:
+        dE = dphi = float("nan")
+    return {"example_limb_mass_kg": mass, "example_limb_com_m": com, "example_model": model,
+            "example_peak_nm": float(np.max(np.abs(synth - V * c))),
+            "example_dE": dE, "example_dphi_deg": dphi}
+
+
+def _gravity_hint(est, prob, run, loss, fs, model, weigh_angle_deg) -> None:
+    """Reference fit without a limb: say the weight is not modelled and how much it
+    could matter; suggest the limb options when the residual looks like it."""
+    g = est.gravity
+    mass, com = g["example_limb_mass_kg"], g["example_limb_com_m"]
+    e_half = 0.5 * (est.E_interval[1] - est.E_interval[0])
+    phi_half = 0.5 * (est.phi_interval_deg[1] - est.phi_interval_deg[0])
+    size = (f"a {mass:g} kg limb at {100 * com:g} cm ({GRAVITY_WORDS[model]}) would leave up to "
+            f"{g['example_peak_nm']:.2g} N·m here and move E by {100 * g['example_dE']:+.2f} "
+            f"% points and φ by {g['example_dphi_deg']:+.1f}°")
+    opts = ("--limb-mass-kg and --limb-com-cm (and --gravity none|perfect|weigh if the "
+            "ergometer did not weigh perfectly)")
+    # does the residual look like it? refit with m·g·l_G free
+    looks = None
+    try:
+        gt = M.GravityTerm(mgl_nm=mass * G * com, model=model,
+                           weigh_angle_rad=math.radians(weigh_angle_deg or 0.0), fit=True)
+        p3 = M.reference_problem(prob.extra["alpha_rad"], prob.extra["reference_nm"],
+                                 prob.observed, gravity=gt)
+        sol = M.solve(p3, [np.array([est.E, math.radians(est.phi_deg), gt.mgl_nm]),
+                           np.array([est.E, math.radians(est.phi_deg), 0.0])],
+                      loss=loss, f_scale=fs)
+        cov3, _ = ess_covariance(p3, sol.x, run, loss)
+        se = math.sqrt(max(cov3[2, 2], 0.0))
+        mgl, lo, hi = float(sol.x[2]), float(sol.x[2] - Z95 * se), float(sol.x[2] + Z95 * se)
+        plausible = 0.0 < mgl < 15.0 * G * 0.5
+        if lo > 0 and plausible:
+            looks = (mgl, lo, hi, float(sol.x[0]), float(M.wrap_deg(math.degrees(sol.x[1]))))
+    except (FitError, np.linalg.LinAlgError, ValueError):
+        pass
+    g["residual_looks_like_gravity"] = looks is not None
+    if looks is not None:
+        mgl, lo, hi, E3, phi3 = looks
+        g.update(free_mgl_nm=mgl, free_mgl_interval_nm=[lo, hi])
+        est.warnings.append(
+            f"the residual has the shape of an unmodelled limb weight: with m·g·l_G free the "
+            f"fit gives m·g·l_G = {mgl:.2f} N·m [{lo:.2f}, {hi:.2f}] (a {mass:g} kg limb at "
+            f"{100 * com:g} cm is {mass * G * com:.2f} N·m) and E = {100 * E3:.2f} %, "
+            f"φ = {phi3:.1f}°; give the limb with {opts}")
+    else:
+        big = abs(g["example_dE"]) > 0.5 * e_half or abs(g["example_dphi_deg"]) > 0.5 * phi_half
+        est.notes.append(f"gravity: the limb's weight is not modelled (no --limb-mass-kg); {size}"
+                         + (f", comparable to the 95 % interval: if a limb was on the pad give "
+                            f"{opts}" if big else " (small against the interval)"))
+
+
+def _mgl_checks(est) -> None:
+    """m·g·l_G fitted: is it pinned, and is it a limb?"""
+    lo, hi = est.mgl_interval_nm
+    i = est.names.index("mgl_nm")
+    c = est.full_cov
+    sd = np.sqrt(np.clip(np.diag(c), 0, None))
+    corr_e = float(c[0, i] / (sd[0] * sd[i])) if sd[0] > 0 and sd[i] > 0 else 0.0
+    est.gravity["corr_E_mgl"] = corr_e
+    if abs(corr_e) > 0.95:
+        est.problems.append(f"m·g·l_G and E are entangled (correlation {corr_e:+.3f}): the run "
+                            "cannot tell the limb's weight from the offset; give the limb "
+                            "(--limb-mass-kg, --limb-com-cm) instead of --fit-limb-weight, or "
+                            "record holds at two or more torque levels")
+    elif lo <= 0 <= hi:
+        est.warnings.append(f"m·g·l_G = {est.mgl_nm:.2f} N·m [{lo:.2f}, {hi:.2f}] is "
+                            "indistinguishable from 0: this run does not weigh the limb")
+    if est.mgl_nm < 0 and hi < 0:
+        est.warnings.append(f"m·g·l_G = {est.mgl_nm:.2f} N·m is negative: not a limb's weight; "
+                            "check --gravity and the angle frame")
 
 
 def _moving(data: Pooled, ok: np.ndarray) -> np.ndarray:

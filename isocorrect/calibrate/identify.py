@@ -110,6 +110,50 @@ def check(est, reference_nm, alpha_rad, moving) -> tuple[list[str], list[str]]:
         warnings.append(f"residual RMS {est.residual_rms:.3g} {est.residual_unit} is "
                         f"{est.residual_rms / est.noise_floor:.1f}× the noise floor "
                         f"({est.noise_floor:.3g}): the offset model does not explain all of the "
-                        "run (strap, friction, gravity, a moving joint centre?); see "
-                        "'isocorrect compare'")
+                        f"run; {misfit_hint(m)}")
     return problems, warnings
+
+
+def misfit_hint(method: str) -> str:
+    """What to do about a misfit, with a command that can run on such a run.
+
+    ``compare`` and ``diagnose`` need a reference torque or a limb angle, so a
+    gravity-method run (neither) gets the residual plot and ``inspect``.
+    """
+    if method == "gravity":
+        return ("the gravity method needs a slow passive sweep with the ergometer's gravity "
+                "correction off, and this run has more in it (active torque, friction, a "
+                "table already removed?): 'isocorrect inspect FILE' shows its gravity state "
+                "and movements, and estimate-offset with --plot residual.png (and --force "
+                "when the run cannot pin E and φ) draws the residual by angle")
+    return ("strap, friction, the limb's weight, a moving joint centre? 'isocorrect diagnose "
+            "FILE' ranks the missing effects; 'isocorrect compare FILE' shows the fit by angle")
+
+
+def plausibility_warnings(arm_length_m: float, limb_mass_kg: float | None = None,
+                          limb_com_m: float | None = None) -> list[str]:
+    """Warnings for values outside the catalogue's plausible ranges (option names, units).
+
+    The ranges are those of the ``arm_length_m`` (:mod:`isocorrect.effects.offset`),
+    ``limb_mass_kg`` and ``limb_com_m`` (:mod:`isocorrect.effects.gravity`) parameters.
+    """
+    from isocorrect.effects.gravity import Gravity
+    from isocorrect.effects.offset import Offset
+
+    def plaus(effect, name):
+        return next(p.plausible for p in effect.parameters if p.name == name)
+
+    out = []
+    checks = [("--arm-length-cm", "cm", 100.0, arm_length_m, plaus(Offset, "arm_length_m"),
+               "the axis-to-pad distance: d = E·l_e and the strap and friction terms use it")]
+    if limb_mass_kg is not None:
+        checks.append(("--limb-mass-kg", "kg", 1.0, limb_mass_kg,
+                       plaus(Gravity, "limb_mass_kg"), "the limb segment on the pad"))
+    if limb_com_m is not None:
+        checks.append(("--limb-com-cm", "cm", 100.0, limb_com_m, plaus(Gravity, "limb_com_m"),
+                       "joint centre to the limb's centre of mass"))
+    for opt, unit, k, v, (lo, hi), what in checks:
+        if v is not None and math.isfinite(v) and not (lo <= v <= hi):
+            out.append(f"{opt} {k * v:g} {unit} is outside the plausible {k * lo:g}–{k * hi:g} "
+                       f"{unit} ({what}): check the value and that it is in {unit}")
+    return out

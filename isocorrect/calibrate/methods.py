@@ -17,6 +17,16 @@ gravity (a passive sweep, the ergometer's gravity correction off)
     −V mgl cos β ≈ −mgl cos α − mgl E cos(2α − φ): E, φ show in the 2α
     harmonic, mgl in the 1α one. Linear start on [cos α, cos 2α, sin 2α].
 
+reference with the limb's weight (``gravity=`` a :class:`GravityTerm`)
+    The forward model offset+gravity with the limb fixed (m g l_G known, or
+    fitted as a third parameter), the ergometer's gravity model G_erg built
+    with the offset present (DESIGN §2)::
+
+        R = V·(C_ref − m g l_G cos β) − G_erg(α)
+
+    so the residual gravity (ΔG ≈ m g l_G E cos(φ − 2α) for a perfect
+    weighing) follows E and φ exactly (:func:`reading_with_gravity`).
+
 Each problem is solved by :func:`scipy.optimize.least_squares` from several
 starts (the linear start and a ring of φ values): the (E, φ) surface has real
 local minima, e.g. at the bound E = 0 when a start points the joint centre the
@@ -100,26 +110,165 @@ class Problem:
         return out
 
 
-def reference_problem(alpha_rad, reference_nm, reading_nm) -> Problem:
-    """Fit R = V(α; E, φ)·C_ref (see module docstring)."""
+#: The ergometer gravity models the reference fit can carry (DESIGN §2).
+GRAVITY_MODELS = ("none", "perfect", "weigh")
+
+
+@dataclass(frozen=True)
+class GravityTerm:
+    """The limb's weight in a reference fit.
+
+    Attributes
+    ----------
+    mgl_nm : float
+        m·g·l_G, N·m (the start value when ``fit`` is true).
+    model : {"none", "perfect", "weigh"}
+        The ergometer's gravity model G_erg (:mod:`isocorrect.effects.gravity`).
+    weigh_angle_rad : float
+        Arm angle of the one-angle weighing (``weigh``), model frame, rad.
+    fit : bool
+        Fit m·g·l_G as a third parameter instead of holding it.
+    """
+
+    mgl_nm: float
+    model: str = "perfect"
+    weigh_angle_rad: float = 0.0
+    fit: bool = False
+
+    def __post_init__(self):
+        if self.model not in GRAVITY_MODELS:
+            raise ValueError(f"gravity model {self.model!r}: choose {', '.join(GRAVITY_MODELS)}")
+
+
+def ergometer_gravity_nm(alpha_rad, E, phi_rad, mgl_nm, model="perfect", weigh_angle_rad=0.0):
+    """The ergometer's own gravity model G_erg(α), N·m, built with the offset present.
+
+    ``none``: G_erg = 0. ``perfect``: G_erg = −m g l_G cos α. ``weigh``: a passive
+    weighing at α_w, M_w = −V(α_w) m g l_G cos β(α_w), scaled as
+    G_erg = M_w cos α / cos α_w (Biodex/HUMAC style).
+
+    Parameters
+    ----------
+    alpha_rad : array_like
+        Arm angle, model frame, rad.
+    E, phi_rad : float
+        Offset and its direction.
+    mgl_nm : float
+        m·g·l_G, N·m.
+    model : {"none", "perfect", "weigh"}
+    weigh_angle_rad : float
+        α_w for ``weigh``.
+
+    Returns
+    -------
+    ndarray
+        G_erg(α), N·m.
+
+    References
+    ----------
+    DESIGN §2; :mod:`isocorrect.effects.gravity` (the same three models).
+    """
+    a = np.asarray(alpha_rad, float)
+    if model == "none":
+        return np.zeros_like(a)
+    if model == "perfect":
+        return -mgl_nm * np.cos(a)
+    if model == "weigh":
+        Vw, bw = _geom(np.array([weigh_angle_rad]), E, phi_rad)
+        m_w = -Vw[0] * mgl_nm * math.cos(bw[0])
+        return m_w * np.cos(a) / math.cos(weigh_angle_rad)
+    raise ValueError(f"gravity model {model!r}: choose {', '.join(GRAVITY_MODELS)}")
+
+
+def reading_with_gravity(alpha_rad, reference_nm, E, phi_rad, mgl_nm, model="perfect",
+                         weigh_angle_rad=0.0):
+    """The reading of a known joint torque with the limb's weight, N·m.
+
+    ``R = V·(C_ref − m g l_G cos β) − G_erg(α)`` (DESIGN §2, offset+gravity,
+    static or isokinetic: no inertia). With a perfect weighing this is
+    ``R = V·(C_ref − ΔG)``, ΔG = m g l_G (cos β − cos α / V) ≈ m g l_G E cos(φ − 2α).
+
+    Parameters
+    ----------
+    alpha_rad, reference_nm : array_like
+        Arm angle (rad) and the known joint torque C_ref (N·m).
+    E, phi_rad : float
+    mgl_nm : float
+        m·g·l_G, N·m.
+    model : {"none", "perfect", "weigh"}
+        The ergometer's gravity model (:func:`ergometer_gravity_nm`).
+    weigh_angle_rad : float
+
+    Returns
+    -------
+    ndarray
+        Reading R, N·m.
+
+    References
+    ----------
+    Paper Eq. 15 (ΔG) and DESIGN §2.
+    """
+    a = np.asarray(alpha_rad, float)
+    V, beta = _geom(a, E, phi_rad)
+    return (V * (np.asarray(reference_nm, float) - mgl_nm * np.cos(beta))
+            - ergometer_gravity_nm(a, E, phi_rad, mgl_nm, model, weigh_angle_rad))
+
+
+def reference_problem(alpha_rad, reference_nm, reading_nm,
+                      gravity: GravityTerm | None = None) -> Problem:
+    """Fit R = V(α; E, φ)·C_ref, or with the limb's weight (see module docstring).
+
+    Parameters
+    ----------
+    alpha_rad, reference_nm, reading_nm : array_like
+        Arm angle (rad), known joint torque and reading (N·m).
+    gravity : GravityTerm, optional
+        The limb's weight and the ergometer's gravity model; with
+        ``gravity.fit`` m·g·l_G is a third parameter ``mgl_nm`` (unbounded,
+        so that its interval can say whether it differs from 0).
+
+    Returns
+    -------
+    Problem
+    """
     a = np.asarray(alpha_rad, float)
     c = np.asarray(reference_nm, float)
     r = np.asarray(reading_nm, float)
-    A = np.column_stack([c * np.cos(a), c * np.sin(a)])
-    coef, *_ = np.linalg.lstsq(A, r - c, rcond=None)
-    x0 = np.array([math.hypot(*coef), math.atan2(coef[1], coef[0])])
+    g = gravity
+    # at E = 0 (V = 1, β = α) every gravity model leaves R₀ = C − mgl cos α − G_erg(α);
+    # linear start on R − R₀ ≈ (C − mgl cos α)(a cos α + b sin α)
+    if g is None:
+        c_eff, r0 = c, c
+    else:
+        c_eff = c - g.mgl_nm * np.cos(a)
+        r0 = reading_with_gravity(a, c, 0.0, 0.0, g.mgl_nm, g.model, g.weigh_angle_rad)
+    A = np.column_stack([c_eff * np.cos(a), c_eff * np.sin(a)])
+    coef, *_ = np.linalg.lstsq(A, r - r0, rcond=None)
+    x0 = [math.hypot(*coef), math.atan2(coef[1], coef[0])]
+    names = ["E", "phi_rad"]
+    lo, hi = [0.0, -np.inf], [1.0 - 1e-9, np.inf]
+    fit_mgl = g is not None and g.fit
+    if fit_mgl:
+        x0.append(g.mgl_nm)
+        names.append("mgl_nm")
+        lo.append(-np.inf)
+        hi.append(np.inf)
 
     def model_values(x, idx=None):
         aa, cc = (a, c) if idx is None else (a[idx], c[idx])
-        V, _ = _geom(aa, x[0], x[1])
-        return V * cc
+        if g is None:
+            V, _ = _geom(aa, x[0], x[1])
+            return V * cc
+        return reading_with_gravity(aa, cc, x[0], x[1], x[2] if fit_mgl else g.mgl_nm,
+                                    g.model, g.weigh_angle_rad)
 
     def residual(x, idx=None, obs=None):
         o = (r if idx is None else r[idx]) if obs is None else obs
         return model_values(x, idx) - o
 
-    return Problem("reference", ["E", "phi_rad"], residual, model_values, r, x0,
-                   np.array([0.0, -np.inf]), np.array([1.0 - 1e-9, np.inf]))
+    return Problem("reference", names, residual, model_values, r, np.array(x0),
+                   np.array(lo), np.array(hi),
+                   extra={"reference_nm": c, "alpha_rad": a, "gravity": g})
 
 
 def limb_angle_problem(alpha_rad, beta_rad, fit_zero: bool = False) -> Problem:

@@ -56,6 +56,23 @@ def estimate_offset(
     bins: int = typer.Option(8, help="Angle bins of the residual table."),
     max_nfev: Optional[int] = typer.Option(None, "--max-nfev", hidden=True,
                                            help="Evaluation budget per start (advanced)."),
+    limb_mass_kg: Optional[float] = typer.Option(
+        None, "--limb-mass-kg", help="Reference method: mass of the limb on the pad, kg (with "
+        "--limb-com-cm). The fit then models its weight and the gravity residual the "
+        "ergometer's own weighing leaves with the offset present."),
+    limb_com_cm: Optional[float] = typer.Option(
+        None, "--limb-com-cm", help="Joint centre to the limb's centre of mass, cm."),
+    gravity: Optional[str] = typer.Option(
+        None, "--gravity", help="What the ergometer did about gravity in the runs: none "
+        "(weight left in the reading) | perfect | weigh (one-angle weighing, "
+        "--weigh-angle-deg). Default as apply: none when the files say they are not "
+        "gravity-corrected, perfect otherwise."),
+    weigh_angle_deg: Optional[float] = typer.Option(
+        None, "--weigh-angle-deg", help="Arm angle of the ergometer's weighing (--gravity "
+        "weigh), model frame, deg."),
+    fit_limb_weight: bool = typer.Option(
+        False, "--fit-limb-weight", help="Reference method: fit m·g·l_G as well (needs holds "
+        "at several torque levels or a wide range; refused when it is entangled with E)."),
 ) -> None:
     import json
     import math
@@ -89,7 +106,10 @@ def estimate_offset(
     est = run_estimate(sessions, method=method, arm_length_m=arm_length_cm / 100,
                        loss=loss, f_scale=f_scale_nm, min_reference_nm=min_reference_nm,
                        uncertainty=uncertainty, n_boot=n_boot, seed=seed, fit_zero=fit_zero,
-                       max_nfev=max_nfev)
+                       max_nfev=max_nfev, limb_mass_kg=limb_mass_kg,
+                       limb_com_m=None if limb_com_cm is None else limb_com_cm / 100,
+                       gravity_model=gravity, weigh_angle_deg=weigh_angle_deg,
+                       fit_mgl=fit_limb_weight)
     if auto_note:
         est.notes.insert(0, auto_note)
     for n in est.notes[1 if auto_note else 0:]:
@@ -120,7 +140,11 @@ def estimate_offset(
     prov = provenance(command="estimate-offset", inputs=inputs,
                       settings={"method": est.method, "loss": loss, "uncertainty": est.uncertainty,
                                 "arm_length_cm": arm_length_cm, "angle_frame": angle_frame,
-                                "min_reference_nm": est.min_reference_nm, "fit_zero": fit_zero})
+                                "min_reference_nm": est.min_reference_nm, "fit_zero": fit_zero,
+                                "limb_mass_kg": limb_mass_kg, "limb_com_cm": limb_com_cm,
+                                "gravity": est.gravity.get("model", gravity),
+                                "weigh_angle_deg": weigh_angle_deg,
+                                "fit_limb_weight": fit_limb_weight})
     if out is not None:
         est.to_calibration(prov).write(out)
     if plot is not None:
@@ -161,6 +185,25 @@ def report(est, bins: int = 8) -> str:
     if est.mgl_nm is not None:
         lo, hi = est.mgl_interval_nm
         lines.append(f"m·g·l_G      {est.mgl_nm:.3f} N·m  [{lo:.3f}, {hi:.3f}]")
+    g = est.gravity
+    if g:
+        from isocorrect.calibrate.estimate import GRAVITY_WORDS
+    if g.get("modelled"):
+        words = GRAVITY_WORDS[g["model"]]
+        if g["model"] == "weigh":
+            words += f" at {g['weigh_angle_deg']:g}°"
+        if g.get("fitted"):
+            lines.append(f"gravity      m·g·l_G fitted; {words}")
+        else:
+            lines.append(f"gravity      limb {g['limb_mass_kg']:g} kg at "
+                         f"{100 * g['limb_com_m']:g} cm (m·g·l_G = {g['mgl_nm']:.2f} N·m, held)")
+            lines.append(f"             {words}")
+    elif g:
+        lines.append("gravity      NOT modelled (no --limb-mass-kg/--limb-com-cm): a "
+                     f"{g['example_limb_mass_kg']:g} kg limb at {100 * g['example_limb_com_m']:g} cm")
+        lines.append(f"             would leave up to {g['example_peak_nm']:.2g} N·m and move E by "
+                     f"{100 * g['example_dE']:+.2f} % points, φ by {g['example_dphi_deg']:+.1f}°")
+        lines.append(f"             (assuming {GRAVITY_WORDS[g['example_model']]})")
     lines.append(f"corr(E, φ)   {est.correlation:+.3f}")
     ratio = est.residual_rms / est.noise_floor if est.noise_floor > 0 else float("nan")
     lines.append(f"residual     RMS {est.residual_rms:.3g} {u}; noise floor {est.noise_floor:.3g} "
