@@ -157,6 +157,34 @@ class Model:
         """Current numeric parameter values."""
         return {k: float(self.params[k]) for k in self.parameter_specs()}
 
+    def implausible(self, names: Iterable[str] | None = None) -> list:
+        """Parameters of this model whose value lies outside its plausible range.
+
+        Parameters
+        ----------
+        names : iterable of str, optional
+            The parameters to check (e.g. the ones a user gave). Default: every
+            numeric parameter whose value differs from its default (a default
+            such as ``limb_mass_kg = 0`` means "not modelled" and is not flagged).
+
+        Returns
+        -------
+        list of :class:`~isocorrect.effects.base.Implausible`
+            Empty when every checked value is plausible.
+
+        Examples
+        --------
+        >>> m = Model("offset", E=0.75, phi_deg=90, arm_length_m=0.4)
+        >>> [(x.name, x.value, x.plausible) for x in m.implausible()]
+        [('E', 0.75, (0.0, 0.25))]
+        """
+        from isocorrect.effects.base import implausible_values
+
+        specs = self.parameter_specs()
+        if names is None:
+            names = [k for k, p in specs.items() if float(self.params[k]) != float(p.default)]
+        return implausible_values(specs, self.numeric_params(), names)
+
     def with_params(self, **params: Any) -> "Model":
         """A copy with some parameters changed."""
         merged = {k: v for k, v in self.params.items()}

@@ -277,10 +277,27 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
         from isocorrect.io.write import file_sha256
 
         cal_sha = file_sha256(calibration)
+    # how each value was typed, for the words of the implausible-value warnings
+    sources = {}
+    if offset_cm is not None:
+        sources["E"] = f"--offset-cm {offset_cm:g} with --arm-length-cm {arm_length_cm:g}"
+    elif e_rel is not None:
+        sources["E"] = f"--E {e_rel:g}"
+    elif calibration is not None:
+        sources["E"] = f"the calibration {Path(calibration).name}"
+    if body_mass_kg is not None:
+        for k in ("limb_mass_kg", "limb_com_m", "limb_inertia_kgm2"):
+            sources[k] = f"--body-mass-kg {body_mass_kg:g} and the {anthropometry} table"
+        if limb_mass_kg is not None:
+            sources.pop("limb_mass_kg")
+        if limb_com_cm is not None:
+            sources.pop("limb_com_m")
+        if "limb_inertia_kgm2" in given:
+            sources.pop("limb_inertia_kgm2")
     settings = ApplySettings(params=params, sd=sd, blocks=blocks, effects=extra_effects,
                              gravity=gravity, noise_nm=noise_nm, level=level,
                              columns=columns, angle_frame=angle_frame, units=units, notes=notes,
-                             calibration_sha256=cal_sha)
+                             calibration_sha256=cal_sha, sources=sources)
     # check every value now, before any file is read
     check = dict(params)
     g = gravity or "perfect"

@@ -83,6 +83,76 @@ class Parameter:
 
 
 @dataclass(frozen=True)
+class Implausible:
+    """A parameter value outside its plausible range (see :func:`implausible_values`).
+
+    Attributes
+    ----------
+    name : str
+        Public parameter name (``limb_com_m``).
+    value : float
+        The value, in the parameter's unit.
+    unit : str
+        The parameter's unit (``m``; ``1`` for a dimensionless one).
+    plausible : (float, float)
+        The plausible range, same unit.
+    description : str
+        What the parameter means physically.
+    """
+
+    name: str
+    value: float
+    unit: str
+    plausible: tuple[float, float]
+    description: str
+
+    @property
+    def side(self) -> str:
+        """``"high"`` when the value lies above the plausible range, else ``"low"``."""
+        return "high" if self.value > self.plausible[1] else "low"
+
+
+def implausible_values(specs, values, names=None) -> list[Implausible]:
+    """Parameters whose value lies outside the plausible range of its :class:`Parameter`.
+
+    A value v of parameter p is implausible when ``v < p.plausible[0]`` or
+    ``v > p.plausible[1]`` (the range seen in people, e.g. 0–0.25 for the
+    relative offset E, 5–50 cm for the limb's centre of mass). Unlike
+    :attr:`Parameter.bounds` this is no error: the value can be computed with,
+    but most likely was typed in the wrong unit.
+
+    Parameters
+    ----------
+    specs : mapping of str to Parameter
+        Parameter specifications by name (e.g. :meth:`Model.parameter_specs`);
+        options and other entries are ignored.
+    values : mapping of str to float
+        Parameter values by name.
+    names : iterable of str, optional
+        The names to check (default: every name in both ``specs`` and ``values``).
+        Names without a numeric spec or a value are skipped.
+
+    Returns
+    -------
+    list of Implausible
+        In the order of ``names`` (or of ``specs``), empty when all are plausible.
+    """
+    order = list(specs) if names is None else list(names)
+    out: list[Implausible] = []
+    for name in order:
+        spec = specs.get(name)
+        if not isinstance(spec, Parameter) or name not in values:
+            continue
+        try:
+            v = float(values[name])
+        except (TypeError, ValueError):
+            continue
+        if math.isfinite(v) and not spec.is_plausible(v):
+            out.append(Implausible(name, v, spec.unit, tuple(spec.plausible), spec.description))
+    return out
+
+
+@dataclass(frozen=True)
 class Option:
     """A non-numeric effect setting (a choice, or a table)."""
 
@@ -200,4 +270,4 @@ def as_array(x, n: int) -> np.ndarray:
     return np.broadcast_to(np.asarray(x, dtype=float), (n,))
 
 
-__all__ = ["Parameter", "Option", "Context", "Effect", "Geometry", "Kinematics", "as_array"]
+__all__ = ["Parameter", "Implausible", "implausible_values", "Option", "Context", "Effect", "Geometry", "Kinematics", "as_array"]

@@ -107,6 +107,41 @@ class Session:
                                        smooth_s=smooth_s)
 
 
+#: Largest arm angle (magnitude) and angle range a dynamometer session can have, deg.
+ANGLE_LIMIT_DEG = 360.0
+
+
+def angle_range_warning(alpha_rad) -> str | None:
+    """A warning when the arm angle cannot be one turn of a dynamometer arm, else None.
+
+    An arm turns less than one revolution and its angle in the model frame
+    stays within ±360°: a range ``max − min > 360°``, or a value beyond ±360°,
+    means the angle was read in the wrong unit (radians taken as degrees or
+    the reverse, 0.1° steps) or with a wrong frame zero.
+
+    Parameters
+    ----------
+    alpha_rad : array_like
+        Arm angle α in the model frame, rad.
+
+    Returns
+    -------
+    str or None
+    """
+    a = np.asarray(alpha_rad, dtype=float)
+    a = a[np.isfinite(a)]
+    if a.size == 0:
+        return None
+    lo, hi = float(np.min(a)) * 180.0 / np.pi, float(np.max(a)) * 180.0 / np.pi
+    if hi - lo <= ANGLE_LIMIT_DEG and max(abs(lo), abs(hi)) <= ANGLE_LIMIT_DEG:
+        return None
+    what = ("more than one turn" if hi - lo > ANGLE_LIMIT_DEG
+            else f"beyond ±{ANGLE_LIMIT_DEG:g}°")
+    return (f"the arm angle spans {lo:.0f}…{hi:.0f}° in the model frame, {what}, which no "
+            "dynamometer arm does: is the angle column in another unit (radians, 0.1°)? "
+            "state it with --unit angle=deg or --unit angle=rad, and check --angle-frame")
+
+
 def session_from_frame(df, *, source=None, dialect: str = "simulated") -> Session:
     """A :class:`Session` from a table with isocorrect's own column names.
 

@@ -458,6 +458,49 @@ def parse_unit_override(units: dict | None) -> dict[str, str]:
     return out
 
 
+def unit_override_warning(role: str, column: str, written: str | None,
+                          given: str) -> str | None:
+    """A warning when ``--unit ROLE=UNIT`` contradicts the unit written in the column's
+    header (``angle_deg`` read as rad, ``torque_nm`` as ft-lb...), else None.
+
+    Parameters
+    ----------
+    role : str
+        The role (``angle``, ``torque``...).
+    column : str
+        The column's header, as written.
+    written : str or None
+        Canonical unit the header states (None: it states none).
+    given : str
+        Canonical unit of the override.
+    """
+    if written is None or written == given:
+        return None
+    return (f"--unit {role}={UNIT_LABEL.get(given, given)} overrides the unit written in the "
+            f"header of {column!r} ({UNIT_LABEL.get(written, written)}): the column is read "
+            f"as {UNIT_LABEL.get(given, given)}; drop --unit {role} if the header is right")
+
+
+def frame_override_warning(frame, file_frame) -> str | None:
+    """A warning when the angle frame given replaces the one the file itself states.
+
+    ``file_frame`` is the frame the reader took from the file (e.g. a CON-TREX
+    pattern naming the knee: ``contrex-knee``), not one it assumed; None when
+    the file states none. Frames with the same sign and zero map angles alike
+    and give no warning.
+    """
+    if file_frame is None:
+        return None
+    from isocorrect.io.frames import get_frame
+
+    ff = get_frame(file_frame)
+    if ff.sign == frame.sign and ff.zero_deg == frame.zero_deg:
+        return None
+    return (f"--angle-frame {frame.name} ({frame.formula()}) replaces the file's own frame "
+            f"{ff.name} ({ff.formula()}): angles, velocities and torques are mapped by the "
+            f"frame given; drop --angle-frame to use the file's")
+
+
 def check_roles(columns: dict | None) -> dict[str, str]:
     """Validate a ``columns`` override's roles."""
     out = {}
@@ -513,18 +556,26 @@ def assemble(*, raw: RawInput, dialect: str, time_s, angle_file_deg, torque_file
              frame, velocity_file_deg_s=None, reference_torque_file_nm=None,
              limb_angle_file_deg=None, columns=None, units=None, extra=None,
              metadata=None, warnings=None, gravity_corrected=None, gravity_table=None,
-             provenance=None):
+             provenance=None, file_frame=None):
     """Apply the angle frame and build the :class:`~isocorrect.io.session.Session`.
 
     α = frame.to_model_rad(angle_file); α̇ = sign·velocity_file (or dα/dt by
     central differences when the file has no velocity); torque = sign·torque_file.
+
+    ``file_frame`` is the frame the file itself states (a preset name), if any:
+    a different ``frame`` (given by the user) is warned about. An arm angle
+    beyond ±360° or spanning more than a turn is warned about too
+    (:func:`~isocorrect.io.session.angle_range_warning`).
     """
-    from isocorrect.io.session import Session
+    from isocorrect.io.session import Session, angle_range_warning
     from isocorrect.units import DEG
 
     warnings = list(warnings or [])
     t = np.asarray(time_s, dtype=float)
     alpha = frame.to_model_rad(angle_file_deg)
+    for w in (frame_override_warning(frame, file_frame), angle_range_warning(alpha)):
+        if w:
+            warnings.append(w)
     if velocity_file_deg_s is None:
         alpha_dot = np.gradient(alpha, t) if t.size >= 2 else np.zeros_like(alpha)
         warnings.append("no velocity column: velocity derived from the angle "

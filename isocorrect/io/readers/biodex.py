@@ -90,5 +90,5 @@ def read_biodex(raw: RawInput, text: str, *, columns=None, units=None, angle_fra
                "torque": "ft·lbf" if ft else "N·m"},
         extra={"set": v["set"].astype(int), "rep": v["rep"].astype(int),
                "rep_marker": rep_marker.ravel().astype(int)},
-        metadata=md, warnings=warnings,
+        metadata=md, warnings=warnings, file_frame="knee" if "knee" in head else None,
     )

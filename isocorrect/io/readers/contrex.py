@@ -215,9 +215,10 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
         md["movements"] = len(starts)
 
     pattern = (md.get("pattern", "") + " " + md.get("protocol_name", "")).lower()
+    names_knee = any(w in pattern for w in ("polv", "knee", "knie"))
     if angle_frame is None:
         frame = get_frame("contrex-knee")
-        if not any(w in pattern for w in ("polv", "knee", "knie")):
+        if not names_knee:
             warnings.append("the pattern does not name the knee: the angle column is read in "
                             "the CON-TREX knee convention (α = angle); use --angle-frame")
     else:
@@ -258,5 +259,5 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
                  "angle": f"{pnames[2]} (column 3)", "time": "sample index / samplingrate"},
         units={"time": "s", "angle": "deg", "velocity": "deg/s", "torque": "N·m"},
         extra=extra, metadata=md, warnings=warnings, gravity_corrected=gravity_corrected,
-        gravity_table=gravity_table,
+        gravity_table=gravity_table, file_frame="contrex-knee" if names_knee else None,
     )

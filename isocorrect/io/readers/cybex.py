@@ -60,7 +60,7 @@ from isocorrect.io.frames import get_frame
 from isocorrect.io.privacy import EXPORT_NAME, public_file_name  # noqa: F401 (re-exported)
 from isocorrect.io.readers._common import (
     RawInput, assemble, check_row_lengths, check_time, column_values, direction_from_speed,
-    split_table, unit_from_name,
+    split_table, unit_from_name, unit_override_warning,
 )
 from isocorrect.units import TO_SI, canonical
 
@@ -170,14 +170,17 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
         raise InputError("a header but no data rows", path=name, line=table.header_line)
     get = {j: column_values(table, j, name, required=True) for j in (jt, jp, jq, jv)}
     t_unit = unit_from_name(hdr[jt])[1] or "s"
-    q_unit = unit_from_name(hdr[jq])[1] or "nm"
-    q_unit = _torque_unit_override(units, q_unit)
+    q_written = unit_from_name(hdr[jq])[1]
+    q_unit = _torque_unit_override(units, q_written or "nm")
     t = get[jt] * TO_SI[t_unit]
     check_time(t, name, table.line_no, jt + 1)
     pos = get[jp]
     speed = get[jv]
     torque_abs = np.abs(get[jq] * TO_SI[q_unit])
     warnings: list[str] = []
+    w_unit = unit_override_warning("torque", hdr[jq], q_written, q_unit)
+    if w_unit:
+        warnings.append(w_unit)
     md = {"vendor": "Cybex/HUMAC", "dialect_note": "5 quoted columns, N·m" if dialect ==
           "cybex-5col" else "16 columns, ft·lbf, half-repetition index"}
     md.update(_from_file_name(raw.path.stem if raw.path else "", include_personal))

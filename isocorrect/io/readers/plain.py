@@ -37,7 +37,7 @@ from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import (
     DEFAULT_UNITS, ROLE_KIND, UNIT_KIND, UNIT_LABEL, RawInput, assemble, check_finite,
     check_roles, check_row_lengths, check_time, column_values, find_column, guess_role,
-    parse_unit_override, radians_suspect, split_table, unit_from_name,
+    parse_unit_override, radians_suspect, split_table, unit_from_name, unit_override_warning,
 )
 from isocorrect.io.write import PROVENANCE_PREFIX
 from isocorrect.units import DEG, TO_SI
@@ -77,6 +77,9 @@ def assign_roles(header: list[str], columns: dict | None, units: dict | None,
         base, u, text = unit_from_name(header[j])
         if role in over_units:
             unit[role] = over_units[role]
+            w = unit_override_warning(role, header[j], u, over_units[role])
+            if w:
+                warnings.append(w)
             continue
         if u is None and text is not None:
             raise InputError(f"unknown unit {text!r} in column {header[j]!r}; give it with "
@@ -137,6 +140,8 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
                         f"spans only {lo:.3g}..{hi:.3g}: is it in radians? "
                         f"(--unit angle=rad)")
     frame = get_frame(angle_frame, default=default_frame)
+    # a table isocorrect wrote states its frame: the model frame
+    file_frame = "model" if (provenance or {}).get("tool") == "isocorrect" else None
     extra = dict(extra_cols or {})
     md = dict(metadata or {})
     if fs_hz and "time" in vals:
@@ -150,7 +155,7 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
         columns={r: header[j] for r, j in index.items()},
         units={r: UNIT_LABEL[u] for r, u in unit.items()},
         extra=extra, metadata=md, warnings=warnings, provenance=provenance,
-        gravity_corrected=gravity_corrected,
+        gravity_corrected=gravity_corrected, file_frame=file_frame,
     )
 
 
