@@ -246,3 +246,12 @@ def test_real_exports_give_no_new_warnings(real_data, capsys):
             code, out, err = run(cmd, capsys)
             assert code == 0, (f.name, err)
             assert not _new(out + err), (f.name, cmd[0], _new(out + err))
+
+
+def test_batch_warns_per_file(tmp_path, capsys):
+    code, out, err = run(["apply", CLINIC, "--offset-cm", "30", "--arm-length-cm", "40",
+                          "--phi-deg", "100", "--out", tmp_path / "o", "--json"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["files"] and all(
+        any("gives E = 0.75" in w for w in f["warnings"]) for f in doc["files"])
