@@ -531,6 +531,40 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
     return est
 
 
+def check_gravity_options(limb_mass_kg=None, limb_com_m=None, gravity_model=None,
+                          weigh_angle_deg=None) -> str | None:
+    """Check the limb and gravity options on their own (before any file is read).
+
+    Returns
+    -------
+    str or None
+        The gravity model, lower-cased.
+
+    Raises
+    ------
+    UsageError
+        Unknown model; a limb mass without its centre of mass (or the
+        reverse); a limb value that is not positive; a weighing angle with the
+        limb nearly vertical (``weigh`` cannot scale it by cos α).
+    """
+    if (limb_mass_kg is None) != (limb_com_m is None):
+        raise UsageError("--limb-mass-kg and --limb-com-cm go together (the limb's weight "
+                         "about the joint is m·g·l_G)")
+    for name, v, k in (("--limb-mass-kg", limb_mass_kg, 1.0), ("--limb-com-cm", limb_com_m, 100.0)):
+        if v is not None and not (v > 0 and math.isfinite(v)):
+            raise UsageError(f"{name} {k * v:g}: must be positive")
+    if gravity_model is not None:
+        gravity_model = str(gravity_model).strip().lower()
+        if gravity_model not in M.GRAVITY_MODELS:
+            raise UsageError(f"--gravity {gravity_model!r}: choose none, perfect or weigh")
+    if gravity_model == "weigh" or (gravity_model is None and weigh_angle_deg is not None):
+        aw = 0.0 if weigh_angle_deg is None else float(weigh_angle_deg)
+        if abs(math.cos(math.radians(aw))) < 0.05:
+            raise UsageError(f"--weigh-angle-deg {aw:g}: a weighing with the limb nearly "
+                             "vertical cannot be scaled by cos α; weigh nearer horizontal")
+    return gravity_model
+
+
 def resolve_gravity(sessions, method, gravity_model, weigh_angle_deg, limb_mass_kg,
                     limb_com_m, fit_mgl) -> tuple[str, str | None]:
     """The ergometer's gravity model for the fit, and a note saying why.
@@ -542,20 +576,11 @@ def resolve_gravity(sessions, method, gravity_model, weigh_angle_deg, limb_mass_
     Raises
     ------
     UsageError
-        Unknown model; a limb mass without its centre of mass (or the
-        reverse); ``weigh`` without a weighing angle that can be scaled; a
-        gravity model other than ``none`` for the gravity method.
+        As :func:`check_gravity_options`; a gravity model other than ``none``,
+        or ``fit_mgl``, for the gravity method.
     """
-    if (limb_mass_kg is None) != (limb_com_m is None):
-        raise UsageError("--limb-mass-kg and --limb-com-cm go together (the limb's weight "
-                         "about the joint is m·g·l_G)")
-    for name, v in (("--limb-mass-kg", limb_mass_kg), ("--limb-com-cm", limb_com_m)):
-        if v is not None and not (v > 0 and math.isfinite(v)):
-            raise UsageError(f"{name} {v * (100 if 'com' in name else 1):g}: must be positive")
-    if gravity_model is not None:
-        gravity_model = str(gravity_model).strip().lower()
-        if gravity_model not in M.GRAVITY_MODELS:
-            raise UsageError(f"--gravity {gravity_model!r}: choose none, perfect or weigh")
+    gravity_model = check_gravity_options(limb_mass_kg, limb_com_m, gravity_model,
+                                          weigh_angle_deg)
     if method == "gravity":
         if gravity_model not in (None, "none"):
             raise UsageError(f"--gravity {gravity_model}: the gravity method fits a passive "
@@ -582,11 +607,6 @@ def resolve_gravity(sessions, method, gravity_model, weigh_angle_deg, limb_mass_
             why = ("the runs say they are gravity-corrected" if all(v is True for v in says)
                    else "assumed: the runs do not say whether the ergometer removed the "
                    "limb's weight; --gravity none|weigh states it")
-    if gravity_model == "weigh":
-        aw = 0.0 if weigh_angle_deg is None else float(weigh_angle_deg)
-        if abs(math.cos(math.radians(aw))) < 0.05:
-            raise UsageError(f"--weigh-angle-deg {aw:g}: a weighing with the limb nearly "
-                             "vertical cannot be scaled by cos α; weigh nearer horizontal")
     if limb_mass_kg is None and not fit_mgl:
         return gravity_model, None
     return gravity_model, f"gravity: {GRAVITY_WORDS[gravity_model]} ({why or 'as given'})"

@@ -85,6 +85,13 @@ def estimate_offset(
 
     if not (arm_length_cm > 0 and math.isfinite(arm_length_cm)):
         raise UsageError(f"--arm-length-cm {arm_length_cm:g}: must be a positive length")
+    from isocorrect.calibrate.estimate import check_gravity_options
+
+    check_gravity_options(limb_mass_kg, None if limb_com_cm is None else limb_com_cm / 100,
+                          gravity, weigh_angle_deg)
+    if method.lower() == "gravity" and (gravity or "none").lower() != "none":
+        raise UsageError(f"--gravity {gravity}: the gravity method fits a passive sweep "
+                         "recorded with the ergometer's gravity correction off (--gravity none)")
     if out is not None:
         check_output_path(out, list(runs))
         if out.suffix.lower() not in (".toml", ".json"):
