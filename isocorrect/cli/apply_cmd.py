@@ -368,8 +368,9 @@ def _print_result(res, console) -> None:
     console.print(head)
     console.print(
         f"model {'+'.join(s['model']['effects'])}: E = {p['E']:.4f}"
-        + (f" ± {sdv['E']:.4f}" if "E" in sdv else "")
-        + f", φ = {p['phi_deg']:.1f}°" + (f" ± {sdv['phi_deg']:.1f}°" if "phi_deg" in sdv else "")
+        + (f" ± {_sd(sdv['E'], 4)}" if "E" in sdv else "")
+        + f", φ = {p['phi_deg']:.1f}°" + (f" ± {_sd(sdv['phi_deg'], 1)}°" if "phi_deg" in sdv
+                                          else "")
         + _gravity_text(s["gravity_model"], p)
         + f"; correction factor {s['correction_factor_range'][0]:.3f}–"
           f"{s['correction_factor_range'][1]:.3f}")
@@ -393,6 +394,12 @@ def _print_result(res, console) -> None:
         console.print(f"note: {n}")
     for w in s["warnings"]:
         console.print(f"warning: {w}")
+
+
+def _sd(x: float, decimals: int) -> str:
+    """An SD with ``decimals`` decimals, or two significant digits when that would print 0."""
+    text = f"{x:.{decimals}f}"
+    return f"{x:.2g}" if x > 0 and float(text) == 0 else text
 
 
 def _rep_cells(r: dict) -> dict[str, str]:
