@@ -256,7 +256,9 @@ class ApplySettings:
     columns, angle_frame, units
         Passed to the reader.
     peak_smooth_s : float
-        Savitzky–Golay (cubic) window for peak torque.
+        Savitzky–Golay (cubic) window for peak torque, s: the time bound; a
+        dynamic movement's window also spans at most 3° of rotation
+        (:func:`isocorrect.correct.reps.peak_widths`).
     notes : list of str
         Where the values came from (calibration file, anthropometric table).
     include_personal : bool
@@ -566,7 +568,8 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         SDs/covariance of the parameters and the noise SD (None: parameters
         exact, noise estimated from the data).
     peak_smooth_s : float
-        Savitzky–Golay (cubic) window for peak torque, s.
+        Savitzky–Golay (cubic) window for peak torque, s (at most; a dynamic
+        movement's window also spans at most 3° of rotation).
     kin_smooth_s : float
         Velocity smoothing before it is differentiated for α̈, s.
     notes : list of str, optional
@@ -1003,6 +1006,7 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
         "start_s": t[seg.starts] if k else np.zeros(0),
         "end_s": t[seg.stops - 1] if k else np.zeros(0),
         "peak_torque_raw_nm": raw_o["peak_nm"],
+        "peak_torque_raw_max_nm": raw_o["peak_max_nm"],
         "peak_torque_nm": cor_o["peak_nm"],
         "peak_torque_lo_nm": cor_o["peak_nm"] - z * sp,
         "peak_torque_hi_nm": cor_o["peak_nm"] + z * sp,

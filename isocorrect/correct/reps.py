@@ -70,13 +70,25 @@ kind). The target speed is the programmed one, else the measured one.
 Outcomes per movement
 ---------------------
 - peak torque: the largest |C| in the movement's torque direction, taken on a
-  Savitzky–Golay smooth (cubic, ``peak_smooth_s`` wide, default 0.1 s) that
-  keeps the peak's height but damps the sensor noise that would otherwise
-  inflate the maximum (isometric contractions: a 0.3 s moving average, which
-  cannot overshoot a plateau); no smoothing window runs past the movement's
-  ends (mirrored there), and the peak is capped at the movement's largest
-  sample, so it never exceeds every sample it comes from (a cubic overshoots
-  a step by ≈ 8 %); the angle of peak is read at the smoothed maximum;
+  Savitzky–Golay smooth (cubic) that damps the sensor noise that would
+  otherwise inflate the maximum. The window is the shorter of
+  ``peak_smooth_s`` (default 0.1 s) and an arc of the movement: it spans at
+  most :data:`PEAK_SMOOTH_ARC_DEG` = 3° of arm rotation (first to last
+  sample, at the movement's measured speed), so that it takes the same
+  share of the torque–angle curve at every speed. A window fixed in time
+  spans 6° at 60 °/s but 30° at 300 °/s, where even a cubic flattens the
+  top of a torque–angle curve (−1.5 N·m on a 150 N·m peak with a corner at
+  its top); over 3° the flattening stays near 0.1 % of the peak, well under
+  the noise. At high speed and a low sampling rate (300 °/s at 100 Hz: 3° a
+  sample) the window is a single sample: the peak is the largest sample.
+  Isometric contractions: a 0.3 s moving average, which cannot overshoot a
+  plateau. No smoothing window runs past the movement's ends (mirrored
+  there), and the peak is capped at the movement's largest sample, so it
+  never exceeds every sample it comes from (a cubic overshoots a step by
+  ≈ 8 %); the angle of peak is read at the smoothed maximum;
+- the largest sample (``peak_max_nm``): the unsmoothed maximum of |C| in the
+  torque direction, as vendor reports give it (noise raises it by about one
+  noise SD on a flat top);
 - work ``W = ∫ C dθ`` over the movement's active samples (trapezoidal). Raw
   work integrates the reading over the arm angle α; corrected work integrates
   the corrected torque over the LIMB angle β, because the muscle works through
@@ -91,6 +103,7 @@ Outcomes per movement
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from typing import Any
@@ -132,6 +145,8 @@ PASSIVE_FRACTION = 0.1
 ISO_PLATEAU_FACTOR = 2.0
 #: Still stretches with torque at least this long (s) that are left out give a warning.
 ISO_WARN_S = 1.0
+#: The peak smooth of a dynamic movement spans at most this arc (°, first to last sample).
+PEAK_SMOOTH_ARC_DEG = 3.0
 
 _MODE_WORDS = {"con": "con", "kons": "con", "konz": "con", "conc": "con", "concentric": "con",
                "ecc": "ecc", "eks": "ecc", "exz": "ecc", "exc": "ecc", "eccentric": "ecc",
@@ -180,6 +195,9 @@ class Segmentation:
         Sweeps taken as returns (left out).
     warnings : list of str
         What the user must check (isometric holds left out).
+    sample_interval_s : float
+        Median sample interval (0: not known); with ``measured_speed_dps`` it
+        gives the arc each sample spans (:func:`peak_widths`).
     """
 
     phase: np.ndarray
@@ -201,6 +219,7 @@ class Segmentation:
     movement_phase: np.ndarray | None = None
     n_returns: int = 0
     warnings: list[str] = field(default_factory=list)
+    sample_interval_s: float = 0.0
 
     @property
     def n_movements(self) -> int:
@@ -673,7 +692,8 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
                         programmed_speed_dps=m_prog.astype(float),
                         mode=np.asarray(m_mode, dtype=str),
                         movement_phase=majority_phases(phase_arr, movement, k),
-                        n_returns=n_ret, warnings=seg_warnings)
+                        n_returns=n_ret, warnings=seg_warnings,
+                        sample_interval_s=dt if (n > 1 and math.isfinite(dt)) else 0.0)
 
 
 def _mode_positive(x: np.ndarray) -> int:
@@ -773,42 +793,117 @@ def _edge_weights(width: int) -> np.ndarray:
     return H
 
 
-def movement_smooth(seg: Segmentation, torque_nm: np.ndarray, width: int) -> np.ndarray:
-    """The peak smooth (:func:`peak_smooth`) with no window running past a movement's ends.
+def peak_widths(seg: Segmentation, smooth_n: int,
+                arc_deg: float | None = PEAK_SMOOTH_ARC_DEG) -> np.ndarray:
+    """Window of each movement's peak smooth, samples (odd).
 
-    Inside a movement, the samples within half a window of its first or last sample are
-    smoothed over the movement's own samples mirrored at that end: a cubic fitted across
-    the step from rest to effort would overshoot the plateau (≈ 8 % at a clean step).
+    ``n_i = min(smooth_n, 1 + 2⌊arc / (2 s_i)⌋)`` with ``s_i = v_i Δt`` the arc one
+    sample spans (``v_i`` the movement's measured speed, °/s, ``Δt`` the sample
+    interval), so that the window covers at most ``arc_deg`` of rotation,
+    ``(n_i − 1) s_i ≤ arc``, as well as at most ``smooth_n`` samples (the time
+    bound). Isometric contractions, movements of unknown speed and
+    ``arc_deg=None`` keep ``smooth_n``. Windows of 4 samples or fewer do not
+    smooth (:func:`peak_smooth`).
+
+    Parameters
+    ----------
+    seg : Segmentation
+    smooth_n : int
+        The time bound, samples (made odd).
+    arc_deg : float or None
+        The arc bound, degrees.
+
+    Returns
+    -------
+    ndarray of int, one per movement
     """
-    c = np.asarray(torque_nm, float)
+    k = seg.n_movements
+    base = max(1, int(smooth_n) | 1)
+    out = np.full(k, base, dtype=np.int64)
+    if (k == 0 or arc_deg is None or seg.measured_speed_dps is None
+            or not seg.sample_interval_s > 0):
+        return out
+    step = np.abs(np.asarray(seg.measured_speed_dps, dtype=float)) * seg.sample_interval_s
+    dyn = (np.asarray(seg.kind) != "iso") & np.isfinite(step) & (step > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        n_arc = 1 + 2 * np.floor(float(arc_deg) / (2.0 * np.where(dyn, step, 1.0)))
+    return np.where(dyn, np.minimum(base, np.maximum(n_arc, 1)), base).astype(np.int64)
+
+
+def _movement_smooth_fixed(seg: Segmentation, c: np.ndarray, width: int,
+                           sel: np.ndarray) -> np.ndarray:
+    """:func:`movement_smooth` with one window, its ends mirrored for the movements ``sel``."""
     width = int(width) | 1
     sm = peak_smooth(c, width)
-    if width <= 4 or c.size < width or seg.n_movements == 0:
+    if width <= 4 or c.size < width or seg.n_movements == 0 or not np.any(sel):
         return sm
     sm = sm.copy()
     half = width // 2
     a, b = seg.starts, seg.stops
-    long = b - a >= width  # both ends apart: fixed edge weights
+    long = (b - a >= width) & sel  # both ends apart: fixed edge weights
     if np.any(long):
         H = _edge_weights(width)
         al, bl = a[long], b[long]
         offs = np.arange(width)
         sm[al[:, None] + np.arange(half)] = c[al[:, None] + offs] @ H.T
         sm[bl[:, None] - 1 - np.arange(half)] = c[bl[:, None] - 1 - offs] @ H.T
-    if np.any(~long):  # short movements: every sample, windows mirrored at both ends
-        lab = np.isin(seg.movement, np.flatnonzero(~long) + 1)
+    short = ~long & sel
+    if np.any(short):  # short movements: every sample, windows mirrored at both ends
+        lab = np.isin(seg.movement, np.flatnonzero(short) + 1)
         idx = np.flatnonzero(lab)
         sm[idx] = _window_smooth(c, seg, idx, width, seg.movement[idx] - 1)
     return sm
 
 
+def movement_smooth(seg: Segmentation, torque_nm: np.ndarray, width) -> np.ndarray:
+    """The peak smooth (:func:`peak_smooth`) with no window running past a movement's ends.
+
+    Inside a movement, the samples within half a window of its first or last sample are
+    smoothed over the movement's own samples mirrored at that end: a cubic fitted across
+    the step from rest to effort would overshoot the plateau (≈ 8 % at a clean step).
+
+    Parameters
+    ----------
+    seg : Segmentation
+    torque_nm : ndarray
+    width : int or ndarray of int
+        One window for the whole file, or one per movement (:func:`peak_widths`; samples
+        outside every movement are then returned unsmoothed).
+    """
+    c = np.asarray(torque_nm, float)
+    k = seg.n_movements
+    w = np.asarray(width)
+    if w.ndim == 0:
+        return _movement_smooth_fixed(seg, c, int(w), np.ones(k, bool))
+    widths = w.astype(np.int64) | 1
+    out = c.copy()
+    label = np.maximum(seg.movement - 1, 0)
+    for w_i in np.unique(widths):  # one pass per distinct window (a few per file)
+        sel = widths == w_i
+        lab = (seg.movement > 0) & sel[label]
+        out[lab] = _movement_smooth_fixed(seg, c, int(w_i), sel)[lab]
+    return out
+
+
+def peak_max_values(seg: Segmentation, torque_nm: np.ndarray) -> np.ndarray:
+    """Largest sample of each movement in its torque direction (unsmoothed), magnitude."""
+    if seg.n_movements == 0:
+        return np.zeros(0)
+    c = np.asarray(torque_nm, float)
+    mov0 = np.maximum(seg.movement - 1, 0)
+    inside = seg.movement > 0
+    return segment_max(np.where(inside, seg.direction[mov0] * c, -np.inf), seg.starts, seg.stops)
+
+
 def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
-                smooth_n_iso: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+                smooth_n_iso: int | None = None,
+                arc_deg: float | None = PEAK_SMOOTH_ARC_DEG) -> tuple[np.ndarray, np.ndarray]:
     """Peak (in each movement's torque direction, smoothed) and its sample index.
 
-    The smooth stays inside each movement (:func:`movement_smooth`), and the peak is capped
-    at the movement's largest sample in that direction: a smoothed peak never exceeds
-    every sample it comes from.
+    The smooth stays inside each movement (:func:`movement_smooth`), its window bounded by
+    ``smooth_n`` samples and by ``arc_deg`` of rotation (:func:`peak_widths`), and the peak
+    is capped at the movement's largest sample in that direction: a smoothed peak never
+    exceeds every sample it comes from.
 
     Returns
     -------
@@ -818,7 +913,7 @@ def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
     if k == 0:
         return np.zeros(0), np.zeros(0, int)
     c = np.asarray(torque_nm, float)
-    sm = movement_smooth(seg, c, smooth_n)
+    sm = movement_smooth(seg, c, peak_widths(seg, smooth_n, arc_deg))
     if _smoothers(seg, smooth_n, smooth_n_iso):
         is_iso = np.isin(seg.movement, np.flatnonzero(seg.kind == "iso") + 1)
         sm = np.where(is_iso, moving_average(c, smooth_n_iso), sm)
@@ -828,12 +923,12 @@ def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
     peak = segment_max(vals, seg.starts, seg.stops)
     hit = np.flatnonzero(inside & (vals == peak[mov0]))
     _, first = np.unique(seg.movement[hit], return_index=True)
-    cap = segment_max(np.where(inside, seg.direction[mov0] * c, -np.inf), seg.starts, seg.stops)
-    return np.minimum(peak, cap), hit[first]
+    return np.minimum(peak, peak_max_values(seg, c)), hit[first]
 
 
 def peak_at(seg: Segmentation, torque_nm: np.ndarray, index: np.ndarray, *, smooth_n: int = 1,
-            smooth_n_iso: int | None = None) -> np.ndarray:
+            smooth_n_iso: int | None = None,
+            arc_deg: float | None = PEAK_SMOOTH_ARC_DEG) -> np.ndarray:
     """The smoothed torque, signed by each movement's direction, at given samples.
 
     The same smooth and cap as :func:`peak_values`, evaluated only at ``index`` (one
@@ -844,13 +939,13 @@ def peak_at(seg: Segmentation, torque_nm: np.ndarray, index: np.ndarray, *, smoo
         return np.zeros(0)
     c = np.asarray(torque_nm, float)
     n = c.size
-    out = np.empty(k)
-    w = int(smooth_n) | 1
     index = np.asarray(index, dtype=np.int64)
-    if w > 4 and n >= w:
-        out[:] = _window_smooth(c, seg, index, w, np.arange(k))
-    else:
-        out[:] = c[index]
+    out = c[index].copy()
+    widths = peak_widths(seg, smooth_n, arc_deg)
+    for w in np.unique(widths):  # one pass per distinct window
+        if w > 4 and n >= w:
+            sel = np.flatnonzero(widths == w)
+            out[sel] = _window_smooth(c, seg, index[sel], int(w), sel)
     if _smoothers(seg, smooth_n, smooth_n_iso):
         iso = seg.kind == "iso"
         half = int(smooth_n_iso) // 2
@@ -858,10 +953,7 @@ def peak_at(seg: Segmentation, torque_nm: np.ndarray, index: np.ndarray, *, smoo
         lo = np.maximum(index - half, 0)
         hi = np.minimum(index + half + 1, n)
         out[iso] = ((cs[hi] - cs[lo]) / (hi - lo))[iso]
-    mov0 = np.maximum(seg.movement - 1, 0)
-    inside = seg.movement > 0
-    cap = segment_max(np.where(inside, seg.direction[mov0] * c, -np.inf), seg.starts, seg.stops)
-    return np.minimum(seg.direction * out, cap)
+    return np.minimum(seg.direction * out, peak_max_values(seg, c))
 
 
 def work_values(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
@@ -892,7 +984,8 @@ def work_values(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
 
 def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
              time_s: np.ndarray, *, smooth_n: int = 1,
-             smooth_n_iso: int | None = None) -> dict[str, np.ndarray]:
+             smooth_n_iso: int | None = None,
+             arc_deg: float | None = PEAK_SMOOTH_ARC_DEG) -> dict[str, np.ndarray]:
     """Peak, angle of peak, work and mean power of every movement.
 
     Parameters
@@ -905,7 +998,10 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
         Raw reading or corrected torque, N·m.
     time_s : ndarray
     smooth_n : int
-        Savitzky–Golay (cubic) window for the peak, samples.
+        Savitzky–Golay (cubic) window for the peak, samples: the time bound.
+    arc_deg : float or None
+        Largest arc of rotation the peak's window spans, degrees
+        (:func:`peak_widths`; None: the time bound alone).
     smooth_n_iso : int, optional
         Moving-average window for isometric contractions (default: the
         Savitzky–Golay smooth): a plateau lets noise inflate the maximum most,
@@ -915,16 +1011,19 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
     Returns
     -------
     dict of ndarray (one value per movement)
-        ``peak_nm`` (magnitude), ``peak_index``, ``peak_angle_deg``,
+        ``peak_nm`` (magnitude, on the smooth), ``peak_index``, ``peak_angle_deg``,
+        ``peak_max_nm`` (the largest sample, unsmoothed),
         ``work_j`` = ∫ C dθ over the active samples (trapezoidal; positive
         concentric), ``power_w`` = work / active duration, ``duration_s``.
     """
     th = np.asarray(angle_rad, float)
-    peak, pidx = peak_values(seg, torque_nm, smooth_n=smooth_n, smooth_n_iso=smooth_n_iso)
+    peak, pidx = peak_values(seg, torque_nm, smooth_n=smooth_n, smooth_n_iso=smooth_n_iso,
+                             arc_deg=arc_deg)
     work, dur = work_values(seg, th, torque_nm, time_s)
     with np.errstate(invalid="ignore", divide="ignore"):
         power = np.where(dur > 0, work / np.where(dur > 0, dur, 1.0), np.nan)
     return {"peak_nm": peak, "peak_index": pidx, "peak_angle_deg": th[pidx] / DEG,
+            "peak_max_nm": peak_max_values(seg, torque_nm),
             "work_j": work, "power_w": power, "duration_s": dur}
 
 def _speed_groups(speed_dps: np.ndarray) -> np.ndarray:
@@ -1007,5 +1106,6 @@ def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
 
 
 __all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "moving_average",
-           "peak_values", "peak_at", "work_values", "movement_smooth", "segment_max",
+           "peak_values", "peak_at", "peak_widths", "peak_max_values", "work_values",
+           "movement_smooth", "segment_max", "PEAK_SMOOTH_ARC_DEG",
            "majority_phases", "program_modes", "PHASES"]

@@ -1,0 +1,92 @@
+"""Per-movement outcomes at every speed: peak torque, its bounds, the noise estimate and
+the work bounds, on simulated isokinetic sessions with known truth.
+
+The simulator's torque–angle bell has a corner at its top, the hardest case for a
+smoothed peak: any window that spans a wide arc flattens it. The truth of each
+movement is taken from the simulated muscle torque itself (its largest sample, its
+trapezoidal integral over the limb angle), never from the correction's own output.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from isocorrect.correct.apply import correct_session
+from isocorrect.correct.uncertainty import Uncertainty
+from isocorrect.io.session import session_from_frame
+from isocorrect.model import Model
+from isocorrect.simulation import SimulationSpec, simulate_session
+
+OFFSET = dict(E=0.08, phi_deg=110.0, arm_length_m=0.4)
+
+
+def _session(speed_dps, noise_nm, seed, *, fs_hz=100.0, lowpass_hz=None, reps=3):
+    spec = SimulationSpec(protocol="isokinetic", speeds_dps=[float(speed_dps)],
+                          torques_nm=[150.0], profile="physiological", contraction="concentric",
+                          reps=reps, noise_nm=noise_nm, lowpass_hz=lowpass_hz, fs_hz=fs_hz,
+                          seed=seed)
+    return simulate_session(Model("offset", **OFFSET), spec)
+
+
+def _movements(df, noise_given, seed=0):
+    """(result, rows): each movement's outcomes next to its truth."""
+    res = correct_session(session_from_frame(df), Model("offset", **OFFSET),
+                          Uncertainty(noise_nm=noise_given))
+    truth = df["reference_torque_nm"].to_numpy()
+    beta = np.deg2rad(df["limb_angle_deg"].to_numpy())
+    raw = df["torque_nm"].to_numpy()
+    mov = res.columns["movement"]
+    active = np.isin(res.columns["phase"], ("con", "ecc"))
+    rows = []
+    for _, r in res.reps.iterrows():
+        sel = mov == r["movement"]
+        sign = 1.0 if r["torque_direction"] == "ccw" else -1.0
+        k = int(np.argmax(sign * truth[sel]))
+        idx = np.flatnonzero(sel & active)
+        step = np.diff(idx) == 1  # the work integrates consecutive active samples
+        work = float(np.sum(np.where(step, 0.5 * (truth[idx][1:] + truth[idx][:-1])
+                                     * np.diff(beta[idx]), 0.0)))
+        rows.append(dict(row=r, peak=float(sign * truth[sel][k]),
+                         angle_deg=float(np.rad2deg(beta[sel][k])), work=work,
+                         raw_max=float(np.max(sign * raw[sel]))))
+    return res, rows
+
+
+@pytest.mark.parametrize("fs_hz", [100.0, 1000.0])
+@pytest.mark.parametrize("speed_dps", [60, 180, 300, 500])
+def test_noise_free_peak_within_a_tenth_of_a_percent(speed_dps, fs_hz):
+    # a window fixed at 0.1 s spans 30° at 300 °/s and flattened the peak by 1.5 N·m
+    _, rows = _movements(_session(speed_dps, 0.0, 0, fs_hz=fs_hz), noise_given=0.0)
+    assert len(rows) == 6
+    for m in rows:
+        err = m["row"]["peak_torque_nm"] - m["peak"]
+        assert abs(err) <= 1e-3 * m["peak"], f"peak {m['row']['peak_torque_nm']:.3f} vs {m['peak']:.3f}"
+
+
+def test_raw_max_is_the_largest_raw_sample():
+    df = _session(300, 0.5, 3)
+    _, rows = _movements(df, noise_given=0.5)
+    for m in rows:
+        assert m["row"]["peak_torque_raw_max_nm"] == pytest.approx(m["raw_max"], abs=1e-9)
+        # the smoothed raw peak never exceeds the largest sample
+        assert m["row"]["peak_torque_raw_nm"] <= m["raw_max"] + 1e-9
+
+
+def _coverage(speed_dps, n_seeds, noise_nm=0.5, noise_given=0.5, **kw):
+    inside, err = [], []
+    for seed in range(n_seeds):
+        _, rows = _movements(_session(speed_dps, noise_nm, 100 + seed, **kw), noise_given)
+        for m in rows:
+            r = m["row"]
+            inside.append(r["peak_torque_lo_nm"] <= m["peak"] <= r["peak_torque_hi_nm"])
+            err.append(r["peak_torque_nm"] - m["peak"])
+    return float(np.mean(inside)), float(np.mean(err)), len(inside)
+
+
+@pytest.mark.parametrize("speed_dps", [180, 300])
+def test_peak_bounds_cover_the_truth(speed_dps):
+    cov, bias, n = _coverage(speed_dps, 40)
+    assert n == 240
+    assert 0.90 <= cov <= 0.99, f"peak coverage {cov:.3f} at {speed_dps} °/s"
+    assert abs(bias) < 0.15, f"mean peak error {bias:.3f} N·m"
