@@ -90,3 +90,22 @@ def test_peak_bounds_cover_the_truth(speed_dps):
     assert n == 240
     assert 0.90 <= cov <= 0.99, f"peak coverage {cov:.3f} at {speed_dps} °/s"
     assert abs(bias) < 0.15, f"mean peak error {bias:.3f} N·m"
+
+
+def _estimated_noise(df):
+    res = correct_session(session_from_frame(df), Model("offset", **OFFSET), Uncertainty())
+    return res.summary["uncertainty"]["noise_nm"]
+
+
+@pytest.mark.parametrize("fs_hz", [100.0, 1000.0])
+@pytest.mark.parametrize("speed_dps", [60, 180, 300])
+def test_noise_estimate_within_15_percent_of_white_noise(speed_dps, fs_hz):
+    # a 0.25 s window over a 300 °/s movement took the torque curve for noise: 1.3 N·m
+    for seed in range(3):
+        est = _estimated_noise(_session(speed_dps, 0.5, 200 + seed, fs_hz=fs_hz))
+        assert 0.85 * 0.5 <= est <= 1.15 * 0.5, f"{est:.3f} N·m at {speed_dps} °/s, seed {seed}"
+
+
+@pytest.mark.parametrize("speed_dps", [60, 180, 300])
+def test_noise_estimate_near_zero_without_noise(speed_dps):
+    assert _estimated_noise(_session(speed_dps, 0.0, 0)) < 0.1

@@ -646,7 +646,10 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     warnings.extend(_gravity_warnings(session, model))
     noise_known = True
     if unc.noise_nm is None:
-        noise = estimate_noise_sd(r if n <= 200_000 else _blocks(r, 100, 2000), fs)
+        v_dps = np.abs(kin.alpha_dot_rad_s) / DEG  # only slow stretches, or shorter windows
+        noise = (estimate_noise_sd(r, fs, speed_dps=v_dps) if n <= 200_000 else
+                 estimate_noise_sd(_blocks(r, 100, 2000), fs,
+                                   speed_dps=_blocks(v_dps, 100, 2000)))
         noise_source = "estimated from the data (Savitzky–Golay residual)"
         if not math.isfinite(noise):  # too short for the smoother: say so, claim nothing
             noise_known, noise = False, 0.0

@@ -82,9 +82,16 @@ with E ≥ 0.04 and σ_φ ≤ 10°).
 Sensor noise: given by the user, or estimated from the data by
 :func:`estimate_noise_sd`: the robust SD (1.4826 × MAD) of the reading minus a
 Savitzky–Golay smooth (cubic, 0.25 s window), divided by √(1 − h₀) (h₀: the
-smoother's centre weight), which is exact for white noise. Noise that the
-ergometer already low-passed below about 10 Hz is partly taken for signal and
-so underestimated: give ``noise_nm`` when it is known. A session shorter than
+smoother's centre weight), which is exact for white noise. The window is
+shortened so that it spans at most :data:`NOISE_ARC_DEG` = 20° of rotation at
+the session's top speed (at least 5 samples; the full window stays where the
+arm turns less than 2° within it): over a fast movement a 0.25 s
+cubic cannot follow the torque–angle curve and its residual would pass for
+noise (a noise-free 300 °/s session read as 3 N·m). Noise that the ergometer
+already low-passed below about 10 Hz is partly taken for signal and so
+underestimated, the more so at high speed (the shorter window; at 180 °/s,
+noise filtered at 20 Hz and sampled at 100 Hz reads about 18 % low, at 11 Hz
+and 256 Hz about 42 % low): give ``noise_nm`` when it is known. A session shorter than
 two windows (0.5 s: :func:`noise_min_samples`) gives no estimate: the noise is
 then reported as unknown (``None`` in the summary, with a warning), the
 bounds cover the parameters only, and with no uncertain parameter no bounds
@@ -357,13 +364,120 @@ def noise_min_samples(fs_hz: float, window_s: float = 0.25, order: int = 3) -> i
     return 2 * w
 
 
-def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3) -> float:
+#: The noise estimate's smoothing window spans at most this arc at the top speed (°).
+NOISE_ARC_DEG = 20.0
+#: ... except where the arm turns less than this (°) within the full window (rests, holds).
+NOISE_STILL_DEG = 2.0
+
+
+def _window_arc_deg(speed_dps: np.ndarray, fs_hz: float, w: int) -> np.ndarray:
+    """Arc (°) the arm covers within each ``w``-sample window (``valid`` alignment)."""
+    cum = np.concatenate(([0.0], np.cumsum(np.abs(speed_dps) / fs_hz)))
+    return cum[w:] - cum[:-w]
+
+
+def _sg_residual(r: np.ndarray, w: int, order: int) -> tuple[np.ndarray, float]:
+    """``R − SG(R)`` at the samples a full window covers, and the smoother's centre weight."""
+    h = savgol_centre_weights(w, order)
+    smooth = np.convolve(r, h[::-1], mode="valid")
+    return r[w // 2: w // 2 + smooth.size] - smooth, float(h[w // 2])
+
+
+def _robust_sd_without_jumps(resid: np.ndarray, keep: np.ndarray, w: int) -> tuple[float, np.ndarray]:
+    """Robust SD of ``resid[keep]``, twice leaving out the neighbourhood (``w`` samples) of
+    values beyond 4 SD (jumps the smooth cannot follow: torque onsets)."""
+    sd = _robust_sd(resid[keep])
+    for _ in range(2):
+        bad = (np.abs(np.nan_to_num(resid)) > 4.0 * sd).astype(float)
+        near = np.convolve(bad, np.ones(w), mode="same") > 0
+        cand = keep & ~near
+        if np.count_nonzero(cand) < max(w, np.count_nonzero(keep) // 4):
+            break
+        keep = cand
+        sd = _robust_sd(resid[keep])
+    return sd, keep
+
+
+def noise_window(fs_hz: float, window_s: float = 0.25, order: int = 3, *, speed_dps=None,
+                 arc_deg: float = NOISE_ARC_DEG) -> int | None:
+    """Window of the noise estimate's smooth, samples (odd).
+
+    ``window_s · fs`` (at least ``order + 3``), shortened to the longest window that
+    spans at most ``arc_deg`` at the session's top speed, the 99th percentile of
+    ``speed_dps`` (|α̇|, °/s), but never below ``order + 2`` samples (5 for a cubic).
+    None without a sampling rate.
+    """
+    need = noise_min_samples(fs_hz, window_s, order)
+    if need is None:
+        return None
+    w = need // 2
+    if speed_dps is not None:
+        v = np.abs(np.asarray(speed_dps, dtype=float))
+        v = v[np.isfinite(v)]
+        top = float(np.percentile(v, 99)) if v.size else 0.0
+        if top > 0:
+            w_min = order + 2 if order % 2 else order + 3
+            w_arc = int(math.floor(arc_deg / top * fs_hz)) + 1  # (w − 1) samples span the arc
+            w_arc = w_arc if w_arc % 2 else w_arc - 1
+            w = min(w, max(w_arc, w_min))
+    return w
+
+
+def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
+                   speed_dps=None, arc_deg: float = NOISE_ARC_DEG):
+    """The normalised Savitzky–Golay residual :func:`estimate_noise_sd` works on.
+
+    Per sample, the residual of the full window (``window_s · fs``) where the arm
+    turns less than :data:`NOISE_STILL_DEG` = 2° within it (rests, holds), else of
+    the shorter :func:`noise_window` (at most ``arc_deg`` at the top speed), each
+    divided by √(1 − h₀) of its window: white noise of SD σ keeps SD σ whatever
+    the window. The long window at rest takes the least of a low-passed noise for
+    signal.
+
+    Returns
+    -------
+    (z, keep, windows) or None
+        ``z`` per sample (NaN at the ends no window covers), ``keep`` the samples used
+        (covered, away from jumps), ``windows`` the windows used (samples). None when there
+        are fewer samples than :func:`noise_min_samples`.
+    """
+    r = np.asarray(torque_nm, dtype=float)
+    need = noise_min_samples(fs_hz, window_s, order)
+    if need is None or r.size < need:
+        return None
+    w0 = need // 2
+    w_top = noise_window(fs_hz, window_s, order, speed_dps=speed_dps, arc_deg=arc_deg)
+    ws = [w0] if w_top >= w0 else [w0, w_top]
+    v = None
+    if len(ws) > 1:
+        v = np.abs(np.asarray(speed_dps, dtype=float))
+        v = np.where(np.isfinite(v), v, 0.0)
+    z = np.full(r.size, np.nan)
+    for j, w in enumerate(ws[::-1]):  # shortest first, replaced by longer ones where allowed
+        res, h0 = _sg_residual(r, w, order)
+        ok = np.ones(res.size, bool) if j == 0 else _window_arc_deg(v, fs_hz, w) <= NOISE_STILL_DEG
+        idx = np.flatnonzero(ok) + w // 2
+        z[idx] = res[ok] / math.sqrt(max(1.0 - h0, 1e-12))
+    _, keep = _robust_sd_without_jumps(z, np.isfinite(z), w_top)
+    return z, keep, ws
+
+
+def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
+                      speed_dps=None, arc_deg: float = NOISE_ARC_DEG) -> float:
     """Sensor-noise SD estimated from the reading itself, N·m.
 
     σ̂ = 1.4826 · MAD(r) / √(1 − h₀), r = R − SG(R), with SG a Savitzky–Golay
     smooth (degree ``order``, ``window_s`` wide) and h₀ its centre weight; for
     white noise E[r²] = σ²(1 − h₀), hence the division. Robust to the few
-    samples where the torque changes faster than the smooth can follow.
+    samples where the torque changes faster than the smooth can follow; the
+    neighbourhoods of jumps (|r| > 4 σ̂) are left out, twice.
+
+    With the arm's speed, the window is shortened, except at rest, so that it
+    spans at most ``arc_deg`` (20°) of rotation at the session's top speed
+    (:func:`noise_window`, :func:`noise_residual`):
+    a window fixed in time fills with a torque–angle curve the cubic cannot follow
+    at high speed (0.25 s at 300 °/s is 75°), and its residual is taken for noise
+    (a noise-free 300 °/s session read as 3 N·m, 0.5 N·m of white noise as 1.3).
 
     Parameters
     ----------
@@ -375,6 +489,10 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
         Smoothing window, s.
     order : int
         Polynomial degree.
+    speed_dps : ndarray, optional
+        |α̇| per sample, °/s.
+    arc_deg : float
+        Largest arc a window may span, degrees.
 
     Returns
     -------
@@ -384,28 +502,18 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
 
     Notes
     -----
-    Noise low-passed below about 2/window_s Hz by the ergometer is partly
-    taken as signal and underestimated.
+    Noise low-passed by the ergometer below about 2/window Hz is partly taken
+    as signal and underestimated, the more the shorter the window: for noise
+    filtered at 20 Hz and sampled at 100 Hz, by about 2 %, 0 %, 18 % and 47 %
+    at 60, 120, 180 and 300 °/s (short simulated sessions); at 11 Hz and
+    256 Hz by 15 %, 28 %, 42 % and 69 %. Give the noise SD when it is known.
     """
-    r = np.asarray(torque_nm, dtype=float)
-    need = noise_min_samples(fs_hz, window_s, order)
-    if need is None or r.size < need:
+    res = noise_residual(torque_nm, fs_hz, window_s, order, speed_dps=speed_dps,
+                         arc_deg=arc_deg)
+    if res is None:
         return float("nan")
-    w = need // 2
-    h = savgol_centre_weights(w, order)
-    smooth = np.convolve(r, h[::-1], mode="valid")
-    resid = r[w // 2: w // 2 + smooth.size] - smooth
-    keep = np.ones(resid.size, bool)
-    sd = _robust_sd(resid)
-    for _ in range(2):
-        # leave out the neighbourhood of jumps the smooth cannot follow (torque onsets)
-        bad = (np.abs(resid) > 4.0 * sd).astype(float)
-        near = np.convolve(bad, np.ones(w), mode="same") > 0
-        if np.count_nonzero(~near) < max(w, resid.size // 4):
-            break
-        keep = ~near
-        sd = _robust_sd(resid[keep])
-    return sd / math.sqrt(max(1.0 - h[w // 2], 1e-12))
+    z, keep, _ = res
+    return _robust_sd(z[keep])
 
 
 def _robust_sd(x: np.ndarray) -> float:
@@ -878,7 +986,8 @@ def _content_sd(n_draws: int, level: float) -> float:
 
 
 __all__ = ["Uncertainty", "z_value", "parameter_steps", "perturbed_models", "propagate",
-           "estimate_noise_sd", "noise_min_samples", "savgol_centre_weights", "STEP_FRACTION",
+           "estimate_noise_sd", "noise_residual", "noise_window", "noise_min_samples",
+           "NOISE_ARC_DEG", "NOISE_STILL_DEG", "savgol_centre_weights", "STEP_FRACTION",
            "nonlinearity_index", "use_monte_carlo", "parameter_draws", "drawn_models",
            "interval_from_draws", "monte_carlo_bounds", "NONLINEAR_THRESHOLD",
            "NONLINEAR_FLOOR", "MC_DRAWS", "MC_SEED", "MC_BLOCK_SAMPLES"]
