@@ -211,6 +211,18 @@ def test_frame_override_on_contrex(real_data, capsys):
     assert code == 0 and not _new(out + err)
 
 
+def test_contrex_says_it_does_not_use_column_or_unit_options(real_data, capsys):
+    ctm = real_data / "contrex" / "CTM380.CTM"
+    code, out, err = run(["apply", ctm, "--E", "0.05", "--phi-deg", "90", "--json",
+                          "--unit", "torque=ftlb"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert any("--unit torque not used" in w for w in doc["warnings"])
+    base = json.loads(run(["apply", ctm, "--E", "0.05", "--phi-deg", "90", "--json"], capsys)[1])
+    assert doc["repetitions"][0]["peak_torque_raw_nm"] == base["repetitions"][0][
+        "peak_torque_raw_nm"]  # N·m as the file says, whatever the option
+
+
 def test_frame_given_over_an_assumed_one_is_not_warned(real_data, capsys):
     # Cybex exports do not name the joint: 'knee' is assumed, another frame replaces nothing
     csv = sorted((real_data / "cybex").glob("*.csv"))[0]

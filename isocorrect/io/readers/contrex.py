@@ -252,6 +252,10 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
     pnames = [p or f"column {i + 1}" for i, p in enumerate(pnames[:3])]
     if include_personal:
         md["personal"] = {k: " ".join(v) for _, k, v in sections.get("session", [])}
+    ignored = [f"--column {r}" for r in (columns or {})] + [f"--unit {r}" for r in (units or {})]
+    if ignored:
+        warnings.append(f"{', '.join(ignored)} not used: a CON-TREX file's columns (torque, "
+                        "speed, angle) and units (N·m, °/s, °) are fixed by its format")
     return assemble(
         raw=raw, dialect="contrex-ctm", time_s=t, angle_file_deg=angle,
         torque_file_nm=torque, frame=frame, velocity_file_deg_s=speed,
