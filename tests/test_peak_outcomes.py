@@ -109,3 +109,41 @@ def test_noise_estimate_within_15_percent_of_white_noise(speed_dps, fs_hz):
 @pytest.mark.parametrize("speed_dps", [60, 180, 300])
 def test_noise_estimate_near_zero_without_noise(speed_dps):
     assert _estimated_noise(_session(speed_dps, 0.0, 0)) < 0.1
+
+
+@pytest.mark.parametrize("fs_hz, lowpass_hz", [(100.0, None), (256.0, 11.0)],
+                         ids=["white-100Hz", "11Hz-256Hz"])
+def test_work_bounds_cover_the_truth(fs_hz, lowpass_hz):
+    # a fixed 5-sample correlation made them 2.4× too wide for white noise and covered
+    # 83 % for noise filtered at 11 Hz
+    inside = []
+    for seed in range(40):
+        df = _session(60, 1.0, 300 + seed, fs_hz=fs_hz, lowpass_hz=lowpass_hz)
+        _, rows = _movements(df, noise_given=1.0)
+        inside += [m["row"]["work_lo_j"] <= m["work"] <= m["row"]["work_hi_j"] for m in rows]
+    assert len(inside) == 240
+    cov = float(np.mean(inside))
+    assert 0.90 <= cov <= 0.99, f"work coverage {cov:.3f}"
+
+
+def _block_tau(x, block):
+    """Integrated correlation length from the variance of block means (independent of the
+    autocorrelation sum): Var(mean of L) · L / Var(x) → τ for L ≫ τ."""
+    m = x[: x.size // block * block].reshape(-1, block).mean(axis=1)
+    return float(m.var() * block / x.var())
+
+
+@pytest.mark.parametrize("fs_hz, lowpass_hz", [(100.0, None), (100.0, 20.0), (256.0, 11.0)])
+def test_noise_correlation_length_of_pure_noise(fs_hz, lowpass_hz):
+    from scipy.signal import butter, lfilter
+
+    from isocorrect.correct.uncertainty import noise_correlation_samples
+
+    rng = np.random.default_rng(7)
+    x = rng.standard_normal(400_000)
+    if lowpass_hz:
+        b, a = butter(2, lowpass_hz / (fs_hz / 2))
+        x = lfilter(b, a, x)
+    truth = _block_tau(x, 4000)
+    est = noise_correlation_samples(x[:5000] / x.std(), fs_hz, speed_dps=np.zeros(5000))
+    assert 0.7 * truth <= est <= 1.3 * truth, f"τ {est:.2f} vs {truth:.2f} samples"

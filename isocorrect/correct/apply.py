@@ -46,6 +46,7 @@ import numpy as np
 from isocorrect.correct import reps as _reps
 from isocorrect.correct.uncertainty import monte_carlo_bounds, nonlinearity_index, use_monte_carlo
 from isocorrect.correct.uncertainty import (Uncertainty, estimate_noise_sd, noise_min_samples,
+                                            noise_correlation_samples,
                                             perturbed_models, propagate)
 from isocorrect.errors import InputError, ParameterError, UsageError
 from isocorrect.units import DEG
@@ -663,6 +664,13 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     else:
         noise = float(unc.noise_nm)
         noise_source = "given"
+    # the noise's correlation length, for the noise part of the work and power bounds
+    tau = (noise_correlation_samples(r if n <= 200_000 else _blocks(r, 100, 2000), fs,
+                                     speed_dps=(np.abs(kin.alpha_dot_rad_s) / DEG
+                                                if n <= 200_000 else
+                                                _blocks(np.abs(kin.alpha_dot_rad_s) / DEG,
+                                                        100, 2000)))
+           if noise > 0 else 1.0)
     if "friction" in model.names or any(e.has_reading_term for e in model.effects):
         delta = 1e-3
         gain = (model.inverse(kin, r + delta) - c) / delta  # ∂C/∂R, numerically
@@ -705,12 +713,12 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
                        "peak_angle_deg": b_i[pidx] / DEG, "work_j": w_i, "power_w": p_i})
     hs = [h for _, h in pert]
     rep_cols, ratio_rows = _rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
-                                     kin.alpha_rad, beta, derivs)
+                                     kin.alpha_rad, beta, derivs, tau=tau)
     # (E, φ) poorly known: first order misses the curvature; Monte Carlo bounds instead
     mc, nonlin = None, (nonlinearity_index(model, unc) if unc.names else 0.0)
     if use_monte_carlo(model, unc):
         noise_cols, noise_ratios = _rep_table(seg, raw_o, cor_o, pert_o, hs, 0.0 * unc.cov, gain,
-                                              noise, z, t, kin.alpha_rad, beta, derivs)
+                                              noise, z, t, kin.alpha_rad, beta, derivs, tau=tau)
         mc = monte_carlo_bounds(model, unc, kin, r, t, seg, c, np.abs(gain) * noise,
                                 noise_cols, noise_ratios, smooth=sm)
         rep_cols.update(mc["rep_columns"])
@@ -762,7 +770,8 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         "sampling_rate_hz": fs,
         "model": model.describe(),
         "uncertainty": unc.describe() | {"noise_nm": noise if noise_known else None,
-                                         "noise_source": noise_source},
+                                         "noise_source": noise_source,
+                                         "noise_correlation_samples": tau},
         # a model without gravity takes the reading as free of the limb's weight: perfect
         "gravity_model": model.params.get("gravity_model") if "gravity" in model.names
         else "perfect",
@@ -972,14 +981,16 @@ def _majority_phases(seg) -> np.ndarray:
     return _reps.majority_phases(seg.phase, seg.movement, seg.n_movements)
 
 
-def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, beta, derivs):
+def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, beta, derivs,
+               tau=None):
     k = seg.n_movements
     keys = ("peak_nm", "peak_angle_deg", "work_j", "power_w")
     d = {key: [(po[key] - cor_o[key]) / h for po, h in zip(pert_o, hs)] for key in keys}
     pidx = cor_o["peak_index"]
     var_peak = propagate(d["peak_nm"], cov) + (gain[pidx] * noise) ** 2 if k else np.zeros(0)
-    # noise in the work: σ_n √(τ Σ (∂C/∂R Δβ)²), τ the noise correlation length (samples)
-    tau = NOISE_CORRELATION_SAMPLES if noise > 0 else 1.0
+    # noise in the work: σ_n √(τ Σ (∂C/∂R Δβ)²), τ the noise's integrated correlation length
+    # (samples, from the data: uncertainty.noise_correlation_samples)
+    tau = (NOISE_CORRELATION_SAMPLES if tau is None else float(tau)) if noise > 0 else 1.0
     active = np.isin(seg.phase, ("con", "ecc"))
     same = (seg.movement[1:] == seg.movement[:-1]) & active[1:] & active[:-1]
     incr = np.where(same, (gain[1:] * np.diff(beta)) ** 2, 0.0)
@@ -1048,9 +1059,9 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
     return rows, ratio_rows
 
 
-#: Integrated correlation length of the sensor noise assumed for the noise part of the work
-#: bound, samples (exports are low-passed: 5 samples ≈ noise filtered near fs/10). The work
-#: integrates hundreds of samples, so this term is small beside the calibration's.
+#: Integrated correlation length of the sensor noise for the noise part of the work bound
+#: when none is measured, samples (5 ≈ noise filtered near fs/10); ``correct_session``
+#: measures it from the data (:func:`isocorrect.correct.uncertainty.noise_correlation_samples`).
 NOISE_CORRELATION_SAMPLES = 5.0
 
 

@@ -516,6 +516,66 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
     return _robust_sd(z[keep])
 
 
+#: For its autocorrelation, the noise residual's window spans at least this many
+#: correlation lengths (a shorter one takes the slow part of a low-passed noise for signal).
+NOISE_CORRELATION_WINDOWS = 8.0
+#: ... up to this window (s).
+NOISE_CORRELATION_MAX_WINDOW_S = 1.0
+
+
+def noise_correlation_samples(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3,
+                              *, speed_dps=None, arc_deg: float = NOISE_ARC_DEG) -> float:
+    """Integrated correlation length of the sensor noise, samples.
+
+    τ = 1 + 2 Σ_k ρ_k, the autocorrelation ρ_k of the Savitzky–Golay residual
+    R − SG(R) (:func:`noise_window`; samples beyond 4 robust SDs, jumps the smooth
+    cannot follow, set to zero) summed while it stays positive (initial positive
+    sequence, :func:`isocorrect.fit.leastsq.effective_sample_size`). The smooth
+    removes the noise's slowest part with the signal; while τ exceeds 1/8 of the
+    window (:data:`NOISE_CORRELATION_WINDOWS`), the window is doubled, up to
+    :data:`NOISE_CORRELATION_MAX_WINDOW_S` = 1 s (or a quarter of the session).
+
+    The sum of a noise over m samples with weights a_i has the variance
+    σ² Σ_ij a_i a_j ρ_|i−j| ≈ σ² τ Σ a_i² when the a_i change slowly over the
+    correlation length: τ = 1 for white noise, about 2.7 for noise low-passed
+    (2nd-order Butterworth) at 20 Hz and sampled at 100 Hz, 11 for 11 Hz at
+    256 Hz.
+
+    Returns
+    -------
+    float
+        τ ≥ 1; 1 when the session is too short (fewer than
+        :func:`noise_min_samples`) or has no sampling rate.
+
+    Notes
+    -----
+    Noise low-passed near or below the smooth's own cut-off (about 5 Hz for
+    0.25 s) still reads short: for noise filtered at 5 Hz about 60 % of τ at
+    100 Hz and 65 % at 256 Hz.
+
+    References
+    ----------
+    Geyer, C. J. (1992). Practical Markov chain Monte Carlo. Statist. Sci. 7, 473–483.
+    """
+    from isocorrect.fit.leastsq import effective_sample_size
+
+    r = np.asarray(torque_nm, dtype=float)
+    need = noise_min_samples(fs_hz, window_s, order)
+    if need is None or r.size < need:
+        return 1.0
+    w = noise_window(fs_hz, window_s, order, speed_dps=speed_dps, arc_deg=arc_deg)
+    w_max = max(w, min(int(NOISE_CORRELATION_MAX_WINDOW_S * fs_hz), r.size // 4) | 1)
+    while True:
+        res, _ = _sg_residual(r, w, order)
+        res = res - np.median(res)
+        sd = _robust_sd(res)
+        res = np.where(np.abs(res) > 4.0 * sd, 0.0, res)
+        tau = res.size / effective_sample_size(res) if sd > 0 else 1.0
+        if NOISE_CORRELATION_WINDOWS * tau <= w or 2 * w + 1 > w_max:
+            return float(max(tau, 1.0))
+        w = 2 * w + 1
+
+
 def _robust_sd(x: np.ndarray) -> float:
     med = np.median(x)
     return 1.4826 * float(np.median(np.abs(x - med)))
@@ -987,7 +1047,8 @@ def _content_sd(n_draws: int, level: float) -> float:
 
 __all__ = ["Uncertainty", "z_value", "parameter_steps", "perturbed_models", "propagate",
            "estimate_noise_sd", "noise_residual", "noise_window", "noise_min_samples",
-           "NOISE_ARC_DEG", "NOISE_STILL_DEG", "savgol_centre_weights", "STEP_FRACTION",
+           "NOISE_ARC_DEG", "NOISE_STILL_DEG", "noise_correlation_samples",
+           "NOISE_CORRELATION_WINDOWS", "NOISE_CORRELATION_MAX_WINDOW_S", "savgol_centre_weights", "STEP_FRACTION",
            "nonlinearity_index", "use_monte_carlo", "parameter_draws", "drawn_models",
            "interval_from_draws", "monte_carlo_bounds", "NONLINEAR_THRESHOLD",
            "NONLINEAR_FLOOR", "MC_DRAWS", "MC_SEED", "MC_BLOCK_SAMPLES"]
