@@ -161,3 +161,18 @@ def test_diagnose_hint_is_a_working_apply_command(readme_csv, tmp_path, capsys):
     code, _, err = _cli([*argv, "--out", tmp_path / "corrected.csv"], capsys)
     assert code == 0, err
     assert (tmp_path / "corrected.csv").exists()
+
+
+def test_interval_of_a_parameter_at_its_bound_stays_inside_it():
+    # no limb weight in the data: the fitted mass sits at its bound 0 kg, and its interval
+    # may not reach negative masses
+    from isocorrect.diagnose.compare import compare_model, fit_params
+    from isocorrect.diagnose.run import run_from_session
+    from isocorrect.io.session import session_from_frame
+
+    df = ic.simulate("offset", params=dict(E=0.08, phi_deg=100), speeds_dps=[60],
+                     torques_nm=[20, 60], reps=3, noise_nm=0.3, seed=8)
+    c = compare_model(run_from_session(session_from_frame(df)), Model("offset+gravity"))
+    p = fit_params(c.fit)["limb_mass_kg"]
+    assert p["value"] < 0.5
+    assert p["ci95"][0] >= 0.0 and p["ci95"][1] > p["value"]

@@ -485,14 +485,17 @@ def fit_params(fit) -> dict[str, dict[str, Any]]:
 
     A parameter is plausible when its 95 % interval overlaps the
     ``Parameter.plausible`` range: −2 ± 15 N·s/m of damping is consistent with
-    none, −260 ± 90 N/m of stiffness is not.
+    none, −260 ± 90 N/m of stiffness is not. The interval is cut at the
+    parameter's hard bounds (a limb fitted to 0 kg gets [0, 0.23], not
+    [−0.23, 0.23]): no value beyond them is possible.
     """
     specs = fit.model.parameter_specs()
     out = {}
     for name in fit.free:
         v = fit.values[name]
-        lo, hi = fit.interval(name)
         spec = specs[name]
+        lo, hi = fit.interval(name)
+        lo, hi = max(lo, spec.bounds[0]), min(hi, spec.bounds[1])
         plo, phi = spec.plausible
         ok = bool(spec.is_plausible(v) or (hi >= plo and lo <= phi))
         out[name] = {"value": v, "stderr": fit.stderr[name], "ci95": [lo, hi],
