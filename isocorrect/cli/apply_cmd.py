@@ -9,7 +9,8 @@ from typing import List, Optional
 import typer
 
 from isocorrect.cli.common import (STATE, err_console, handle_errors, message, out_console,
-                                   parse_pairs, parse_set, register_inputs)
+                                   parse_pairs, parse_set, register_inputs,
+                                   wide_when_piped)
 
 HELP = (
     "Correct recorded torque for the joint-axis offset (and gravity, inertia, strap, friction): "
@@ -456,15 +457,6 @@ def _print_rep_table(records: list[dict], console, level: float = 0.95) -> None:
                       f"mean power {c['power']} W")
 
 
-def _wide_when_piped(console) -> None:
-    """Outside a terminal, lines up to 150 columns (logs keep whole rows) unless
-    COLUMNS says otherwise."""
-    import os
-
-    if not console.is_terminal and not os.environ.get("COLUMNS"):
-        console.width = max(console.width, 150)
-
-
 def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: bool,
                    include_personal: bool = False) -> Path | None:
     if out is None or str(out) == "-":
@@ -503,7 +495,7 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
     res = correct_file(inp, settings)
     data_on_stdout = json_ or (target is not None and str(target) == "-")
     console = err_console() if data_on_stdout else out_console()
-    _wide_when_piped(console)
+    wide_when_piped(console)
     if not STATE["quiet"]:
         _print_result(res, console)
     written = []
@@ -619,7 +611,7 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
         from rich.table import Table
 
         con = err_console()
-        _wide_when_piped(con)
+        wide_when_piped(con)
         t = Table(title=f"{len(outcomes)} files: {counts['ok']} ok, {counts['skipped']} "
                         f"skipped, {counts['failed']} failed", title_justify="left")
         for c in ("file", "status", "detail"):

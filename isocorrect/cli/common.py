@@ -96,6 +96,15 @@ def _style_options(stream) -> dict:
     return {"no_color": True, "color_system": None}
 
 
+def wide_when_piped(console) -> None:
+    """Outside a terminal, lines up to 150 columns (logs keep whole rows) unless
+    COLUMNS says otherwise."""
+    import os
+
+    if not console.is_terminal and not os.environ.get("COLUMNS"):
+        console.width = max(console.width, 150)
+
+
 def message(text: str) -> None:
     """A line for the user, on stderr (silenced by ``--quiet``)."""
     if not STATE["quiet"]:

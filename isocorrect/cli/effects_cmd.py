@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from isocorrect.cli.common import handle_errors, out_console
+from isocorrect.cli.common import handle_errors, out_console, wide_when_piped
 
 
 def register(app: typer.Typer) -> None:
@@ -47,6 +47,7 @@ def effects(json_: bool = typer.Option(False, "--json", help="Machine-readable o
         return f"{'…' if pl[0] is None else format(pl[0], 'g')} … {'' if pl[1] is None else format(pl[1], 'g')}"
 
     console = out_console()
+    wide_when_piped(console)
     t = Table(title="isocorrect effect catalogue (set any with --set NAME=VALUE)",
               title_justify="left")
     # names are what users type: never cut them; the meaning column wraps instead
