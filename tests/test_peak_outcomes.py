@@ -147,3 +147,18 @@ def test_noise_correlation_length_of_pure_noise(fs_hz, lowpass_hz):
     truth = _block_tau(x, 4000)
     est = noise_correlation_samples(x[:5000] / x.std(), fs_hz, speed_dps=np.zeros(5000))
     assert 0.7 * truth <= est <= 1.3 * truth, f"τ {est:.2f} vs {truth:.2f} samples"
+
+
+@pytest.mark.parametrize("fs_hz", [100.0, 1000.0])
+@pytest.mark.parametrize("speed_dps", [60, 180])
+def test_angle_of_peak_sd_includes_the_noise(speed_dps, fs_hz):
+    # with exact parameters only the noise moves the angle of peak: its SD was reported as 0
+    err, sd = [], []
+    for seed in range(20):
+        _, rows = _movements(_session(speed_dps, 0.5, 400 + seed, fs_hz=fs_hz), 0.5)
+        for m in rows:
+            err.append(m["row"]["angle_of_peak_limb_deg"] - m["angle_deg"])
+            sd.append(m["row"]["angle_of_peak_sd_deg"])
+    observed, reported = float(np.std(err)), float(np.mean(sd))
+    assert observed > 0.1
+    assert 0.6 * observed <= reported <= 2.0 * observed, f"SD {reported:.3f}° vs {observed:.3f}°"

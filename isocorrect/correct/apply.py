@@ -1000,7 +1000,11 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
     dur = cor_o["duration_s"]
     with np.errstate(invalid="ignore", divide="ignore"):
         var_power = propagate(d["power_w"], cov) + (w_noise / np.where(dur > 0, dur, np.nan)) ** 2
-    var_angle = propagate(d["peak_angle_deg"], cov) if k else np.zeros(0)
+    # noise: the slope noise of the smoothed curve at the peak over its curvature
+    angle_noise = (_reps.peak_angle_noise_sd(seg, beta, cor_o["peak_smooth_nm"], pidx,
+                                             cor_o["peak_window_n"], np.abs(gain[pidx]) * noise)
+                   if k and noise > 0 and "peak_smooth_nm" in cor_o else np.zeros(k))
+    var_angle = propagate(d["peak_angle_deg"], cov) + angle_noise ** 2 if k else np.zeros(0)
     sp, sw, spw = np.sqrt(var_peak), np.sqrt(var_work), np.sqrt(var_power)
     rows = {
         "rep": seg.movement_rep,

@@ -897,7 +897,8 @@ def peak_max_values(seg: Segmentation, torque_nm: np.ndarray) -> np.ndarray:
 
 def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
                 smooth_n_iso: int | None = None,
-                arc_deg: float | None = PEAK_SMOOTH_ARC_DEG) -> tuple[np.ndarray, np.ndarray]:
+                arc_deg: float | None = PEAK_SMOOTH_ARC_DEG,
+                _return_smooth: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Peak (in each movement's torque direction, smoothed) and its sample index.
 
     The smooth stays inside each movement (:func:`movement_smooth`), its window bounded by
@@ -910,9 +911,9 @@ def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
     (peak_nm, index) : ndarray, ndarray
     """
     k = seg.n_movements
-    if k == 0:
-        return np.zeros(0), np.zeros(0, int)
     c = np.asarray(torque_nm, float)
+    if k == 0:
+        return (np.zeros(0), np.zeros(0, int)) + ((c.copy(),) if _return_smooth else ())
     sm = movement_smooth(seg, c, peak_widths(seg, smooth_n, arc_deg))
     if _smoothers(seg, smooth_n, smooth_n_iso):
         is_iso = np.isin(seg.movement, np.flatnonzero(seg.kind == "iso") + 1)
@@ -923,7 +924,68 @@ def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
     peak = segment_max(vals, seg.starts, seg.stops)
     hit = np.flatnonzero(inside & (vals == peak[mov0]))
     _, first = np.unique(seg.movement[hit], return_index=True)
+    if _return_smooth:
+        return np.minimum(peak, peak_max_values(seg, c)), hit[first], sm
     return np.minimum(peak, peak_max_values(seg, c)), hit[first]
+
+
+def _slope_noise_factor(width: int, order: int = 3) -> float:
+    """√Σ d_j² of the weights d of the central difference (S[i+1] − S[i−1]) / 2 of the
+    Savitzky–Golay smooth S (``width`` samples; no smoothing for 4 or fewer)."""
+    from isocorrect.correct.uncertainty import savgol_centre_weights
+
+    width = int(width) | 1
+    h = savgol_centre_weights(width, order) if width > order + 1 else np.ones(1)
+    hp = np.concatenate(([0.0, 0.0], h, [0.0, 0.0]))
+    d = 0.5 * (hp[2:] - hp[:-2])
+    return float(np.sqrt(np.sum(d * d)))
+
+
+def peak_angle_noise_sd(seg: Segmentation, angle_rad: np.ndarray, smooth_nm: np.ndarray,
+                        index: np.ndarray, widths: np.ndarray,
+                        noise_sd_nm: np.ndarray) -> np.ndarray:
+    """SD of the angle of peak from the sensor noise, degrees, one per movement.
+
+    The peak sits where the smoothed curve S(θ) has zero slope; noise that tilts the
+    slope there by δS' moves it by δθ = δS' / |S''|. With the noise SD σ at the peak
+    (in the torque's units) and the smooth's central-difference weights d
+    (:func:`_slope_noise_factor`)::
+
+        SD θ = σ √(Σ d²) / (Δθ |S''|)
+
+    Δθ the sample step and S'' the second difference of S over ± half a window (at
+    least one sample) about the peak, inside the movement. Capped at the SD of an angle
+    spread evenly over the movement (its range / √12), where the top is flat; then
+    Δθ/√12 is added in quadrature, since the peak is read at a sample (at 300 °/s and
+    100 Hz a step is 3°); 0 for isometric contractions (the arm is still). White noise
+    is assumed (a low-passed noise tilts the smooth more). On simulated sessions the
+    result is within a factor of 1.8 of the spread of the angle errors (60–180 °/s,
+    100 Hz and 1 kHz).
+    """
+    k = seg.n_movements
+    if k == 0:
+        return np.zeros(0)
+    th = np.asarray(angle_rad, float)
+    s = np.asarray(smooth_nm, float) * 1.0
+    p = np.asarray(index, dtype=np.int64)
+    a, b = seg.starts, seg.stops - 1
+    q = np.maximum(np.asarray(widths, dtype=np.int64) // 2, 1)
+    lo = np.maximum(p - q, a)
+    hi = np.minimum(p + q, b)
+    sgn = seg.direction
+    d_lo, d_hi = th[p] - th[lo], th[hi] - th[p]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # second derivative of the signed smooth from three unequally spaced points
+        curv = 2.0 * (sgn * (s[hi] - s[p]) / d_hi - sgn * (s[p] - s[lo]) / d_lo) / (d_lo + d_hi)
+        step = np.abs(th[np.minimum(p + 1, b)] - th[np.maximum(p - 1, a)]) / np.maximum(
+            np.minimum(p + 1, b) - np.maximum(p - 1, a), 1)
+        factor = np.array([_slope_noise_factor(w) for w in np.asarray(widths)])  # per movement
+        sd = np.asarray(noise_sd_nm, float) * factor / (step * np.abs(curv))
+    span = np.abs(th[b] - th[a]) / math.sqrt(12.0)
+    sd = np.where(np.isfinite(sd) & (curv < 0), np.minimum(sd, span), span)
+    sd = np.hypot(sd, step / math.sqrt(12.0))  # the peak is a sample: known to a step
+    sd = np.where(seg.kind == "iso", 0.0, sd)
+    return sd / DEG
 
 
 def peak_at(seg: Segmentation, torque_nm: np.ndarray, index: np.ndarray, *, smooth_n: int = 1,
@@ -1012,18 +1074,20 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
     -------
     dict of ndarray (one value per movement)
         ``peak_nm`` (magnitude, on the smooth), ``peak_index``, ``peak_angle_deg``,
-        ``peak_max_nm`` (the largest sample, unsmoothed),
+        ``peak_max_nm`` (the largest sample, unsmoothed), ``peak_smooth_nm`` (the
+        smoothed curve, per sample), ``peak_window_n`` (each movement's window),
         ``work_j`` = ∫ C dθ over the active samples (trapezoidal; positive
         concentric), ``power_w`` = work / active duration, ``duration_s``.
     """
     th = np.asarray(angle_rad, float)
-    peak, pidx = peak_values(seg, torque_nm, smooth_n=smooth_n, smooth_n_iso=smooth_n_iso,
-                             arc_deg=arc_deg)
+    peak, pidx, sm = peak_values(seg, torque_nm, smooth_n=smooth_n, smooth_n_iso=smooth_n_iso,
+                                 arc_deg=arc_deg, _return_smooth=True)
     work, dur = work_values(seg, th, torque_nm, time_s)
     with np.errstate(invalid="ignore", divide="ignore"):
         power = np.where(dur > 0, work / np.where(dur > 0, dur, 1.0), np.nan)
     return {"peak_nm": peak, "peak_index": pidx, "peak_angle_deg": th[pidx] / DEG,
             "peak_max_nm": peak_max_values(seg, torque_nm),
+            "peak_smooth_nm": sm, "peak_window_n": peak_widths(seg, smooth_n, arc_deg),
             "work_j": work, "power_w": power, "duration_s": dur}
 
 def _speed_groups(speed_dps: np.ndarray) -> np.ndarray:
@@ -1107,5 +1171,6 @@ def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
 
 __all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "moving_average",
            "peak_values", "peak_at", "peak_widths", "peak_max_values", "work_values",
+           "peak_angle_noise_sd",
            "movement_smooth", "segment_max", "PEAK_SMOOTH_ARC_DEG",
            "majority_phases", "program_modes", "PHASES"]

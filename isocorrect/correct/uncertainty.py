@@ -973,7 +973,11 @@ def monte_carlo_bounds(model, unc: Uncertainty, kin, reading_nm, time_s, seg, ce
             lo_k, hi_k, _ = interval_from_draws(v, out[key], unc.level,
                                                 np.where(np.isfinite(w_k), w_k, 0.0), eps)
         rep_columns[lo_col], rep_columns[hi_col] = lo_k, hi_k
-    rep_columns["angle_of_peak_sd_deg"] = (np.std(out["peak_angle_deg"], axis=0)
+    # the draws' spread (parameters) and the noise part of the first-order path, in quadrature
+    noise_angle = np.asarray(noise_rep_columns.get("angle_of_peak_sd_deg", np.zeros(k)),
+                             dtype=float)
+    rep_columns["angle_of_peak_sd_deg"] = (np.hypot(np.std(out["peak_angle_deg"], axis=0),
+                                                    np.nan_to_num(noise_angle))
                                            if k else np.zeros(0))
     ratio_bounds = []
     if noise_ratio_rows:
