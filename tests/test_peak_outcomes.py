@@ -162,3 +162,19 @@ def test_angle_of_peak_sd_includes_the_noise(speed_dps, fs_hz):
     observed, reported = float(np.std(err)), float(np.mean(sd))
     assert observed > 0.1
     assert 0.6 * observed <= reported <= 2.0 * observed, f"SD {reported:.3f}° vs {observed:.3f}°"
+
+
+def test_fast_movements_do_not_shorten_the_noise_window_of_slow_ones():
+    # a session mixing 60 and 300 °/s (like a Cybex export's fast returns): the 60 °/s
+    # movements keep their long window, so a low-passed noise is not missed there; one
+    # window sized for the top speed read 0.23 N·m here
+    from isocorrect.correct.uncertainty import estimate_noise_sd
+
+    for seed in range(3):
+        spec = SimulationSpec(protocol="isokinetic", speeds_dps=[60.0, 300.0], torques_nm=[100.0],
+                              profile="physiological", contraction="concentric", reps=3,
+                              noise_nm=0.5, lowpass_hz=20.0, seed=seed)
+        s = session_from_frame(simulate_session(Model("offset", E=0.08, phi_deg=100), spec))
+        est = estimate_noise_sd(s.torque_nm, s.sampling_rate_hz,
+                                speed_dps=np.degrees(np.abs(s.alpha_dot_rad_s)))
+        assert 0.35 <= est <= 0.55, f"{est:.3f} N·m, seed {seed}"

@@ -84,8 +84,8 @@ Sensor noise: given by the user, or estimated from the data by
 Savitzky–Golay smooth (cubic, 0.25 s window), divided by √(1 − h₀) (h₀: the
 smoother's centre weight), which is exact for white noise. The window is
 shortened so that it spans at most :data:`NOISE_ARC_DEG` = 20° of rotation at
-the session's top speed (at least 5 samples; the full window stays where the
-arm turns less than 2° within it): over a fast movement a 0.25 s
+the top speed near each sample (at least 5 samples; the full window at rest and
+in slow movements): over a fast movement a 0.25 s
 cubic cannot follow the torque–angle curve and its residual would pass for
 noise (a noise-free 300 °/s session read as 3 N·m). Noise that the ergometer
 already low-passed below about 10 Hz is partly taken for signal and so
@@ -366,7 +366,7 @@ def noise_min_samples(fs_hz: float, window_s: float = 0.25, order: int = 3) -> i
 
 #: The noise estimate's smoothing window spans at most this arc at the top speed (°).
 NOISE_ARC_DEG = 20.0
-#: ... except where the arm turns less than this (°) within the full window (rests, holds).
+#: ... except where the arm turns less than this (°) within the window (rests, holds).
 NOISE_STILL_DEG = 2.0
 
 
@@ -423,16 +423,31 @@ def noise_window(fs_hz: float, window_s: float = 0.25, order: int = 3, *, speed_
     return w
 
 
+def _window_ladder(w_long: int, w_short: int) -> list[int]:
+    """Odd windows from ``w_long`` down to ``w_short``, each about 0.7 of the one before."""
+    ws = [w_long]
+    while ws[-1] > w_short:
+        nxt = max(w_short, int(ws[-1] * 0.7) | 1)
+        if nxt >= ws[-1]:
+            nxt = ws[-1] - 2
+        ws.append(max(nxt, w_short))
+    return ws
+
+
 def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
                    speed_dps=None, arc_deg: float = NOISE_ARC_DEG):
     """The normalised Savitzky–Golay residual :func:`estimate_noise_sd` works on.
 
-    Per sample, the residual of the full window (``window_s · fs``) where the arm
-    turns less than :data:`NOISE_STILL_DEG` = 2° within it (rests, holds), else of
-    the shorter :func:`noise_window` (at most ``arc_deg`` at the top speed), each
+    Per sample, the residual of the longest window, from the full ``window_s · fs``
+    down to the one that spans ``arc_deg`` at the session's top speed
+    (:func:`noise_window`) in steps of about 0.7, that spans at most ``arc_deg`` at
+    the top speed found within a full window of that sample, or in which the arm
+    turns less than :data:`NOISE_STILL_DEG` = 2°: the full window at rest and in
+    slow movements, a short one only in and around the fast ones (a
+    Cybex export's fast returns do not shorten the window of its 60 °/s test
+    movements). Each residual is
     divided by √(1 − h₀) of its window: white noise of SD σ keeps SD σ whatever
-    the window. The long window at rest takes the least of a low-passed noise for
-    signal.
+    the window. A long window takes the least of a low-passed noise for signal.
 
     Returns
     -------
@@ -447,16 +462,26 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
         return None
     w0 = need // 2
     w_top = noise_window(fs_hz, window_s, order, speed_dps=speed_dps, arc_deg=arc_deg)
-    ws = [w0] if w_top >= w0 else [w0, w_top]
+    ws = [w0] if w_top >= w0 else _window_ladder(w0, w_top)
     v = None
     if len(ws) > 1:
         v = np.abs(np.asarray(speed_dps, dtype=float))
         v = np.where(np.isfinite(v), v, 0.0)
+        from scipy.ndimage import maximum_filter1d
+
+        # the top speed near each sample (within a full window either side): the ramps of a
+        # fast movement get its short window too
+        v_near = maximum_filter1d(v, size=2 * w0 + 1, mode="nearest")
     z = np.full(r.size, np.nan)
     for j, w in enumerate(ws[::-1]):  # shortest first, replaced by longer ones where allowed
         res, h0 = _sg_residual(r, w, order)
-        ok = np.ones(res.size, bool) if j == 0 else _window_arc_deg(v, fs_hz, w) <= NOISE_STILL_DEG
-        idx = np.flatnonzero(ok) + w // 2
+        half = w // 2
+        if j == 0:
+            ok = np.ones(res.size, bool)
+        else:
+            ok = ((v_near[half: half + res.size] * (w - 1) / fs_hz <= arc_deg)
+                  | (_window_arc_deg(v, fs_hz, w) <= NOISE_STILL_DEG))
+        idx = np.flatnonzero(ok) + half
         z[idx] = res[ok] / math.sqrt(max(1.0 - h0, 1e-12))
     _, keep = _robust_sd_without_jumps(z, np.isfinite(z), w_top)
     return z, keep, ws
