@@ -178,3 +178,17 @@ def test_fast_movements_do_not_shorten_the_noise_window_of_slow_ones():
         est = estimate_noise_sd(s.torque_nm, s.sampling_rate_hz,
                                 speed_dps=np.degrees(np.abs(s.alpha_dot_rad_s)))
         assert 0.35 <= est <= 0.55, f"{est:.3f} N·m, seed {seed}"
+
+
+def test_fast_helpers_match_their_plain_definitions():
+    # the noise residual's FFT convolution and running maximum, against numpy's own
+    from isocorrect.correct.uncertainty import _fft_convolve_valid, _running_max
+
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal(5000)
+    k = rng.standard_normal(251)
+    assert np.allclose(_fft_convolve_valid(x, k), np.convolve(x, k, mode="valid"), atol=1e-9)
+    for size in (1, 5, 51, 6001):
+        plain = np.array([x[max(0, i - size // 2): i + size // 2 + 1].max()
+                          for i in range(x.size)])
+        assert np.array_equal(_running_max(x, size), plain), size

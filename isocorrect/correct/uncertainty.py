@@ -376,10 +376,45 @@ def _window_arc_deg(speed_dps: np.ndarray, fs_hz: float, w: int) -> np.ndarray:
     return cum[w:] - cum[:-w]
 
 
-def _sg_residual(r: np.ndarray, w: int, order: int) -> tuple[np.ndarray, float]:
-    """``R − SG(R)`` at the samples a full window covers, and the smoother's centre weight."""
+def _fft_convolve_valid(x: np.ndarray, k: np.ndarray, x_fft=None) -> np.ndarray:
+    """``np.convolve(x, k, mode="valid")`` through the FFT (same numbers to rounding).
+
+    ``x_fft``: ``(size, rfft(x, size))`` from an earlier call with a kernel at least as
+    long, to transform ``x`` once for several kernels.
+    """
+    n = x.size + k.size - 1
+    if x_fft is None or x_fft[0] < n:
+        size = 1 << (n - 1).bit_length()
+        x_fft = (size, np.fft.rfft(x, size))
+    size, xf = x_fft
+    full = np.fft.irfft(xf * np.fft.rfft(k, size), size)[:n]
+    return full[k.size - 1: x.size]
+
+
+def _running_max(x: np.ndarray, size: int) -> np.ndarray:
+    """Maximum of ``x`` over a centred window of ``size`` (odd) samples, edges repeated.
+
+    Van Herk / Gil–Werman: block-wise running maxima from both sides, O(n).
+    """
+    half = size // 2
+    xp = np.pad(x, (half, half), mode="edge")
+    m = -(-xp.size // size) * size
+    xp = np.pad(xp, (0, m - xp.size), mode="edge").reshape(-1, size)
+    prefix = np.maximum.accumulate(xp, axis=1).ravel()
+    suffix = np.maximum.accumulate(xp[:, ::-1], axis=1)[:, ::-1].ravel()
+    return np.maximum(suffix[:x.size], prefix[size - 1: size - 1 + x.size])
+
+
+def _sg_residual(r: np.ndarray, w: int, order: int, r_fft=None) -> tuple[np.ndarray, float]:
+    """``R − SG(R)`` at the samples a full window covers, and the smoother's centre weight.
+
+    ``r_fft``: ``(size, rfft(r, size))`` to reuse (:func:`_fft_convolve_valid`).
+    """
     h = savgol_centre_weights(w, order)
-    smooth = np.convolve(r, h[::-1], mode="valid")
+    if w > 48 and r.size > 8 * w:  # long windows (fast sampling): by FFT, O(n log n)
+        smooth = _fft_convolve_valid(r, h[::-1], r_fft)
+    else:
+        smooth = np.convolve(r, h[::-1], mode="valid")
     return r[w // 2: w // 2 + smooth.size] - smooth, float(h[w // 2])
 
 
@@ -389,7 +424,7 @@ def _robust_sd_without_jumps(resid: np.ndarray, keep: np.ndarray, w: int) -> tup
     sd = _robust_sd(resid[keep])
     for _ in range(2):
         bad = (np.abs(np.nan_to_num(resid)) > 4.0 * sd).astype(float)
-        near = np.convolve(bad, np.ones(w), mode="same") > 0
+        near = _running_max(bad, w | 1) > 0  # within w // 2 samples of a jump
         cand = keep & ~near
         if np.count_nonzero(cand) < max(w, np.count_nonzero(keep) // 4):
             break
@@ -467,22 +502,34 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     if len(ws) > 1:
         v = np.abs(np.asarray(speed_dps, dtype=float))
         v = np.where(np.isfinite(v), v, 0.0)
-        from scipy.ndimage import maximum_filter1d
-
         # the top speed near each sample (within a full window either side): the ramps of a
         # fast movement get its short window too
-        v_near = maximum_filter1d(v, size=2 * w0 + 1, mode="nearest")
+        v_near = _running_max(v, 2 * w0 + 1)
     z = np.full(r.size, np.nan)
-    for j, w in enumerate(ws[::-1]):  # shortest first, replaced by longer ones where allowed
-        res, h0 = _sg_residual(r, w, order)
-        half = w // 2
-        if j == 0:
-            ok = np.ones(res.size, bool)
-        else:
-            ok = ((v_near[half: half + res.size] * (w - 1) / fs_hz <= arc_deg)
+    if len(ws) == 1:
+        res, h0 = _sg_residual(r, w0, order)
+        z[w0 // 2: w0 // 2 + res.size] = res / math.sqrt(max(1.0 - h0, 1e-12))
+    else:
+        # which window each sample takes (-1: none covers it), then each residual only there
+        choice = np.full(r.size, -1, dtype=np.int8)
+        for j, w in enumerate(ws[::-1]):  # shortest first, replaced by longer ones where allowed
+            half = w // 2
+            n_valid = r.size - w + 1
+            if j == 0:
+                choice[half: half + n_valid] = 0
+                continue
+            ok = ((v_near[half: half + n_valid] * (w - 1) / fs_hz <= arc_deg)
                   | (_window_arc_deg(v, fs_hz, w) <= NOISE_STILL_DEG))
-        idx = np.flatnonzero(ok) + half
-        z[idx] = res[ok] / math.sqrt(max(1.0 - h0, 1e-12))
+            choice[half: half + n_valid][ok] = j
+        r_fft = None
+        if ws[0] > 48 and r.size > 8 * ws[0]:  # one transform of R for every window
+            size = 1 << (r.size + ws[0] - 2).bit_length()
+            r_fft = (size, np.fft.rfft(r, size))
+        for j, w in enumerate(ws[::-1]):
+            sel = choice[w // 2: r.size - w // 2] == j
+            if sel.any():
+                res, h0 = _sg_residual(r, w, order, r_fft)
+                z[w // 2: r.size - w // 2][sel] = res[sel] / math.sqrt(max(1.0 - h0, 1e-12))
     _, keep = _robust_sd_without_jumps(z, np.isfinite(z), w_top)
     return z, keep, ws
 
