@@ -622,7 +622,18 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
                 if scales_with_mgl and name in ("limb_mass_kg", "limb_com_m")
                 and float(model.params.get(name, 0.0) or 0.0) > 0}
 
+    # the noise of a long session from 50 evenly spaced blocks of 2000 samples (its SD to
+    # about 0.3 %): its cost stays bounded
+    big = n > 100_000
+    r_noise = _blocks(r, 50, 2000) if big else r
+    v_noise = np.abs(kin.alpha_dot_rad_s) / DEG  # only slow stretches, or shorter windows
+    v_noise = _blocks(v_noise, 50, 2000) if big else v_noise
+
     def evaluate(what, m_i, name):
+        if what == "noise":
+            return estimate_noise_sd(r_noise, fs, speed_dps=v_noise)
+        if what == "tau":  # the noise's correlation length (work and power bounds)
+            return noise_correlation_samples(r_noise, fs, speed_dps=v_noise)
         if what == "geometry":
             return m_i.geometry(kin.alpha_rad)
         if what == "beta":
@@ -635,8 +646,11 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     for (m_i, h), name in zip(pert, unc.names):
         if name not in analytic:
             jobs.append(("beta" if name in ("E", "phi_deg") else "inverse", m_i, name))
+    side = [("tau", None, "")] + ([("noise", None, "")] if unc.noise_nm is None else [])
     # independent array programs (numpy releases the GIL): on threads for long sessions
-    out = _map_threads(evaluate, jobs, parallel=n >= 100_000)
+    out = _map_threads(evaluate, jobs + side, parallel=n >= 100_000)
+    side_out = dict(zip([j[0] for j in side], out[len(jobs):]))
+    out = out[:len(jobs)]
     c, geom = out[0], out[1]
     beta = geom.beta_rad
     grav = c - out[2] if "gravity" in model.names else np.zeros(n)
@@ -647,10 +661,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     warnings.extend(_gravity_warnings(session, model))
     noise_known = True
     if unc.noise_nm is None:
-        v_dps = np.abs(kin.alpha_dot_rad_s) / DEG  # only slow stretches, or shorter windows
-        noise = (estimate_noise_sd(r, fs, speed_dps=v_dps) if n <= 200_000 else
-                 estimate_noise_sd(_blocks(r, 100, 2000), fs,
-                                   speed_dps=_blocks(v_dps, 100, 2000)))
+        noise = side_out["noise"]
         noise_source = "estimated from the data (Savitzky–Golay residual)"
         if not math.isfinite(noise):  # too short for the smoother: say so, claim nothing
             noise_known, noise = False, 0.0
@@ -665,12 +676,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         noise = float(unc.noise_nm)
         noise_source = "given"
     # the noise's correlation length, for the noise part of the work and power bounds
-    tau = (noise_correlation_samples(r if n <= 200_000 else _blocks(r, 100, 2000), fs,
-                                     speed_dps=(np.abs(kin.alpha_dot_rad_s) / DEG
-                                                if n <= 200_000 else
-                                                _blocks(np.abs(kin.alpha_dot_rad_s) / DEG,
-                                                        100, 2000)))
-           if noise > 0 else 1.0)
+    tau = side_out["tau"] if noise > 0 else 1.0
     if "friction" in model.names or any(e.has_reading_term for e in model.effects):
         delta = 1e-3
         gain = (model.inverse(kin, r + delta) - c) / delta  # ∂C/∂R, numerically
