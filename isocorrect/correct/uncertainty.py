@@ -83,15 +83,16 @@ Sensor noise: given by the user, or estimated from the data by
 :func:`estimate_noise_sd`: the robust SD (1.4826 × MAD) of the reading minus a
 Savitzky–Golay smooth (cubic, 0.25 s window), divided by √(1 − h₀) (h₀: the
 smoother's centre weight), which is exact for white noise. The window is
-shortened so that it spans at most :data:`NOISE_ARC_DEG` = 20° of rotation at
+shortened so that it spans at most :data:`NOISE_ARC_DEG` = 25° of rotation at
 the top speed near each sample (at least 5 samples; the full window at rest and
 in slow movements): over a fast movement a 0.25 s
 cubic cannot follow the torque–angle curve and its residual would pass for
 noise (a noise-free 300 °/s session read as 3 N·m). Noise that the ergometer
 already low-passed below about 10 Hz is partly taken for signal and so
 underestimated, the more so at high speed (the shorter window; at 180 °/s,
-noise filtered at 20 Hz and sampled at 100 Hz reads about 18 % low, at 11 Hz
-and 256 Hz about 42 % low): give ``noise_nm`` when it is known. A session shorter than
+noise filtered at 20 Hz and sampled at 100 Hz reads about 5 % low, at 11 Hz
+and 256 Hz about 25 % low), unless the session's rests and slow movements
+supply enough samples for the full window: give ``noise_nm`` when it is known. A session shorter than
 two windows (0.5 s: :func:`noise_min_samples`) gives no estimate: the noise is
 then reported as unknown (``None`` in the summary, with a warning), the
 bounds cover the parameters only, and with no uncertain parameter no bounds
@@ -365,7 +366,7 @@ def noise_min_samples(fs_hz: float, window_s: float = 0.25, order: int = 3) -> i
 
 
 #: The noise estimate's smoothing window spans at most this arc at the top speed (°).
-NOISE_ARC_DEG = 20.0
+NOISE_ARC_DEG = 25.0
 #: ... except where the arm turns less than this (°) within the window (rests, holds).
 NOISE_STILL_DEG = 2.0
 
@@ -486,10 +487,11 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
 
     Returns
     -------
-    (z, keep, windows) or None
+    (z, keep, windows, full) or None
         ``z`` per sample (NaN at the ends no window covers), ``keep`` the samples used
-        (covered, away from jumps), ``windows`` the windows used (samples). None when there
-        are fewer samples than :func:`noise_min_samples`.
+        (covered, away from jumps), ``windows`` the windows used (samples), ``full`` the
+        samples the full window serves. None when there are fewer samples than
+        :func:`noise_min_samples`.
     """
     r = np.asarray(torque_nm, dtype=float)
     need = noise_min_samples(fs_hz, window_s, order)
@@ -506,9 +508,11 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
         # fast movement get its short window too
         v_near = _running_max(v, 2 * w0 + 1)
     z = np.full(r.size, np.nan)
+    full = np.zeros(r.size, bool)  # the samples the full window serves
     if len(ws) == 1:
         res, h0 = _sg_residual(r, w0, order)
         z[w0 // 2: w0 // 2 + res.size] = res / math.sqrt(max(1.0 - h0, 1e-12))
+        full[w0 // 2: w0 // 2 + res.size] = True
     else:
         # which window each sample takes (-1: none covers it), then each residual only there
         choice = np.full(r.size, -1, dtype=np.int8)
@@ -530,8 +534,9 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
             if sel.any():
                 res, h0 = _sg_residual(r, w, order, r_fft)
                 z[w // 2: r.size - w // 2][sel] = res[sel] / math.sqrt(max(1.0 - h0, 1e-12))
+        full = choice == len(ws) - 1
     _, keep = _robust_sd_without_jumps(z, np.isfinite(z), w_top)
-    return z, keep, ws
+    return z, keep, ws, full
 
 
 def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
@@ -545,8 +550,10 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
     neighbourhoods of jumps (|r| > 4 σ̂) are left out, twice.
 
     With the arm's speed, the window is shortened, except at rest, so that it
-    spans at most ``arc_deg`` (20°) of rotation at the session's top speed
-    (:func:`noise_window`, :func:`noise_residual`):
+    spans at most ``arc_deg`` (25°) of rotation at the top speed near each sample
+    (:func:`noise_window`, :func:`noise_residual`); when the full window serves
+    enough samples (two windows' worth: rests, holds, slow movements) the SD is
+    taken from those alone:
     a window fixed in time fills with a torque–angle curve the cubic cannot follow
     at high speed (0.25 s at 300 °/s is 75°), and its residual is taken for noise
     (a noise-free 300 °/s session read as 3 N·m, 0.5 N·m of white noise as 1.3).
@@ -576,15 +583,22 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
     -----
     Noise low-passed by the ergometer below about 2/window Hz is partly taken
     as signal and underestimated, the more the shorter the window: for noise
-    filtered at 20 Hz and sampled at 100 Hz, by about 2 %, 0 %, 18 % and 47 %
-    at 60, 120, 180 and 300 °/s (short simulated sessions); at 11 Hz and
-    256 Hz by 15 %, 28 %, 42 % and 69 %. Give the noise SD when it is known.
+    filtered at 20 Hz and sampled at 100 Hz, by about 2 %, −2 %, 5 % and 21 %
+    at 60, 120, 180 and 300 °/s (short simulated sessions, 3 repetitions); at
+    11 Hz and 256 Hz by 13 %, 13 %, 25 % and 56 %. White noise reads up to about
+    10 % high there (a little of the torque curve taken for noise). Give the
+    noise SD when it is known.
     """
     res = noise_residual(torque_nm, fs_hz, window_s, order, speed_dps=speed_dps,
                          arc_deg=arc_deg)
     if res is None:
         return float("nan")
-    z, keep, _ = res
+    z, keep, ws, full = res
+    slow = keep & full
+    if len(ws) > 1 and np.count_nonzero(slow) >= 2 * ws[0]:
+        # enough rest, holds or slow movement for the full window: the noise from there
+        # alone (a short window takes part of a low-passed noise for signal)
+        return _robust_sd(z[slow])
     return _robust_sd(z[keep])
 
 
