@@ -91,8 +91,7 @@ noise (a noise-free 300 °/s session read as 3 N·m). Noise that the ergometer
 already low-passed below about 10 Hz is partly taken for signal and so
 underestimated, the more so at high speed (the shorter window; at 180 °/s,
 noise filtered at 20 Hz and sampled at 100 Hz reads about 5 % low, at 11 Hz
-and 256 Hz about 25 % low), unless the session's rests and slow movements
-supply enough samples for the full window: give ``noise_nm`` when it is known. A session shorter than
+and 256 Hz about 25 % low): give ``noise_nm`` when it is known. A session shorter than
 two windows (0.5 s: :func:`noise_min_samples`) gives no estimate: the noise is
 then reported as unknown (``None`` in the summary, with a warning), the
 bounds cover the parameters only, and with no uncertain parameter no bounds
@@ -551,9 +550,7 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
 
     With the arm's speed, the window is shortened, except at rest, so that it
     spans at most ``arc_deg`` (25°) of rotation at the top speed near each sample
-    (:func:`noise_window`, :func:`noise_residual`); when the full window serves
-    enough samples (two windows' worth: rests, holds, slow movements) the SD is
-    taken from those alone:
+    (:func:`noise_window`, :func:`noise_residual`):
     a window fixed in time fills with a torque–angle curve the cubic cannot follow
     at high speed (0.25 s at 300 °/s is 75°), and its residual is taken for noise
     (a noise-free 300 °/s session read as 3 N·m, 0.5 N·m of white noise as 1.3).
@@ -593,12 +590,9 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
                          arc_deg=arc_deg)
     if res is None:
         return float("nan")
-    z, keep, ws, full = res
-    slow = keep & full
-    if len(ws) > 1 and np.count_nonzero(slow) >= 2 * ws[0]:
-        # enough rest, holds or slow movement for the full window: the noise from there
-        # alone (a short window takes part of a low-passed noise for signal)
-        return _robust_sd(z[slow])
+    z, keep, _, _ = res
+    # every sample counts, the fast ones too: a machine's noise while it moves (motor,
+    # gears) may exceed its noise at rest, so rests alone could read it low
     return _robust_sd(z[keep])
 
 
