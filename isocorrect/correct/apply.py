@@ -997,7 +997,7 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
     # noise in the work: σ_n √(τ Σ (∂C/∂R Δβ)²), τ the noise's integrated correlation length
     # (samples, from the data: uncertainty.noise_correlation_samples)
     tau = (NOISE_CORRELATION_SAMPLES if tau is None else float(tau)) if noise > 0 else 1.0
-    active = np.isin(seg.phase, ("con", "ecc"))
+    active = seg.active
     same = (seg.movement[1:] == seg.movement[:-1]) & active[1:] & active[:-1]
     incr = np.where(same, (gain[1:] * np.diff(beta)) ** 2, 0.0)
     cum = np.concatenate(([0.0], np.cumsum(incr)))

@@ -103,6 +103,8 @@ Outcomes per movement
 
 from __future__ import annotations
 
+import functools
+
 import math
 import re
 from dataclasses import dataclass, field
@@ -224,6 +226,26 @@ class Segmentation:
     @property
     def n_movements(self) -> int:
         return int(self.starts.size)
+
+    @functools.cached_property
+    def active(self) -> np.ndarray:
+        """Per sample: in a concentric or eccentric phase (computed once)."""
+        return np.isin(self.phase, ("con", "ecc"))
+
+    @functools.cached_property
+    def sample_direction(self) -> np.ndarray:
+        """Per sample: its movement's torque direction (±1), 0 outside movements (once)."""
+        if self.n_movements == 0:
+            return np.zeros(self.movement.size)
+        mov0 = np.maximum(self.movement - 1, 0)
+        return np.where(self.movement > 0, self.direction[mov0], 0).astype(float)
+
+    @functools.cached_property
+    def active_pairs(self) -> np.ndarray:
+        """Per pair of consecutive samples: both active, in the same movement (computed once)."""
+        a = self.active
+        return ((self.movement[1:] == self.movement[:-1]) & a[1:] & a[:-1]
+                & (self.movement[1:] > 0))
 
 
 def _runs(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -890,9 +912,8 @@ def peak_max_values(seg: Segmentation, torque_nm: np.ndarray) -> np.ndarray:
     if seg.n_movements == 0:
         return np.zeros(0)
     c = np.asarray(torque_nm, float)
-    mov0 = np.maximum(seg.movement - 1, 0)
-    inside = seg.movement > 0
-    return segment_max(np.where(inside, seg.direction[mov0] * c, -np.inf), seg.starts, seg.stops)
+    return segment_max(np.where(seg.movement > 0, seg.sample_direction * c, -np.inf),
+                       seg.starts, seg.stops)
 
 
 def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
@@ -1030,9 +1051,7 @@ def work_values(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
         return np.zeros(0), np.zeros(0)
     c = np.asarray(torque_nm, float)
     th = np.asarray(angle_rad, float)
-    active = (seg.phase == "con") | (seg.phase == "ecc")
-    same = ((seg.movement[1:] == seg.movement[:-1]) & active[1:] & active[:-1]
-            & (seg.movement[1:] > 0))
+    same = seg.active_pairs
     dw = np.where(same, 0.5 * (c[1:] + c[:-1]) * np.diff(th), 0.0)
     dtt = np.where(same, np.diff(time_s), 0.0)
     cw = np.concatenate(([0.0], np.cumsum(dw)))
