@@ -62,6 +62,14 @@ def test_public_names():
     _no_leak(scrub(text, [f"/x/{NAME}"]))
 
 
+def _apply_leaves_no_name(src, dest, public_stem, capsys):
+    code, out, err = run(["apply", src, "--E", "0.08", "--phi-deg", "100", "--json",
+                          "--out", f"{dest}/"], capsys)
+    assert code == 0, err
+    _no_leak(out, err, *_tree(dest))
+    assert (dest / f"{public_stem}_corrected.csv").is_file()
+
+
 def test_inspect_apply_and_outputs(session, tmp_path, capsys):
     code, out, err = run(["inspect", session], capsys)
     assert code == 0, err
@@ -69,12 +77,7 @@ def test_inspect_apply_and_outputs(session, tmp_path, capsys):
     assert "10_59_09 AM 60 5 Left 1.csv" in out
     code, out, err = run(["inspect", session, "--json"], capsys)
     _no_leak(out, err)
-    dest = tmp_path / "out"
-    code, out, err = run(["apply", session, "--E", "0.08", "--phi-deg", "100", "--json",
-                          "--out", f"{dest}/"], capsys)
-    assert code == 0, err
-    _no_leak(out, err, *_tree(dest))
-    assert (dest / "10_59_09 AM 60 5 Left 1_corrected.csv").is_file()
+    _apply_leaves_no_name(session, tmp_path / "out", "10_59_09 AM 60 5 Left 1", capsys)
     # asked for: the name is kept, in the outputs' names too
     code, out, err = run(["apply", session, "--E", "0.08", "--phi-deg", "100", "--show-personal",
                           "--out", f"{tmp_path / 'named'}/"], capsys)
@@ -85,12 +88,7 @@ def test_inspect_apply_and_outputs(session, tmp_path, capsys):
 def test_a_downloaded_copy_is_covered_too(session, tmp_path, capsys):
     copy = session.with_name(f"{NAME[:-4]} (1).csv")
     shutil.copy(session, copy)
-    dest = tmp_path / "out"
-    code, out, err = run(["apply", copy, "--E", "0.08", "--phi-deg", "100", "--json",
-                          "--out", f"{dest}/"], capsys)
-    assert code == 0, err
-    _no_leak(out, err, *_tree(dest))
-    assert (dest / "10_59_09 AM 60 5 Left 1 (1)_corrected.csv").is_file()
+    _apply_leaves_no_name(copy, tmp_path / "out", "10_59_09 AM 60 5 Left 1 (1)", capsys)
 
 
 def test_batch_two_subjects_same_second(session, tmp_path, capsys):
