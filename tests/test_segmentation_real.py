@@ -145,3 +145,14 @@ def test_unknown_unit_is_one_line_and_exit_2(tmp_path, capsys):
     assert code == 2
     assert len(err.splitlines()) == 1 and "furlong" in err and "KeyError" not in err
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+
+
+def test_passive_sweeps_report_no_work_rather_than_zero(results):
+    # CTM387: the machine moves the limb one way (CPM 30 °/s): there is no muscle work to
+    # report; a "0.0 J" would read as a measured zero
+    reps = results["contrex/CTM387.CTM"].reps
+    passive = reps["phase"] == "passive"
+    assert passive.sum() == 3
+    for col in ("work_raw_j", "work_j", "work_lo_j", "work_hi_j"):
+        assert reps.loc[passive, col].isna().all(), col
+        assert np.isfinite(reps.loc[~passive, col]).all(), col

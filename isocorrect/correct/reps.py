@@ -1044,7 +1044,7 @@ def work_values(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
     """Work ∫ C dθ over each movement's active (con/ecc) samples, and their duration.
 
     Trapezoidal over consecutive active samples of the same movement; NaN for
-    isometric contractions.
+    isometric contractions and for movements without active samples (passive).
     """
     k = seg.n_movements
     if k == 0:
@@ -1058,8 +1058,9 @@ def work_values(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
     ct = np.concatenate(([0.0], np.cumsum(dtt)))
     a, b = seg.starts, seg.stops - 1
     iso = seg.kind == "iso"
-    work = np.where(iso, np.nan, cw[b] - cw[a])
     dur = np.where(iso, 0.0, ct[b] - ct[a])
+    # no active sample (a passive CPM sweep): no work by the muscle to report, not a zero
+    work = np.where(iso | (dur <= 0), np.nan, cw[b] - cw[a])
     return work, dur
 
 
