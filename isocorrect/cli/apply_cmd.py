@@ -138,6 +138,7 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
     sd: dict = {}
     blocks: list = []
     notes: list[str] = []
+    cal_frame = None
     manual = offset_cm is not None or e_rel is not None
     if calibration is not None and manual:
         raise UsageError("give the offset either with --calibration or with --offset-cm/--E, not both")
@@ -171,7 +172,11 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
                              "--E-sd/--phi-sd-deg/--offset-sd-cm")
         blocks.append((("E", "phi_deg"), cov))
         if angle_frame is None and getattr(cal, "angle_frame", None):
-            angle_frame = None if cal.angle_frame in ("model", "") else cal.angle_frame
+            cal_frame = None if cal.angle_frame in ("model", "") else cal.angle_frame
+            if cal_frame:
+                notes.append(f"the calibration's angle frame {cal_frame} is used for plain "
+                             "tables without a frame of their own; vendor exports are read in "
+                             "their own frames (φ is in the model frame either way)")
         elif angle_frame is not None and cal.angle_frame and angle_frame != cal.angle_frame:
             # φ is in the model frame whatever the files' frames: a calibration made on one
             # machine applies to files read in another frame
@@ -298,7 +303,8 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
     settings = ApplySettings(params=params, sd=sd, blocks=blocks, effects=extra_effects,
                              gravity=gravity, noise_nm=noise_nm, level=level,
                              columns=columns, angle_frame=angle_frame, units=units, notes=notes,
-                             calibration_sha256=cal_sha, sources=sources)
+                             calibration_sha256=cal_sha, sources=sources,
+                             calibration_angle_frame=cal_frame)
     # check every value now, before any file is read
     check = dict(params)
     g = gravity or "perfect"

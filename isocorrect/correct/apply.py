@@ -192,7 +192,7 @@ def _fast_read(path: Path, skip: int, prov: dict):
 
 
 def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: str | None = None,
-                 units: dict[str, str] | None = None):
+                 units: dict[str, str] | None = None, fallback_angle_frame: str | None = None):
     """Read one file into a :class:`~isocorrect.io.session.Session`.
 
     Tables in isocorrect's own column names (``time_s, angle_deg,
@@ -202,6 +202,11 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
     :func:`isocorrect.io.readers.read_session` (every dialect, personal data
     left out).
 
+    ``fallback_angle_frame`` (a calibration's frame) is used only for a plain
+    table that has no frame of its own (read in the model frame by default, and
+    not written by isocorrect); vendor exports keep their own frames and
+    ``angle_frame`` overrides every file.
+
     Raises
     ------
     InputError
@@ -210,7 +215,8 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
     path = Path(path)
     if path.is_file() and path.stat().st_size == 0:
         raise InputError("the file is empty (0 bytes)", path=path)
-    if str(path) != "-" and not (columns or angle_frame or units):
+    fallback = fallback_angle_frame not in (None, "", "model")
+    if str(path) != "-" and not (columns or angle_frame or units or fallback):
         head = _own_layout_header(path)
         if head is not None:
             s = _fast_read(path, *head)
@@ -220,6 +226,10 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
 
     s = read_session(path, columns=columns, angle_frame=angle_frame, units=units,
                      include_personal=False)
+    if (angle_frame is None and fallback and s.dialect == "plain" and (s.frame or {}).get("name") == "model"
+            and (s.provenance or {}).get("tool") != "isocorrect"):
+        s = read_session(path, columns=columns, angle_frame=fallback_angle_frame, units=units,
+                         include_personal=False)
     if not s.sha256:
         from isocorrect.io.write import file_sha256
 
@@ -284,6 +294,7 @@ class ApplySettings:
     columns: dict[str, str] | None = None
     angle_frame: str | None = None
     units: dict[str, str] | None = None
+    calibration_angle_frame: str | None = None
     peak_smooth_s: float = 0.1
     notes: list[str] = field(default_factory=list)
     include_personal: bool = False
@@ -320,6 +331,7 @@ class ApplySettings:
             "effects": list(self.effects), "gravity": self.gravity,
             "noise_nm": self.noise_nm, "level": self.level, "columns": self.columns,
             "angle_frame": self.angle_frame, "units": self.units,
+            "calibration_angle_frame": self.calibration_angle_frame,
             "peak_smooth_s": self.peak_smooth_s, "include_personal": self.include_personal,
             "calibration_sha256": self.calibration_sha256, "version": __version__,
         })
@@ -1086,7 +1098,8 @@ def correct_file(path, settings: ApplySettings) -> CorrectionResult:
         With one line naming the file.
     """
     session = load_session(path, columns=settings.columns, angle_frame=settings.angle_frame,
-                           units=settings.units)
+                           units=settings.units,
+                           fallback_angle_frame=settings.calibration_angle_frame)
     model = settings.model_for(session)
     _, g_notes, g_warns = settings.gravity_for(session)
     g_warns = plausibility_warnings(model, settings.params, settings.sources) + g_warns
