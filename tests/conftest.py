@@ -13,6 +13,15 @@ from pathlib import Path
 
 import pytest
 
+try:  # HYPOTHESIS_PROFILE=ci (set by .ci/run): the same examples on every run, reproducible
+    from hypothesis import settings as _hypothesis_settings
+
+    _hypothesis_settings.register_profile("ci", derandomize=True, database=None)
+    if os.environ.get("HYPOTHESIS_PROFILE"):
+        _hypothesis_settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
+except ImportError:  # hypothesis is a test extra
+    pass
+
 ROOT = Path(__file__).resolve().parents[1]
 REAL_DATA = ROOT.parent / "shared" / "data" / "real"
 
