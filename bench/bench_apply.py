@@ -9,8 +9,9 @@ What it measures (each a fresh process, best of ``--repeat`` runs):
 
 1. ``isocorrect apply`` on a 1,000,000-row CSV, writing the per-sample CSV with
    bounds, against a floor: a separate Python process that reads the same file
-   with pyarrow and writes a table of the output's shape (rows × 15 columns,
-   one of them text) with pyarrow. Target: ≤ 1.5 × the floor.
+   with pyarrow and writes a table of the output's shape (its rows, and as many
+   float, integer, text and bool columns as the output has) with pyarrow.
+   Target: ≤ 1.5 × the floor.
 2. A batch of 1,000 files of 6,000 rows: files per second with 1 and with 2
    workers. Target: ≥ 1.7 × faster with 2 (on a machine with ≥ 2 cores).
 3. ``isocorrect --help`` against ``python -c "import typer"``. Target ≤ 2 ×.
@@ -39,20 +40,39 @@ import sys
 import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pcsv
-src, dst = sys.argv[1], sys.argv[2]
+src, dst, shape = sys.argv[1], sys.argv[2], sys.argv[3]
 t = pcsv.read_csv(src, read_options=pcsv.ReadOptions(skip_rows=1))
 n = t.num_rows
 num = [c for c in t.column_names if pa.types.is_floating(t.schema.field(c).type)]
 cols, names = [], []
-for i in range(14):
-    cols.append(t.column(num[i % len(num)]))
+for i, kind in enumerate(shape.split(",")):  # the output's columns, kind by kind
+    if kind == "f":
+        cols.append(t.column(num[i % len(num)]))
+    elif kind == "i":
+        cols.append(pa.array(np.arange(n, dtype=np.int64) // 1000))
+    elif kind == "b":
+        cols.append(pa.array(np.arange(n) % 3 == 0))
+    else:
+        cols.append(pa.array(np.where(np.arange(n) % 3 == 0, "con", "rest")))
     names.append(f"c{i}")
-cols.append(pa.array(np.where(np.arange(n) % 3 == 0, "con", "rest")))
-names.append("phase")
 with open(dst, "wb") as fh:
     fh.write(b"# provenance\n")
     pcsv.write_csv(pa.Table.from_arrays(cols, names=names), fh)
 """
+
+
+def output_shape(path: Path) -> str:
+    """The kinds of an output CSV's columns, e.g. ``f,f,i,s,b`` (float, int, text, bool)."""
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    t = pcsv.read_csv(path, read_options=pcsv.ReadOptions(skip_rows=1))
+    kinds = []
+    for f in t.schema:
+        kinds.append("f" if pa.types.is_floating(f.type) else
+                     "i" if pa.types.is_integer(f.type) else
+                     "b" if pa.types.is_boolean(f.type) else "s")
+    return ",".join(kinds)
 
 
 def timed(cmd: list[str], repeat: int, env=None) -> float:
@@ -101,9 +121,12 @@ def main() -> None:
         big = tmp / "big.csv"
         make_session(big, rows, fs_hz=1000.0)
         print(f"\n[1] apply on {rows:,} rows ({big.stat().st_size / 1e6:.0f} MB CSV)")
-        floor = timed([PY, "-c", FLOOR, str(big), str(tmp / "floor.csv")], args.repeat)
         app = timed([PY, "-m", "isocorrect", "--quiet", "apply", str(big), *APPLY_OPTS,
                      "--out", str(tmp / "big_out.csv"), "--force"], args.repeat, env)
+        shape = output_shape(tmp / "big_out.csv")
+        floor = timed([PY, "-c", FLOOR, str(big), str(tmp / "floor.csv"), shape], args.repeat)
+        print(f"    output: {len(shape.split(','))} columns ({shape.count('f')} float, "
+              f"{shape.count('i')} integer, {shape.count('s')} text, {shape.count('b')} bool)")
         print(f"    floor (pyarrow read + write, separate process): {floor:6.2f} s")
         print(f"    isocorrect apply (samples + bounds + reps):     {app:6.2f} s")
         print(f"    ratio apply / floor: {app / floor:.2f}  (target ≤ 1.5)")
