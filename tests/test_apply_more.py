@@ -163,7 +163,11 @@ def test_batch_prints_each_files_warnings(clinic, tmp_path, capsys):
     assert code == 0, err
     doc = json.loads(stdout)
     lines = [ln for ln in err.splitlines() if ln.startswith("warning: ")]
-    expected = [f"warning: {f['file']}: {w}" for f in doc["files"] for w in f["warnings"]]
+    # a warning every file has is said once, the others once per file
+    common = set.intersection(*(set(f["warnings"]) for f in doc["files"]))
+    expected = ([f"warning: all {len(doc['files'])} corrected files: {w}" for w in sorted(common)]
+                + [f"warning: {f['file']}: {w}" for f in doc["files"] for w in f["warnings"]
+                   if w not in common])
     assert expected and lines == expected
     # each plain table does not say whether gravity was removed: one warning each at least
     for f in doc["files"]:

@@ -267,3 +267,11 @@ def test_batch_warns_per_file(tmp_path, capsys):
     doc = json.loads(out)
     assert doc["files"] and all(
         any("gives E = 0.75" in w for w in f["warnings"]) for f in doc["files"])
+
+
+def test_batch_says_a_warning_every_file_shares_once(tmp_path, capsys):
+    code, out, err = run(["apply", CLINIC, "--offset-cm", "30", "--arm-length-cm", "40",
+                          "--phi-deg", "100", "--out", tmp_path / "o"], capsys)
+    assert code == 0, err
+    lines = [ln for ln in _flat(out + err).split("warning: ") if "gives E = 0.75" in ln]
+    assert len(lines) == 1 and lines[0].startswith("all "), lines

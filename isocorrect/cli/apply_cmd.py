@@ -629,9 +629,18 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
                            f"{o.info['max_peak_nm']:.1f} N·m")
             t.add_row(o.label, o.status, detail)
         con.print(t)
-        for o in outcomes:  # the warnings the table counts, one line each
+        # the warnings the table counts, one line each; one that every corrected file has
+        # (from the options, e.g. an implausible value) is said once
+        ok = [o for o in outcomes if o.status == "ok"]
+        common = set(ok[0].info.get("warnings", [])) if len(ok) > 1 else set()
+        for o in ok[1:]:
+            common &= set(o.info.get("warnings", []))
+        for w in sorted(common):
+            message(f"warning: all {len(ok)} corrected files: {w}")
+        for o in outcomes:
             for w in o.info.get("warnings", []):
-                message(f"warning: {o.label}: {w}")
+                if not (o.status == "ok" and w in common):
+                    message(f"warning: {o.label}: {w}")
         message(f"outputs under {out}/ (<name>_corrected.{fmt_} per sample, "
                 f"<name>_corrected_reps.csv per repetition)")
         if counts["failed"]:
