@@ -63,3 +63,16 @@ def test_angle_frame_still_overrides(cal, real_data, capsys):
     doc = _apply([real_data / "contrex" / "CTM380.CTM", "--calibration", cal,
                   "--angle-frame", "knee"], capsys)
     assert doc["frame"]["name"] == "knee"
+
+
+def test_stdin_with_a_calibration_is_read_once(cal, tmp_path, monkeypatch, capsys):
+    # the plain table's second parse (in the calibration's frame) must not read stdin again
+    import io
+    import sys
+
+    t = np.arange(0, 3, 0.01)
+    text = pd.DataFrame({"time": t, "angle": 90 - 30 * t,
+                         "torque": 40 + 10 * np.sin(t)}).to_csv(index=False)
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(text.encode())))
+    doc = _apply(["-", "--calibration", cal], capsys)
+    assert doc["frame"]["name"] == "knee" and doc["n_samples"] == t.size
