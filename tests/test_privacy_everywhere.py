@@ -137,3 +137,12 @@ def test_compare_diagnose_estimate(session, tmp_path, capsys):
                          capsys)
     assert code == 0, err
     _no_leak(out, err, cal.read_text(encoding="utf-8"))
+
+
+def test_debug_traceback_leaves_the_name_out_too(tmp_path, capsys):
+    bad = tmp_path / NAME
+    bad.write_text("a,b\n1,2\n", encoding="utf-8")
+    code, out, err = run(["--debug", "apply", bad, "--E", "0.05", "--phi-deg", "90"], capsys)
+    assert code == 1
+    assert "Traceback" in err and "no torque column" in err
+    _no_leak(out, err)

@@ -70,6 +70,11 @@ def main(argv: list[str] | None = None) -> None:
     restore = guard_streams(list(sys.argv[1:] if argv is None else argv))
     try:
         rv = _run(argv, click_error)
+    except Exception as exc:  # only with --debug: the traceback, through the guarded stderr
+        import traceback
+
+        traceback.print_exc()
+        rv = getattr(exc, "exit_code", 1)
     finally:
         restore()
     sys.exit(rv)
