@@ -41,10 +41,16 @@ class Job:
     input: Path
     output: Path
     label: str
+    tag: str = ""  # the content hash that tells same-named files apart (see plan)
 
     @property
     def outputs(self) -> tuple[Path, Path]:
         return self.output, self.output.with_name(self.output.stem + "_reps.csv")
+
+    def shown(self, include_personal: bool = False) -> str:
+        """The label as printed and recorded (:func:`shown_label`), with its tag."""
+        label = shown_label(self.label, include_personal)
+        return f"{label} [{self.tag}]" if self.tag else label
 
 
 @dataclass
@@ -153,7 +159,10 @@ def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
     ``Doe 10_59_09 AM 60 5 Left 1.csv`` → ``10_59_09 AM 60 5 Left 1_corrected.csv``.
     When two inputs of one folder have the same public name (two subjects
     exported at the same second), each such output gets the first 8 hex digits
-    of its input's SHA-256: stable across runs and unrelated to the name.
+    of its input's SHA-256 (unrelated to the name), and so does its label in
+    the summary (``10_59_09 AM 60 5 Left 1.csv [4114980c]``), so that every row
+    can be matched to its output. The tag appears only while the clash exists:
+    adding or removing a same-named file renames these outputs.
 
     Parameters
     ----------
@@ -190,20 +199,21 @@ def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
         p = Path(p)
         base = stem(rel)
         clash = groups[rel.parent / base]
+        tag = ""
         if len(clash) > 1 and len({rels[j].name for j in clash}) == len(clash):
             tag = _tag(p)  # an unreadable file fails on its own line
-            base = f"{base}_{tag}"
             # byte-identical copies: numbered in the (sorted) order they were found
             same = [j for j in clash[:clash.index(k)] if _tag(inputs[j]) == tag]
             if same:
-                base = f"{base}_{len(same) + 1}"
+                tag = f"{tag}_{len(same) + 1}"
+            base = f"{base}_{tag}"
         out = Path(out_dir) / rel.parent / f"{base}{OUTPUT_SUFFIX}{ext}"
         if out in seen:
             raise UsageError(f"{shown_label(str(seen[out]), include_personal)} and "
                              f"{shown_label(str(p), include_personal)} would both write "
                              f"{out}; give them different names or separate --out folders")
         seen[out] = p
-        jobs.append(Job(p, out, str(rel)))
+        jobs.append(Job(p, out, str(rel), tag))
     return jobs
 
 
@@ -310,7 +320,7 @@ def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcom
     outputs are replaced.
     """
     t0 = time.perf_counter()
-    label = shown_label(job.label, getattr(settings, "include_personal", False))
+    label = job.shown(getattr(settings, "include_personal", False))
     try:
         from isocorrect.correct.apply import correct_file, write_result
         from isocorrect.io.write import check_output_path
@@ -392,7 +402,7 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
     for i, job in enumerate(jobs):
         reason = "" if force else stale_reason(job, settings)
         if reason is None:
-            results[i] = Outcome(shown_label(job.label, personal), "skipped",
+            results[i] = Outcome(job.shown(personal), "skipped",
                                  "outputs current: same input, settings and version "
                                  "(--force redoes)", [str(o) for o in job.outputs])
         else:
@@ -422,7 +432,7 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
             try:
                 results[i] = fut.result()
             except Exception as exc:  # a worker died (killed, out of memory)
-                results[i] = Outcome(shown_label(jobs[i].label, personal), "failed",
+                results[i] = Outcome(jobs[i].shown(personal), "failed",
                                      f"worker failed: {type(exc).__name__}")
             if on_done:
                 on_done(results[i])

@@ -106,6 +106,14 @@ def test_batch_two_subjects_same_second(session, tmp_path, capsys):
     assert len(written) == 2 and len(set(written)) == 2
     assert all(w.startswith("10_59_09 AM 60 5 Left 1_") for w in written)
     assert "10_59_09 AM 60 5 Left 2.csv" in out + err
+    # the summary's rows carry the same tags: each row matches its output
+    import json
+
+    rows = {f["file"]: f for f in json.loads(out)["files"] if f["status"] == "ok"}
+    assert len(rows) == 2
+    for label, row in rows.items():
+        tag = label.rsplit("[", 1)[1].rstrip("]")
+        assert any(f"_{tag}_corrected.csv" in o for o in row["outputs"]), (label, row["outputs"])
 
 
 def test_errors_name_the_file_without_the_subject(tmp_path, capsys):
