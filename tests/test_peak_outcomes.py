@@ -194,3 +194,14 @@ def test_fast_helpers_match_their_plain_definitions():
         plain = np.array([x[max(0, i - size // 2): i + size // 2 + 1].max()
                           for i in range(x.size)])
         assert np.array_equal(_running_max(x, size), plain), size
+
+
+def test_a_nan_spoils_only_its_neighbourhood_at_fast_sampling():
+    # long windows go through the FFT, which would spread one NaN over every sample
+    from isocorrect.correct.uncertainty import estimate_noise_sd
+
+    rng = np.random.default_rng(4)
+    tq = 50 + 0.5 * rng.standard_normal(20_000)
+    tq[7000] = np.nan
+    est = estimate_noise_sd(tq, 1000.0, speed_dps=np.full(tq.size, 60.0))
+    assert 0.45 <= est <= 0.55

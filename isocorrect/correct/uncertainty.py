@@ -411,7 +411,9 @@ def _sg_residual(r: np.ndarray, w: int, order: int, r_fft=None) -> tuple[np.ndar
     ``r_fft``: ``(size, rfft(r, size))`` to reuse (:func:`_fft_convolve_valid`).
     """
     h = savgol_centre_weights(w, order)
-    if w > 48 and r.size > 8 * w:  # long windows (fast sampling): by FFT, O(n log n)
+    # long windows (fast sampling) by FFT, O(n log n); not with a NaN, which an FFT
+    # would spread over every sample
+    if w > 48 and r.size > 8 * w and (r_fft is not None or np.isfinite(r).all()):
         smooth = _fft_convolve_valid(r, h[::-1], r_fft)
     else:
         smooth = np.convolve(r, h[::-1], mode="valid")
@@ -525,7 +527,7 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
                   | (_window_arc_deg(v, fs_hz, w) <= NOISE_STILL_DEG))
             choice[half: half + n_valid][ok] = j
         r_fft = None
-        if ws[0] > 48 and r.size > 8 * ws[0]:  # one transform of R for every window
+        if ws[0] > 48 and r.size > 8 * ws[0] and np.isfinite(r).all():  # one transform of R
             size = 1 << (r.size + ws[0] - 2).bit_length()
             r_fft = (size, np.fft.rfft(r, size))
         for j, w in enumerate(ws[::-1]):
