@@ -292,10 +292,14 @@ def _first_line_then_close(args, cwd) -> tuple[int, str, str]:
     return p.wait(timeout=120), first, err
 
 
-@pytest.mark.parametrize("which", ["simulate", "apply", "help"])
+@pytest.mark.parametrize("which", ["simulate", "apply", "help", "table"])
 def test_broken_pipe_exits_quietly(which, tmp_path):
     long = tmp_path / "long.csv"
-    if which == "apply":
+    if which == "table":  # rich's own tables (more than a pipe's buffer): rich says exit 1
+        assert subprocess.run([sys.executable, "-m", "isocorrect", "simulate", "-o", long,
+                               "--reps", "400"], capture_output=True).returncode == 0
+        args = ["apply", long, "--E", "0.05", "--phi-deg", "90"]
+    elif which == "apply":
         assert subprocess.run([sys.executable, "-m", "isocorrect", "simulate", "-o", long,
                                "--reps", "40"], capture_output=True).returncode == 0
         args = ["--quiet", "apply", long, "--E", "0.05", "--phi-deg", "90", "-o", "-"]

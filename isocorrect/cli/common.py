@@ -74,19 +74,29 @@ def _use_color(stream) -> bool:
     return bool(getattr(stream, "isatty", lambda: False)())
 
 
-def err_console():
-    """A rich console on stderr (no colour unless a terminal and no NO_COLOR)."""
+def _console(**kwargs):
+    """A rich console whose closed output (``| head``) ends the command quietly, exit 0
+    (rich's own choice is exit code 1)."""
     from rich.console import Console
 
-    return Console(stderr=True, highlight=False, soft_wrap=False,
-                   **_style_options(sys.stderr))
+    class _Console(Console):
+        def on_broken_pipe(self) -> None:
+            self.quiet = True
+            quiet_broken_pipe()
+            raise SystemExit(0)
+
+    return _Console(**kwargs)
+
+
+def err_console():
+    """A rich console on stderr (no colour unless a terminal and no NO_COLOR)."""
+    return _console(stderr=True, highlight=False, soft_wrap=False,
+                    **_style_options(sys.stderr))
 
 
 def out_console():
     """A rich console on stdout."""
-    from rich.console import Console
-
-    return Console(highlight=False, **_style_options(sys.stdout))
+    return _console(highlight=False, **_style_options(sys.stdout))
 
 
 def _style_options(stream) -> dict:
