@@ -155,11 +155,16 @@ def _fast_read(path: Path, skip: int, prov: dict):
     from isocorrect.io.session import session_from_frame
     from isocorrect.io.write import file_sha256
 
+    from concurrent.futures import ThreadPoolExecutor
+
     wanted = [*OWN_COLUMNS, "reference_torque_nm", "limb_angle_deg", "set", "rep", "phase",
               "speed_dps", "torque_level_nm"]
+    hasher = ThreadPoolExecutor(max_workers=1)  # the input's SHA-256 while pyarrow parses it
+    sha = hasher.submit(file_sha256, path)
+    hasher.shutdown(wait=False)
     try:
         table = pcsv.read_csv(path, read_options=pcsv.ReadOptions(skip_rows=skip,
-                                                                  block_size=1 << 24),
+                                                                  block_size=1 << 22),
                               convert_options=pcsv.ConvertOptions(
                                   include_columns=wanted, include_missing_columns=False,
                                   auto_dict_encode=True))
@@ -185,7 +190,7 @@ def _fast_read(path: Path, skip: int, prov: dict):
         s.warnings.append(w)
     s.gravity_corrected = True if dialect == "simulated" else None
     s.provenance = prov
-    s.sha256 = file_sha256(path)
+    s.sha256 = sha.result()
     s.frame = {"name": "model", "sign": 1.0, "zero_deg": 0.0,
                "description": "model frame already (isocorrect's own columns)"}
     return s
