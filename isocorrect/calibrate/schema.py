@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect.errors import InputError
+from isocorrect.io.write import to_plain
 
 #: The schema version this isocorrect writes and reads.
 SCHEMA_VERSION = 1
@@ -277,17 +278,7 @@ class Calibration:
 
 def _clean(obj: Any) -> Any:
     """numpy → Python, drop None values, recursively."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items() if v is not None}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
+    return to_plain(obj, drop_none=True)
 
 
 def loads_calibration(text: str, fmt: str, path: str | Path | None = None) -> Calibration:

@@ -154,7 +154,7 @@ def compare(
     from isocorrect.diagnose.compare import compare_model, fit_limb_angle, free_parameters
     from isocorrect.diagnose.diagnose import cross_validated_rms
     from isocorrect.diagnose.ladder import ladder_document, ladder_text
-    from isocorrect.io.write import check_output_path, write_json
+    from isocorrect.io.write import check_output_path, to_plain, write_json
 
     if ladder is not None:
         check_output_path(ladder, [run_path])
@@ -199,7 +199,7 @@ def compare(
     prov = _prov("compare", run, comps[-1].model, models=[c.model.spec for c in comps])
     if json_:
         doc = {"comparisons": [c.to_dict() for c in comps], "ladder": rows, "provenance": prov}
-        sys.stdout.write(json.dumps(_finite(doc), indent=2, default=_json_default) + "\n")
+        sys.stdout.write(json.dumps(to_plain(doc, nan_to_none=True), indent=2, default=str) + "\n")
     else:
         for i, c in enumerate(comps):
             if i:
@@ -209,7 +209,7 @@ def compare(
             print()
             print(ladder_text(rows))
     if ladder is not None:
-        write_json(_finite(ladder_document(rows, prov)), ladder)
+        write_json(to_plain(ladder_document(rows, prov), nan_to_none=True), ladder)
         message(f"wrote {ladder}")
     if report is not None:
         from isocorrect.diagnose.report import write_report
@@ -247,7 +247,7 @@ def diagnose(
     from isocorrect.diagnose.diagnose import diagnose_run
     from isocorrect.diagnose.ladder import ladder_document, ladder_text
     from isocorrect.errors import UsageError
-    from isocorrect.io.write import check_output_path, write_json
+    from isocorrect.io.write import check_output_path, to_plain, write_json
 
     if folds < 2:
         raise UsageError(f"--folds {folds}: at least 2")
@@ -263,7 +263,7 @@ def diagnose(
     doc = d.to_dict()
     doc["provenance"] = prov
     if json_:
-        sys.stdout.write(json.dumps(_finite(doc), indent=2, default=_json_default) + "\n")
+        sys.stdout.write(json.dumps(to_plain(doc, nan_to_none=True), indent=2, default=str) + "\n")
     else:
         _print_comparison(d.base, print)
         print()
@@ -289,7 +289,7 @@ def diagnose(
         print(ladder_text([s.row() for s in d.steps]))
     rows = [s.row() for s in d.steps]
     if ladder is not None:
-        write_json(_finite(ladder_document(rows, prov)), ladder)
+        write_json(to_plain(ladder_document(rows, prov), nan_to_none=True), ladder)
         message(f"wrote {ladder}")
     if report is not None:
         from isocorrect.diagnose.report import write_report
@@ -301,26 +301,3 @@ def diagnose(
         message(f"wrote {out} and its PNG figures")
     if d.explained:
         message(apply_hint(d.final.model))
-
-
-def _finite(obj):
-    """NaN and ±inf become null: strict JSON has no such numbers."""
-    import math
-
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    return obj
-
-
-def _json_default(o):
-    import numpy as np
-
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)

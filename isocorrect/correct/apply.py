@@ -321,21 +321,9 @@ class ApplySettings:
         batch redoes a file whose outputs were made with other settings.
         """
         from isocorrect import __version__
+        from isocorrect.io.write import to_plain
 
-        def plain(x):
-            if isinstance(x, dict):
-                return {str(k): plain(v) for k, v in sorted(x.items())}
-            if isinstance(x, (list, tuple)):
-                return [plain(v) for v in x]
-            if isinstance(x, np.ndarray):
-                return plain(x.tolist())
-            if isinstance(x, np.generic):
-                return x.item()
-            if isinstance(x, Path):
-                return str(x)
-            return x
-
-        return plain({
+        return to_plain({
             "params": self.params, "sd": self.sd,
             "blocks": [[list(names), cov] for names, cov in self.blocks],
             "effects": list(self.effects), "gravity": self.gravity,
@@ -344,7 +332,7 @@ class ApplySettings:
             "calibration_angle_frame": self.calibration_angle_frame,
             "peak_smooth_s": self.peak_smooth_s, "include_personal": self.include_personal,
             "calibration_sha256": self.calibration_sha256, "version": __version__,
-        })
+        }, sort_keys=True)
 
     def fingerprint_sha256(self) -> str:
         """SHA-256 of :meth:`fingerprint` (canonical JSON: sorted keys)."""

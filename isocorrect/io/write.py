@@ -173,6 +173,44 @@ def write_json(obj: Any, path: str | Path) -> Path:
     return atomic_write(path, writer)
 
 
+def to_plain(obj: Any, *, drop_none: bool = False, sort_keys: bool = False,
+             nan_to_none: bool = False) -> Any:
+    """``obj`` in plain Python for JSON/TOML: numpy scalars and arrays, tuples and paths
+    converted, recursively.
+
+    Parameters
+    ----------
+    obj : Any
+    drop_none : bool
+        Leave out dict entries whose value is None (TOML has no null).
+    sort_keys : bool
+        Dicts with sorted (string) keys: the same settings give the same text.
+    nan_to_none : bool
+        NaN and ±inf become None (strict JSON has no such numbers).
+    """
+    import math
+
+    import numpy as np
+
+    def conv(x):
+        if isinstance(x, dict):
+            items = sorted(x.items(), key=lambda kv: str(kv[0])) if sort_keys else x.items()
+            return {str(k): conv(v) for k, v in items if not (drop_none and v is None)}
+        if isinstance(x, (list, tuple)):
+            return [conv(v) for v in x]
+        if isinstance(x, np.ndarray):
+            return conv(x.tolist())
+        if isinstance(x, np.generic):
+            x = x.item()
+        if isinstance(x, Path):
+            return str(x)
+        if nan_to_none and isinstance(x, float) and not math.isfinite(x):
+            return None
+        return x
+
+    return conv(obj)
+
+
 def _json_default(o):
     import numpy as np
 
