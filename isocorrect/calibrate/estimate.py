@@ -24,6 +24,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from isocorrect.calibrate import methods as M
+from isocorrect.calibrate.schema import OffsetNumbers
 from isocorrect.calibrate.uncertainty import Z95, block_bootstrap_covariance, ess_covariance
 from isocorrect.errors import FitError, InputError, UsageError
 from isocorrect.units import G
@@ -148,7 +149,7 @@ def noise_floor(values: np.ndarray, time_s: np.ndarray, run: np.ndarray) -> floa
 
 
 @dataclass
-class OffsetEstimate:
+class OffsetEstimate(OffsetNumbers):
     """The result of :func:`estimate_offset`.
 
     ``cov`` is the covariance of (E, phi_deg); intervals are 95 %. For the
@@ -199,21 +200,9 @@ class OffsetEstimate:
         return not self.problems
 
     @property
-    def d_cm(self) -> float:
-        return self.E * self.arm_length_m * 100
-
-    @property
     def d_interval_cm(self) -> tuple[float, float]:
         return (self.E_interval[0] * self.arm_length_m * 100,
                 self.E_interval[1] * self.arm_length_m * 100)
-
-    @property
-    def E_stderr(self) -> float:
-        return float(math.sqrt(max(self.cov[0, 0], 0)))
-
-    @property
-    def phi_stderr_deg(self) -> float:
-        return float(math.sqrt(max(self.cov[1, 1], 0)))
 
     def anatomy(self) -> dict[str, float]:
         """Joint centre relative to the axis for the knee set-up: +x anterior, +y superior, cm."""

@@ -47,8 +47,33 @@ KIND = "isocorrect-calibration"
 METHODS = ("reference", "limb-angle", "gravity", "manual")
 
 
+class OffsetNumbers:
+    """What follows from E, φ, their covariance and the arm length (for a calibration
+    and for the estimate that makes one)."""
+
+    E: float
+    phi_deg: float
+    arm_length_m: float
+    cov: np.ndarray
+
+    @property
+    def d_cm(self) -> float:
+        """Offset distance d = E · l_e, cm."""
+        return self.E * self.arm_length_m * 100.0
+
+    @property
+    def E_stderr(self) -> float:
+        """Standard error of E (√cov[0, 0])."""
+        return float(math.sqrt(max(self.cov[0, 0], 0.0)))
+
+    @property
+    def phi_stderr_deg(self) -> float:
+        """Standard error of φ, deg (√cov[1, 1])."""
+        return float(math.sqrt(max(self.cov[1, 1], 0.0)))
+
+
 @dataclass
-class Calibration:
+class Calibration(OffsetNumbers):
     """An offset calibration: E, φ and how well they are known.
 
     Attributes
@@ -104,11 +129,6 @@ class Calibration:
     path: Path | None = None
 
     @property
-    def d_cm(self) -> float:
-        """Offset distance d = E · l_e, cm."""
-        return self.E * self.arm_length_m * 100.0
-
-    @property
     def d_m(self) -> float:
         """Offset distance d = E · l_e, m."""
         return self.E * self.arm_length_m
@@ -117,16 +137,6 @@ class Calibration:
     def phi_rad(self) -> float:
         """φ in radians (model frame)."""
         return math.radians(self.phi_deg)
-
-    @property
-    def E_stderr(self) -> float:
-        """Standard error of E (√cov[0, 0])."""
-        return float(math.sqrt(max(self.cov[0, 0], 0.0)))
-
-    @property
-    def phi_stderr_deg(self) -> float:
-        """Standard error of φ, deg (√cov[1, 1])."""
-        return float(math.sqrt(max(self.cov[1, 1], 0.0)))
 
     def model_params(self) -> dict[str, float]:
         """``{"E", "phi_deg", "arm_length_m"}`` for :class:`isocorrect.model.Model`."""
