@@ -193,6 +193,8 @@ def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
     groups: dict[Path, list[int]] = {}
     for k, rel in enumerate(rels):
         groups.setdefault(rel.parent / stem(rel), []).append(k)
+    # each input of a clash, hashed once (an unreadable file fails later on its own line)
+    hashes = {j: _tag(inputs[j]) for clash in groups.values() if len(clash) > 1 for j in clash}
     jobs: list[Job] = []
     seen: dict[Path, Path] = {}
     for k, (p, rel) in enumerate(zip(inputs, rels)):
@@ -201,9 +203,9 @@ def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
         clash = groups[rel.parent / base]
         tag = ""
         if len(clash) > 1 and len({rels[j].name for j in clash}) == len(clash):
-            tag = _tag(p)  # an unreadable file fails on its own line
+            tag = hashes[k]
             # byte-identical copies: numbered in the (sorted) order they were found
-            same = [j for j in clash[:clash.index(k)] if _tag(inputs[j]) == tag]
+            same = [j for j in clash[:clash.index(k)] if hashes[j] == tag]
             if same:
                 tag = f"{tag}_{len(same) + 1}"
             base = f"{base}_{tag}"

@@ -488,11 +488,10 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
 
     Returns
     -------
-    (z, keep, windows, full) or None
+    (z, keep, windows) or None
         ``z`` per sample (NaN at the ends no window covers), ``keep`` the samples used
-        (covered, away from jumps), ``windows`` the windows used (samples), ``full`` the
-        samples the full window serves. None when there are fewer samples than
-        :func:`noise_min_samples`.
+        (covered, away from jumps), ``windows`` the windows used (samples). None when there
+        are fewer samples than :func:`noise_min_samples`.
     """
     r = np.asarray(torque_nm, dtype=float)
     need = noise_min_samples(fs_hz, window_s, order)
@@ -509,11 +508,9 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
         # fast movement get its short window too
         v_near = _running_max(v, 2 * w0 + 1)
     z = np.full(r.size, np.nan)
-    full = np.zeros(r.size, bool)  # the samples the full window serves
     if len(ws) == 1:
         res, h0 = _sg_residual(r, w0, order)
         z[w0 // 2: w0 // 2 + res.size] = res / math.sqrt(max(1.0 - h0, 1e-12))
-        full[w0 // 2: w0 // 2 + res.size] = True
     else:
         # which window each sample takes (-1: none covers it), then each residual only there
         choice = np.full(r.size, -1, dtype=np.int8)
@@ -535,9 +532,8 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
             if sel.any():
                 res, h0 = _sg_residual(r, w, order, r_fft)
                 z[w // 2: r.size - w // 2][sel] = res[sel] / math.sqrt(max(1.0 - h0, 1e-12))
-        full = choice == len(ws) - 1
     _, keep = _robust_sd_without_jumps(z, np.isfinite(z), w_top)
-    return z, keep, ws, full
+    return z, keep, ws
 
 
 def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
@@ -592,7 +588,7 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
                          arc_deg=arc_deg)
     if res is None:
         return float("nan")
-    z, keep, _, _ = res
+    z, keep, _ = res
     # every sample counts, the fast ones too: a machine's noise while it moves (motor,
     # gears) may exceed its noise at rest, so rests alone could read it low
     return _robust_sd(z[keep])

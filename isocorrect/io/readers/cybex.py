@@ -57,18 +57,16 @@ import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
-from isocorrect.io.privacy import EXPORT_NAME, public_file_name  # noqa: F401 (re-exported)
+from isocorrect.io.privacy import EXPORT_NAME
 from isocorrect.io.readers._common import (
     RawInput, assemble, check_row_lengths, check_time, column_values, direction_from_speed,
     split_table, unit_from_name, unit_override_warning,
 )
 from isocorrect.units import TO_SI, canonical
 
-_NAME = EXPORT_NAME
-
 
 def _from_file_name(stem: str, include_personal: bool) -> dict:
-    m = _NAME.match(stem)
+    m = EXPORT_NAME.match(stem)
     if not m:
         return {}
     md = {"time_of_day": f"{m['h']}:{m['m']}:{m['s']}{(' ' + m['ampm'].upper()) if m['ampm'] else ''}",
