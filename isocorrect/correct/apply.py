@@ -229,17 +229,9 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
                 return s
     from isocorrect.io.readers import read_session
 
-    if str(path) == "-" and fallback:  # stdin can be read once: keep it for a second parse
-        from isocorrect.io.readers._common import load
-
-        path = load("-")
     s = read_session(path, columns=columns, angle_frame=angle_frame, units=units,
-                     include_personal=False)
-    if (angle_frame is None and fallback and s.dialect == "plain"
-            and (s.frame or {}).get("name") == "model"
-            and (s.provenance or {}).get("tool") != "isocorrect"):
-        s = read_session(path, columns=columns, angle_frame=fallback_angle_frame, units=units,
-                         include_personal=False)
+                     include_personal=False,
+                     default_angle_frame=fallback_angle_frame if fallback else None)
     if not s.sha256:
         from isocorrect.io.write import file_sha256
 

@@ -21,7 +21,7 @@ __all__ = ["read_session", "detect_dialect", "DIALECTS"]
 def read_session(path, *, columns: dict[str, str] | None = None,
                  angle_frame: str | None = None, units: dict[str, str] | None = None,
                  include_personal: bool = False, fs_hz: float | None = None,
-                 dialect: str | None = None):
+                 dialect: str | None = None, default_angle_frame: str | None = None):
     """Read one session file into a :class:`~isocorrect.io.session.Session`.
 
     Parameters
@@ -44,6 +44,10 @@ def read_session(path, *, columns: dict[str, str] | None = None,
         Sampling rate, for a table without a time column.
     dialect : str, optional
         Force a dialect instead of detecting it.
+    default_angle_frame : str, optional
+        The frame of a plain table (CSV/TSV/Parquet) that has none of its own and
+        no ``angle_frame``, e.g. a calibration's (default: the model frame).
+        Vendor exports and tables isocorrect wrote keep their own frames.
 
     Returns
     -------
@@ -68,7 +72,8 @@ def read_session(path, *, columns: dict[str, str] | None = None,
         from isocorrect.io.readers.plain import read_parquet
 
         return read_parquet(raw, columns=columns, units=units, angle_frame=angle_frame,
-                            fs_hz=fs_hz, include_personal=include_personal)
+                            fs_hz=fs_hz, include_personal=include_personal,
+                            default_frame=default_angle_frame)
     text, enc = decode(raw)
     opts = dict(columns=columns, units=units, angle_frame=angle_frame,
                 include_personal=include_personal)
@@ -90,4 +95,5 @@ def read_session(path, *, columns: dict[str, str] | None = None,
         return read_isomed(raw, text, fs_hz=fs_hz, **opts)
     from isocorrect.io.readers.plain import read_plain_text
 
-    return read_plain_text(raw, text, fs_hz=fs_hz, encoding=enc, **opts)
+    return read_plain_text(raw, text, fs_hz=fs_hz, encoding=enc,
+                           default_frame=default_angle_frame, **opts)

@@ -51,15 +51,13 @@ class RawInput:
 
 
 def load(path) -> RawInput:
-    """Read a file (``-``: stdin; bytes: used as they are; a RawInput: as it is) into memory.
+    """Read a file (``-``: stdin; bytes: used as they are) into memory.
 
     Raises
     ------
     InputError
         Missing file, a folder, or unreadable.
     """
-    if isinstance(path, RawInput):
-        return path
     if isinstance(path, (bytes, bytearray, memoryview)):
         data = bytes(path)
         return RawInput(data, "<bytes>", None, hashlib.sha256(data).hexdigest())

@@ -109,11 +109,13 @@ def _convert(role: str, values: np.ndarray, u: str) -> np.ndarray:
 
 def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns, units,
                        angle_frame, fs_hz, dialect: str, line_no=None, provenance=None,
-                       extra_cols=None, warnings=None, default_frame="model",
+                       extra_cols=None, warnings=None, default_frame=None,
                        metadata=None, gravity_corrected=None):
     """Shared back end of the text and Parquet paths.
 
     ``get(j)`` returns column ``j`` as floats (raising for bad cells).
+    ``default_frame`` is the frame without ``angle_frame`` (default: the model
+    frame); a table isocorrect wrote is always in the model frame.
     """
     name = raw.name
     index, unit, warn = assign_roles(header, columns, units, name)
@@ -139,9 +141,9 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
         warnings.append(f"the angle column {header[index['angle']]!r} is read as degrees but "
                         f"spans only {lo:.3g}..{hi:.3g}: is it in radians? "
                         f"(--unit angle=rad)")
-    frame = get_frame(angle_frame, default=default_frame)
     # a table isocorrect wrote states its frame: the model frame
     file_frame = "model" if (provenance or {}).get("tool") == "isocorrect" else None
+    frame = get_frame(angle_frame, default=file_frame or default_frame or "model")
     extra = dict(extra_cols or {})
     md = dict(metadata or {})
     if fs_hz and "time" in vals:
@@ -160,7 +162,7 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
 
 
 def read_plain_text(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
-                    fs_hz=None, include_personal=False, encoding="utf-8"):
+                    fs_hz=None, include_personal=False, encoding="utf-8", default_frame=None):
     """Read a delimited text table (see the module docstring).
 
     Large clean tables (one delimiter, every cell a finite number or a plain
@@ -170,11 +172,11 @@ def read_plain_text(raw: RawInput, text: str, *, columns=None, units=None, angle
     """
     if len(text) >= FAST_MIN_CHARS:
         s = _read_plain_fast(raw, text, columns=columns, units=units, angle_frame=angle_frame,
-                             fs_hz=fs_hz, encoding=encoding)
+                             fs_hz=fs_hz, encoding=encoding, default_frame=default_frame)
         if s is not None:
             return s
     return _read_plain_exact(raw, text, columns=columns, units=units, angle_frame=angle_frame,
-                             fs_hz=fs_hz, encoding=encoding)
+                             fs_hz=fs_hz, encoding=encoding, default_frame=default_frame)
 
 
 #: Texts shorter than this go straight to the exact path (pyarrow gains nothing there).
@@ -238,7 +240,7 @@ def _non_empty_lines(data: bytes) -> int:
 
 
 def _read_plain_fast(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
-                     fs_hz=None, encoding="utf-8"):
+                     fs_hz=None, encoding="utf-8", default_frame=None):
     """The same Session as the exact path, for clean tables, parsed with pyarrow.
 
     Returns None whenever the table is not one this path reads exactly as the
@@ -251,12 +253,12 @@ def _read_plain_fast(raw: RawInput, text: str, *, columns=None, units=None, angl
     """
     try:
         return _fast(raw, text, columns=columns, units=units, angle_frame=angle_frame,
-                     fs_hz=fs_hz, encoding=encoding)
+                     fs_hz=fs_hz, encoding=encoding, default_frame=default_frame)
     except Exception:  # any surprise: the exact path decides (and names the error)
         return None
 
 
-def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding):
+def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding, default_frame=None):
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
@@ -346,7 +348,8 @@ def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding):
         return build_from_columns(raw, header, vals.__getitem__, n=n, columns=columns,
                                   units=units, angle_frame=angle_frame, fs_hz=fs_hz,
                                   dialect=dialect, line_no=None, provenance=prov,
-                                  extra_cols=extra, metadata=md, gravity_corrected=gc)
+                                  extra_cols=extra, metadata=md, gravity_corrected=gc,
+                                  default_frame=default_frame)
     except InputError:
         return None  # e.g. time not increasing: the exact path names the line
 
@@ -374,7 +377,7 @@ def _dialect(prov: dict) -> tuple[str, bool | None]:
 
 
 def _read_plain_exact(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
-                      fs_hz=None, encoding="utf-8"):
+                      fs_hz=None, encoding="utf-8", default_frame=None):
     """The line-by-line reader: every cell checked, errors with line and column."""
     name = raw.name
     table = split_table(text, name)
@@ -398,11 +401,12 @@ def _read_plain_exact(raw: RawInput, text: str, *, columns=None, units=None, ang
     return build_from_columns(raw, table.header, get, n=len(table.rows), columns=columns,
                               units=units, angle_frame=angle_frame, fs_hz=fs_hz,
                               dialect=dialect, line_no=table.line_no, provenance=prov,
-                              extra_cols=extra, metadata=md, gravity_corrected=gc)
+                              extra_cols=extra, metadata=md, gravity_corrected=gc,
+                              default_frame=default_frame)
 
 
 def read_parquet(raw: RawInput, *, columns=None, units=None, angle_frame=None, fs_hz=None,
-                 include_personal=False):
+                 include_personal=False, default_frame=None):
     """Read a Parquet table (pyarrow); provenance from the schema metadata key ``isocorrect``."""
     import io
 
@@ -449,4 +453,5 @@ def read_parquet(raw: RawInput, *, columns=None, units=None, angle_frame=None, f
     return build_from_columns(raw, header, get, n=len(df), columns=columns, units=units,
                               angle_frame=angle_frame, fs_hz=fs_hz, dialect=dialect,
                               provenance=prov, extra_cols=extra,
-                              metadata={"format": "parquet"}, gravity_corrected=gc)
+                              metadata={"format": "parquet"}, gravity_corrected=gc,
+                              default_frame=default_frame)
