@@ -415,6 +415,35 @@ def column_values(table: Table, j: int, name: str, *, required: bool,
     return vals
 
 
+def auxiliary_column(table: Table, j: int, name: str, warnings: list[str]) -> np.ndarray | None:
+    """An auxiliary column (markers, events, status) as floats, NaN where blank.
+
+    Auxiliary columns never make a file unreadable: a column holding a cell
+    that is not a number (or infinite) is ignored, with one warning naming it
+    and the first bad line, and None is returned. Blank cells are NaN.
+    """
+    vals = column_values(table, j, name, required=False)
+    colname = table.header[j] if j < len(table.header) else str(j + 1)
+    if vals is not None and not np.isinf(vals).any():
+        return vals
+    cells = [r[j].strip() for r in table.rows]
+    i = 0
+    for i, c in enumerate(cells):
+        v = _to_float(c, table.decimal_comma)
+        if c and (v is None or not np.isfinite(v)):
+            break
+    warnings.append(f"column {colname!r} ignored: it holds a cell that is not a number "
+                    f"(line {int(table.line_no[i])}); the samples are read without it")
+    return None
+
+
+def _to_float(cell: str, decimal_comma: bool) -> float | None:
+    try:
+        return float(cell.replace(",", ".") if decimal_comma else cell)
+    except ValueError:
+        return None
+
+
 def check_finite(vals: np.ndarray, colname: str, name: str, line_no=None, column=None) -> None:
     """InputError at the first NaN/inf (with how many there are)."""
     bad = ~np.isfinite(vals)

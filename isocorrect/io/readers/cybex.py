@@ -59,7 +59,7 @@ from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.privacy import EXPORT_NAME
 from isocorrect.io.readers._common import (
-    RawInput, assemble, check_row_lengths, check_time, column_values, direction_from_speed,
+    RawInput, assemble, auxiliary_column, check_row_lengths, check_time, column_values, direction_from_speed,
     split_table, unit_from_name, unit_override_warning,
 )
 from isocorrect.units import TO_SI, canonical
@@ -133,6 +133,18 @@ def _programmed_speed(md: dict, vel_dps: np.ndarray, dynamic: bool, warnings: li
     return float(v)
 
 
+def _end_row(row: list[str], status, roles: tuple[int, ...]) -> bool:
+    """The export's closing row: status 0, or (no status) zero position, torque and speed."""
+    if status is not None and status.size and status[-1] == 0:
+        return True
+    if status is not None and status.size and np.isfinite(status[-1]):
+        return False
+    try:
+        return all(float(row[j].strip().strip('"') or "nan") == 0.0 for j in roles)
+    except (ValueError, IndexError):
+        return False
+
+
 def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=None,
                angle_frame=None, include_personal=False):
     """Read a Cybex/HUMAC CSV export (see the module docstring).
@@ -149,21 +161,28 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
     hdr = table.header
     low = [h.lower() for h in hdr]
 
-    def idx(prefix: str) -> int:
+    def idx(prefix: str, required: bool = True) -> int | None:
         for j, h in enumerate(low):
             if h.startswith(prefix):
                 return j
+        if not required:
+            return None
         raise InputError(f"Cybex export without a {prefix!r} column", path=name)
 
-    js, jt, jp, jq, jv = (idx("status"), idx("time"), idx("position"), idx("torque"),
-                          idx("speed"))
+    jt, jp, jq, jv = idx("time"), idx("position"), idx("torque"), idx("speed")
+    warnings: list[str] = []
+    # Status is auxiliary: blank, garbage or missing, the samples are still read
+    js = idx("status", required=False)
+    status = None if js is None else auxiliary_column(table, js, name, warnings)
+    if js is None:
+        warnings.append("no Status column: the export's end-of-file row is recognised by its "
+                        "zero position, torque and speed")
     # drop the final all-zero row (status 0): it is the end-of-file marker, not a sample
-    status = column_values(table, js, name, required=True)
-    if status.size and status[-1] == 0:
-        keep = np.arange(status.size - 1)
+    if table.rows and _end_row(table.rows[-1], status, (jp, jq, jv)):
+        keep = np.arange(len(table.rows) - 1)
         table.rows = table.rows[:-1]
         table.line_no = table.line_no[keep]
-        status = status[keep]
+        status = None if status is None else status[keep]
     if not table.rows:
         raise InputError("a header but no data rows", path=name, line=table.header_line)
     get = {j: column_values(table, j, name, required=True) for j in (jt, jp, jq, jv)}
@@ -175,7 +194,6 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
     pos = get[jp]
     speed = get[jv]
     torque_abs = np.abs(get[jq] * TO_SI[q_unit])
-    warnings: list[str] = []
     w_unit = unit_override_warning("torque", hdr[jq], q_written, q_unit)
     if w_unit:
         warnings.append(w_unit)
@@ -211,7 +229,10 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
     warnings.append("Cybex torque is unsigned: its sign is taken from the direction of motion, "
                     "which is right for concentric work only")
 
-    extra = {"status": status.astype(int)}
+    extra = {}
+    if status is not None:
+        # blank status cells (there are none in the real exports) read as -1: unknown
+        extra["status"] = np.where(np.isnan(status), -1, status).astype(int)
     prog = _programmed_speed(md, vel_pos, known, warnings)
     if prog is not None:
         # the programmed speed, per sample as in simulated files: a sweep much faster than it
@@ -219,26 +240,30 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
         md["speeds_dps"] = [prog]
         extra["speed_dps"] = np.full(t.size, prog)
     md["repetitions"] = None
-    if "end pnt 0" in low:
-        jh = low.index("end pnt 0")
-        hv = column_values(table, jh, name, required=True)
-        extra["half_rep"] = hv.astype(int)
-        extra["rep_marker"] = hv.astype(int)
-        n_moves = int(np.unique(hv).size)
+    jh = low.index("end pnt 0") if "end pnt 0" in low else None
+    hv = None if jh is None else auxiliary_column(table, jh, name, warnings)
+    if hv is not None:
+        # the half-repetition index; blank before the first movement (and wherever the
+        # export leaves it out): -1, no movement
+        marker = np.where(np.isnan(hv), -1, hv).astype(int)
+        extra["half_rep"] = marker
+        extra["rep_marker"] = marker
+        n_moves = int(np.unique(marker[marker >= 0]).size)
         md["movements"] = n_moves
         md["repetitions"] = int(np.ceil(n_moves / 2))
+    if jh is not None:
         events = {}
         for j in range(len(hdr)):
             if j in (js, jt, jp, jq, jv, jh):
                 continue
-            cells = np.array([r[j].strip() for r in table.rows], dtype=object)
-            hit = np.flatnonzero(cells != "")
-            events[hdr[j]] = [int(i) for i in hit]
+            ev = auxiliary_column(table, j, name, warnings)
+            if ev is not None:
+                events[hdr[j]] = [int(i) for i in np.flatnonzero(~np.isnan(ev))]
         md["events_sample_index"] = events
     return assemble(
         raw=raw, dialect=dialect, time_s=t, angle_file_deg=pos, torque_file_nm=torque_file,
         frame=frame, velocity_file_deg_s=vel_pos,
-        columns={"status": hdr[js], "time": hdr[jt], "angle": hdr[jp], "torque": hdr[jq],
+        columns={**({"status": hdr[js]} if js is not None else {}), "time": hdr[jt], "angle": hdr[jp], "torque": hdr[jq],
                  "velocity": hdr[jv]},
         units={"time": "s", "angle": "deg", "velocity": "deg/s",
                "torque": "ft·lbf" if q_unit == "ftlbf" else "N·m"},

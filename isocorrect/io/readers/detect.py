@@ -5,8 +5,8 @@ dialect           recognised by
 ================  ===============================================================
 ``parquet``       the ``PAR1`` magic bytes (a Parquet table; read as plain columns)
 ``contrex-ctm``   a ``[Measurement]`` section and a ``[data]`` section marker
-``cybex-5col``     header ``"Status","Time(Seconds)","Position(Degrees)",...`` in N·m
-``cybex-16col``     the same header with ``Torque(Foot-Pounds)`` and ``End Pnt 0``
+``cybex-5col``     a header with ``Time(Seconds)``, ``Position(Degrees)``, ``Torque(...)`` (N·m)
+``cybex-16col``     the same with ``Torque(Foot-Pounds)`` or ``End Pnt 0``
 ``biodex``        a line ``Set Rep mSec TORQUE POSITION POS_ANAT VELOCITY``
 ``isomed``        an ``IsoMed`` mention in the first lines and 10 numeric columns
 ``plain``         anything else that is text (a table with a header is expected)
@@ -68,7 +68,8 @@ def detect_dialect(path_or_bytes) -> str:
             "[data]" in low or "[configuration]" in low or "samplingrate" in low):
         return "contrex-ctm"
     first = low.lstrip().splitlines()[0] if low.strip() else ""
-    if first.startswith('"status"') and "time(seconds)" in first and "position(degrees)" in first:
+    if "time(seconds)" in first and "position(degrees)" in first and "torque(" in first:
+        # in any column order, with or without the auxiliary columns (Status, End Pnt 0...)
         if "end pnt" in first or "foot-pounds" in first:
             return "cybex-16col"
         return "cybex-5col"
