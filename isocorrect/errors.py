@@ -22,13 +22,22 @@ class IsocorrectError(Exception):
         The file concerned, if any.
     line, column
         1-based position in that file, if known.
+    param
+        The library parameter concerned (``"limb_mass_kg"``), if any: the command line
+        turns it into the name of its option (``--limb-mass-kg``); the library never names
+        command-line options itself.
+    value
+        The offending value, if any.
     """
 
     exit_code = 1
 
     def __init__(self, message: str, *, path: str | Path | None = None,
-                 line: int | None = None, column: int | str | None = None):
+                 line: int | None = None, column: int | str | None = None,
+                 param: str | None = None, value=None):
         self.message = message
+        self.param = param
+        self.value = value
         self.path = None if path is None else str(path)
         self.line = line
         self.column = column
@@ -62,6 +71,21 @@ class InputError(IsocorrectError):
     """An input file cannot be read or does not hold usable data (exit code 1)."""
 
     exit_code = 1
+
+
+class IsocorrectWarning(UserWarning):
+    """A structured warning: what happened (``message``), the parameter and value concerned.
+
+    Library code returns or emits these; the command line words them (and names its options).
+    """
+
+    def __init__(self, message: str, *, param: str | None = None, value=None,
+                 path: str | Path | None = None):
+        self.message = message
+        self.param = param
+        self.value = value
+        self.path = None if path is None else str(path)
+        super().__init__(message)
 
 
 class FitError(IsocorrectError):
