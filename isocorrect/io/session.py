@@ -42,6 +42,10 @@ class Session:
         Whether the reading already had the ergometer's gravity model removed.
     gravity_table : tuple(ndarray, ndarray) or None
         The ergometer's own gravity table (angles_deg model frame, torque N·m).
+    gravity_table_candidates : dict or None
+        Every way the file's table could map to the model frame (mapping label →
+        (angles_deg, G_erg N·m)), the one in ``gravity_table`` among them; checked
+        against the file's passive segments by :mod:`isocorrect.correct.gravity_evidence`.
     extra : dict of ndarray
         Other per-sample channels (``status``, ``rep_marker``, ``phase``...).
     metadata : dict
@@ -69,6 +73,7 @@ class Session:
                                                            "zero_deg": 0.0})
     gravity_corrected: bool | None = None
     gravity_table: tuple[np.ndarray, np.ndarray] | None = None
+    gravity_table_candidates: dict[str, tuple[np.ndarray, np.ndarray]] | None = None
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     metadata: dict[str, Any] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)

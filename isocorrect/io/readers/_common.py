@@ -585,7 +585,7 @@ def assemble(*, raw: RawInput, dialect: str, time_s, angle_file_deg, torque_file
              frame, velocity_file_deg_s=None, reference_torque_file_nm=None,
              limb_angle_file_deg=None, columns=None, units=None, extra=None,
              metadata=None, warnings=None, gravity_corrected=None, gravity_table=None,
-             provenance=None, file_frame=None):
+             provenance=None, file_frame=None, gravity_table_candidates=None):
     """Apply the angle frame and build the :class:`~isocorrect.io.session.Session`.
 
     α = frame.to_model_rad(angle_file); α̇ = sign·velocity_file (or dα/dt by
@@ -623,6 +623,6 @@ def assemble(*, raw: RawInput, dialect: str, time_s, angle_file_deg, torque_file
         reference_torque_nm=ref, limb_angle_rad=limb, source=raw.path, dialect=dialect,
         columns=dict(columns or {}), units=dict(units or {}), frame=frame.as_dict(),
         gravity_corrected=gravity_corrected, gravity_table=gravity_table,
-        extra=dict(extra or {}), metadata=md, warnings=warnings, sha256=raw.sha256,
+        gravity_table_candidates=gravity_table_candidates, extra=dict(extra or {}), metadata=md, warnings=warnings, sha256=raw.sha256,
         provenance=dict(provenance or {}),
     )

@@ -64,6 +64,31 @@ def _num(text: str) -> float | None:
         return None
 
 
+#: The mappings of the gravity table the side rules choose (see the module docstring).
+RIGHT_RULE = "system degree = zero + angle, G_erg = −table"
+LEFT_RULE = "system degree = zero − angle, G_erg = +table"
+
+
+def table_mappings(table_nm: np.ndarray, zero_deg: float, frame) -> dict:
+    """Every candidate mapping of a 360-value table to (α_deg model frame, G_erg N·m).
+
+    System degree k relates to the anatomical angle a by k = zero + a or k = zero − a,
+    and the table is the ergometer's gravity model G_erg with either sign: four
+    candidates, keyed by their label (:data:`RIGHT_RULE` and :data:`LEFT_RULE` among them).
+    """
+    k = np.arange(360, dtype=float)
+    out = {}
+    for rel, a_anat in (("+", k - zero_deg), ("−", zero_deg - k)):
+        a_anat = (a_anat + 180.0) % 360.0 - 180.0
+        alpha_deg = np.degrees(frame.to_model_rad(a_anat))
+        order = np.argsort(alpha_deg)
+        for sign, word in ((-1.0, "−table"), (1.0, "+table")):
+            g = sign * np.asarray(table_nm, dtype=float) * frame.sign
+            out[f"system degree = zero {rel} angle, G_erg = {word}"] = (alpha_deg[order],
+                                                                       g[order])
+    return out
+
+
 def parse_sections(text: str, name: str):
     """Sections → list of (line_no, key, [values]); plus the [data] lines with their numbers."""
     sections: dict[str, list] = {}
@@ -232,20 +257,14 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
             table_vals = []
             break
         table_vals.extend(_num(x) or 0.0 for x in v if x.strip())
-    gravity_table = None
+    gravity_table = candidates = None
     if len(table_vals) == 360 and zero is not None and any(table_vals):
-        k = np.arange(360, dtype=float)
-        a_anat = (zero - k) if side_name == "left" else (k - zero)
-        a_anat = (a_anat + 180.0) % 360.0 - 180.0
-        alpha_deg = np.degrees(frame.to_model_rad(a_anat))
-        side_sign = 1.0 if side_name == "left" else -1.0
-        g_erg = side_sign * np.asarray(table_vals) * 0.1 * frame.sign
-        order = np.argsort(alpha_deg)
-        gravity_table = (alpha_deg[order], g_erg[order])
+        candidates = table_mappings(np.asarray(table_vals) * 0.1, zero, frame)
+        rule = RIGHT_RULE if side_name != "left" else LEFT_RULE
+        gravity_table = candidates[rule]
         md["gravity_table_note"] = (
-            "the machine's per-degree passive weighing at system degree = zero "
-            f"{'−' if side_name == 'left' else '+'} angle; G_erg = "
-            f"{'+' if side_name == 'left' else '−'}table (right: checked on a passive trial)")
+            f"the machine's per-degree passive weighing mapped as {rule} (the {side_name or 'right'}"
+            "-side rule; checked against the file's passive segments where it has any)")
     elif len(table_vals) not in (0, 360):
         warnings.append(f"gravity table has {len(table_vals)} values, not 360: ignored")
     pnames = (_get(sections, "measurement", "parameter names") or []) + ["", "", ""]
@@ -263,5 +282,5 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
                  "angle": f"{pnames[2]} (column 3)", "time": "sample index / samplingrate"},
         units={"time": "s", "angle": "deg", "velocity": "deg/s", "torque": "N·m"},
         extra=extra, metadata=md, warnings=warnings, gravity_corrected=gravity_corrected,
-        gravity_table=gravity_table, file_frame="contrex-knee" if names_knee else None,
+        gravity_table=gravity_table, gravity_table_candidates=candidates, file_frame="contrex-knee" if names_knee else None,
     )
