@@ -12,7 +12,7 @@ Physics
 -------
 The knee's instantaneous centre of rotation rolls and slides: the offset of
 the joint centre from the ergometer axis is not constant but varies over the
-range (DESIGN §3, last row). With the offset direction φ fixed and its size
+range (docs/physics.md §3, last row). With the offset direction φ fixed and its size
 varying linearly with the arm angle,
 
     E(α) = E + k·(α − α_mid)
