@@ -30,6 +30,7 @@ COMMAND_MODULES = (
     "compare_cmd",
     "simulate_cmd",
     "effects_cmd",
+    "report_cmd",
 )
 
 

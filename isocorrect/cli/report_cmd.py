@@ -1,0 +1,163 @@
+"""``isocorrect report``: one self-contained HTML page per session, and
+``isocorrect summarize``: the study table of a folder of corrected outputs."""
+
+from __future__ import annotations
+
+import inspect
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from isocorrect.cli.common import STATE, handle_errors, message, parse_pairs, register_inputs
+
+REPORT_HELP = (
+    "Correct sessions and write one self-contained HTML report per session (no network; "
+    "'print to PDF' gives clean pages): torque-angle curves raw and corrected with the error "
+    "band per repetition and direction, the per-repetition table, H:Q and side-to-side "
+    "ratios with bounds (between the inputs of one subject), settings, calibration, warnings "
+    "and provenance. Takes the options of 'isocorrect apply'. Exit codes: 0 ok, 1 input "
+    "error, 2 usage error."
+)
+
+SUMMARIZE_HELP = (
+    "Gather a folder of corrected outputs ('apply' writes <name>_corrected_reps.csv) into one "
+    "tidy table per study: one row per file x movement, and beside it (<stem>_ratios) one row "
+    "per subject x speed x ratio. Output .parquet or .csv (schema: docs/summarize.md). "
+    "Exit codes: 0 ok, 1 input error, 2 usage error."
+)
+
+#: ``apply`` options a report does not take (it writes pages, not tables).
+_NOT_FOR_REPORT = ("inputs", "out", "fmt", "json_", "force", "workers", "glob")
+
+
+def _report_options() -> list[inspect.Parameter]:
+    from isocorrect.cli.apply_cmd import apply
+
+    own = [
+        inspect.Parameter("inputs", inspect.Parameter.KEYWORD_ONLY, annotation=List[Path],
+                          default=typer.Argument(..., metavar="INPUT...",
+                                                 help="Session files or folders.")),
+        inspect.Parameter("out", inspect.Parameter.KEYWORD_ONLY, annotation=Path,
+                          default=typer.Option(..., "--out", "-o",
+                                               help="Folder for the reports "
+                                                    "(<name>_report.html).")),
+        inspect.Parameter("involved", inspect.Parameter.KEYWORD_ONLY,
+                          annotation=Optional[str],
+                          default=typer.Option(None, "--involved",
+                                               help="The involved side (left|right) for the "
+                                                    "limb symmetry index; default: the "
+                                                    "weaker side of each pair.")),
+        inspect.Parameter("deficit_pct", inspect.Parameter.KEYWORD_ONLY, annotation=float,
+                          default=typer.Option(10.0, "--deficit-threshold-pct",
+                                               help="A side-to-side deficit above this is "
+                                                    "a deficit, %.")),
+        inspect.Parameter("hq_conv", inspect.Parameter.KEYWORD_ONLY, annotation=float,
+                          default=typer.Option(0.6, "--hq-threshold",
+                                               help="A conventional H:Q below this is low.")),
+        inspect.Parameter("hq_func", inspect.Parameter.KEYWORD_ONLY, annotation=float,
+                          default=typer.Option(1.0, "--hq-functional-threshold",
+                                               help="A functional H:Q below this is low.")),
+    ]
+    shared = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY)
+              for p in inspect.signature(apply, eval_str=True).parameters.values()
+              if p.name not in _NOT_FOR_REPORT]
+    return own + shared
+
+
+def _files(inputs: list[Path], out: Path) -> list[Path]:
+    from isocorrect import batch as B
+    from isocorrect.errors import InputError
+
+    files: list[Path] = []
+    for p in inputs:
+        if not p.exists():
+            raise InputError("no such file or folder", path=p)
+        files.extend(B.discover(p, None, exclude=[out]) if p.is_dir() else [p])
+    if not files:
+        raise InputError("no readable files found", path=inputs[0])
+    return files
+
+
+def _thresholds(deficit_pct: float, hq_conv: float, hq_func: float):
+    from isocorrect.errors import UsageError
+    from isocorrect.outcomes.ratios import Thresholds
+
+    if not 0 < deficit_pct < 100:
+        raise UsageError(f"--deficit-threshold-pct {deficit_pct:g}: give a value in (0, 100)")
+    if hq_conv <= 0 or hq_func <= 0:
+        raise UsageError("--hq-threshold and --hq-functional-threshold must be positive")
+    return Thresholds(deficit_pct=deficit_pct, hq_conventional=hq_conv, hq_functional=hq_func)
+
+
+def report(**kw) -> None:
+    from isocorrect.cli.apply_cmd import build_settings
+    from isocorrect.errors import UsageError
+    from isocorrect.report.session import write_reports
+
+    inputs, out = kw.pop("inputs"), kw.pop("out")
+    involved = kw.pop("involved")
+    if involved is not None and involved.lower() not in ("left", "right"):
+        raise UsageError(f"--involved {involved!r}: choose left or right")
+    th = _thresholds(kw.pop("deficit_pct"), kw.pop("hq_conv"), kw.pop("hq_func"))
+    show_personal = kw.pop("show_personal")
+    kw["columns"] = parse_pairs(kw.pop("column"), "--column")
+    kw["units"] = parse_pairs(kw.pop("unit"), "--unit")
+    settings = build_settings(**kw)
+    settings.include_personal = show_personal
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out} is a file; reports go into a folder")
+    files = _files(inputs, out)
+    register_inputs(files)
+    written = write_reports(files, settings, out, thresholds=th,
+                            involved=involved.lower() if involved else None)
+    for p in written:
+        sys.stdout.write(f"{p}\n")
+    if not STATE["quiet"]:
+        message(f"wrote {len(written)} report(s) under {out}/ (open in a browser; print to PDF "
+                "for paper)")
+
+
+report.__signature__ = inspect.Signature(_report_options())
+
+
+@handle_errors
+def summarize(
+    folder: Path = typer.Argument(..., metavar="CORRECTED_DIR",
+                                  help="Folder of corrected outputs (from 'apply')."),
+    out: Path = typer.Option(..., "--out", "-o", help="outcomes.parquet or outcomes.csv; the "
+                             "ratios go beside it (<stem>_ratios.<ext>)."),
+    inputs: Optional[Path] = typer.Option(None, "--inputs", help="Folder of the original "
+                                          "inputs: side and joint read from the file whose "
+                                          "SHA-256 each output records."),
+    side: Optional[List[str]] = typer.Option(None, "--side", metavar="NAME=SIDE",
+                                             help="Side of an output whose files do not say "
+                                                  "it (NAME: its input's public name)."),
+    salt: str = typer.Option("", "--salt", help="A study secret mixed into the subject tags."),
+    involved: Optional[str] = typer.Option(None, "--involved",
+                                           help="Involved side for the LSI (left|right)."),
+    deficit_pct: float = typer.Option(10.0, "--deficit-threshold-pct",
+                                      help="Deficit threshold, %."),
+    hq_conv: float = typer.Option(0.6, "--hq-threshold", help="Conventional H:Q threshold."),
+    hq_func: float = typer.Option(1.0, "--hq-functional-threshold",
+                                  help="Functional H:Q threshold."),
+) -> None:
+    from isocorrect.errors import InputError, UsageError
+    from isocorrect.outcomes.study import summarize_folder
+
+    if not folder.is_dir():
+        raise InputError("not a folder of corrected outputs", path=folder)
+    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
+        raise UsageError(f"--out {out}: give a .parquet or .csv file")
+    th = _thresholds(deficit_pct, hq_conv, hq_func)
+    sides = parse_pairs(side, "--side") or {}
+    paths = summarize_folder(folder, out, inputs=inputs, sides=sides, salt=salt,
+                             thresholds=th, involved=involved)
+    for p in paths:
+        sys.stdout.write(f"{p}\n")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("report", help=REPORT_HELP)(handle_errors(report))
+    app.command("summarize", help=SUMMARIZE_HELP)(summarize)

@@ -1,0 +1,10 @@
+"""Clinical outcomes across files: strength ratios with bounds, and the study table.
+
+- :mod:`.ratios`: conventional and functional H:Q, side-to-side deficit and limb
+  symmetry index, raw and corrected, with first-order bounds (docs/summarize.md).
+- :mod:`.peaks`: the peaks of one corrected file, and what the file says about
+  side, joint and subject.
+- :mod:`.study`: ``isocorrect summarize``: one tidy table per study.
+"""
+
+from __future__ import annotations

@@ -1,0 +1,190 @@
+"""Session reports: correct files, gather their ratios, write one HTML page each.
+
+:func:`write_reports` is what ``isocorrect report`` runs: each input is corrected
+through :func:`isocorrect.correct.correct_file`, the inputs of one subject are
+compared (:mod:`isocorrect.outcomes.ratios`), and each page shows the ratios its
+file enters. See docs/report.md.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+from isocorrect.correct import ApplySettings, CorrectionResult, correct_file
+from isocorrect.io.privacy import Scrubber, personal_prefix
+from isocorrect.io.readers import read_session
+from isocorrect.outcomes.peaks import FilePeaks, file_peaks, session_facts, subject_tag
+from isocorrect.outcomes.ratios import Thresholds, call_changes, subject_ratios
+from isocorrect.report import figures as F
+from isocorrect.report import html as H
+
+
+@dataclass
+class CorrectedSession:
+    """One corrected input with what its file says about it.
+
+    Attributes
+    ----------
+    path : Path
+    result : CorrectionResult
+    facts : dict
+        ``side``, ``joint`` (from the reader's metadata or the file name).
+    peaks : FilePeaks
+    """
+
+    path: Path
+    result: CorrectionResult
+    facts: dict[str, Any]
+    peaks: FilePeaks
+
+
+def subject_key(path: Path) -> str:
+    """Who a file belongs to, for grouping only (hashed before use, never shown):
+    the subject prefix of a Cybex/HUMAC export name, else the file's folder."""
+    return personal_prefix(Path(path).name) or str(Path(path).resolve().parent)
+
+
+def correct_one(path, settings: ApplySettings, salt: str = "") -> CorrectedSession:
+    """Correct one input and read its side and joint.
+
+    Raises
+    ------
+    InputError, ParameterError
+        As :func:`isocorrect.correct.correct_file`.
+    """
+    path = Path(path)
+    res = correct_file(path, settings)
+    ses = read_session(path, columns=settings.columns, angle_frame=settings.angle_frame,
+                       units=settings.units)
+    facts = session_facts(ses.metadata, ses.dialect, res.summary["input"])
+    if facts["joint"] is None and ses.dialect == "simulated":
+        facts["joint"] = "knee"  # isocorrect's virtual ergometer is a knee (sample_data)
+    prov = dict(res.provenance) | {"ratios": res.summary["ratios"]}
+    peaks = file_peaks(res.reps, prov, source=res.summary["input"], side=facts["side"],
+                       joint=facts["joint"], subject=subject_tag(subject_key(path), salt))
+    return CorrectedSession(path=path, result=res, facts=facts, peaks=peaks)
+
+
+def _facts(cs: CorrectedSession) -> dict[str, Any]:
+    s = cs.result.summary
+    speeds = sorted({p.speed_dps for p in cs.peaks.peaks})
+    return {"input": s["input"], "dialect": s["dialect"], "side": cs.facts["side"] or "not stated",
+            "joint": cs.facts["joint"] or "not stated",
+            "sampling rate": f"{s['sampling_rate_hz']:.0f} Hz, {s['n_samples']} samples",
+            "repetitions": f"{s['n_repetitions']} ({s['n_movements']} movements)",
+            "speeds": ", ".join(f"{v:g} °/s" for v in speeds) or "–",
+            "angle frame": s["frame"].get("description", s["frame"].get("name", "")),
+            "calibration": cs.peaks.calibration_id}
+
+
+def _settings(cs: CorrectedSession) -> dict[str, Any]:
+    s, prov = cs.result.summary, cs.result.provenance
+    model = s["model"]
+    params = {k: v for k, v in model.get("params", {}).items()
+              if v is not None and k != "gravity_table"}
+    unc = s["uncertainty"]
+    out = {"effects": ", ".join(model.get("effects", [])),
+           "parameters": ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
+                                   for k, v in params.items()),
+           "parameter SDs": ", ".join(f"{k} = {v:.3g}" for k, v in (unc.get("sd") or {}).items())
+           or "none given",
+           "gravity model": s["gravity_model"], "bounds": s["bounds_scope"],
+           "uncertainty method": unc.get("method", ""),
+           "sensor noise": (f"{unc['noise_nm']:.3f} N·m ({unc.get('noise_source', '')})"
+                            if unc.get("noise_nm") is not None else unc.get("noise_source", "")),
+           "coverage": f"{unc.get('level', 0.95):.0%}",
+           "calibration file": prov.get("calibration_sha256") or "none (values given)",
+           "correction factor V": "{:.3f} – {:.3f}".format(*s["correction_factor_range"])}
+    return out
+
+
+def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
+                 scrub: Scrubber | None = None, created_utc: str | None = None) -> str:
+    """The HTML report of one corrected session.
+
+    Parameters
+    ----------
+    cs : CorrectedSession
+    ratios : list of dict
+        The ratios this file enters.
+    scrub : Scrubber, optional
+        Replaces any input name that carries a subject's name (a last guard).
+    created_utc : str, optional
+        The report's date (default: now).
+
+    Returns
+    -------
+    str
+    """
+    from isocorrect import __version__
+
+    res = cs.result
+    figs = F.session_figures(res.samples, res.reps, cs.facts["joint"],
+                             cs.peaks.level)
+    when = created_utc or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    text = H.page(
+        title="Isokinetic session report", subtitle=res.summary["input"], facts=_facts(cs),
+        changes=call_changes(ratios), ratios=ratios, figures=figs, reps=res.reps,
+        settings=_settings(cs), warnings=res.summary["warnings"], notes=res.summary["notes"],
+        provenance=res.provenance,
+        footer=f"isocorrect {__version__} · report made {when} UTC · input SHA-256 "
+               + ", ".join(res.provenance.get("inputs", {}).values()))
+    return scrub(text) if scrub is not None else text
+
+
+def report_name(cs: CorrectedSession) -> str:
+    """The report's file name: the input's public stem + ``_report.html``."""
+    return Path(cs.result.summary["input"]).stem + "_report.html"
+
+
+def write_reports(paths: Sequence[Path], settings: ApplySettings, out_dir: Path, *,
+                  thresholds: Thresholds = Thresholds(), involved: str | None = None,
+                  salt: str = "") -> list[Path]:
+    """Correct ``paths`` and write one report per file into ``out_dir`` (atomically).
+
+    The files of one subject (:func:`subject_key`) are compared with each other.
+
+    Returns
+    -------
+    list of Path
+        The pages written, in the order of ``paths``.
+
+    Raises
+    ------
+    InputError, ParameterError, UsageError
+        A file that cannot be corrected (nothing is written then), two inputs
+        with one report name.
+    """
+    from isocorrect.errors import UsageError
+    from isocorrect.io.write import atomic_write
+
+    sessions = [correct_one(p, settings, salt) for p in paths]
+    names = [report_name(cs) for cs in sessions]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise UsageError(f"two inputs would both write {sorted(dup)[0]}: report them apart")
+    by_subject: dict[str, list[CorrectedSession]] = {}
+    for cs in sessions:
+        by_subject.setdefault(cs.peaks.subject or "", []).append(cs)
+    ratios: dict[str, list] = {}
+    for group in by_subject.values():
+        rows = subject_ratios([g.peaks for g in group], thresholds, involved)
+        for g in group:
+            src = g.peaks.source
+            ratios[src] = [r for r in rows if src in (r.get("numerator"), r.get("denominator"))]
+    scrub = Scrubber(paths)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for cs, name in zip(sessions, names):
+        text = session_page(cs, ratios[cs.peaks.source], scrub=scrub)
+        written.append(atomic_write(out_dir / name,
+                                    lambda tmp, t=text: tmp.write_text(t, encoding="utf-8")))
+    return written
+
+
+__all__ = ["CorrectedSession", "correct_one", "session_page", "write_reports", "report_name",
+           "subject_key"]
