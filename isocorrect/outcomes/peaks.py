@@ -146,7 +146,8 @@ def session_facts(metadata: Mapping[str, Any], dialect: str, name: str) -> dict[
     metadata : mapping
         ``Session.metadata`` (CON-TREX: ``side``, ``pattern``; Cybex: ``side``).
     dialect : str
-        The reader's dialect (Cybex/HUMAC exports are knee tests).
+        The reader's dialect (Cybex/HUMAC exports and simulated sessions are
+        read as knee tests, as their readers do).
     name : str
         The input's file name (public form).
 
@@ -159,8 +160,8 @@ def session_facts(metadata: Mapping[str, Any], dialect: str, name: str) -> dict[
     side = metadata.get("side") or from_name["side"]
     text = " ".join(str(metadata.get(k, "")) for k in ("pattern", "protocol_name", "joint"))
     joint = metadata.get("joint") or _words(text, _JOINT_WORDS) or from_name["joint"]
-    if joint is None and str(dialect).startswith("cybex"):
-        joint = "knee"
+    if joint is None and (str(dialect).startswith("cybex") or dialect == "simulated"):
+        joint = "knee"  # Cybex/HUMAC exports read as knee tests; the virtual ergometer's knee
     return {"side": str(side).lower() if side else None, "joint": joint}
 
 

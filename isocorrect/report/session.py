@@ -60,8 +60,6 @@ def correct_one(path, settings: ApplySettings, salt: str = "") -> CorrectedSessi
     ses = read_session(path, columns=settings.columns, angle_frame=settings.angle_frame,
                        units=settings.units)
     facts = session_facts(ses.metadata, ses.dialect, res.summary["input"])
-    if facts["joint"] is None and ses.dialect == "simulated":
-        facts["joint"] = "knee"  # isocorrect's virtual ergometer is a knee (sample_data)
     prov = dict(res.provenance) | {"ratios": res.summary["ratios"]}
     peaks = file_peaks(res.reps, prov, source=res.summary["input"], side=facts["side"],
                        joint=facts["joint"], subject=subject_tag(subject_key(path), salt))
