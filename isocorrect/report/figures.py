@@ -106,8 +106,8 @@ def curve_figure(samples, reps, direction: str, title: str, level: float = 0.95)
     n = len(rows)
     ncol = min(n, PANELS_PER_ROW)
     nrow = int(np.ceil(n / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(2.3 * ncol + 0.6, 2.1 * nrow + 0.7),
-                             sharey=True, squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(11.0, 2.5 * nrow + 0.6), sharey=True,
+                             squeeze=False)
     sign = -1.0 if direction == "cw" else 1.0
     for ax, (_, r) in zip(axes.flat, rows.iterrows()):
         _draw_movement(ax, _movement_rows(samples, int(r["movement"])), sign)
@@ -123,9 +123,11 @@ def curve_figure(samples, reps, direction: str, title: str, level: float = 0.95)
         ax.set_xlabel("angle (file frame), °", fontsize=8)
     handles, labels = axes.flat[0].get_legend_handles_labels()
     labels = [f"{level:.0%} band" if lab == "95 % band" else lab for lab in labels]
-    fig.legend(handles, labels, loc="upper right", fontsize=8, ncol=3, frameon=False)
-    fig.suptitle(title, x=0.01, ha="left", fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    top = 1.0 - 0.45 / (2.5 * nrow + 0.6)
+    fig.legend(handles, labels, loc="upper right", fontsize=8, ncol=3, frameon=False,
+               bbox_to_anchor=(1.0, 1.0))
+    fig.suptitle(title, x=0.01, y=0.995, ha="left", va="top", fontsize=10, fontweight="bold")
+    fig.tight_layout(rect=(0, 0, 1, top))
     return png_data_url(fig)
 
 

@@ -112,6 +112,13 @@ def rep_table(reps) -> str:
     return table([esc(h) for h, _, _ in REP_COLUMNS], rows, left=3, table_id="reps")
 
 
+def _files(r: dict[str, Any]) -> str:
+    """The file(s) a ratio comes from: one name when both peaks are in one file."""
+    names = [x for x in (r.get("numerator"), r.get("denominator")) if x]
+    text = names[0] if len(set(names)) == 1 else " / ".join(names)
+    return text + (f" ({r['note']})" if r.get("note") else "")
+
+
 def ratio_table(ratios: list[dict[str, Any]]) -> str:
     """The ratios: raw and corrected with bounds, the clinical call of each."""
     if not ratios:
@@ -132,8 +139,7 @@ def ratio_table(ratios: list[dict[str, Any]]) -> str:
                      esc(f"{r['call_raw']} → {r['call_corrected']}"
                          + (" (changed)" if r["call_changed"] else "")
                          + (" · bounds straddle" if r["bounds_straddle"] else "")),
-                     esc(" / ".join(x for x in (r.get("numerator"), r.get("denominator"))
-                                    if x) + (f" ({r['note']})" if r.get("note") else ""))])
+                     esc(_files(r))])
         cls.append("changed" if r["call_changed"] else "")
     return table(["measure", "side · muscle · contraction", "°/s", "raw [95 %]",
                   "corrected [95 %]", "threshold", "call raw → corrected", "files"],
