@@ -205,8 +205,8 @@ def _comparable(reps) -> np.ndarray:
     or isometric ones in a file without dynamic contractions."""
     phase = reps["phase"].astype(str).to_numpy()
     kind = reps["kind"].astype(str).to_numpy()
-    mode = reps["mode"].fillna("").astype(str).to_numpy() if "mode" in reps else \
-        np.full(len(reps), "")
+    mode = (reps["mode"].astype(object).where(reps["mode"].notna(), "").astype(str).to_numpy()
+            if "mode" in reps else np.full(len(reps), ""))
     dyn = (kind == "dynamic") & np.isin(phase, ("con", "ecc")) & ((mode == "") | (mode == phase))
     if dyn.any():
         return dyn

@@ -21,8 +21,12 @@ from isocorrect.outcomes.peaks import (KNEE_MUSCLES, FilePeaks, facts_from_name,
                                        session_facts, speed_label, subject_tag)
 from isocorrect.outcomes.ratios import Thresholds, subject_ratios
 
-#: Written when a text value is unknown or does not apply (never an empty cell).
-MISSING = "n/a"
+#: Written when a text value is unknown (never an empty cell: not one of pandas' or R's NA words).
+MISSING = "unknown"
+#: Written when a text value does not apply (the involved side of an H:Q; no note).
+NOT_APPLICABLE = "none"
+#: Text columns where an absent value means "does not apply" rather than "unknown".
+_NOT_APPLICABLE_COLUMNS = ("involved", "note")
 #: What ``apply`` names a per-repetition table.
 REPS_SUFFIX = "_corrected_reps.csv"
 
@@ -215,7 +219,8 @@ def _frame(rows: list[dict[str, Any]], schema: Mapping[str, str]):
     df = pd.DataFrame(rows, columns=list(schema))
     for col, typ in schema.items():
         if typ == "string":
-            df[col] = df[col].fillna(MISSING).astype(str)
+            fill = NOT_APPLICABLE if col in _NOT_APPLICABLE_COLUMNS else MISSING
+            df[col] = df[col].astype(object).where(df[col].notna(), fill).astype(str)
         elif typ == "int64":
             df[col] = df[col].astype("int64")
         elif typ == "double":
@@ -311,6 +316,6 @@ def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
     return [a, b]
 
 
-__all__ = ["OUTCOME_SCHEMA", "RATIO_SCHEMA", "MISSING", "summarize_folder", "output_provenance",
+__all__ = ["OUTCOME_SCHEMA", "RATIO_SCHEMA", "MISSING", "NOT_APPLICABLE", "summarize_folder", "output_provenance",
            "read_reps_table", "read_output", "write_study_table", "ratios_path",
            "sidecar_paths", "facts_from_name"]

@@ -99,8 +99,7 @@ def curve_figure(samples, reps, direction: str, title: str, level: float = 0.95)
         A PNG data URL; "" when the file has no movement in that direction.
     """
     plt = _pyplot()
-    rows = reps[(reps["torque_direction"].astype(str) == direction) &
-                (reps["kind"].astype(str) != "passive")]
+    rows = reps[reps["torque_direction"].astype(str) == direction]
     if len(rows) == 0:
         return ""
     n = len(rows)
