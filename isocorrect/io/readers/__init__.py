@@ -5,7 +5,8 @@ returns samples in SI and in the model frame (DESIGN §1): time s, arm angle
 α rad, α̇ rad/s, torque N·m signed (positive counter-clockwise).
 
 Dialects: plain CSV/TSV and Parquet (:mod:`.plain`), Cybex/HUMAC CSV
-(:mod:`.cybex`), CON-TREX MJ .CTM (:mod:`.contrex`), and, not verified against
+(:mod:`.cybex`), CON-TREX MJ .CTM (:mod:`.contrex`), C3D analog channels
+(:mod:`.c3d`, needs ezc3d), and, not verified against
 a real export, Biodex (:mod:`.biodex`) and IsoMed 2000 (:mod:`.isomed`).
 """
 
@@ -21,7 +22,8 @@ __all__ = ["read_session", "detect_dialect", "DIALECTS"]
 def read_session(path, *, columns: dict[str, str] | None = None,
                  angle_frame: str | None = None, units: dict[str, str] | None = None,
                  include_personal: bool = False, fs_hz: float | None = None,
-                 dialect: str | None = None, default_angle_frame: str | None = None):
+                 dialect: str | None = None, default_angle_frame: str | None = None,
+                 c3d_map=None):
     """Read one session file into a :class:`~isocorrect.io.session.Session`.
 
     Parameters
@@ -48,6 +50,9 @@ def read_session(path, *, columns: dict[str, str] | None = None,
         The frame of a plain table (CSV/TSV/Parquet) that has none of its own and
         no ``angle_frame``, e.g. a calibration's (default: the model frame).
         Vendor exports and tables isocorrect wrote keep their own frames.
+    c3d_map : C3DMap, dict or path, optional
+        A C3D file's channel map (:mod:`.c3d`, docs/c3d.md); default: the map
+        beside the file (``NAME.c3d.toml`` or ``c3d-map.toml``).
 
     Returns
     -------
@@ -74,6 +79,11 @@ def read_session(path, *, columns: dict[str, str] | None = None,
         return read_parquet(raw, columns=columns, units=units, angle_frame=angle_frame,
                             fs_hz=fs_hz, include_personal=include_personal,
                             default_frame=default_angle_frame)
+    if kind == "c3d":
+        from isocorrect.io.readers.c3d import as_c3d_map, read_c3d
+
+        return read_c3d(raw, c3d_map=as_c3d_map(c3d_map), columns=columns, units=units,
+                        angle_frame=angle_frame, include_personal=include_personal)
     text, enc = decode(raw)
     opts = dict(columns=columns, units=units, angle_frame=angle_frame,
                 include_personal=include_personal)

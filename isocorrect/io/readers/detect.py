@@ -4,6 +4,7 @@
 dialect           recognised by
 ================  ===============================================================
 ``parquet``       the ``PAR1`` magic bytes (a Parquet table; read as plain columns)
+``c3d``           a C3D header: byte 0 points at the parameter block, byte 1 is 0x50
 ``contrex-ctm``   a ``[Measurement]`` section and a ``[data]`` section marker
 ``cybex-5col``     a header with ``Time(Seconds)``, ``Position(Degrees)``, ``Torque(...)`` (N·m)
 ``cybex-16col``     the same with ``Torque(Foot-Pounds)`` or ``End Pnt 0``
@@ -21,10 +22,19 @@ from pathlib import Path
 from isocorrect.errors import InputError
 
 DIALECTS = ("plain", "simulated", "parquet", "contrex-ctm", "cybex-5col", "cybex-16col",
-            "biodex", "isomed")
+            "biodex", "isomed", "c3d")
 
 _BIODEX = re.compile(r"^\s*set\s+rep\s+msec\s+torque\s+position\s+pos_anat\s+velocity\b",
                      re.I | re.M)
+
+
+def _is_c3d(head: bytes) -> bool:
+    """A C3D header: byte 0 is the parameter block's 512-byte record number (1–127), byte 1
+    is 0x50, and that block's 4th byte names a processor (84 Intel, 85 DEC, 86 MIPS)."""
+    if len(head) < 512 or head[1] != 0x50 or not 1 <= head[0] <= 127:
+        return False
+    at = (head[0] - 1) * 512 + 3
+    return at >= len(head) or head[at] in (84, 85, 86)
 
 
 def _head(path_or_bytes, n: int = 65536) -> tuple[bytes, str]:
@@ -59,6 +69,8 @@ def detect_dialect(path_or_bytes) -> str:
     head, name = _head(path_or_bytes)
     if head.startswith(b"PAR1"):
         return "parquet"
+    if _is_c3d(head):
+        return "c3d"
     if not head.strip():
         raise InputError("the file is empty", path=name)
     text = head.decode("cp1252", errors="replace") if not head.startswith(b"\xef\xbb\xbf") \
