@@ -122,11 +122,10 @@ def curve_figure(samples, reps, direction: str, title: str, level: float = 0.95)
         ax.set_xlabel("angle (file frame), °", fontsize=8)
     handles, labels = axes.flat[0].get_legend_handles_labels()
     labels = [f"{level:.0%} band" if lab == "95 % band" else lab for lab in labels]
-    top = 1.0 - 0.45 / (2.5 * nrow + 0.6)
     fig.legend(handles, labels, loc="upper right", fontsize=8, ncol=3, frameon=False,
                bbox_to_anchor=(1.0, 1.0))
     fig.suptitle(title, x=0.01, y=0.995, ha="left", va="top", fontsize=10, fontweight="bold")
-    fig.tight_layout(rect=(0, 0, 1, top))
+    fig.tight_layout()  # leaves the suptitle's height free at the top, where the legend sits
     return png_data_url(fig)
 
 

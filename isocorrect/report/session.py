@@ -173,7 +173,7 @@ def write_reports(paths: Sequence[Path], settings: ApplySettings, out_dir: Path,
         for g in group:
             src = g.peaks.source
             ratios[src] = [r for r in rows if src in (r.get("numerator"), r.get("denominator"))]
-    scrub = Scrubber(paths)
+    scrub = None if settings.include_personal else Scrubber(paths)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
