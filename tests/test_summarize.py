@@ -12,6 +12,7 @@ import pandas as pd
 import pyarrow.csv as pcsv
 import pyarrow.parquet as pq
 import pytest
+from hypothesis import given, strategies as st
 
 from _cli import run
 
@@ -146,3 +147,42 @@ def test_bad_folders(tmp_path, capsys):
     assert code == 1 and "a_corrected_reps.csv" in err and "provenance" in err
     code, _, err = run(["summarize", bad, "-o", tmp_path / "x.txt"], capsys)
     assert code == 2
+
+
+def test_cybex_names_never_reach_the_table(real_data, tmp_path, capsys):
+    """Cybex exports named after their subject: the study table holds tags, sides from the
+    names, and one subject for both files (the prefix, hashed), never the prefix itself."""
+    src = tmp_path / "in"
+    src.mkdir()
+    for name in ("Tim 10_59_09 AM 60 5 Left 1.csv", "Tim 10_59_09 AM 180 5 Right 2.csv"):
+        shutil.copy(real_data / "cybex" / name, src / name)
+    corrected = tmp_path / "corrected"
+    code, _, err = run(["-q", "apply", src, "--E", "0.05", "--arm-length-cm", "40",
+                        "--phi-deg", "100", "--out", corrected], capsys)
+    assert code == 0, err
+    out = tmp_path / "t.csv"
+    code, stdout, err = run(["summarize", corrected, "-o", out, "--inputs", src, "--salt", "k"],
+                            capsys)
+    assert code == 0, err
+    for p in (out, tmp_path / "t_ratios.csv", tmp_path / "t.csv.provenance.json"):
+        assert "Tim" not in p.read_text(encoding="utf-8")
+    assert "Tim" not in stdout + err
+    df = pd.read_csv(out)
+    assert set(df["side"]) == {"left", "right"} and df["subject"].nunique() == 1
+    assert set(df["joint"]) == {"knee"}
+    r = pd.read_csv(tmp_path / "t_ratios.csv")
+    assert set(zip(r["measure"], r["side"])) == {("hq_conventional", "left"),
+                                                 ("hq_conventional", "right")}
+    code, _, err = run(["summarize", corrected, "-o", out, "--side", "x=up"], capsys)
+    assert code == 2 and "--side" in err
+
+
+@given(who=st.sampled_from(["Doe", "A B", "van der Berg"]), side=st.sampled_from(["Left", "Right"]),
+       speed=st.integers(30, 300), reps=st.integers(1, 20))
+def test_side_from_export_names(who, side, speed, reps):
+    from isocorrect.outcomes.peaks import facts_from_name
+
+    name = f"{who} 10_59_09 AM {speed} {reps} {side} 1.csv"
+    assert facts_from_name(name)["side"] == side.lower()
+    assert facts_from_name(f"knee {speed}dps {side.lower()}.csv")["side"] == side.lower()
+    assert facts_from_name(f"CTM{speed}.CTM")["side"] is None

@@ -151,9 +151,14 @@ def summarize(
     if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
         raise UsageError(f"--out {out}: give a .parquet or .csv file")
     th = _thresholds(deficit_pct, hq_conv, hq_func)
+    if involved is not None and involved.lower() not in ("left", "right"):
+        raise UsageError(f"--involved {involved!r}: choose left or right")
     sides = parse_pairs(side, "--side") or {}
+    bad = [v for v in sides.values() if v.lower() not in ("left", "right")]
+    if bad:
+        raise UsageError(f"--side ...={bad[0]}: choose left or right")
     paths = summarize_folder(folder, out, inputs=inputs, sides=sides, salt=salt,
-                             thresholds=th, involved=involved)
+                             thresholds=th, involved=involved.lower() if involved else None)
     for p in paths:
         sys.stdout.write(f"{p}\n")
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from isocorrect.errors import InputError
+from isocorrect.errors import InputError, IsocorrectError
 from isocorrect.io.privacy import personal_prefix
 from isocorrect.io.write import PROVENANCE_PREFIX, atomic_write, file_sha256
 from isocorrect.outcomes.peaks import (KNEE_MUSCLES, FilePeaks, facts_from_name, file_peaks,
@@ -158,13 +158,16 @@ def _facts(prov: Mapping[str, Any], source: str, original: Path | None,
            sides: Mapping[str, str]) -> dict[str, Any]:
     """Side and joint: the original input's reader, else the provenance and the name;
     ``sides`` (public name → side) overrides."""
+    facts = session_facts(prov.get("metadata") or {}, str(prov.get("dialect", "")), source)
     if original is not None:
         from isocorrect.io.readers import read_session
 
-        ses = read_session(original)
-        facts = session_facts(ses.metadata, ses.dialect, source)
-    else:
-        facts = session_facts(prov.get("metadata") or {}, str(prov.get("dialect", "")), source)
+        try:
+            ses = read_session(original)
+        except IsocorrectError:  # e.g. read with options the study does not know: name only
+            ses = None
+        if ses is not None:
+            facts = session_facts(ses.metadata, ses.dialect, source)
     if source in sides or Path(source).stem in sides:
         facts["side"] = (sides.get(source) or sides[Path(source).stem]).lower()
     return facts
