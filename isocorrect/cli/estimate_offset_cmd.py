@@ -27,7 +27,8 @@ def register(app: typer.Typer) -> None:
 @handle_errors
 def estimate_offset(
     runs: List[Path] = typer.Argument(..., help="Calibration run files (combined into one fit)."),
-    method: str = typer.Option("auto", help="auto | reference | limb-angle | gravity."),
+    method: str = typer.Option("auto", help="auto | reference | limb-angle | gravity | points "
+                               "(points files of photos: see calibrate-photo)."),
     arm_length_cm: float = typer.Option(..., "--arm-length-cm",
                                         help="Axis-to-pad distance l_e, cm (d = E·l_e)."),
     angle_frame: Optional[str] = typer.Option(
@@ -85,6 +86,11 @@ def estimate_offset(
 
     if not (arm_length_cm > 0 and math.isfinite(arm_length_cm)):
         raise UsageError(f"--arm-length-cm {arm_length_cm:g}: must be a positive length")
+    if method.lower() == "points":  # clicked points (photos, motion capture): a closed form
+        from isocorrect.cli.calibrate_photo_cmd import estimate_from_points
+
+        return estimate_from_points(runs, arm_length_cm=arm_length_cm, out=out, as_json=as_json,
+                                    force=force, angle_frame=angle_frame)
     from isocorrect.calibrate.estimate import check_gravity_options
 
     check_gravity_options(limb_mass_kg, None if limb_com_cm is None else limb_com_cm / 100,

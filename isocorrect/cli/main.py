@@ -30,6 +30,7 @@ COMMAND_MODULES = (
     "compare_cmd",
     "simulate_cmd",
     "effects_cmd",
+    "calibrate_photo_cmd",
 )
 
 
