@@ -81,7 +81,7 @@ def draw_photo(path, pts: dict, size=(800, 600), joint: str = "knee") -> Path:
     ax.text(12, h - 14, f"synthetic {joint} set-up (isocorrect sample)", fontsize=10,
             color="#555")
     path = Path(path)
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, metadata={"Software": None})
     plt.close(fig)
     return path
 

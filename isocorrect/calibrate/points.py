@@ -479,29 +479,6 @@ class PointsResult:
         dv = (self.groups["effort"].v - self.groups["rest"].v) * self.chosen.arm_length_m * 100
         return float(dv[0]), float(dv[1])
 
-    def to_dict(self) -> dict[str, Any]:
-        """The ``--json`` record: the chosen offset, each group and each photo."""
-        def offset(o: Offset) -> dict[str, Any]:
-            iv = o.intervals()
-            return {"E": o.E, "E_lo": iv["E"][0], "E_hi": iv["E"][1], "phi_deg": o.phi_deg,
-                    "phi_lo_deg": iv["phi_deg"][0], "phi_hi_deg": iv["phi_deg"][1],
-                    "d_cm": o.d_cm, "d_lo_cm": iv["d_cm"][0], "d_hi_cm": iv["d_cm"][1],
-                    "cov": o.cov.tolist(), "E_near_zero": o.near_zero}
-        groups = {}
-        for cond, g in self.groups.items():
-            groups[cond] = {**offset(g), "n_photos": len(g.photos), "chi2": g.chi2,
-                            "dof": g.dof, "p_value": g.p_value, "widened": g.widened,
-                            "spread_cm": g.spread_cm,
-                            "photos": [{**offset(p), "name": p.name, "alpha_deg": p.alpha_deg,
-                                        "alpha_se_deg": p.alpha_se_deg,
-                                        "alpha_source": p.alpha_source} for p in g.photos]}
-        mv = self.movement_cm()
-        return {"method": "points", **offset(self.chosen), "condition": self.chosen.condition,
-                "arm_length_m": self.chosen.arm_length_m, "interval_level": 0.95,
-                "identifiable": self.identifiable, "problems": list(self.problems),
-                "warnings": list(self.warnings), "groups": groups,
-                "movement_effort_minus_rest_cm": None if mv is None else list(mv)}
-
     def to_calibration(self, provenance: dict[str, Any] | None = None) -> Calibration:
         """The :class:`~isocorrect.calibrate.schema.Calibration` to write."""
         o = self.chosen

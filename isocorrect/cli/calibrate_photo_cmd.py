@@ -140,7 +140,7 @@ def estimate_from_points(files: List[Path], *, arm_length_cm: float, out: Option
         message(f"problem: {p}")
     if res.problems and not force:
         if as_json:
-            typer.echo(json.dumps(res.to_dict(), indent=2))
+            typer.echo(json.dumps(points_record(res), indent=2))
         import sys
 
         sys.stderr.write(f"error: these points cannot pin E and φ ({len(res.problems)} "
@@ -153,7 +153,7 @@ def estimate_from_points(files: List[Path], *, arm_length_cm: float, out: Option
     if out is not None:
         res.to_calibration(prov).write(out)
     if as_json:
-        rec = res.to_dict()
+        rec = points_record(res)
         if out is not None:
             rec["calibration_file"] = str(out)
         typer.echo(json.dumps(rec, indent=2))
@@ -227,3 +227,27 @@ def points_report(res) -> str:
         for p in g.photos:
             block(f"{p.name}  (α = {p.alpha_deg:.1f}° from {p.alpha_source})", p, "  ")
     return "\n".join(lines)
+
+
+def points_record(res) -> dict:
+    """The ``--json`` record of a :class:`~isocorrect.calibrate.points.PointsResult`: the
+    chosen offset, each condition's pooled offset and each photo."""
+    def offset(o) -> dict:
+        iv = o.intervals()
+        return {"E": o.E, "E_lo": iv["E"][0], "E_hi": iv["E"][1], "phi_deg": o.phi_deg,
+                "phi_lo_deg": iv["phi_deg"][0], "phi_hi_deg": iv["phi_deg"][1],
+                "d_cm": o.d_cm, "d_lo_cm": iv["d_cm"][0], "d_hi_cm": iv["d_cm"][1],
+                "cov": o.cov.tolist(), "E_near_zero": o.near_zero}
+    groups = {}
+    for cond, g in res.groups.items():
+        groups[cond] = {**offset(g), "n_photos": len(g.photos), "chi2": g.chi2, "dof": g.dof,
+                        "p_value": g.p_value, "widened": g.widened, "spread_cm": g.spread_cm,
+                        "photos": [{**offset(p), "name": p.name, "alpha_deg": p.alpha_deg,
+                                    "alpha_se_deg": p.alpha_se_deg,
+                                    "alpha_source": p.alpha_source} for p in g.photos]}
+    mv = res.movement_cm()
+    return {"method": "points", **offset(res.chosen), "condition": res.chosen.condition,
+            "arm_length_m": res.chosen.arm_length_m, "interval_level": 0.95,
+            "identifiable": res.identifiable, "problems": list(res.problems),
+            "warnings": list(res.warnings), "groups": groups,
+            "movement_effort_minus_rest_cm": None if mv is None else list(mv)}
