@@ -151,7 +151,8 @@ def _same(js: dict, py: dict, rel=1e-9):
 
 
 @pytest.mark.parametrize("side, E, phi, alpha", [("right", 0.08, 115.0, -40.0),
-                                                 ("left", 0.05, -140.0, -75.0)])
+                                                 ("left", 0.05, -140.0, -75.0),
+                                                 ("right", 0.015, 60.0, -90.0)])
 def test_clicks_in_calibration_out_equal_to_cli(page, tmp_path, capsys, side, E, phi, alpha):
     pts = MPS.image_points(E=E, phi_deg=phi, alpha_deg=alpha, arm_px=320.0, side=side,
                            axis_px=(420.0, 260.0))
@@ -218,14 +219,19 @@ def test_drag_refines_a_point(page, tmp_path, capsys):
     _open(page, html)
     box = page.locator("#canvas").bounding_box()
     s = page.evaluate("IsoPage.scale()")
-    page.mouse.click(box["x"] + 100, box["y"] + 100)
-    page.mouse.move(box["x"] + 100, box["y"] + 100)
+    for x, y in ((100, 100), (300, 200), (108, 96)):  # the joint centre close to the axis
+        page.mouse.click(box["x"] + x, box["y"] + y)
+    pts = page.evaluate("IsoPage.photos[0].pts")
+    assert pts["joint"][0] == pytest.approx(108 / s, abs=1 / s)  # placed, not grabbing the axis
+    assert pts["axis"][0] == pytest.approx(100 / s, abs=1 / s)
+    page.mouse.move(box["x"] + 99, box["y"] + 101)  # all set: a press near the axis grabs it
     page.mouse.down()
     page.mouse.move(box["x"] + 130, box["y"] + 90, steps=5)
     page.mouse.up()
-    p = page.evaluate("IsoPage.photos[0].pts.axis")
-    assert p[0] == pytest.approx(130 / s, abs=1 / s) and p[1] == pytest.approx(90 / s, abs=1 / s)
-    assert page.evaluate("IsoPage.photos[0].pts.pad") is None
+    p = page.evaluate("IsoPage.photos[0].pts")
+    assert p["axis"][0] == pytest.approx(130 / s, abs=1.5 / s)
+    assert p["axis"][1] == pytest.approx(90 / s, abs=1.5 / s)
+    assert p["joint"] == pts["joint"] and p["pad"] == pts["pad"]
     assert not page.errors, page.errors
 
 

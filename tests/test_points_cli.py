@@ -169,3 +169,34 @@ def test_bad_csv_names_the_line(tmp_path, capsys):
     code, _, err = run(["estimate-offset", "--method", "points", pfile, "--arm-length-cm", "40"],
                        capsys)
     assert code == 1 and "bad.csv:3" in err and "pad_x" in err
+
+
+def test_alpha_from_the_export_at_the_photo_time(tmp_path, capsys, real_data):
+    from isocorrect.calibrate.runs import read_run
+
+    src = real_data / "cybex" / "CRC 10_38_18 AM 60 4 Right 10.csv"
+    sess = read_run(src, angle_frame="knee")
+    t = float(sess.time_s[len(sess.time_s) // 3])
+    alpha = math.degrees(float(np.interp(t, sess.time_s, sess.alpha_rad)))
+    pts = MPS.image_points(E=0.07, phi_deg=100.0, alpha_deg=alpha, arm_px=300.0, side="right",
+                           roll_deg=7.0)  # a tilted camera: α from the export makes it harmless
+    body = "\n".join([f'export = "{src}"', 'angle_frame = "knee"', "precision = 1.0", "",
+                      "[[photo]]", 'name = "p.png"', f"time_s = {t!r}", 'condition = "effort"',
+                      f"axis = [{pts['axis'][0]}, {pts['axis'][1]}]",
+                      f"pad = [{pts['pad'][0]}, {pts['pad'][1]}]",
+                      f"joint_centre = [{pts['joint'][0]}, {pts['joint'][1]}]"])
+    pfile = tmp_path / "points.toml"
+    pfile.write_text(body + "\n")
+    code, stdout, err = run(["estimate-offset", "--method", "points", pfile, "--arm-length-cm",
+                             "40", "--json"], capsys)
+    assert code == 0, err
+    rec = json.loads(stdout)
+    photo = rec["groups"]["effort"]["photos"][0]
+    assert photo["alpha_source"] == "export" and photo["alpha_deg"] == pytest.approx(alpha)
+    assert rec["E"] == pytest.approx(0.07, rel=1e-6) and rec["phi_deg"] == pytest.approx(100.0)
+    assert "CRC" not in err and "CRC" not in stdout
+    body = body.replace(f"time_s = {t!r}", "time_s = 1e6")
+    pfile.write_text(body + "\n")
+    code, _, err = run(["estimate-offset", "--method", "points", pfile, "--arm-length-cm", "40"],
+                       capsys)
+    assert code == 1 and "outside the export" in err

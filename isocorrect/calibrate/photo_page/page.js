@@ -179,7 +179,10 @@
   canvas.addEventListener("pointerdown", function (ev) {
     ev.preventDefault();
     canvas.focus();
-    var p = eventPoint(ev), hit = nearest(p), ph = cur();
+    // an unset chosen point is placed where the click is, even next to another point (the
+    // joint centre of a well-aligned set-up is close to the axis); otherwise a click near a
+    // point grabs it, and elsewhere places the next unset point (or moves the chosen one)
+    var p = eventPoint(ev), ph = cur(), hit = ph.pts[state.active] ? nearest(p) : null;
     if (hit) { state.active = hit; state.drag = hit; }
     else {
       var k = ph.pts[state.active] ? nextUnset() : state.active;
