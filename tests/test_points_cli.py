@@ -119,16 +119,21 @@ def test_apply_reads_the_points_calibration(tmp_path, capsys):
                                                              - db["torque_lo_nm"]).max()
 
 
+def _export_points(src, pts, time_s, condition="rest") -> str:
+    """A points file naming an export (knee frame) and the moment of the photo."""
+    return "\n".join([f'export = "{src}"', 'angle_frame = "knee"', "precision = 1.0", "",
+                      "[[photo]]", 'name = "p.png"', f"time_s = {time_s!r}",
+                      f'condition = "{condition}"',
+                      f"axis = [{pts['axis'][0]}, {pts['axis'][1]}]",
+                      f"pad = [{pts['pad'][0]}, {pts['pad'][1]}]",
+                      f"joint_centre = [{pts['joint'][0]}, {pts['joint'][1]}]"]) + "\n"
+
+
 def test_export_gives_alpha_and_side(tmp_path, capsys, real_data):
     src = real_data / "cybex" / "Tim 10_59_09 AM 60 5 Left 1.csv"
     pts = MPS.image_points(E=0.06, phi_deg=110.0, alpha_deg=-45.0, arm_px=300.0, side="right")
-    body = "\n".join([f'export = "{src}"', 'angle_frame = "knee"', "precision = 1.0", "",
-                      "[[photo]]", 'name = "p.png"', "time_s = 1.0",
-                      f"axis = [{pts['axis'][0]}, {pts['axis'][1]}]",
-                      f"pad = [{pts['pad'][0]}, {pts['pad'][1]}]",
-                      f"joint_centre = [{pts['joint'][0]}, {pts['joint'][1]}]"])
     pfile = tmp_path / "points.toml"
-    pfile.write_text(body + "\n")
+    pfile.write_text(_export_points(src, pts, 1.0))
     code, stdout, err = run(["estimate-offset", "--method", "points", pfile, "--arm-length-cm",
                              "40", "--json"], capsys)
     assert code == 1  # the export states the left side, the points are read as right
@@ -180,13 +185,8 @@ def test_alpha_from_the_export_at_the_photo_time(tmp_path, capsys, real_data):
     alpha = math.degrees(float(np.interp(t, sess.time_s, sess.alpha_rad)))
     pts = MPS.image_points(E=0.07, phi_deg=100.0, alpha_deg=alpha, arm_px=300.0, side="right",
                            roll_deg=7.0)  # a tilted camera: α from the export makes it harmless
-    body = "\n".join([f'export = "{src}"', 'angle_frame = "knee"', "precision = 1.0", "",
-                      "[[photo]]", 'name = "p.png"', f"time_s = {t!r}", 'condition = "effort"',
-                      f"axis = [{pts['axis'][0]}, {pts['axis'][1]}]",
-                      f"pad = [{pts['pad'][0]}, {pts['pad'][1]}]",
-                      f"joint_centre = [{pts['joint'][0]}, {pts['joint'][1]}]"])
     pfile = tmp_path / "points.toml"
-    pfile.write_text(body + "\n")
+    pfile.write_text(_export_points(src, pts, t, "effort"))
     code, stdout, err = run(["estimate-offset", "--method", "points", pfile, "--arm-length-cm",
                              "40", "--json"], capsys)
     assert code == 0, err
@@ -195,8 +195,7 @@ def test_alpha_from_the_export_at_the_photo_time(tmp_path, capsys, real_data):
     assert photo["alpha_source"] == "export" and photo["alpha_deg"] == pytest.approx(alpha)
     assert rec["E"] == pytest.approx(0.07, rel=1e-6) and rec["phi_deg"] == pytest.approx(100.0)
     assert "CRC" not in err and "CRC" not in stdout
-    body = body.replace(f"time_s = {t!r}", "time_s = 1e6")
-    pfile.write_text(body + "\n")
+    pfile.write_text(_export_points(src, pts, 1e6, "effort"))
     code, _, err = run(["estimate-offset", "--method", "points", pfile, "--arm-length-cm", "40"],
                        capsys)
     assert code == 1 and "outside the export" in err
