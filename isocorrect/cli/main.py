@@ -31,6 +31,7 @@ COMMAND_MODULES = (
     "simulate_cmd",
     "effects_cmd",
     "report_cmd",
+    "calibrate_photo_cmd",
 )
 
 
