@@ -44,7 +44,7 @@ from isocorrect.io.write import to_plain
 #: The schema version this isocorrect writes and reads.
 SCHEMA_VERSION = 1
 KIND = "isocorrect-calibration"
-METHODS = ("reference", "limb-angle", "gravity", "manual")
+METHODS = ("reference", "limb-angle", "gravity", "points", "manual")
 
 
 class OffsetNumbers:
