@@ -21,6 +21,7 @@ from _cli import run
 OPTS = ["--offset-cm", "3", "--arm-length-cm", "40", "--phi-deg", "100", "--noise-nm", "0.5"]
 CYBEX_NAME = "Doe Jane 10_59_09 AM 60 5 Left 1.csv"
 PUBLIC_NAME = "10_59_09 AM 60 5 Left 1.csv"
+SHOWN_NAME = "… " + PUBLIC_NAME  # printed and recorded: marked as shortened
 
 
 def _session_df(seed=0, speed=60.0):
@@ -92,7 +93,7 @@ def test_batch_redoes_a_file_whose_content_changed_with_an_old_date(clinic, tmp_
     files = {f["file"]: f for f in json.loads(stdout)["files"]}
     assert files["P1/knee.csv"]["status"] == "ok"
     assert "input changed" in files["P1/knee.csv"]["reason"]
-    assert files[f"P1/{PUBLIC_NAME}"]["status"] == "skipped"
+    assert files[f"P1/{SHOWN_NAME}"]["status"] == "skipped"
     prov = read_provenance(out / "P1" / "knee_corrected.csv")
     assert list(prov["inputs"].values()) == [file_sha256(src)]
 
@@ -136,7 +137,7 @@ def test_batch_table_and_json_leave_out_the_subject_prefix(clinic, tmp_path, cap
     assert code == 1
     doc = json.loads(stdout)
     assert sorted(f["file"] for f in doc["files"]) == [
-        "P1/09_00_00 AM 60 5 Right 2.csv", f"P1/{PUBLIC_NAME}", "P1/knee.csv"]
+        "P1/… 09_00_00 AM 60 5 Right 2.csv", f"P1/{SHOWN_NAME}", "P1/knee.csv"]
     for who in ("Doe", "Jane", "Roe", "Max"):
         assert who not in err, err
         assert who not in json.dumps(doc["files"])
@@ -154,7 +155,7 @@ def test_real_tim_batch_table_has_no_subject_name(real_data, tmp_path, capsys):
                              "--out", tmp_path / "o", "--json"], capsys)
     assert code == 0, err
     files = [f["file"] for f in json.loads(stdout)["files"]]
-    assert "10_59_09 AM 60 5 Left 1.csv" in files
+    assert "… 10_59_09 AM 60 5 Left 1.csv" in files
     assert "Tim" not in err and not any("Tim" in f for f in files)
 
 

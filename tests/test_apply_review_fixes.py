@@ -275,7 +275,7 @@ def test_public_input_name_drops_the_subject_prefix_of_cybex_names():
     from isocorrect.correct.apply import public_input_name
 
     name = "Doe Jane 10_59_09 AM 60 5 Left 1.csv"
-    assert public_input_name(_FakeSession(name, "cybex-16col")) == "10_59_09 AM 60 5 Left 1.csv"
+    assert public_input_name(_FakeSession(name, "cybex-16col")) == "… 10_59_09 AM 60 5 Left 1.csv"
     assert public_input_name(_FakeSession(name, "cybex-16col"), include_personal=True) == name
     assert public_input_name(_FakeSession("10_59_09 AM 60 5 Left 1.csv", "cybex-5col")) == \
         "10_59_09 AM 60 5 Left 1.csv"
@@ -289,8 +289,8 @@ def test_real_tim_file_name_prefix_not_in_summary_or_provenance(real_data, tmp_p
                              "perfect", "--json", "--out", f"{out}/"], capsys)
     assert code == 0, err
     doc = json.loads(stdout)
-    assert doc["input"] == "10_59_09 AM 60 5 Left 1.csv"
-    assert doc["provenance"]["inputs"] == {"10_59_09 AM 60 5 Left 1.csv": file_sha256(f)}
+    assert doc["input"] == "… 10_59_09 AM 60 5 Left 1.csv"  # marked as shortened
+    assert doc["provenance"]["inputs"] == {"… 10_59_09 AM 60 5 Left 1.csv": file_sha256(f)}
     for p in out.glob("*.csv"):
         assert "Tim" not in json.dumps(read_provenance(p))
     assert "Tim" not in json.dumps({k: v for k, v in doc.items() if k != "outputs"})

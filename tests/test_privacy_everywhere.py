@@ -56,7 +56,9 @@ def test_public_names():
     for copy in (" (1)", " - Copy", " - Copy (2)", " copy 2"):
         assert public_file_name(f"{NAME[:-4]}{copy}.csv") == f"10_59_09 AM 60 5 Left 1{copy}.csv"
     assert public_file_name(f"Copy of {NAME}") == "10_59_09 AM 60 5 Left 1.csv"
-    assert public_path(f"/a b/{NAME}") == "/a b/10_59_09 AM 60 5 Left 1.csv"
+    # a shortened name is marked as such: nobody pastes it as the real path
+    assert public_path(f"/a b/{NAME}") == "/a b/… 10_59_09 AM 60 5 Left 1.csv"
+    assert public_path("/a b/knee 60.csv") == "/a b/knee 60.csv"
     assert public_path(f"/a b/{NAME}", include_personal=True) == f"/a b/{NAME}"
     text = f"error: /x/{NAME}:3:2: bad; see {NAME} ({NAME[:-4]}_corrected.csv)"
     _no_leak(scrub(text, [f"/x/{NAME}"]))

@@ -8,9 +8,10 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import (STATE, err_console, handle_errors, message, out_console,
-                                   parse_pairs, parse_set, register_inputs,
-                                   wide_when_piped)
+from isocorrect.cli import options as O
+from isocorrect.cli.common import (STATE, command_class, err_console, handle_errors, message,
+                                   out_console, parse_pairs, parse_set, plugin_effects,
+                                   register_inputs, wide_when_piped)
 
 HELP = (
     "Correct recorded torque for the joint-axis offset (and gravity, inertia, strap, friction): "
@@ -20,77 +21,99 @@ HELP = (
     "--arm-length-cm and --phi-deg (or --E). Exit codes: 0 ok, 1 some file failed, 2 usage error."
 )
 
+#: Library parameters → this command's options (for the words of errors).
+FLAGS = {"E": "--E", "phi_deg": "--phi-deg", "arm_length_m": "--arm-length-cm",
+         "limb_com_m": "--limb-com-cm", "gravity_model": "--gravity",
+         "noise_nm": "--noise-nm", "fs_hz": "--column time=NAME (apply needs a time column)"}
+
+#: Extensions apply writes the per-sample table as.
+OUT_SUFFIXES = (".csv", ".parquet", ".pq", "")
+
 
 def register(app: typer.Typer) -> None:
-    app.command("apply", help=HELP)(apply)
+    app.command("apply", help=HELP, cls=command_class())(apply)
 
 
-@handle_errors
+@handle_errors(flags=FLAGS)
 def apply(
-    inputs: List[Path] = typer.Argument(..., metavar="INPUT...", help="Session files or folders."),
-    calibration: Optional[Path] = typer.Option(None, "--calibration", help="Calibration file from 'isocorrect estimate-offset' (E, φ and their covariance)."),
-    offset_cm: Optional[float] = typer.Option(None, "--offset-cm", help="Offset d of the joint centre from the axis, cm."),
-    arm_length_cm: Optional[float] = typer.Option(None, "--arm-length-cm", help="Axis-to-pad distance l_e, cm."),
-    phi_deg: Optional[float] = typer.Option(None, "--phi-deg", help="Direction of the joint centre from the axis, model frame, deg."),
-    e_rel: Optional[float] = typer.Option(None, "--E", help="Relative offset E = d/l_e (instead of --offset-cm)."),
-    offset_sd_cm: Optional[float] = typer.Option(None, "--offset-sd-cm", help="SD of the offset, cm."),
-    e_sd: Optional[float] = typer.Option(None, "--E-sd", help="SD of E."),
-    phi_sd_deg: Optional[float] = typer.Option(None, "--phi-sd-deg", help="SD of φ, deg."),
-    limb_mass_kg: Optional[float] = typer.Option(None, "--limb-mass-kg", help="Limb (segment + foot) mass, kg."),
-    limb_mass_sd_kg: Optional[float] = typer.Option(None, "--limb-mass-sd-kg", help="SD of the limb mass, kg."),
-    limb_com_cm: Optional[float] = typer.Option(None, "--limb-com-cm", help="Joint centre to limb centre of mass, cm."),
-    limb_com_sd_cm: Optional[float] = typer.Option(None, "--limb-com-sd-cm", help="SD of the centre of mass, cm."),
-    body_mass_kg: Optional[float] = typer.Option(None, "--body-mass-kg", help="Body mass, kg: limb mass, COM and inertia from --anthropometry."),
-    anthropometry: str = typer.Option("dempster-winter:leg-foot", "--anthropometry", help="Segment table TABLE:SEGMENT (Dempster via Winter 2009, Table 4.1): leg-foot, leg, thigh, forearm-hand, forearm, upper-arm, total-arm."),
-    segment_length_cm: Optional[float] = typer.Option(None, "--segment-length-cm", help="Segment length for the table (knee: femoral condyle to malleolus), cm."),
-    height_cm: Optional[float] = typer.Option(None, "--height-cm", help="Body height, cm (segment length from it when not measured)."),
-    gravity: Optional[str] = typer.Option(None, "--gravity", help="What the ergometer did about gravity: none (limb weight added back from --limb-mass-kg) | perfect | weigh | table. 'table' uses the file's own per-degree table: a file that is not gravity-corrected (CON-TREX 'gravity off') has the table removed from its reading, C = (R - table)/V, no limb mass needed; a file corrected by its table keeps R = M - table and needs the limb. Default: the table removed when the file is not corrected and holds one; none when it is not corrected (warns if no limb mass: the weight stays in the torque); perfect otherwise (warns when the file does not say)."),
-    weigh_angle_deg: Optional[float] = typer.Option(None, "--weigh-angle-deg", help="Arm angle of the ergometer's weighing (--gravity weigh), model frame, deg."),
-    effects: Optional[str] = typer.Option(None, "--effects", help="More effects: strap,friction,inertia (parameters with --set)."),
-    set_: Optional[List[str]] = typer.Option(None, "--set", metavar="NAME=VALUE", help="Any effect parameter, e.g. --set strap_k_n_per_m=500."),
-    noise_nm: Optional[float] = typer.Option(None, "--noise-nm", help="Sensor-noise SD, N·m (default: estimated from each file)."),
-    level: float = typer.Option(0.95, "--level", help="Coverage of the error bounds."),
-    angle_frame: Optional[str] = typer.Option(None, "--angle-frame", help="Angle frame preset or 'sign,zero' (passed to the reader)."),
-    column: Optional[List[str]] = typer.Option(None, "--column", metavar="ROLE=NAME", help="Column for a role (time, angle, velocity, torque...)."),
-    unit: Optional[List[str]] = typer.Option(None, "--unit", metavar="ROLE=UNIT", help="Unit for a role, overriding the header."),
-    out: Optional[str] = typer.Option(None, "--out", "-o", help="Output file (one input), or folder (ends with '/', exists, or several inputs); '-' writes the samples to stdout."),
-    fmt: Optional[str] = typer.Option(None, "--format", help="csv | parquet (default from the extension; csv for folders)."),
-    json_: bool = typer.Option(False, "--json", help="Machine summary (JSON) on stdout."),
+    inputs: List[Path] = typer.Argument(..., metavar="INPUT", help="Session files or folders (one or more)."),
+    calibration: Optional[Path] = O.CALIBRATION,
+    offset_cm: Optional[float] = typer.Option(None, "--offset-cm", metavar="CM", help="Offset d of the joint centre from the axis, cm."),
+    arm_length_cm: Optional[float] = O.arm_length_cm(),
+    phi_deg: Optional[float] = typer.Option(None, "--phi-deg", metavar="DEG", help="Direction of the joint centre from the axis, model frame, deg."),
+    e_rel: Optional[float] = typer.Option(None, "--E", metavar="E", help="Relative offset E = d/l_e (instead of --offset-cm)."),
+    offset_sd_cm: Optional[float] = typer.Option(None, "--offset-sd-cm", metavar="CM", help="SD of the offset, cm."),
+    e_sd: Optional[float] = typer.Option(None, "--E-sd", metavar="SD", help="SD of E."),
+    phi_sd_deg: Optional[float] = typer.Option(None, "--phi-sd-deg", metavar="DEG", help="SD of φ, deg."),
+    limb_mass_kg: Optional[float] = O.LIMB_MASS_KG,
+    limb_mass_sd_kg: Optional[float] = typer.Option(None, "--limb-mass-sd-kg", metavar="KG", help="SD of the limb mass, kg."),
+    limb_com_cm: Optional[float] = O.LIMB_COM_CM,
+    limb_com_sd_cm: Optional[float] = typer.Option(None, "--limb-com-sd-cm", metavar="CM", help="SD of the centre of mass, cm."),
+    body_mass_kg: Optional[float] = typer.Option(None, "--body-mass-kg", metavar="KG", help="Body mass, kg: limb mass, COM and inertia from --anthropometry."),
+    anthropometry: str = typer.Option("dempster-winter:leg-foot", "--anthropometry", metavar="TABLE:SEGMENT", help="Segment table TABLE:SEGMENT (Dempster via Winter 2009, Table 4.1): leg-foot, leg, thigh, forearm-hand, forearm, upper-arm, total-arm."),
+    segment_length_cm: Optional[float] = typer.Option(None, "--segment-length-cm", metavar="CM", help="Segment length for the table (knee: femoral condyle to malleolus), cm."),
+    height_cm: Optional[float] = typer.Option(None, "--height-cm", metavar="CM", help="Body height, cm (segment length from it when not measured)."),
+    gravity: Optional[str] = O.gravity("none | perfect | weigh | table", "the table removed when the file is not corrected and holds one; none when it is not corrected (warns if no limb mass: the weight stays in the torque); perfect otherwise (warns when the file does not say)."),
+    weigh_angle_deg: Optional[float] = O.WEIGH_ANGLE_DEG,
+    effects: Optional[str] = typer.Option(None, "--effects", metavar="NAMES", help="More effects: strap,friction,inertia or a --effect-file effect (parameters with --set)."),
+    effect_file: Optional[List[Path]] = O.EFFECT_FILE,
+    set_: Optional[List[str]] = O.set_option(),
+    noise_nm: Optional[float] = typer.Option(None, "--noise-nm", metavar="NM", help="Sensor-noise SD, N·m (default: estimated from each file)."),
+    level: float = typer.Option(0.95, "--level", metavar="P", help="Coverage of the error bounds."),
+    angle_frame: Optional[str] = O.ANGLE_FRAME,
+    column: Optional[List[str]] = O.COLUMN,
+    unit: Optional[List[str]] = O.UNIT,
+    out: Optional[str] = O.out("Output file (one input), or folder (ends with '/', exists, or several inputs); '-' writes the samples to stdout.", metavar="FILE|FOLDER/"),
+    fmt: Optional[str] = O.FORMAT,
+    json_: bool = O.JSON,
     force: bool = typer.Option(False, "--force", help="Redo every file of a batch, also those whose outputs are current (newer than the input, same input hash, settings and version in their provenance)."),
-    workers: int = typer.Option(1, "--workers", "-j", help="Worker processes for folders and several files."),
-    glob: Optional[List[str]] = typer.Option(None, "--glob", help="File-name pattern for folders (repeatable); default: readable extensions."),
-    show_personal: bool = typer.Option(False, "--show-personal", help="Keep a personal prefix of the input's file name (a Cybex export's subject name) in messages, the summary, the provenance and the output file names. Without it that prefix is left out everywhere."),
+    workers: int = typer.Option(1, "--workers", "-j", metavar="N", help="Worker processes for folders and several files."),
+    glob: Optional[List[str]] = typer.Option(None, "--glob", metavar="PATTERN", help="File-name pattern for folders (repeatable); default: readable extensions."),
+    show_personal: bool = O.SHOW_PERSONAL,
 ) -> None:
+    from isocorrect.cli import checks
     from isocorrect.errors import UsageError
 
-    _tune_malloc()
-    settings = build_settings(
-        calibration=calibration, offset_cm=offset_cm, arm_length_cm=arm_length_cm,
-        phi_deg=phi_deg, e_rel=e_rel, offset_sd_cm=offset_sd_cm, e_sd=e_sd,
-        phi_sd_deg=phi_sd_deg, limb_mass_kg=limb_mass_kg, limb_mass_sd_kg=limb_mass_sd_kg,
-        limb_com_cm=limb_com_cm, limb_com_sd_cm=limb_com_sd_cm, body_mass_kg=body_mass_kg,
-        anthropometry=anthropometry, segment_length_cm=segment_length_cm, height_cm=height_cm,
-        gravity=gravity, weigh_angle_deg=weigh_angle_deg, effects=effects, set_=set_,
-        noise_nm=noise_nm, level=level, angle_frame=angle_frame,
-        columns=parse_pairs(column, "--column"), units=parse_pairs(unit, "--unit"))
-    settings.include_personal = show_personal
     if fmt is not None and fmt.lower() not in ("csv", "parquet"):
         raise UsageError(f"--format {fmt!r}: choose csv or parquet")
+    checks.at_least("--workers", workers, 1)
+    _tune_malloc()
+    with plugin_effects(effect_file):
+        settings = build_settings(
+            calibration=calibration, offset_cm=offset_cm, arm_length_cm=arm_length_cm,
+            phi_deg=phi_deg, e_rel=e_rel, offset_sd_cm=offset_sd_cm, e_sd=e_sd,
+            phi_sd_deg=phi_sd_deg, limb_mass_kg=limb_mass_kg, limb_mass_sd_kg=limb_mass_sd_kg,
+            limb_com_cm=limb_com_cm, limb_com_sd_cm=limb_com_sd_cm, body_mass_kg=body_mass_kg,
+            anthropometry=anthropometry, segment_length_cm=segment_length_cm,
+            height_cm=height_cm, gravity=gravity, weigh_angle_deg=weigh_angle_deg,
+            effects=effects, set_=set_, noise_nm=noise_nm, level=level,
+            angle_frame=angle_frame, columns=parse_pairs(column, "--column"),
+            units=parse_pairs(unit, "--unit"))
+        settings.include_personal = show_personal
+        _run(inputs, settings, out=out, fmt=fmt, json_=json_, force=force, workers=workers,
+             glob=glob)
+
+
+def _run(inputs, settings, *, out, fmt, json_, force, workers, glob) -> None:
+    """One file, or a batch (several inputs or a folder)."""
+    from isocorrect.errors import InputError, UsageError
+
     stdin = [p for p in inputs if str(p) == "-"]
     if stdin and len(inputs) > 1:
         raise UsageError("'-' (standard input) must be the only input")
     for p in inputs:
         if not p.exists() and str(p) != "-":
-            from isocorrect.errors import InputError
-
             raise InputError("no such file or folder", path=p)
     out_is_dir = out is not None and out.endswith(("/", "\\"))
     out_path = None if out is None else Path(out)
     batch = len(inputs) > 1 or any(p.is_dir() for p in inputs)
-    if batch:
-        out = out_path if out != "-" else "-"
-        code = _run_batch(inputs, settings, out=out, fmt=fmt, json_=json_, force=force,
-                          workers=workers, glob=glob)
+    if not batch:
+        from isocorrect.cli import checks
+
+        checks.out_folder_or_file(out, OUT_SUFFIXES, fmt)
+    else:
+        code = _run_batch(inputs, settings, out=out_path if out != "-" else "-", fmt=fmt,
+                          json_=json_, force=force, workers=workers, glob=glob)
         raise typer.Exit(code)
     _run_single(inputs[0], settings, out=out_path, out_is_dir=out_is_dir, fmt=fmt, json_=json_,
                 force=force)
@@ -346,123 +369,6 @@ DEDICATED = {
 
 # -- one file -----------------------------------------------------------------------------
 
-def _fmt(x, nd=1):
-    import math
-
-    return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{nd}f}"
-
-
-def _gravity_text(gravity_model, p) -> str:
-    """The gravity part of the model line."""
-    if gravity_model == "table_in_reading":
-        return ", gravity: the file's own table removed from the reading (no limb mass used)"
-    mass = float(p.get("limb_mass_kg", 0.0) or 0.0)
-    if not gravity_model or (gravity_model == "perfect" and mass <= 0):
-        return ", gravity perfect (the ergometer removed the limb's weight: none modelled)"
-    if mass <= 0:
-        return f", gravity {gravity_model}, no limb mass (the limb's weight is not removed)"
-    return (f", limb {mass:.2f} kg at {p['limb_com_m'] * 100:.1f} cm, gravity "
-            f"{gravity_model}")
-
-
-def _print_result(res, console) -> None:
-    s = res.summary
-    p = s["model"]["params"]
-    unc = s["uncertainty"]
-    sdv = unc.get("sd", {})
-    head = (f"{s['input']}: {s['n_samples']} samples at {s['sampling_rate_hz']:.0f} Hz, "
-            f"dialect {s['dialect']}, angle frame {s['frame'].get('name', 'model')}")
-    console.print(head)
-    console.print(
-        f"model {'+'.join(s['model']['effects'])}: E = {p['E']:.4f}"
-        + (f" ± {_sd(sdv['E'], 4)}" if "E" in sdv else "")
-        + f", φ = {p['phi_deg']:.1f}°" + (f" ± {_sd(sdv['phi_deg'], 1)}°" if "phi_deg" in sdv
-                                          else "")
-        + _gravity_text(s["gravity_model"], p)
-        + f"; correction factor {s['correction_factor_range'][0]:.3f}–"
-          f"{s['correction_factor_range'][1]:.3f}")
-    noise = "unknown" if unc["noise_nm"] is None else f"{unc['noise_nm']:.2f} N·m"
-    console.print(f"noise {noise} ({unc['noise_source']}); "
-                  f"{int(unc['level'] * 100)} % bounds: median half-width "
-                  f"{_fmt(s['median_bound_halfwidth_nm'], 2)} N·m; repetitions from "
-                  f"{s['segmentation']}")
-    console.print(s["bounds_scope"])
-    fr = s["frame"] or {}
-    frame_txt = fr.get("description") or fr.get("name", "model")
-    console.print(f"angle of peak β in the file's frame ({frame_txt}); work ∫C dθ over the "
-                  "arm angle α raw, over the limb angle β corrected")
-    _print_rep_table(res.rep_records(), console, level=float(unc["level"]))
-    for rr in s["ratios"]:
-        console.print(f"cw/ccw peak ratio at {rr['speed_dps']:g} °/s ({rr['cw_phase']}/"
-                      f"{rr['ccw_phase']}; knee in the model frame: flexor/extensor): raw "
-                      f"{rr['ratio_cw_ccw_raw']:.3f} → corrected {rr['ratio_cw_ccw']:.3f} "
-                      f"[{rr['lo']:.3f}, {rr['hi']:.3f}]")
-    for n in s["notes"]:
-        console.print(f"note: {n}")
-    for w in s["warnings"]:
-        console.print(f"warning: {w}")
-
-
-def _sd(x: float, decimals: int) -> str:
-    """An SD with ``decimals`` decimals, or two significant digits when that would print 0."""
-    text = f"{x:.{decimals}f}"
-    return f"{x:.2g}" if x > 0 and float(text) == 0 else text
-
-
-def _rep_cells(r: dict) -> dict[str, str]:
-    """One movement's printed values (never cut: the layout adapts to the width)."""
-    phase = r["phase"] + (f" ({r['mode']})" if r.get("mode") and r["mode"] != r["phase"] else "")
-    return {
-        "rep": str(r["rep"]), "torque": r["torque_direction"], "motion": r["motion_direction"],
-        "phase": phase, "speed": _fmt(r["speed_dps"], 0),
-        "peak_raw": _fmt(r["peak_torque_raw_nm"]), "peak": _fmt(r["peak_torque_nm"]),
-        "peak_b": f"[{_fmt(r['peak_torque_lo_nm'])}, {_fmt(r['peak_torque_hi_nm'])}]",
-        "angle": _fmt(r["angle_of_peak_limb_file_deg"]),
-        "work_raw": _fmt(r["work_raw_j"]), "work": _fmt(r["work_j"]),
-        "work_b": f"[{_fmt(r['work_lo_j'])}, {_fmt(r['work_hi_j'])}]",
-        "power": f"{_fmt(r['power_raw_w'])} → {_fmt(r['power_w'])}",
-    }
-
-
-def _print_rep_table(records: list[dict], console, level: float = 0.95) -> None:
-    """The per-movement outcomes in the layout that fits the console without cutting
-    a number: the full table; without the motion and power columns; or, narrower
-    than that (an 80-column terminal), two plain lines per movement."""
-    from rich.measure import Measurement
-    from rich.table import Table
-
-    pct = f"{level * 100:g} %"
-    cells = [_rep_cells(r) for r in records]
-    layouts = (
-        [("rep", "rep"), ("torque", "torque"), ("motion", "motion"), ("phase", "phase"),
-         ("°/s", "speed"), ("peak raw", "peak_raw"), (f"peak N·m [{pct}]", "peak+"),
-         ("at β°", "angle"), ("work raw", "work_raw"), (f"work J [{pct}]", "work+"),
-         ("power raw→corr W", "power")],
-        [("rep", "rep"), ("torque", "torque"), ("phase", "phase"), ("°/s", "speed"),
-         ("peak raw", "peak_raw"), (f"peak N·m [{pct}]", "peak+"), ("at β°", "angle"),
-         ("work raw", "work_raw"), (f"work J [{pct}]", "work+")],
-    )
-    title = f"per repetition: raw → corrected [{pct} bounds]"
-    for cols in layouts:
-        t = Table(title=title, title_justify="left")
-        for head, _ in cols:
-            t.add_column(head, justify="left" if head in ("torque", "motion", "phase")
-                         else "right", no_wrap=True)
-        for c in cells:
-            t.add_row(*[f"{c['peak']} {c['peak_b']}" if k == "peak+" else
-                        f"{c['work']} {c['work_b']}" if k == "work+" else c[k] for _, k in cols])
-        if Measurement.get(console, console.options.update_width(10_000),
-                           t).maximum <= console.width:
-            console.print(t)
-            return
-    console.print(f"per repetition, raw → corrected [{pct} bounds]:")
-    for c in cells:
-        console.print(f"rep {c['rep']} {c['torque']} {c['phase']} {c['speed']} °/s: peak "
-                      f"{c['peak_raw']} → {c['peak']} N·m {c['peak_b']} at β {c['angle']}°")
-        console.print(f"    work {c['work_raw']} → {c['work']} J {c['work_b']}; "
-                      f"mean power {c['power']} W")
-
-
 def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: bool,
                    include_personal: bool = False) -> Path | None:
     if out is None or str(out) == "-":
@@ -471,9 +377,10 @@ def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: boo
     if as_dir:
         out.mkdir(parents=True, exist_ok=True)
         ext = ".parquet" if (fmt or "").lower() == "parquet" else ".csv"
-        from isocorrect.io.privacy import public_path
+        from isocorrect.io.privacy import public_file_name
 
-        stem = "stdin" if str(inp) == "-" else Path(public_path(inp.name, include_personal)).stem
+        name = inp.name if include_personal else public_file_name(inp.name)
+        stem = "stdin" if str(inp) == "-" else Path(name).stem
         return out / f"{stem}_corrected{ext}"
     return out
 
@@ -481,7 +388,8 @@ def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: boo
 def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> None:
     import json
 
-    from isocorrect.correct.apply import correct_file, output_names, write_columns, write_result
+    from isocorrect.cli import render
+    from isocorrect.correct.apply import correct_file, output_names, write_result
     from isocorrect.errors import InputError
     from isocorrect.io.write import check_output_path
 
@@ -503,7 +411,10 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
     console = err_console() if data_on_stdout else out_console()
     wide_when_piped(console)
     if not STATE["quiet"]:
-        _print_result(res, console)
+        full = ("the --json output or --out FILE's per-repetition table" if target is None
+                else "the --json output" if str(target) == "-"
+                else str(output_names(target)[1]))
+        render.correction(res, console, full_table=full)
     written = []
     if target is not None:
         if str(target) == "-":
@@ -614,33 +525,13 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
         sys.stdout.write(json.dumps({"counts": counts, "files": [o.to_dict() for o in outcomes]},
                                     indent=2) + "\n")
     if not STATE["quiet"]:
-        from rich.table import Table
+        from isocorrect.cli import render
 
         con = err_console()
         wide_when_piped(con)
-        t = Table(title=f"{len(outcomes)} files: {counts['ok']} ok, {counts['skipped']} "
-                        f"skipped, {counts['failed']} failed", title_justify="left")
-        for c in ("file", "status", "detail"):
-            t.add_column(c)
-        for o in outcomes:
-            detail = o.reason
-            if o.status == "ok" and "max_peak_nm" in o.info:
-                detail += (f"; largest peak {o.info['max_peak_raw_nm']:.1f} → "
-                           f"{o.info['max_peak_nm']:.1f} N·m")
-            t.add_row(o.label, o.status, detail)
-        con.print(t)
-        # the warnings the table counts, one line each; one that every corrected file has
-        # (from the options, e.g. an implausible value) is said once
-        ok = [o for o in outcomes if o.status == "ok"]
-        common = set(ok[0].info.get("warnings", [])) if len(ok) > 1 else set()
-        for o in ok[1:]:
-            common &= set(o.info.get("warnings", []))
-        for w in sorted(common):
-            message(f"warning: all {len(ok)} corrected files: {w}")
-        for o in outcomes:
-            for w in o.info.get("warnings", []):
-                if not (o.status == "ok" and w in common):
-                    message(f"warning: {o.label}: {w}")
+        render.batch_table(outcomes, counts, con)
+        for line in render.batch_warnings(outcomes):
+            message(line)
         message(f"outputs under {out}/ (<name>_corrected.{fmt_} per sample, "
                 f"<name>_corrected_reps.csv per repetition)")
         if counts["failed"]:

@@ -8,6 +8,7 @@ machines; colour only on a terminal and never with ``NO_COLOR``; exit codes
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import sys
@@ -139,12 +140,18 @@ def quiet_broken_pipe() -> None:
         pass
 
 
-def handle_errors(func: Callable) -> Callable:
+def handle_errors(func: Callable | None = None, *, flags: dict[str, str] | None = None):
     """Turn library errors into one stderr line and an exit code (traceback with --debug).
 
-    A closed stdout (``BrokenPipeError``, e.g. piped into ``head``) ends the command
-    quietly with exit code 0.
+    Use bare (``@handle_errors``) or with the command's own names for library
+    parameters (``@handle_errors(flags={"arm_length_m": "--arm-length-cm"})``): an
+    error that carries a ``param`` is worded with the option the user typed
+    (:func:`flag_for`). A closed stdout (``BrokenPipeError``, e.g. piped into
+    ``head``) ends the command quietly with exit code 0.
     """
+    if func is None:
+        return lambda f: handle_errors(f, flags=flags)
+    known = command_flags(func)
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
@@ -158,7 +165,7 @@ def handle_errors(func: Callable) -> Callable:
         except IsocorrectError as exc:
             if STATE["debug"]:
                 raise
-            fail(exc, exc.exit_code)
+            fail(error_text(exc, flags or {}, known), exc.exit_code)
         except KeyboardInterrupt:
             sys.stderr.write("interrupted\n")
             raise typer.Exit(130)
@@ -169,6 +176,56 @@ def handle_errors(func: Callable) -> Callable:
             fail(f"{name}: {exc} (run with --debug for the traceback)", 1)
 
     return wrapper
+
+
+def command_flags(func: Callable) -> set[str]:
+    """Every option name a command function declares (``{"--out", "-o", "--json"...}``)."""
+    import inspect
+
+    names: set[str] = set()
+    for p in inspect.signature(func).parameters.values():
+        decls = getattr(p.default, "param_decls", None) or ()
+        names.update(d for d in decls if d.startswith("-"))
+    return names
+
+
+def flag_for(param: str, flags: dict[str, str], known: set[str]) -> str | None:
+    """The command-line words for library parameter ``param`` on one command.
+
+    ``flags`` (the command's own map) first; else ``--`` + ``param`` with ``_`` → ``-``
+    where the command has that option; else ``--set PARAM`` where it has ``--set``;
+    else None (the error is printed as the library worded it).
+    """
+    if param in flags:
+        return flags[param]
+    flag = "--" + param.replace("_", "-")
+    if flag in known or not known:
+        return flag
+    if "--set" in known:
+        return f"--set {param}"
+    return None
+
+
+def _value_text(value) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value) if str(value) else "''"
+
+
+def error_text(exc: IsocorrectError, flags: dict[str, str], known: set[str]) -> str:
+    """The one line printed for ``exc``: prefixed with the option and value the user typed
+    when the error names a library parameter and not already an option."""
+    text = str(exc)
+    param = getattr(exc, "param", None)
+    if not param:
+        return text
+    flag = flag_for(param, flags, known)
+    if flag is None or flag.split()[0] in text:
+        return text
+    if exc.value is None:
+        return f"{flag}: {text}"
+    sep = "=" if flag.startswith("--set ") else " "
+    return f"{flag}{sep}{_value_text(exc.value)}: {text}"
 
 
 def parse_pairs(items: list[str] | None, flag: str) -> dict[str, str] | None:
@@ -220,22 +277,20 @@ def _num(x: float) -> str:
     return f"{x:.4g}"
 
 
-def apply_hint(model, session: str = "SESSION", out: str | None = None) -> str:
+def apply_hint(model, session: str = "SESSION", out: str | None = None,
+               effect_files=()) -> str:
     """How to correct sessions with a model: an ``isocorrect apply`` command line.
 
     Offset and gravity go through apply's own options (--E, --phi-deg,
-    --arm-length-cm, --limb-mass-kg, --limb-com-cm, --gravity), other catalogue
-    effects through --effects and --set. A model holding plug-in effects cannot
-    be applied from the command line (apply loads no plug-ins): the hint says so.
+    --arm-length-cm, --limb-mass-kg, --limb-com-cm, --gravity), other effects
+    through --effects and --set; plug-in effects (not in the catalogue) with the
+    --effect-file they came from (``effect_files``; ``FILE.py`` where not known).
     """
+    from shlex import quote
+
     from isocorrect import effects as fx
 
     p = model.params
-    plugins = [e.name for e in model.effects if e.name not in fx.CATALOGUE]
-    if plugins:
-        return (f"next: {', '.join(plugins)} is a plug-in, which isocorrect apply does not "
-                f"load: correct in Python with Model([...], **params).inverse(kin, reading) "
-                f"(docs/plugins.md)")
     parts = [f"isocorrect apply {session}"]
     if "offset" in model.names:
         parts.append(f"--E {_num(p['E'])} --phi-deg {_num(p['phi_deg'])} "
@@ -251,6 +306,9 @@ def apply_hint(model, session: str = "SESSION", out: str | None = None) -> str:
         if p["gravity_model"] == "weigh":
             parts.append(f"--weigh-angle-deg {_num(p['weigh_angle_deg'])}")
     others = [e for e in model.effects if e.name not in ("offset", "gravity")]
+    if any(e.name not in fx.CATALOGUE for e in others) or effect_files:
+        for f in effect_files or ["FILE.py"]:
+            parts.append(f"--effect-file {quote(str(f))}")
     if others:
         parts.append("--effects " + ",".join(e.name for e in others))
         for e in others:
@@ -261,3 +319,61 @@ def apply_hint(model, session: str = "SESSION", out: str | None = None) -> str:
     if out:
         parts.append(f"--out {out}")
     return "next: " + " ".join(parts)
+
+
+@contextlib.contextmanager
+def plugin_effects(paths):
+    """Effects from ``--effect-file`` files, usable by name like catalogue effects while
+    the command runs (workers of a batch, forked meanwhile, inherit them).
+
+    Yields
+    ------
+    list of Effect
+        The loaded effects (empty without files).
+    """
+    if not paths:
+        yield []
+        return
+    from isocorrect import effects as fx
+    from isocorrect.diagnose.plugins import load_effects
+
+    plugins = load_effects(paths)
+    saved = dict(fx.CATALOGUE)
+    fx.CATALOGUE.update({e.name: type(e) for e in plugins})
+    try:
+        yield plugins
+    finally:
+        fx.CATALOGUE.clear()
+        fx.CATALOGUE.update(saved)
+
+
+# -- help --------------------------------------------------------------------------------
+
+#: Words for the value an option takes, where the option names no metavar of its own.
+_VALUE_WORDS = {"float": "NUMBER", "int": "INTEGER", "str": "TEXT", "path": "PATH",
+                "Path": "PATH", "file": "FILE", "dir": "FOLDER", "bool": "BOOLEAN"}
+
+
+def _value_word(param, ctx) -> str:
+    """``<list[Path]>`` → ``PATH``, ``<float>`` → ``NUMBER``, ``<float,float>`` → ``NUMBER NUMBER``."""
+    inner = type(param).display_type(param, ctx).strip("<>")
+    if inner.startswith("list[") and inner.endswith("]"):
+        inner = inner[5:-1]
+    return " ".join(_VALUE_WORDS.get(t, t.upper()) for t in inner.split(","))
+
+
+def command_class():
+    """The class of every isocorrect command: its ``--help`` shows what a value is in
+    words (``CM``, ``FILE``, ``NUMBER``), never a Python type such as ``<list[Path]>``."""
+    from typer.core import TyperArgument, TyperCommand
+
+    class Command(TyperCommand):
+        def format_help(self, ctx, formatter):
+            for p in self.params:
+                if isinstance(p, TyperArgument):
+                    p.display_type_rich = lambda ctx: None  # the metavar says it
+                elif p.metavar is None and not (p.is_flag or p.count):
+                    p.metavar = _value_word(p, ctx)
+            return super().format_help(ctx, formatter)
+
+    return Command

@@ -1,31 +1,32 @@
-"""``isocorrect effects``: list the effect catalogue and its parameters."""
+"""``isocorrect effects``: list the effect catalogue (and plug-ins) and their parameters."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import List, Optional
+
 import typer
 
-from isocorrect.cli.common import handle_errors, out_console, wide_when_piped
+from isocorrect.cli import options as O
+from isocorrect.cli.common import (command_class, handle_errors, out_console, plugin_effects,
+                                   wide_when_piped)
 
 
 def register(app: typer.Typer) -> None:
-    app.command("effects", help="List the built-in physical effects and their parameters "
-                                "(names, units, defaults, plausible ranges).")(effects)
+    app.command("effects", cls=command_class(),
+                help="List the built-in physical effects (and those of --effect-file files) "
+                     "and their parameters (names, units, defaults, plausible ranges).")(effects)
 
 
-@handle_errors
-def effects(json_: bool = typer.Option(False, "--json", help="Machine-readable output.")) -> None:
-    import json
-    import sys
-
-    from isocorrect.effects import CATALOGUE
-
+def effect_rows(catalogue) -> list[dict]:
+    """One row per parameter and option of every effect (JSON-ready: no infinities)."""
     import math
 
     def finite(x):  # JSON has no infinity: an open end of a range is null
         return x if math.isfinite(x) else None
 
     rows = []
-    for name, cls in CATALOGUE.items():
+    for name, cls in catalogue.items():
         for p in cls.parameters:
             rows.append({"effect": name, "parameter": p.name, "unit": p.unit,
                          "default": p.default, "plausible": [finite(x) for x in p.plausible],
@@ -34,30 +35,24 @@ def effects(json_: bool = typer.Option(False, "--json", help="Machine-readable o
             rows.append({"effect": name, "parameter": o.name, "unit": "",
                          "default": o.default, "plausible": list(o.choices or []),
                          "meaning": o.description})
+    return rows
+
+
+@handle_errors
+def effects(json_: bool = O.JSON,
+            effect_file: Optional[List[Path]] = O.EFFECT_FILE) -> None:
+    import json
+    import sys
+
+    from isocorrect.effects import CATALOGUE
+
+    with plugin_effects(effect_file):
+        rows = effect_rows(dict(CATALOGUE))
     if json_:
         sys.stdout.write(json.dumps(rows, indent=2, allow_nan=False) + "\n")
         return
-    from rich.table import Table
-
-    def rng(pl):
-        if pl and isinstance(pl[0], str):
-            return " | ".join(pl)
-        if not pl or pl == [None, None]:
-            return "any"
-        return f"{'…' if pl[0] is None else format(pl[0], 'g')} … {'' if pl[1] is None else format(pl[1], 'g')}"
+    from isocorrect.cli import render
 
     console = out_console()
     wide_when_piped(console)
-    t = Table(title="isocorrect effect catalogue (set any with --set NAME=VALUE)",
-              title_justify="left")
-    # names are what users type: never cut them; the meaning column wraps instead
-    t.add_column("effect", no_wrap=True)
-    t.add_column("parameter", no_wrap=True, min_width=max(len(r["parameter"]) for r in rows))
-    t.add_column("unit", no_wrap=True)
-    t.add_column("default", no_wrap=True)
-    t.add_column("plausible")
-    t.add_column("meaning", ratio=1)
-    for r in rows:
-        t.add_row(r["effect"], r["parameter"], r["unit"], str(r["default"]), rng(r["plausible"]),
-                  r["meaning"])
-    console.print(t)
+    render.effect_catalogue(rows, console)

@@ -7,7 +7,8 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import handle_errors, message, parse_pairs
+from isocorrect.cli import options as O
+from isocorrect.cli.common import command_class, handle_errors, message, parse_pairs
 
 HELP = (
     "Estimate the joint-centre offset (E = d/l_e and direction φ) from calibration runs and "
@@ -20,71 +21,90 @@ HELP = (
 )
 
 
+#: Library parameters → this command's options (for the words of errors).
+FLAGS = {"arm_length_m": "--arm-length-cm", "limb_com_m": "--limb-com-cm",
+         "gravity_model": "--gravity", "f_scale": "--f-scale", "n_boot": "--bootstrap",
+         "fs_hz": "--fs", "fit_mgl": "--fit-limb-weight"}
+
+#: What --plot writes.
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+
+
 def register(app: typer.Typer) -> None:
-    app.command("estimate-offset", help=HELP)(estimate_offset)
+    app.command("estimate-offset", help=HELP, cls=command_class())(estimate_offset)
 
 
-@handle_errors
+@handle_errors(flags=FLAGS)
 def estimate_offset(
-    runs: List[Path] = typer.Argument(..., help="Calibration run files (combined into one fit)."),
-    method: str = typer.Option("auto", help="auto | reference | limb-angle | gravity."),
-    arm_length_cm: float = typer.Option(..., "--arm-length-cm",
-                                        help="Axis-to-pad distance l_e, cm (d = E·l_e)."),
-    angle_frame: Optional[str] = typer.Option(
-        None, "--angle-frame", help="Angle frame of the files (model, knee, contrex-knee, elbow, ankle, or 'sign,zero'); "
-        "φ is reported in the model frame reached through it."),
-    column: Optional[List[str]] = typer.Option(None, "--column", metavar="ROLE=NAME",
-                                               help="Map a file column to a role."),
-    out: Optional[Path] = typer.Option(None, "--out", "-o",
-                                       help="Calibration file to write (.toml or .json)."),
-    as_json: bool = typer.Option(False, "--json", help="Print the result as JSON on stdout."),
-    loss: str = typer.Option("linear", help="linear | soft_l1 | huber | cauchy (robust)."),
+    runs: List[Path] = typer.Argument(..., metavar="RUN",
+                                      help="Calibration run files (combined into one fit)."),
+    method: str = typer.Option("auto", metavar="auto|reference|limb-angle|gravity",
+                               help="How E and φ are found (auto: from the columns present)."),
+    arm_length_cm: float = O.arm_length_cm(required=True, detail="d = E·l_e"),
+    angle_frame: Optional[str] = O.ANGLE_FRAME,
+    column: Optional[List[str]] = O.COLUMN,
+    unit: Optional[List[str]] = O.UNIT,
+    fs: Optional[float] = O.FS,
+    out: Optional[Path] = O.out("Calibration file to write (.toml or .json)."),
+    as_json: bool = O.JSON,
+    loss: str = typer.Option("linear", metavar="linear|soft_l1|huber|cauchy",
+                             help="Loss of the fit (all but linear are robust to outliers)."),
     f_scale_nm: Optional[float] = typer.Option(
-        None, "--f-scale", help="Residual scale of a robust loss (default 3 × noise floor)."),
+        None, "--f-scale", metavar="NM",
+        help="Residual scale of a robust loss, N·m (default 3 × noise floor)."),
     min_reference_nm: Optional[float] = typer.Option(
-        None, "--min-reference-nm", help="Reference method: ignore samples with |C_ref| below "
-        "this (default 10 % of the 99th percentile, at least 1 N·m)."),
-    uncertainty: str = typer.Option("ess", help="ess (effective sample size) | bootstrap "
-                                    "(moving-block bootstrap)."),
-    n_boot: int = typer.Option(200, "--bootstrap", help="Bootstrap replicates."),
-    seed: int = typer.Option(0, help="Bootstrap random seed."),
+        None, "--min-reference-nm", metavar="NM", help="Reference method: ignore samples with "
+        "|C_ref| below this (default 10 % of the 99th percentile, at least 1 N·m)."),
+    uncertainty: str = typer.Option("ess", metavar="ess|bootstrap",
+                                    help="Intervals from the effective sample size (ess) or "
+                                    "a moving-block bootstrap."),
+    n_boot: int = typer.Option(200, "--bootstrap", metavar="N", help="Bootstrap replicates."),
+    seed: int = typer.Option(0, metavar="N", help="Bootstrap random seed."),
     fit_zero: bool = typer.Option(False, "--fit-zero",
                                   help="Limb-angle: also fit a zero offset of the β channel."),
     force: bool = typer.Option(False, "--force", help="Write the file even when the runs cannot "
                                "pin E and φ (marked identifiable = false)."),
-    plot: Optional[Path] = typer.Option(None, "--plot", help="PNG of residual against angle."),
-    bins: int = typer.Option(8, help="Angle bins of the residual table."),
+    plot: Optional[Path] = typer.Option(None, "--plot", metavar="FILE.png",
+                                        help="Figure of the residual against angle (.png, .pdf "
+                                        "or .svg)."),
+    bins: int = typer.Option(8, metavar="N", help="Angle bins of the residual table."),
     max_nfev: Optional[int] = typer.Option(None, "--max-nfev", hidden=True,
                                            help="Evaluation budget per start (advanced)."),
     limb_mass_kg: Optional[float] = typer.Option(
-        None, "--limb-mass-kg", help="Reference method: mass of the limb on the pad, kg (with "
-        "--limb-com-cm). The fit then models its weight and the gravity residual the "
-        "ergometer's own weighing leaves with the offset present."),
-    limb_com_cm: Optional[float] = typer.Option(
-        None, "--limb-com-cm", help="Joint centre to the limb's centre of mass, cm."),
-    gravity: Optional[str] = typer.Option(
-        None, "--gravity", help="What the ergometer did about gravity in the runs: none "
-        "(weight left in the reading) | perfect | weigh (one-angle weighing, "
-        "--weigh-angle-deg). Default as apply: none when the files say they are not "
-        "gravity-corrected, perfect otherwise."),
-    weigh_angle_deg: Optional[float] = typer.Option(
-        None, "--weigh-angle-deg", help="Arm angle of the ergometer's weighing (--gravity "
-        "weigh), model frame, deg."),
+        None, "--limb-mass-kg", metavar="KG", help="Reference method: mass of the limb on the "
+        "pad, kg (with --limb-com-cm). The fit then models its weight and the gravity residual "
+        "the ergometer's own weighing leaves with the offset present."),
+    limb_com_cm: Optional[float] = O.LIMB_COM_CM,
+    gravity: Optional[str] = O.gravity("none | perfect | weigh", "as apply: none when the "
+                                       "files say they are not gravity-corrected, perfect "
+                                       "otherwise."),
+    weigh_angle_deg: Optional[float] = O.WEIGH_ANGLE_DEG,
     fit_limb_weight: bool = typer.Option(
         False, "--fit-limb-weight", help="Reference method: fit m·g·l_G as well (needs holds "
         "at several torque levels or a wide range; refused when it is entangled with E)."),
 ) -> None:
     import json
-    import math
 
     from isocorrect.calibrate.estimate import estimate_offset as run_estimate
-    from isocorrect.calibrate.runs import read_runs
+    from isocorrect.cli import checks, render
     from isocorrect.errors import UsageError
+    from isocorrect.io.readers import read_session
     from isocorrect.io.privacy import public_file_name
     from isocorrect.io.write import check_output_path, file_sha256, provenance
 
-    if not (arm_length_cm > 0 and math.isfinite(arm_length_cm)):
-        raise UsageError(f"--arm-length-cm {arm_length_cm:g}: must be a positive length")
+    from isocorrect.calibrate.estimate import LOSSES
+
+    checks.choice("--method", method, ("auto", "reference", "limb-angle", "gravity"))
+    checks.choice("--loss", loss, tuple(LOSSES))
+    checks.choice("--uncertainty", uncertainty, ("ess", "bootstrap"))
+    checks.positive("--arm-length-cm", arm_length_cm)
+    checks.positive("--fs", fs)
+    checks.positive("--f-scale", f_scale_nm)
+    checks.finite("--min-reference-nm", min_reference_nm)
+    checks.at_least("--bootstrap", n_boot, 1)
+    checks.at_least("--bins", bins, 1)
+    checks.out_file(out, (".toml", ".json"))
+    checks.output_suffix(plot, PLOT_SUFFIXES, "--plot")
     from isocorrect.calibrate.estimate import check_gravity_options
 
     check_gravity_options(limb_mass_kg, None if limb_com_cm is None else limb_com_cm / 100,
@@ -94,11 +114,11 @@ def estimate_offset(
                          "recorded with the ergometer's gravity correction off (--gravity none)")
     if out is not None:
         check_output_path(out, list(runs))
-        if out.suffix.lower() not in (".toml", ".json"):
-            raise UsageError(f"--out {out}: use a .toml or .json name")
     if plot is not None:
         check_output_path(plot, list(runs))
-    sessions = read_runs(runs, angle_frame=angle_frame, columns=parse_pairs(column, "--column"))
+    columns, units = parse_pairs(column, "--column"), parse_pairs(unit, "--unit")
+    sessions = [read_session(p, columns=columns, units=units, angle_frame=angle_frame,
+                             fs_hz=fs) for p in runs]
     for s in sessions:
         for w in getattr(s, "warnings", []) or []:
             message(f"warning: {s.source}: {w}")
@@ -162,66 +182,13 @@ def estimate_offset(
             rec["calibration_file"] = str(out)
         typer.echo(json.dumps(rec, indent=2))
     else:
-        typer.echo(report(est, bins))
+        typer.echo(render.calibration_report(est, bins))
     if out is not None:
         message(f"wrote {out}")
         message(f"next: isocorrect apply SESSION --calibration {out}")
     else:
         message("nothing written: add -o calibration.toml to keep this calibration for "
                 "'isocorrect apply --calibration'")
-
-
-def report(est, bins: int = 8) -> str:
-    """The human-readable report."""
-    u = est.residual_unit
-    E_lo, E_hi = est.E_interval
-    d_lo, d_hi = est.d_interval_cm
-    p_lo, p_hi = est.phi_interval_deg
-    lines = [
-        f"method       {est.method} ({est.n_samples} samples, {est.n_eff:.0f} effective; "
-        f"95 % intervals by {est.uncertainty})",
-        f"E            {100 * est.E:.2f} %   [{100 * E_lo:.2f}, {100 * E_hi:.2f}]",
-        f"d            {est.d_cm:.2f} cm  [{d_lo:.2f}, {d_hi:.2f}]   (l_e = "
-        f"{100 * est.arm_length_m:.1f} cm)",
-        f"phi          {est.phi_deg:.1f}°   [{p_lo:.1f}, {p_hi:.1f}]   (model frame: x horizontal, "
-        "y up, counter-clockwise)",
-        f"in words     {est.anatomy_words()}",
-        "             (knee set-up: +x anterior = direction the extended shank points, "
-        "+y superior)",
-    ]
-    if est.mgl_nm is not None:
-        lo, hi = est.mgl_interval_nm
-        lines.append(f"m·g·l_G      {est.mgl_nm:.3f} N·m  [{lo:.3f}, {hi:.3f}]")
-    g = est.gravity
-    if g:
-        from isocorrect.calibrate.estimate import GRAVITY_WORDS
-    if g.get("modelled"):
-        words = GRAVITY_WORDS[g["model"]]
-        if g["model"] == "weigh":
-            words += f" at {g['weigh_angle_deg']:g}°"
-        if g.get("fitted"):
-            lines.append(f"gravity      m·g·l_G fitted; {words}")
-        else:
-            lines.append(f"gravity      limb {g['limb_mass_kg']:g} kg at "
-                         f"{100 * g['limb_com_m']:g} cm (m·g·l_G = {g['mgl_nm']:.2f} N·m, held)")
-            lines.append(f"             {words}")
-    elif g:
-        lines.append("gravity      NOT modelled (no --limb-mass-kg/--limb-com-cm): a "
-                     f"{g['example_limb_mass_kg']:g} kg limb at {100 * g['example_limb_com_m']:g} cm")
-        lines.append(f"             would leave up to {g['example_peak_nm']:.2g} N·m and move E by "
-                     f"{100 * g['example_dE']:+.2f} % points, φ by {g['example_dphi_deg']:+.1f}°")
-        lines.append(f"             (assuming {GRAVITY_WORDS[g['example_model']]})")
-    lines.append(f"corr(E, φ)   {est.correlation:+.3f}")
-    ratio = est.residual_rms / est.noise_floor if est.noise_floor > 0 else float("nan")
-    lines.append(f"residual     RMS {est.residual_rms:.3g} {u}; noise floor {est.noise_floor:.3g} "
-                 f"{u} (ratio {ratio:.2f})")
-    lines.append("")
-    lines.append(f"residual (model − measured, {u}) by arm angle:")
-    lines.append(f"  {'angle, deg':>16}  {'n':>6}  {'mean':>9}  {'rms':>9}")
-    for row in est.residual_table(bins):
-        lines.append(f"  {row['lo_deg']:7.1f} … {row['hi_deg']:6.1f}  {row['n']:6d}  "
-                     f"{row['mean']:+9.3f}  {row['rms']:9.3f}")
-    return "\n".join(lines)
 
 
 def _plot(est, path: Path) -> None:

@@ -28,6 +28,7 @@ COMMAND_MODULES = (
     "apply_cmd",
     "estimate_offset_cmd",
     "compare_cmd",
+    "diagnose_cmd",
     "simulate_cmd",
     "effects_cmd",
 )

@@ -7,20 +7,22 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import apply_hint, handle_errors, message, parse_set
+from isocorrect.cli import options as O
+from isocorrect.cli.common import (apply_hint, command_class, handle_errors, message,
+                                   parse_set, plugin_effects)
 
 
 def register(app: typer.Typer) -> None:
-    app.command("simulate", help=(
+    app.command("simulate", cls=command_class(), help=(
         "Write a virtual session (the built-in virtual ergometer) with any mix of effects. "
         "Columns: time_s, angle_deg (model frame), velocity_deg_s, torque_nm (the reading), "
         "reference_torque_nm (true muscle torque), limb_angle_deg (true β), set, rep, phase."
     ))(simulate)
 
 
-@handle_errors
+@handle_errors(flags={"fs_hz": "--fs", "reps": "--reps", "range_deg": "--range-deg"})
 def simulate(
-    out: Path = typer.Option(..., "--out", "-o", help="Output file (.csv or .parquet); '-' for stdout."),
+    out: Path = O.out("Output file (.csv or .parquet); '-' for stdout.", required=True),
     protocol: str = typer.Option("isokinetic", help="isometric | isokinetic | passive."),
     range_deg: tuple[float, float] = typer.Option((-90.0, 0.0), "--range-deg", metavar="LO HI",
                                                   help="Arm angle range, model frame, deg."),
@@ -37,24 +39,33 @@ def simulate(
     n_angles: int = typer.Option(7, help="Isometric: number of hold angles over the range."),
     hold_s: float = typer.Option(2.0, help="Isometric plateau, s."),
     ramp_s: float = typer.Option(0.1, help="Isokinetic acceleration ramp, s."),
-    effects: str = typer.Option("offset", help="Effects: offset,gravity,inertia,strap,friction (',' or '+')."),
-    set_: Optional[List[str]] = typer.Option(None, "--set", metavar="NAME=VALUE",
-                                             help="Any effect parameter, e.g. --set E=0.1 --set phi_deg=90."),
-    fmt: Optional[str] = typer.Option(None, "--format", help="csv | parquet (default from extension)."),
+    effects: str = typer.Option("offset", metavar="NAMES", help="Effects: offset,gravity,inertia,strap,friction or a --effect-file effect (',' or '+')."),
+    effect_file: Optional[List[Path]] = O.EFFECT_FILE,
+    set_: Optional[List[str]] = O.set_option("E=0.1 --set phi_deg=90"),
+    fmt: Optional[str] = O.FORMAT,
 ) -> None:
+    from isocorrect.cli import checks
+
+    checks.out_file(out, (".csv", ".parquet", ".pq", ""), fmt=fmt, allow_stdout=True)
+    with plugin_effects(effect_file):
+        _simulate(out, fmt, effects, set_, effect_file, dict(
+            protocol=protocol.lower(), range_deg=tuple(range_deg),
+            speeds_dps=list(speed_dps) if speed_dps else [60.0],
+            torques_nm=list(torque_nm) if torque_nm else [50.0],
+            profile=profile.lower(), contraction=contraction.lower(),
+            peak_angle_deg=peak_angle_deg, reps=reps, fs_hz=fs, noise_nm=noise_nm,
+            lowpass_hz=lowpass_hz, seed=seed, n_angles=n_angles, hold_s=hold_s,
+            ramp_s=ramp_s))
+
+
+def _simulate(out: Path, fmt, effects: str, set_, effect_files, spec_args: dict) -> None:
+    """Write the session: the model, the simulation, the file and what to do next."""
     from isocorrect.io.write import check_output_path, output_format, provenance, write_table
     from isocorrect.model import Model
     from isocorrect.simulation import SimulationSpec, simulate_session, spec_record
 
     model = Model(effects, **parse_set(set_))
-    spec = SimulationSpec(
-        protocol=protocol.lower(), range_deg=tuple(range_deg),
-        speeds_dps=list(speed_dps) if speed_dps else [60.0],
-        torques_nm=list(torque_nm) if torque_nm else [50.0],
-        profile=profile.lower(), contraction=contraction.lower(), peak_angle_deg=peak_angle_deg,
-        reps=reps, fs_hz=fs, noise_nm=noise_nm, lowpass_hz=lowpass_hz, seed=seed,
-        n_angles=n_angles, hold_s=hold_s, ramp_s=ramp_s,
-    ).check()
+    spec = SimulationSpec(**spec_args).check()
     output_format(out, fmt)  # before the work: .xlsx and friends are refused
     if str(out) != "-":
         check_output_path(out)
@@ -67,6 +78,8 @@ def simulate(
         message(f"wrote {out} ({len(df)} samples, {df['rep'].max()} repetitions, "
                 f"model {model.spec})")
         q = f'"{out}"' if " " in str(out) else str(out)
-        message(apply_hint(model, q, out="out/") + "   (correct it with the model that made it)")
-        message(f"  or: isocorrect diagnose {q} --model offset   (the file holds the true muscle "
-                "torque: find which effect the offset model misses)")
+        message(apply_hint(model, q, out="out/", effect_files=effect_files or ())
+                + "   (correct it with the model that made it)")
+        extra = "".join(f" --effect-file {f}" for f in effect_files or ())
+        message(f"  or: isocorrect diagnose {q} --model offset{extra}   (the file holds the "
+                "true muscle torque: find which effect the offset model misses)")

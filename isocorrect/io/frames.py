@@ -140,6 +140,34 @@ PRESETS: dict[str, AngleFrame] = {
 }
 
 
+#: What a turn of the limb is called where a preset knows the joint: the word for a
+#: counter-clockwise (positive) turn in the model frame, then for a clockwise one.
+DIRECTION_WORDS: dict[str, tuple[str, str]] = {
+    "knee": ("extension", "flexion"),
+    "contrex-knee": ("extension", "flexion"),
+    "elbow": ("flexion", "extension"),
+    "ankle": ("dorsiflexion", "plantar flexion"),
+}
+
+
+def direction_words(frame_name: str | None) -> tuple[str, str]:
+    """Words for a counter-clockwise and a clockwise turn in the model frame.
+
+    Parameters
+    ----------
+    frame_name : str or None
+        An angle-frame preset's name.
+
+    Returns
+    -------
+    tuple of str
+        ``("extension", "flexion")`` for the knee presets, ``("flexion", "extension")``
+        for the elbow, ``("dorsiflexion", "plantar flexion")`` for the ankle;
+        ``("ccw", "cw")`` where the frame does not say which joint it is.
+    """
+    return DIRECTION_WORDS.get(str(frame_name or "").lower(), ("ccw", "cw"))
+
+
 def get_frame(spec: "str | AngleFrame | None", default: str = "model") -> AngleFrame:
     """Resolve a frame from a preset name, a ``"sign,zero"`` string, or an AngleFrame.
 

@@ -7,7 +7,9 @@ prefix unless asked (``--show-personal`` on the command line,
 ``include_personal=True`` in the library). The rule is applied to any file whose
 name follows that pattern, whatever its format, so a renamed or broken export is
 covered too. The input is still identified exactly, by its SHA-256, in every
-output's provenance.
+output's provenance. A printed or recorded path that lost its prefix starts its file
+name with :data:`SHORTENED` (``… 10_59_09 AM 60 5 Left 1.csv``), so that nobody takes it
+for the real path; output files are named without the mark.
 """
 
 from __future__ import annotations
@@ -23,6 +25,10 @@ EXPORT_NAME = re.compile(
     r"(?P<set>\d+)"
     # what a copy or a repeated download adds: " (1)", " - Copy", " - Copy (2)", " copy 2"
     r"(?P<copy>\s*(?:\(\d+\)|-\s*copy(?:\s*\(\d+\))?|copy(?:\s*\d+)?))*\s*$", re.I)
+
+
+#: What stands in the place of a personal prefix left out of a printed or recorded path.
+SHORTENED = "… "
 
 
 def public_file_name(name: str) -> str:
@@ -53,7 +59,8 @@ def personal_prefix(name: str) -> str:
 
 
 def public_path(path: str | Path, include_personal: bool = False) -> str:
-    """``path`` as printed and recorded: its folders kept, the file's name public.
+    """``path`` as printed and recorded: its folders kept, the file's name public and,
+    where a prefix was left out, marked with :data:`SHORTENED`.
 
     Parameters
     ----------
@@ -70,7 +77,7 @@ def public_path(path: str | Path, include_personal: bool = False) -> str:
         return s
     p = Path(s)
     public = public_file_name(p.name)
-    return s if public == p.name else str(p.with_name(public))
+    return s if public == p.name else str(p.with_name(SHORTENED + public))
 
 
 class Scrubber:
@@ -96,8 +103,8 @@ class Scrubber:
             public = public_file_name(name)
             if public != name:
                 self._pairs[s] = public_path(s)
-                self._pairs[name] = public
-                self._pairs[Path(name).stem] = Path(public).stem
+                self._pairs[name] = SHORTENED + public
+                self._pairs[Path(name).stem] = SHORTENED + Path(public).stem
         self._order = sorted(self._pairs, key=len, reverse=True)  # whole paths first
 
     def __call__(self, text: str) -> str:
@@ -115,5 +122,5 @@ def scrub(text: str, paths: Iterable[str | Path]) -> str:
     return Scrubber(paths)(text)
 
 
-__all__ = ["EXPORT_NAME", "public_file_name", "personal_prefix", "public_path", "Scrubber",
+__all__ = ["EXPORT_NAME", "SHORTENED", "public_file_name", "personal_prefix", "public_path", "Scrubber",
            "scrub"]

@@ -1,0 +1,103 @@
+"""Option values checked before any work: one clear line naming the option, exit 2.
+
+A bad value is a usage error, said before a file is read or a fit is run, never a
+fit failure or a silent default later.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from isocorrect.errors import UsageError
+
+
+def _number(flag: str, value) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise UsageError(f"{flag} {value!r}: not a number") from None
+    if not math.isfinite(x):
+        raise UsageError(f"{flag} {value}: must be a finite number")
+    return x
+
+
+def positive(flag: str, value) -> None:
+    """``value`` (if given) is a finite number above zero."""
+    if value is not None and not _number(flag, value) > 0:
+        raise UsageError(f"{flag} {value:g}: must be above zero")
+
+
+def finite(flag: str, value) -> None:
+    """``value`` (if given) is a finite number."""
+    if value is not None:
+        _number(flag, value)
+
+
+def at_least(flag: str, value, low: int) -> None:
+    """``value`` (if given) is a whole number of at least ``low``."""
+    if value is not None and value < low:
+        raise UsageError(f"{flag} {value}: give at least {low}")
+
+
+def out_file(out, suffixes: tuple[str, ...], *, fmt: str | None = None,
+             allow_stdout: bool = False) -> None:
+    """``--out`` names a file (not a folder) whose extension says a format written here.
+
+    Parameters
+    ----------
+    out : str or Path or None
+    suffixes : tuple of str
+        Extensions the command writes (lower case, with the dot).
+    fmt : str, optional
+        ``--format`` as given: then the extension need not say it.
+    allow_stdout : bool
+        ``-`` (standard output) is allowed.
+    """
+    if out is None:
+        return
+    named = " or ".join(x for x in suffixes if x)
+    text = str(out)
+    if text == "-":
+        if not allow_stdout:
+            raise UsageError("--out -: this command writes a file; give its name")
+        return
+    if text.endswith(("/", "\\")) or Path(text).is_dir():
+        raise UsageError(f"--out {text}: names a folder; give a file name ({named})")
+    if fmt is None and Path(text).suffix.lower() not in suffixes:
+        raise UsageError(f"--out {text}: unknown output format "
+                         f"{Path(text).suffix or '(no extension)'}; use {named}")
+
+
+def out_folder_or_file(out: str | None, suffixes: tuple[str, ...], fmt: str | None) -> None:
+    """``--out`` of ``apply``: a folder (ends with '/', or exists as one), ``-``, or a file
+    whose extension (or ``--format``) is a format written here."""
+    if out is None or out == "-":
+        return
+    if out.endswith(("/", "\\")):
+        base = Path(out.rstrip("/\\") or "/")
+        if base.exists() and not base.is_dir():
+            raise UsageError(f"--out {out}: {base} is a file, not a folder")
+        return
+    if Path(out).is_dir():
+        return
+    out_file(out, suffixes, fmt=fmt)
+
+
+def output_suffix(path, suffixes: tuple[str, ...], flag: str) -> None:
+    """A figure or report file whose extension is one this command writes."""
+    if path is None:
+        return
+    text = str(path)
+    if text.endswith(("/", "\\")) or Path(text).is_dir():
+        raise UsageError(f"{flag} {text}: names a folder; give a file name "
+                         f"({' or '.join(suffixes)})")
+    if Path(text).suffix.lower() not in suffixes:
+        raise UsageError(f"{flag} {text}: unknown format {Path(text).suffix or '(none)'}; "
+                         f"use {' or '.join(suffixes)}")
+
+
+def choice(flag: str, value: str | None, choices: tuple[str, ...]) -> None:
+    """``value`` (if given) is one of ``choices`` (case-insensitive)."""
+    if value is not None and value.lower() not in choices:
+        raise UsageError(f"{flag} {value!r}: choose {', '.join(choices[:-1])} or {choices[-1]}")

@@ -1,0 +1,75 @@
+"""``isocorrect diagnose``: find the effect a model is missing and watch the error fall."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from isocorrect.cli import options as O
+from isocorrect.cli.common import apply_hint, command_class, handle_errors, message
+from isocorrect.cli.compare_cmd import (ARM, BIN_DEG, FLAGS, FREE, LADDER, REPORT, RUN, SET,
+                                        check_common, print_json, provenance, setup,
+                                        write_extras)
+
+HELP = ("Find the effect a model is missing: fit every catalogue effect (and --effect-file "
+        "plug-ins) not in the model, rank them by ΔBIC and cross-validated error on held-out "
+        "repetitions, flag implausible fits, and say when nothing in the catalogue reaches the "
+        "noise floor.")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("diagnose", help=HELP, cls=command_class())(diagnose)
+
+
+@handle_errors(flags=FLAGS)
+def diagnose(
+    run_path: Path = RUN,
+    model: str = typer.Option("offset", "--model", "-m", metavar="EFFECTS",
+                              help="The starting model, e.g. offset."),
+    set_: Optional[List[str]] = SET,
+    arm_length_cm: Optional[float] = ARM,
+    free: Optional[List[str]] = FREE,
+    effect_file: Optional[List[Path]] = O.EFFECT_FILE,
+    folds: int = typer.Option(5, "--folds", metavar="N",
+                              help="Cross-validation folds (whole repetitions)."),
+    steps: int = typer.Option(2, "--steps", metavar="N",
+                              help="At most this many effects added in turn."),
+    bin_deg: float = BIN_DEG,
+    json_: bool = O.JSON,
+    ladder: Optional[Path] = LADDER,
+    report: Optional[Path] = REPORT,
+    angle_frame: Optional[str] = O.ANGLE_FRAME,
+    column: Optional[List[str]] = O.COLUMN,
+    unit: Optional[List[str]] = O.UNIT,
+    fs: Optional[float] = O.FS,
+) -> None:
+    from isocorrect.cli import checks, render
+    from isocorrect.diagnose.diagnose import diagnose_run
+
+    checks.at_least("--folds", folds, 2)
+    checks.at_least("--steps", steps, 0)
+    check_common(bin_deg=bin_deg, arm_length_cm=arm_length_cm, fs=fs, ladder=ladder,
+                 report=report, run_path=run_path)
+    run, models, values, plugins = setup(run_path, [model], set_, arm_length_cm, effect_file,
+                                         frame=angle_frame, column=column, unit=unit, fs=fs)
+    m, fixed = models[0]
+    extra = {k: v for k, v in values.items() if k not in fixed}
+    d = diagnose_run(run, m, fixed=fixed, extra_free=free or [], extra_params=extra,
+                     plugins=plugins, folds=folds, steps=steps, bin_deg=bin_deg)
+    prov = provenance("diagnose", run, d.final.model, start_model=m.spec,
+                      plugins=[str(p) for p in (effect_file or [])])
+    doc = d.to_dict()
+    doc["provenance"] = prov
+    if json_:
+        print_json(doc)
+    else:
+        render.comparison(d.base, print)
+        print()
+        render.candidates(d, print)
+    write_extras(ladder, report, run, [(s.model.spec, s.comparison) for s in d.steps],
+                 [s.row() for s in d.steps], prov, d.words,
+                 candidates=[c.to_dict() for c in d.candidates if c.fit is not None])
+    if d.explained:
+        message(apply_hint(d.final.model, effect_files=effect_file or ()))

@@ -1,0 +1,101 @@
+"""The options several commands share, each declared once: its name, metavar and help.
+
+A command takes a shared option as its parameter's default (``json_: bool = JSON``);
+where the option's meaning depends on the command (what ``--out`` writes, whether
+``--arm-length-cm`` is required), a small factory takes that one difference.
+Only typer is imported here, so ``isocorrect --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import typer
+
+#: The angle-frame presets, as the help names them (isocorrect.io.frames.PRESETS).
+FRAME_NAMES = "model, knee, contrex-knee, elbow, ankle"
+
+ANGLE_FRAME = typer.Option(
+    None, "--angle-frame", metavar="FRAME",
+    help=f"How the file's angle maps to the model frame: a preset ({FRAME_NAMES}) or "
+         "'SIGN,ZERO' (e.g. '-1,0' = knee). Default: the file type's own frame.")
+
+COLUMN = typer.Option(
+    None, "--column", metavar="ROLE=NAME",
+    help="The file's column for a role (time, angle, velocity, torque...), e.g. "
+         "--column torque=Moment (repeatable).")
+
+UNIT = typer.Option(
+    None, "--unit", metavar="ROLE=UNIT",
+    help="Unit for a role, overriding the header, e.g. --unit torque=ft-lb (repeatable).")
+
+JSON = typer.Option(False, "--json", help="Machine-readable output (JSON) on stdout.")
+
+SHOW_PERSONAL = typer.Option(
+    False, "--show-personal",
+    help="Keep personal data (the subject's name in front of a Cybex export's file name, "
+         "a CON-TREX file's session section) in what is printed and written. Without it "
+         "they are left out everywhere.")
+
+EFFECT_FILE = typer.Option(
+    None, "--effect-file", metavar="FILE.py",
+    help="Load user effects from a Python file (repeatable; docs/plugins.md); name them "
+         "like catalogue effects.")
+
+CALIBRATION = typer.Option(
+    None, "--calibration", metavar="FILE",
+    help="Calibration file from 'isocorrect estimate-offset' (E, φ and their covariance).")
+
+FS = typer.Option(None, "--fs", metavar="HZ",
+                  help="Sampling rate, Hz, for tables without a time column.")
+
+LIMB_MASS_KG = typer.Option(None, "--limb-mass-kg", metavar="KG",
+                            help="Mass of the limb on the pad (segment + foot), kg.")
+
+LIMB_COM_CM = typer.Option(None, "--limb-com-cm", metavar="CM",
+                           help="Joint centre to the limb's centre of mass, cm.")
+
+WEIGH_ANGLE_DEG = typer.Option(
+    None, "--weigh-angle-deg", metavar="DEG",
+    help="Arm angle at which the ergometer weighed the limb (--gravity weigh), model "
+         "frame, deg.")
+
+FORMAT = typer.Option(None, "--format", metavar="csv|parquet",
+                      help="Output format (default from the file name's extension).")
+
+
+def arm_length_cm(required: bool = False, detail: str = "") -> Any:
+    """``--arm-length-cm``: the axis-to-pad distance l_e (required where ``required``)."""
+    return typer.Option(... if required else None, "--arm-length-cm", metavar="CM",
+                        help="Axis-to-pad distance l_e, cm" + (f" ({detail})" if detail else "")
+                        + ".")
+
+
+def out(what: str, *, required: bool = False, metavar: str = "FILE") -> Any:
+    """``--out``/``-o``: what the command writes there (``what``, one sentence)."""
+    return typer.Option(... if required else None, "--out", "-o", metavar=metavar, help=what)
+
+
+def set_option(example: str = "strap_k_n_per_m=500") -> Any:
+    """``--set NAME=VALUE``: any effect parameter (repeatable)."""
+    return typer.Option(None, "--set", metavar="NAME=VALUE",
+                        help=f"An effect parameter, e.g. --set {example} (repeatable; "
+                             "'isocorrect effects' lists them).")
+
+
+def gravity(choices: str, default_words: str) -> Any:
+    """``--gravity``: what the ergometer did about gravity (the command's choices)."""
+    return typer.Option(None, "--gravity", metavar=choices.replace(" ", ""),
+                        help="What the ergometer did about gravity: none (the limb's weight "
+                             "is in the reading) | perfect (removed exactly) | weigh (weighed "
+                             f"at one angle, --weigh-angle-deg){choices_extra(choices)}. "
+                             f"Default: {default_words}")
+
+
+def choices_extra(choices: str) -> str:
+    """The words for the ``table`` choice of ``--gravity``, where a command has it."""
+    if "table" not in choices:
+        return ""
+    return (" | table (the file's own per-degree table: removed from the reading of a file "
+            "that is not gravity-corrected, C = (R − table)/V, no limb mass needed; a file "
+            "corrected by its table keeps R = M − table and needs the limb)")
