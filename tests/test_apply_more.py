@@ -136,8 +136,8 @@ def test_batch_table_and_json_leave_out_the_subject_prefix(clinic, tmp_path, cap
     code, stdout, err = run(["apply", clinic, *OPTS, "--out", out, "--json"], capsys)
     assert code == 1
     doc = json.loads(stdout)
-    assert sorted(f["file"] for f in doc["files"]) == [
-        "P1/… 09_00_00 AM 60 5 Right 2.csv", f"P1/{SHOWN_NAME}", "P1/knee.csv"]
+    assert sorted(f["file"] for f in doc["files"]) == sorted([
+        "P1/… 09_00_00 AM 60 5 Right 2.csv", f"P1/{SHOWN_NAME}", "P1/knee.csv"])
     for who in ("Doe", "Jane", "Roe", "Max"):
         assert who not in err, err
         assert who not in json.dumps(doc["files"])

@@ -11,7 +11,7 @@ import typer
 from isocorrect.cli import options as O
 from isocorrect.cli.common import (STATE, command_class, err_console, handle_errors, message,
                                    out_console, parse_pairs, parse_set, plugin_effects,
-                                   register_inputs, wide_when_piped)
+                                   register_inputs, reworded, wide_when_piped)
 
 HELP = (
     "Correct recorded torque for the joint-axis offset (and gravity, inertia, strap, friction): "
@@ -23,8 +23,12 @@ HELP = (
 
 #: Library parameters → this command's options (for the words of errors).
 FLAGS = {"E": "--E", "phi_deg": "--phi-deg", "arm_length_m": "--arm-length-cm",
-         "limb_com_m": "--limb-com-cm", "gravity_model": "--gravity",
-         "noise_nm": "--noise-nm", "fs_hz": "--column time=NAME (apply needs a time column)"}
+         "limb_com_m": "--limb-com-cm", "gravity_model": "--gravity", "noise_nm": "--noise-nm",
+         "fs_hz": "--column time=NAME"}
+
+#: Library hints at options apply does not have, in apply's words.
+REWORD = {" or give the sampling rate with --fs": " (apply needs a time column; "
+          "isocorrect inspect --fs reads a table without one)"}
 
 #: Extensions apply writes the per-sample table as.
 OUT_SUFFIXES = (".csv", ".parquet", ".pq", "")
@@ -34,7 +38,7 @@ def register(app: typer.Typer) -> None:
     app.command("apply", help=HELP, cls=command_class())(apply)
 
 
-@handle_errors(flags=FLAGS)
+@handle_errors(flags=FLAGS, reword=REWORD)
 def apply(
     inputs: List[Path] = typer.Argument(..., metavar="INPUT", help="Session files or folders (one or more)."),
     calibration: Optional[Path] = O.CALIBRATION,
@@ -520,6 +524,8 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
     finally:
         if progress is not None:
             progress.stop()
+    for o in outcomes:  # a file's failure in apply's words
+        o.reason = reworded(o.reason, REWORD)
     counts = {k: sum(o.status == k for o in outcomes) for k in ("ok", "skipped", "failed")}
     if json_:
         sys.stdout.write(json.dumps({"counts": counts, "files": [o.to_dict() for o in outcomes]},

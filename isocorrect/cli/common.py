@@ -140,17 +140,19 @@ def quiet_broken_pipe() -> None:
         pass
 
 
-def handle_errors(func: Callable | None = None, *, flags: dict[str, str] | None = None):
+def handle_errors(func: Callable | None = None, *, flags: dict[str, str] | None = None,
+                  reword: dict[str, str] | None = None):
     """Turn library errors into one stderr line and an exit code (traceback with --debug).
 
     Use bare (``@handle_errors``) or with the command's own names for library
     parameters (``@handle_errors(flags={"arm_length_m": "--arm-length-cm"})``): an
     error that carries a ``param`` is worded with the option the user typed
-    (:func:`flag_for`). A closed stdout (``BrokenPipeError``, e.g. piped into
+    (:func:`flag_for`); ``reword`` replaces a library hint at an option this command
+    does not have by one that holds here. A closed stdout (``BrokenPipeError``, e.g. piped into
     ``head``) ends the command quietly with exit code 0.
     """
     if func is None:
-        return lambda f: handle_errors(f, flags=flags)
+        return lambda f: handle_errors(f, flags=flags, reword=reword)
     known = command_flags(func)
 
     @functools.wraps(func)
@@ -165,7 +167,7 @@ def handle_errors(func: Callable | None = None, *, flags: dict[str, str] | None 
         except IsocorrectError as exc:
             if STATE["debug"]:
                 raise
-            fail(error_text(exc, flags or {}, known), exc.exit_code)
+            fail(error_text(exc, flags or {}, known, reword or {}), exc.exit_code)
         except KeyboardInterrupt:
             sys.stderr.write("interrupted\n")
             raise typer.Exit(130)
@@ -212,10 +214,19 @@ def _value_text(value) -> str:
     return str(value) if str(value) else "''"
 
 
-def error_text(exc: IsocorrectError, flags: dict[str, str], known: set[str]) -> str:
+def reworded(text: str, reword: dict[str, str] | None) -> str:
+    """``text`` with each of the command's ``reword`` pairs (old words → new) replaced."""
+    for old, new in (reword or {}).items():
+        text = text.replace(old, new)
+    return text
+
+
+def error_text(exc: IsocorrectError, flags: dict[str, str], known: set[str],
+               reword: dict[str, str] | None = None) -> str:
     """The one line printed for ``exc``: prefixed with the option and value the user typed
-    when the error names a library parameter and not already an option."""
-    text = str(exc)
+    when the error names a library parameter and not already an option; the command's
+    ``reword`` pairs (old words → new) applied."""
+    text = reworded(str(exc), reword)
     param = getattr(exc, "param", None)
     if not param:
         return text

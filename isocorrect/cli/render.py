@@ -347,7 +347,8 @@ def _range_text(pl) -> str:
 
 def effect_catalogue(rows: list[dict], console) -> None:
     """The effect catalogue as a table (names never cut; the meaning column wraps)."""
-    t = Table(title="isocorrect effect catalogue (set any with --set NAME=VALUE)",
+    t = Table(title="isocorrect effect catalogue (give a value as in 'isocorrect apply … "
+                    "--set NAME=VALUE'; simulate, compare and diagnose too)",
               title_justify="left")
     t.add_column("effect", no_wrap=True)
     t.add_column("parameter", no_wrap=True, min_width=max(len(r["parameter"]) for r in rows))

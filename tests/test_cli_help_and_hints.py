@@ -1,0 +1,225 @@
+"""Every command's help says what each value is in words, and every hint the command line
+prints (its own, and the library's error messages it passes on) names an option that the
+command it speaks of really has."""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import re
+from pathlib import Path
+
+import pytest
+import typer
+
+from isocorrect.cli.main import app, main
+
+ROOT = Path(__file__).resolve().parents[1]
+PKG = ROOT / "isocorrect"
+FLAG = re.compile(r"(?<![\w-])--[a-zA-Z][\w-]*")
+#: "isocorrect apply …" (or "estimate-offset"): the options after it belong to that command.
+NAMED = re.compile(r"isocorrect (inspect|apply|estimate-offset|compare|diagnose|simulate|"
+                   r"effects)\b|\b(estimate-offset)\b")
+ROOT_OPTIONS = {"--debug", "--quiet", "--version", "--help", "-h", "-q"}
+
+
+def _group():
+    return typer.main.get_command(app)
+
+
+def options_of(command: str) -> set[str]:
+    cmd = _group().commands[command]
+    names = set(ROOT_OPTIONS)
+    for p in cmd.params:
+        names.update(getattr(p, "opts", ()))
+        names.update(getattr(p, "secondary_opts", ()))
+    return names
+
+
+COMMANDS = sorted(_group().commands)
+
+
+# -- help ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_help_names_values_in_words_not_python_types(command, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "200")
+    with pytest.raises(SystemExit) as ex:
+        main([command, "--help"])
+    assert ex.value.code == 0
+    text = capsys.readouterr().out
+    assert "Usage: isocorrect " + command in text
+    # no <int>, <list[Path]>, <str> ... and no Python annotation syntax at all
+    assert not re.search(r"<[A-Za-z_.]+(\[[^\]]*\])?>", text), text
+    assert not re.search(r"\b(list|tuple|dict|Optional)\[", text), text
+    for word in ("NoneType", "PosixPath", "<class"):
+        assert word not in text
+    # every option and argument has its own help
+    cmd = _group().commands[command]
+    assert cmd.help, command
+    for p in cmd.params:
+        if not getattr(p, "hidden", False):
+            assert p.help and len(p.help) > 5, (command, p.name)
+
+
+def test_root_help_lists_every_command(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    for c in COMMANDS:
+        assert c in text
+
+
+# -- hints -------------------------------------------------------------------------------
+
+def _texts(tree: ast.AST):
+    """(function name, text) of every string literal outside docstrings; an f-string is
+    one text with ``…`` where its values go."""
+    docs, inner = set(), set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef)) and node.body:
+            b = node.body[0]
+            if isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant):
+                docs.add(id(b.value))
+        if isinstance(node, ast.JoinedStr):
+            inner.update(id(v) for v in node.values)
+
+    def visit(node, func):
+        for child in ast.iter_child_nodes(node):
+            name = child.name if isinstance(child, (ast.FunctionDef, ast.ClassDef)) else func
+            if isinstance(child, ast.JoinedStr):
+                yield name, "".join(v.value if isinstance(v, ast.Constant) else "…"
+                                    for v in child.values)
+            elif (isinstance(child, ast.Constant) and isinstance(child.value, str)
+                  and id(child) not in docs and id(child) not in inner):
+                yield name, child.value
+            yield from visit(child, name)
+
+    yield from visit(tree, "")
+
+
+def _claims(text: str, default: set[str]):
+    """(command or None, flag): each option a text names, with the command it belongs to
+    (a command the text names before it, else one of ``default``)."""
+    cuts = [(m.start(), m.group(1) or m.group(2)) for m in NAMED.finditer(text)]
+    for m in FLAG.finditer(text):
+        named = [c for pos, c in cuts if pos < m.start()]
+        yield (named[-1] if named else None), m.group(0)
+
+
+#: Who says the words of each CLI function shared between commands.
+SHARED = {
+    "apply_hint": {"apply"}, "plugin_effects": {"apply", "simulate", "effects"},
+    "correction": {"apply"}, "rep_table": {"apply"}, "batch_table": {"apply"},
+    "batch_warnings": {"apply"}, "comparison": {"compare", "diagnose"},
+    "limb_angle_fit": {"compare"}, "candidates": {"diagnose"},
+    "calibration_report": {"estimate-offset"}, "effect_catalogue": {"effects"},
+    "session_info": {"inspect"}, "gravity": {"apply", "estimate-offset"},
+    "choices_extra": {"apply"},
+}
+#: Commands whose module is a file of cli/ (the others are shared: SHARED, or any command).
+MODULE_COMMANDS = {
+    "inspect_cmd": {"inspect"}, "apply_cmd": {"apply"},
+    "estimate_offset_cmd": {"estimate-offset"}, "compare_cmd": {"compare", "diagnose"},
+    "diagnose_cmd": {"diagnose"}, "simulate_cmd": {"simulate"}, "effects_cmd": {"effects"},
+    "main": {"inspect"},  # the root options, which every command has
+}
+#: Options that are arguments of a helper (the caller names the real option).
+GENERIC = {"--flag"}
+
+
+def _cli_claims():
+    for path in sorted((PKG / "cli").glob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        reword = {}
+        if path.stem.endswith("_cmd"):
+            reword = getattr(importlib.import_module(f"isocorrect.cli.{path.stem}"), "REWORD", {})
+        for func, text in _texts(tree):
+            if text in reword:  # the words a command replaces, not words it prints
+                continue
+            owners = MODULE_COMMANDS.get(path.stem) or SHARED.get(func)
+            for named, flag in _claims(text, owners or set()):
+                yield path.stem, func, text, named, owners, flag
+
+
+def test_every_hint_of_the_command_line_names_an_option_its_command_has():
+    problems = []
+    checked = 0
+    for module, func, text, named, owners, flag in _cli_claims():
+        if flag in GENERIC:
+            continue
+        targets = {named} if named else owners
+        if not targets:
+            if module in ("checks", "common", "options"):
+                # shared helpers: the option must exist on at least one command
+                targets = {next((c for c in COMMANDS if flag in options_of(c)), COMMANDS[0])}
+            else:
+                problems.append(f"{module}.{func}: no command known for {flag} in {text!r}")
+                continue
+        for c in targets:
+            checked += 1
+            if flag not in options_of(c):
+                problems.append(f"{module}.{func}: {c} has no {flag} ({text!r})")
+    assert checked > 100
+    assert not problems, "\n".join(problems)
+
+
+#: Which commands pass on the messages of each part of the library.
+LIBRARY_USERS = {
+    "io/readers": {"inspect", "apply", "estimate-offset", "compare", "diagnose"},
+    "io/session.py": {"inspect", "apply", "estimate-offset", "compare", "diagnose"},
+    "io/write.py": {"apply", "simulate"},
+    "calibrate": {"estimate-offset"},
+    "correct": {"apply"},
+    "batch.py": {"apply"},
+    "diagnose": {"compare", "diagnose"},
+}
+
+
+def _reword(command: str) -> dict[str, str]:
+    module = {"estimate-offset": "estimate_offset_cmd", "diagnose": "diagnose_cmd"}.get(
+        command, f"{command}_cmd")
+    return getattr(importlib.import_module(f"isocorrect.cli.{module}"), "REWORD", {})
+
+
+def test_every_library_hint_names_an_option_of_each_command_that_prints_it():
+    from isocorrect.cli.common import reworded
+
+    problems = []
+    checked = 0
+    for part, users in LIBRARY_USERS.items():
+        base = PKG / part
+        files = sorted(base.rglob("*.py")) if base.is_dir() else [base]
+        for path in files:
+            for func, text in _texts(ast.parse(path.read_text(encoding="utf-8"))):
+                for c in users:
+                    words = reworded(text, _reword(c))
+                    for named, flag in _claims(words, {c}):
+                        checked += 1
+                        if flag not in options_of(named or c):
+                            problems.append(f"{path.relative_to(PKG)} ({func}) printed by "
+                                            f"{named or c}: no {flag} in {words!r}")
+    assert checked > 50
+    assert not problems, "\n".join(problems)
+
+
+def test_the_hint_walk_finds_a_planted_wrong_option():
+    text = "give the value with --no-such-option"
+    assert [f for _, f in _claims(text, {"apply"}) if f not in options_of("apply")] == \
+        ["--no-such-option"]
+    # an option named after another command is checked against that command
+    assert list(_claims("next: isocorrect inspect FILE --fs 100", {"apply"})) == \
+        [("inspect", "--fs")]
+
+
+def test_apply_rewords_the_readers_hint_at_fs(tmp_path, capsys):
+    from tests._cli import run
+
+    f = tmp_path / "no_time.csv"
+    f.write_text("angle_deg,velocity_deg_s,torque_nm\n" +
+                 "".join(f"{-i * 0.5},{30},{20 + i % 7}\n" for i in range(400)))
+    code, _, err = run(["apply", f, "--E", "0", "--phi-deg", "0"], capsys)
+    assert code == 1 and "--fs" not in err.replace("inspect --fs", ""), err
+    assert "time column" in err and len(err.strip().splitlines()) == 1
+    code, out, err = run(["inspect", f, "--fs", "100", "--json"], capsys)
+    assert code == 0, err
