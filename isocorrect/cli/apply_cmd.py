@@ -22,8 +22,9 @@ HELP = (
 )
 
 #: Library parameters → this command's options (for the words of errors).
-FLAGS = {"E": "--E", "phi_deg": "--phi-deg", "arm_length_m": "--arm-length-cm",
-         "limb_com_m": "--limb-com-cm", "gravity_model": "--gravity", "noise_nm": "--noise-nm",
+FLAGS = {"E": "--E", "phi_deg": "--phi-deg", "arm_length_m": ("--arm-length-cm", 100),
+         "limb_com_m": ("--limb-com-cm", 100), "gravity_model": "--gravity",
+         "noise_nm": "--noise-nm",
          "fs_hz": "--column time=NAME"}
 
 #: Library hints at options apply does not have, in apply's words.

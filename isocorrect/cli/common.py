@@ -191,26 +191,30 @@ def command_flags(func: Callable) -> set[str]:
     return names
 
 
-def flag_for(param: str, flags: dict[str, str], known: set[str]) -> str | None:
-    """The command-line words for library parameter ``param`` on one command.
+def flag_for(param: str, flags: dict, known: set[str]) -> tuple[str | None, float]:
+    """The command-line words for library parameter ``param`` on one command, and the
+    factor from the library's unit to the option's (100 for ``arm_length_m`` →
+    ``--arm-length-cm``).
 
-    ``flags`` (the command's own map) first; else ``--`` + ``param`` with ``_`` → ``-``
-    where the command has that option; else ``--set PARAM`` where it has ``--set``;
-    else None (the error is printed as the library worded it).
+    ``flags`` (the command's own map: ``{"arm_length_m": ("--arm-length-cm", 100)}`` or
+    just a name) first; else ``--`` + ``param`` with ``_`` → ``-`` where the command has
+    that option; else ``--set PARAM`` where it has ``--set``; else None (the error is
+    printed as the library worded it).
     """
     if param in flags:
-        return flags[param]
+        entry = flags[param]
+        return (entry, 1.0) if isinstance(entry, str) else (entry[0], float(entry[1]))
     flag = "--" + param.replace("_", "-")
     if flag in known or not known:
-        return flag
+        return flag, 1.0
     if "--set" in known:
-        return f"--set {param}"
-    return None
+        return f"--set {param}", 1.0
+    return None, 1.0
 
 
-def _value_text(value) -> str:
-    if isinstance(value, float):
-        return f"{value:g}"
+def _value_text(value, factor: float = 1.0) -> str:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{value * factor:g}"
     return str(value) if str(value) else "''"
 
 
@@ -230,13 +234,13 @@ def error_text(exc: IsocorrectError, flags: dict[str, str], known: set[str],
     param = getattr(exc, "param", None)
     if not param:
         return text
-    flag = flag_for(param, flags, known)
+    flag, factor = flag_for(param, flags, known)
     if flag is None or flag.split()[0] in text:
         return text
     if exc.value is None:
         return f"{flag}: {text}"
     sep = "=" if flag.startswith("--set ") else " "
-    return f"{flag}{sep}{_value_text(exc.value)}: {text}"
+    return f"{flag}{sep}{_value_text(exc.value, factor)}: {text}"
 
 
 def parse_pairs(items: list[str] | None, flag: str) -> dict[str, str] | None:

@@ -18,7 +18,7 @@ HELP = ("Fit a model to a run that has a reference (reference torque or limb ang
         "models.")
 
 #: Library parameters → the options of compare and diagnose.
-FLAGS = {"arm_length_m": "--arm-length-cm", "fs_hz": "--fs"}
+FLAGS = {"arm_length_m": ("--arm-length-cm", 100), "fs_hz": "--fs"}
 
 #: What compare and diagnose write their figures as (besides report.html).
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")

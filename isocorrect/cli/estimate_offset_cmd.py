@@ -22,7 +22,7 @@ HELP = (
 
 
 #: Library parameters → this command's options (for the words of errors).
-FLAGS = {"arm_length_m": "--arm-length-cm", "limb_com_m": "--limb-com-cm",
+FLAGS = {"arm_length_m": ("--arm-length-cm", 100), "limb_com_m": ("--limb-com-cm", 100),
          "gravity_model": "--gravity", "f_scale": "--f-scale", "n_boot": "--bootstrap",
          "fs_hz": "--fs", "fit_mgl": "--fit-limb-weight"}
 

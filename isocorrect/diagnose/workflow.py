@@ -75,8 +75,8 @@ def build_models(specs: Sequence[str], values: dict[str, Any],
                           [*_fx.CATALOGUE.values(), *plugins]))
     unknown = [k for k in values if k not in known]
     if unknown:
-        raise ParameterError(f"unknown parameter {unknown[0]!r}", param="set",
-                             value=unknown[0])
+        raise ParameterError(f"unknown parameter {unknown[0]!r} ('isocorrect effects' "
+                             "lists them)", param="set", value=unknown[0])
     return models
 
 
