@@ -11,7 +11,9 @@ What it measures (each a fresh process, best of ``--repeat`` runs):
    bounds, against a floor: a separate Python process that reads the same file
    with pyarrow and writes a table of the output's shape (its rows, and as many
    float, integer, text and bool columns as the output has) with pyarrow.
-   Target: ≤ 1.5 × the floor.
+   Target: ≤ 1.5 × the floor. Then the same for a file of short movements (thousands
+   of repetitions), with the terminal report printed (not --quiet): printing the
+   per-repetition table must not dominate. Target: ≤ 1.5 × its floor too.
 2. A batch of 1,000 files of 6,000 rows: files per second with 1 and with 2
    workers. Target: ≥ 1.7 × faster with 2 (on a machine with ≥ 2 cores).
 3. ``isocorrect --help`` against ``python -c "import typer"``. Target ≤ 2 ×.
@@ -88,18 +90,24 @@ def timed(cmd: list[str], repeat: int, env=None) -> float:
     return best
 
 
-def make_session(path: Path, rows: int, fs_hz: float, seed: int = 1) -> None:
-    """A simulated knee session of about ``rows`` rows (offset+gravity, noise)."""
+def make_session(path: Path, rows: int, fs_hz: float, seed: int = 1,
+                 short: bool = False) -> None:
+    """A simulated knee session of about ``rows`` rows (offset+gravity, noise); ``short``:
+    movements of 10° at 300 °/s (thousands of repetitions in a long file)."""
     from isocorrect.correct.apply import write_columns
     from isocorrect.model import Model
     from isocorrect.simulation import SimulationSpec, simulate_session
 
     per_rep = 2 * (90 / 60 + 0.3) * fs_hz + 2 * (90 / 180 + 0.3) * fs_hz
+    if short:
+        per_rep = 2 * (10 / 300 + 0.04) * fs_hz
     reps = max(1, int(rows / per_rep) + 1)
     model = Model("offset+gravity", E=0.075, phi_deg=100, limb_mass_kg=4.5, limb_com_m=0.2)
-    spec = SimulationSpec(speeds_dps=[60.0, 180.0], torques_nm=[150.0], reps=reps,
-                          profile="physiological", contraction="concentric", fs_hz=fs_hz,
-                          noise_nm=0.5, lowpass_hz=min(20.0, fs_hz / 4), seed=seed)
+    extra = dict(range_deg=(-10.0, 0.0), ramp_s=0.02) if short else {}
+    spec = SimulationSpec(speeds_dps=[300.0] if short else [60.0, 180.0], torques_nm=[150.0],
+                          reps=reps, profile="physiological", contraction="concentric",
+                          fs_hz=fs_hz, noise_nm=0.5, lowpass_hz=min(20.0, fs_hz / 4),
+                          seed=seed, **extra)
     df = simulate_session(model, spec).iloc[:rows]
     cols = {k: df[k].to_numpy() for k in df.columns}
     write_columns(cols, path, {"tool": "isocorrect", "command": "simulate"})
@@ -130,6 +138,18 @@ def main() -> None:
         print(f"    floor (pyarrow read + write, separate process): {floor:6.2f} s")
         print(f"    isocorrect apply (samples + bounds + reps):     {app:6.2f} s")
         print(f"    ratio apply / floor: {app / floor:.2f}  (target ≤ 1.5)")
+
+        # 1b. a long file of short movements, its terminal report printed
+        short = tmp / "short.csv"
+        make_session(short, rows, fs_hz=1000.0, short=True)
+        print(f"\n[1b] apply on {rows:,} rows of short movements, report printed")
+        app = timed([PY, "-m", "isocorrect", "apply", str(short), *APPLY_OPTS,
+                     "--out", str(tmp / "short_out.csv"), "--force"], args.repeat, env)
+        reps = sum(1 for _ in open(tmp / "short_out_reps.csv")) - 2
+        shape = output_shape(tmp / "short_out.csv")
+        floor = timed([PY, "-c", FLOOR, str(short), str(tmp / "floor.csv"), shape], args.repeat)
+        print(f"    {reps:,} movements; floor {floor:6.2f} s, apply {app:6.2f} s, "
+              f"ratio {app / floor:.2f}  (target ≤ 1.5)")
 
         # 2. a batch
         one = tmp / "one.csv"

@@ -72,7 +72,7 @@ def correction(res, console, full_table: str) -> None:
     frame_txt = fr.get("description") or fr.get("name", "model")
     console.print(f"angle of peak β in the file's frame ({frame_txt}); work ∫C dθ over the "
                   "arm angle α raw, over the limb angle β corrected")
-    rep_table(res.rep_records(), console, level=float(unc["level"]), words=words,
+    rep_table(rep_rows(res.rep_columns), console, level=float(unc["level"]), words=words,
               full_table=full_table)
     for rr in s["ratios"]:
         console.print(f"{words[1]}/{words[0]} peak ratio at {rr['speed_dps']:g} °/s "
@@ -102,7 +102,38 @@ def rep_cells(r: dict, words: tuple[str, str] = ("ccw", "cw")) -> dict[str, str]
     }
 
 
-def shown_records(records: list, limit: int = MAX_TABLE_REPS) -> tuple[list, list, int]:
+class _Rows:
+    """The per-movement columns as a sequence of row dicts, each made only when read (a
+    long session prints a few of its thousands of rows)."""
+
+    def __init__(self, columns: dict):
+        self._cols = columns
+        keys = list(columns)
+        self._n = len(columns[keys[0]]) if keys else 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    def _row(self, i: int) -> dict:
+        out = {}
+        for k, col in self._cols.items():
+            v = col[i]
+            v = v.item() if hasattr(v, "item") else v
+            out[k] = None if isinstance(v, float) and not math.isfinite(v) else v
+        return out
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self._row(j) for j in range(*i.indices(self._n))]
+        return self._row(i if i >= 0 else self._n + i)
+
+
+def rep_rows(columns: dict) -> _Rows:
+    """Rows of a correction's per-movement columns (``CorrectionResult.rep_columns``)."""
+    return _Rows(columns)
+
+
+def shown_records(records, limit: int = MAX_TABLE_REPS) -> tuple[list, list, int]:
     """The first and last repetitions a terminal shows, and how many lie between them.
 
     Returns
@@ -117,15 +148,24 @@ def shown_records(records: list, limit: int = MAX_TABLE_REPS) -> tuple[list, lis
     return list(records[:half]), list(records[-half:]), len(records) - 2 * half
 
 
-def rep_table(records: list[dict], console, level: float = 0.95,
+def _table_width(cells: list[dict], cols) -> int:
+    """The width a rich table of ``cols`` needs for ``cells`` (one space of padding each
+    side of a column, one character per rule), without measuring every cell with rich."""
+    from rich.cells import cell_len
+
+    total = 1
+    for head, key in cols:
+        total += 3 + max([cell_len(head), *(cell_len(c[key]) for c in cells)])
+    return total
+
+
+def rep_table(records, console, level: float = 0.95,
               words: tuple[str, str] = ("ccw", "cw"), full_table: str = "") -> None:
     """The per-movement outcomes in the layout that fits the console without cutting
     a number: the full table; without the motion and power columns; or, narrower
     than that (an 80-column terminal), two plain lines per movement. A long session
     shows its first and last repetitions and says how many were left out and where
     the full table is (``full_table``)."""
-    from rich.measure import Measurement
-
     pct = f"{level * 100:g} %"
     head, tail, left_out = shown_records(records)
     cells = [rep_cells(r, words) for r in head]
@@ -144,10 +184,13 @@ def rep_table(records: list[dict], console, level: float = 0.95,
     title = f"per repetition: raw → corrected [{pct} bounds]"
 
     def row(c, cols):
-        return [f"{c['peak']} {c['peak_b']}" if k == "peak+" else
-                f"{c['work']} {c['work_b']}" if k == "work+" else c[k] for _, k in cols]
+        return [c[k] for _, k in cols]
 
+    for c in cells + tail_cells:
+        c["peak+"], c["work+"] = f"{c['peak']} {c['peak_b']}", f"{c['work']} {c['work_b']}"
     for cols in layouts:
+        if _table_width(cells + tail_cells, cols) > console.width:
+            continue
         t = Table(title=title, title_justify="left")
         for name, _ in cols:
             t.add_column(name, justify="left" if name in ("torque", "motion", "phase")
@@ -158,12 +201,10 @@ def rep_table(records: list[dict], console, level: float = 0.95,
             t.add_row(*(["…"] * len(cols)), end_section=True)
         for c in tail_cells:
             t.add_row(*row(c, cols))
-        if Measurement.get(console, console.options.update_width(10_000),
-                           t).maximum <= console.width:
-            console.print(t)
-            if gap:
-                console.print(gap)
-            return
+        console.print(t)
+        if gap:
+            console.print(gap)
+        return
     console.print(f"per repetition, raw → corrected [{pct} bounds]:")
     for c in cells + ([None] if left_out else []) + tail_cells:
         if c is None:
