@@ -50,7 +50,7 @@ def apply(
     offset_sd_cm: Optional[float] = typer.Option(None, "--offset-sd-cm", metavar="CM", help="SD of the offset, cm."),
     e_sd: Optional[float] = typer.Option(None, "--E-sd", metavar="SD", help="SD of E."),
     phi_sd_deg: Optional[float] = typer.Option(None, "--phi-sd-deg", metavar="DEG", help="SD of φ, deg."),
-    limb_mass_kg: Optional[float] = O.LIMB_MASS_KG,
+    limb_mass_kg: Optional[float] = O.limb_mass_kg(),
     limb_mass_sd_kg: Optional[float] = typer.Option(None, "--limb-mass-sd-kg", metavar="KG", help="SD of the limb mass, kg."),
     limb_com_cm: Optional[float] = O.LIMB_COM_CM,
     limb_com_sd_cm: Optional[float] = typer.Option(None, "--limb-com-sd-cm", metavar="CM", help="SD of the centre of mass, cm."),

@@ -70,10 +70,9 @@ def estimate_offset(
     bins: int = typer.Option(8, metavar="N", help="Angle bins of the residual table."),
     max_nfev: Optional[int] = typer.Option(None, "--max-nfev", hidden=True,
                                            help="Evaluation budget per start (advanced)."),
-    limb_mass_kg: Optional[float] = typer.Option(
-        None, "--limb-mass-kg", metavar="KG", help="Reference method: mass of the limb on the "
-        "pad, kg (with --limb-com-cm). The fit then models its weight and the gravity residual "
-        "the ergometer's own weighing leaves with the offset present."),
+    limb_mass_kg: Optional[float] = O.limb_mass_kg(
+        "Reference method, with --limb-com-cm: the fit then models the limb's weight and the "
+        "gravity residual the ergometer's own weighing leaves with the offset present."),
     limb_com_cm: Optional[float] = O.LIMB_COM_CM,
     gravity: Optional[str] = O.gravity("none | perfect | weigh", "as apply: none when the "
                                        "files say they are not gravity-corrected, perfect "

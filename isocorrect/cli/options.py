@@ -49,8 +49,13 @@ CALIBRATION = typer.Option(
 FS = typer.Option(None, "--fs", metavar="HZ",
                   help="Sampling rate, Hz, for tables without a time column.")
 
-LIMB_MASS_KG = typer.Option(None, "--limb-mass-kg", metavar="KG",
-                            help="Mass of the limb on the pad (segment + foot), kg.")
+
+def limb_mass_kg(detail: str = "") -> Any:
+    """``--limb-mass-kg``: the mass of the limb on the pad (``detail``: what it does here)."""
+    return typer.Option(None, "--limb-mass-kg", metavar="KG",
+                        help="Mass of the limb on the pad (segment + foot), kg."
+                             + (f" {detail}" if detail else ""))
+
 
 LIMB_COM_CM = typer.Option(None, "--limb-com-cm", metavar="CM",
                            help="Joint centre to the limb's centre of mass, cm.")
