@@ -10,7 +10,7 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import handle_errors, message
+from isocorrect.cli.common import command_class, handle_errors, message
 
 HELP = (
     "Write one self-contained HTML page (no network; the photos embedded) to calibrate the "
@@ -24,7 +24,7 @@ PAGE_NAME = "photo-calibration.html"
 
 
 def register(app: typer.Typer) -> None:
-    app.command("calibrate-photo", help=HELP)(calibrate_photo)
+    app.command("calibrate-photo", help=HELP, cls=command_class())(calibrate_photo)
 
 
 @handle_errors

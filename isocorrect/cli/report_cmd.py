@@ -10,7 +10,8 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import STATE, handle_errors, message, parse_pairs, register_inputs
+from isocorrect.cli.common import (STATE, command_class, handle_errors, message, parse_pairs, plugin_effects,
+                                   register_inputs)
 
 REPORT_HELP = (
     "Correct sessions and write one self-contained HTML report per session (no network; "
@@ -22,8 +23,8 @@ REPORT_HELP = (
 )
 
 SUMMARIZE_HELP = (
-    "Gather a folder of corrected outputs ('apply' writes <name>_corrected_reps.csv) into one "
-    "tidy table per study: one row per file x movement, and beside it (<stem>_ratios) one row "
+    "Gather a folder of corrected outputs ('apply' writes NAME_corrected_reps.csv) into one "
+    "tidy table per study: one row per file x movement, and beside it (STEM_ratios) one row "
     "per subject x speed x ratio. Output .parquet or .csv (schema: docs/summarize.md). "
     "Exit codes: 0 ok, 1 input error, 2 usage error."
 )
@@ -42,7 +43,7 @@ def _report_options() -> list[inspect.Parameter]:
         inspect.Parameter("out", inspect.Parameter.KEYWORD_ONLY, annotation=Path,
                           default=typer.Option(..., "--out", "-o",
                                                help="Folder for the reports "
-                                                    "(<name>_report.html).")),
+                                                    "(NAME_report.html).")),
         inspect.Parameter("involved", inspect.Parameter.KEYWORD_ONLY,
                           annotation=Optional[str],
                           default=typer.Option(None, "--involved",
@@ -104,14 +105,15 @@ def report(**kw) -> None:
     show_personal = kw.pop("show_personal")
     kw["columns"] = parse_pairs(kw.pop("column"), "--column")
     kw["units"] = parse_pairs(kw.pop("unit"), "--unit")
-    settings = build_settings(**kw)
-    settings.include_personal = show_personal
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out} is a file; reports go into a folder")
-    files = _files(inputs, out)
-    register_inputs(files)
-    written = write_reports(files, settings, out, thresholds=th,
-                            involved=involved.lower() if involved else None)
+    with plugin_effects(kw.pop("effect_file", None)):
+        settings = build_settings(**kw)
+        settings.include_personal = show_personal
+        if out.exists() and not out.is_dir():
+            raise UsageError(f"--out {out} is a file; reports go into a folder")
+        files = _files(inputs, out)
+        register_inputs(files)
+        written = write_reports(files, settings, out, thresholds=th,
+                                involved=involved.lower() if involved else None)
     for p in written:
         sys.stdout.write(f"{p}\n")
     if not STATE["quiet"]:
@@ -127,7 +129,7 @@ def summarize(
     folder: Path = typer.Argument(..., metavar="CORRECTED_DIR",
                                   help="Folder of corrected outputs (from 'apply')."),
     out: Path = typer.Option(..., "--out", "-o", help="outcomes.parquet or outcomes.csv; the "
-                             "ratios go beside it (<stem>_ratios.<ext>)."),
+                             "ratios go beside it (STEM_ratios.EXT)."),
     inputs: Optional[Path] = typer.Option(None, "--inputs", help="Folder of the original "
                                           "inputs: side and joint read from the file whose "
                                           "SHA-256 each output records."),
@@ -164,5 +166,5 @@ def summarize(
 
 
 def register(app: typer.Typer) -> None:
-    app.command("report", help=REPORT_HELP)(handle_errors(report))
-    app.command("summarize", help=SUMMARIZE_HELP)(summarize)
+    app.command("report", help=REPORT_HELP, cls=command_class())(handle_errors(report))
+    app.command("summarize", help=SUMMARIZE_HELP, cls=command_class())(summarize)

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from isocorrect.correct import ApplySettings, CorrectionResult, correct_file
-from isocorrect.io.privacy import Scrubber, personal_prefix
+from isocorrect.io.privacy import SHORTENED, Scrubber, personal_prefix, public_file_name
 from isocorrect.io.readers import read_session
 from isocorrect.outcomes.peaks import FilePeaks, file_peaks, session_facts, subject_tag
 from isocorrect.outcomes.ratios import Thresholds, call_changes, subject_ratios
@@ -134,7 +134,10 @@ def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
 
 
 def report_name(cs: CorrectedSession) -> str:
-    """The report's file name: the input's public stem + ``_report.html``."""
+    """The report's file name: the input's public stem + ``_report.html`` (unmarked, as the
+    other outputs' names are: the subject's name left out, no shortening mark)."""
+    if cs.result.summary["input"].startswith(SHORTENED):
+        return Path(public_file_name(cs.path.name)).stem + "_report.html"
     return Path(cs.result.summary["input"]).stem + "_report.html"
 
 
