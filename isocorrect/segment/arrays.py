@@ -1,0 +1,120 @@
+"""Small array helpers of the segmentation: runs, interval labels, per-label medians and maxima.
+
+See docs/segmentation.md for the rules these helpers serve.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+def runs(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and stop indices of runs of equal values.
+
+    Parameters
+    ----------
+    values : ndarray
+
+    Returns
+    -------
+    (starts, stops) : ndarray of int
+        Run ``i`` covers ``values[starts[i]:stops[i]]``; empty arrays for an empty input.
+    """
+    n = values.size
+    if n == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    cut = np.flatnonzero(values[1:] != values[:-1]) + 1
+    return np.concatenate(([0], cut)), np.concatenate((cut, [n]))
+
+
+def as_int_array(extra: dict[str, Any], key: str, n: int) -> np.ndarray | None:
+    """``extra[key]`` as integers when it is a finite per-sample array of length ``n``, else None."""
+    try:
+        arr = np.asarray(extra[key], dtype=float)
+    except (KeyError, TypeError, ValueError):
+        return None
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        return None
+    return arr.astype(int)
+
+
+def label(n: int, starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
+    """1-based interval number per sample (0 outside); the intervals must not overlap."""
+    lab = np.zeros(n, int)
+    if starts.size:
+        mark = np.zeros(n + 1, int)
+        ids = np.arange(1, starts.size + 1)
+        np.add.at(mark, starts, ids)
+        np.add.at(mark, stops, -ids)
+        lab = np.cumsum(mark[:-1])
+    return lab
+
+
+def label_median(values: np.ndarray, label0: np.ndarray, k: int,
+                 default: np.ndarray) -> np.ndarray:
+    """Median of ``values`` per 0-based label (``k`` labels; ``default`` where a label is empty)."""
+    out = np.asarray(default, float).copy()
+    if values.size == 0:
+        return out
+    order = np.lexsort((values, label0))
+    v, lab = values[order], label0[order]
+    cnt = np.bincount(lab, minlength=k)
+    first = np.concatenate(([0], np.cumsum(cnt)[:-1]))
+    has = cnt > 0
+    lo = first[has] + (cnt[has] - 1) // 2
+    hi = first[has] + cnt[has] // 2
+    out[has] = 0.5 * (v[lo] + v[hi])
+    return out
+
+
+def segment_max(x: np.ndarray, starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
+    """Maximum of ``x`` over each [start, stop) (non-empty, increasing, non-overlapping)."""
+    if starts.size == 0:
+        return np.zeros(0)
+    xs = np.concatenate((x, [x[-1]]))
+    idx = np.empty(2 * starts.size, int)
+    idx[0::2] = starts
+    idx[1::2] = stops
+    return np.maximum.reduceat(xs, idx)[0::2]
+
+
+def moving_average(x: np.ndarray, width: int) -> np.ndarray:
+    """Centred moving average over ``width`` samples (edges average what exists).
+
+    Never exceeds the signal's own maximum, so it cannot overshoot a plateau.
+    """
+    x = np.asarray(x, float)
+    if width <= 1 or x.size == 0:
+        return x
+    half = width // 2
+    cs = np.concatenate(([0.0], np.cumsum(x)))
+    idx = np.arange(x.size)
+    lo = np.maximum(idx - half, 0)
+    hi = np.minimum(idx + half + 1, x.size)
+    return (cs[hi] - cs[lo]) / (hi - lo)
+
+
+def mode_positive(x: np.ndarray) -> int:
+    """Most frequent positive value of ``x`` (0 when there is none)."""
+    x = x[x > 0]
+    if x.size == 0:
+        return 0
+    vals, counts = np.unique(x, return_counts=True)
+    return int(vals[np.argmax(counts)])
+
+
+def majority_phases(phase: np.ndarray, movement: np.ndarray, k: int) -> np.ndarray:
+    """Most frequent of con/ecc/iso among each movement's samples (``passive`` if none)."""
+    if k == 0:
+        return np.zeros(0, dtype=str)
+    codes = ("con", "ecc", "iso")
+    code = np.full(phase.size, -1)
+    for i, name in enumerate(codes):
+        code[phase == name] = i
+    sel = (movement > 0) & (code >= 0)
+    counts = np.bincount((movement[sel] - 1) * 3 + code[sel], minlength=3 * k).reshape(k, 3)
+    out = np.array(codes, dtype=object)[np.argmax(counts, axis=1)]
+    out[counts.sum(axis=1) == 0] = "passive"
+    return out.astype(str)
