@@ -64,8 +64,13 @@ def test_isometric_holds_are_contractions():
     reps = res.reps
     assert len(reps) == 4 and set(reps["kind"]) == {"iso"} and set(reps["phase"]) == {"iso"}
     assert reps["work_j"].isna().all()
-    # true peak: 80 N·m times the profile at each angle (constant profile: 80)
-    np.testing.assert_allclose(reps["peak_torque_nm"], 80.0, atol=0.5)
+    # true peak: 80 N·m times the profile at each angle (constant profile: 80); the peak
+    # reported is the largest recorded sample, raised by the noise (0.3 N·m) on a plateau
+    assert np.all(reps["peak_torque_nm"] > 80.0) and np.all(reps["peak_torque_nm"] < 80.0 + 6 * 0.3)
+    c = res.samples["torque_corrected_nm"].to_numpy()
+    for _, row in reps.iterrows():  # the largest sample of the corrected curve in the hold
+        sel = (res.samples["time_s"] >= row["start_s"]) & (res.samples["time_s"] <= row["end_s"])
+        assert row["peak_torque_nm"] == pytest.approx(np.max(c[sel.to_numpy()]), abs=1e-6)
 
 
 def test_no_movement_gives_a_warning_not_an_error():

@@ -152,8 +152,8 @@ def test_a_step_at_the_start_of_a_movement_does_not_overshoot():
     peak, idx = peak_values(seg, c, smooth_n=11)
     assert peak[0] == pytest.approx(100.0, abs=1e-9)
     # the perturbation code sees the same smooth and cap
-    assert peak_at(seg, c, idx, smooth_n=11)[0] == pytest.approx(peak[0], abs=1e-9)
-    assert peak_at(seg, 1.01 * c, idx, smooth_n=11)[0] == pytest.approx(101.0, abs=1e-9)
+    assert peak_at(seg, c, idx, smooth_n=11, smoothed=True)[0] == pytest.approx(peak[0], abs=1e-9)
+    assert peak_at(seg, 1.01 * c, idx, smooth_n=11, smoothed=True)[0] == pytest.approx(101.0, abs=1e-9)
 
 
 def test_sweeps_carrying_only_the_limb_weight_are_passive_and_out_of_the_ratios():

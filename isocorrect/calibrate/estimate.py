@@ -27,6 +27,7 @@ from isocorrect.calibrate import methods as M
 from isocorrect.calibrate.schema import OffsetNumbers
 from isocorrect.calibrate.uncertainty import Z95, block_bootstrap_covariance, ess_covariance
 from isocorrect.errors import FitError, InputError, UsageError
+from isocorrect.segment import motion_direction
 from isocorrect.units import G
 
 METHOD_NAMES = ("reference", "limb-angle", "gravity")
@@ -717,7 +718,8 @@ def _mgl_checks(est) -> None:
 
 
 def _moving(data: Pooled, ok: np.ndarray) -> np.ndarray:
-    """Samples where the arm moves (> 1 °/s), from the angle."""
+    """Samples inside a sweep of the segmentation (:func:`isocorrect.segment.motion_direction`),
+    from the angle, run by run."""
     out = np.zeros(ok.sum(), bool)
     a, t, run = data.alpha_rad[ok], data.time_s[ok], data.run[ok]
     for k in np.unique(run):
@@ -726,5 +728,5 @@ def _moving(data: Pooled, ok: np.ndarray) -> np.ndarray:
             continue
         tt = t[sel]
         if np.all(np.diff(tt) > 0):
-            out[sel] = np.abs(np.gradient(a[sel], tt)) > math.radians(1.0)
+            out[sel] = motion_direction(tt, np.gradient(a[sel], tt)) != 0
     return out

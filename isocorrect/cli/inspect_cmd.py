@@ -99,6 +99,9 @@ def _print_human(info: dict) -> None:
                          f"{info['duration_s']:.4g} s")
     reps = info["repetitions"]
     t.add_row("repetitions", f"{reps if reps is not None else '?'}  ({info['repetitions_from']})")
+    stated = info.get("repetitions_stated") or {}
+    if stated:
+        t.add_row("stated", "; ".join(f"{v} by {k}" for k, v in stated.items()))
     t.add_row("phases", ", ".join(f"{k} {v}" for k, v in info["phases"].items()))
     t.add_row("angle (file)", _fmt_range(info["angle_file_deg"], "deg"))
     t.add_row("angle (model)", _fmt_range(info["angle_model_deg"], "deg"))

@@ -1031,9 +1031,13 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
                                  if seg.programmed_speed_dps is not None else np.zeros(k)),
         "start_s": t[seg.starts] if k else np.zeros(0),
         "end_s": t[seg.stops - 1] if k else np.zeros(0),
-        "peak_torque_raw_nm": raw_o["peak_nm"],
+        # the peaks as vendor reports give them (the largest sample); the smoothed
+        # estimator, which the bounds are built on, under its own name
+        "peak_torque_raw_nm": raw_o["peak_max_nm"],
         "peak_torque_raw_max_nm": raw_o["peak_max_nm"],
-        "peak_torque_nm": cor_o["peak_nm"],
+        "peak_torque_raw_smoothed_nm": raw_o["peak_nm"],
+        "peak_torque_nm": cor_o["peak_max_nm"],
+        "peak_torque_smoothed_nm": cor_o["peak_nm"],
         "peak_torque_lo_nm": cor_o["peak_nm"] - z * sp,
         "peak_torque_hi_nm": cor_o["peak_nm"] + z * sp,
         "angle_of_peak_raw_deg": raw_o["peak_angle_deg"],
@@ -1047,6 +1051,7 @@ def _rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, alpha, bet
         "power_w": cor_o["power_w"],
         "power_lo_w": cor_o["power_w"] - z * spw,
         "power_hi_w": cor_o["power_w"] + z * spw,
+        **{key: cor_o[key] for key in cor_o if key.startswith(("time_to_peak", "rfd_"))},
     }
     rows = {key: (np.broadcast_to(np.asarray(v), (k,)).copy() if np.ndim(v) == 0
                   else np.asarray(v)) for key, v in rows.items()}

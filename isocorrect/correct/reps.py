@@ -228,6 +228,19 @@ def peak_max_values(seg: Segmentation, torque_nm: np.ndarray) -> np.ndarray:
                        seg.starts, seg.stops)
 
 
+def peak_max_index(seg: Segmentation, torque_nm: np.ndarray) -> np.ndarray:
+    """Sample index of each movement's largest sample in its torque direction (the first)."""
+    if seg.n_movements == 0:
+        return np.zeros(0, int)
+    c = np.asarray(torque_nm, float)
+    inside = seg.movement > 0
+    vals = np.where(inside, seg.sample_direction * c, -np.inf)
+    peak = segment_max(vals, seg.starts, seg.stops)
+    hit = np.flatnonzero(inside & (vals == peak[np.maximum(seg.movement - 1, 0)]))
+    _, first = np.unique(seg.movement[hit], return_index=True)
+    return hit[first]
+
+
 def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
                 smooth_n_iso: int | None = None,
                 arc_deg: float | None = PEAK_SMOOTH_ARC_DEG,
@@ -323,16 +336,18 @@ def peak_angle_noise_sd(seg: Segmentation, angle_rad: np.ndarray, smooth_nm: np.
 
 def peak_at(seg: Segmentation, torque_nm: np.ndarray, index: np.ndarray, *, smooth_n: int = 1,
             smooth_n_iso: int | None = None,
-            arc_deg: float | None = PEAK_SMOOTH_ARC_DEG) -> np.ndarray:
-    """The smoothed torque, signed by each movement's direction, at given samples.
+            arc_deg: float | None = PEAK_SMOOTH_ARC_DEG, smoothed: bool = True) -> np.ndarray:
+    """The torque, signed by each movement's direction, at given samples (one per movement).
 
-    The same smooth and cap as :func:`peak_values`, evaluated only at ``index`` (one
-    per movement): how a peak moves when the torque curve is perturbed.
+    How a peak moves when the torque curve is perturbed: with ``smoothed`` (default) the
+    same smooth and cap as :func:`peak_values`; without, the recorded samples.
     """
     k = seg.n_movements
     if k == 0:
         return np.zeros(0)
     c = np.asarray(torque_nm, float)
+    if not smoothed:
+        return seg.direction * c[np.asarray(index, dtype=np.int64)]
     n = c.size
     index = np.asarray(index, dtype=np.int64)
     out = c[index].copy()
@@ -405,11 +420,16 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
     Returns
     -------
     dict of ndarray (one value per movement)
-        ``peak_nm`` (magnitude, on the smooth), ``peak_index``, ``peak_angle_deg``,
-        ``peak_max_nm`` (the largest sample, unsmoothed), ``peak_smooth_nm`` (the
-        smoothed curve, per sample), ``peak_window_n`` (each movement's window),
-        ``work_j`` = ∫ C dθ over the active samples (trapezoidal; positive
-        concentric), ``power_w`` = work / active duration, ``duration_s``.
+        ``peak_nm`` (magnitude, on the smooth: the estimator the bounds are built on),
+        ``peak_index``, ``peak_angle_deg``, ``peak_max_nm`` (the largest recorded sample
+        in the movement's torque direction, as vendor reports give it) and
+        ``peak_max_index`` (its sample), ``peak_smooth_nm`` (the smoothed curve, per
+        sample), ``peak_window_n`` (each movement's window), ``work_j`` = ∫ C dθ over the
+        active samples (trapezoidal; positive concentric), ``power_w`` = work / active
+        duration,
+        ``duration_s``; for isometric contractions (NaN for the others)
+        ``time_to_peak_s`` and ``rfd_0_50_nm_s``, ``rfd_0_100_nm_s``, ``rfd_0_200_nm_s``
+        (:func:`isocorrect.segment.contraction_timing`).
     """
     th = np.asarray(angle_rad, float)
     peak, pidx, sm = peak_values(seg, torque_nm, smooth_n=smooth_n, smooth_n_iso=smooth_n_iso,
@@ -417,10 +437,28 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
     work, dur = work_values(seg, th, torque_nm, time_s)
     with np.errstate(invalid="ignore", divide="ignore"):
         power = np.where(dur > 0, work / np.where(dur > 0, dur, 1.0), np.nan)
-    return {"peak_nm": peak, "peak_index": pidx, "peak_angle_deg": th[pidx] / DEG,
-            "peak_max_nm": peak_max_values(seg, torque_nm),
-            "peak_smooth_nm": sm, "peak_window_n": peak_widths(seg, smooth_n, arc_deg),
-            "work_j": work, "power_w": power, "duration_s": dur}
+    out = {"peak_nm": peak, "peak_index": pidx, "peak_angle_deg": th[pidx] / DEG,
+           "peak_max_nm": peak_max_values(seg, torque_nm),
+           "peak_max_index": peak_max_index(seg, torque_nm),
+           "peak_smooth_nm": sm, "peak_window_n": peak_widths(seg, smooth_n, arc_deg),
+           "work_j": work, "power_w": power, "duration_s": dur}
+    out.update(_iso_timing(seg, time_s, torque_nm))
+    return out
+
+
+def _iso_timing(seg: Segmentation, time_s: np.ndarray, torque_nm: np.ndarray):
+    """Time to peak and RFD windows per movement: isometric contractions only (NaN else)."""
+    iso = np.flatnonzero(seg.kind == "iso")
+    t = np.asarray(time_s, float)
+    timing = contraction_timing(t, np.asarray(torque_nm, float), seg.starts[iso],
+                                seg.stops[iso], seg.direction[iso])
+    out = {}
+    for key, v in timing.items():
+        col = np.full(seg.n_movements, np.nan)
+        col[iso] = v
+        out[key] = col
+    return out
+
 
 def _speed_groups(speed_dps: np.ndarray) -> np.ndarray:
     """Group label per movement: target speeds within 10 % of each other are one speed.

@@ -928,7 +928,7 @@ def interval_from_draws(central, draws, level: float, noise_sd=0.0, noise_normal
 
 
 #: Movement outcomes bounded by :func:`monte_carlo_bounds`: outcome key → (value, lo, hi) columns.
-_OUTCOME_COLUMNS = {"peak_nm": ("peak_torque_nm", "peak_torque_lo_nm", "peak_torque_hi_nm"),
+_OUTCOME_COLUMNS = {"peak_nm": ("peak_torque_smoothed_nm", "peak_torque_lo_nm", "peak_torque_hi_nm"),
                     "work_j": ("work_j", "work_lo_j", "work_hi_j"),
                     "power_w": ("power_w", "power_lo_w", "power_hi_w")}
 

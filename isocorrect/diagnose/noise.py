@@ -50,6 +50,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from isocorrect.errors import InputError
+from isocorrect.segment import motion_direction
 
 #: The smallest noise floor reported, N·m (numerical precision of a noise-free file).
 MIN_FLOOR_NM = 1e-6
@@ -96,15 +97,10 @@ class NoiseFloor:
                 "lower_bound": self.lower_bound, "note": self.note}
 
 
-def movement_direction(alpha_dot_rad_s, threshold_frac: float = 0.02) -> np.ndarray:
-    """−1, 0, +1 per sample: the sign of α̇, zero below ``threshold_frac`` × max |α̇|."""
-    v = np.asarray(alpha_dot_rad_s, dtype=float)
-    vmax = float(np.max(np.abs(v))) if v.size else 0.0
-    if vmax == 0.0:
-        return np.zeros(v.size, dtype=int)
-    out = np.sign(v).astype(int)
-    out[np.abs(v) <= threshold_frac * vmax] = 0
-    return out
+def movement_direction(alpha_dot_rad_s, time_s) -> np.ndarray:
+    """−1, 0, +1 per sample: the direction of the arm inside each sweep the segmentation
+    finds (:func:`isocorrect.segment.motion_direction`), 0 on a still arm."""
+    return motion_direction(time_s, alpha_dot_rad_s)
 
 
 def _runs(keys: np.ndarray) -> np.ndarray:
@@ -236,7 +232,7 @@ def noise_floor_nm(residual_nm, alpha_rad, **kwargs) -> float:
 
 def _repeat(r, a, v, t, condition, rep, tol) -> NoiseFloor | None:
     n = r.size
-    direction = movement_direction(v)
+    direction = movement_direction(v, t)
     cond = np.zeros(n) if condition is None else _codes(condition)
     repc = np.zeros(n) if rep is None else _codes(rep)
     moving = direction != 0

@@ -9,10 +9,10 @@ from isocorrect.segment.arrays import majority_phases, moving_average, segment_m
 from isocorrect.segment.checks import stated_counts
 from isocorrect.segment.contractions import contraction_timing
 from isocorrect.segment.core import segment
-from isocorrect.segment.movements import find_sweeps, program_modes, programmed
+from isocorrect.segment.movements import find_sweeps, motion_direction, program_modes, programmed
 from isocorrect.segment.repetitions import marker_array
 from isocorrect.segment.result import PHASES, Segmentation
 
 __all__ = ["segment", "Segmentation", "PHASES", "majority_phases", "program_modes",
-           "programmed", "find_sweeps", "marker_array", "moving_average", "segment_max",
+           "programmed", "find_sweeps", "motion_direction", "marker_array", "moving_average", "segment_max",
            "contraction_timing", "stated_counts"]

@@ -56,7 +56,7 @@ def still_torque(t: np.ndarray, c: np.ndarray, still: np.ndarray, noise_nm: floa
     """Resting level and thresholds of the torque on a still arm.
 
     Rest candidates are still samples with |C| below :data:`REST_FRACTION` of the
-    99th-percentile |C| of the still samples; each run of them gives its median at its
+    file's 99th-percentile |C|; each run of them gives its median at its
     middle time, interpolated in between (a drifting zero is followed).
 
     Parameters
@@ -74,7 +74,7 @@ def still_torque(t: np.ndarray, c: np.ndarray, still: np.ndarray, noise_nm: floa
     """
     n = c.size
     a = np.abs(c)
-    scale = float(np.percentile(a[still], 99)) if np.any(still) else 0.0
+    scale = float(np.percentile(a, 99)) if n else 0.0
     rest = still & (a < max(0.5, 5.0 * noise_nm, REST_FRACTION * scale))
     s, e = runs(rest.astype(int))
     keep = rest[s] & (e - s >= 3) if s.size else np.zeros(0, bool)
@@ -87,7 +87,7 @@ def still_torque(t: np.ndarray, c: np.ndarray, still: np.ndarray, noise_nm: floa
         level = np.zeros(n)
     excess = np.abs(c - level)
     sd = max(float(noise_nm), _rest_noise(c, rest))
-    top = float(np.percentile(excess[still], 99)) if np.any(still) else 0.0
+    top = float(np.percentile(excess, 99)) if n else 0.0
     core = max(0.5, 5.0 * sd, ISO_ACTIVE_FRACTION * top)
     edge = min(core, max(0.25, 3.0 * sd, ISO_EDGE_FRACTION * top))
     return StillTorque(level, excess, core, edge, sd)

@@ -16,6 +16,7 @@ from isocorrect.segment.arrays import (as_int_array, label, label_median, moving
 from isocorrect.segment.result import (RETURN_SPEED_FACTOR, SPEED_SMOOTH_S, STILL_DPS,
                                        SWEEP_EDGE_FRACTION, SWEEP_GAP_S, SWEEP_MIN_RANGE_DEG,
                                        SWEEP_MIN_TOP_DPS)
+from isocorrect.units import DEG
 
 _MODE_WORDS = {"con": "con", "kons": "con", "konz": "con", "conc": "con", "concentric": "con",
                "ecc": "ecc", "eks": "ecc", "exz": "ecc", "exc": "ecc", "eccentric": "ecc",
@@ -167,9 +168,12 @@ def _bridge_gaps(sgn: np.ndarray, dt: float) -> np.ndarray:
 def _trim(speed: np.ndarray, s: np.ndarray, e: np.ndarray, top: np.ndarray):
     """Each run [s, e) trimmed to its samples above :data:`SWEEP_EDGE_FRACTION` of its top."""
     n = speed.size
+    if s.size == 0:  # no run left: nothing to index (a creeping hold, below the sweep speed)
+        return np.zeros(0, int), np.zeros(0, int), np.zeros(0)
     run_id = label(n, s, e) - 1
     inside = run_id >= 0
-    above = inside & (speed >= SWEEP_EDGE_FRACTION * np.where(inside, top[run_id], np.inf))
+    own_top = np.where(inside, top[np.maximum(run_id, 0)], np.inf)
+    above = inside & (speed >= SWEEP_EDGE_FRACTION * own_top)
     idx = np.flatnonzero(above)
     rid = run_id[idx]
     first = np.full(s.size, -1)
@@ -253,3 +257,27 @@ def sweeps(t: np.ndarray, vel_dps: np.ndarray, extra: dict[str, Any],
     prog, mode = programmed(extra, metadata, n, (st + sp) // 2)
     is_return = (prog > 0) & (meas > RETURN_SPEED_FACTOR * prog)
     return Sweeps(st, sp, sg, top, meas, prog, mode, is_return, lab)
+
+
+def motion_direction(time_s: np.ndarray, alpha_dot_rad_s: np.ndarray) -> np.ndarray:
+    """Per sample: the direction of the motion inside a sweep (+1 ccw, −1 cw), 0 elsewhere.
+
+    The sweeps :func:`segment` finds (``compare``, ``diagnose`` and ``estimate-offset``
+    use this, so that every command sees the same movements and holds).
+
+    Parameters
+    ----------
+    time_s : ndarray
+        Sample times, s (increasing).
+    alpha_dot_rad_s : ndarray
+        Arm velocity, rad/s.
+
+    Returns
+    -------
+    ndarray of int
+    """
+    t = np.asarray(time_s, float)
+    vel_dps = np.asarray(alpha_dot_rad_s, float) / DEG
+    st, sp, sg, _ = find_sweeps(t, vel_dps)
+    lab = label(vel_dps.size, st, sp)
+    return np.where(lab > 0, sg[np.maximum(lab - 1, 0)] if st.size else 0, 0).astype(int)

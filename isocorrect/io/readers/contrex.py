@@ -109,6 +109,9 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
     name = raw.name
     sections, data_lines = parse_sections(text, name)
     if data_lines is None:
+        if str(name).lower().endswith(".cta"):  # the header a practice trial leaves behind
+            raise InputError("CON-TREX .CTA file: a practice trial without samples (no [data] "
+                             "section); nothing to read", path=name)
         raise InputError("CON-TREX file without a [data] section (truncated?)", path=name)
     if not data_lines:
         raise InputError("CON-TREX file with an empty [data] section", path=name)
@@ -193,6 +196,10 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
         v = _get(sections, "setup", key)
         if v and _num(v[0]) is not None:
             md[f"{key.replace(' ', '_')}_deg"] = _num(v[0])
+    term = _get(sections, "configuration", "termination type") or []
+    term_val = _get(sections, "configuration", "termination val") or []
+    if any("repetition" in x.lower() for x in term) and term_val and _num(term_val[0]):
+        md["termination_repetitions"] = int(_num(term_val[0]))
     grav = _get(sections, "configuration", "gravity")
     gravity_corrected = None
     if grav:

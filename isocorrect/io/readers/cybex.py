@@ -220,14 +220,16 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
                         "joint")
     else:
         frame = get_frame(angle_frame)
+    # one line per cause: an isometric file has no motion to take a sign from
     if known:
         torque_file = torque_abs * direction
+        warnings.append("Cybex torque is unsigned: its sign is taken from the direction of "
+                        "motion, which is right for concentric work only")
     else:
         torque_file = torque_abs * frame.sign  # positive in the model frame
-        warnings.append("torque direction unknown (speed zero throughout, isometric): torque "
-                        "taken as positive in the model frame (knee extension for 'knee')")
-    warnings.append("Cybex torque is unsigned: its sign is taken from the direction of motion, "
-                    "which is right for concentric work only")
+        warnings.append("Cybex torque is unsigned and its direction unknown: the arm does not "
+                        "move (isometric); torque taken as positive in the model frame (knee "
+                        "extension for 'knee')")
 
     extra = {}
     if status is not None:

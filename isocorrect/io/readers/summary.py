@@ -4,55 +4,36 @@ from __future__ import annotations
 
 import numpy as np
 
+from isocorrect.segment import segment
 from isocorrect.units import DEG
 
 
-def movement_runs(time_s, alpha_dot_rad_s, *, frac: float = 0.3, min_s: float = 0.1):
-    """Runs of one sign of velocity with |α̇| above ``frac`` of its peak, lasting ``min_s``.
+def segmentation(session):
+    """The session's movements, contractions and repetitions (:func:`isocorrect.segment.segment`
+    on the reading, as ``apply`` finds them on the corrected torque)."""
+    return segment(session.time_s, session.alpha_dot_rad_s, session.torque_nm, session.extra,
+                   metadata=session.metadata)
+
+
+def count_repetitions(session, seg=None) -> tuple[int | None, str]:
+    """Repetitions and where the count came from (the segmentation's method).
+
+    Parameters
+    ----------
+    session : Session
+    seg : Segmentation, optional
+        Already computed (:func:`segmentation`).
 
     Returns
     -------
-    list of (start_index, stop_index, sign)
+    (count, source) : int or None, str
     """
-    v = np.asarray(alpha_dot_rad_s, dtype=float)
-    t = np.asarray(time_s, dtype=float)
-    peak = float(np.max(np.abs(v))) if v.size else 0.0
-    if peak < 1.0 * DEG:
-        return []
-    s = np.where(np.abs(v) > frac * peak, np.sign(v), 0).astype(int)
-    edges = np.flatnonzero(np.diff(s)) + 1
-    starts = np.r_[0, edges]
-    stops = np.r_[edges, s.size]
-    runs = [(int(a), int(b), int(s[a])) for a, b in zip(starts, stops)
-            if s[a] != 0 and t[b - 1] - t[a] >= min_s]
-    return runs
-
-
-def count_repetitions(session) -> tuple[int | None, str]:
-    """Repetitions and where the count came from (markers, rep column, velocity, torque)."""
-    md, ex = session.metadata, session.extra
-    if md.get("repetitions") is not None:
-        return int(md["repetitions"]), "file markers"
-    if "rep" in ex:
-        r = np.asarray(ex["rep"])
-        try:
-            r = r.astype(float)
-            n = int(np.unique(r[r > 0]).size) if "set" not in ex else int(
-                np.unique(np.stack([np.asarray(ex["set"], float), r], 1)[r > 0], axis=0).shape[0])
-            return n, "rep column"
-        except (TypeError, ValueError):
-            pass
-    runs = movement_runs(session.time_s, session.alpha_dot_rad_s)
-    if runs:
-        n_pos = sum(1 for r in runs if r[2] > 0)
-        n_neg = sum(1 for r in runs if r[2] < 0)
-        return max(n_pos, n_neg), "velocity sign changes"
-    tq = np.abs(session.torque_nm)
-    if tq.size and tq.max() > 0:
-        on = (tq > 0.3 * tq.max()).astype(int)
-        n = int(np.count_nonzero(np.diff(np.r_[0, on]) == 1))
-        return n, "torque above 30 % of its peak (isometric)"
-    return None, "none found"
+    seg = segmentation(session) if seg is None else seg
+    if seg.n_movements == 0:
+        return 0, f"{seg.method}: none found"
+    if np.all(seg.kind == "iso"):
+        return seg.n_repetitions, f"{seg.method}: isometric contractions"
+    return seg.n_repetitions, seg.method
 
 
 def phase_counts(session) -> dict[str, int]:
@@ -74,7 +55,7 @@ def summarize(session, include_personal: bool = False) -> dict:
     """A plain dict describing ``session`` (no personal data unless asked).
 
     Keys: source, dialect, verified, sha256, columns, units, samples,
-    sampling_rate_hz, duration_s, repetitions, repetitions_from, phases,
+    sampling_rate_hz, duration_s, repetitions, repetitions_from, repetitions_stated, phases,
     angle_file_deg (min, max), angle_model_deg (min, max), velocity_deg_s,
     torque_nm (min, max), frame, gravity_corrected, gravity_table, metadata,
     warnings, provenance_command.
@@ -85,7 +66,8 @@ def summarize(session, include_personal: bool = False) -> dict:
     frame = AngleFrame(fr.get("name", "model"), fr.get("sign", 1.0), fr.get("zero_deg", 0.0))
     a_model = session.alpha_rad / DEG
     a_file = frame.from_model_deg(session.alpha_rad)
-    n_reps, src = count_repetitions(session)
+    seg = segmentation(session)
+    n_reps, src = count_repetitions(session, seg)
     md = {k: v for k, v in session.metadata.items()
           if k != "personal" or include_personal}
     verified = not any("not verified" in w for w in session.warnings)
@@ -109,6 +91,7 @@ def summarize(session, include_personal: bool = False) -> dict:
         "duration_s": float(t[-1] - t[0]) if t.size else 0.0,
         "repetitions": n_reps,
         "repetitions_from": src,
+        "repetitions_stated": dict(seg.checks.get("stated", {})),
         "phases": phase_counts(session),
         "angle_file_deg": [float(np.min(a_file)), float(np.max(a_file))],
         "angle_model_deg": [float(np.min(a_model)), float(np.max(a_model))],
@@ -122,6 +105,6 @@ def summarize(session, include_personal: bool = False) -> dict:
         "limb_angle": session.limb_angle_rad is not None,
         "extra_channels": sorted(session.extra),
         "metadata": md,
-        "warnings": list(session.warnings),
+        "warnings": list(session.warnings) + list(seg.warnings),
         "provenance_command": session.provenance.get("command"),
     }
