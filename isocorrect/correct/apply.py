@@ -733,6 +733,9 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         for row, (lo_r, hi_r) in zip(ratio_rows, mc["ratio_bounds"]):
             row["lo"], row["hi"] = lo_r, hi_r
         sd = mc["sd"]
+    # the bounds are built on the smoothed peak; the recorded peak lies within them too
+    rep_cols["peak_torque_hi_nm"] = np.maximum(rep_cols["peak_torque_hi_nm"],
+                                               rep_cols["peak_torque_nm"])
     if not noise_known and not unc.names:  # nothing the bounds could cover: none claimed
         sd = np.full(n, np.nan)
         for key in ("peak_torque_lo_nm", "peak_torque_hi_nm", "work_lo_j", "work_hi_j",
