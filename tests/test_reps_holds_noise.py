@@ -134,10 +134,13 @@ def test_the_peak_never_exceeds_the_samples_it_comes_from(profile):
     for k in range(len(reps)):
         sel = cols["movement"] == k + 1
         sign = 1.0 if reps["torque_direction"][k] == "ccw" else -1.0
-        assert reps["peak_torque_nm"][k] <= np.max(sign * cols["torque_corrected_nm"][sel])
-        assert reps["peak_torque_raw_nm"][k] <= np.max(sign * cols["torque_raw_nm"][sel])
+        assert reps["peak_torque_smoothed_nm"][k] <= np.max(sign * cols["torque_corrected_nm"][sel])
+        assert reps["peak_torque_raw_smoothed_nm"][k] <= np.max(sign * cols["torque_raw_nm"][sel])
+        # the reported peaks are the largest samples themselves
+        assert reps["peak_torque_nm"][k] == pytest.approx(np.max(sign * cols["torque_corrected_nm"][sel]))
+        assert reps["peak_torque_raw_nm"][k] == pytest.approx(np.max(sign * cols["torque_raw_nm"][sel]))
     # the truth is 100 N·m (constant) or a smooth peak of 100 N·m (physiological)
-    np.testing.assert_allclose(reps["peak_torque_nm"], 100.0, atol=1.5)
+    np.testing.assert_allclose(reps["peak_torque_smoothed_nm"], 100.0, atol=1.5)
 
 
 def test_a_step_at_the_start_of_a_movement_does_not_overshoot():

@@ -123,7 +123,7 @@ def test_cw_ccw_ratio_bounds_take_each_draws_largest_peaks():
     ratios = []
     for p in parameter_draws(m, unc):
         r = correct_session(s, m.with_params(**p), Uncertainty(noise_nm=0.0)).reps
-        pk = r["peak_torque_nm"].to_numpy()
+        pk = r["peak_torque_smoothed_nm"].to_numpy()  # the ratios compare the smoothed peaks
         cw = r["torque_direction"].to_numpy() == "cw"
         ratios.append(pk[cw].max() / pk[~cw].max())
     lo, hi = np.quantile(ratios, [0.025, 0.975])

@@ -543,4 +543,10 @@ __all__ = ["Segmentation", "segment", "outcomes", "ratios", "peak_smooth", "movi
            "peak_values", "peak_at", "peak_widths", "peak_max_values", "work_values",
            "peak_angle_noise_sd",
            "movement_smooth", "segment_max", "PEAK_SMOOTH_ARC_DEG",
-           "majority_phases", "program_modes", "PHASES"]
+           "majority_phases", "program_modes", "PHASES", "peak_max_index", "contraction_timing",
+           # the segmentation's helpers and constants, re-exported from isocorrect.segment
+           "_runs", "_as_int_array", "_marker_array", "_programmed", "_sweeps", "_label_median",
+           "_label", "_mode_positive", "STILL_DPS", "SWEEP_MIN_TOP_DPS", "SWEEP_EDGE_FRACTION",
+           "SWEEP_GAP_S", "ISO_MIN_S", "ISO_SEPARATION_S", "RETURN_SPEED_FACTOR",
+           "SPEED_GROUP_REL", "SWEEP_MIN_RANGE_DEG", "SPEED_SMOOTH_S", "SWEEP_ACTIVE_FRACTION",
+           "SWEEP_CORE_S", "PASSIVE_FRACTION", "ISO_PLATEAU_FACTOR", "ISO_WARN_S"]

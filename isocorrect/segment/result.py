@@ -56,11 +56,6 @@ ISO_VALLEY_FRACTION = 0.5
 #: Windows of the rate of torque development from a contraction's onset (s).
 RFD_WINDOWS_S = (0.05, 0.1, 0.2)
 
-_MODE_WORDS = {"con": "con", "kons": "con", "konz": "con", "conc": "con", "concentric": "con",
-               "ecc": "ecc", "eks": "ecc", "exz": "ecc", "exc": "ecc", "eccentric": "ecc",
-               "cpm": "passive", "pas": "passive", "passive": "passive",
-               "iso": "iso", "isom": "iso", "isometric": "iso"}
-
 
 @dataclass
 class Segmentation:
