@@ -5,7 +5,8 @@ The segmentation (movements, isometric contractions, repetitions, phases) is
 
 Outcomes per movement
 ---------------------
-- peak torque: the largest |C| in the movement's torque direction, taken on a
+- smoothed peak torque (``peak_nm``; the estimator the error bounds and the ratios are
+  built on): the largest |C| in the movement's torque direction, taken on a
   Savitzky–Golay smooth (cubic) that damps the sensor noise that would
   otherwise inflate the maximum. The window is the shorter of
   ``peak_smooth_s`` (default 0.1 s) and an arc of the movement: it spans at
@@ -22,9 +23,11 @@ Outcomes per movement
   there), and the peak is capped at the movement's largest sample, so it
   never exceeds every sample it comes from (a cubic overshoots a step by
   ≈ 8 %); the angle of peak is read at the smoothed maximum;
-- the largest sample (``peak_max_nm``): the unsmoothed maximum of |C| in the
-  torque direction, as vendor reports give it (noise raises it by about one
-  noise SD on a flat top);
+- the largest sample (``peak_max_nm``, at ``peak_max_index``): the unsmoothed maximum
+  of |C| in the torque direction, as vendor reports give it (noise raises it by about
+  one noise SD on a flat top): the peak the per-repetition table reports;
+- isometric contractions: time to peak and rate of torque development from the onset
+  (:func:`isocorrect.segment.contraction_timing`);
 - work ``W = ∫ C dθ`` over the movement's active samples (trapezoidal). Raw
   work integrates the reading over the arm angle α; corrected work integrates
   the corrected torque over the LIMB angle β, because the muscle works through

@@ -36,19 +36,15 @@ def count_repetitions(session, seg=None) -> tuple[int | None, str]:
     return seg.n_repetitions, seg.method
 
 
-def phase_counts(session) -> dict[str, int]:
-    """Samples per phase: the file's phase column if any, else from torque × velocity."""
+def phase_counts(session, seg=None) -> dict[str, int]:
+    """Samples per phase: the file's phase column if any, else the segmentation's phases."""
     ex = session.extra
     if "phase" in ex:
         vals, counts = np.unique(np.asarray(ex["phase"]).astype(str), return_counts=True)
         return {str(v): int(c) for v, c in zip(vals, counts)}
-    v, q = session.alpha_dot_rad_s, session.torque_nm
-    peak = float(np.max(np.abs(v))) if v.size else 0.0
-    moving = np.abs(v) > max(0.1 * peak, 2 * DEG)
-    power = v * q
-    return {"concentric": int(np.count_nonzero(moving & (power > 0))),
-            "eccentric": int(np.count_nonzero(moving & (power < 0))),
-            "still or slow": int(np.count_nonzero(~moving))}
+    seg = segmentation(session) if seg is None else seg
+    vals, counts = np.unique(seg.phase, return_counts=True)
+    return {str(v): int(c) for v, c in zip(vals, counts)}
 
 
 def summarize(session, include_personal: bool = False) -> dict:
@@ -92,7 +88,7 @@ def summarize(session, include_personal: bool = False) -> dict:
         "repetitions": n_reps,
         "repetitions_from": src,
         "repetitions_stated": dict(seg.checks.get("stated", {})),
-        "phases": phase_counts(session),
+        "phases": phase_counts(session, seg),
         "angle_file_deg": [float(np.min(a_file)), float(np.max(a_file))],
         "angle_model_deg": [float(np.min(a_model)), float(np.max(a_model))],
         "velocity_deg_s": [float(np.min(session.alpha_dot_rad_s / DEG)),
