@@ -1,14 +1,16 @@
 """A model: a set of effects, its parameters, and the closed-form forward and
-inverse maps between muscle torque and ergometer reading (DESIGN §2).
+inverse maps between muscle torque and ergometer reading (docs/catalogue.md).
 
 Forward (muscle torque C_m → reading R), with every term evaluated at the
-samples' α, α̇, α̈::
+arm's α, α̇, α̈ (the recorded ones after the angle-channel effects)::
 
     Q = C_m − Σ limb_torque                 (inertia I β̈, weight m g l_G cos β)
     M = V·Q − S·ds/dα − g·|Q|·(ds/dα)/s     (S: strap force, g: friction gain)
-    R = M − G_erg(α) + Σ reading_term       (ergometer gravity model, plug-ins)
+    R₀ = M − G_erg(α) + Σ reading_term      (ergometer gravity model, plug-ins)
+    R = sensor(R₀)                          (torque channel: gain, zero offset)
 
-Inverse (R → C_m), exact: with M_t = R + G_erg + S·ds/dα and w = g·(ds/dα)/s,
+Inverse (R → C_m), exact: R₀ = sensor⁻¹(R); with M_t = R₀ + G_erg + S·ds/dα
+and w = g·(ds/dα)/s,
 ``Q = M_t / (V − w·sgn(M_t))`` (the sign of Q is that of M_t while
 V − |w| > 0), then C_m = Q + Σ limb_torque. Plug-in terms that depend on C_m
 and bring no inverse of their own are inverted by fixed-point iteration.
@@ -217,11 +219,42 @@ class Model:
         p = self.params
         return Geometry.at(alpha_rad, p["E"], p["phi_deg"] * DEG, p["arm_length_m"])
 
+    def arm_geometry(self, kin: Kinematics) -> Geometry:
+        """β, V, s... at the arm's angles for the recorded kinematics ``kin``."""
+        return self.geometry(self.arm_kinematics(kin).alpha_rad)
+
+    def arm_kinematics(self, kin: Kinematics) -> Kinematics:
+        """The arm's kinematics from the recorded ones (encoder zero, channel lag...)."""
+        for e in self.effects:
+            if "kinematics" in e.hooks:
+                kin = e.kinematics(kin, self.params)
+        return kin
+
     def context(self, kin: Kinematics, muscle_torque_nm=None) -> Context:
-        """The shared evaluation context for ``kin``."""
+        """The shared evaluation context for the recorded kinematics ``kin``."""
         c = None if muscle_torque_nm is None else as_array(muscle_torque_nm, len(kin))
-        return Context(kin=kin, geom=self.geometry(kin.alpha_rad), params=dict(self.params),
-                       muscle_torque_nm=c)
+        moved = any("kinematics" in e.hooks for e in self.effects)
+        arm = self.arm_kinematics(kin) if moved else kin
+        return Context(kin=arm, geom=self.geometry(arm.alpha_rad), params=dict(self.params),
+                       muscle_torque_nm=c, recorded=kin if moved else None,
+                       to_arm=self.arm_kinematics if moved else None)
+
+    def _sensor(self, reading: np.ndarray, ctx: Context, contrib=None) -> np.ndarray:
+        """The torque channel's record of R₀ (sensor hooks in order)."""
+        for e in self.effects:
+            if "sensor" in e.hooks:
+                new = as_array(e.sensor(reading, ctx), len(reading))
+                if contrib is not None:
+                    contrib[e.name] = contrib[e.name] + (new - reading)
+                reading = new
+        return reading
+
+    def _sensor_inverse(self, recorded: np.ndarray, ctx: Context) -> np.ndarray:
+        """R₀ from the recorded torque (exact inverses, in reverse order)."""
+        for e in reversed(self.effects):
+            if "sensor" in e.hooks:
+                recorded = as_array(e.sensor_inverse(recorded, ctx), len(recorded))
+        return recorded
 
     def _hooks(self, ctx: Context) -> dict[str, dict[str, np.ndarray]]:
         """Every effect's hook values at ``ctx``, evaluated once."""
@@ -295,7 +328,7 @@ class Model:
                 c = c + as_array(e.reading_term(ctx), n)
             contrib[e.name] = c
         contrib["offset"] = contrib.get("offset", np.zeros(n)) + (g.V - 1.0) * cm
-        reading = cm + sum(contrib.values())
+        reading = self._sensor(cm + sum(contrib.values()), ctx, contrib)
         out = {"reading_nm": reading, "muscle_torque_nm": cm, "transmitted_nm": q,
                "V": g.V, "beta_rad": g.beta_rad,
                "strap_force_n": self._sum(hooks, "axial", n)}
@@ -339,8 +372,8 @@ class Model:
         -------
         (muscle_torque_nm, beta_rad) : ndarray, ndarray
         """
-        r = as_array(reading_nm, len(kin)).astype(float)
         ctx = self.context(kin)
+        r = self._sensor_inverse(as_array(reading_nm, len(kin)).astype(float), ctx)
         parts = self._parts(ctx)
         cm = self._inverse_core(ctx, r, parts)
         if any(e.has_reading_term for e in self.effects):

@@ -56,8 +56,8 @@ HEADER = "from isocorrect.effects.base import Effect, Parameter\n"
     ("class A(Effect):\n    name = 'offset'\n    def reading_term(self, ctx): return 0.0\n"
      "    has_reading_term = True\n", "catalogue"),
     ("class A(Effect):\n    name = 'a'\n", "overrides no hook"),
-    ("class A(Effect):\n    name = 'a'\n    def reading_term(self, ctx): return 1.0\n",
-     "has_reading_term"),
+    ("class A(Effect):\n    name = 'a'\n    def sensor(self, r, ctx): return 2 * r\n",
+     "sensor_inverse"),
     ("class A(Effect):\n    name = 'a'\n    parameters = (Parameter('E', '1', 'x', 0, (0, 1)),)\n"
      "    has_reading_term = True\n    def reading_term(self, ctx): return 0.0\n", "already"),
     ("class A(Effect):\n    name = 'a'\n    has_reading_term = True\n"

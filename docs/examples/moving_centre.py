@@ -72,7 +72,8 @@ class MovingCentre(Effect):
     )
     #: Fitted by compare/diagnose (the mid angle only re-labels E, so it stays fixed).
     free_parameters = ("centre_slope_per_rad",)
-    has_reading_term = True
+    #: Its residual grows with the torque level, the same in both directions.
+    signature = ("torque",)
 
     def reading_term(self, ctx: Context):
         cm = ctx.muscle_torque_nm

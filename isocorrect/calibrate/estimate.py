@@ -26,6 +26,7 @@ import numpy as np
 from isocorrect.calibrate import methods as M
 from isocorrect.calibrate.schema import OffsetNumbers
 from isocorrect.calibrate.uncertainty import Z95, block_bootstrap_covariance, ess_covariance
+from isocorrect.effects.gravity import GRAVITY_MODELS, LIMB_MODELS
 from isocorrect.errors import FitError, InputError, UsageError
 from isocorrect.units import G
 
@@ -39,10 +40,8 @@ GRAVITY_MAX_SPEED = math.radians(60.0)
 #: The example limb a report uses to size an unmodelled gravity residual: a shank and
 #: foot, 4.5 kg at 20 cm from the knee (DESIGN §5: ΔG_max ≈ m g l_G E = 0.9 N·m at E = 10 %).
 EXAMPLE_LIMB = (4.5, 0.20)
-#: The ergometer's gravity models in words.
-GRAVITY_WORDS = {"none": "no gravity correction by the ergometer",
-                 "perfect": "perfect weighing by the ergometer",
-                 "weigh": "one-angle weighing by the ergometer"}
+#: The ergometer's gravity models a calibration can carry, in words.
+GRAVITY_WORDS = {m: GRAVITY_MODELS[m] for m in LIMB_MODELS}
 
 
 @dataclass
@@ -544,8 +543,8 @@ def check_gravity_options(limb_mass_kg=None, limb_com_m=None, gravity_model=None
             raise UsageError(f"{name} {k * v:g}: must be positive")
     if gravity_model is not None:
         gravity_model = str(gravity_model).strip().lower()
-        if gravity_model not in M.GRAVITY_MODELS:
-            raise UsageError(f"--gravity {gravity_model!r}: choose none, perfect or weigh")
+        if gravity_model not in LIMB_MODELS:
+            raise UsageError(f"--gravity {gravity_model!r}: choose {', '.join(LIMB_MODELS)}")
     if gravity_model == "weigh" or (gravity_model is None and weigh_angle_deg is not None):
         aw = 0.0 if weigh_angle_deg is None else float(weigh_angle_deg)
         if abs(math.cos(math.radians(aw))) < 0.05:

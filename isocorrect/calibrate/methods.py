@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from isocorrect.effects.gravity import LIMB_MODELS
 from isocorrect.errors import FitError
 
 #: Fits ending with E at or above this are refused (the bound E → 1 was hit).
@@ -110,8 +111,8 @@ class Problem:
         return out
 
 
-#: The ergometer gravity models the reference fit can carry (DESIGN §2).
-GRAVITY_MODELS = ("none", "perfect", "weigh")
+#: The ergometer gravity models the reference fit can carry.
+GRAVITY_MODELS = LIMB_MODELS
 
 
 @dataclass(frozen=True)

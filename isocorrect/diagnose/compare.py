@@ -7,21 +7,12 @@ With a reference torque the free parameters θ minimise
 Σ (forward(θ; C_m) − R)² (:func:`isocorrect.fit.leastsq.fit_model`); with
 only a limb angle, the geometry E, φ minimise Σ (β(α; θ) − β_measured)².
 
-Which parameters are free, per effect (unless the user fixed them):
-
-=========  ==========================================================
-offset     E, phi_deg (arm_length_m fixed: the lever the user gave)
-gravity    limb_mass_kg; only m·l_G is identifiable, so limb_com_m is
-           held at its value and the mass means m·l_G / limb_com_m
-inertia    limb_inertia_kgm2
-strap      strap_k_n_per_m, strap_c_ns_per_m; strap_angle_deg fixed at
-           the value the run's provenance records (a file written by
-           ``isocorrect simulate``), else at the run's first angle (the
-           strap is fastened at the start position, a guess) unless set
-           or freed
-friction   friction_coef (stick speed fixed)
-plug-ins   the effect's ``free_parameters`` (default: all its parameters)
-=========  ==========================================================
+Which parameters are free: each effect's ``free_parameters``
+(:mod:`isocorrect.effects`, docs/catalogue.md), unless the user fixed them;
+e.g. E and φ of the offset (not the arm length, the lever the user gave),
+only m of the limb's weight (m·l_G is what a run identifies). A fixed
+parameter only the run can suggest (the strap's fastening angle) takes the
+effect's guess (``Effect.fixed_guesses``) unless set or recorded.
 
 Every other parameter stays fixed: at the value the user set, else at the
 value recorded in the run's provenance when an isocorrect simulation made
@@ -29,10 +20,10 @@ the run (``provenance["model"]["params"]``), else at its default.
 
 Starts: a nonlinear fit of E, φ with other effects can settle in a wrong
 minimum (the other effect absorbs part of the offset). Every fit starts from
-the linear offset estimate (:func:`linear_offset_start`), from φ a quarter
-turn either side of it and half a turn away, and, when given, from a previous
-fit (the model one rung down the ladder) and a quarter turn either side of
-that; the lowest cost wins (:func:`fit_starts`).
+each effect's ``start(run)`` (the offset's: the linear estimate), from its
+``alternative_starts`` (φ a quarter turn either side and half a turn away)
+and, when given, from a previous fit (the model one rung down the ladder);
+the lowest cost wins (:func:`fit_starts`).
 
 Where it fails: the residual (model − measured) is averaged per cell of
 direction (con/ecc/iso) × speed × torque level × angle bin, and cells whose
@@ -64,15 +55,6 @@ from isocorrect.errors import InputError, ParameterError
 from isocorrect.model import Model
 from isocorrect.units import DEG
 
-#: Free parameters per built-in effect.
-FREE_BY_EFFECT: dict[str, tuple[str, ...]] = {
-    "offset": ("E", "phi_deg"),
-    "gravity": ("limb_mass_kg",),
-    "inertia": ("limb_inertia_kgm2",),
-    "strap": ("strap_k_n_per_m", "strap_c_ns_per_m"),
-    "friction": ("friction_coef",),
-}
-
 #: Words for the direction labels.
 DIRECTION_WORDS = {"con": "concentric", "ecc": "eccentric", "iso": "isometric",
                    "passive": "passive", "rest": "at rest", "moving": "moving"}
@@ -88,13 +70,8 @@ def at_noise_floor(rms_nm: float, floor_nm: float) -> bool:
 
 
 def effect_free_parameters(effect) -> tuple[str, ...]:
-    """Names of the parameters a fit frees for ``effect`` (built-in or plug-in)."""
-    if effect.name in FREE_BY_EFFECT:
-        return FREE_BY_EFFECT[effect.name]
-    declared = getattr(effect, "free_parameters", None)
-    if declared is not None:
-        return tuple(declared)
-    return tuple(p.name for p in effect.parameters)
+    """Names of the parameters a fit frees for ``effect``: its ``free_parameters``."""
+    return tuple(effect.free_parameters)
 
 
 def free_parameters(model: Model, fixed: Sequence[str] = (), extra: Sequence[str] = ()) -> list[str]:
@@ -164,24 +141,21 @@ def prepare_fixed(model: Model, run: Run, user_set: Sequence[str] = ()
         except (ParameterError, TypeError, ValueError):
             trial = None
         if trial is not None:
-            changed = [k for k, v in take.items() if v != model.params[k]
-                       or k == "strap_angle_deg"]
+            guessable = {k for e in model.effects for k in e.fixed_guesses(
+                dict(model.params), run)[0]}
+            changed = [k for k, v in take.items() if v != model.params[k] or k in guessable]
             model = trial
             if changed:
                 notes.append("fixed from the run's provenance (the simulation that made it): "
                              + ", ".join(f"{k} = {_fmt_value(take[k])}" for k in changed))
-    if ("strap" in model.names and "strap_angle_deg" not in user_set
-            and "strap_angle_deg" not in take):
-        a0 = float(run.kin.alpha_rad[0] / DEG)
-        model = model.with_params(strap_angle_deg=a0)
-        guessed.append("strap_angle_deg")
-        notes.append(f"strap fastened at the run's first angle, {a0:.1f}° (a guess: "
-                     "strap_angle_deg fixed; set the real angle with --set strap_angle_deg=…)")
-    if "gravity" in model.names:
-        notes.append(f"gravity: only m·l_G is identifiable; limb_com_m held at "
-                     f"{model.params['limb_com_m']:g} m, so limb_mass_kg means "
-                     f"m·l_G / {model.params['limb_com_m']:g} m "
-                     f"(ergometer gravity model: {model.params['gravity_model']})")
+    for e in model.effects:
+        guess, why = e.fixed_guesses(dict(model.params), run)
+        guess = {k: v for k, v in guess.items() if k not in user_set and k not in take}
+        if guess:
+            model = model.with_params(**guess)
+            guessed.extend(guess)
+            notes.append(why)
+    notes.extend(n for n in (e.fit_note(dict(model.params)) for e in model.effects) if n)
     return model, notes, guessed
 
 
@@ -198,61 +172,46 @@ def prepare_model(model: Model, run: Run, user_set: Sequence[str] = ()) -> tuple
     return model, notes
 
 
-def linear_offset_start(run: Run) -> dict[str, float]:
-    """E, φ start from R − C_m ≈ C_m (a cos α + b sin α): E = √(a² + b²), φ = atan2(b, a)."""
-    c = run.reference_nm
-    a = run.kin.alpha_rad
-    use = np.abs(c) > 0.05 * max(float(np.max(np.abs(c))), 1e-12)
-    if np.count_nonzero(use) < 3:
-        return {"E": 0.05, "phi_deg": 90.0}
-    X = np.column_stack([c[use] * np.cos(a[use]), c[use] * np.sin(a[use])])
-    y = run.reading_nm[use] - c[use]
-    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
-    E0 = float(np.clip(math.hypot(*coef), 0.005, 0.5))
-    return {"E": E0, "phi_deg": float(math.degrees(math.atan2(coef[1], coef[0])))}
-
-
 def fit_starts(run: Run, model: Model, free: Sequence[str],
                previous: dict[str, float] | None = None) -> list[dict[str, float]]:
     """Starting points for fitting ``free`` parameters of ``model`` to ``run``.
 
-    Parameters other than E, φ start at their value in ``model`` (or their
-    ``Parameter.start`` when at the default), or at ``previous`` (an earlier
-    fit's values, e.g. the model one rung down the ladder) when it has them.
-    With E and φ free the starts are: ``previous``'s E, φ (when given), the
-    linear offset estimate (:func:`linear_offset_start`), φ a quarter turn
-    either side of the first of these (with the linear E), and half a turn
-    from the linear φ with E = 0.02.
+    Each free parameter starts at ``previous`` (an earlier fit's values, e.g.
+    the model one rung down the ladder) when it has it, else at its value in
+    ``model`` when the user or the run set one, else at its effect's
+    ``start(run)``. An effect whose free parameters are all free and that has
+    ``alternative_starts`` (the offset: several minima in φ) adds starts: the
+    previous fit's values, its ``start(run)``, then the alternatives.
 
     Returns
     -------
     list of dict
     """
     specs = model.parameter_specs()
+    by_effect = {e.name: e.start(run) for e in model.effects
+                 if any(n in free for n in e.free_parameters)}
+    effect_start = {k: v for st in by_effect.values() for k, v in st.items()}
     base: dict[str, float] = {}
     for name in free:
-        if name in ("E", "phi_deg"):
-            continue
         if previous is not None and name in previous:
             base[name] = float(previous[name])
             continue
         cur = float(model.params[name])
-        base[name] = cur if cur != specs[name].default else specs[name].start
-    if not ("E" in free and "phi_deg" in free):
-        for name in ("E", "phi_deg"):
-            if name in free:
-                base[name] = float(previous[name]) if previous and name in previous \
-                    else float(model.params[name])
-        return [base]
-    lin = linear_offset_start(run)
-    starts = []
-    if previous is not None and "E" in previous and "phi_deg" in previous:
-        starts.append({**base, "E": float(previous["E"]), "phi_deg": float(previous["phi_deg"])})
-    starts.append({**base, **lin})
-    phi0 = starts[0]["phi_deg"]
-    for phi in (phi0 + 90.0, phi0 - 90.0):
-        starts.append({**base, "E": lin["E"], "phi_deg": phi})
-    starts.append({**base, "E": 0.02, "phi_deg": lin["phi_deg"] + 180.0})
+        base[name] = cur if cur != specs[name].default else float(
+            effect_start.get(name, specs[name].start))
+    starts = [base]
+    for e in model.effects:
+        own = tuple(e.free_parameters)
+        if not own or any(n not in free for n in own):
+            continue
+        start = by_effect[e.name]
+        prev = ({n: float(previous[n]) for n in own}
+                if previous is not None and all(n in previous for n in own) else None)
+        alts = e.alternative_starts(prev or start, start)
+        if not alts:
+            continue
+        points = ([prev] if prev else []) + [start] + alts
+        starts = [{**s, **pt} for s in starts for pt in points]
     return starts
 
 
@@ -567,7 +526,7 @@ def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
     if signature:
         from isocorrect.diagnose.signatures import describe_residual
 
-        sig = describe_residual(run, resid, noise)
+        sig = describe_residual(run, resid, noise, effects=fit.model.effects)
     return Comparison(model=fit.model, fit=fit, noise=noise, residual_nm=resid,
                       predicted_nm=resid + run.reading_nm, table=table, worst=worst,
                       whiteness=white, notes=notes, signature=sig, guessed=guessed)
@@ -584,7 +543,9 @@ def fit_limb_angle(run: Run, model: Model, fixed: Sequence[str] = ()) -> dict[st
         raise InputError("the run has neither a reference torque nor a limb angle",
                          path=run.source)
     free = [p for p in ("E", "phi_deg") if p not in fixed]
-    if "offset" not in model.names:
+    if not all(n in model.parameter_specs() and any(n in e.free_parameters
+                                                    for e in model.effects)
+               for n in ("E", "phi_deg")):
         raise ParameterError("a limb-angle channel only informs the offset: use --model offset")
     meas = run.limb_angle_rad
 
@@ -601,4 +562,4 @@ def fit_limb_angle(run: Run, model: Model, fixed: Sequence[str] = ()) -> dict[st
 __all__ = ["compare_model", "Comparison", "fit_run", "failure_table", "worst_regions",
            "whiteness", "free_parameters", "effect_free_parameters", "fit_params",
            "prepare_model", "prepare_fixed", "recorded_parameters", "fit_starts",
-           "at_noise_floor", "run_noise", "fit_limb_angle", "REACH_FACTOR", "FREE_BY_EFFECT"]
+           "at_noise_floor", "run_noise", "fit_limb_angle", "REACH_FACTOR"]

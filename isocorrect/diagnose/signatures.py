@@ -1,19 +1,22 @@
-"""Describe a residual by the signatures of DESIGN §3.
+"""Describe a residual by the signatures effects leave (docs/catalogue.md).
 
 The residual r (model − measured) is regressed on families of regressors,
 each a modulating factor times a small angle basis
 B(α) = [1, cos α, sin α, cos 2α, sin 2α]:
 
 ==================  =====================  =======================================
-family              factor                 catalogue effects with this signature
+family              factor                 e.g.
 ==================  =====================  =======================================
 ``constant``        1                      residual gravity, strap stiffness
-``torque``          C_m                    offset, moving joint centre
+``torque``          C_m                    offset, a gain error
 ``torque_dir``      |C_m| · sgn(α̇)         Coulomb friction (con/ecc differ)
 ``speed``           α̇                      strap damping (sign of α̇, ∝ speed)
 ``speed2``          α̇²                     limb inertia at constant speed
 ``accel``           α̈                      limb inertia in the ramps
 ==================  =====================  =======================================
+
+Which effects leave which family is each effect's ``signature``
+(catalogue and plug-ins alike).
 
 The *share* of a family is the drop in the residual sum of squares when it
 is removed from the full regression (its unique contribution), divided by
@@ -36,8 +39,10 @@ from typing import Any
 import numpy as np
 
 from isocorrect.diagnose.compare import REACH_FACTOR, at_noise_floor
+from isocorrect.effects.base import SIGNATURE_FAMILIES
+from isocorrect.effects.registry import effects_with_signature
 
-FAMILIES = ("constant", "torque", "torque_dir", "speed", "speed2", "accel")
+FAMILIES = SIGNATURE_FAMILIES
 
 FAMILY_WORDS = {
     "constant": "the same at every torque level, speed and direction",
@@ -46,15 +51,6 @@ FAMILY_WORDS = {
     "speed": "proportional to speed, its sign following the direction of motion",
     "speed2": "growing with the square of speed",
     "accel": "following the arm's acceleration (ramps)",
-}
-
-FAMILY_EFFECTS = {
-    "constant": ["gravity", "strap"],
-    "torque": ["offset", "moving joint centre (outside the catalogue)"],
-    "torque_dir": ["friction"],
-    "speed": ["strap"],
-    "speed2": ["inertia"],
-    "accel": ["inertia"],
 }
 
 
@@ -114,7 +110,7 @@ def _separability(run) -> dict[str, bool]:
     }
 
 
-def describe_residual(run, residual_nm: np.ndarray, noise) -> Signature:
+def describe_residual(run, residual_nm: np.ndarray, noise, effects=()) -> Signature:
     """Regress the residual on the signature families and describe it in words.
 
     Parameters
@@ -124,6 +120,8 @@ def describe_residual(run, residual_nm: np.ndarray, noise) -> Signature:
         Model − measured, N·m.
     noise : NoiseFloor
         Its SD sets what counts as systematic.
+    effects : sequence of Effect, optional
+        Plug-ins whose ``signature`` may name them too (the catalogue always does).
 
     Returns
     -------
@@ -194,7 +192,7 @@ def describe_residual(run, residual_nm: np.ndarray, noise) -> Signature:
     if not small:
         for fam in sorted(FAMILIES, key=lambda k: -shares[k]):
             if shares[fam] > thr:
-                for e in FAMILY_EFFECTS[fam]:
+                for e in effects_with_signature(fam, effects):
                     if e not in looks:
                         looks.append(e)
         for fam in sorted(FAMILIES, key=lambda k: -shares[k]):

@@ -1,4 +1,4 @@
-"""The effect catalogue: one module per physical effect.
+"""The effect catalogue: one module per physical or sensor effect (docs/catalogue.md).
 
 ============  =====================================================  ==========================
 name          what it is                                             module
@@ -9,6 +9,8 @@ inertia       limb inertia about the joint centre                    :mod:`.iner
 strap         strap stiffness and damping along the limb             :mod:`.strap`
 friction      Coulomb friction limb/pad                              :mod:`.friction`
 ============  =====================================================  ==========================
+
+The catalogue and plug-in loading live in :mod:`.registry`.
 """
 
 from __future__ import annotations
@@ -18,28 +20,9 @@ from isocorrect.effects.friction import Friction
 from isocorrect.effects.gravity import Gravity
 from isocorrect.effects.inertia import Inertia
 from isocorrect.effects.offset import Offset
+from isocorrect.effects.registry import (CATALOGUE, catalogue, get, load_effect_file,
+                                         load_effects)
 from isocorrect.effects.strap import Strap
-from isocorrect.errors import ParameterError
 
-#: Built-in effects by name, in the order a model applies them.
-CATALOGUE: dict[str, type[Effect]] = {
-    cls.name: cls for cls in (Offset, Gravity, Inertia, Strap, Friction)
-}
-
-
-def catalogue() -> dict[str, type[Effect]]:
-    """The built-in effects, by name."""
-    return dict(CATALOGUE)
-
-
-def get(name: str) -> type[Effect]:
-    """Look up a built-in effect, or raise :class:`ParameterError` naming the choices."""
-    key = name.strip().lower()
-    if key not in CATALOGUE:
-        raise ParameterError(
-            f"unknown effect {name!r}: choose from {', '.join(CATALOGUE)}")
-    return CATALOGUE[key]
-
-
-__all__ = ["CATALOGUE", "catalogue", "get", "Context", "Effect", "Option", "Parameter",
-           "Offset", "Gravity", "Inertia", "Strap", "Friction"]
+__all__ = ["CATALOGUE", "catalogue", "get", "load_effect_file", "load_effects", "Context",
+           "Effect", "Option", "Parameter", "Offset", "Gravity", "Inertia", "Strap", "Friction"]

@@ -1,15 +1,19 @@
-"""The building blocks every effect is made of: parameters and hooks.
+"""The building blocks every effect is made of: parameters, hooks and self-description.
 
-An effect contributes to one or more places of the pad mechanics (DESIGN §2)::
+An effect contributes to one or more places of the pad mechanics (docs/plugins.md)::
 
+    kin = Σ kinematics(recorded kin)               (angle channel → arm: encoder zero, lag)
     Q = C_m − Σ limb_torque                       (torque the limb transmits)
     F_t = Σ axial_force + |F_n| · Σ friction_gain  (force along the limb at the pad)
     M = V·Q − F_t·ds/dα                            (torque on the arm about O_e)
-    R = M − Σ ergometer_torque + Σ reading_term    (what the ergometer reports)
+    R₀ = M − Σ ergometer_torque + Σ reading_term   (what the ergometer computes)
+    R = sensor(R₀)                                 (torque channel: gain, zero offset)
 
 with |F_n| = |Q| / s. Each hook returns an array (or 0.0) given the
-:class:`Context`; a plug-in effect written by a user implements the same
-hooks (usually only :meth:`Effect.reading_term`).
+:class:`Context`. An effect also describes itself: which parameters a fit
+frees, where a fit starts, which residual signature it leaves, whether it
+needs the arm's acceleration. A hook counts as used when the class overrides
+it (no flag to set).
 """
 
 from __future__ import annotations
@@ -178,15 +182,21 @@ class Context:
     Attributes
     ----------
     kin : Kinematics
-        α, α̇, α̈.
+        α, α̇, α̈ of the arm (after the effects' :meth:`Effect.kinematics`).
     geom : Geometry
-        β, V, dV/dα, s, ds/dα for the model's offset.
+        β, V, dV/dα, s, ds/dα for the model's offset, at ``kin``.
     params : dict
         All numeric parameters and options of the model, by name.
     muscle_torque_nm : ndarray or None
         C_m, when known (forward evaluations and fits against a reference).
     cache : dict
         Scratch space for effects that share work.
+    recorded : Kinematics or None
+        The kinematics as the angle channel recorded them (what the ergometer
+        itself sees, e.g. for its gravity model); ``kin`` when None.
+    to_arm : callable or None
+        ``to_arm(kin) -> Kinematics``: the recorded → arm map of the model
+        (for a weighing angle, say); identity when None.
     """
 
     kin: Kinematics
@@ -194,6 +204,19 @@ class Context:
     params: dict[str, Any]
     muscle_torque_nm: np.ndarray | None = None
     cache: dict[str, Any] = field(default_factory=dict)
+    recorded: Kinematics | None = None
+    to_arm: Any = None
+
+    @property
+    def recorded_kin(self) -> Kinematics:
+        """The recorded kinematics (``kin`` when the model has no angle-channel effect)."""
+        return self.kin if self.recorded is None else self.recorded
+
+    def arm_angle_rad(self, recorded_alpha_rad: float) -> float:
+        """The arm angle at a recorded, still angle (e.g. a weighing), rad."""
+        if self.to_arm is None:
+            return float(recorded_alpha_rad)
+        return float(self.to_arm(Kinematics.static([recorded_alpha_rad])).alpha_rad[0])
 
     @property
     def beta_dot_rad_s(self) -> np.ndarray:
@@ -212,6 +235,14 @@ class Context:
         return self.geom.ds_dalpha_m * self.kin.alpha_dot_rad_s
 
 
+#: Hooks of the pad mechanics; an effect uses the ones its class overrides.
+HOOKS = ("kinematics", "limb_torque", "axial_force", "friction_gain", "ergometer_torque",
+         "reading_term", "sensor")
+
+#: Residual families an effect can declare as its signature (:mod:`isocorrect.diagnose.signatures`).
+SIGNATURE_FAMILIES = ("constant", "torque", "torque_dir", "speed", "speed2", "accel")
+
+
 class Effect:
     """Base class of a physical effect. Subclasses set the class attributes and
     override the hooks they contribute to; the others contribute nothing.
@@ -224,14 +255,47 @@ class Effect:
         One line for listings.
     parameters : tuple of Parameter
     options : tuple of Option
+    free_parameters : tuple of str
+        The parameters a fit frees (default: all of ``parameters``).
+    signature : tuple of str
+        Residual families (:data:`SIGNATURE_FAMILIES`) the effect leaves when
+        it is missing from a model.
+    needs_acceleration : bool
+        Whether the effect uses α̈ (its bounds depend on the differentiator).
+    has_reading_term : bool
+        Derived: whether the class overrides :meth:`reading_term`.
+    inverse_gain_varies : bool
+        Whether ∂C_m/∂R differs from 1/V (the correction must differentiate
+        the inverse); derived True for reading and sensor hooks.
+    hooks : tuple of str
+        Derived: the hooks (:data:`HOOKS`) the class overrides.
     """
 
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
     parameters: ClassVar[tuple[Parameter, ...]] = ()
     options: ClassVar[tuple[Option, ...]] = ()
+    free_parameters: ClassVar[tuple[str, ...]] = ()
+    signature: ClassVar[tuple[str, ...]] = ()
+    needs_acceleration: ClassVar[bool] = False
+    has_reading_term: ClassVar[bool] = False
+    inverse_gain_varies: ClassVar[bool] = False
+    hooks: ClassVar[tuple[str, ...]] = ()
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.__dict__.get("free_parameters") is None:
+            cls.free_parameters = tuple(p.name for p in cls.parameters)
+        cls.hooks = tuple(h for h in HOOKS if getattr(cls, h) is not getattr(Effect, h))
+        cls.has_reading_term = "reading_term" in cls.hooks
+        cls.inverse_gain_varies = bool(cls.__dict__.get("inverse_gain_varies", False)
+                                       or cls.has_reading_term or "sensor" in cls.hooks)
 
     # -- hooks -----------------------------------------------------------
+    def kinematics(self, kin: Kinematics, params: dict[str, Any]) -> Kinematics:
+        """The arm's kinematics from the recorded ones (angle-channel effects)."""
+        return kin
+
     def limb_torque(self, ctx: Context) -> np.ndarray | float:
         """Torque about the joint centre absorbed by the limb itself, N·m."""
         return 0.0
@@ -251,12 +315,66 @@ class Effect:
     def reading_term(self, ctx: Context) -> np.ndarray | float:
         """Torque added to the reading, N·m; may use ``ctx.muscle_torque_nm``.
 
-        For plug-ins. When it depends on C_m and the effect does not define
-        :meth:`invert_reading_term`, the model inverts by fixed-point iteration.
+        For plug-ins. When it depends on C_m the model inverts by fixed-point
+        iteration.
         """
         return 0.0
 
-    has_reading_term: ClassVar[bool] = False
+    def sensor(self, reading_nm: np.ndarray, ctx: Context) -> np.ndarray:
+        """What the torque channel records for the torque R₀ it measures, N·m.
+
+        An effect overriding it must override :meth:`sensor_inverse` too.
+        """
+        return reading_nm
+
+    def sensor_inverse(self, recorded_nm: np.ndarray, ctx: Context) -> np.ndarray:
+        """R₀ from the recorded torque: the exact inverse of :meth:`sensor`."""
+        return recorded_nm
+
+    # -- self-description ------------------------------------------------
+    def start(self, run) -> dict[str, float]:
+        """Start values of the free parameters for a fit to ``run``.
+
+        Parameters
+        ----------
+        run : object
+            With ``kin``, ``reading_nm`` and ``reference_nm`` (a
+            :class:`~isocorrect.diagnose.run.Run`).
+
+        Returns
+        -------
+        dict
+            Default: each parameter's :attr:`Parameter.start`.
+        """
+        by_name = {p.name: p for p in self.parameters}
+        return {n: by_name[n].start for n in self.free_parameters if n in by_name}
+
+    def alternative_starts(self, first: dict[str, float], start: dict[str, float]
+                           ) -> list[dict[str, float]]:
+        """More starts for parameters whose cost has several minima (default none).
+
+        Parameters
+        ----------
+        first : dict
+            The first start of the fit (a previous fit's values, else ``start``).
+        start : dict
+            :meth:`start` of the run.
+        """
+        return []
+
+    def fixed_guesses(self, params: dict[str, Any], run) -> tuple[dict[str, Any], str]:
+        """Values for fixed parameters that only the run can suggest, and a note saying so.
+
+        Returns
+        -------
+        (dict, str)
+            Parameter values (empty: nothing to guess) and the note.
+        """
+        return {}, ""
+
+    def fit_note(self, params: dict[str, Any]) -> str:
+        """A note on what a fit of this effect can identify ('' when nothing to say)."""
+        return ""
 
     def check_params(self, params: dict[str, Any]) -> None:
         """Cross-parameter checks (hook); single values are checked by Parameter."""
@@ -270,4 +388,5 @@ def as_array(x, n: int) -> np.ndarray:
     return np.broadcast_to(np.asarray(x, dtype=float), (n,))
 
 
-__all__ = ["Parameter", "Implausible", "implausible_values", "Option", "Context", "Effect", "Geometry", "Kinematics", "as_array"]
+__all__ = ["Parameter", "Implausible", "implausible_values", "Option", "Context", "Effect",
+           "Geometry", "Kinematics", "as_array", "HOOKS", "SIGNATURE_FAMILIES"]

@@ -37,6 +37,10 @@ class Friction(Effect):
                   default=1e-3, plausible=(1e-6, 0.05), bounds=(1e-9, 1.0)),
     )
 
+    free_parameters = ("friction_coef",)  # the stick speed only regularises the sign
+    signature = ("torque_dir",)
+    inverse_gain_varies = True  # ∂C/∂R = 1/(V − f·sgn·|ds/dα|/s)
+
     def friction_gain(self, ctx: Context):
         p = ctx.params
         f = p["friction_coef"]

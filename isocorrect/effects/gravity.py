@@ -53,6 +53,20 @@ from isocorrect.geometry import Geometry
 from isocorrect.units import DEG, G
 
 
+#: The ergometer gravity models, in words (the one list; ``table*`` need the file's table).
+GRAVITY_MODELS: dict[str, str] = {
+    "none": "no gravity correction by the ergometer",
+    "perfect": "perfect weighing by the ergometer",
+    "weigh": "one-angle weighing by the ergometer",
+    "table": "the ergometer's per-degree gravity table, subtracted",
+    "table_in_reading": "the ergometer's per-degree gravity table, still in the reading",
+}
+#: Models that need ``gravity_table``.
+TABLE_MODELS = ("table", "table_in_reading")
+#: Models defined by the limb alone (no table): what a calibration fit can carry.
+LIMB_MODELS = tuple(m for m in GRAVITY_MODELS if m not in TABLE_MODELS)
+
+
 class Gravity(Effect):
     name = "gravity"
     summary = "limb weight m·g·l_G·cos β and the ergometer's own gravity model"
@@ -66,7 +80,7 @@ class Gravity(Effect):
     )
     options = (
         Option("gravity_model", "the ergometer's gravity correction", "perfect",
-               ("none", "perfect", "weigh", "table", "table_in_reading")),
+               tuple(GRAVITY_MODELS)),
         Option("gravity_table", "(angles_deg, torque_nm) of the ergometer's table", None),
     )
 
@@ -76,8 +90,17 @@ class Gravity(Effect):
             raise ParameterError(
                 f"weigh_angle_deg = {params['weigh_angle_deg']:g}: a weighing with the limb "
                 "nearly vertical cannot be scaled by cos α; weigh nearer horizontal")
-        if model in ("table", "table_in_reading") and params.get("gravity_table") is None:
+        if model in TABLE_MODELS and params.get("gravity_table") is None:
             raise ParameterError(f"gravity_model = {model} needs a gravity_table")
+
+    free_parameters = ("limb_mass_kg",)  # only m·l_G is identifiable: l_G stays fixed
+    signature = ("constant",)
+
+    def fit_note(self, params):
+        com = params["limb_com_m"]
+        return (f"gravity: only m·l_G is identifiable; limb_com_m held at {com:g} m, so "
+                f"limb_mass_kg means m·l_G / {com:g} m (ergometer gravity model: "
+                f"{params['gravity_model']})")
 
     @staticmethod
     def weight_moment(ctx: Context) -> np.ndarray:
@@ -95,21 +118,46 @@ class Gravity(Effect):
         p = ctx.params
         model = p["gravity_model"]
         mgl = p["limb_mass_kg"] * G * p["limb_com_m"]
-        alpha = ctx.kin.alpha_rad
+        alpha = ctx.recorded_kin.alpha_rad  # the ergometer's own angle
         if model == "none":
             return 0.0
         if model == "perfect":
             return -mgl * np.cos(alpha)
         if model == "weigh":
             aw = p["weigh_angle_deg"] * DEG
-            gw = Geometry.at(np.array([aw]), ctx.geom.E, ctx.geom.phi_rad, ctx.geom.arm_length_m)
-            m_w = -gw.V[0] * mgl * math.cos(gw.beta_rad[0])
-            return m_w * np.cos(alpha) / math.cos(aw)
+            return weighing_torque(alpha, aw, ctx.arm_angle_rad(aw), ctx.geom, mgl)
         if model == "table":
             return table_torque(p["gravity_table"], alpha)
         if model == "table_in_reading":  # R = M₀ + G_table, i.e. G_erg = −G_table
             return -table_torque(p["gravity_table"], alpha)
         raise ParameterError(f"unknown gravity_model {model!r}")  # pragma: no cover
+
+
+def weighing_torque(alpha_rad, weigh_angle_rad, weigh_arm_angle_rad, geom: Geometry,
+                    mgl_nm: float) -> np.ndarray:
+    """G_erg of a one-angle weighing: M_w cos α / cos α_w, M_w = −V(α_w) m g l_G cos β(α_w).
+
+    Parameters
+    ----------
+    alpha_rad : ndarray
+        The ergometer's (recorded) arm angle, rad.
+    weigh_angle_rad : float
+        Recorded angle of the weighing α_w, rad.
+    weigh_arm_angle_rad : float
+        The arm's true angle at the weighing (α_w unless the angle channel is off), rad.
+    geom : Geometry
+        The offset (E, φ, l_e) the weighing was made with.
+    mgl_nm : float
+        m·g·l_G, N·m.
+
+    Returns
+    -------
+    ndarray
+        G_erg(α), N·m.
+    """
+    gw = Geometry.at(np.array([weigh_arm_angle_rad]), geom.E, geom.phi_rad, geom.arm_length_m)
+    m_w = -gw.V[0] * mgl_nm * math.cos(gw.beta_rad[0])
+    return m_w * np.cos(alpha_rad) / math.cos(weigh_angle_rad)
 
 
 def table_torque(table, alpha_rad) -> np.ndarray:

@@ -29,6 +29,9 @@ class Inertia(Effect):
                   default=0.0, plausible=(0.02, 1.5), bounds=(0.0, 50.0), initial=0.2),
     )
 
+    signature = ("speed2", "accel")
+    needs_acceleration = True
+
     def limb_torque(self, ctx: Context):
         inertia = ctx.params["limb_inertia_kgm2"]
         if inertia == 0.0:

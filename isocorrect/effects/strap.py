@@ -42,6 +42,16 @@ class Strap(Effect):
                   default=-45.0, plausible=(-math.inf, math.inf)),
     )
 
+    free_parameters = ("strap_k_n_per_m", "strap_c_ns_per_m")
+    signature = ("constant", "speed")
+
+    def fixed_guesses(self, params, run):
+        """The fastening angle, when unknown: the run's first angle (a guess)."""
+        a0 = float(run.kin.alpha_rad[0] / DEG)
+        return ({"strap_angle_deg": a0},
+                f"strap fastened at the run's first angle, {a0:.1f}° (a guess: "
+                "strap_angle_deg fixed; set the real angle with --set strap_angle_deg=…)")
+
     def axial_force(self, ctx: Context):
         p = ctx.params
         k, c = p["strap_k_n_per_m"], p["strap_c_ns_per_m"]
