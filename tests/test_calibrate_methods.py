@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from isocorrect.calibrate import methods as M
+from isocorrect.calibrate import problems as M
 from isocorrect.calibrate.estimate import estimate_offset
 from isocorrect.geometry import velocity_ratio
 from isocorrect.model import Model

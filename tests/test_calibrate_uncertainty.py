@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from isocorrect.calibrate.estimate import estimate_offset
-from isocorrect.calibrate.uncertainty import block_length
+from isocorrect.fit.covariance import block_length
 from isocorrect.model import Model
 from isocorrect.simulation import SimulationSpec, simulate_session
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from isocorrect.calibrate.estimate import estimate_offset
-from isocorrect.calibrate.methods import reading_with_gravity
+from isocorrect.calibrate.problems import reading_with_gravity
 from isocorrect.calibrate.schema import load_calibration
 from isocorrect.cli.main import main
 from isocorrect.io.session import session_from_frame
@@ -167,7 +167,7 @@ def test_fit_limb_weight_when_the_run_pins_it():
 
 def test_default_fit_unchanged_without_limb():
     # no limb options: the (E, φ) fit is the offset-only fit it always was
-    from isocorrect.calibrate import methods as M
+    from isocorrect.calibrate import problems as M
 
     df = _holds(8, Model("offset", **TRUE))
     s = session_from_frame(df)

@@ -2,10 +2,8 @@
 
 - :mod:`isocorrect.calibrate.schema`: the versioned calibration file and
   :func:`~isocorrect.calibrate.schema.load_calibration`.
-- :mod:`isocorrect.calibrate.methods`: reference, limb-angle and gravity fits
-  (exact geometry, linear starts, multi-start least squares).
-- :mod:`isocorrect.calibrate.uncertainty`: effective-sample-size covariance and
-  moving-block bootstrap.
+- :mod:`isocorrect.calibrate.problems`: reference, limb-angle and gravity fits
+  as residuals of the model, with linear starts (covariance: :mod:`isocorrect.fit.covariance`).
 - :mod:`isocorrect.calibrate.identify`: can the runs pin E and φ?
 - :mod:`isocorrect.calibrate.estimate`: :func:`estimate_offset`, the whole pipeline.
 - :mod:`isocorrect.calibrate.runs`: reading calibration runs.

@@ -1,10 +1,11 @@
 """``estimate_offset``: E and φ (and m·g·l_G) from calibration runs, with checks.
 
 Pipeline: pool the runs (one file per isometric angle is fine) → pick the
-samples the method can use → linear start → exact non-linear fit from several
-starts (:mod:`isocorrect.calibrate.methods`) → covariance that allows for
-correlated residuals (:mod:`isocorrect.calibrate.uncertainty`) →
-identifiability checks (:mod:`isocorrect.calibrate.identify`).
+samples the method can use → linear start → the model's fit from several
+starts (:mod:`isocorrect.calibrate.problems`, on :class:`~isocorrect.model.Model`
+and :mod:`isocorrect.fit`) → covariance that allows for correlated residuals
+(:mod:`isocorrect.fit.covariance`) → identifiability checks
+(:mod:`isocorrect.calibrate.identify`).
 
 Noise floor (reported next to the residual RMS): the robust scatter of the
 fit residual about a local quadratic (Savitzky–Golay, 0.2 s window) in each
@@ -23,9 +24,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from isocorrect.calibrate import methods as M
+from isocorrect.calibrate import problems as M
 from isocorrect.calibrate.schema import OffsetNumbers
-from isocorrect.calibrate.uncertainty import Z95, block_bootstrap_covariance, ess_covariance
+from isocorrect.fit.covariance import Z95, block_bootstrap_covariance, ess_covariance
+from isocorrect.geometry import Geometry
 from isocorrect.effects.gravity import GRAVITY_MODELS, LIMB_MODELS
 from isocorrect.errors import FitError, InputError, UsageError
 from isocorrect.units import G
@@ -341,7 +343,7 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
         Reference method: the limb on the pad (mass, kg; joint centre to its
         centre of mass, m). The fit is then the forward model offset+gravity
         with m·g·l_G held, ``R = V·(C_ref − m g l_G cos β) − G_erg(α)``, so the
-        gravity residual follows E and φ (:func:`~isocorrect.calibrate.methods.reading_with_gravity`).
+        gravity residual follows E and φ (:func:`~isocorrect.calibrate.problems.reading_with_gravity`).
         Without them the weight is not modelled, and the estimate says how far an
         example limb (:data:`EXAMPLE_LIMB`) would move E and φ.
     gravity_model : {"none", "perfect", "weigh"}, optional
@@ -465,12 +467,12 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
                        "reference torque's units and sign and the angle frame", path=where)
     # E = 0 is a fold: reflect onto E ≥ 0 with φ + π never needed (E bounded ≥ 0)
     if uncertainty == "ess":
-        cov_full, n_eff = ess_covariance(prob, x, run, loss)
+        cov_full, n_eff = ess_covariance(prob.residual, x, run, prob.lower, loss)
         blocks = None
     else:
-        cov_full, draws, blocks = block_bootstrap_covariance(
-            prob, x, run, n_boot=n_boot, seed=seed, loss=loss, f_scale=fs)
-        _, n_eff = ess_covariance(prob, x, run, loss)
+        cov_full, draws, blocks = _bootstrap(prob, x, run, n_boot=n_boot, seed=seed, loss=loss,
+                                             f_scale=fs)
+        _, n_eff = ess_covariance(prob.residual, x, run, prob.lower, loss)
         if len(draws) < 0.8 * n_boot:
             warnings.append(f"only {len(draws)} of {n_boot} bootstrap refits converged")
     res = prob.residual(x)
@@ -517,6 +519,21 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
     if gterm is not None and gterm.fit:
         _mgl_checks(est)
     return est
+
+
+def _bootstrap(prob, x, run, *, n_boot, seed, loss, f_scale):
+    """Moving-block bootstrap of a calibration fit: each refit starts at the estimate."""
+    def refit(obs):
+        boot = M.Problem(prob.method, prob.names, lambda xx: prob.residual(xx, obs=obs),
+                         prob.model_values, obs, x, prob.lower, prob.upper, prob.unit)
+        return M.solve(boot, [x], loss=loss, f_scale=f_scale).x
+
+    def unwrap(d, x0):
+        d[1] = x0[1] + M.wrap_rad(d[1] - x0[1])
+        return d
+
+    return block_bootstrap_covariance(prob.model_values(x), -prob.residual(x), run, refit, x,
+                                      n_boot=n_boot, seed=seed, unwrap=unwrap)
 
 
 def check_gravity_options(limb_mass_kg=None, limb_com_m=None, gravity_model=None,
@@ -618,7 +635,7 @@ def unmodelled_gravity(alpha_rad, reference_nm, x, model, weigh_angle_deg=None,
     """What an unmodelled limb weight could do to this reference fit.
 
     The reading the fitted (E, φ) and the example limb would give
-    (:func:`~isocorrect.calibrate.methods.reading_with_gravity`, the same
+    (:func:`~isocorrect.calibrate.problems.reading_with_gravity`, the same
     ergometer gravity model) is refitted without gravity; the shift of the
     refit from (E, φ) is the bias such a limb would cause, and the largest
     |R_with − V·C_ref| the size of the term left out.
@@ -635,7 +652,7 @@ def unmodelled_gravity(alpha_rad, reference_nm, x, model, weigh_angle_deg=None,
     c = np.asarray(reference_nm, float)
     aw = math.radians(weigh_angle_deg or 0.0)
     synth = M.reading_with_gravity(a, c, x[0], x[1], mgl, model, aw)
-    V, _ = M._geom(a, x[0], x[1])
+    V = Geometry.at(a, x[0], x[1], 1.0).V
     prob = M.reference_problem(a, c, synth)
     try:
         sol = M.solve(prob, [np.asarray(x[:2], float)])
@@ -670,7 +687,7 @@ def _gravity_hint(est, prob, run, loss, fs, model, weigh_angle_deg) -> None:
         sol = M.solve(p3, [np.array([est.E, math.radians(est.phi_deg), gt.mgl_nm]),
                            np.array([est.E, math.radians(est.phi_deg), 0.0])],
                       loss=loss, f_scale=fs)
-        cov3, _ = ess_covariance(p3, sol.x, run, loss)
+        cov3, _ = ess_covariance(p3.residual, sol.x, run, p3.lower, loss)
         se = math.sqrt(max(cov3[2, 2], 0.0))
         mgl, lo, hi = float(sol.x[2]), float(sol.x[2] - Z95 * se), float(sol.x[2] + Z95 * se)
         plausible = 0.0 < mgl < 15.0 * G * 0.5

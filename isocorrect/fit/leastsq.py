@@ -172,6 +172,48 @@ def information_criteria(rss: float, n_eff: float, k: int, n: int) -> tuple[floa
     return n_eff * math.log(mse) + 2 * k, n_eff * math.log(mse) + k * math.log(max(n_eff, 1.0))
 
 
+def multistart(residual, starts, lower, upper, *, loss: str = "linear", f_scale: float = 1.0,
+               max_nfev: int | None = None):
+    """:func:`scipy.optimize.least_squares` (trust-region reflective) from each start.
+
+    Parameters
+    ----------
+    residual : callable
+        ``residual(x) -> ndarray``.
+    starts : sequence of ndarray
+        Starting points (inside ``[lower, upper]``).
+    lower, upper : ndarray
+        Bounds.
+    loss, f_scale, max_nfev
+        As :func:`scipy.optimize.least_squares`.
+
+    Returns
+    -------
+    best : OptimizeResult or None
+        The lowest final cost among the starts that end at finite values.
+    costs : list of float
+        Final cost of every start that ended finite.
+    xs : list of ndarray
+        Its end point, same order.
+    """
+    from scipy.optimize import least_squares
+
+    best, costs, xs = None, [], []
+    for x0 in starts:
+        try:
+            sol = least_squares(residual, x0, bounds=(lower, upper), loss=loss, f_scale=f_scale,
+                                x_scale="jac", method="trf", max_nfev=max_nfev)
+        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+            continue
+        if not np.all(np.isfinite(sol.x)) or not np.isfinite(sol.cost):
+            continue
+        costs.append(float(sol.cost))
+        xs.append(sol.x.copy())
+        if best is None or sol.cost < best.cost:
+            best = sol
+    return best, costs, xs
+
+
 def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
               free: Sequence[str], *, starts: Sequence[dict[str, float]] | None = None,
               loss: str = "linear", f_scale: float = 1.0, n_eff: float | None = None,
@@ -211,8 +253,6 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
     ParameterError
         For an unknown free parameter.
     """
-    from scipy.optimize import least_squares
-
     specs = model.parameter_specs()
     for name in free:
         if name not in specs:
@@ -236,22 +276,12 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
         return np.where(np.isfinite(r), r, 1e6)
 
     start_list = list(starts) if starts else [{}]
-    best = None
-    costs = []
-    for st in start_list:
-        x0 = np.array([float(st.get(n, model.params[n])) for n in free])
-        with np.errstate(invalid="ignore"):  # keep starts strictly inside finite bounds
-            inner_lo = np.where(np.isfinite(lo), lo + 1e-12 * (np.abs(lo) + 1), -np.inf)
-            inner_hi = np.where(np.isfinite(hi), hi - 1e-12 * (np.abs(hi) + 1), np.inf)
-        x0 = np.clip(x0, inner_lo, inner_hi)
-        try:
-            sol = least_squares(resid, x0, bounds=(lo, hi), loss=loss, f_scale=f_scale,
-                                x_scale="jac", method="trf")
-        except (ValueError, np.linalg.LinAlgError):
-            continue
-        costs.append(float(sol.cost))
-        if np.all(np.isfinite(sol.x)) and (best is None or sol.cost < best.cost):
-            best = sol
+    x0s = [np.array([float(st.get(n, model.params[n])) for n in free]) for st in start_list]
+    with np.errstate(invalid="ignore"):  # keep starts strictly inside finite bounds
+        inner_lo = np.where(np.isfinite(lo), lo + 1e-12 * (np.abs(lo) + 1), -np.inf)
+        inner_hi = np.where(np.isfinite(hi), hi - 1e-12 * (np.abs(hi) + 1), np.inf)
+    best, costs, _ = multistart(resid, [np.clip(x, inner_lo, inner_hi) for x in x0s], lo, hi,
+                                loss=loss, f_scale=f_scale)
     if best is None:
         raise FitError(f"fit of {', '.join(free)} did not converge from any start")
 
