@@ -280,7 +280,7 @@ def diagnose(
             # an effect that fits to nothing (every interval holds zero) is absent, not implausible
             absent = bool(new) and all(v["ci95"][0] <= 0 <= v["ci95"][1] for v in new.values())
             verdict = "yes" if c.plausible else ("no effect" if absent else "NO")
-            print(f"  {c.effect:<16s} {c.delta_bic:9.1f} {c.cv_rms_nm:8.3f} {c.rms_nm:8.3f}  "
+            print(f"  {c.label:<16s} {c.delta_bic:9.1f} {c.cv_rms_nm:8.3f} {c.rms_nm:8.3f}  "
                   f"{verdict:<9s}  {shown}")
         print()
         for line in d.words:

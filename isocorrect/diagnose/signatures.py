@@ -110,7 +110,8 @@ def _separability(run) -> dict[str, bool]:
     }
 
 
-def describe_residual(run, residual_nm: np.ndarray, noise, effects=()) -> Signature:
+def describe_residual(run, residual_nm: np.ndarray, noise, effects=(),
+                      structured: bool = False) -> Signature:
     """Regress the residual on the signature families and describe it in words.
 
     Parameters
@@ -122,6 +123,9 @@ def describe_residual(run, residual_nm: np.ndarray, noise, effects=()) -> Signat
         Its SD sets what counts as systematic.
     effects : sequence of Effect, optional
         Plug-ins whose ``signature`` may name them too (the catalogue always does).
+    structured : bool
+        Describe the residual even at the noise floor (its size is the noise's,
+        but a test found structure in it).
 
     Returns
     -------
@@ -165,8 +169,12 @@ def describe_residual(run, residual_nm: np.ndarray, noise, effects=()) -> Signat
     sep = _separability(run)
     sys_rms = math.sqrt(systematic / idx.size)
     rms = math.sqrt(float(np.dot(r, r)) / max(n, 1))
-    small = at_noise_floor(rms, noise.sd_nm)
+    small = at_noise_floor(rms, noise.sd_nm) and not structured
     words = []
+    if structured and at_noise_floor(rms, noise.sd_nm):
+        words.append(f"the residual is at the noise floor in size (RMS {rms:.2g} N·m against "
+                     f"noise {noise.sd_nm:.2g} N·m, within {REACH_FACTOR:g}×) but not white: "
+                     "structure is left")
     if small:
         words.append(f"the residual is at the noise floor (RMS {rms:.2g} N·m against noise "
                      f"{noise.sd_nm:.2g} N·m, within {REACH_FACTOR:g}×): nothing left to "

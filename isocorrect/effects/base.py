@@ -262,6 +262,8 @@ class Effect:
         it is missing from a model.
     needs_acceleration : bool
         Whether the effect uses α̈ (its bounds depend on the differentiator).
+    identified_by : str
+        The run that identifies the effect (said when it ties with another).
     has_reading_term : bool
         Derived: whether the class overrides :meth:`reading_term`.
     inverse_gain_varies : bool
@@ -278,6 +280,7 @@ class Effect:
     free_parameters: ClassVar[tuple[str, ...]] = ()
     signature: ClassVar[tuple[str, ...]] = ()
     needs_acceleration: ClassVar[bool] = False
+    identified_by: ClassVar[str] = ""
     has_reading_term: ClassVar[bool] = False
     inverse_gain_varies: ClassVar[bool] = False
     hooks: ClassVar[tuple[str, ...]] = ()
@@ -361,6 +364,17 @@ class Effect:
             :meth:`start` of the run.
         """
         return []
+
+    def variants(self, run) -> list[tuple[str, dict[str, Any], tuple[str, ...]]]:
+        """The forms of the effect a diagnosis should try on ``run``.
+
+        Returns
+        -------
+        list of (label, params, extra_free)
+            A label ('' for the plain effect), option/parameter values, and
+            parameters freed on top of :attr:`free_parameters`.
+        """
+        return [("", {}, ())]
 
     def fixed_guesses(self, params: dict[str, Any], run) -> tuple[dict[str, Any], str]:
         """Values for fixed parameters that only the run can suggest, and a note saying so.

@@ -39,6 +39,7 @@ class Friction(Effect):
 
     free_parameters = ("friction_coef",)  # the stick speed only regularises the sign
     signature = ("torque_dir",)
+    identified_by = "concentric and eccentric work at the same torque level"
     inverse_gain_varies = True  # ∂C/∂R = 1/(V − f·sgn·|ds/dα|/s)
 
     def friction_gain(self, ctx: Context):

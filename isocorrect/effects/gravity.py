@@ -95,6 +95,20 @@ class Gravity(Effect):
 
     free_parameters = ("limb_mass_kg",)  # only m·l_G is identifiable: l_G stays fixed
     signature = ("constant",)
+    identified_by = "a passive sweep with the limb on the pad (no muscle torque) over a wide range"
+
+    def variants(self, run):
+        """As the ergometers weigh: perfectly, at one angle (the angle free), or by the
+        file's own table when it has one."""
+        # the weighing angle from a start either side of horizontal: two angles, one either
+        # side of vertical, can give the same scale, and the fit keeps the side it starts on
+        out = [("perfect", {"gravity_model": "perfect"}, ())]
+        out += [("weigh", {"gravity_model": "weigh", "weigh_angle_deg": a}, ("weigh_angle_deg",))
+                for a in (-45.0, 45.0)]
+        table = getattr(getattr(run, "session", None), "gravity_table", None)
+        if table is not None:
+            out.append(("table", {"gravity_model": "table", "gravity_table": table}, ()))
+        return out
 
     def fit_note(self, params):
         com = params["limb_com_m"]

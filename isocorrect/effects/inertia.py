@@ -30,6 +30,7 @@ class Inertia(Effect):
     )
 
     signature = ("speed2", "accel")
+    identified_by = "sets at two or more speeds, with acceleration ramps"
     needs_acceleration = True
 
     def limb_torque(self, ctx: Context):

@@ -45,6 +45,7 @@ class Offset(Effect):
 
     free_parameters = ("E", "phi_deg")  # arm_length_m: the lever the user gave
     signature = ("torque",)
+    identified_by = "reference-torque holds at angles spread over the range"
 
     def start(self, run) -> dict[str, float]:
         """E, φ from the linear first-order model (:func:`linear_offset_start`)."""

@@ -20,11 +20,15 @@ from typing import Iterable
 import numpy as np
 
 from isocorrect.effects.base import HOOKS, Context, Effect, Option, Parameter, as_array
+from isocorrect.effects.angle_zero import AngleZero
+from isocorrect.effects.channel_lag import ChannelLag
 from isocorrect.effects.friction import Friction
 from isocorrect.effects.gravity import Gravity
 from isocorrect.effects.inertia import Inertia
 from isocorrect.effects.offset import Offset
 from isocorrect.effects.strap import Strap
+from isocorrect.effects.torque_gain import TorqueGain
+from isocorrect.effects.torque_zero import TorqueZero
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.geometry import Geometry
 from isocorrect.kinematics import Kinematics
@@ -32,7 +36,8 @@ from isocorrect.kinematics import Kinematics
 #: Built-in effects by name, in the order a model applies them (the sensor's gain
 #: before its zero offset: R = (1 + ε)·R₀ + b).
 CATALOGUE: dict[str, type[Effect]] = {
-    cls.name: cls for cls in (Offset, Gravity, Inertia, Strap, Friction)
+    cls.name: cls for cls in (Offset, Gravity, Inertia, Strap, Friction, AngleZero, ChannelLag,
+                              TorqueGain, TorqueZero)
 }
 
 

@@ -44,6 +44,7 @@ class Strap(Effect):
 
     free_parameters = ("strap_k_n_per_m", "strap_c_ns_per_m")
     signature = ("constant", "speed")
+    identified_by = "sets at two or more torque levels (a strap adds the same torque at each)"
 
     def fixed_guesses(self, params, run):
         """The fastening angle, when unknown: the run's first angle (a guess)."""
