@@ -34,7 +34,7 @@ def diagnose(
     effect_file: Optional[List[Path]] = O.EFFECT_FILE,
     folds: int = typer.Option(5, "--folds", metavar="N",
                               help="Cross-validation folds (whole repetitions)."),
-    steps: int = typer.Option(2, "--steps", metavar="N",
+    steps: int = typer.Option(4, "--steps", metavar="N",
                               help="At most this many effects added in turn."),
     bin_deg: float = BIN_DEG,
     json_: bool = O.JSON,

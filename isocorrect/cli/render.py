@@ -302,7 +302,7 @@ def candidates(d, out) -> None:
     out(f"  {'effect':<16s} {'ΔBIC':>9s} {'CV RMS':>8s} {'RMS':>8s}  plausible  fitted")
     for c in d.candidates:
         if c.fit is None:
-            out(f"  {c.effect:<16s} fit failed: {c.error}")
+            out(f"  {c.label:<16s} fit failed: {c.error}")
             continue
         new = {k: v for k, v in c.params.items() if k not in ("E", "phi_deg")}
         shown = ", ".join(f"{k} = {v['value']:.4g} [{v['ci95'][0]:.4g}, {v['ci95'][1]:.4g}]"
@@ -310,7 +310,7 @@ def candidates(d, out) -> None:
         # an effect that fits to nothing (every interval holds zero) is absent, not implausible
         absent = bool(new) and all(v["ci95"][0] <= 0 <= v["ci95"][1] for v in new.values())
         verdict = "yes" if c.plausible else ("no effect" if absent else "NO")
-        out(f"  {c.effect:<16s} {c.delta_bic:9.1f} {c.cv_rms_nm:8.3f} {c.rms_nm:8.3f}  "
+        out(f"  {c.label:<16s} {c.delta_bic:9.1f} {c.cv_rms_nm:8.3f} {c.rms_nm:8.3f}  "
             f"{verdict:<9s}  {shown}")
     out("")
     for line in d.words:

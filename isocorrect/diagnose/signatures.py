@@ -1,19 +1,22 @@
-"""Describe a residual by the signatures of DESIGN §3.
+"""Describe a residual by the signatures effects leave (docs/catalogue.md).
 
 The residual r (model − measured) is regressed on families of regressors,
 each a modulating factor times a small angle basis
 B(α) = [1, cos α, sin α, cos 2α, sin 2α]:
 
 ==================  =====================  =======================================
-family              factor                 catalogue effects with this signature
+family              factor                 e.g.
 ==================  =====================  =======================================
 ``constant``        1                      residual gravity, strap stiffness
-``torque``          C_m                    offset, moving joint centre
+``torque``          C_m                    offset, a gain error
 ``torque_dir``      |C_m| · sgn(α̇)         Coulomb friction (con/ecc differ)
 ``speed``           α̇                      strap damping (sign of α̇, ∝ speed)
 ``speed2``          α̇²                     limb inertia at constant speed
 ``accel``           α̈                      limb inertia in the ramps
 ==================  =====================  =======================================
+
+Which effects leave which family is each effect's ``signature``
+(catalogue and plug-ins alike).
 
 The *share* of a family is the drop in the residual sum of squares when it
 is removed from the full regression (its unique contribution), divided by
@@ -36,8 +39,10 @@ from typing import Any
 import numpy as np
 
 from isocorrect.diagnose.compare import REACH_FACTOR, at_noise_floor
+from isocorrect.effects.base import SIGNATURE_FAMILIES
+from isocorrect.effects.registry import effects_with_signature
 
-FAMILIES = ("constant", "torque", "torque_dir", "speed", "speed2", "accel")
+FAMILIES = SIGNATURE_FAMILIES
 
 FAMILY_WORDS = {
     "constant": "the same at every torque level, speed and direction",
@@ -46,15 +51,6 @@ FAMILY_WORDS = {
     "speed": "proportional to speed, its sign following the direction of motion",
     "speed2": "growing with the square of speed",
     "accel": "following the arm's acceleration (ramps)",
-}
-
-FAMILY_EFFECTS = {
-    "constant": ["gravity", "strap"],
-    "torque": ["offset", "moving joint centre (outside the catalogue)"],
-    "torque_dir": ["friction"],
-    "speed": ["strap"],
-    "speed2": ["inertia"],
-    "accel": ["inertia"],
 }
 
 
@@ -114,7 +110,8 @@ def _separability(run) -> dict[str, bool]:
     }
 
 
-def describe_residual(run, residual_nm: np.ndarray, noise) -> Signature:
+def describe_residual(run, residual_nm: np.ndarray, noise, effects=(),
+                      structured: bool = False) -> Signature:
     """Regress the residual on the signature families and describe it in words.
 
     Parameters
@@ -124,6 +121,11 @@ def describe_residual(run, residual_nm: np.ndarray, noise) -> Signature:
         Model − measured, N·m.
     noise : NoiseFloor
         Its SD sets what counts as systematic.
+    effects : sequence of Effect, optional
+        Plug-ins whose ``signature`` may name them too (the catalogue always does).
+    structured : bool
+        Describe the residual even at the noise floor (its size is the noise's,
+        but a test found structure in it).
 
     Returns
     -------
@@ -167,8 +169,12 @@ def describe_residual(run, residual_nm: np.ndarray, noise) -> Signature:
     sep = _separability(run)
     sys_rms = math.sqrt(systematic / idx.size)
     rms = math.sqrt(float(np.dot(r, r)) / max(n, 1))
-    small = at_noise_floor(rms, noise.sd_nm)
+    small = at_noise_floor(rms, noise.sd_nm) and not structured
     words = []
+    if structured and at_noise_floor(rms, noise.sd_nm):
+        words.append(f"the residual is at the noise floor in size (RMS {rms:.2g} N·m against "
+                     f"noise {noise.sd_nm:.2g} N·m, within {REACH_FACTOR:g}×) but not white: "
+                     "structure is left")
     if small:
         words.append(f"the residual is at the noise floor (RMS {rms:.2g} N·m against noise "
                      f"{noise.sd_nm:.2g} N·m, within {REACH_FACTOR:g}×): nothing left to "
@@ -194,7 +200,7 @@ def describe_residual(run, residual_nm: np.ndarray, noise) -> Signature:
     if not small:
         for fam in sorted(FAMILIES, key=lambda k: -shares[k]):
             if shares[fam] > thr:
-                for e in FAMILY_EFFECTS[fam]:
+                for e in effects_with_signature(fam, effects):
                     if e not in looks:
                         looks.append(e)
         for fam in sorted(FAMILIES, key=lambda k: -shares[k]):
