@@ -23,7 +23,7 @@ _LAZY = {
     "catalogue": "isocorrect.effects",
     "read_session": "isocorrect.io.readers",
     "Session": "isocorrect.io.session",
-    "correct_session": "isocorrect.correct.apply",
+    "correct_session": "isocorrect.correct.pipeline",
     "Uncertainty": "isocorrect.correct.uncertainty",
     "estimate_offset": "isocorrect.calibrate.estimate",
     "load_calibration": "isocorrect.calibrate.schema",

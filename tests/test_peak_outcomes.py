@@ -139,7 +139,7 @@ def _block_tau(x, block):
 def test_noise_correlation_length_of_pure_noise(fs_hz, lowpass_hz):
     from scipy.signal import butter, lfilter
 
-    from isocorrect.correct.uncertainty import noise_correlation_samples
+    from isocorrect.signal.noise import noise_correlation_samples
 
     rng = np.random.default_rng(7)
     x = rng.standard_normal(400_000)
@@ -170,7 +170,7 @@ def test_fast_movements_do_not_shorten_the_noise_window_of_slow_ones():
     # a session mixing 60 and 300 °/s (like a Cybex export's fast returns): the 60 °/s
     # movements keep their long window, so a low-passed noise is not missed there; one
     # window sized for the top speed read 0.23 N·m here
-    from isocorrect.correct.uncertainty import estimate_noise_sd
+    from isocorrect.signal.noise import estimate_noise_sd
 
     for seed in range(3):
         spec = SimulationSpec(protocol="isokinetic", speeds_dps=[60.0, 300.0], torques_nm=[100.0],
@@ -184,7 +184,8 @@ def test_fast_movements_do_not_shorten_the_noise_window_of_slow_ones():
 
 def test_fast_helpers_match_their_plain_definitions():
     # the noise residual's FFT convolution and running maximum, against numpy's own
-    from isocorrect.correct.uncertainty import _fft_convolve_valid, _running_max
+    from isocorrect.signal.smooth import fft_convolve_valid as _fft_convolve_valid
+    from isocorrect.signal.smooth import running_max as _running_max
 
     rng = np.random.default_rng(3)
     x = rng.standard_normal(5000)
@@ -198,7 +199,7 @@ def test_fast_helpers_match_their_plain_definitions():
 
 def test_a_nan_spoils_only_its_neighbourhood_at_fast_sampling():
     # long windows go through the FFT, which would spread one NaN over every sample
-    from isocorrect.correct.uncertainty import estimate_noise_sd
+    from isocorrect.signal.noise import estimate_noise_sd
 
     rng = np.random.default_rng(4)
     tq = 50 + 0.5 * rng.standard_normal(20_000)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from isocorrect.correct.apply import correct_session
-from isocorrect.correct.reps import peak_smooth, segment
+from isocorrect.correct.reps import segment
+from isocorrect.signal.smooth import peak_smooth
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.io.session import session_from_frame
 from isocorrect.model import Model

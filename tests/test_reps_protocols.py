@@ -163,7 +163,7 @@ def test_programmed_modes_and_speeds_from_the_metadata():
     assert seg.n_movements == 6
     assert list(seg.mode) == ["passive", "ecc"] * 3
     assert list(seg.programmed_speed_dps) == [30.0, 300.0] * 3
-    from isocorrect.correct.reps import ratios
+    from isocorrect.correct.outcomes import ratios
 
     assert ratios(seg, np.full(6, 10.0)) == []
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from isocorrect.correct.apply import correct_session
-from isocorrect.correct.uncertainty import (Uncertainty, estimate_noise_sd, propagate, z_value)
+from isocorrect.correct.uncertainty import Uncertainty, propagate, z_value
+from isocorrect.signal.noise import estimate_noise_sd
 from isocorrect.errors import ParameterError
 from isocorrect.io.session import Session, session_from_frame
 from isocorrect.model import Model

@@ -11,11 +11,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import isocorrect.correct.apply as apply_mod
-from isocorrect.correct import uncertainty as U
+import isocorrect.correct.pipeline as apply_mod
+from isocorrect.correct import montecarlo as U
 from isocorrect.correct.apply import correct_session
-from isocorrect.correct.uncertainty import (MC_DRAWS, Uncertainty, estimate_noise_sd,
-                                            noise_min_samples, parameter_draws)
+from isocorrect.correct.montecarlo import MC_DRAWS, parameter_draws
+from isocorrect.correct.uncertainty import Uncertainty
+from isocorrect.signal.noise import estimate_noise_sd, noise_min_samples
 from isocorrect.geometry import Geometry
 from isocorrect.io.session import Session, session_from_frame
 from isocorrect.model import Model

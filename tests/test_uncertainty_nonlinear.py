@@ -21,11 +21,10 @@ import math
 import numpy as np
 import pytest
 
-import isocorrect.correct.apply as apply_mod
+import isocorrect.correct.pipeline as apply_mod
 from isocorrect.correct.apply import correct_session
-from isocorrect.correct.uncertainty import (Uncertainty, interval_from_draws,
-                                            nonlinearity_index, parameter_draws,
-                                            use_monte_carlo)
+from isocorrect.correct.montecarlo import interval_from_draws, parameter_draws
+from isocorrect.correct.uncertainty import Uncertainty, nonlinearity_index, use_monte_carlo
 from isocorrect.io.session import session_from_frame
 from isocorrect.model import Model
 from isocorrect.simulation import SimulationSpec, simulate_session

@@ -127,10 +127,10 @@ def choose_method(sessions: Sequence) -> tuple[str, str]:
 def noise_floor(values: np.ndarray, time_s: np.ndarray, run: np.ndarray) -> float:
     """Robust high-frequency scatter of ``values`` per run, pooled (see module docstring).
 
-    Each run's scatter is :func:`isocorrect.correct.uncertainty.estimate_noise_sd`
+    Each run's scatter is :func:`isocorrect.signal.noise.estimate_noise_sd`
     (a 0.2 s quadratic Savitzky–Golay residual); runs are pooled by sample count.
     """
-    from isocorrect.correct.uncertainty import estimate_noise_sd
+    from isocorrect.signal.noise import estimate_noise_sd
 
     num, den = 0.0, 0
     for k in np.unique(run):

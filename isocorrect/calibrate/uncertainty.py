@@ -36,6 +36,7 @@ import numpy as np
 
 from isocorrect.calibrate.methods import Problem, numeric_jacobian, solve, wrap_rad
 from isocorrect.fit.leastsq import effective_sample_size
+from isocorrect.signal.noise import robust_sd
 
 Z95 = 1.959963984540054
 
@@ -53,7 +54,7 @@ def inlier_mask(residuals: np.ndarray, loss: str) -> np.ndarray:
     if loss == "linear":
         return np.ones(residuals.size, bool)
     med = np.median(residuals)
-    mad = 1.4826 * np.median(np.abs(residuals - med))
+    mad = robust_sd(residuals)
     if mad == 0:
         return np.ones(residuals.size, bool)
     return np.abs(residuals - med) <= 3 * mad

@@ -120,7 +120,9 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
                    limb_com_sd_cm, body_mass_kg, anthropometry, segment_length_cm, height_cm,
                    gravity, weigh_angle_deg, effects, set_, noise_nm, level, angle_frame,
                    columns, units):
-    """Turn command-line options into :class:`~isocorrect.correct.apply.ApplySettings`.
+    """Turn command-line options into :class:`~isocorrect.correct.settings.ApplySettings`
+    (:func:`~isocorrect.correct.settings.settings_from_values`), its messages worded with
+    the options.
 
     Raises
     ------
@@ -128,162 +130,62 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
         Conflicting or missing options, values out of range (checked before
         any file is read).
     """
-    import numpy as np
+    from isocorrect.correct.settings import settings_from_values
+    from isocorrect.errors import IsocorrectError
 
-    from isocorrect.correct.apply import ApplySettings
-    from isocorrect.errors import ParameterError, UsageError
-    from isocorrect.model import Model
-
-    params: dict = {}
-    sd: dict = {}
-    blocks: list = []
-    notes: list[str] = []
-    cal_frame = None
-    manual = offset_cm is not None or e_rel is not None
-    if calibration is not None and manual:
-        raise UsageError("give the offset either with --calibration or with --offset-cm/--E, not both")
-    if offset_cm is not None and e_rel is not None:
-        raise UsageError("give either --offset-cm (with --arm-length-cm) or --E, not both")
-    arm_m = None if arm_length_cm is None else arm_length_cm / 100.0
-    if arm_m is not None and not arm_m > 0:
-        raise ParameterError(f"--arm-length-cm {arm_length_cm:g}: the arm length must be positive")
-    if calibration is not None:
-        try:
-            from isocorrect.calibrate.schema import load_calibration
-        except ImportError:  # pragma: no cover
-            raise UsageError("--calibration needs isocorrect.calibrate, which is not installed")
-        if phi_deg is not None:
-            raise UsageError("--phi-deg conflicts with --calibration (the file holds φ)")
-        cal = load_calibration(calibration)
-        E, phi, cov = float(cal.E), float(cal.phi_deg), np.asarray(cal.cov, float)
-        arm_cal = float(cal.arm_length_m)
-        if arm_m is not None and abs(arm_m - arm_cal) > 1e-9:
-            # the joint centre stays where it is: E scales with 1 / l_e
-            k = arm_cal / arm_m
-            E *= k
-            cov = cov * np.array([[k * k, k], [k, 1.0]])
-            notes.append(f"E rescaled from the calibration's arm length {arm_cal * 100:g} cm "
-                         f"to {arm_m * 100:g} cm")
-        else:
-            arm_m = arm_cal
-        params.update(E=E, phi_deg=phi, arm_length_m=arm_m)
-        if e_sd is not None or phi_sd_deg is not None or offset_sd_cm is not None:
-            raise UsageError("the SDs of E and φ come from --calibration; do not also give "
-                             "--E-sd/--phi-sd-deg/--offset-sd-cm")
-        blocks.append((("E", "phi_deg"), cov))
-        if angle_frame is None and getattr(cal, "angle_frame", None):
-            cal_frame = None if cal.angle_frame in ("model", "") else cal.angle_frame
-            if cal_frame:
-                notes.append(f"the calibration's angle frame {cal_frame} is used for plain "
-                             "tables without a frame of their own; vendor exports are read in "
-                             "their own frames (φ is in the model frame either way)")
-        elif angle_frame is not None and cal.angle_frame and angle_frame != cal.angle_frame:
-            # φ is in the model frame whatever the files' frames: a calibration made on one
-            # machine applies to files read in another frame
-            notes.append(f"--angle-frame {angle_frame} differs from the calibration run's frame "
-                         f"{cal.angle_frame}; φ is in the model frame either way")
-        notes.append(f"offset from {Path(calibration).name} ({cal.method}): "
-                     f"E = {E:.4f}, φ = {phi:.1f}°")
-        if not getattr(cal, "identifiable", True):
-            notes.append("the calibration says its data could not pin E and φ")
-    elif manual:
-        if phi_deg is None:
-            raise UsageError("--phi-deg is needed with --offset-cm/--E (direction of the joint "
-                             "centre from the axis, model frame)")
-        if offset_cm is not None:
-            if arm_m is None:
-                raise UsageError("--offset-cm needs --arm-length-cm (E = offset / arm length)")
-            E = offset_cm / 100.0 / arm_m
-        else:
-            E = float(e_rel)
-            if arm_m is None:
-                arm_m = 0.40
-                notes.append("arm length not given: 40 cm assumed (matters only for strap "
-                             "and friction)")
-        params.update(E=E, phi_deg=float(phi_deg), arm_length_m=arm_m)
-        if offset_sd_cm is not None and e_sd is not None:
-            raise UsageError("give either --offset-sd-cm or --E-sd, not both")
-        if offset_sd_cm is not None:
-            sd["E"] = offset_sd_cm / 100.0 / arm_m
-        if e_sd is not None:
-            sd["E"] = e_sd
-        if phi_sd_deg is not None:
-            sd["phi_deg"] = phi_sd_deg
-    else:
-        raise UsageError("give the offset: --calibration FILE, or --offset-cm D --arm-length-cm "
-                         "L --phi-deg PHI (or --E with --phi-deg); --E 0 --phi-deg 0 for none")
-
-    # limb
-    if body_mass_kg is not None:
-        from isocorrect.correct.anthropometry import get_segment, segment_parameters
-
-        seg = segment_parameters(
-            body_mass_kg, anthropometry,
-            segment_length_m=None if segment_length_cm is None else segment_length_cm / 100.0,
-            height_m=None if height_cm is None else height_cm / 100.0)
-        if limb_mass_kg is None:
-            params["limb_mass_kg"] = seg["limb_mass_kg"]
-            sd.setdefault("limb_mass_kg", seg["limb_mass_sd_kg"])
-        if limb_com_cm is None:
-            if "limb_com_m" not in seg:
-                raise UsageError("--body-mass-kg needs --segment-length-cm or --height-cm for "
-                                 "the centre of mass (or give --limb-com-cm)")
-            params["limb_com_m"] = seg["limb_com_m"]
-            sd.setdefault("limb_com_m", seg["limb_com_sd_m"])
-        if "limb_inertia_kgm2" in seg:
-            seg_inertia = seg["limb_inertia_kgm2"]
-        else:
-            seg_inertia = None
-        # body data are personal: keep only the derived limb values and the table's name
-        notes.append(f"limb from the {get_segment(anthropometry).name} row of Dempster via "
-                     "Winter (2009) Table 4.1 (SD 10 % mass, 5 % COM unless given)")
-    else:
-        seg_inertia = None
-    if limb_mass_kg is not None:
-        params["limb_mass_kg"] = limb_mass_kg
-    if limb_com_cm is not None:
-        params["limb_com_m"] = limb_com_cm / 100.0
-    if limb_mass_sd_kg is not None:
-        sd["limb_mass_kg"] = limb_mass_sd_kg
-    if limb_com_sd_cm is not None:
-        sd["limb_com_m"] = limb_com_sd_cm / 100.0
-    if "limb_mass_kg" in params and "limb_com_m" not in params:
-        raise UsageError("--limb-mass-kg needs --limb-com-cm (distance joint centre → limb "
-                         "centre of mass)")
-    if weigh_angle_deg is not None:
-        params["weigh_angle_deg"] = weigh_angle_deg
-        if gravity is None:
-            gravity = "weigh"
-    extra_effects = tuple(e.strip().lower() for e in (effects or "").replace("+", ",").split(",")
-                          if e.strip())
-    for e in extra_effects:
-        if e in ("offset", "gravity"):
-            raise UsageError(f"--effects {e}: offset and gravity are set by their own options")
     given = parse_set(set_)
-    for name in given:
-        if name in DEDICATED:
-            raise UsageError(f"--set {name}=…: {name} has its own option ({DEDICATED[name]}); "
-                             "give it there")
-    params.update(given)
-    if any(k in sd for k in ("limb_mass_kg", "limb_com_m")) and "limb_mass_kg" not in params:
-        raise UsageError("--limb-mass-sd-kg/--limb-com-sd-cm need the limb: give --limb-mass-kg "
-                         "and --limb-com-cm (or --body-mass-kg)")
-    if "inertia" in extra_effects and "limb_inertia_kgm2" not in params and seg_inertia:
-        params["limb_inertia_kgm2"] = seg_inertia
-    if gravity is not None:
-        gravity = gravity.strip().lower()
-        if gravity not in CLI_GRAVITY:
-            # table_in_reading is chosen by 'table' itself, only for a file that is not
-            # gravity-corrected: asked for directly it could remove a table twice
-            raise ParameterError(f"--gravity {gravity!r}: choose none, perfect, weigh or table "
-                                 "('table' removes the file's own table from the reading by "
-                                 "itself when the file is not gravity-corrected)")
-    cal_sha = None
-    if calibration is not None:
-        from isocorrect.io.write import file_sha256
+    effect_names = [e for e in (effects or "").replace("+", ",").split(",") if e.strip()]
+    try:
+        settings = settings_from_values(
+            calibration=calibration, offset_cm=offset_cm, arm_length_cm=arm_length_cm,
+            phi_deg=phi_deg, E=e_rel, offset_sd_cm=offset_sd_cm, E_sd=e_sd,
+            phi_sd_deg=phi_sd_deg, limb_mass_kg=limb_mass_kg, limb_mass_sd_kg=limb_mass_sd_kg,
+            limb_com_cm=limb_com_cm, limb_com_sd_cm=limb_com_sd_cm, body_mass_kg=body_mass_kg,
+            anthropometry=anthropometry, segment_length_cm=segment_length_cm,
+            height_cm=height_cm, gravity=gravity, weigh_angle_deg=weigh_angle_deg,
+            effects=effect_names, params=given, noise_nm=noise_nm, level=level,
+            angle_frame=angle_frame, columns=columns, units=units,
+            sources=_sources(offset_cm=offset_cm, arm_length_cm=arm_length_cm, e_rel=e_rel,
+                             calibration=calibration, body_mass_kg=body_mass_kg,
+                             anthropometry=anthropometry, limb_mass_kg=limb_mass_kg,
+                             limb_com_cm=limb_com_cm, given=given))
+    except IsocorrectError as exc:
+        raise _worded(exc) from None
+    settings.notes = [_with_options(n) for n in settings.notes]
+    return settings
 
-        cal_sha = file_sha256(calibration)
-    # how each value was typed, for the words of the implausible-value warnings
+
+#: The keywords of :func:`~isocorrect.correct.settings.settings_from_values` as options.
+OPTION_OF = {
+    "calibration": "--calibration", "offset_cm": "--offset-cm",
+    "arm_length_cm": "--arm-length-cm", "phi_deg": "--phi-deg", "E": "--E",
+    "offset_sd_cm": "--offset-sd-cm", "E_sd": "--E-sd", "phi_sd_deg": "--phi-sd-deg",
+    "limb_mass_kg": "--limb-mass-kg", "limb_mass_sd_kg": "--limb-mass-sd-kg",
+    "limb_com_cm": "--limb-com-cm", "limb_com_sd_cm": "--limb-com-sd-cm",
+    "body_mass_kg": "--body-mass-kg", "segment_length_cm": "--segment-length-cm",
+    "height_cm": "--height-cm", "anthropometry": "--anthropometry", "gravity": "--gravity",
+    "weigh_angle_deg": "--weigh-angle-deg", "effects": "--effects", "params": "--set",
+    "noise_nm": "--noise-nm", "level": "--level", "angle_frame": "--angle-frame",
+}
+
+
+def _with_options(text: str) -> str:
+    """A library message with its `keyword` names as this command's options."""
+    import re
+
+    return re.sub(r"`(\w+)`", lambda m: OPTION_OF.get(m.group(1), m.group(1)), text)
+
+
+def _worded(exc):
+    """The same error, its message naming the options."""
+    out = type(exc)(_with_options(exc.message), path=exc.path, line=exc.line,
+                    column=exc.column, param=exc.param, value=exc.value)
+    return out
+
+
+def _sources(*, offset_cm, arm_length_cm, e_rel, calibration, body_mass_kg, anthropometry,
+             limb_mass_kg, limb_com_cm, given) -> dict[str, str]:
+    """How each value was typed, for the words of the implausible-value warnings."""
     sources = {}
     if offset_cm is not None:
         sources["E"] = f"--offset-cm {offset_cm:g} with --arm-length-cm {arm_length_cm:g}"
@@ -300,48 +202,7 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
             sources.pop("limb_com_m")
         if "limb_inertia_kgm2" in given:
             sources.pop("limb_inertia_kgm2")
-    settings = ApplySettings(params=params, sd=sd, blocks=blocks, effects=extra_effects,
-                             gravity=gravity, noise_nm=noise_nm, level=level,
-                             columns=columns, angle_frame=angle_frame, units=units, notes=notes,
-                             calibration_sha256=cal_sha, sources=sources,
-                             calibration_angle_frame=cal_frame)
-    # check every value now, before any file is read
-    check = dict(params)
-    g = gravity or "perfect"
-    has_mass = float(check.get("limb_mass_kg", 0) or 0) > 0
-    if g == "weigh" and not has_mass:
-        raise ParameterError(f"--gravity {g} needs --limb-mass-kg and --limb-com-cm")
-    # the same effects as the per-file model (gravity only where it is used), so that an
-    # error names the model the user asked for; the table itself comes with each file
-    with_gravity = "limb_mass_kg" in check or g != "perfect"
-    fx = ["offset", *(["gravity"] if with_gravity else []), *extra_effects]
-    if with_gravity:
-        check["gravity_model"] = "perfect" if g.startswith("table") else g
-    else:
-        for k in ("limb_mass_kg", "limb_com_m", "weigh_angle_deg"):
-            check.pop(k, None)
-    m = Model(fx, **check)
-    unc = settings.uncertainty()
-    from isocorrect.correct.uncertainty import parameter_steps
-
-    parameter_steps(m, unc)
-    return settings
-
-
-#: What ``--gravity`` accepts (the ergometer's gravity models a user states).
-CLI_GRAVITY = ("none", "perfect", "weigh", "table")
-
-#: Parameters with a dedicated option (``--set`` refuses them: no silent override).
-DEDICATED = {
-    "E": "--E or --offset-cm with --arm-length-cm, or --calibration",
-    "phi_deg": "--phi-deg, or --calibration",
-    "arm_length_m": "--arm-length-cm",
-    "limb_mass_kg": "--limb-mass-kg or --body-mass-kg",
-    "limb_com_m": "--limb-com-cm or --body-mass-kg with a segment length",
-    "weigh_angle_deg": "--weigh-angle-deg",
-    "gravity_model": "--gravity",
-    "gravity_table": "--gravity table: the table comes from each file",
-}
+    return sources
 
 
 # -- one file -----------------------------------------------------------------------------

@@ -49,6 +49,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from isocorrect.signal.noise import autocorrelation, robust_sd
+
 from isocorrect.errors import InputError
 
 #: The smallest noise floor reported, N·m (numerical precision of a noise-free file).
@@ -115,17 +117,6 @@ def _runs(keys: np.ndarray) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(change)]).astype(int)
 
 
-def _acf(x: np.ndarray, max_lag: int) -> np.ndarray:
-    x = x - x.mean()
-    n = x.size
-    var = float(np.dot(x, x)) / n
-    if var == 0 or n < 4:
-        return np.ones(1)
-    nfft = 1 << int(math.ceil(math.log2(2 * n)))
-    f = np.fft.rfft(x, nfft)
-    return np.fft.irfft(f * np.conj(f), nfft)[: max_lag + 1] / (n * var)
-
-
 def correlation_time(series_list: list[np.ndarray], max_lag: int = 200) -> tuple[float, int]:
     """Integrated autocorrelation time (samples) and decorrelation lag of a noise.
 
@@ -140,7 +131,7 @@ def correlation_time(series_list: list[np.ndarray], max_lag: int = 200) -> tuple
         if s.size < 8:
             continue
         m = min(max_lag, s.size // 4)
-        a = _acf(s, m)
+        a = autocorrelation(s, m)
         acc[: a.size] += a * s.size
         wsum[: a.size] += s.size
     ok = wsum > 0
@@ -302,7 +293,7 @@ def _repeat(r, a, v, t, condition, rep, tol) -> NoiseFloor | None:
     allv = np.concatenate(diffs)
     # mismatched pairs (run edges, a rep that differs) are gross outliers:
     # drop differences beyond 5 robust SDs (no Gaussian sample is lost)
-    scale = 1.4826 * float(np.median(np.abs(allv - np.median(allv))))
+    scale = robust_sd(allv)
     keep = np.abs(allv) <= 5.0 * scale if scale > 0 else np.abs(allv) == 0
     dropped = int(allv.size - np.count_nonzero(keep))
     allv = allv[keep]

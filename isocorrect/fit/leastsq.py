@@ -24,6 +24,7 @@ import numpy as np
 from isocorrect.errors import FitError, ParameterError
 from isocorrect.kinematics import Kinematics
 from isocorrect.model import Model
+from isocorrect.signal.noise import effective_sample_size
 
 
 @dataclass
@@ -121,44 +122,6 @@ class FitResult:
             "rms_nm": self.rms_nm, "n": self.n, "n_eff": self.n_eff,
             "aic": self.aic, "bic": self.bic, "success": self.success,
         }
-
-
-def effective_sample_size(residuals: np.ndarray, max_lag: int | None = None) -> float:
-    """Effective number of independent samples of a correlated series.
-
-    n_eff = n / (1 + 2 Σ_k ρ_k), summing the autocorrelation ρ_k until it first
-    drops below zero (initial positive sequence), capped to [1, n].
-
-    Parameters
-    ----------
-    residuals : ndarray
-        A series, e.g. fit residuals in time order.
-    max_lag : int, optional
-        Largest lag considered (default n // 4).
-
-    References
-    ----------
-    Geyer, C. J. (1992). Practical Markov chain Monte Carlo. Statist. Sci. 7, 473–483.
-    """
-    r = np.asarray(residuals, dtype=float)
-    r = r[np.isfinite(r)]
-    n = r.size
-    if n < 4:
-        return float(max(n, 1))
-    r = r - r.mean()
-    var = float(np.dot(r, r)) / n
-    if var == 0:
-        return float(n)
-    max_lag = max_lag or n // 4
-    nfft = 1 << int(math.ceil(math.log2(2 * n)))
-    f = np.fft.rfft(r, nfft)
-    acf = np.fft.irfft(f * np.conj(f), nfft)[: max_lag + 1] / (n * var)
-    tau = 1.0
-    for k in range(1, max_lag + 1):
-        if acf[k] <= 0:
-            break
-        tau += 2.0 * acf[k]
-    return float(min(max(n / tau, 1.0), n))
 
 
 def information_criteria(rss: float, n_eff: float, k: int, n: int) -> tuple[float, float]:

@@ -4,7 +4,8 @@
 returns samples in SI and in the model frame (DESIGN §1): time s, arm angle
 α rad, α̇ rad/s, torque N·m signed (positive counter-clockwise).
 
-Dialects: plain CSV/TSV and Parquet (:mod:`.plain`), Cybex/HUMAC CSV
+Dialects: isocorrect's own tables (:mod:`.own`, tried first), plain CSV/TSV and Parquet
+(:mod:`.plain`), Cybex/HUMAC CSV
 (:mod:`.cybex`), CON-TREX MJ .CTM (:mod:`.contrex`), and, not verified against
 a real export, Biodex (:mod:`.biodex`) and IsoMed 2000 (:mod:`.isomed`).
 """
@@ -14,6 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from isocorrect.io.readers.detect import DIALECTS, detect_dialect
+from isocorrect.io.readers.own import read_own_layout
 
 __all__ = ["read_session", "detect_dialect", "DIALECTS"]
 
@@ -64,6 +66,11 @@ def read_session(path, *, columns: dict[str, str] | None = None,
     from isocorrect.errors import InputError
     from isocorrect.io.readers._common import decode, load
 
+    if _own_layout_candidate(path, columns, angle_frame, units, fs_hz, dialect,
+                             default_angle_frame):
+        s = read_own_layout(path)
+        if s is not None:
+            return s
     raw = load(path)
     if not raw.data.strip():
         raise InputError("the file is empty", path=raw.name)
@@ -97,3 +104,12 @@ def read_session(path, *, columns: dict[str, str] | None = None,
 
     return read_plain_text(raw, text, fs_hz=fs_hz, encoding=enc,
                            default_frame=default_angle_frame, **opts)
+
+
+def _own_layout_candidate(path, columns, angle_frame, units, fs_hz, dialect,
+                          default_angle_frame) -> bool:
+    """True when ``path`` may be read by :func:`read_own_layout`: a file on disk, read
+    with no option that the own layout would ignore."""
+    return (isinstance(path, (str, Path)) and str(path) != "-"
+            and not (columns or angle_frame or units or fs_hz or dialect)
+            and default_angle_frame in (None, "", "model") and Path(path).is_file())

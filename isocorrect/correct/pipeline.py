@@ -1,0 +1,495 @@
+"""The correction pipeline: a session in, corrected torque with bounds and outcomes out.
+
+:func:`correct_session` runs these stages, in order:
+
+1. the arm's kinematics (α̈ only where an effect needs it) and the reading, checked;
+2. the exact inverse of the model, C = ``Model.inverse(kin, R)``, at the stated
+   parameters and at each perturbed one, with the sensor noise and its correlation
+   length (:mod:`isocorrect.signal.noise`), on threads for long sessions;
+3. the sensitivities and the per-sample variance (:mod:`.uncertainty`);
+4. the movements (:func:`isocorrect.correct.reps.segment`) and their outcomes, raw
+   and corrected (:mod:`.outcomes`);
+5. the per-movement table with bounds (:mod:`.reptable`), from Monte Carlo
+   (:mod:`.montecarlo`) when first order is not enough;
+6. the per-sample table, the summary and the provenance (:mod:`.result`).
+
+:func:`correct_file` reads a file and corrects it with :class:`.settings.ApplySettings`.
+See ``docs/apply.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from isocorrect.correct.effect_roles import (LIMB_ANGLE_PARAMS, gain_is_inverse_v,
+                                             gravity_model_of, has_weight, needs_acceleration,
+                                             weight_scales_with_mgl, without_weight)
+from isocorrect.correct.gravity import gravity_warnings
+from isocorrect.correct.montecarlo import monte_carlo_bounds
+from isocorrect.correct.outcomes import outcomes, peak_at, work_values
+from isocorrect.correct.plausibility import plausibility_warnings
+from isocorrect.correct.reps import segment
+from isocorrect.correct.reptable import rep_table
+from isocorrect.correct.result import (CorrectionResult, bounds_scope, file_angle_deg,
+                                       public_input_name, with_file_angles)
+from isocorrect.correct.settings import ApplySettings
+from isocorrect.correct.uncertainty import (Uncertainty, nonlinearity_index, perturbed_models,
+                                            propagate, use_monte_carlo)
+from isocorrect.errors import InputError
+from isocorrect.io.readers import read_session
+from isocorrect.io.write import file_sha256, provenance
+from isocorrect.kinematics import Kinematics
+from isocorrect.signal.noise import (estimate_noise_sd, noise_correlation_samples,
+                                     noise_min_samples)
+from isocorrect.units import DEG
+
+#: Moving-average window for the peak of isometric contractions, s.
+ISO_PEAK_SMOOTH_S = 0.3
+
+#: File extensions a folder scan picks up by default.
+READABLE_EXTENSIONS = (".csv", ".tsv", ".txt", ".ctm", ".parquet", ".pq", ".dat")
+
+
+def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: str | None = None,
+                 units: dict[str, str] | None = None, fallback_angle_frame: str | None = None):
+    """Read one file into a :class:`~isocorrect.io.session.Session`, personal data left out.
+
+    Every file goes through :func:`isocorrect.io.readers.read_session` (isocorrect's
+    own tables by its pyarrow reader). ``fallback_angle_frame`` (a calibration's frame)
+    is used only for a plain table that has no frame of its own; vendor exports keep
+    their own frames and ``angle_frame`` overrides every file.
+
+    Raises
+    ------
+    InputError
+        Unreadable or unusable file (the message names it).
+    """
+    path = Path(path)
+    if path.is_file() and path.stat().st_size == 0:
+        raise InputError("the file is empty (0 bytes)", path=path)
+    fallback = fallback_angle_frame not in (None, "", "model")
+    s = read_session(path, columns=columns, angle_frame=angle_frame, units=units,
+                     include_personal=False,
+                     default_angle_frame=fallback_angle_frame if fallback else None)
+    if not s.sha256:
+        s.sha256 = file_sha256(path)
+    return s
+
+
+# -- stage 1: kinematics and reading ----------------------------------------------
+
+def _kinematics(session, model, kin_smooth_s: float) -> Kinematics:
+    """The arm's kinematics; α̈ from the smoothed velocity only when an effect needs it."""
+    if needs_acceleration(model):
+        return session.kinematics(smooth_s=kin_smooth_s)
+    return Kinematics(session.alpha_rad, session.alpha_dot_rad_s,
+                      np.zeros(len(session)), session.time_s)
+
+
+def _reading(session) -> np.ndarray:
+    """The reading, N·m; InputError when a sample is not finite."""
+    r = np.asarray(session.torque_nm, dtype=float)
+    if not np.all(np.isfinite(r)):
+        i = int(np.flatnonzero(~np.isfinite(r))[0])
+        raise InputError(f"torque is not finite at sample {i}", path=session.source)
+    return r
+
+
+# -- stage 2: the model's inverse at the stated and the perturbed parameters --------
+
+@dataclass
+class _Evaluated:
+    """The inverse at the stated parameters, and what the perturbed models gave."""
+
+    c: np.ndarray
+    geom: object
+    grav: np.ndarray
+    perturbed: dict = field(default_factory=dict)
+    noise_nm: float | None = None
+    tau: float = 1.0
+
+
+def _map_threads(fn, args: list[tuple], parallel: bool) -> list:
+    """``[fn(*a) for a in args]``, on a few threads when ``parallel``."""
+    if not parallel or len(args) < 2:
+        return [fn(*a) for a in args]
+    with ThreadPoolExecutor(max_workers=min(len(args), os.cpu_count() or 1, 4)) as ex:
+        return list(ex.map(lambda a: fn(*a), args))
+
+
+def _blocks(x: np.ndarray, n_blocks: int, size: int) -> np.ndarray:
+    """``n_blocks`` evenly spaced contiguous blocks of ``x`` (for a noise estimate), joined.
+
+    The joins are jumps the estimator's outlier rule leaves out.
+    """
+    starts = np.linspace(0, x.size - size, n_blocks).astype(int)
+    return x[(starts[:, None] + np.arange(size)[None, :]).ravel()]
+
+
+def _analytic(model, unc: Uncertainty) -> set[str]:
+    """The limb parameters whose sensitivity is exact without an evaluation: every
+    gravity term ∝ m·l_G, so ∂C/∂m = ΔG/m and ∂C/∂l_G = ΔG/l_G."""
+    scales = weight_scales_with_mgl(model)
+    return {name for name in unc.names
+            if scales and name in ("limb_mass_kg", "limb_com_m")
+            and float(model.params.get(name, 0.0) or 0.0) > 0}
+
+
+def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs) -> _Evaluated:
+    """Every independent array program of stage 2, on threads for long sessions."""
+    n = r.size
+    # the noise of a long session from 50 evenly spaced blocks of 2000 samples: its
+    # cost stays bounded
+    big = n > 100_000
+    r_noise = _blocks(r, 50, 2000) if big else r
+    v_noise = np.abs(kin.alpha_dot_rad_s) / DEG  # only slow stretches, or shorter windows
+    v_noise = _blocks(v_noise, 50, 2000) if big else v_noise
+
+    def evaluate(what, m_i, name):
+        if what == "noise":
+            return estimate_noise_sd(r_noise, fs, speed_dps=v_noise)
+        if what == "tau":  # the noise's correlation length (work and power bounds)
+            return noise_correlation_samples(r_noise, fs, speed_dps=v_noise)
+        if what == "geometry":
+            return m_i.geometry(kin.alpha_rad)
+        if what == "beta":
+            return m_i.inverse_and_limb_angle(kin, r)
+        return m_i.inverse(kin, r)
+
+    weight = has_weight(model)
+    jobs = [("inverse", model, ""), ("geometry", model, "")]
+    if weight:
+        jobs.append(("inverse", without_weight(model), ""))
+    for (m_i, h), name in zip(pert, unc.names):
+        if name not in analytic:
+            jobs.append(("beta" if name in LIMB_ANGLE_PARAMS else "inverse", m_i, name))
+    side = [("tau", None, "")] + ([("noise", None, "")] if unc.noise_nm is None else [])
+    out = _map_threads(evaluate, jobs + side, parallel=n >= 100_000)
+    side_out = dict(zip([j[0] for j in side], out[len(jobs):]))
+    first = 3 if weight else 2
+    c = out[0]
+    return _Evaluated(c=c, geom=out[1], grav=c - out[2] if weight else np.zeros(n),
+                      perturbed=dict(zip([j[2] for j in jobs[first:]], out[first:len(jobs)])),
+                      noise_nm=side_out.get("noise"), tau=side_out["tau"])
+
+
+# -- stage 3: noise, sensitivities, per-sample variance ------------------------------
+
+def _noise(unc: Uncertainty, estimated, n: int, fs: float, warnings: list[str]):
+    """(noise SD, whether it is known, where it came from); a warning when unknown."""
+    if unc.noise_nm is not None:
+        return float(unc.noise_nm), True, "given"
+    if math.isfinite(estimated):
+        return estimated, True, "estimated from the data (Savitzky–Golay residual)"
+    # too short for the smoother: say so, claim nothing
+    need = noise_min_samples(fs)
+    why = (f"{n} samples are too few to estimate it, {need} are needed at {fs:g} Hz"
+           if need else "no regular sampling rate to estimate it from")
+    warnings.append(f"sensor noise not estimated: {why}; the error bounds leave it out"
+                    + (" (parameters only)" if unc.names else " (no bounds given)")
+                    + ": give --noise-nm to include it")
+    return 0.0, False, f"{why}; give --noise-nm"
+
+
+def _reading_gain(model, kin, r, ev: _Evaluated) -> np.ndarray:
+    """∂C/∂R per sample: 1/V when the inverse is linear in R, else numerically."""
+    if gain_is_inverse_v(model):
+        return 1.0 / ev.geom.V  # C = (R + G_erg + S ds/dα) / V + limb terms
+    delta = 1e-3
+    return (model.inverse(kin, r + delta) - ev.c) / delta
+
+
+def _sensitivities(model, unc: Uncertainty, pert, analytic, ev: _Evaluated):
+    """∂C/∂θ_i per sample, and each perturbed model's corrected torque and limb angle."""
+    beta = ev.geom.beta_rad
+    derivs, pert_c, pert_beta = [], [], []
+    for (m_i, h), name in zip(pert, unc.names):
+        if name in analytic:
+            d_i = ev.grav / float(model.params[name])
+            derivs.append(d_i)
+            pert_c.append(ev.c + h * d_i)
+            pert_beta.append(beta)
+            continue
+        res_i = ev.perturbed[name]
+        c_i, b_i = res_i if name in LIMB_ANGLE_PARAMS else (res_i, beta)
+        derivs.append((c_i - ev.c) / h)
+        pert_c.append(c_i)
+        pert_beta.append(b_i)
+    return derivs, pert_c, pert_beta
+
+
+# -- stage 4: movements and their outcomes ------------------------------------------
+
+def _smoothing(peak_smooth_s: float, fs: float) -> dict:
+    """The peak smooths, samples: ``smooth_n`` (Savitzky–Golay) and ``smooth_n_iso``."""
+    smooth_n = max(1, int(round(peak_smooth_s * fs)) | 1) if math.isfinite(fs) else 1
+    iso_n = max(1, int(round(ISO_PEAK_SMOOTH_S * fs)) | 1) if math.isfinite(fs) else 1
+    return dict(smooth_n=smooth_n, smooth_n_iso=iso_n)
+
+
+def _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm) -> list[dict]:
+    """Each perturbed model's outcomes, at the base peak sample (envelope theorem)."""
+    pidx = cor_o["peak_index"]
+    dur = cor_o["duration_s"]
+    out = []
+    for c_i, b_i in zip(pert_c, pert_beta):
+        w_i, _ = work_values(seg, b_i, c_i, t)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            p_i = np.where(dur > 0, w_i / np.where(dur > 0, dur, 1.0), np.nan)
+        out.append({"peak_nm": peak_at(seg, c_i, pidx, **sm),
+                    "peak_angle_deg": b_i[pidx] / DEG, "work_j": w_i, "power_w": p_i})
+    return out
+
+
+# -- stage 5: the per-movement table with bounds -------------------------------------
+
+@dataclass
+class _Table:
+    """The per-movement table, its ratio rows and the Monte Carlo record, if any."""
+
+    columns: dict
+    ratios: list
+    mc: dict | None
+    nonlinearity: float
+
+
+def _bounded_table(model, unc: Uncertainty, kin, r, t, seg, c, beta, gain, noise, tau,
+                   raw_o, cor_o, pert_o, hs, sm) -> _Table:
+    """First-order bounds; Monte Carlo bounds instead when (E, φ) or the limb are
+    poorly known (first order misses the curvature)."""
+    z = unc.z
+    cols, ratio_rows = rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
+                                 beta, tau=tau)
+    mc, nonlin = None, (nonlinearity_index(model, unc) if unc.names else 0.0)
+    if use_monte_carlo(model, unc):
+        noise_cols, noise_ratios = rep_table(seg, raw_o, cor_o, pert_o, hs, 0.0 * unc.cov,
+                                             gain, noise, z, t, beta, tau=tau)
+        mc = monte_carlo_bounds(model, unc, kin, r, t, seg, c, np.abs(gain) * noise,
+                                noise_cols, noise_ratios, smooth=sm)
+        cols.update(mc["rep_columns"])
+        for row, (lo_r, hi_r) in zip(ratio_rows, mc["ratio_bounds"]):
+            row["lo"], row["hi"] = lo_r, hi_r
+    return _Table(cols, ratio_rows, mc, nonlin)
+
+
+def _claim_no_bounds(table: _Table, n_movements: int) -> None:
+    """Nothing the bounds could cover: the table's bounds become NaN."""
+    for key in ("peak_torque_lo_nm", "peak_torque_hi_nm", "work_lo_j", "work_hi_j",
+                "power_lo_w", "power_hi_w"):
+        table.columns[key] = np.full(n_movements, np.nan)
+    for row in table.ratios:
+        row["lo"] = row["hi"] = float("nan")
+
+
+# -- stage 6: tables, summary, provenance --------------------------------------------
+
+def _sample_columns(session, kin, t, r, ev: _Evaluated, sd, z, seg, mc) -> dict:
+    """The per-sample table (:data:`isocorrect.correct.result.SAMPLE_COLUMNS`)."""
+    c, beta = ev.c, ev.geom.beta_rad
+    cols = {
+        "time_s": t,
+        "angle_deg": kin.alpha_rad / DEG,
+        "angle_file_deg": file_angle_deg(session.frame, kin.alpha_rad / DEG),
+        "velocity_deg_s": kin.alpha_dot_rad_s / DEG,
+        "torque_raw_nm": r,
+        "correction_factor": ev.geom.V,
+        "gravity_residual_nm": ev.grav,
+        "torque_corrected_nm": c,
+        "torque_lo_nm": c - z * sd,
+        "torque_hi_nm": c + z * sd,
+        "torque_sd_nm": sd,
+        "limb_angle_deg": beta / DEG,
+        "limb_angle_file_deg": file_angle_deg(session.frame, beta / DEG),
+        "rep": seg.rep.astype(np.int64),
+        "movement": seg.movement.astype(np.int64),
+        "phase": seg.phase,
+        "constant_velocity": seg.constant_velocity.astype(np.int8),
+    }
+    if mc is not None:
+        cols["torque_lo_nm"], cols["torque_hi_nm"] = mc["lo"], mc["hi"]
+    return cols
+
+
+@dataclass
+class _Noise:
+    """The sensor noise of a session as the summary reports it."""
+
+    sd_nm: float
+    known: bool
+    source: str
+    tau: float
+
+
+def _summary(session, model, unc: Uncertainty, name, ev: _Evaluated, sd, seg, noise: _Noise,
+             table: _Table, notes, warnings) -> dict:
+    """The machine summary of one correction."""
+    n, z = len(ev.c), unc.z
+    uncertainty = unc.describe() | {"noise_nm": noise.sd_nm if noise.known else None,
+                                    "noise_source": noise.source,
+                                    "noise_correlation_samples": noise.tau}
+    summary = {
+        "input": name,
+        "dialect": session.dialect,
+        "frame": session.frame,
+        "n_samples": n,
+        "sampling_rate_hz": session.sampling_rate_hz,
+        "model": model.describe(),
+        "uncertainty": uncertainty,
+        # a model without gravity takes the reading as free of the limb's weight: perfect
+        "gravity_model": gravity_model_of(model) if has_weight(model) else "perfect",
+        "segmentation": seg.method,
+        "n_movements": seg.n_movements,
+        "n_repetitions": int(np.unique(seg.movement_rep[seg.movement_rep > 0]).size),
+        "correction_factor_range": [float(np.min(ev.geom.V)), float(np.max(ev.geom.V))],
+        "max_gravity_residual_nm": float(np.max(np.abs(ev.grav))) if n else 0.0,
+        "median_bound_halfwidth_nm": (float(np.median(z * sd)) if np.all(np.isfinite(sd))
+                                      else None),
+        "bounds_scope": bounds_scope(unc, model, noise.known),
+        "ratios": table.ratios,
+        "notes": list(notes or []) + seg.notes,
+        "warnings": warnings,
+        "parameter_sd": unc.sd,
+    }
+    summary["uncertainty"] = summary["uncertainty"] | {"nonlinearity_index": table.nonlinearity}
+    mc = table.mc
+    if mc is not None:
+        summary["uncertainty"] = summary["uncertainty"] | mc["record"]
+        summary["median_bound_halfwidth_nm"] = float(np.median(0.5 * (mc["hi"] - mc["lo"])))
+        summary["notes"].append("Monte Carlo bounds: " + mc["record"]["resolution"])
+    return summary
+
+
+def _provenance(session, model, name, summary) -> dict:
+    """The record written with every output of one correction."""
+    return provenance(command="apply", inputs={name: session.sha256}, model=model.describe(),
+                      uncertainty=summary["uncertainty"], dialect=session.dialect,
+                      frame=session.frame, gravity_model=summary["gravity_model"],
+                      segmentation=summary["segmentation"],
+                      bounds_scope=summary["bounds_scope"], notes=summary["notes"],
+                      warnings=summary["warnings"])
+
+
+def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
+                    peak_smooth_s: float = 0.1, kin_smooth_s: float = 0.02,
+                    notes: list[str] | None = None, warnings: list[str] | None = None,
+                    include_personal: bool = False) -> CorrectionResult:
+    """Correct one session, with error bounds and per-movement outcomes.
+
+    Parameters
+    ----------
+    session : Session
+        Samples in SI, model frame (from a reader).
+    model : Model
+        The physics to invert, including the ergometer's gravity model.
+    uncertainty : Uncertainty, optional
+        SDs/covariance of the parameters and the noise SD (None: parameters
+        exact, noise estimated from the data).
+    peak_smooth_s : float
+        Savitzky–Golay (cubic) window for peak torque, s (at most; a dynamic
+        movement's window also spans at most 3° of rotation).
+    kin_smooth_s : float
+        Velocity smoothing before it is differentiated for α̈, s.
+    notes : list of str, optional
+        Lines to keep in the summary (where the settings came from).
+    warnings : list of str, optional
+        Warnings to keep with the session's own (e.g. an assumed gravity model).
+    include_personal : bool
+        Keep a personal prefix of the input's file name (a Cybex export's
+        subject name) in the summary and provenance; default: left out.
+
+    Returns
+    -------
+    CorrectionResult
+
+    Raises
+    ------
+    ParameterError
+        Parameters out of range, an uncertainty for a parameter not in the model.
+    InputError
+        A session with too few samples, or a reading that is not finite.
+    """
+    unc = uncertainty or Uncertainty()
+    n = len(session)
+    if n < 2:
+        raise InputError(f"only {n} sample(s): nothing to correct", path=session.source)
+    kin = _kinematics(session, model, kin_smooth_s)
+    r = _reading(session)
+    t = np.asarray(session.time_s, dtype=float)
+    fs = session.sampling_rate_hz
+    pert = perturbed_models(model, unc)
+    analytic = _analytic(model, unc)
+    ev = _evaluate(model, unc, pert, analytic, kin, r, fs)
+    warnings = list(session.warnings) + list(warnings or [])
+    warnings.extend(gravity_warnings(session, model))
+    sd_n, known, source = _noise(unc, ev.noise_nm, n, fs, warnings)
+    noise = _Noise(sd_n, known, source, ev.tau if sd_n > 0 else 1.0)
+    gain = _reading_gain(model, kin, r, ev)
+    derivs, pert_c, pert_beta = _sensitivities(model, unc, pert, analytic, ev)
+    sd = np.sqrt(propagate(derivs, unc.cov) + (gain * noise.sd_nm) ** 2)
+
+    beta = ev.geom.beta_rad
+    seg = segment(t, kin.alpha_dot_rad_s, ev.c, session.extra, noise_nm=noise.sd_nm,
+                  metadata=session.metadata)
+    warnings.extend(seg.warnings)
+    sm = _smoothing(peak_smooth_s, fs)
+    raw_o = outcomes(seg, kin.alpha_rad, r, t, **sm)
+    cor_o = outcomes(seg, beta, ev.c, t, **sm)
+    pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)
+    table = _bounded_table(model, unc, kin, r, t, seg, ev.c, beta, gain, noise.sd_nm,
+                           noise.tau, raw_o, cor_o, pert_o, [h for _, h in pert], sm)
+    if table.mc is not None:
+        sd = table.mc["sd"]
+    if not noise.known and not unc.names:  # nothing the bounds could cover: none claimed
+        sd = np.full(n, np.nan)
+        _claim_no_bounds(table, seg.n_movements)
+    # when and how fast the arm moved at the raw peak (the reading's own peak sample)
+    raw_peak = np.asarray(raw_o["peak_index"], dtype=np.int64)
+    table.columns["time_of_peak_raw_s"] = t[raw_peak]
+    table.columns["velocity_at_peak_raw_dps"] = kin.alpha_dot_rad_s[raw_peak] / DEG
+
+    cols = _sample_columns(session, kin, t, r, ev, sd, unc.z, seg, table.mc)
+    name = public_input_name(session, include_personal)
+    if seg.n_movements == 0:
+        warnings.append("no repetition found (no movement or contraction above the thresholds)")
+    summary = _summary(session, model, unc, name, ev, sd, seg, noise, table, notes, warnings)
+    return CorrectionResult(columns=cols,
+                            rep_columns=with_file_angles(table.columns, session.frame),
+                            summary=summary, provenance=_provenance(session, model, name,
+                                                                    summary),
+                            model=model)
+
+
+def correct_file(path, settings: ApplySettings) -> CorrectionResult:
+    """Read ``path`` and correct it with ``settings``.
+
+    Raises
+    ------
+    InputError, ParameterError
+        With one line naming the file.
+    """
+    session = load_session(path, columns=settings.columns, angle_frame=settings.angle_frame,
+                           units=settings.units,
+                           fallback_angle_frame=settings.calibration_angle_frame)
+    model = settings.model_for(session)
+    _, g_notes, g_warns = settings.gravity_for(session)
+    g_warns = plausibility_warnings(model, settings.params, settings.sources) + g_warns
+    res = correct_session(session, model, settings.uncertainty(model),
+                          peak_smooth_s=settings.peak_smooth_s,
+                          notes=list(settings.notes) + g_notes, warnings=g_warns,
+                          include_personal=settings.include_personal)
+    # what made these outputs, so that a batch can tell whether they are still current
+    res.provenance["settings"] = settings.fingerprint()
+    res.provenance["settings_sha256"] = settings.fingerprint_sha256()
+    if settings.calibration_sha256:
+        res.provenance["calibration_sha256"] = settings.calibration_sha256
+    return res
+
+
+__all__ = ["correct_session", "correct_file", "load_session", "READABLE_EXTENSIONS",
+           "ISO_PEAK_SMOOTH_S"]

@@ -1,0 +1,91 @@
+"""Warnings for parameter values outside their plausible range, in the units they were typed.
+
+A value typed in the wrong unit (metres into a cm option) is the usual cause; the
+warning names the value, the plausible range from the effect catalogue and where the
+value came from. See ``docs/apply.md``.
+"""
+
+from __future__ import annotations
+
+import math
+
+#: Parameters with a dedicated ``apply`` option: name → (option, factor to the option's
+#: unit, the option's unit). Every other effect parameter is given with ``--set NAME=VALUE``.
+PARAMETER_OPTIONS = {
+    "arm_length_m": ("--arm-length-cm", 100.0, "cm"),
+    "limb_mass_kg": ("--limb-mass-kg", 1.0, "kg"),
+    "limb_com_m": ("--limb-com-cm", 100.0, "cm"),
+    "weigh_angle_deg": ("--weigh-angle-deg", 1.0, "deg"),
+}
+
+
+def _range_text(lo: float, hi: float, unit: str) -> str:
+    u = "" if unit in ("1", "") else f" {unit}"
+    if not math.isfinite(lo):
+        return f"at most {hi:g}{u}"
+    if not math.isfinite(hi):
+        return f"at least {lo:g}{u}"
+    return f"{lo:g}–{hi:g}{u}"
+
+
+def plausibility_warnings(model, names, sources: dict[str, str] | None = None) -> list[str]:
+    """One warning per parameter the user gave that lies outside its plausible range.
+
+    The values are used as given (only E ≥ 1 and the other hard bounds are
+    errors); each warning names the value, its unit, the plausible range from
+    the effect catalogue (:meth:`Model.implausible`) and the command-line option
+    the value came from, in that option's unit, so that a value typed in the
+    wrong unit (metres into a cm option) is seen at once.
+
+    Parameters
+    ----------
+    model : Model
+        The model the session is corrected with.
+    names : iterable of str
+        The parameters the user gave (those not in ``model`` are skipped).
+    sources : dict, optional
+        Parameter name → how it was given (:attr:`ApplySettings.sources`);
+        without an entry, the parameter's own option is named.
+
+    Returns
+    -------
+    list of str
+    """
+    sources = sources or {}
+    out = []
+    specs = model.parameter_specs()
+    for bad in model.implausible([n for n in names if n in specs]):
+        n, v, (lo, hi) = bad.name, bad.value, bad.plausible
+        src = sources.get(n)
+        if n == "E":
+            how = src or f"E = {v:g}"
+            hint = ("check the units (cm)" if src and "--offset-cm" in src else
+                    "E is the fraction d/l_e (0.05 for 2 cm on a 40 cm arm), not a percentage"
+                    if src and src.startswith("--E") else "check where the offset came from")
+            out.append(f"{how} gives E = {v:.3g}, outside the plausible "
+                       f"{_range_text(lo, hi, '1')} (relative offset d/l_e): {hint}; the "
+                       "value is used as given")
+            continue
+        if src:
+            unit = "" if bad.unit in ("1", "") else f" {bad.unit}"
+            out.append(f"{n} = {v:.3g}{unit} (from {src}) is outside the plausible "
+                       f"{_range_text(lo, hi, bad.unit)} ({bad.description}); the value is "
+                       "used as given")
+            continue
+        opt = PARAMETER_OPTIONS.get(n)
+        if opt is not None:
+            flag, k, unit = opt
+            out.append(f"{flag} {v * k:g} is outside the plausible "
+                       f"{_range_text(lo * k, hi * k, unit)} ({bad.description}): check the "
+                       f"units ({unit}); the value is used as given")
+        else:
+            check = ("check the value (dimensionless)" if bad.unit in ("1", "")
+                     else f"check the units ({bad.unit})")
+            out.append(f"--set {n}={v:g} is outside the plausible "
+                       f"{_range_text(lo, hi, bad.unit)} ({bad.description}): {check}; the "
+                       "value is used as given")
+    return out
+
+
+
+__all__ = ["plausibility_warnings", "PARAMETER_OPTIONS"]

@@ -1,0 +1,1 @@
+"""Signal processing shared by every command: smoothing (:mod:`.smooth`) and noise (:mod:`.noise`)."""
