@@ -188,6 +188,8 @@ def _sources(*, offset_cm, arm_length_cm, e_rel, calibration, body_mass_kg, anth
     """How each value was typed, for the words of the implausible-value warnings."""
     sources = {}
     if offset_cm is not None:
+        if arm_length_cm is None:  # refused by the library: nothing to word
+            return sources
         sources["E"] = f"--offset-cm {offset_cm:g} with --arm-length-cm {arm_length_cm:g}"
     elif e_rel is not None:
         sources["E"] = f"--E {e_rel:g}"

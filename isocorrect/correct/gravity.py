@@ -20,24 +20,15 @@ GRAVITY_MODELS = ("none", "perfect", "weigh", "table", "table_in_reading")
 
 
 def gravity_for(gravity: str | None, params: dict, session) -> tuple[str, list[str], list[str]]:
-    """The ergometer's gravity model for one session, with the notes and
-    warnings that say why.
+    """The ergometer's gravity model for one session, with the notes and warnings that say why.
 
-    Rules:
-
-    - the file is NOT gravity-corrected (``session.gravity_corrected`` is
-      False) and holds the machine's own per-degree table: by default, and
-      with ``gravity = "table"``, the table is removed from the reading,
-      ``table_in_reading``: C = (R − G_table(α))/V (+ other effects). The
-      table is the machine's passive weighing with the offset present,
-      −V m g l_G cos β (arm and pad included), so no limb mass is used;
-    - the file IS corrected by its table: ``table`` keeps its meaning
-      R = M − G_table (the limb weight modelled with ``limb_mass_kg``);
-    - not corrected, no table: ``none`` (the limb weight m g l_G cos β is
-      added back; without a limb mass it stays in the torque, and
-      :func:`gravity_warnings` says so);
-    - the file does not say (Cybex/HUMAC, plain tables): ``perfect``, with
-      a warning that this was assumed;
+    - not gravity-corrected (``session.gravity_corrected`` False) with the machine's
+      own per-degree table: by default, and with ``"table"``, the table is removed
+      from the reading, ``table_in_reading``: C = (R − G_table(α))/V, no limb mass
+      (the table is the machine's passive weighing, −V m g l_G cos β);
+    - corrected by its table: ``table`` keeps R = M − G_table (limb from the mass);
+    - not corrected, no table: ``none`` (m g l_G cos β added back);
+    - the file does not say (Cybex/HUMAC, plain tables): ``perfect``, with a warning;
     - corrected: ``perfect`` (C = R/V + ΔG with a limb mass, R/V without).
 
     Parameters

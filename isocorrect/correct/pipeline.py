@@ -14,7 +14,6 @@
 6. the per-sample table, the summary and the provenance (:mod:`.result`).
 
 :func:`correct_file` reads a file and corrects it with :class:`.settings.ApplySettings`.
-See ``docs/apply.md``.
 """
 
 from __future__ import annotations
@@ -247,6 +246,21 @@ def _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm) -> list[dict]:
     return out
 
 
+def _movements(session, model, unc, kin, r, t, ev: _Evaluated, gain, noise, hs, pert_c,
+               pert_beta, sm, warnings):
+    """Stages 4 and 5: the segmentation, the raw outcomes and the bounded table."""
+    beta = ev.geom.beta_rad
+    seg = segment(t, kin.alpha_dot_rad_s, ev.c, session.extra, noise_nm=noise.sd_nm,
+                  metadata=session.metadata)
+    warnings.extend(seg.warnings)
+    raw_o = outcomes(seg, kin.alpha_rad, r, t, **sm)
+    cor_o = outcomes(seg, beta, ev.c, t, **sm)
+    pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)
+    table = _bounded_table(model, unc, kin, r, t, seg, ev.c, beta, gain, noise.sd_nm,
+                           noise.tau, raw_o, cor_o, pert_o, hs, sm)
+    return seg, raw_o, table
+
+
 # -- stage 5: the per-movement table with bounds -------------------------------------
 
 @dataclass
@@ -391,8 +405,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         SDs/covariance of the parameters and the noise SD (None: parameters
         exact, noise estimated from the data).
     peak_smooth_s : float
-        Savitzky–Golay (cubic) window for peak torque, s (at most; a dynamic
-        movement's window also spans at most 3° of rotation).
+        Longest Savitzky–Golay (cubic) window for peak torque, s (and at most 3°).
     kin_smooth_s : float
         Velocity smoothing before it is differentiated for α̈, s.
     notes : list of str, optional
@@ -412,7 +425,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     ParameterError
         Parameters out of range, an uncertainty for a parameter not in the model.
     InputError
-        A session with too few samples, or a reading that is not finite.
+        Fewer than two samples, or a reading that is not finite.
     """
     unc = uncertainty or Uncertainty()
     n = len(session)
@@ -433,16 +446,9 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     derivs, pert_c, pert_beta = _sensitivities(model, unc, pert, analytic, ev)
     sd = np.sqrt(propagate(derivs, unc.cov) + (gain * noise.sd_nm) ** 2)
 
-    beta = ev.geom.beta_rad
-    seg = segment(t, kin.alpha_dot_rad_s, ev.c, session.extra, noise_nm=noise.sd_nm,
-                  metadata=session.metadata)
-    warnings.extend(seg.warnings)
-    sm = _smoothing(peak_smooth_s, fs)
-    raw_o = outcomes(seg, kin.alpha_rad, r, t, **sm)
-    cor_o = outcomes(seg, beta, ev.c, t, **sm)
-    pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)
-    table = _bounded_table(model, unc, kin, r, t, seg, ev.c, beta, gain, noise.sd_nm,
-                           noise.tau, raw_o, cor_o, pert_o, [h for _, h in pert], sm)
+    seg, raw_o, table = _movements(session, model, unc, kin, r, t, ev, gain, noise,
+                                   [h for _, h in pert], pert_c, pert_beta,
+                                   _smoothing(peak_smooth_s, fs), warnings)
     if table.mc is not None:
         sd = table.mc["sd"]
     if not noise.known and not unc.names:  # nothing the bounds could cover: none claimed

@@ -2,7 +2,7 @@
 
 A value typed in the wrong unit (metres into a cm option) is the usual cause; the
 warning names the value, the plausible range from the effect catalogue and where the
-value came from. See ``docs/apply.md``.
+value came from.
 """
 
 from __future__ import annotations

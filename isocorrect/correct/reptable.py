@@ -3,7 +3,7 @@
 First-order bounds of peak torque, angle of peak, work, power and the cw/ccw ratios,
 from the same perturbed evaluations as the per-sample bounds
 (:mod:`isocorrect.correct.uncertainty`) plus the sensor noise: at the peak sample, and
-over a movement with the noise's correlation length. See ``docs/apply.md`` (outputs).
+over a movement with the noise's correlation length.
 """
 
 from __future__ import annotations
@@ -79,6 +79,12 @@ def _movement_columns(seg, t) -> dict:
     }
 
 
+def _bounded(name: str, unit: str, value, half_width) -> dict:
+    """The value and its bounds as columns ``NAME_UNIT``, ``NAME_lo_UNIT``, ``NAME_hi_UNIT``."""
+    return {f"{name}{unit}": value, f"{name}_lo{unit}": value - half_width,
+            f"{name}_hi{unit}": value + half_width}
+
+
 def rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, beta, tau=None):
     """The per-movement table with first-order bounds, and the cw/ccw ratio rows.
 
@@ -110,20 +116,14 @@ def rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, beta, tau=N
     rows = _movement_columns(seg, t) | {
         "peak_torque_raw_nm": raw_o["peak_nm"],
         "peak_torque_raw_max_nm": raw_o["peak_max_nm"],
-        "peak_torque_nm": cor_o["peak_nm"],
-        "peak_torque_lo_nm": cor_o["peak_nm"] - z * sp,
-        "peak_torque_hi_nm": cor_o["peak_nm"] + z * sp,
+        **_bounded("peak_torque", "_nm", cor_o["peak_nm"], z * sp),
         "angle_of_peak_raw_deg": raw_o["peak_angle_deg"],
         "angle_of_peak_limb_deg": cor_o["peak_angle_deg"],
         "angle_of_peak_sd_deg": s_angle,
         "work_raw_j": raw_o["work_j"],
-        "work_j": cor_o["work_j"],
-        "work_lo_j": cor_o["work_j"] - z * sw,
-        "work_hi_j": cor_o["work_j"] + z * sw,
+        **_bounded("work", "_j", cor_o["work_j"], z * sw),
         "power_raw_w": raw_o["power_w"],
-        "power_w": cor_o["power_w"],
-        "power_lo_w": cor_o["power_w"] - z * spw,
-        "power_hi_w": cor_o["power_w"] + z * spw,
+        **_bounded("power", "_w", cor_o["power_w"], z * spw),
     }
     rows = {key: (np.broadcast_to(np.asarray(v), (k,)).copy() if np.ndim(v) == 0
                   else np.asarray(v)) for key, v in rows.items()}

@@ -2,7 +2,6 @@
 
 Also the words of the summary that describe the tables: which file (without a personal
 name prefix), the angles in the file's own frame, what the error bounds cover.
-See ``docs/apply.md`` (outputs).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ calibration file...) into checked settings before any file is read; one
 :class:`ApplySettings` serves a whole batch and builds each file's model
 (:meth:`ApplySettings.model_for`) and uncertainty. Messages name the keywords of
 :func:`settings_from_values` in backticks (```limb_mass_kg```), which the command line
-turns into its options. See ``docs/apply.md``.
+turns into its options.
 """
 
 from __future__ import annotations

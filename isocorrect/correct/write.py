@@ -1,7 +1,7 @@
 """Writing a correction: the per-sample and per-movement tables, each with its provenance.
 
 CSV (pyarrow, the provenance as the first line) or Parquet (the provenance in the
-schema metadata), written atomically. See ``docs/formats.md``.
+schema metadata), written atomically.
 """
 
 from __future__ import annotations

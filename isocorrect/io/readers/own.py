@@ -5,7 +5,6 @@ tries on a ``.csv`` whose header holds ``time_s, angle_deg, velocity_deg_s, torq
 It takes a table only when it is clean: every role cell a finite number, time strictly
 increasing, no NUL byte. Anything else is left to the plain reader, which applies the
 same checks cell by cell and names the file, line and column of the first problem.
-See ``docs/formats.md`` for the layout.
 """
 
 from __future__ import annotations
