@@ -136,7 +136,10 @@ def test_the_clean_sample_is_read_by_the_own_layout_reader():
 
     s = read_own_layout(SAMPLE)
     assert s is not None and s.frame == OWN_FRAME
-    via = read_session(SAMPLE)
+    via = read_session(SAMPLE, own_layout=True)
     assert via.frame == OWN_FRAME
+    plain = read_session(SAMPLE)  # the plain reader: the same samples
+    assert np.array_equal(plain.torque_nm, s.torque_nm)
+    assert np.array_equal(plain.time_s, s.time_s)
     assert np.array_equal(via.torque_nm, s.torque_nm)
     assert np.all(np.diff(s.time_s) > 0)

@@ -41,6 +41,11 @@ def has_role(model: Model, role: str) -> bool:
     return any(role in EFFECT_ROLES.get(e.name, ()) for e in model.effects)
 
 
+def named_role(names, role: str) -> bool:
+    """True when one of the effects named in ``names`` plays ``role``."""
+    return any(role in EFFECT_ROLES.get(str(n), ()) for n in names)
+
+
 def reads_reading(model: Model) -> bool:
     """True when an effect adds a term that depends on the reading itself (a plug-in)."""
     return any(e.has_reading_term for e in model.effects)
@@ -85,6 +90,7 @@ def without_weight(model: Model) -> Model:
     return Model(keep, **params)
 
 
-__all__ = ["EFFECT_ROLES", "LIMB_ANGLE_PARAMS", "LIMB_PARAMS", "has_role", "needs_acceleration",
+__all__ = ["EFFECT_ROLES", "LIMB_ANGLE_PARAMS", "LIMB_PARAMS", "has_role", "named_role",
+           "needs_acceleration",
            "gain_is_inverse_v", "has_weight", "gravity_model_of", "weight_scales_with_mgl",
            "without_weight"]

@@ -457,14 +457,5 @@ def _content_sd(n_draws: int, level: float) -> float:
     return math.sqrt(a * b / ((a + b) ** 2 * (a + b + 1)))
 
 
-__all__ = ["Uncertainty", "z_value", "parameter_steps", "perturbed_models", "propagate",
-           "estimate_noise_sd", "noise_residual", "noise_window", "noise_min_samples",
-           "NOISE_ARC_DEG", "NOISE_STILL_DEG", "noise_correlation_samples",
-           "NOISE_CORRELATION_WINDOWS", "NOISE_CORRELATION_MAX_WINDOW_S", "savgol_centre_weights", "STEP_FRACTION",
-           "nonlinearity_index", "use_monte_carlo", "parameter_draws", "drawn_models",
-           "interval_from_draws", "monte_carlo_bounds", "NONLINEAR_THRESHOLD",
-           "NONLINEAR_FLOOR", "MC_DRAWS", "MC_SEED", "MC_BLOCK_SAMPLES"]
-
-
 __all__ = ["monte_carlo_bounds", "interval_from_draws", "parameter_draws", "drawn_models",
            "MC_DRAWS", "MC_SEED", "MC_BLOCK_SAMPLES"]

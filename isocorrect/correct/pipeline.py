@@ -60,7 +60,7 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
     """Read one file into a :class:`~isocorrect.io.session.Session`, personal data left out.
 
     Every file goes through :func:`isocorrect.io.readers.read_session` (isocorrect's
-    own tables by its pyarrow reader). ``fallback_angle_frame`` (a calibration's frame)
+    own tables by its pyarrow reader, ``own_layout=True``). ``fallback_angle_frame`` (a calibration's frame)
     is used only for a plain table that has no frame of its own; vendor exports keep
     their own frames and ``angle_frame`` overrides every file.
 
@@ -75,7 +75,8 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
     fallback = fallback_angle_frame not in (None, "", "model")
     s = read_session(path, columns=columns, angle_frame=angle_frame, units=units,
                      include_personal=False,
-                     default_angle_frame=fallback_angle_frame if fallback else None)
+                     default_angle_frame=fallback_angle_frame if fallback else None,
+                     own_layout=True)
     if not s.sha256:
         s.sha256 = file_sha256(path)
     return s

@@ -21,7 +21,7 @@ import numpy as np
 from isocorrect import __version__
 from isocorrect.calibrate.schema import load_calibration
 from isocorrect.correct.anthropometry import get_segment, segment_parameters
-from isocorrect.correct.effect_roles import LIMB_PARAMS, gravity_model_of, has_weight
+from isocorrect.correct.effect_roles import LIMB_PARAMS, gravity_model_of, has_weight, named_role
 from isocorrect.correct.gravity import gravity_for
 from isocorrect.correct.uncertainty import Uncertainty, parameter_steps
 from isocorrect.errors import ParameterError, UsageError
@@ -59,7 +59,7 @@ class ApplySettings:
     peak_smooth_s : float
         Savitzky–Golay (cubic) window for peak torque, s: the time bound; a
         dynamic movement's window also spans at most 3° of rotation
-        (:func:`isocorrect.correct.reps.peak_widths`).
+        (:func:`isocorrect.correct.outcomes.peak_widths`).
     notes : list of str
         Where the values came from (calibration file, anthropometric table).
     include_personal : bool
@@ -348,7 +348,8 @@ def _effect_parameters(params: dict, sd: dict, effects, given: dict, seg_inertia
         raise UsageError("`limb_mass_sd_kg`/`limb_com_sd_cm` need the limb: give "
                          "`limb_mass_kg` and `limb_com_cm` (or `body_mass_kg`)",
                          param="limb_mass_kg")
-    if "inertia" in effects and "limb_inertia_kgm2" not in params and seg_inertia:
+    # the table's limb inertia goes to the effect that uses α̈ (limb inertia)
+    if named_role(effects, "acceleration") and "limb_inertia_kgm2" not in params and seg_inertia:
         params["limb_inertia_kgm2"] = seg_inertia
     return effects
 

@@ -23,7 +23,8 @@ __all__ = ["read_session", "detect_dialect", "DIALECTS"]
 def read_session(path, *, columns: dict[str, str] | None = None,
                  angle_frame: str | None = None, units: dict[str, str] | None = None,
                  include_personal: bool = False, fs_hz: float | None = None,
-                 dialect: str | None = None, default_angle_frame: str | None = None):
+                 dialect: str | None = None, default_angle_frame: str | None = None,
+                 own_layout: bool = False):
     """Read one session file into a :class:`~isocorrect.io.session.Session`.
 
     Parameters
@@ -50,6 +51,12 @@ def read_session(path, *, columns: dict[str, str] | None = None,
         The frame of a plain table (CSV/TSV/Parquet) that has none of its own and
         no ``angle_frame``, e.g. a calibration's (default: the model frame).
         Vendor exports and tables isocorrect wrote keep their own frames.
+    own_layout : bool
+        Read a ``.csv`` in isocorrect's own column layout with
+        :func:`~isocorrect.io.readers.own.read_own_layout` (pyarrow; only the own
+        columns kept, the frame named as isocorrect's own) when no other option is
+        given. Any table it cannot take as it is goes to the plain reader, which
+        names the file, line and column of the problem.
 
     Returns
     -------
@@ -66,8 +73,8 @@ def read_session(path, *, columns: dict[str, str] | None = None,
     from isocorrect.errors import InputError
     from isocorrect.io.readers._common import decode, load
 
-    if _own_layout_candidate(path, columns, angle_frame, units, fs_hz, dialect,
-                             default_angle_frame):
+    if own_layout and _own_layout_candidate(path, columns, angle_frame, units, fs_hz, dialect,
+                                            default_angle_frame):
         s = read_own_layout(path)
         if s is not None:
             return s

@@ -1,7 +1,8 @@
 """Tables in isocorrect's own column layout (what ``simulate`` and ``apply`` write), by pyarrow.
 
-:func:`read_own_layout` is the first reader :func:`isocorrect.io.readers.read_session`
-tries on a ``.csv`` whose header holds ``time_s, angle_deg, velocity_deg_s, torque_nm``.
+:func:`read_own_layout` is the reader :func:`isocorrect.io.readers.read_session` tries
+first with ``own_layout=True`` on a ``.csv`` whose header holds ``time_s, angle_deg,
+velocity_deg_s, torque_nm``.
 It takes a table only when it is clean: every role cell a finite number, time strictly
 increasing, no NUL byte. Anything else is left to the plain reader, which applies the
 same checks cell by cell and names the file, line and column of the first problem.
