@@ -21,7 +21,7 @@ import numpy as np
 
 from isocorrect.calibrate.identify import MAX_CORR, MAX_E_HALF, MAX_PHI_HALF_DEG
 from isocorrect.calibrate.schema import METHODS, Calibration
-from isocorrect.calibrate.uncertainty import Z95
+from isocorrect.fit.covariance import Z95
 from isocorrect.errors import ParameterError
 
 #: The calibration file's ``method`` (``manual`` until the schema knows ``points``).

@@ -6,7 +6,7 @@ effective sample size
     Gauss–Newton ``σ² (JᵀJ)⁻¹`` with σ² = RSS / (n − k), inflated by
     n / n_eff, n_eff = Σ_runs n_eff(run), each run's n_eff from the
     autocorrelation of its residuals in time order
-    (:func:`isocorrect.fit.leastsq.effective_sample_size`).
+    (:func:`isocorrect.signal.noise.effective_sample_size`).
 moving-block bootstrap
     Residuals of each run are resampled in moving blocks of
     L = max(⌈2τ⌉, ⌈n^(1/3)⌉) samples (τ = n / n_eff), added back to the fitted
@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from isocorrect.fit.leastsq import effective_sample_size
+from isocorrect.signal.noise import effective_sample_size, robust_sd
 
 #: z of a two-sided 95 % normal interval.
 Z95 = 1.959963984540054
@@ -44,7 +44,7 @@ def inlier_mask(residuals: np.ndarray, loss: str) -> np.ndarray:
     if loss == "linear":
         return np.ones(residuals.size, bool)
     med = np.median(residuals)
-    mad = 1.4826 * np.median(np.abs(residuals - med))
+    mad = robust_sd(residuals)
     if mad == 0:
         return np.ones(residuals.size, bool)
     return np.abs(residuals - med) <= 3 * mad

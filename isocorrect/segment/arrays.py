@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from isocorrect.signal.smooth import moving_average, segment_max  # noqa: F401  (re-exported)
+
 
 def runs(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Start and stop indices of runs of equal values.
@@ -67,33 +69,6 @@ def label_median(values: np.ndarray, label0: np.ndarray, k: int,
     hi = first[has] + cnt[has] // 2
     out[has] = 0.5 * (v[lo] + v[hi])
     return out
-
-
-def segment_max(x: np.ndarray, starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
-    """Maximum of ``x`` over each [start, stop) (non-empty, increasing, non-overlapping)."""
-    if starts.size == 0:
-        return np.zeros(0)
-    xs = np.concatenate((x, [x[-1]]))
-    idx = np.empty(2 * starts.size, int)
-    idx[0::2] = starts
-    idx[1::2] = stops
-    return np.maximum.reduceat(xs, idx)[0::2]
-
-
-def moving_average(x: np.ndarray, width: int) -> np.ndarray:
-    """Centred moving average over ``width`` samples (edges average what exists).
-
-    Never exceeds the signal's own maximum, so it cannot overshoot a plateau.
-    """
-    x = np.asarray(x, float)
-    if width <= 1 or x.size == 0:
-        return x
-    half = width // 2
-    cs = np.concatenate(([0.0], np.cumsum(x)))
-    idx = np.arange(x.size)
-    lo = np.maximum(idx - half, 0)
-    hi = np.minimum(idx + half + 1, x.size)
-    return (cs[hi] - cs[lo]) / (hi - lo)
 
 
 def mode_positive(x: np.ndarray) -> int:

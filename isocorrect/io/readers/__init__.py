@@ -4,9 +4,9 @@
 returns samples in SI and in the model frame (DESIGN §1): time s, arm angle
 α rad, α̇ rad/s, torque N·m signed (positive counter-clockwise).
 
-Dialects: plain CSV/TSV and Parquet (:mod:`.plain`), Cybex/HUMAC CSV
-(:mod:`.cybex`), CON-TREX MJ .CTM (:mod:`.contrex`), C3D analog channels
-(:mod:`.c3d`, needs ezc3d), and, not verified against
+Dialects: isocorrect's own tables (:mod:`.own`, tried first), plain CSV/TSV and Parquet
+(:mod:`.plain`), Cybex/HUMAC CSV (:mod:`.cybex`), CON-TREX MJ .CTM (:mod:`.contrex`), C3D
+analog channels (:mod:`.c3d`, needs ezc3d), and, not verified against
 a real export, Biodex (:mod:`.biodex`) and IsoMed 2000 (:mod:`.isomed`).
 """
 
@@ -15,6 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from isocorrect.io.readers.detect import DIALECTS, detect_dialect
+from isocorrect.io.readers.own import read_own_layout
 
 __all__ = ["read_session", "detect_dialect", "DIALECTS"]
 
@@ -23,7 +24,7 @@ def read_session(path, *, columns: dict[str, str] | None = None,
                  angle_frame: str | None = None, units: dict[str, str] | None = None,
                  include_personal: bool = False, fs_hz: float | None = None,
                  dialect: str | None = None, default_angle_frame: str | None = None,
-                 c3d_map=None):
+                 c3d_map=None, own_layout: bool = False):
     """Read one session file into a :class:`~isocorrect.io.session.Session`.
 
     Parameters
@@ -53,6 +54,12 @@ def read_session(path, *, columns: dict[str, str] | None = None,
     c3d_map : C3DMap, dict or path, optional
         A C3D file's channel map (:mod:`.c3d`, docs/c3d.md); default: the map
         beside the file (``NAME.c3d.toml`` or ``c3d-map.toml``).
+    own_layout : bool
+        Read a ``.csv`` in isocorrect's own column layout with
+        :func:`~isocorrect.io.readers.own.read_own_layout` (pyarrow; only the own
+        columns kept, the frame named as isocorrect's own) when no other option is
+        given. Any table it cannot take as it is goes to the plain reader, which
+        names the file, line and column of the problem.
 
     Returns
     -------
@@ -69,6 +76,11 @@ def read_session(path, *, columns: dict[str, str] | None = None,
     from isocorrect.errors import InputError
     from isocorrect.io.readers._common import decode, load
 
+    if own_layout and _own_layout_candidate(path, columns, angle_frame, units, fs_hz, dialect,
+                                            default_angle_frame):
+        s = read_own_layout(path)
+        if s is not None:
+            return s
     raw = load(path)
     if not raw.data.strip():
         raise InputError("the file is empty", path=raw.name)
@@ -107,3 +119,12 @@ def read_session(path, *, columns: dict[str, str] | None = None,
 
     return read_plain_text(raw, text, fs_hz=fs_hz, encoding=enc,
                            default_frame=default_angle_frame, **opts)
+
+
+def _own_layout_candidate(path, columns, angle_frame, units, fs_hz, dialect,
+                          default_angle_frame) -> bool:
+    """True when ``path`` may be read by :func:`read_own_layout`: a file on disk, read
+    with no option that the own layout would ignore."""
+    return (isinstance(path, (str, Path)) and str(path) != "-"
+            and not (columns or angle_frame or units or fs_hz or dialect)
+            and default_angle_frame in (None, "", "model") and Path(path).is_file())
