@@ -1,6 +1,6 @@
 """Exact pad geometry when the joint centre is off the ergometer axis.
 
-Model frame (DESIGN §1): origin at the ergometer axis O_e, x horizontal, y up,
+Model frame (docs/physics.md §1): origin at the ergometer axis O_e, x horizontal, y up,
 angles counter-clockwise from +x. The pad sits on the arm at distance ``l_e``:
 P = l_e (cos α, sin α). The joint centre is O_m = d (cos φ, sin φ) with the
 relative offset E = d / l_e. All functions are pure, vectorised numpy
@@ -21,7 +21,7 @@ The form of β avoids any unwrapping: for E < 1 the second term lies in
 
 References
 ----------
-DESIGN.md §1; the paper's Eqs. 8–12 and 17 (its Eq. 19 has a sign slip:
+docs/physics.md §1 and §7; the paper's Eqs. 8–12 and 17 (its Eq. 19 has a sign slip:
 the exact lever is ``s`` above).
 """
 

@@ -1,5 +1,5 @@
 """The correction pipeline against simulated sessions with known truth and
-against independent formulas (DESIGN §1–2)."""
+against independent formulas (docs/physics.md §1–2)."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def test_exact_inverse_recovers_true_torque_and_geometry():
     c = res.columns
     np.testing.assert_allclose(c["torque_corrected_nm"], df["reference_torque_nm"], atol=1e-9)
     np.testing.assert_allclose(c["limb_angle_deg"], df["limb_angle_deg"], atol=1e-9)
-    # correction factor: V written out from DESIGN §1, not from the code
+    # correction factor: V written out from docs/physics.md §1, not from the code
     u = np.deg2rad(df["angle_deg"].to_numpy() - TRUE["phi_deg"])
     E = TRUE["E"]
     V = (1 - E * np.cos(u)) / (1 - 2 * E * np.cos(u) + E * E)
@@ -47,7 +47,7 @@ def test_exact_inverse_recovers_true_torque_and_geometry():
     alpha = np.deg2rad(df["angle_deg"].to_numpy())
     dg = TRUE["limb_mass_kg"] * G * TRUE["limb_com_m"] * (np.cos(beta) - np.cos(alpha) / V)
     np.testing.assert_allclose(c["gravity_residual_nm"], dg, atol=1e-9)
-    # and C = R/V + ΔG (DESIGN §2)
+    # and C = R/V + ΔG (docs/physics.md §2)
     np.testing.assert_allclose(c["torque_corrected_nm"], c["torque_raw_nm"] / V + dg, atol=1e-9)
     # zero-width bounds when nothing is uncertain
     np.testing.assert_allclose(c["torque_hi_nm"], c["torque_corrected_nm"], atol=1e-12)

@@ -3,7 +3,7 @@ what they assumed, angles in the file's own frame, what the bounds cover, person
 file-name prefixes, batch output folders and option conflicts.
 
 Truth comes from simulations with known parameters and from formulas written out here
-(DESIGN §1–2), and from the real exports' own columns."""
+(docs/physics.md §1–2), and from the real exports' own columns."""
 
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ LIMB = dict(limb_mass_kg=4.5, limb_com_m=0.22)
 
 
 def _v_beta(alpha_rad, E, phi_deg):
-    """V and β written out from DESIGN §1 (independent of isocorrect.geometry)."""
+    """V and β written out from docs/physics.md §1 (independent of isocorrect.geometry)."""
     phi = math.radians(phi_deg)
     q = 1 - 2 * E * np.cos(alpha_rad - phi) + E * E
     v = (1 - E * np.cos(alpha_rad - phi)) / q

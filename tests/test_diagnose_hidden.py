@@ -1,7 +1,7 @@
 """diagnose on simulated runs with one hidden effect (truth known).
 
 Each run varies torque level, direction (fixed-sign torque: up is concentric,
-down eccentric) and speed, so the DESIGN §3 signatures separate. Starting
+down eccentric) and speed, so the docs/physics.md §3 signatures separate. Starting
 from ``offset``, diagnose must rank the hidden effect first, its fitted
 parameter's 95 % interval must contain the truth, and with it added the RMS
 must be within 10 % of the noise floor. An effect outside the catalogue (a

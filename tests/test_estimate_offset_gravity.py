@@ -1,5 +1,5 @@
 """estimate-offset with the limb's weight: the ergometer's gravity residual (a weighing done
-with the offset present, DESIGN §2) biases a reference fit that leaves it out; with the limb
+with the offset present, docs/physics.md §2) biases a reference fit that leaves it out; with the limb
 given it follows E and φ and the intervals cover the truth.
 
 Truth comes from simulated sessions (isocorrect.simulation with the offset+gravity model),

@@ -1,4 +1,4 @@
-"""The numbers the paper reports (DESIGN §5), through the public API."""
+"""The numbers the paper reports (docs/physics.md §5), through the public API."""
 
 import math
 

@@ -41,7 +41,7 @@ GRAVITY_MAX_ACCEL = 0.5
 #: movements in the same file (e.g. an eccentric set after a CPM sweep) are likely active.
 GRAVITY_MAX_SPEED = math.radians(60.0)
 #: The example limb a report uses to size an unmodelled gravity residual: a shank and
-#: foot, 4.5 kg at 20 cm from the knee (DESIGN §5: ΔG_max ≈ m g l_G E = 0.9 N·m at E = 10 %).
+#: foot, 4.5 kg at 20 cm from the knee (docs/physics.md §5: ΔG_max ≈ m g l_G E = 0.9 N·m at E = 10 %).
 EXAMPLE_LIMB = (4.5, 0.20)
 #: The ergometer's gravity models a calibration can carry, in words.
 GRAVITY_WORDS = {m: GRAVITY_MODELS[m] for m in LIMB_MODELS}

@@ -75,7 +75,7 @@ def family_factors(run) -> dict[str, np.ndarray]:
 
 @dataclass
 class Signature:
-    """A residual described in DESIGN §3 terms."""
+    """A residual described in docs/physics.md §3 terms."""
 
     systematic_rms_nm: float
     shares: dict[str, float]

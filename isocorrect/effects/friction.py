@@ -4,7 +4,7 @@ Formula
 -------
 The pad presses on the limb with F_n = −Q / s; as the limb slides along the
 pad at ṡ = (ds/dα) α̇ friction acts along the limb with F_t = f |F_n| sgn(ṡ),
-so (DESIGN §2)::
+so (docs/physics.md §2)::
 
     M = Q · (V − f · sgn(Q α̇) · |ds/dα| / s)
 

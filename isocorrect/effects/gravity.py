@@ -4,7 +4,7 @@ Formula
 -------
 The limb (mass m, centre of mass at l_G from the joint centre) weighs on the
 joint with ``m g l_G cos β``; the ergometer reports R = M − G_erg(α), with
-G_erg its own gravity model (DESIGN §2), built while the offset is present:
+G_erg its own gravity model (docs/physics.md §2), built while the offset is present:
 
 ``none``
     G_erg = 0: the limb's weight stays in the reading.

@@ -1,6 +1,6 @@
 """Angle frames: how an angle written in a file maps to the model frame.
 
-The model frame (DESIGN §1): origin at the ergometer axis, x horizontal
+The model frame (docs/physics.md §1): origin at the ergometer axis, x horizontal
 (the direction the subject faces), y up, angles counter-clockwise from +x.
 An export writes the arm angle in its own terms (knee flexion in anatomical
 degrees, a machine's system degrees...). A frame is one sign and one zero:

@@ -1,7 +1,7 @@
 """The in-memory form of one recorded (or simulated) session.
 
 Every reader returns a :class:`Session`: samples in SI and in the model frame
-(DESIGN §1), plus what was detected about the file. Nothing downstream looks
+(docs/physics.md §1), plus what was detected about the file. Nothing downstream looks
 at vendor formats again.
 """
 

@@ -1,7 +1,7 @@
 """Readers for dynamometer exports: one entry point, one :class:`Session` out.
 
 ``read_session(path)`` detects the dialect (:func:`detect_dialect`) and
-returns samples in SI and in the model frame (DESIGN §1): time s, arm angle
+returns samples in SI and in the model frame (docs/physics.md §1): time s, arm angle
 α rad, α̇ rad/s, torque N·m signed (positive counter-clockwise).
 
 Dialects: isocorrect's own tables (:mod:`.own`, tried first), plain CSV/TSV and Parquet

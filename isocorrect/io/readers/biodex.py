@@ -1,7 +1,7 @@
 """Biodex System 3/4 text exports — NOT VERIFIED against a real export.
 
 No real Biodex file was available; this layout comes from descriptions of
-other people's parsers (DESIGN §6): a header of ``key: value`` lines (which
+other people's parsers (docs/formats.md): a header of ``key: value`` lines (which
 may hold the patient's name, ID and birth date: none of it is kept), then a
 line ``Set Rep mSec TORQUE POSITION POS_ANAT VELOCITY`` and space-separated
 numbers.

@@ -25,7 +25,7 @@ Conventions found in the files:
   times keep their original index / fs).
 - Gravity table. System degree k (0…359) relates to the anatomical angle a by
   k = zero + a for a right side and k = zero − a for a left side (the rule
-  of an open-source reader, DESIGN §6). Checked here against the passive CPM
+  of an open-source reader, docs/formats.md). Checked here against the passive CPM
   trial CTM387 (right; a 30 °/s passive extension, 2687 samples): the passive
   torque reads from about −2.5 N·m near 85° flexion to about −21 N·m near 15°,
   and the table at k = zero + a holds about −0.7 … +24 N·m over the same

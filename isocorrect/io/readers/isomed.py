@@ -1,7 +1,7 @@
 """IsoMed 2000 text exports — NOT VERIFIED against a real export.
 
 No real IsoMed file was available; the layout comes from descriptions of
-other people's parsers (DESIGN §6): ten whitespace-separated numeric columns,
+other people's parsers (docs/formats.md): ten whitespace-separated numeric columns,
 with position in 0.1°, torque in 0.1 N·m, velocity in 0.1 °/s and a phase
 column. Which column is which is not documented anywhere we could check; the
 reader assumes this order (1-based) and lets ``columns`` override any of it
