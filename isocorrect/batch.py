@@ -324,8 +324,8 @@ def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcom
     t0 = time.perf_counter()
     label = job.shown(getattr(settings, "include_personal", False))
     try:
-        from isocorrect.correct.apply import correct_file, write_result
-        from isocorrect.io.write import check_output_path
+        from isocorrect.correct.apply import correct_file
+        from isocorrect.io.write import check_output_path, write_result
 
         job.output.parent.mkdir(parents=True, exist_ok=True)
         check_output_path(job.output, [job.input])

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from isocorrect.io.privacy import remember
+
 
 class IsocorrectError(Exception):
     """Base class: a problem the user can fix.
@@ -39,6 +41,8 @@ class IsocorrectError(Exception):
         self.param = param
         self.value = value
         self.path = None if path is None else str(path)
+        if self.path is not None:
+            remember([self.path])  # whoever prints this error scrubs the name
         self.line = line
         self.column = column
         super().__init__(self.__str__())

@@ -44,3 +44,13 @@ def real_data() -> Path:
 @pytest.fixture
 def root() -> Path:
     return ROOT
+
+
+@pytest.fixture(autouse=True)
+def _fresh_privacy_registry():
+    """Each test is a run of its own: the names an earlier test met are forgotten."""
+    from isocorrect.io.privacy import forget
+
+    forget()
+    yield
+    forget()

@@ -59,7 +59,7 @@ def test_single_file_to_a_folder(session_csv, tmp_path, capsys):
     assert read_provenance(reps)["table"] == "per-movement outcomes"
     import pandas as pd
 
-    df = pd.read_csv(samples, comment="#")
+    df = pd.read_csv(samples)  # no options: the provenance is in the sidecar
     for col in ("time_s", "angle_deg", "velocity_deg_s", "torque_raw_nm", "correction_factor",
                 "gravity_residual_nm", "torque_corrected_nm", "torque_lo_nm", "torque_hi_nm",
                 "rep", "phase", "constant_velocity"):
@@ -67,7 +67,7 @@ def test_single_file_to_a_folder(session_csv, tmp_path, capsys):
     truth = pd.read_csv(session_csv)["reference_torque_nm"].to_numpy()
     inside = (df["torque_lo_nm"] <= truth) & (truth <= df["torque_hi_nm"])
     assert inside.mean() > 0.9
-    r = pd.read_csv(reps, comment="#")
+    r = pd.read_csv(reps)
     assert len(r) == 6 and set(r["rep"]) == {1, 2, 3}
     assert (r["peak_torque_lo_nm"] <= 150.0 + 1e-6).all() and (150.0 <= r["peak_torque_hi_nm"] + 1.5).all()
     assert "per repetition" in stdout and "next:" in err

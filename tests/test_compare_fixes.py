@@ -91,10 +91,11 @@ def test_strap_angle_from_provenance(readme_csv, capsys):
 
 
 def test_strap_angle_guessed_without_provenance_is_said(readme_csv, tmp_path):
-    lines = readme_csv.read_text().splitlines(keepends=True)
-    assert lines[0].startswith("# isocorrect-provenance")
-    bare = tmp_path / "bare.csv"
-    bare.write_text("".join(lines[1:]))
+    from isocorrect.io.write import sidecar_path
+
+    assert sidecar_path(readme_csv).is_file()  # the provenance sits beside the table
+    bare = tmp_path / "bare.csv"  # the table copied without it
+    bare.write_bytes(readme_csv.read_bytes())
     run = load_run(bare)
     assert recorded_parameters(run) == {}
     c = compare_model(run, Model("offset+gravity+strap"))

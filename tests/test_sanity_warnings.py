@@ -99,11 +99,12 @@ def test_implausible_value_is_used_and_recorded(tmp_path, capsys):
     # the largest correction factor of the exact geometry: V ≤ 1/(1 − E) = 4
     assert doc["correction_factor_range"][1] <= 4.0 + 1e-9
     assert any("gives E = 0.75" in w for w in doc["warnings"])
-    first = target.read_text().splitlines()[0]
-    prov = json.loads(first.split(":", 1)[1])
+    from isocorrect.io.write import read_provenance
+
+    prov = read_provenance(target)
     assert any("gives E = 0.75" in w for w in prov["warnings"])
-    reps = target.with_name("o_reps.csv").read_text().splitlines()[0]
-    assert "gives E = 0.75" in reps
+    reps = read_provenance(target.with_name("o_reps.csv"))
+    assert any("gives E = 0.75" in w for w in reps["warnings"])
 
 
 def test_hard_limit_still_an_error(capsys):

@@ -481,7 +481,8 @@ def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: boo
 def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> None:
     import json
 
-    from isocorrect.correct.apply import correct_file, output_names, write_columns, write_result
+    from isocorrect.correct.apply import correct_file
+    from isocorrect.io.write import output_names, write_columns, write_result  # noqa: F401
     from isocorrect.errors import InputError
     from isocorrect.io.write import check_output_path
 

@@ -1,11 +1,16 @@
 """Writing outputs: atomically, and with a record of how they were made.
 
 Every table isocorrect writes carries a provenance record (tool version, input
-hashes, model and parameters, date). In CSV it is a block of ``#`` comment
-lines at the top (``# isocorrect-provenance: {json}``); in Parquet it is the
-schema metadata key ``isocorrect``; JSON/TOML outputs hold it under
-``provenance``. Files are written to a temporary file in the target folder and
-renamed over the target, so a crash never leaves a partial output.
+hashes, model and parameters, date). Beside a CSV it is a sidecar
+``NAME.provenance.json`` (so the CSV itself opens in any tool with no options);
+a Parquet table also holds it in its schema metadata (key ``isocorrect``);
+JSON/TOML outputs hold it under ``provenance``. The sidecar also records the
+table's row count and SHA-256, which a batch checks before it skips a file.
+Tables written to stdout start with one ``# isocorrect-provenance: {json}``
+line (a stream has no sidecar). Files are written to a temporary file in the
+target folder and renamed over the target (:mod:`isocorrect.io.atomic`), so a
+crash never leaves a partial output; every record passes through the run's
+scrubber (:mod:`isocorrect.io.privacy`). See docs/guarantees.md.
 """
 
 from __future__ import annotations
@@ -14,12 +19,16 @@ import datetime as _dt
 import hashlib
 import json
 import os
-import tempfile
-from collections.abc import Callable
+import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from isocorrect.errors import InputError, UsageError
+from isocorrect.io.atomic import (atomic_write, check_output_path, in_place_device,  # noqa: F401
+                                  os_reason)
+from isocorrect.io.privacy import scrub_record
 
 PROVENANCE_PREFIX = "# isocorrect-provenance: "
 
@@ -63,109 +72,12 @@ def provenance(*, command: str, inputs: dict[str, str] | None = None,
     return rec
 
 
-def check_output_path(out: str | Path, inputs: list[str | Path] = ()) -> Path:
-    """Refuse an output that is one of the inputs, or in a folder that cannot be written.
-
-    Raises
-    ------
-    UsageError
-        Output equal to an input (exit code 2).
-    InputError
-        Folder missing or not writable.
-    """
-    out = Path(out)
-    for i in inputs:
-        try:
-            if Path(i).resolve() == out.resolve():
-                raise UsageError(f"output path is the input file; choose another name",
-                                 path=out)
-        except OSError:
-            pass
-    folder = out.parent if str(out.parent) else Path(".")
-    if not folder.exists():
-        raise InputError("output folder does not exist", path=folder)
-    if not os.access(folder, os.W_OK):
-        raise InputError("output folder is not writable", path=folder)
-    return out
-
-
-def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
-    """Call ``writer(tmp_path)`` then rename ``tmp_path`` over ``path``.
-
-    The temporary file sits in the target folder (same file system), so the
-    rename is atomic; on any error it is removed and the target is untouched.
-    """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise InputError(f"cannot write here: {exc.strerror}", path=folder) from None
-    os.close(fd)
-    tmp_path = Path(tmp)
-    try:
-        writer(tmp_path)
-        os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; outputs follow the umask
-        os.replace(tmp_path, path)
-    except BaseException:
-        tmp_path.unlink(missing_ok=True)
-        raise
-    return path
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def write_table(df, path: str | Path, prov: dict[str, Any], fmt: str | None = None,
-                float_format: str = "%.6g") -> Path:
-    """Write a pandas DataFrame as CSV or Parquet, atomically, with provenance.
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-    path : path
-        Target; ``-`` writes CSV to stdout.
-    prov : dict
-        The provenance record (see :func:`provenance`).
-    fmt : {"csv", "parquet"}, optional
-        Default from the extension (``.parquet``/``.pq`` → parquet, else CSV).
-    """
-    import sys
-
-    fmt = output_format(path, fmt)
-    if str(path) == "-":
-        sys.stdout.write(PROVENANCE_PREFIX + json.dumps(prov, sort_keys=True) + "\n")
-        df.to_csv(sys.stdout, index=False, float_format=float_format, lineterminator="\n")
-        return Path("-")
-    if fmt == "csv":
-        def writer(tmp: Path) -> None:
-            with open(tmp, "w", encoding="utf-8", newline="") as fh:
-                fh.write(PROVENANCE_PREFIX + json.dumps(prov, sort_keys=True) + "\n")
-                df.to_csv(fh, index=False, float_format=float_format, lineterminator="\n")
-    elif fmt == "parquet":
-        def writer(tmp: Path) -> None:
-            import pyarrow as pa
-            import pyarrow.parquet as pq
-
-            table = pa.Table.from_pandas(df, preserve_index=False)
-            meta = dict(table.schema.metadata or {})
-            meta[b"isocorrect"] = json.dumps(prov, sort_keys=True).encode()
-            pq.write_table(table.replace_schema_metadata(meta), tmp)
-    else:
-        raise UsageError(f"unknown output format {fmt!r}: use csv or parquet")
-    return atomic_write(path, writer)
-
-
 def write_json(obj: Any, path: str | Path) -> Path:
-    """Write JSON atomically (``-``: stdout)."""
-    import sys
-
-    text = json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n"
+    """Write JSON atomically (``-``: stdout), every known personal name in public form."""
+    text = json.dumps(scrub_record(obj), indent=2, sort_keys=False,
+                      default=_json_default) + "\n"
     if str(path) == "-":
-        sys.stdout.write(text)
+        write_stdout(text.encode())
         return Path("-")
 
     def writer(tmp: Path) -> None:
@@ -223,24 +135,6 @@ def _json_default(o):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def read_provenance(path: str | Path) -> dict[str, Any]:
-    """The provenance record of a file isocorrect wrote ({} if none)."""
-    path = Path(path)
-    if path.suffix.lower() in (".parquet", ".pq"):
-        import pyarrow.parquet as pq
-
-        meta = pq.read_schema(path).metadata or {}
-        raw = meta.get(b"isocorrect")
-        return json.loads(raw) if raw else {}
-    with open(path, encoding="utf-8", errors="replace") as fh:
-        for line in fh:
-            if line.startswith(PROVENANCE_PREFIX):
-                return json.loads(line[len(PROVENANCE_PREFIX):])
-            if not line.startswith("#"):
-                break
-    return {}
-
-
 #: Output extensions and the format they mean.
 SUFFIX_FORMATS = {".csv": "csv", "": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
@@ -269,3 +163,380 @@ def _format_from_suffix(path: str | Path) -> str:
         raise UsageError(f"cannot tell the output format from the extension {suffix!r}: "
                          "use .csv or .parquet, or give --format", path=path)
     return SUFFIX_FORMATS[suffix]
+
+
+# -- stdout ---------------------------------------------------------------------------
+
+def write_stdout(data: bytes) -> None:
+    """Write ``data`` to stdout, flushed.
+
+    Raises
+    ------
+    InputError
+        stdout cannot take it (``/dev/full``, a full disk): one line; stdout is then
+        pointed at the null device so that the exit does not fail a second time.
+    BrokenPipeError
+        The reader went away (``| head``): the command line ends quietly.
+    """
+    try:
+        sys.stdout.flush()
+        sys.stdout.buffer.write(data)
+        sys.stdout.buffer.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        _stdout_to_null()
+        raise InputError(f"cannot write: {os_reason(exc)}", path="<stdout>") from None
+
+
+def _stdout_to_null() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+# -- provenance sidecars ------------------------------------------------------------------
+
+#: The sidecar beside each output: ``NAME`` + this.
+SIDECAR_SUFFIX = ".provenance.json"
+
+
+def sidecar_path(path: str | Path) -> Path:
+    """``out/x_corrected.csv`` → ``out/x_corrected.csv.provenance.json``."""
+    path = Path(path)
+    return path.with_name(path.name + SIDECAR_SUFFIX)
+
+
+def public_record(prov: dict[str, Any]) -> dict[str, Any]:
+    """``prov`` as written: every personal name the run knows in public form, unless its
+    settings say the names are kept (``--show-personal``)."""
+    settings = prov.get("settings") if isinstance(prov, dict) else None
+    if isinstance(settings, dict) and settings.get("include_personal"):
+        return prov
+    return scrub_record(prov)
+
+
+def _dumps(prov: dict[str, Any]) -> str:
+    return json.dumps(prov, sort_keys=True, default=str)
+
+
+def write_sidecar(path: str | Path, prov: dict[str, Any], *, rows: int, sha256: str,
+                  fmt: str) -> Path | None:
+    """Write ``path``'s provenance sidecar, with the output's row count and SHA-256.
+
+    Nothing is written beside a device (``/dev/null``) or stdout.
+
+    Returns
+    -------
+    Path or None
+        The sidecar written.
+    """
+    if str(path) == "-" or in_place_device(path):
+        return None
+    rec = dict(prov)
+    rec["output"] = {"file": Path(path).name, "format": fmt, "rows": int(rows),
+                     "bytes": os.stat(path).st_size, "sha256": sha256}
+    text = json.dumps(rec, sort_keys=True, indent=1, default=str) + "\n"
+    side = sidecar_path(path)
+    return atomic_write(side, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def read_provenance(path: str | Path) -> dict[str, Any]:
+    """The provenance record of a file isocorrect wrote ({} if none).
+
+    Read from the sidecar (:func:`sidecar_path`), else from a Parquet table's
+    metadata, else from a ``# isocorrect-provenance:`` first line (stdout tables,
+    and files written by earlier versions).
+
+    Raises
+    ------
+    ValueError
+        The record is there but is not valid JSON.
+    """
+    path = Path(path)
+    side = sidecar_path(path)
+    if side.is_file():
+        rec = json.loads(side.read_text(encoding="utf-8", errors="replace"))
+        return rec if isinstance(rec, dict) else {}
+    if path.suffix.lower() in (".parquet", ".pq"):
+        import pyarrow.parquet as pq
+
+        meta = pq.read_schema(path).metadata or {}
+        raw = meta.get(b"isocorrect")
+        rec = json.loads(raw) if raw else {}
+        return rec if isinstance(rec, dict) else {}
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            if line.startswith(PROVENANCE_PREFIX):
+                rec = json.loads(line[len(PROVENANCE_PREFIX):])
+                return rec if isinstance(rec, dict) else {}
+            if not line.startswith("#"):
+                break
+    return {}
+
+
+def verify_output(path: str | Path, prov: dict[str, Any] | None = None) -> str | None:
+    """Why ``path`` is not the file its sidecar describes, or None when it is.
+
+    Checks the size and the SHA-256 recorded when it was written.
+
+    Returns
+    -------
+    str or None
+        ``"no checksum recorded"``, ``"truncated or changed since it was written"``...
+    """
+    path = Path(path)
+    prov = read_provenance(path) if prov is None else prov
+    rec = prov.get("output") if isinstance(prov, dict) else None
+    if not isinstance(rec, dict) or not rec.get("sha256"):
+        return "no row count or checksum recorded"
+    try:
+        if os.stat(path).st_size != rec.get("bytes"):
+            return "truncated or changed since it was written"
+        if file_sha256(path) != rec["sha256"]:
+            return "changed since it was written (checksum differs)"
+    except OSError:
+        return "unreadable"
+    return None
+
+
+# -- tables -------------------------------------------------------------------------------
+
+#: Rows formatted and written at a time: bounds the extra memory a write takes.
+WRITE_BLOCK_ROWS = 500_000
+
+
+class _HashingFile:
+    """A binary sink that hashes (SHA-256) and counts what it passes on."""
+
+    def __init__(self, fh):
+        self._fh = fh
+        self.sha = hashlib.sha256()
+        self.closed = False
+
+    def write(self, data) -> int:
+        self.sha.update(data)
+        return self._fh.write(data)
+
+    def flush(self) -> None:
+        self._fh.flush()
+
+    def writable(self) -> bool:
+        return True
+
+
+def _table_format(path, fmt: str | None) -> str:
+    """csv or parquet: ``fmt``, else parquet for ``.parquet``/``.pq``, else csv."""
+    if fmt is not None:
+        if fmt.lower() not in ("csv", "parquet"):
+            raise UsageError(f"unknown output format {fmt!r}: use csv or parquet")
+        return fmt.lower()
+    return "parquet" if Path(str(path)).suffix.lower() in (".parquet", ".pq") else "csv"
+
+
+def _n_rows(cols: dict[str, np.ndarray]) -> int:
+    return len(next(iter(cols.values()))) if cols else 0
+
+
+def _arrow_table(cols: dict[str, np.ndarray], start: int = 0, stop: int | None = None):
+    """Rows ``start:stop`` of ``cols`` as a pyarrow table, floats rounded to 6 decimals
+    (float32 columns widened to float64: no output is single precision)."""
+    import pyarrow as pa
+
+    from isocorrect.io.arrow import from_numpy
+
+    arrays, names = [], []
+    for k, v in cols.items():
+        v = np.asarray(v)[start:stop]
+        if v.dtype.kind == "f":
+            v = np.round(v.astype(np.float64, copy=False), 6)
+        arrays.append(from_numpy(v))
+        names.append(k)
+    return pa.Table.from_arrays(arrays, names=names)
+
+
+def _write_csv_parallel(table, fh, min_rows: int = 200_000, header: bool = True) -> None:
+    """CSV of ``table`` into ``fh``: large tables are formatted in parts on several
+    threads (pyarrow releases the GIL), then written in order; same bytes as one pass."""
+    import io
+    from concurrent.futures import ThreadPoolExecutor
+
+    import pyarrow.csv as pcsv
+
+    n = table.num_rows
+    parts = min(os.cpu_count() or 1, 4, max(1, n // min_rows))
+
+    def fmt(i: int, lo: int, hi: int) -> bytes:
+        buf = io.BytesIO()
+        opts = pcsv.WriteOptions(quoting_style="needed", include_header=header and i == 0)
+        pcsv.write_csv(table.slice(lo, hi - lo), buf, opts)
+        return buf.getvalue()
+
+    bounds = np.linspace(0, n, parts + 1).astype(int)
+    if parts <= 1:
+        fh.write(fmt(0, 0, n))
+        return
+    with ThreadPoolExecutor(max_workers=parts - 1) as ex:
+        later = [ex.submit(fmt, i, bounds[i], bounds[i + 1]) for i in range(1, parts)]
+        fh.write(fmt(0, 0, bounds[1]))
+        for f in later:
+            fh.write(f.result())
+
+
+def _write_csv_blocks(cols: dict[str, np.ndarray], fh) -> None:
+    """CSV of ``cols`` into ``fh``, :data:`WRITE_BLOCK_ROWS` rows at a time."""
+    n = _n_rows(cols)
+    for lo in range(0, max(n, 1), WRITE_BLOCK_ROWS):
+        _write_csv_parallel(_arrow_table(cols, lo, lo + WRITE_BLOCK_ROWS), fh, header=lo == 0)
+
+
+def _csv_writer(cols, state: dict):
+    def writer(tmp: Path) -> None:
+        with open(tmp, "wb") as raw:
+            fh = _HashingFile(raw)
+            _write_csv_blocks(cols, fh)
+            state["sha256"] = fh.sha.hexdigest()
+    return writer
+
+
+class _StdoutSink:
+    def write(self, data) -> int:
+        write_stdout(bytes(data))
+        return len(data)
+
+
+def _parquet_writer(cols, prov_text: str, state: dict):
+    def writer(tmp: Path) -> None:
+        import pyarrow.parquet as pq
+
+        n = _n_rows(cols)
+        meta = {b"isocorrect": prov_text.encode()}
+        first = _arrow_table(cols, 0, WRITE_BLOCK_ROWS)
+        with pq.ParquetWriter(str(tmp), first.schema.with_metadata(meta)) as w:
+            w.write_table(first.replace_schema_metadata(meta))
+            for lo in range(WRITE_BLOCK_ROWS, n, WRITE_BLOCK_ROWS):
+                w.write_table(_arrow_table(cols, lo, lo + WRITE_BLOCK_ROWS)
+                              .replace_schema_metadata(meta))
+        state["sha256"] = None if in_place_device(tmp) else file_sha256(tmp)
+    return writer
+
+
+def write_columns(cols: dict[str, np.ndarray], path: Path, prov: dict[str, Any],
+                  fmt: str | None = None) -> Path:
+    """Write a column dict as CSV or Parquet, atomically, with its provenance sidecar.
+
+    Parameters
+    ----------
+    cols : dict of ndarray
+        Columns of equal length (float, int or text).
+    path : Path
+        Target; ``-`` writes CSV to stdout (after one ``# isocorrect-provenance:`` line).
+    prov : dict
+        The provenance record (:func:`provenance`); names in public form (:func:`public_record`).
+    fmt : {"csv", "parquet"}, optional
+        Default from the extension (``.parquet``/``.pq``, else CSV).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    UsageError
+        Unknown format, or a target that is not a regular file.
+    InputError
+        The write failed (one line naming the file; nothing left behind).
+    """
+    fmt = _table_format(path, fmt)
+    prov = public_record(prov)
+    if str(path) == "-":
+        write_stdout((PROVENANCE_PREFIX + _dumps(prov) + "\n").encode())
+        _write_csv_blocks(cols, _StdoutSink())
+        return Path("-")
+    state: dict[str, Any] = {}
+    writer = _csv_writer(cols, state) if fmt == "csv" else _parquet_writer(cols, _dumps(prov),
+                                                                           state)
+    atomic_write(path, writer)
+    if state.get("sha256"):
+        write_sidecar(path, prov, rows=_n_rows(cols), sha256=state["sha256"], fmt=fmt)
+    return Path(path)
+
+
+def output_names(samples_out: Path) -> tuple[Path, Path]:
+    """The per-movement table's path beside the per-sample one (``<stem>_reps.csv``)."""
+    samples_out = Path(samples_out)
+    return samples_out, samples_out.with_name(samples_out.stem + "_reps.csv")
+
+
+def write_result(result, samples_out, fmt: str | None = None) -> list[Path]:
+    """Write a correction's per-sample table to ``samples_out`` and the per-movement table
+    beside it (:func:`output_names`), each with its provenance sidecar.
+
+    Parameters
+    ----------
+    result : isocorrect.correct.apply.CorrectionResult
+    samples_out : path
+    fmt : {"csv", "parquet"}, optional
+        Of the per-sample table (the per-movement one is CSV).
+
+    Returns
+    -------
+    list of Path
+        The tables written.
+    """
+    s_path, r_path = output_names(Path(samples_out))
+    prov = dict(result.provenance)
+    prov_r = prov | {"table": "per-movement outcomes", "ratios": result.summary["ratios"]}
+    write_columns(result.columns, s_path, prov | {"table": "per-sample"}, fmt)
+    write_columns(result.rep_columns, r_path, prov_r, "csv")
+    return [s_path, r_path]
+
+
+def write_table(df, path: str | Path, prov: dict[str, Any], fmt: str | None = None,
+                float_format: str = "%.6g") -> Path:
+    """Write a pandas DataFrame as CSV or Parquet, atomically, with its provenance sidecar.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+    path : path
+        Target; ``-`` writes CSV to stdout (after one ``# isocorrect-provenance:`` line).
+    prov : dict
+        The provenance record (see :func:`provenance`).
+    fmt : {"csv", "parquet"}, optional
+        Default from the extension (``.parquet``/``.pq`` → parquet, else CSV).
+    float_format : str
+        CSV number format.
+    """
+    fmt = output_format(path, fmt)
+    prov = public_record(prov)
+    if str(path) == "-":
+        text = df.to_csv(index=False, float_format=float_format, lineterminator="\n")
+        write_stdout((PROVENANCE_PREFIX + _dumps(prov) + "\n" + text).encode())
+        return Path("-")
+    if fmt == "csv":
+        def writer(tmp: Path) -> None:
+            with open(tmp, "w", encoding="utf-8", newline="") as fh:
+                df.to_csv(fh, index=False, float_format=float_format, lineterminator="\n")
+    else:
+        def writer(tmp: Path) -> None:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            table = pa.Table.from_pandas(df, preserve_index=False)
+            meta = dict(table.schema.metadata or {})
+            meta[b"isocorrect"] = _dumps(prov).encode()
+            pq.write_table(table.replace_schema_metadata(meta), tmp)
+    atomic_write(path, writer)
+    if not in_place_device(path):
+        write_sidecar(path, prov, rows=len(df), sha256=file_sha256(path), fmt=fmt)
+    return Path(path)
+
+
+__all__ = ["PROVENANCE_PREFIX", "SIDECAR_SUFFIX", "file_sha256", "provenance", "write_json",
+           "to_plain", "output_format", "write_stdout", "sidecar_path", "public_record",
+           "write_sidecar", "read_provenance", "verify_output", "write_columns", "write_result",
+           "output_names", "write_table", "atomic_write", "check_output_path"]

@@ -11,9 +11,9 @@ assumed (s, deg, deg/s, N·m) and the assumption is listed in
 ``Session.warnings``.
 
 Delimiters ``,`` ``;`` tab ``|`` or whitespace; decimal comma (with a non-comma
-delimiter); UTF-8 with or without BOM, or cp1252; CRLF; ``#`` comment lines
-(isocorrect's ``# isocorrect-provenance: {json}`` line becomes
-``Session.provenance``). Lines before the header (a preamble) are skipped and
+delimiter); UTF-8 with or without BOM, or cp1252; CRLF; ``#`` comment lines.
+isocorrect's provenance (the sidecar ``NAME.provenance.json``, or a
+``# isocorrect-provenance: {json}`` line) becomes ``Session.provenance``. Lines before the header (a preamble) are skipped and
 never kept: they often hold the subject's name.
 
 Sign convention: the file's torque and velocity are taken in the sense of its
@@ -39,7 +39,7 @@ from isocorrect.io.readers._common import (
     check_roles, check_row_lengths, check_time, column_values, find_column, guess_role,
     parse_unit_override, radians_suspect, split_table, unit_from_name, unit_override_warning,
 )
-from isocorrect.io.write import PROVENANCE_PREFIX
+from isocorrect.io.write import PROVENANCE_PREFIX, sidecar_path
 from isocorrect.units import DEG, TO_SI
 
 
@@ -340,7 +340,7 @@ def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding, default_fr
                     table.delimiter, table.decimal_comma)
         v = column_values(one, 0, name, required=False)
         extra[h] = (v if v is not None else np.array(cells, dtype=object))[codes]
-    prov = _provenance(table.comments)
+    prov = _provenance(table.comments) or _sidecar(raw)
     dialect, gc = _dialect(prov)
     md = {"delimiter": table.delimiter, "decimal_comma": table.decimal_comma,
           "encoding": encoding}
@@ -367,6 +367,18 @@ def _provenance(comments: list[str]) -> dict:
     return prov
 
 
+def _sidecar(raw: RawInput) -> dict:
+    """isocorrect's provenance record from the file's sidecar ({} if none, or unreadable)."""
+    if raw.path is None:
+        return {}
+    side = sidecar_path(raw.path)
+    try:
+        rec = json.loads(side.read_text(encoding="utf-8")) if side.is_file() else {}
+    except (OSError, ValueError):
+        return {}
+    return rec if isinstance(rec, dict) else {}
+
+
 def _dialect(prov: dict) -> tuple[str, bool | None]:
     """(dialect, gravity_corrected) from a provenance record."""
     if prov.get("tool") == "isocorrect":
@@ -381,7 +393,7 @@ def _read_plain_exact(raw: RawInput, text: str, *, columns=None, units=None, ang
     """The line-by-line reader: every cell checked, errors with line and column."""
     name = raw.name
     table = split_table(text, name)
-    prov = _provenance(table.comments)
+    prov = _provenance(table.comments) or _sidecar(raw)
     check_row_lengths(table, name)
 
     def get(j):

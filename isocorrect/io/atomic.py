@@ -1,0 +1,241 @@
+"""Where an output may go, and writing it there atomically.
+
+An output replaces only a regular file (or goes to stdout with ``-``). A
+character device named on purpose (``/dev/null``, ``/dev/stdout``,
+``/dev/stderr``, ``/dev/fd/N``) is written in place, never renamed over; any
+other device, a FIFO, a socket or a folder (or a symbolic link to one) is
+refused. Everything else is written to a hidden temporary file in the target
+folder (``.<name>.<random>.tmp``) and renamed over the target, so an
+interrupted write never leaves a partial file under the final name. A write
+that fails (disk full, file-size limit) removes the temporary and names the
+file. See docs/guarantees.md.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import stat
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+from isocorrect.errors import InputError, UsageError
+
+#: Character devices a user names on purpose: written to in place.
+IN_PLACE_DEVICES = ("/dev/null", "/dev/stdout", "/dev/stderr")
+
+#: How the temporary files of :func:`atomic_write` are named (prefix ``.<name>.``).
+TMP_SUFFIX = ".tmp"
+
+_KIND = {stat.S_IFIFO: "a named pipe (FIFO)", stat.S_IFSOCK: "a socket",
+         stat.S_IFCHR: "a character device", stat.S_IFBLK: "a block device",
+         stat.S_IFDIR: "a folder"}
+
+_ERRNO_TEXT = {errno.ELOOP: "too many levels of symbolic links (a link loop?)",
+               errno.ENAMETOOLONG: "the file name is too long",
+               errno.ENOTDIR: "a part of the path is not a folder",
+               errno.EACCES: "permission denied",
+               errno.EPERM: "operation not permitted",
+               errno.ENOSPC: "no space left on the device",
+               errno.EFBIG: "the file is larger than allowed (file-size limit)",
+               errno.EDQUOT: "disk quota exceeded",
+               errno.EROFS: "read-only file system",
+               errno.EIO: "input/output error"}
+
+
+def os_reason(exc: OSError) -> str:
+    """A short reason for an OS error, in words (no errno number, no file name)."""
+    return _ERRNO_TEXT.get(exc.errno, (exc.strerror or str(exc)).lower())
+
+
+def node_kind(mode: int) -> str:
+    """``"a named pipe (FIFO)"``, ``"a socket"``... for a ``st_mode`` that is not a regular file."""
+    return _KIND.get(stat.S_IFMT(mode), "not a regular file")
+
+
+def in_place_device(path: str | Path) -> bool:
+    """True when ``path`` names a device the user means to write through (``/dev/null``...).
+
+    Decided on the name as given (``/dev/stdout`` is a link to whatever stdout is), so it
+    is written in place and never renamed over.
+    """
+    s = os.path.normpath(os.path.abspath(str(path)))
+    if s in IN_PLACE_DEVICES:
+        return True
+    head, _, tail = s.rpartition("/")
+    return head in ("/dev/fd", "/proc/self/fd") and tail.isdigit()
+
+
+def output_target(out: str | Path) -> Path:
+    """The file an output to ``out`` replaces: ``out`` itself, or the regular file a symbolic
+    link points to (the link is kept).
+
+    Raises
+    ------
+    UsageError
+        ``out`` is (or links to) a folder, a FIFO, a socket or a device not named on
+        purpose (exit code 2).
+    InputError
+        The path cannot be looked at (link loop, name too long, permission).
+    """
+    out = Path(out)
+    if str(out) == "-" or in_place_device(out):
+        return out
+    if str(out).endswith(("/", os.sep)):
+        raise UsageError("the output names a folder (ends with '/'); give a file name",
+                         path=out)
+    try:
+        st = os.stat(out)
+    except FileNotFoundError:
+        return _dangling(out)
+    except OSError as exc:
+        raise InputError(f"cannot write here: {os_reason(exc)}", path=out) from None
+    if not stat.S_ISREG(st.st_mode):
+        raise UsageError(f"the output is {node_kind(st.st_mode)}; outputs replace regular "
+                         "files only (or '-' for stdout, /dev/null to discard)", path=out)
+    return Path(os.path.realpath(out)) if out.is_symlink() else out
+
+
+def _dangling(out: Path) -> Path:
+    """``out`` does not exist: fine unless it is a link pointing nowhere (or in a loop)."""
+    try:
+        os.lstat(out)
+    except FileNotFoundError:
+        return out
+    except OSError as exc:
+        raise InputError(f"cannot write here: {os_reason(exc)}", path=out) from None
+    raise UsageError("the output is a symbolic link to nothing; remove it or name a file",
+                     path=out)
+
+
+def check_output_path(out: str | Path, inputs=()) -> Path:
+    """Refuse an output that is one of the inputs, not a regular file, or in a folder that
+    cannot be written.
+
+    Parameters
+    ----------
+    out : str or Path
+    inputs : sequence of path
+        The command's inputs (an output never replaces one).
+
+    Returns
+    -------
+    Path
+        ``out``.
+
+    Raises
+    ------
+    UsageError
+        Output equal to an input, or a folder/FIFO/socket/device (exit code 2).
+    InputError
+        Folder missing or not writable, or the path cannot be looked at (exit code 1).
+    """
+    out = Path(out)
+    if str(out) == "-" or in_place_device(out):
+        return out
+    target = output_target(out)
+    for i in inputs:
+        try:
+            if Path(i).resolve() == target.resolve():
+                raise UsageError("output path is the input file; choose another name",
+                                 path=out)
+        except OSError:
+            pass
+    folder = target.parent if str(target.parent) else Path(".")
+    try:
+        st = os.stat(folder)
+    except FileNotFoundError:
+        raise InputError("output folder does not exist", path=folder) from None
+    except OSError as exc:
+        raise InputError(f"cannot write here: {os_reason(exc)}", path=folder) from None
+    if not stat.S_ISDIR(st.st_mode):
+        raise InputError("output folder is not a folder", path=folder)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError("output folder is not writable", path=folder)
+    return out
+
+
+def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
+    """Call ``writer(tmp_path)`` then rename ``tmp_path`` over ``path``.
+
+    The temporary file sits in the target folder (same file system), so the
+    rename is atomic; on any error it is removed and the target is untouched.
+    A device named on purpose (:func:`in_place_device`) is handed to ``writer``
+    as it is.
+
+    Raises
+    ------
+    UsageError
+        ``path`` is not a regular file (see :func:`output_target`).
+    InputError
+        The write failed (disk full, file-size limit, permission): one line naming
+        ``path``; nothing is left behind.
+    """
+    path = Path(path)
+    if in_place_device(path):
+        _guarded(writer, path, path)
+        return path
+    target = output_target(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=TMP_SUFFIX, dir=folder)
+    except OSError as exc:
+        raise InputError(f"cannot write here: {os_reason(exc)}", path=path) from None
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        _guarded(writer, tmp_path, path)
+        os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; outputs follow the umask
+        os.replace(tmp_path, target)
+    except OSError as exc:
+        tmp_path.unlink(missing_ok=True)
+        raise InputError(f"cannot write: {os_reason(exc)}", path=path) from None
+    except BaseException:
+        tmp_path.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _guarded(writer: Callable[[Path], None], where: Path, shown: Path) -> None:
+    """``writer(where)``; an OS error (also one pyarrow wraps) becomes one line naming ``shown``."""
+    try:
+        writer(where)
+    except OSError as exc:
+        raise InputError(f"cannot write: {os_reason(exc)}", path=shown) from None
+    except Exception as exc:  # pyarrow reports a failed write as its own error type
+        if not _is_io_failure(exc):
+            raise
+        raise InputError(f"cannot write: {_first_line(exc)}", path=shown) from None
+
+
+def _is_io_failure(exc: Exception) -> bool:
+    name = type(exc).__name__
+    return name in ("ArrowIOError",) or "errno" in str(exc).lower() or isinstance(
+        exc.__cause__ or exc.__context__, OSError)
+
+
+def _first_line(exc: Exception) -> str:
+    cause = exc.__cause__ or exc.__context__
+    if isinstance(cause, OSError):
+        return os_reason(cause)
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    for code, words in _ERRNO_TEXT.items():
+        if f"errno {code}" in text.lower() or (os.strerror(code).lower() in text.lower()):
+            return words
+    return text
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def is_own_temporary(name: str) -> bool:
+    """True for a file name :func:`atomic_write` makes (``.<name>.<random>.tmp``)."""
+    return name.startswith(".") and name.endswith(TMP_SUFFIX) and name.count(".") >= 3
+
+
+__all__ = ["check_output_path", "atomic_write", "output_target", "in_place_device",
+           "node_kind", "os_reason", "is_own_temporary", "IN_PLACE_DEVICES", "TMP_SUFFIX"]
