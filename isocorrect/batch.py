@@ -12,8 +12,12 @@
   (SHA-256), the same settings (:meth:`ApplySettings.fingerprint`) and the
   same tool version, so an interrupted batch resumes where it stopped and a
   batch run again with other parameters redoes every file, saying why
-  (:func:`stale_reason`); each file's failure is caught in its worker and
-  reported as one line.
+  (:func:`stale_reason`; the outputs' checksums are verified too); each
+  file's failure is caught in its worker and reported as one line; files a
+  scan leaves out (hidden, ``*_corrected*``, ``.CTA``, not regular) are
+  reported as skipped with their reason. The output folder is locked, workers
+  die with their parent and Ctrl-C stops scheduling at once
+  (:mod:`isocorrect.batch_safety`; docs/guarantees.md).
 """
 
 from __future__ import annotations
@@ -27,7 +31,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from isocorrect.batch_safety import (FolderLock, parent_gone, remove_stale_temporaries,
+                                    skip_reason, worker_init)
 from isocorrect.errors import IsocorrectError, UsageError
+from isocorrect.io.atomic import is_own_temporary, os_reason
+from isocorrect.io.inputs import check_regular
 
 #: Default extensions picked up by a folder scan (case-insensitive).
 DEFAULT_EXTENSIONS = (".csv", ".tsv", ".txt", ".ctm", ".parquet", ".pq", ".dat")
@@ -42,6 +50,7 @@ class Job:
     output: Path
     label: str
     tag: str = ""  # the content hash that tells same-named files apart (see plan)
+    skip: str = ""  # why a file found in a folder is not corrected (see discover)
 
     @property
     def outputs(self) -> tuple[Path, Path]:
@@ -61,7 +70,7 @@ class Outcome:
     ----------
     label : str
         The file, relative to the folder it was found in.
-    status : {"ok", "skipped", "failed"}
+    status : {"ok", "skipped", "failed", "interrupted"}
     reason : str
         One line: why it failed or was skipped, or a short result.
     outputs : list of str
@@ -106,22 +115,37 @@ def discover(root: Path, patterns: Sequence[str] | None = None,
     Returns
     -------
     list of Path
-        Hidden files and folders, and isocorrect's own outputs
-        (``*_corrected*``), are left out.
+        Hidden files and folders, isocorrect's own outputs (``*_corrected*``),
+        ``.CTA`` practice trials and anything that is not a regular file (a FIFO
+        named ``*.csv``) are left out; those files are listed with their reason in
+        the returned list's ``skipped`` (:func:`plan` turns them into skipped jobs).
     """
     root = Path(root)
     skip = {Path(p).resolve() for p in exclude}
-    found: list[Path] = []
+    found = Found()
     for dirpath, dirnames, filenames in os.walk(root):
         here = Path(dirpath)
         dirnames[:] = sorted(d for d in dirnames if not d.startswith(".")
                              and (here / d).resolve() not in skip)
         for f in sorted(filenames):
-            if f.startswith(".") or OUTPUT_SUFFIX in Path(f).stem:
+            p = here / f
+            if not (_matches(f, patterns) or (not patterns and f.lower().endswith(".cta"))):
                 continue
-            if _matches(f, patterns):
-                found.append(here / f)
+            why = skip_reason(p, OUTPUT_SUFFIX)
+            if why is None:
+                found.append(p)
+            elif not is_own_temporary(f):
+                found.skipped.append((p, why))
     return found
+
+
+class Found(list):
+    """The files :func:`discover` found; ``skipped`` holds (path, reason) for the files it
+    left out: hidden, isocorrect's own outputs, ``.CTA`` practice trials, not regular."""
+
+    def __init__(self, *args):
+        super().__init__(*args)
+        self.skipped: list[tuple[Path, str]] = []
 
 
 def check_out_folder(inputs: Sequence[Path], out_dir: Path) -> None:
@@ -216,6 +240,10 @@ def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
                              f"{out}; give them different names or separate --out folders")
         seen[out] = p
         jobs.append(Job(p, out, str(rel), tag))
+    for p, why in getattr(inputs, "skipped", ()):
+        rel = Path(p).relative_to(root) if root is not None else Path(Path(p).name)
+        jobs.append(Job(Path(p), Path(out_dir) / rel.parent / f"{rel.name}.skipped", str(rel),
+                        skip=why))
     return jobs
 
 
@@ -223,6 +251,8 @@ def _tag(path) -> str:
     from isocorrect.io.write import file_sha256
 
     try:
+        if not Path(path).is_file():  # a FIFO is never opened
+            return "notafile"
         return file_sha256(path)[:8]
     except OSError:
         return "unreadable"
@@ -244,9 +274,11 @@ def shown_label(label: str, include_personal: bool = False) -> str:
 def stale_reason(job: Job, settings=None) -> str | None:
     """Why ``job`` must be (re)done, or None when its outputs are current.
 
-    Current means: both outputs exist, are at least as new as the input, and
-    their provenance records the input's SHA-256, the tool version, and
-    (``settings`` given) the same :meth:`ApplySettings.fingerprint_sha256`.
+    Current means: both outputs exist, are at least as new as the input, their
+    provenance records the input's SHA-256, the tool version, and (``settings``
+    given) the same :meth:`ApplySettings.fingerprint_sha256`, and each output is
+    still the file that was written (size and SHA-256 recorded in its sidecar,
+    :func:`isocorrect.io.write.verify_output`).
 
     Returns
     -------
@@ -256,7 +288,7 @@ def stale_reason(job: Job, settings=None) -> str | None:
         earlier outputs are out of date, None when they are current.
     """
     from isocorrect import __version__
-    from isocorrect.io.write import file_sha256, read_provenance
+    from isocorrect.io.write import file_sha256, read_provenance, verify_output
 
     outs = job.outputs
     present = [o.exists() for o in outs]
@@ -289,6 +321,10 @@ def stale_reason(job: Job, settings=None) -> str | None:
         return "input unreadable"
     if any(list((p.get("inputs") or {}).values()) != [h] for p in provs):
         return "input changed"
+    for o, p in zip(outs, provs):
+        bad = verify_output(o, p)
+        if bad:
+            return f"an earlier output is not as written ({bad})"
     return None
 
 
@@ -323,10 +359,13 @@ def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcom
     """
     t0 = time.perf_counter()
     label = job.shown(getattr(settings, "include_personal", False))
+    if parent_gone():  # the batch was killed: write nothing more
+        os._exit(1)
     try:
         from isocorrect.correct.apply import correct_file
         from isocorrect.io.write import check_output_path, write_result
 
+        check_regular(job.input)  # a FIFO or device is never opened
         job.output.parent.mkdir(parents=True, exist_ok=True)
         check_output_path(job.output, [job.input])
         res = correct_file(job.input, settings)
@@ -350,6 +389,10 @@ def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcom
                        seconds=time.perf_counter() - t0)
     except MemoryError:
         return Outcome(label, "failed", "out of memory", seconds=time.perf_counter() - t0)
+    except OSError as exc:
+        return Outcome(label, "failed", _public_text(f"cannot write its output: "
+                                                     f"{os_reason(exc)}", job, settings),
+                       seconds=time.perf_counter() - t0)
     except Exception as exc:  # a bug or an OS error: isolate it to this file
         msg = str(exc).splitlines()[0] if str(exc) else ""
         return Outcome(label, "failed", _public_text(f"{type(exc).__name__}: {msg}", job,
@@ -374,11 +417,23 @@ def _context():
     return mp.get_context()
 
 
+#: The reason given for the files a Ctrl-C left undone.
+INTERRUPTED = ("not done: the batch was interrupted (Ctrl-C); no output of it was written "
+               "(run the same command again to finish)")
+
+
 def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = False,
               fmt: str | None = None,
               on_start: Callable[[int], None] | None = None,
-              on_done: Callable[[Outcome], None] | None = None) -> list[Outcome]:
+              on_done: Callable[[Outcome], None] | None = None,
+              out_dir: Path | None = None) -> list[Outcome]:
     """Correct every job; return the outcomes in the jobs' order.
+
+    The output folder is locked for the whole batch (:class:`~isocorrect.batch_safety.FolderLock`)
+    and cleared of the temporaries an interrupted earlier write of these outputs left.
+    Workers die with this process. Ctrl-C stops scheduling at once: files already
+    running finish (a second Ctrl-C abandons them; nothing partial is left), the rest
+    are reported ``interrupted`` (:func:`exit_code` gives 130).
 
     Parameters
     ----------
@@ -394,55 +449,141 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
         Called once with the number of files to run (after the workers started).
     on_done : callable, optional
         Called with each :class:`Outcome` as it finishes (progress display).
+    out_dir : Path, optional
+        The folder to lock (default: the folder all outputs lie under).
+
+    Raises
+    ------
+    UsageError
+        ``workers`` below 1.
+    InputError
+        Another live batch holds the output folder's lock.
     """
     if workers < 1:
         raise UsageError(f"--workers {workers}: give at least 1")
-    results: list[Outcome | None] = [None] * len(jobs)
+    folder = Path(out_dir) if out_dir is not None else _out_root(jobs)
+    folder.mkdir(parents=True, exist_ok=True)
+    with FolderLock(folder):
+        remove_stale_temporaries(o for j in jobs if not j.skip for o in j.outputs)
+        results: list[Outcome | None] = [None] * len(jobs)
+        todo, why = _triage(jobs, settings, force, results)
+        for r in results:
+            if r is not None and on_done:
+                on_done(r)
+        try:
+            if workers == 1 or len(todo) <= 1:
+                _run_here(jobs, todo, why, settings, fmt, results, on_start, on_done)
+            else:
+                _run_pool(jobs, todo, why, settings, fmt, results, workers, on_start, on_done)
+        except KeyboardInterrupt:
+            personal = getattr(settings, "include_personal", False)
+            for i in todo:
+                if results[i] is None:
+                    results[i] = Outcome(jobs[i].shown(personal), "interrupted", INTERRUPTED)
+    return [r for r in results if r is not None]
+
+
+def _out_root(jobs: Sequence[Job]) -> Path:
+    """The folder every job's output lies under."""
+    if not jobs:
+        return Path(".")
+    return Path(os.path.commonpath([str(j.output.parent.absolute()) for j in jobs]))
+
+
+def _triage(jobs, settings, force, results) -> tuple[list[int], dict[int, str]]:
+    """Fill ``results`` for the jobs not to run (skipped, current); the others' indices and
+    why each is (re)done. A job whose paths cannot even be looked at fails on its own."""
     todo: list[int] = []
     why: dict[int, str] = {}
     personal = getattr(settings, "include_personal", False)
     for i, job in enumerate(jobs):
-        reason = "" if force else stale_reason(job, settings)
+        if job.skip:
+            results[i] = Outcome(job.shown(personal), "skipped", job.skip)
+            continue
+        try:
+            check_regular(job.input)  # never hashed nor opened when it is a FIFO or device
+            reason = "" if force else stale_reason(job, settings)
+        except IsocorrectError as exc:
+            results[i] = Outcome(job.shown(personal), "failed",
+                                 _public_text(str(exc), job, settings))
+            continue
+        except OSError as exc:  # e.g. an output name too long for the file system
+            results[i] = Outcome(job.shown(personal), "failed",
+                                 _public_text(f"cannot write its output: {os_reason(exc)}",
+                                              job, settings))
+            continue
         if reason is None:
             results[i] = Outcome(job.shown(personal), "skipped",
-                                 "outputs current: same input, settings and version "
-                                 "(--force redoes)", [str(o) for o in job.outputs])
+                                 "outputs current: same input, settings and version, "
+                                 "checksums verified (--force redoes)",
+                                 [str(o) for o in job.outputs])
         else:
             why[i] = reason
             todo.append(i)
-    for r in results:
-        if r is not None and on_done:
-            on_done(r)
-    if workers == 1 or len(todo) <= 1:
-        if on_start:
-            on_start(len(todo))
-        for i in todo:
-            results[i] = run_one(jobs[i], settings, fmt, why[i])
-            if on_done:
-                on_done(results[i])
-        return [r for r in results if r is not None]
+    return todo, why
+
+
+def _run_here(jobs, todo, why, settings, fmt, results, on_start, on_done) -> None:
+    if on_start:
+        on_start(len(todo))
+    for i in todo:
+        results[i] = run_one(jobs[i], settings, fmt, why[i])
+        if on_done:
+            on_done(results[i])
+
+
+def _run_pool(jobs, todo, why, settings, fmt, results, workers, on_start, on_done) -> None:
+    """Run ``todo`` on worker processes that die with this one; Ctrl-C: see :func:`run_batch`."""
     import isocorrect.correct.apply  # noqa: F401  (imported once, inherited by forked workers)
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=_context()) as ex:
+    personal = getattr(settings, "include_personal", False)
+    ex = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=_context(),
+                             initializer=worker_init, initargs=(os.getpid(),))
+
+    def collect(fut, futures) -> None:
+        i = futures[fut]
+        try:
+            results[i] = fut.result()
+        except Exception as exc:  # a worker died (killed, out of memory)
+            results[i] = Outcome(jobs[i].shown(personal), "failed",
+                                 f"worker failed: {type(exc).__name__}")
+        if on_done:
+            on_done(results[i])
+
+    futures: dict = {}
+    try:
         # submit before any display thread starts: the workers fork at the first submit
         futures = {ex.submit(run_one, jobs[i], settings, fmt, why[i]): i for i in todo}
         if on_start:
             on_start(len(todo))
         for fut in as_completed(futures):
-            i = futures[fut]
-            try:
-                results[i] = fut.result()
-            except Exception as exc:  # a worker died (killed, out of memory)
-                results[i] = Outcome(jobs[i].shown(personal), "failed",
-                                     f"worker failed: {type(exc).__name__}")
-            if on_done:
-                on_done(results[i])
-    return [r for r in results if r is not None]
+            collect(fut, futures)
+    except KeyboardInterrupt:
+        for f in futures:
+            f.cancel()  # stop scheduling: only the files already handed to a worker go on
+        try:
+            for fut in as_completed([f for f in futures if not f.cancelled()]):
+                collect(fut, futures)
+        except KeyboardInterrupt:  # a second Ctrl-C: abandon them (they remove their temporaries)
+            _terminate_workers(ex)
+        raise
+    finally:
+        ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _terminate_workers(ex) -> None:
+    for proc in list(getattr(ex, "_processes", {}).values()):
+        try:
+            proc.terminate()
+        except (OSError, AttributeError):
+            pass
 
 
 def exit_code(outcomes: Sequence[Outcome]) -> int:
-    """0 when nothing failed, 1 when some file failed."""
+    """130 when the batch was interrupted (Ctrl-C), else 1 when some file failed, else 0."""
+    if any(o.status == "interrupted" for o in outcomes):
+        return 130
     return 1 if any(o.status == "failed" for o in outcomes) else 0
 
 

@@ -482,7 +482,7 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
     import json
 
     from isocorrect.correct.apply import correct_file
-    from isocorrect.io.write import output_names, write_columns, write_result  # noqa: F401
+    from isocorrect.io.write import output_names, write_columns, write_result
     from isocorrect.errors import InputError
     from isocorrect.io.write import check_output_path
 
@@ -508,20 +508,7 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
     written = []
     if target is not None:
         if str(target) == "-":
-            import io
-
-            import pyarrow as pa  # noqa: F401
-            from isocorrect.correct.apply import _arrow_table
-            from isocorrect.io.write import PROVENANCE_PREFIX
-            import pyarrow.csv as pcsv
-
-            sys.stdout.write(PROVENANCE_PREFIX + json.dumps(res.provenance, sort_keys=True,
-                                                            default=str) + "\n")
-            sys.stdout.flush()
-            buf = io.BytesIO()
-            pcsv.write_csv(_arrow_table(res.columns), buf)
-            sys.stdout.buffer.write(buf.getvalue())
-            sys.stdout.flush()
+            write_columns(res.columns, "-", res.provenance)
         else:
             written = write_result(res, target, fmt)
             message(f"wrote {written[0]} (per sample) and {written[1]} (per repetition)")
@@ -647,4 +634,8 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
         if counts["failed"]:
             message("next: fix or remove the failed files and run the same command again "
                     "(finished files are skipped)")
+    n_int = sum(o.status == "interrupted" for o in outcomes)
+    if n_int:
+        message(f"interrupted (Ctrl-C): {len(outcomes) - n_int} files done or skipped, {n_int} "
+                "not done; run the same command again to finish them")
     return B.exit_code(outcomes)

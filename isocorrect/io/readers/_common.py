@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
+from isocorrect.io.inputs import FIRST_BLOCK, NOT_TEXT as _NOT_TEXT, read_regular
 from isocorrect.units import ALIASES, canonical
 
 #: Dimension of each canonical unit.
@@ -53,10 +54,15 @@ class RawInput:
 def load(path) -> RawInput:
     """Read a file (``-``: stdin; bytes: used as they are) into memory.
 
+    The file is looked at (``stat``) before it is opened: a folder, FIFO, socket or
+    device is refused without being opened (a FIFO would block), and a binary file
+    is refused from its first block (:func:`binary_head`).
+
     Raises
     ------
     InputError
-        Missing file, a folder, or unreadable.
+        Missing file, not a regular file, binary, or unreadable (permission, a name
+        too long, a link loop): one line naming the file.
     """
     if isinstance(path, (bytes, bytearray, memoryview)):
         data = bytes(path)
@@ -65,14 +71,7 @@ def load(path) -> RawInput:
         data = sys.stdin.buffer.read()
         return RawInput(data, "<stdin>", None, hashlib.sha256(data).hexdigest())
     p = Path(path)
-    if not p.exists():
-        raise InputError("file not found", path=p)
-    if p.is_dir():
-        raise InputError("is a folder, not a file", path=p)
-    try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", path=p) from None
+    data = read_regular(p)
     return RawInput(data, str(p), p, hashlib.sha256(data).hexdigest())
 
 
@@ -96,10 +95,8 @@ def decode(raw: RawInput) -> tuple[str, str]:
     elif data.startswith((b"\xff\xfe", b"\xfe\xff")):
         text, enc = data.decode("utf-16", errors="replace"), "utf-16"
     else:
-        if b"\x00" in data[:65536]:
-            raise InputError("not a text export (binary data); isocorrect reads CSV/TSV, "
-                             "CON-TREX .CTM, Cybex, Biodex, IsoMed text exports and Parquet",
-                             path=raw.name)
+        if b"\x00" in data[:FIRST_BLOCK]:
+            raise InputError(_NOT_TEXT, path=raw.name)
         try:
             text, enc = data.decode("utf-8"), "utf-8"
         except UnicodeDecodeError:
@@ -110,9 +107,7 @@ def decode(raw: RawInput) -> tuple[str, str]:
     sample = text[:65536]
     ctrl = sum(1 for ch in sample if ord(ch) < 32 and ch not in "\t\r\n\f\v")
     if ctrl > max(2, 0.01 * len(sample)):
-        raise InputError("not a text export (binary data); isocorrect reads CSV/TSV, "
-                         "CON-TREX .CTM, Cybex, Biodex, IsoMed text exports and Parquet",
-                         path=raw.name)
+        raise InputError(_NOT_TEXT, path=raw.name)
     return text, enc
 
 

@@ -19,6 +19,8 @@ import re
 from pathlib import Path
 
 from isocorrect.errors import InputError
+from isocorrect.io.atomic import os_reason
+from isocorrect.io.inputs import check_regular, open_nonblocking
 
 DIALECTS = ("plain", "simulated", "parquet", "contrex-ctm", "cybex-5col", "cybex-16col",
             "biodex", "isomed")
@@ -31,12 +33,12 @@ def _head(path_or_bytes, n: int = 65536) -> tuple[bytes, str]:
     if isinstance(path_or_bytes, (bytes, bytearray, memoryview)):
         return bytes(path_or_bytes[:n]), "<bytes>"
     p = Path(path_or_bytes)
-    if not p.exists():
-        raise InputError("file not found", path=p)
-    if p.is_dir():
-        raise InputError("is a folder, not a file", path=p)
-    with open(p, "rb") as fh:
-        return fh.read(n), str(p)
+    check_regular(p)  # a FIFO or device is never opened
+    try:
+        with open_nonblocking(p) as fh:
+            return fh.read(n), str(p)
+    except OSError as exc:
+        raise InputError(f"cannot read: {os_reason(exc)}", path=p) from None
 
 
 def detect_dialect(path_or_bytes) -> str:
