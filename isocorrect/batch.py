@@ -168,7 +168,7 @@ def check_out_folder(inputs: Sequence[Path], out_dir: Path) -> None:
     out_r = Path(out_dir).resolve()
     for p in inputs:
         p = Path(p)
-        folder = p if p.is_dir() else p.parent
+        folder = p if os.path.isdir(p) else p.parent
         if folder.resolve() == out_r:
             raise UsageError(f"--out {out_dir} is an input folder ({p}): the outputs would be "
                              "written among the inputs; choose another folder (a sub-folder "

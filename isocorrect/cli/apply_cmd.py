@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -80,13 +81,19 @@ def apply(
     if stdin and len(inputs) > 1:
         raise UsageError("'-' (standard input) must be the only input")
     for p in inputs:
-        if not p.exists() and str(p) != "-":
+        if str(p) == "-" or os.path.isdir(p):
+            continue
+        from isocorrect.io.inputs import check_regular
+
+        if len(inputs) == 1:
+            check_regular(p)  # a FIFO or device is refused before anything opens it
+        elif not _listed(p):
             from isocorrect.errors import InputError
 
             raise InputError("no such file or folder", path=p)
     out_is_dir = out is not None and out.endswith(("/", "\\"))
     out_path = None if out is None else Path(out)
-    batch = len(inputs) > 1 or any(p.is_dir() for p in inputs)
+    batch = len(inputs) > 1 or any(os.path.isdir(p) for p in inputs)
     if batch:
         out = out_path if out != "-" else "-"
         code = _run_batch(inputs, settings, out=out, fmt=fmt, json_=json_, force=force,
@@ -94,6 +101,17 @@ def apply(
         raise typer.Exit(code)
     _run_single(inputs[0], settings, out=out_path, out_is_dir=out_is_dir, fmt=fmt, json_=json_,
                 force=force)
+
+
+def _listed(p) -> bool:
+    """False only when ``p`` is certainly absent (any other problem fails that file alone)."""
+    try:
+        os.lstat(p)
+    except FileNotFoundError:
+        return False
+    except OSError:
+        pass
+    return True
 
 
 def _tune_malloc() -> None:
@@ -467,7 +485,7 @@ def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: boo
                    include_personal: bool = False) -> Path | None:
     if out is None or str(out) == "-":
         return out
-    as_dir = out.is_dir() or out_is_dir
+    as_dir = os.path.isdir(out) or out_is_dir  # (an unusable path is refused when written)
     if as_dir:
         out.mkdir(parents=True, exist_ok=True)
         ext = ".parquet" if (fmt or "").lower() == "parquet" else ".csv"
@@ -545,11 +563,11 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
     personal = settings.include_personal
     jobs = []
     for p in inputs:
-        if p.is_dir():
+        if os.path.isdir(p):
             files = B.discover(p, glob, exclude=[out])
             jobs.extend(B.plan(files, out / p.resolve().name if len(inputs) > 1 else out,
                                root=p, fmt=fmt_, include_personal=personal))
-    loose = [p for p in inputs if not p.is_dir()]
+    loose = [p for p in inputs if not os.path.isdir(p)]
     if loose:
         jobs.extend(B.plan(loose, out, fmt=fmt_, include_personal=personal))
     register_inputs(j.input for j in jobs)
@@ -566,8 +584,6 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"cannot create the output folder: {exc.strerror}", path=out) from None
-    import os
-
     if not os.access(out, os.W_OK):
         raise InputError("output folder is not writable", path=out)
 
