@@ -223,7 +223,7 @@ def test_binary_garbage(tmp_path):
 
 def test_unknown_unit_in_header_is_refused(tmp_path):
     p = _write(tmp_path, "u.csv", "time_s,angle_deg,Torque [kgm]\n0,1,2\n1,2,3\n")
-    with pytest.raises(InputError, match="unknown unit 'kgm'"):
+    with pytest.raises(InputError, match="unknown unit in the header of column"):
         read_session(p)
     s = read_session(p, units={"torque": "N·m"})
     np.testing.assert_allclose(s.torque_nm, [2, 3])

@@ -400,7 +400,7 @@ def column_values(table: Table, j: int, name: str, *, required: bool,
         return vals
     if notnum.any():
         i = int(np.flatnonzero(notnum)[0])
-        raise InputError(f"not a number in column {colname!r}: {cells.iloc[i]!r}",
+        raise InputError(f"not a number in column {colname!r} ({cell_shape(cells.iloc[i])})",
                          path=name, line=int(table.line_no[i]), column=j + 1)
     if empty.any() and not allow_empty:
         i = int(np.flatnonzero(empty)[0])
@@ -408,6 +408,16 @@ def column_values(table: Table, j: int, name: str, *, required: bool,
                          line=int(table.line_no[i]), column=j + 1)
     check_finite(vals, colname, name, table.line_no, j + 1)
     return vals
+
+
+def cell_shape(cell) -> str:
+    """What a bad cell looks like, without its text (it may be a personal word):
+    ``"a cell of 4 characters, with letters"``."""
+    text = str(cell)
+    kind = ("with letters" if any(ch.isalpha() for ch in text)
+            else "without letters or digits" if not any(ch.isdigit() for ch in text)
+            else "digits and symbols")
+    return f"a cell of {len(text)} character{'' if len(text) == 1 else 's'}, {kind}"
 
 
 def auxiliary_column(table: Table, j: int, name: str, warnings: list[str]) -> np.ndarray | None:

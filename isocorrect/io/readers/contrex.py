@@ -54,7 +54,7 @@ import numpy as np
 
 from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
-from isocorrect.io.readers._common import RawInput, assemble, check_time
+from isocorrect.io.readers._common import RawInput, assemble, cell_shape, check_time
 
 
 def _num(text: str) -> float | None:
@@ -139,7 +139,8 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
         v = v.to_numpy(dtype=float)
         if np.isnan(v).any():
             i = int(np.flatnonzero(np.isnan(v))[0])
-            raise InputError(f"not a number in [data] column {j + 1}: {cells[j].iloc[i]!r}",
+            raise InputError(f"not a number in [data] column {j + 1} "
+                             f"({cell_shape(cells[j].iloc[i])})",
                              path=name, line=int(lines[i]), column=j + 1)
         if not np.isfinite(v).all():
             i = int(np.flatnonzero(~np.isfinite(v))[0])

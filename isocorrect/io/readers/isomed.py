@@ -32,7 +32,7 @@ import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
-from isocorrect.io.readers._common import RawInput, assemble, check_finite, check_time
+from isocorrect.io.readers._common import RawInput, assemble, cell_shape, check_finite, check_time
 
 NOT_VERIFIED = "IsoMed reader: not verified against a real export (layout from documentation)"
 
@@ -75,7 +75,7 @@ def read_isomed(raw: RawInput, text: str, *, columns=None, units=None, angle_fra
         v = pd.to_numeric(df[j], errors="coerce").to_numpy(dtype=float)
         if np.isnan(v).any():
             i = int(np.flatnonzero(np.isnan(v))[0])
-            raise InputError(f"not a number: {df[j].iloc[i]!r}", path=name,
+            raise InputError(f"not a number ({cell_shape(df[j].iloc[i])})", path=name,
                              line=int(line_no[i]), column=j + 1)
         check_finite(v, f"column {j + 1}", name, line_no, j + 1)
         vals[j + 1] = v

@@ -35,6 +35,7 @@ import numpy as np
 from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import (
+    cell_shape,
     DEFAULT_UNITS, ROLE_KIND, UNIT_KIND, UNIT_LABEL, RawInput, assemble, check_finite,
     check_roles, check_row_lengths, check_time, column_values, find_column, guess_role,
     parse_unit_override, radians_suspect, split_table, unit_from_name, unit_override_warning,
@@ -82,8 +83,10 @@ def assign_roles(header: list[str], columns: dict | None, units: dict | None,
                 warnings.append(w)
             continue
         if u is None and text is not None:
-            raise InputError(f"unknown unit {text!r} in column {header[j]!r}; give it with "
-                             f"--unit {role}=UNIT", path=name, column=j + 1)
+            # the header cell is not quoted (a damaged header may hold a personal word)
+            raise InputError(f"unknown unit in the header of column {j + 1} ({role}; "
+                             f"{cell_shape(text)}); give it with --unit {role}=UNIT",
+                             path=name, column=j + 1)
         if u is not None and UNIT_KIND.get(u) != ROLE_KIND[role]:
             raise InputError(f"column {header[j]!r} is used as {role} but its unit {text!r} is "
                              f"a {UNIT_KIND.get(u, 'different')} unit", path=name, column=j + 1)
@@ -449,8 +452,8 @@ def read_parquet(raw: RawInput, *, columns=None, units=None, angle_frame=None, f
         bad = np.isnan(v) & col.notna().to_numpy()
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise InputError(f"not a number in column {header[j]!r}: {col.iloc[i]!r} "
-                             f"(row {i + 1})", path=name, column=j + 1)
+            raise InputError(f"not a number in column {header[j]!r} (row {i + 1}: "
+                             f"{cell_shape(col.iloc[i])})", path=name, column=j + 1)
         check_finite(v, header[j], name, column=j + 1)
         return v
 
