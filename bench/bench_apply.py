@@ -41,7 +41,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pcsv
 src, dst, shape = sys.argv[1], sys.argv[2], sys.argv[3]
-t = pcsv.read_csv(src, read_options=pcsv.ReadOptions(skip_rows=1))
+t = pcsv.read_csv(src)
 n = t.num_rows
 num = [c for c in t.column_names if pa.types.is_floating(t.schema.field(c).type)]
 cols, names = [], []
@@ -56,7 +56,6 @@ for i, kind in enumerate(shape.split(",")):  # the output's columns, kind by kin
         cols.append(pa.array(np.where(np.arange(n) % 3 == 0, "con", "rest")))
     names.append(f"c{i}")
 with open(dst, "wb") as fh:
-    fh.write(b"# provenance\n")
     pcsv.write_csv(pa.Table.from_arrays(cols, names=names), fh)
 """
 
@@ -66,7 +65,7 @@ def output_shape(path: Path) -> str:
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
-    t = pcsv.read_csv(path, read_options=pcsv.ReadOptions(skip_rows=1))
+    t = pcsv.read_csv(path)  # (the provenance is in a sidecar)
     kinds = []
     for f in t.schema:
         kinds.append("f" if pa.types.is_floating(f.type) else
@@ -90,7 +89,7 @@ def timed(cmd: list[str], repeat: int, env=None) -> float:
 
 def make_session(path: Path, rows: int, fs_hz: float, seed: int = 1) -> None:
     """A simulated knee session of about ``rows`` rows (offset+gravity, noise)."""
-    from isocorrect.correct.apply import write_columns
+    from isocorrect.io.write import write_columns
     from isocorrect.model import Model
     from isocorrect.simulation import SimulationSpec, simulate_session
 

@@ -26,6 +26,13 @@ from isocorrect.model import Model
 from isocorrect.units import DEG
 
 PROTOCOLS = ("isometric", "isokinetic", "passive")
+
+#: The most samples one simulated session may have (refused before any work beyond it).
+MAX_SAMPLES = 10_000_000
+
+#: Bytes a simulated sample takes, roughly: as CSV, and in memory while it is made.
+CSV_BYTES_PER_SAMPLE = 110
+MEMORY_BYTES_PER_SAMPLE = 400
 PROFILES = ("constant", "physiological")
 CONTRACTIONS = ("fixed", "concentric", "eccentric", "con-ecc")
 
@@ -128,7 +135,44 @@ class SimulationSpec:
         for name in ("hold_s", "rise_s", "rest_s", "ramp_s", "pause_s"):
             if not getattr(self, name) >= 0:
                 raise ParameterError(f"{name} = {getattr(self, name)}: must be zero or positive")
+        self._check_size()
         return self
+
+    def duration_s(self) -> float:
+        """How long the session lasts, s (from the protocol's timing; within a few ramps)."""
+        lo, hi = (float(x) for x in self.range_deg)
+        if self.protocol == "isometric":
+            per_angle = ((hi - lo) / 30.0 + 0.2 + self.rest_s
+                         + len(self.torques_nm) * self.reps
+                         * (2 * self.rise_s + self.hold_s + self.rest_s))
+            return self.n_angles * per_angle
+        levels = 1 if self.protocol == "passive" else len(self.torques_nm)
+        modes = 2 if self.contraction == "con-ecc" else 1
+        total = 0.0
+        for speed in self.speeds_dps:
+            per_rep = 2 * ((hi - lo) / speed + self.ramp_s + self.pause_s)
+            total += levels * modes * (self.reps * per_rep + self.rest_s)
+        return total
+
+    def n_samples(self) -> float:
+        """About how many samples the session has (:meth:`duration_s` × ``fs_hz``)."""
+        return self.duration_s() * self.fs_hz
+
+    def _check_size(self) -> None:
+        n = self.n_samples()
+        if not n <= MAX_SAMPLES:
+            raise ParameterError(
+                f"the session would have about {n:.3g} samples ({self.duration_s():.3g} s at "
+                f"{self.fs_hz:g} Hz): about {_gb(n * CSV_BYTES_PER_SAMPLE)} as CSV and "
+                f"{_gb(n * MEMORY_BYTES_PER_SAMPLE)} of memory to make it; at most "
+                f"{MAX_SAMPLES:,} samples: fewer repetitions, a lower sampling rate, or fewer "
+                "speeds and torque levels", param="reps" if self.reps > 1000 else "fs_hz",
+                value=self.reps if self.reps > 1000 else self.fs_hz)
+
+
+def _gb(n_bytes: float) -> str:
+    """``"3.2 GB"`` (or MB below a gigabyte)."""
+    return f"{n_bytes / 1e9:.3g} GB" if n_bytes >= 1e9 else f"{n_bytes / 1e6:.3g} MB"
 
 
 # -- motion building blocks ------------------------------------------------

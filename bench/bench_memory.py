@@ -1,0 +1,79 @@
+"""Memory of ``isocorrect apply``: peak resident bytes per row, against the output table.
+
+Run from the project root (any Python with isocorrect installed)::
+
+    python bench/bench_memory.py              # 1,000,000 and 5,000,000 rows
+    python bench/bench_memory.py --rows 200000
+
+For each size, a simulated session is written, then ``isocorrect apply`` runs on it in a
+fresh process writing the per-sample CSV with bounds; its peak resident set (``ru_maxrss``
+of that process, from ``wait4``) is printed per row, beside the size of the per-sample
+output table in memory (its columns × 8 bytes a row) and the ratio of the two. The same
+run on a 1,000-row file gives the interpreter's own footprint, which is subtracted.
+
+Nothing here is a unit test: the numbers depend on the machine and the libraries.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_apply import APPLY_OPTS, make_session  # noqa: E402
+
+PY = sys.executable
+
+
+def peak_rss_bytes(cmd: list[str]) -> int:
+    """Peak resident set of ``cmd`` (a fresh process), bytes."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(proc.pid, 0)
+    err = proc.stderr.read().decode(errors="replace")
+    proc.stderr.close()
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise SystemExit(f"failed: {' '.join(cmd[:6])}...\n{err[-2000:]}")
+    return usage.ru_maxrss * 1024  # kilobytes on Linux
+
+
+def output_columns(path: Path) -> int:
+    with open(path, encoding="utf-8") as fh:
+        return len(fh.readline().split(","))
+
+
+def measure(folder: Path, rows: int) -> dict:
+    src = folder / f"session_{rows}.csv"
+    out = folder / f"out_{rows}.csv"
+    make_session(src, rows, fs_hz=1000.0)
+    peak = peak_rss_bytes([PY, "-m", "isocorrect", "-q", "apply", str(src), *APPLY_OPTS,
+                           "--out", str(out)])
+    ncols = output_columns(out)
+    return {"rows": rows, "peak": peak, "ncols": ncols}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rows", type=int, nargs="*", default=[1_000_000, 5_000_000])
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        base = measure(folder, 1_000)["peak"]
+        print(f"interpreter and libraries (a 1,000-row file): {base / 1e6:.0f} MB")
+        print(f"{'rows':>10} {'peak MB':>9} {'B/row':>7} {'B/row net':>10} "
+              f"{'table B/row':>12} {'net/table':>10}")
+        for n in args.rows:
+            m = measure(folder, n)
+            table = 8 * m["ncols"]
+            net = (m["peak"] - base) / n
+            print(f"{n:>10,} {m['peak'] / 1e6:>9.0f} {m['peak'] / n:>7.0f} {net:>10.0f} "
+                  f"{table:>12} {net / table:>9.2f}x")
+            for p in folder.glob(f"*_{n}*"):
+                p.unlink()
+
+
+if __name__ == "__main__":
+    main()
