@@ -206,18 +206,6 @@ def test_one_over_long_output_name_fails_that_file_alone(tmp_path, capsys):
     assert "too long" in failed["reason"]
 
 
-@pytest.fixture
-def small_tmpfs(tmp_path):
-    mnt = tmp_path / "mnt"
-    mnt.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=96k", "tmpfs", str(mnt)],
-                       capture_output=True)
-    if r.returncode != 0:
-        pytest.skip("cannot mount a small tmpfs here")
-    yield mnt
-    subprocess.run(["umount", str(mnt)], capture_output=True)
-
-
 def test_a_full_disk_fails_each_file_with_one_line_and_leaves_nothing(tmp_path, small_tmpfs):
     src = _make_folder(tmp_path / "in", 3, reps=4)
     p = _start(["apply", str(src), *OPTS, "--out", str(small_tmpfs), "--json"])

@@ -207,7 +207,8 @@ def test_non_numeric_cell_names_line_and_column(tmp_path):
         read_session(p)
     assert e.value.line == 5 and e.value.column == 2
     assert f"{p}:5:2:" in str(e.value)
-    assert "abc" in str(e.value)
+    # the cell's shape, not its text (which may be a personal word)
+    assert "abc" not in str(e.value) and "3 characters, with letters" in str(e.value)
 
 
 def test_binary_garbage(tmp_path):

@@ -187,18 +187,6 @@ def test_stdout_to_dev_full_is_one_line(command):
     assert err.splitlines() == ["error: <stdout>: cannot write: no space left on the device"]
 
 
-@pytest.fixture
-def small_tmpfs(tmp_path):
-    mnt = tmp_path / "mnt"
-    mnt.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)],
-                       capture_output=True)
-    if r.returncode != 0:
-        pytest.skip("cannot mount a small tmpfs here")
-    yield mnt
-    subprocess.run(["umount", str(mnt)], capture_output=True)
-
-
 @pytest.mark.parametrize("command", ["apply", "simulate"])
 def test_disk_full_names_the_file_and_leaves_nothing(small_tmpfs, command):
     (small_tmpfs / "keep.csv").write_text("old\n")

@@ -54,6 +54,17 @@ def node_kind(mode: int) -> str:
     return _KIND.get(stat.S_IFMT(mode), "not a regular file")
 
 
+def stat_or_fail(path: str | Path, missing: str, failed: str) -> os.stat_result:
+    """``os.stat(path)``, or an :class:`InputError` naming ``path``: ``missing`` when it does
+    not exist, ``"<failed>: <reason>"`` for any other OS error (a loop, a name too long...)."""
+    try:
+        return os.stat(path)
+    except FileNotFoundError:
+        raise InputError(missing, path=path) from None
+    except OSError as exc:
+        raise InputError(f"{failed}: {os_reason(exc)}", path=path) from None
+
+
 def in_place_device(path: str | Path) -> bool:
     """True when ``path`` names a device the user means to write through (``/dev/null``...).
 
@@ -143,12 +154,7 @@ def check_output_path(out: str | Path, inputs=()) -> Path:
         except OSError:
             pass
     folder = target.parent if str(target.parent) else Path(".")
-    try:
-        st = os.stat(folder)
-    except FileNotFoundError:
-        raise InputError("output folder does not exist", path=folder) from None
-    except OSError as exc:
-        raise InputError(f"cannot write here: {os_reason(exc)}", path=folder) from None
+    st = stat_or_fail(folder, "output folder does not exist", "cannot write here")
     if not stat.S_ISDIR(st.st_mode):
         raise InputError("output folder is not a folder", path=folder)
     if not os.access(folder, os.W_OK | os.X_OK):

@@ -13,7 +13,7 @@ import stat
 from pathlib import Path
 
 from isocorrect.errors import InputError
-from isocorrect.io.atomic import node_kind, os_reason
+from isocorrect.io.atomic import node_kind, os_reason, stat_or_fail
 
 #: The first block of a file, read (and judged text or not) before the rest.
 FIRST_BLOCK = 65536
@@ -30,12 +30,7 @@ def check_regular(path: Path) -> os.stat_result:
     InputError
         Missing, a folder, a FIFO, socket or device, or the path cannot be looked at.
     """
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        raise InputError("file not found", path=path) from None
-    except OSError as exc:
-        raise InputError(f"cannot read: {os_reason(exc)}", path=path) from None
+    st = stat_or_fail(path, "file not found", "cannot read")
     if stat.S_ISDIR(st.st_mode):
         raise InputError("is a folder, not a file", path=path)
     if not stat.S_ISREG(st.st_mode):
