@@ -207,7 +207,8 @@ def test_non_numeric_cell_names_line_and_column(tmp_path):
         read_session(p)
     assert e.value.line == 5 and e.value.column == 2
     assert f"{p}:5:2:" in str(e.value)
-    assert "abc" in str(e.value)
+    # the cell's shape, not its text (which may be a personal word)
+    assert "abc" not in str(e.value) and "3 characters, with letters" in str(e.value)
 
 
 def test_binary_garbage(tmp_path):
@@ -223,7 +224,7 @@ def test_binary_garbage(tmp_path):
 
 def test_unknown_unit_in_header_is_refused(tmp_path):
     p = _write(tmp_path, "u.csv", "time_s,angle_deg,Torque [kgm]\n0,1,2\n1,2,3\n")
-    with pytest.raises(InputError, match="unknown unit 'kgm'"):
+    with pytest.raises(InputError, match="unknown unit in the header of column"):
         read_session(p)
     s = read_session(p, units={"torque": "N·m"})
     np.testing.assert_allclose(s.torque_nm, [2, 3])

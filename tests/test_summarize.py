@@ -89,15 +89,19 @@ def test_outputs_read_back_with_the_documented_schema(corrected, tmp_path, capsy
     assert prov["command"] == "summarize" and len(prov["inputs"]) == 5
 
 
-def test_sidecar_provenance_is_read_first(corrected, tmp_path, capsys):
-    """A table whose provenance moved to ``NAME.provenance.json`` gives the same rows."""
+def test_first_line_provenance_is_read_too(corrected, tmp_path, capsys):
+    """A table whose provenance is its first line (as stdout tables and earlier versions
+    have it) instead of a ``NAME.provenance.json`` sidecar gives the same rows."""
     moved = tmp_path / "moved"
     shutil.copytree(corrected, moved)
-    for p in moved.rglob("*_corrected_reps.csv"):
-        lines = p.read_text(encoding="utf-8").splitlines(keepends=True)
-        prov = lines[0].split(": ", 1)[1]
-        p.with_name(p.name + ".provenance.json").write_text(prov, encoding="utf-8")
-        p.write_text("".join(lines[1:]), encoding="utf-8")
+    tables = list(moved.rglob("*_corrected_reps.csv"))
+    assert tables
+    for p in tables:
+        side = p.with_name(p.name + ".provenance.json")
+        prov = json.loads(side.read_text(encoding="utf-8"))
+        side.unlink()
+        p.write_text("# isocorrect-provenance: " + json.dumps(prov) + "\n"
+                     + p.read_text(encoding="utf-8"), encoding="utf-8")
     a, b = tmp_path / "a.parquet", tmp_path / "b.parquet"
     assert run(["summarize", corrected, "-o", a], capsys)[0] == 0
     assert run(["summarize", moved, "-o", b], capsys)[0] == 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -107,11 +108,17 @@ def _run(inputs, settings, *, out, fmt, json_, force, workers, glob) -> None:
     if stdin and len(inputs) > 1:
         raise UsageError("'-' (standard input) must be the only input")
     for p in inputs:
-        if not p.exists() and str(p) != "-":
+        if str(p) == "-" or os.path.isdir(p):
+            continue
+        from isocorrect.io.inputs import check_regular
+
+        if len(inputs) == 1:
+            check_regular(p)  # a FIFO or device is refused before anything opens it
+        elif not _listed(p):
             raise InputError("no such file or folder", path=p)
     out_is_dir = out is not None and out.endswith(("/", "\\"))
     out_path = None if out is None else Path(out)
-    batch = len(inputs) > 1 or any(p.is_dir() for p in inputs)
+    batch = len(inputs) > 1 or any(os.path.isdir(p) for p in inputs)
     if not batch:
         from isocorrect.cli import checks
 
@@ -122,6 +129,17 @@ def _run(inputs, settings, *, out, fmt, json_, force, workers, glob) -> None:
         raise typer.Exit(code)
     _run_single(inputs[0], settings, out=out_path, out_is_dir=out_is_dir, fmt=fmt, json_=json_,
                 force=force)
+
+
+def _listed(p) -> bool:
+    """False only when ``p`` is certainly absent (any other problem fails that file alone)."""
+    try:
+        os.lstat(p)
+    except FileNotFoundError:
+        return False
+    except OSError:
+        pass
+    return True
 
 
 def _tune_malloc() -> None:
@@ -241,7 +259,7 @@ def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: boo
                    include_personal: bool = False) -> Path | None:
     if out is None or str(out) == "-":
         return out
-    as_dir = out.is_dir() or out_is_dir
+    as_dir = os.path.isdir(out) or out_is_dir  # (an unusable path is refused when written)
     if as_dir:
         out.mkdir(parents=True, exist_ok=True)
         ext = ".parquet" if (fmt or "").lower() == "parquet" else ".csv"
@@ -257,7 +275,8 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
     import json
 
     from isocorrect.cli import render
-    from isocorrect.correct.apply import correct_file, output_names, write_result
+    from isocorrect.correct.apply import correct_file
+    from isocorrect.io.write import output_names, write_columns, write_result
     from isocorrect.errors import InputError
     from isocorrect.io.write import check_output_path
 
@@ -286,20 +305,7 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
     written = []
     if target is not None:
         if str(target) == "-":
-            import io
-
-            import pyarrow as pa  # noqa: F401
-            from isocorrect.correct.apply import _arrow_table
-            from isocorrect.io.write import PROVENANCE_PREFIX
-            import pyarrow.csv as pcsv
-
-            sys.stdout.write(PROVENANCE_PREFIX + json.dumps(res.provenance, sort_keys=True,
-                                                            default=str) + "\n")
-            sys.stdout.flush()
-            buf = io.BytesIO()
-            pcsv.write_csv(_arrow_table(res.columns), buf)
-            sys.stdout.buffer.write(buf.getvalue())
-            sys.stdout.flush()
+            write_columns(res.columns, "-", res.provenance)
         else:
             written = write_result(res, target, fmt)
             message(f"wrote {written[0]} (per sample) and {written[1]} (per repetition)")
@@ -336,11 +342,11 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
     personal = settings.include_personal
     jobs = []
     for p in inputs:
-        if p.is_dir():
+        if os.path.isdir(p):
             files = B.discover(p, glob, exclude=[out])
             jobs.extend(B.plan(files, out / p.resolve().name if len(inputs) > 1 else out,
                                root=p, fmt=fmt_, include_personal=personal))
-    loose = [p for p in inputs if not p.is_dir()]
+    loose = [p for p in inputs if not os.path.isdir(p)]
     if loose:
         jobs.extend(B.plan(loose, out, fmt=fmt_, include_personal=personal))
     register_inputs(j.input for j in jobs)
@@ -357,8 +363,6 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"cannot create the output folder: {exc.strerror}", path=out) from None
-    import os
-
     if not os.access(out, os.W_OK):
         raise InputError("output folder is not writable", path=out)
 
@@ -407,4 +411,8 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
         if counts["failed"]:
             message("next: fix or remove the failed files and run the same command again "
                     "(finished files are skipped)")
+    n_int = sum(o.status == "interrupted" for o in outcomes)
+    if n_int:
+        message(f"interrupted (Ctrl-C): {len(outcomes) - n_int} files done or skipped, {n_int} "
+                "not done; run the same command again to finish them")
     return B.exit_code(outcomes)

@@ -7,6 +7,7 @@ fit failure or a silent default later.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 from isocorrect.errors import UsageError
@@ -62,7 +63,7 @@ def out_file(out, suffixes: tuple[str, ...], *, fmt: str | None = None,
         if not allow_stdout:
             raise UsageError("--out -: this command writes a file; give its name")
         return
-    if text.endswith(("/", "\\")) or Path(text).is_dir():
+    if text.endswith(("/", "\\")) or os.path.isdir(text):
         raise UsageError(f"--out {text}: names a folder; give a file name ({named})")
     if fmt is None and Path(text).suffix.lower() not in suffixes:
         raise UsageError(f"--out {text}: unknown output format "
@@ -76,10 +77,10 @@ def out_folder_or_file(out: str | None, suffixes: tuple[str, ...], fmt: str | No
         return
     if out.endswith(("/", "\\")):
         base = Path(out.rstrip("/\\") or "/")
-        if base.exists() and not base.is_dir():
+        if os.path.exists(base) and not os.path.isdir(base):
             raise UsageError(f"--out {out}: {base} is a file, not a folder")
         return
-    if Path(out).is_dir():
+    if os.path.isdir(out):
         return
     out_file(out, suffixes, fmt=fmt)
 
@@ -89,7 +90,7 @@ def output_suffix(path, suffixes: tuple[str, ...], flag: str) -> None:
     if path is None:
         return
     text = str(path)
-    if text.endswith(("/", "\\")) or Path(text).is_dir():
+    if text.endswith(("/", "\\")) or os.path.isdir(text):
         raise UsageError(f"{flag} {text}: names a folder; give a file name "
                          f"({' or '.join(suffixes)})")
     if Path(text).suffix.lower() not in suffixes:

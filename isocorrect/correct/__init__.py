@@ -4,9 +4,11 @@
 - :mod:`.settings`: :class:`ApplySettings` and :func:`~.settings.settings_from_values`.
 - :mod:`.gravity`: which ergometer gravity model a file implies, and why.
 - :mod:`.uncertainty`: first-order propagation; :mod:`.montecarlo` when it is not enough.
-- :mod:`.reps`: repetitions and phases; :mod:`.outcomes` and :mod:`.reptable`: the
-  per-movement outcomes and their table.
-- :mod:`.result`, :mod:`.write`: :class:`CorrectionResult` and its files.
+- :mod:`.outcomes` and :mod:`.reptable`: the per-movement outcomes and their table (the
+  movements themselves: :mod:`isocorrect.segment`).
+- :mod:`.gravity_evidence`: an ergometer's gravity table checked against the file's passive
+  movement.
+- :mod:`.result`: :class:`CorrectionResult` (its files: :mod:`isocorrect.io.write`).
 - :mod:`.anthropometry`: published segment tables (Dempster via Winter 2009).
 """
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from isocorrect.io.arrow import to_numpy
 from isocorrect.io.session import Session, angle_range_warning, session_from_frame
-from isocorrect.io.write import PROVENANCE_PREFIX, file_sha256
+from isocorrect.io.write import PROVENANCE_PREFIX, file_sha256, sidecar_path
 
 #: The columns that make a table isocorrect's own (model frame, degrees, N·m).
 OWN_COLUMNS = ("time_s", "angle_deg", "velocity_deg_s", "torque_nm")
@@ -47,7 +47,7 @@ def own_layout_header(path: Path) -> tuple[int, dict] | None:
     -------
     (int, dict) or None
         The number of ``#`` lines before the header and the provenance record
-        found among them; None when the file is not comma-separated with
+        found among them or in the table's sidecar; None when the file is not comma-separated with
         isocorrect's own column names (each once), or cannot be opened.
     """
     if path.suffix.lower() != ".csv":
@@ -73,6 +73,12 @@ def own_layout_header(path: Path) -> tuple[int, dict] | None:
         return None
     if not all(c in header for c in OWN_COLUMNS) or len(set(header)) != len(header):
         return None
+    if not prov:  # the provenance sits in a sidecar beside every table isocorrect writes
+        try:
+            rec = json.loads(sidecar_path(path).read_text(encoding="utf-8"))
+            prov = rec if isinstance(rec, dict) else {}
+        except (OSError, ValueError):
+            prov = {}
     return skip, prov
 
 

@@ -11,9 +11,9 @@ assumed (s, deg, deg/s, N·m) and the assumption is listed in
 ``Session.warnings``.
 
 Delimiters ``,`` ``;`` tab ``|`` or whitespace; decimal comma (with a non-comma
-delimiter); UTF-8 with or without BOM, or cp1252; CRLF; ``#`` comment lines
-(isocorrect's ``# isocorrect-provenance: {json}`` line becomes
-``Session.provenance``). Lines before the header (a preamble) are skipped and
+delimiter); UTF-8 with or without BOM, or cp1252; CRLF; ``#`` comment lines.
+isocorrect's provenance (the sidecar ``NAME.provenance.json``, or a
+``# isocorrect-provenance: {json}`` line) becomes ``Session.provenance``. Lines before the header (a preamble) are skipped and
 never kept: they often hold the subject's name.
 
 Sign convention: the file's torque and velocity are taken in the sense of its
@@ -35,11 +35,12 @@ import numpy as np
 from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import (
+    cell_shape,
     DEFAULT_UNITS, ROLE_KIND, UNIT_KIND, UNIT_LABEL, RawInput, assemble, check_finite,
     check_roles, check_row_lengths, check_time, column_values, find_column, guess_role,
     parse_unit_override, radians_suspect, split_table, unit_from_name, unit_override_warning,
 )
-from isocorrect.io.write import PROVENANCE_PREFIX
+from isocorrect.io.write import PROVENANCE_PREFIX, sidecar_path
 from isocorrect.units import DEG, TO_SI
 
 
@@ -82,8 +83,10 @@ def assign_roles(header: list[str], columns: dict | None, units: dict | None,
                 warnings.append(w)
             continue
         if u is None and text is not None:
-            raise InputError(f"unknown unit {text!r} in column {header[j]!r}; give it with "
-                             f"--unit {role}=UNIT", path=name, column=j + 1)
+            # the header cell is not quoted (a damaged header may hold a personal word)
+            raise InputError(f"unknown unit in the header of column {j + 1} ({role}; "
+                             f"{cell_shape(text)}); give it with --unit {role}=UNIT",
+                             path=name, column=j + 1)
         if u is not None and UNIT_KIND.get(u) != ROLE_KIND[role]:
             raise InputError(f"column {header[j]!r} is used as {role} but its unit {text!r} is "
                              f"a {UNIT_KIND.get(u, 'different')} unit", path=name, column=j + 1)
@@ -340,7 +343,7 @@ def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding, default_fr
                     table.delimiter, table.decimal_comma)
         v = column_values(one, 0, name, required=False)
         extra[h] = (v if v is not None else np.array(cells, dtype=object))[codes]
-    prov = _provenance(table.comments)
+    prov = _provenance(table.comments) or _sidecar(raw)
     dialect, gc = _dialect(prov)
     md = {"delimiter": table.delimiter, "decimal_comma": table.decimal_comma,
           "encoding": encoding}
@@ -367,6 +370,18 @@ def _provenance(comments: list[str]) -> dict:
     return prov
 
 
+def _sidecar(raw: RawInput) -> dict:
+    """isocorrect's provenance record from the file's sidecar ({} if none, or unreadable)."""
+    if raw.path is None:
+        return {}
+    side = sidecar_path(raw.path)
+    try:
+        rec = json.loads(side.read_text(encoding="utf-8")) if side.is_file() else {}
+    except (OSError, ValueError):
+        return {}
+    return rec if isinstance(rec, dict) else {}
+
+
 def _dialect(prov: dict) -> tuple[str, bool | None]:
     """(dialect, gravity_corrected) from a provenance record."""
     if prov.get("tool") == "isocorrect":
@@ -381,7 +396,7 @@ def _read_plain_exact(raw: RawInput, text: str, *, columns=None, units=None, ang
     """The line-by-line reader: every cell checked, errors with line and column."""
     name = raw.name
     table = split_table(text, name)
-    prov = _provenance(table.comments)
+    prov = _provenance(table.comments) or _sidecar(raw)
     check_row_lengths(table, name)
 
     def get(j):
@@ -437,8 +452,8 @@ def read_parquet(raw: RawInput, *, columns=None, units=None, angle_frame=None, f
         bad = np.isnan(v) & col.notna().to_numpy()
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise InputError(f"not a number in column {header[j]!r}: {col.iloc[i]!r} "
-                             f"(row {i + 1})", path=name, column=j + 1)
+            raise InputError(f"not a number in column {header[j]!r} (row {i + 1}: "
+                             f"{cell_shape(col.iloc[i])})", path=name, column=j + 1)
         check_finite(v, header[j], name, column=j + 1)
         return v
 
