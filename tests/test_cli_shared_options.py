@@ -207,7 +207,10 @@ def test_a_shortened_name_is_marked_wherever_it_is_printed(real_data, tmp_path, 
     assert code == 0, err
     assert "… 10_59_09 AM 60 5 Left 1.csv" in out
     # the output file itself has a real name, without the mark
-    written = sorted(p.name for p in tmp_path.iterdir())
+    written = sorted(p.name for p in tmp_path.iterdir() if not p.name.endswith(".json"))
     assert written == ["10_59_09 AM 60 5 Left 1_corrected.csv",
                        "10_59_09 AM 60 5 Left 1_corrected_reps.csv"]
+    assert sorted(p.name for p in tmp_path.glob("*.provenance.json")) == [
+        "10_59_09 AM 60 5 Left 1_corrected.csv.provenance.json",
+        "10_59_09 AM 60 5 Left 1_corrected_reps.csv.provenance.json"]
     assert f"wrote {tmp_path}/10_59_09 AM 60 5 Left 1_corrected.csv" in err

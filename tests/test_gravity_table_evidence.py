@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isocorrect.correct.gravity_evidence import check_table, session_table_evidence
+from isocorrect.io.gravity_table import check_table, session_table_evidence
 from isocorrect.correct.reps import segment
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers import read_session
@@ -82,3 +82,21 @@ def test_real_left_cpm_trial_fits_no_mapping_and_says_so(real_data):
 def test_real_files_without_passive_movement_give_no_verdict(real_data):
     for name in ("CTM380.CTM", "CTM389.CTM"):
         assert _evidence(real_data / "contrex" / name).verdict == "no passive segment"
+
+
+def test_inspect_and_apply_say_what_the_check_found(real_data, tmp_path, capsys):
+    from _cli import run
+
+    for name, warned in (("CTM387.CTM", False), ("CTM397.CTM", True)):
+        path = real_data / "contrex" / name
+        code, out, err = run(["inspect", path, "--json"], capsys)
+        assert code == 0, err
+        import json
+
+        info = json.loads(out)
+        assert info["gravity_table"]["check"]["verdict"] == (
+            "none fits" if warned else "rule confirmed")
+        code, _, err = run(["apply", path, "--E", "0.05", "--phi-deg", "90", "--arm-length-cm",
+                            "40", "-o", tmp_path / f"{name}.csv"], capsys)
+        assert code == 0, err
+        assert ("fits none of this file's passive movement" in err) == warned, err

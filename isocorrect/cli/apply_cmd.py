@@ -297,18 +297,19 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
     data_on_stdout = json_ or (target is not None and str(target) == "-")
     console = err_console() if data_on_stdout else out_console()
     wide_when_piped(console)
-    if not STATE["quiet"]:
-        full = ("the --json output or --out FILE's per-repetition table" if target is None
-                else "the --json output" if str(target) == "-"
-                else str(output_names(target)[1]))
-        render.correction(res, console, full_table=full)
-    written = []
+    written = []  # written first: a file that cannot be written gets no report, only its error
     if target is not None:
         if str(target) == "-":
             write_columns(res.columns, "-", res.provenance)
         else:
             written = write_result(res, target, fmt)
-            message(f"wrote {written[0]} (per sample) and {written[1]} (per repetition)")
+    if not STATE["quiet"]:
+        full = ("the --json output or --out FILE's per-repetition table" if target is None
+                else "the --json output" if str(target) == "-"
+                else str(output_names(target)[1]))
+        render.correction(res, console, full_table=full)
+    if written:
+        message(f"wrote {written[0]} (per sample) and {written[1]} (per repetition)")
     if json_:
         doc = dict(res.summary)
         doc["outputs"] = [str(w) for w in written]

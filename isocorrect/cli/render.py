@@ -13,6 +13,7 @@ import math
 from rich.table import Table
 from rich.text import Text
 
+from isocorrect.cli.common import message
 from isocorrect.io.frames import direction_words
 
 #: Largest number of repetitions the terminal table shows (first and last halves).
@@ -79,10 +80,10 @@ def correction(res, console, full_table: str) -> None:
                       f"({rr['cw_phase']}/{rr['ccw_phase']}): raw "
                       f"{rr['ratio_cw_ccw_raw']:.3f} → corrected {rr['ratio_cw_ccw']:.3f} "
                       f"[{rr['lo']:.3f}, {rr['hi']:.3f}]")
-    for n in s["notes"]:
-        console.print(f"note: {n}")
+    for n in s["notes"]:  # notes and warnings are messages: stderr, whatever the data does
+        message(f"note: {n}")
     for w in s["warnings"]:
-        console.print(f"warning: {w}")
+        message(f"warning: {w}")
 
 
 def rep_cells(r: dict, words: tuple[str, str] = ("ccw", "cw")) -> dict[str, str]:
@@ -458,6 +459,16 @@ def session_info(info: dict, con) -> None:
     if gt:
         t.add_row("gravity table", f"{gt['points']} points, G_erg {gt['torque_min_nm']:.3g} … "
                                    f"{gt['torque_max_nm']:.3g} N·m (model frame)")
+        chk = gt.get("check")
+        if chk:
+            words = {"rule confirmed": "the side rule's mapping fits the passive movement",
+                     "another mapping fits": "another mapping than the side rule's fits",
+                     "none fits": "no mapping fits the passive movement",
+                     "no passive segment": "not checked (no passive movement in the file)"}
+            t.add_row("table check", words.get(chk["verdict"], chk["verdict"])
+                      + (f" ({chk['n_passive']} samples, passive RMS "
+                         f"{chk['rms_raw_nm']:.1f} N·m)" if chk["n_passive"] and
+                         chk["verdict"] != "no passive segment" else ""))
     else:
         t.add_row("gravity table", "none")
     if info["reference_torque"] or info["limb_angle"]:

@@ -6,8 +6,6 @@
 - :mod:`.uncertainty`: first-order propagation; :mod:`.montecarlo` when it is not enough.
 - :mod:`.outcomes` and :mod:`.reptable`: the per-movement outcomes and their table (the
   movements themselves: :mod:`isocorrect.segment`).
-- :mod:`.gravity_evidence`: an ergometer's gravity table checked against the file's passive
-  movement.
 - :mod:`.result`: :class:`CorrectionResult` (its files: :mod:`isocorrect.io.write`).
 - :mod:`.anthropometry`: published segment tables (Dempster via Winter 2009).
 """

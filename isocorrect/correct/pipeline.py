@@ -30,6 +30,7 @@ from isocorrect.correct.effect_roles import (LIMB_ANGLE_PARAMS, gain_is_inverse_
                                              gravity_model_of, has_weight, needs_acceleration,
                                              weight_scales_with_mgl, without_weight)
 from isocorrect.correct.gravity import gravity_warnings
+from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.correct.montecarlo import monte_carlo_bounds
 from isocorrect.correct.outcomes import outcomes, peak_at, work_values
 from isocorrect.correct.plausibility import plausibility_warnings
@@ -254,6 +255,9 @@ def _movements(session, model, unc, kin, r, t, ev: _Evaluated, gain, noise, hs, 
     seg = segment(t, kin.alpha_dot_rad_s, ev.c, session.extra, noise_nm=noise.sd_nm,
                   metadata=session.metadata)
     warnings.extend(seg.warnings)
+    evidence = session_table_evidence(session, seg)  # the file's gravity table, checked
+    if evidence is not None:
+        warnings.extend(evidence.warnings())
     raw_o = outcomes(seg, kin.alpha_rad, r, t, **sm)
     cor_o = outcomes(seg, beta, ev.c, t, **sm)
     pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)

@@ -45,7 +45,7 @@ class Session:
     gravity_table_candidates : dict or None
         Every way the file's table could map to the model frame (mapping label →
         (angles_deg, G_erg N·m)), the one in ``gravity_table`` among them; checked
-        against the file's passive segments by :mod:`isocorrect.correct.gravity_evidence`.
+        against the file's passive segments by :mod:`isocorrect.io.gravity_table`.
     extra : dict of ndarray
         Other per-sample channels (``status``, ``rep_marker``, ``phase``...).
     metadata : dict

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.segment import segment
 from isocorrect.units import DEG
 
@@ -53,7 +54,8 @@ def summarize(session, include_personal: bool = False) -> dict:
     Keys: source, dialect, verified, sha256, columns, units, samples,
     sampling_rate_hz, duration_s, repetitions, repetitions_from, repetitions_stated, phases,
     angle_file_deg (min, max), angle_model_deg (min, max), velocity_deg_s,
-    torque_nm (min, max), frame, gravity_corrected, gravity_table, metadata,
+    torque_nm (min, max), frame, gravity_corrected, gravity_table (with ``check``: the table
+    against the file's passive movement, :mod:`isocorrect.io.gravity_table`), metadata,
     warnings, provenance_command.
     """
     from isocorrect.io.frames import AngleFrame
@@ -75,6 +77,9 @@ def summarize(session, include_personal: bool = False) -> dict:
         gt = {"points": int(len(ang)), "nonzero_from_deg": float(np.min(ang[nz])) if nz.any()
               else None, "nonzero_to_deg": float(np.max(ang[nz])) if nz.any() else None,
               "torque_min_nm": float(np.min(trq)), "torque_max_nm": float(np.max(trq))}
+    evidence = session_table_evidence(session, seg)
+    if gt is not None and evidence is not None:
+        gt["check"] = evidence.to_dict()
     return {
         "source": None if session.source is None else str(session.source),
         "dialect": session.dialect,
@@ -101,6 +106,7 @@ def summarize(session, include_personal: bool = False) -> dict:
         "limb_angle": session.limb_angle_rad is not None,
         "extra_channels": sorted(session.extra),
         "metadata": md,
-        "warnings": list(session.warnings) + list(seg.warnings),
+        "warnings": list(session.warnings) + list(seg.warnings)
+        + (evidence.warnings() if evidence is not None else []),
         "provenance_command": session.provenance.get("command"),
     }
