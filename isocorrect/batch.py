@@ -33,6 +33,7 @@ from typing import Any
 
 from isocorrect.batch_safety import (FolderLock, parent_gone, remove_stale_temporaries,
                                     skip_reason, worker_init)
+from isocorrect.batch_dask import run_on_dask
 from isocorrect.errors import IsocorrectError, UsageError
 from isocorrect.io.atomic import is_own_temporary, os_reason
 from isocorrect.io.inputs import check_regular
@@ -426,7 +427,7 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
               fmt: str | None = None,
               on_start: Callable[[int], None] | None = None,
               on_done: Callable[[Outcome], None] | None = None,
-              out_dir: Path | None = None) -> list[Outcome]:
+              out_dir: Path | None = None, scheduler: str | None = None) -> list[Outcome]:
     """Correct every job; return the outcomes in the jobs' order.
 
     The output folder is locked for the whole batch (:class:`~isocorrect.batch_safety.FolderLock`)
@@ -451,6 +452,10 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
         Called with each :class:`Outcome` as it finishes (progress display).
     out_dir : Path, optional
         The folder to lock (default: the folder all outputs lie under).
+    scheduler : str, optional
+        Run the files on a Dask cluster instead of local processes: ``local`` (a
+        ``LocalCluster`` of ``workers`` processes) or ``tcp://HOST:PORT``
+        (:mod:`isocorrect.batch_dask`). The same resume rule, lock and outcomes.
 
     Raises
     ------
@@ -471,7 +476,10 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
             if r is not None and on_done:
                 on_done(r)
         try:
-            if workers == 1 or len(todo) <= 1:
+            if scheduler is not None and todo:
+                _run_dask(jobs, todo, why, settings, fmt, results, workers, scheduler,
+                          on_start, on_done)
+            elif workers == 1 or len(todo) <= 1:
                 _run_here(jobs, todo, why, settings, fmt, results, on_start, on_done)
             else:
                 _run_pool(jobs, todo, why, settings, fmt, results, workers, on_start, on_done)
@@ -530,6 +538,22 @@ def _run_here(jobs, todo, why, settings, fmt, results, on_start, on_done) -> Non
         results[i] = run_one(jobs[i], settings, fmt, why[i])
         if on_done:
             on_done(results[i])
+
+
+def _run_dask(jobs, todo, why, settings, fmt, results, workers, scheduler, on_start,
+              on_done) -> None:
+    """Run ``todo`` on a Dask cluster (:func:`isocorrect.batch_dask.run_on_dask`)."""
+    personal = getattr(settings, "include_personal", False)
+
+    def failed(job, exc) -> Outcome:
+        return Outcome(job.shown(personal), "failed", f"worker failed: {type(exc).__name__}")
+
+    if on_start:
+        on_start(len(todo))
+    done = run_on_dask(run_one, jobs, settings, fmt, why, todo, scheduler=scheduler,
+                       workers=workers, on_done=on_done, failed=failed)
+    for i, outcome in done.items():
+        results[i] = outcome
 
 
 def _run_pool(jobs, todo, why, settings, fmt, results, workers, on_start, on_done) -> None:

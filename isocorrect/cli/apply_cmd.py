@@ -75,6 +75,11 @@ def apply(
     force: bool = typer.Option(False, "--force", help="Redo every file of a batch, also those whose outputs are current (newer than the input, same input hash, settings and version in their provenance)."),
     workers: int = typer.Option(1, "--workers", "-j", metavar="N", help="Worker processes for folders and several files."),
     glob: Optional[List[str]] = typer.Option(None, "--glob", metavar="PATTERN", help="File-name pattern for folders (repeatable); default: readable extensions."),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", metavar="local|tcp://HOST:PORT",
+        help="Run a batch on a Dask cluster (pip install 'isocorrect[dask]'): 'local' starts "
+             "one of --workers processes here; tcp://HOST:PORT uses a running scheduler whose "
+             "workers see the same folders."),
     show_personal: bool = O.SHOW_PERSONAL,
 ) -> None:
     from isocorrect.cli import checks
@@ -83,6 +88,9 @@ def apply(
     if fmt is not None and fmt.lower() not in ("csv", "parquet"):
         raise UsageError(f"--format {fmt!r}: choose csv or parquet")
     checks.at_least("--workers", workers, 1)
+    if scheduler is not None and scheduler != "local" and "://" not in scheduler:
+        raise UsageError(f"--scheduler {scheduler}: give 'local' or a scheduler address such "
+                         "as tcp://HOST:8786")
     _tune_malloc()
     with plugin_effects(effect_file):
         settings = build_settings(
@@ -97,10 +105,10 @@ def apply(
             units=parse_pairs(unit, "--unit"))
         settings.include_personal = show_personal
         _run(inputs, settings, out=out, fmt=fmt, json_=json_, force=force, workers=workers,
-             glob=glob)
+             glob=glob, scheduler=scheduler)
 
 
-def _run(inputs, settings, *, out, fmt, json_, force, workers, glob) -> None:
+def _run(inputs, settings, *, out, fmt, json_, force, workers, glob, scheduler=None) -> None:
     """One file, or a batch (several inputs or a folder)."""
     from isocorrect.errors import InputError, UsageError
 
@@ -125,7 +133,8 @@ def _run(inputs, settings, *, out, fmt, json_, force, workers, glob) -> None:
         checks.out_folder_or_file(out, OUT_SUFFIXES, fmt)
     else:
         code = _run_batch(inputs, settings, out=out_path if out != "-" else "-", fmt=fmt,
-                          json_=json_, force=force, workers=workers, glob=glob)
+                          json_=json_, force=force, workers=workers, glob=glob,
+                          scheduler=scheduler)
         raise typer.Exit(code)
     _run_single(inputs[0], settings, out=out_path, out_is_dir=out_is_dir, fmt=fmt, json_=json_,
                 force=force)
@@ -328,7 +337,8 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
 
 # -- batches ---------------------------------------------------------------------------
 
-def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> int:
+def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
+               scheduler=None) -> int:
     import json
 
     from isocorrect import batch as B
@@ -389,7 +399,7 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob) -> in
 
     try:
         outcomes = B.run_batch(jobs, settings, workers=workers, force=force, fmt=fmt_,
-                               on_start=on_start, on_done=on_done)
+                               on_start=on_start, on_done=on_done, scheduler=scheduler)
     finally:
         if progress is not None:
             progress.stop()
