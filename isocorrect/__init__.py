@@ -9,7 +9,7 @@ The public Python API is re-exported here lazily so that ``import isocorrect``
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+__version__ = "0.2.0.dev0"
 
 _LAZY = {
     "Model": "isocorrect.model",
