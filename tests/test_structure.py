@@ -1,0 +1,194 @@
+"""The library's shape: imports run one way, no cycles, small modules and functions.
+
+A walk over the package's syntax trees (no import of the code), so the limits hold for every
+module, including ones no test imports.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "isocorrect"
+
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 80
+
+# Modules and functions still over the limits, or importing the project's own modules inside
+# functions. The lists may only shrink: a test below fails when an entry is no longer needed,
+# so the next change that fixes one removes it here.
+LONG_MODULES = {"isocorrect.batch", "isocorrect.calibrate.estimate", "isocorrect.io.readers._common"}
+LONG_FUNCTIONS = {
+    "isocorrect.calibrate.estimate.estimate_offset", "isocorrect.calibrate.schema.from_dict",
+    "isocorrect.diagnose.noise._repeat", "isocorrect.diagnose.signatures.describe_residual",
+    "isocorrect.fit.leastsq.fit_model", "isocorrect.io.readers.read_session",
+    "isocorrect.io.readers.contrex.read_ctm", "isocorrect.io.readers.cybex.read_cybex",
+    "isocorrect.io.readers.plain._fast", "isocorrect.simulation.simulate_session",
+}
+LAZY_IMPORTERS = {
+    "isocorrect.batch", "isocorrect.calibrate.estimate", "isocorrect.calibrate.identify",
+    "isocorrect.calibrate.runs", "isocorrect.calibrate.schema", "isocorrect.diagnose.compare",
+    "isocorrect.diagnose.plots", "isocorrect.diagnose.report", "isocorrect.diagnose.run",
+    "isocorrect.io.readers", "isocorrect.io.readers._common", "isocorrect.io.readers.biodex",
+    "isocorrect.io.readers.plain", "isocorrect.io.readers.summary", "isocorrect.io.session",
+    "isocorrect.io.write", "isocorrect.model", "isocorrect.outcomes.study",
+    "isocorrect.report.session",
+}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for p in sorted(PACKAGE.rglob("*.py")):
+        rel = p.relative_to(PACKAGE.parent).with_suffix("")
+        parts = list(rel.parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = p
+    return out
+
+
+def _resolve(mod: str, node: ast.ImportFrom, is_pkg: bool) -> str:
+    if not node.level:
+        return node.module or ""
+    base = mod.split(".")
+    base = base if is_pkg else base[:-1]
+    base = base[: len(base) - (node.level - 1)]
+    return ".".join(base + ([node.module] if node.module else []))
+
+
+def _imports(mod: str, path: Path, known: set[str]) -> tuple[set[str], set[str]]:
+    """(modules imported at module level, names imported inside functions) of one module."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    is_pkg = path.name == "__init__.py"
+    top, lazy = set(), set()
+
+    def targets(node) -> set[str]:
+        if isinstance(node, ast.Import):
+            return {a.name for a in node.names}
+        full = _resolve(mod, node, is_pkg)
+        names = {f"{full}.{a.name}" for a in node.names}
+        return {n for n in names if n in known} | {full}
+
+    def walk(node, in_func: bool, in_type_check: bool):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.FunctionDef) and child.name == "__getattr__" and is_pkg:
+                continue  # a package's lazy re-export of its own modules
+            if isinstance(child, (ast.Import, ast.ImportFrom)):
+                if not in_type_check:
+                    (lazy if in_func else top).update(targets(child))
+                continue
+            tc = in_type_check or (isinstance(child, ast.If)
+                                   and "TYPE_CHECKING" in ast.unparse(child.test))
+            walk(child, in_func or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)),
+                 tc)
+
+    walk(tree, False, False)
+    return top, lazy
+
+
+def _graph():
+    mods = _modules()
+    known = set(mods)
+    graph, lazy = {}, {}
+    for m, p in mods.items():
+        top, lz = _imports(m, p, known)
+        graph[m] = {t for t in top if t in known and t != m}
+        lazy[m] = lz
+    return mods, graph, lazy
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+    counter = [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _is_package_reexport(graph, a: str, b: str) -> bool:
+    """A package importing its own submodule (``__init__`` re-exports) is not a cycle."""
+    return b.startswith(a + ".") or a.startswith(b + ".")
+
+
+def test_no_import_cycles():
+    _, graph, _ = _graph()
+    pruned = {a: {b for b in bs if not _is_package_reexport(graph, a, b)}
+              for a, bs in graph.items()}
+    assert _cycles(pruned) == []
+
+
+def test_library_modules_import_at_the_top():
+    """No function-level import of the project's own modules outside the command line (which
+    imports lazily for start-up speed) and the packages' lazy ``__getattr__`` re-exports: an
+    import hidden in a function hides a cycle. Optional dependencies may be imported late."""
+    _, _, lazy = _graph()
+    bad = {}
+    for m, names in lazy.items():
+        if m.startswith("isocorrect.cli") or m == "isocorrect.__main__":
+            continue
+        own = sorted(n for n in names if n.split(".")[0] == "isocorrect")
+        if own:
+            bad[m] = own
+    assert {m: v for m, v in bad.items() if m not in LAZY_IMPORTERS} == {}
+    assert LAZY_IMPORTERS - set(bad) == set(), "no longer lazy: remove from LAZY_IMPORTERS"
+
+
+def test_modules_are_short():
+    mods, _, _ = _graph()
+    long = {m: n for m, p in mods.items()
+            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES}
+    assert {m: n for m, n in long.items() if m not in LONG_MODULES} == {}
+    assert LONG_MODULES - set(long) == set(), "now short: remove from LONG_MODULES"
+
+
+def test_functions_are_short():
+    mods, _, _ = _graph()
+    long = {}
+    for m, p in mods.items():
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                if n > MAX_FUNCTION_LINES and not m.startswith("isocorrect.cli"):
+                    long[f"{m}.{node.name}"] = n
+    assert {f: n for f, n in long.items() if f not in LONG_FUNCTIONS} == {}
+    assert LONG_FUNCTIONS - set(long) == set(), "now short: remove from LONG_FUNCTIONS"
+
+
+def test_the_layers_import_one_way():
+    """cli → services → model → effects/io → geometry: the library never imports the CLI."""
+    _, graph, lazy = _graph()
+    for m in graph:
+        if m.startswith("isocorrect.cli") or m == "isocorrect.__main__":
+            continue
+        for dep in graph[m] | lazy[m]:
+            assert not dep.startswith("isocorrect.cli"), (m, dep)
+    for m in graph:
+        if m.startswith(("isocorrect.effects", "isocorrect.geometry", "isocorrect.io")):
+            for dep in graph[m]:
+                assert not dep.startswith(("isocorrect.correct", "isocorrect.diagnose",
+                                           "isocorrect.calibrate", "isocorrect.batch")), (m, dep)
