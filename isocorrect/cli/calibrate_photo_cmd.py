@@ -152,19 +152,9 @@ def estimate_from_points(files: List[Path], *, arm_length_cm: float, out: Option
                                 "angle_frame": angle_frame, "condition": res.chosen.condition})
     if out is not None:
         res.to_calibration(prov).write(out)
-    if as_json:
-        rec = points_record(res)
-        if out is not None:
-            rec["calibration_file"] = str(out)
-        typer.echo(json.dumps(rec, indent=2))
-    else:
-        typer.echo(points_report(res))
-    if out is not None:
-        message(f"wrote {out}")
-        message(f"next: isocorrect apply SESSION --calibration {out}")
-    else:
-        message("nothing written: add -o calibration.toml to keep this calibration for "
-                "'isocorrect apply --calibration'")
+    from isocorrect.cli.estimate_offset_cmd import say_calibration
+
+    say_calibration(lambda: points_record(res), lambda: points_report(res), out, as_json)
 
 
 def _from_export(spec, points_path: Path, angle_frame, inputs):

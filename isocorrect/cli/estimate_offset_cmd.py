@@ -181,13 +181,21 @@ def estimate_offset(
         est.to_calibration(prov).write(out)
     if plot is not None:
         _plot(est, plot)
+    say_calibration(est.to_dict, lambda: render.calibration_report(est, bins), out, as_json)
+
+
+def say_calibration(record, report, out: Optional[Path], as_json: bool) -> None:
+    """An estimate on stdout (``record()`` as JSON, or the ``report()`` text) and, on stderr,
+    where the calibration file went and the next command."""
+    import json
+
     if as_json:
-        rec = est.to_dict()
+        rec = record()
         if out is not None:
             rec["calibration_file"] = str(out)
         typer.echo(json.dumps(rec, indent=2))
     else:
-        typer.echo(render.calibration_report(est, bins))
+        typer.echo(report())
     if out is not None:
         message(f"wrote {out}")
         message(f"next: isocorrect apply SESSION --calibration {out}")

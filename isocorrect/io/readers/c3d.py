@@ -292,6 +292,7 @@ def read_c3d(raw: RawInput, *, c3d_map: C3DMap | None = None, columns=None, unit
     Returns
     -------
     Session
+        The mapped analog channels in SI and the model frame (β from the markers if mapped).
 
     Raises
     ------
