@@ -72,9 +72,10 @@ def _files(inputs: list[Path], out: Path) -> list[Path]:
     from isocorrect.errors import InputError
 
     files: list[Path] = []
+    from isocorrect.io.atomic import stat_or_fail
+
     for p in inputs:
-        if not p.exists():
-            raise InputError("no such file or folder", path=p)
+        stat_or_fail(p, "no such file or folder", "cannot read")
         files.extend(B.discover(p, None, exclude=[out]) if p.is_dir() else [p])
     if not files:
         raise InputError("no readable files found", path=inputs[0])

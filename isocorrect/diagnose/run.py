@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect.errors import InputError
+from isocorrect.io.atomic import stat_or_fail
 from isocorrect.kinematics import Kinematics
 from isocorrect.units import DEG
 
@@ -106,8 +107,7 @@ def read_run_session(path: str | Path, **kwargs):
     format), else reads isocorrect's own CSV/Parquet layout.
     """
     path = Path(path)
-    if not path.exists():
-        raise InputError("file not found", path=path)
+    stat_or_fail(path, "file not found", "cannot read")  # a loop, a name too long: one line
     if importlib.util.find_spec("isocorrect.io.readers") is not None:
         from isocorrect.io import readers
 
