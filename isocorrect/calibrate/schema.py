@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect.errors import InputError
+from isocorrect.io.inputs import check_regular
 from isocorrect.io.write import to_plain
 
 #: The schema version this isocorrect writes and reads.
@@ -331,6 +333,9 @@ def load_calibration(path: str | Path) -> Calibration:
         version, or holds values out of range. One line naming the file.
     """
     path = Path(path)
+    if not os.path.lexists(path):
+        raise InputError("calibration file not found", path=path)
+    check_regular(path)  # a FIFO or device is refused before it is opened (never blocks)
     try:
         raw = path.read_bytes()
     except FileNotFoundError:

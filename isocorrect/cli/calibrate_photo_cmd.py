@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 from typing import List, Optional
 
@@ -50,6 +51,7 @@ def calibrate_photo(
     from isocorrect import __version__
     from isocorrect.calibrate.photo_page import build_page
     from isocorrect.errors import InputError, UsageError
+    from isocorrect.io.inputs import check_regular
     from isocorrect.io.privacy import public_file_name
     from isocorrect.io.write import atomic_write
 
@@ -74,6 +76,9 @@ def calibrate_photo(
         raise UsageError(f"--out {out}: not a folder")
     items = []
     for p in photos:
+        if not os.path.lexists(p):
+            raise InputError("photo not found", path=p)
+        check_regular(p)  # a FIFO or device is refused before it is opened (never blocks)
         try:
             data = p.read_bytes()
         except FileNotFoundError:
