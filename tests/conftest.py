@@ -9,6 +9,7 @@ reason when the folder is absent, except under ``ISOCORRECT_REQUIRE_REAL_DATA=1`
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -23,6 +24,9 @@ except ImportError:  # hypothesis is a test extra
     pass
 
 ROOT = Path(__file__).resolve().parents[1]
+# Tests live in folders that mirror the packages; the shared helpers (_cli, _helpers_calib)
+# sit here at the top of tests/ and are imported by name from every folder.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 REAL_DATA = ROOT.parent / "shared" / "data" / "real"
 
 

@@ -192,3 +192,22 @@ def test_the_layers_import_one_way():
             for dep in graph[m]:
                 assert not dep.startswith(("isocorrect.correct", "isocorrect.diagnose",
                                            "isocorrect.calibrate", "isocorrect.batch")), (m, dep)
+
+
+TESTS = Path(__file__).resolve().parent
+# Folders of tests/ named after no package or top-level module: physics holds the checks of
+# geometry.py, model.py and kinematics.py; simulate those of simulation.py.
+TEST_FOLDERS_BEYOND_PACKAGES = {"physics", "simulate"}
+
+
+def test_tests_mirror_the_packages():
+    """Tests sit in folders named after the package they check; only the whole-project checks
+    (structure, README, docs links, bundled samples) stay at the top of tests/."""
+    packages = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()}
+    packages |= {p.stem for p in PACKAGE.glob("*.py")}
+    folders = {p.name for p in TESTS.iterdir() if p.is_dir() and not p.name.startswith(("_", "."))}
+    assert folders - packages - TEST_FOLDERS_BEYOND_PACKAGES == set()
+    top = {p.name for p in TESTS.glob("test_*.py")}
+    assert top == {"test_structure.py", "test_readme.py", "test_docs_links.py", "test_samples.py"}
+    names = [p.name for p in TESTS.rglob("test_*.py")]
+    assert len(names) == len(set(names)), "two test files share a name"

@@ -21,7 +21,7 @@ from _cli import run
 from isocorrect.calibrate import points as PT
 from isocorrect.calibrate.schema import load_calibration
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("make_photo_sample",
                                                ROOT / "tools" / "make_photo_sample.py")
 MPS = importlib.util.module_from_spec(_spec)

@@ -14,7 +14,7 @@ import typer
 
 from isocorrect.cli.main import app, main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PKG = ROOT / "isocorrect"
 FLAG = re.compile(r"(?<![\w-])--[a-zA-Z][\w-]*")
 #: "isocorrect apply …" (or "estimate-offset"): the options after it belong to that command.

@@ -16,7 +16,7 @@ import pytest
 
 from _cli import run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "sample_data" / "knee_60dps.csv"
 OPTS = ["--offset-cm", "3", "--arm-length-cm", "40", "--phi-deg", "100", "--offset-sd-cm", "0.4",
         "--phi-sd-deg", "5", "--limb-mass-kg", "4.5", "--limb-com-cm", "20"]

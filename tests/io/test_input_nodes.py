@@ -21,7 +21,7 @@ from isocorrect.errors import InputError
 from isocorrect.io.inputs import FIRST_BLOCK, binary_head
 from isocorrect.io.readers._common import load
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 COMMANDS = {
     "inspect": ["inspect"],

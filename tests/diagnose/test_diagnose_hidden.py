@@ -20,7 +20,7 @@ from isocorrect.diagnose.plugins import load_effects
 from isocorrect.diagnose.run import run_from_session
 from isocorrect.io.session import session_from_frame
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PLUGIN = ROOT / "docs" / "examples" / "moving_centre.py"
 
 

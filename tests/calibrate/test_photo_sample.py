@@ -10,7 +10,7 @@ import numpy as np
 
 from _cli import run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PHOTO = ROOT / "sample_data" / "photo"
 
 

@@ -16,7 +16,7 @@ from hypothesis import given, strategies as st
 
 from _cli import run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OPTS = ["--offset-cm", "3", "--arm-length-cm", "40", "--phi-deg", "100", "--offset-sd-cm", "0.4",
         "--phi-sd-deg", "5", "--limb-mass-kg", "4.5", "--limb-com-cm", "20"]
 PANDAS = {"string": ("str", "object", "string"), "int64": ("int64",), "double": ("float64",),

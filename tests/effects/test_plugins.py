@@ -9,7 +9,7 @@ from isocorrect import Kinematics, Model
 from isocorrect.diagnose.plugins import load_effect_file, load_effects
 from isocorrect.errors import InputError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PLUGIN = ROOT / "docs" / "examples" / "moving_centre.py"
 
 

@@ -17,7 +17,7 @@ from isocorrect.errors import InputError, ParameterError  # noqa: E402
 from isocorrect.io.readers import detect_dialect, read_session  # noqa: E402
 from isocorrect.io.readers.c3d import c3d_map_from_dict, load_c3d_map  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def doc_map(tmp_path: Path) -> Path:

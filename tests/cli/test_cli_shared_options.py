@@ -14,7 +14,7 @@ import pytest
 
 from tests._cli import run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PLUGIN = ROOT / "docs" / "examples" / "moving_centre.py"
 
 

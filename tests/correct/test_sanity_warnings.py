@@ -20,7 +20,7 @@ from isocorrect.effects.base import Parameter, implausible_values
 from isocorrect.model import Model
 from tests._cli import run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "sample_data" / "knee_60dps.csv"
 CLINIC = ROOT / "sample_data" / "clinic"
 

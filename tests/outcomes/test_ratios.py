@@ -16,7 +16,7 @@ from isocorrect.outcomes.peaks import FilePeaks, Peak, file_peaks, session_facts
 from isocorrect.outcomes.ratios import (Thresholds, call_changes, hq_ratios, ratio_with_bounds,
                                         side_to_side, subject_ratios, symmetry)
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CLINIC = ROOT / "sample_data" / "clinic"
 
 

@@ -15,7 +15,7 @@ from isocorrect.diagnose.diagnose import diagnose_run
 from isocorrect.diagnose.plugins import load_effect_file
 from isocorrect.diagnose.run import load_run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PLUGIN = ROOT / "docs" / "examples" / "moving_centre.py"
 
 

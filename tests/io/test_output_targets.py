@@ -18,7 +18,7 @@ import pytest
 
 from _cli import run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "sample_data" / "knee_60dps.csv"
 APPLY = ["apply", str(SAMPLE), "--E", "0.05", "--phi-deg", "90", "--noise-nm", "0.5"]
 SIMULATE = ["simulate", "--reps", "1"]

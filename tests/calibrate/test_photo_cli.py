@@ -11,7 +11,7 @@ import pytest
 
 from _cli import run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PHOTO = ROOT / "sample_data" / "photo"
 
 

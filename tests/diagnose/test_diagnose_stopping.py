@@ -104,7 +104,7 @@ def test_a_residual_at_the_floor_that_is_not_white_is_not_explained():
 
     from isocorrect.effects.registry import load_effects
 
-    (mc,) = load_effects([Path(__file__).resolve().parents[1] / "docs" / "examples"
+    (mc,) = load_effects([Path(__file__).resolve().parents[2] / "docs" / "examples"
                           / "moving_centre.py"])
     truth = Model(["offset", mc], E=0.1, phi_deg=90.0, centre_slope_per_rad=0.06)
     d = diagnose_run(_run(truth, speeds_dps=[60, 180], torques_nm=[20, 60], seed=7),

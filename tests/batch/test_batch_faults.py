@@ -17,7 +17,7 @@ import pytest
 
 from _cli import run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OPTS = ["--E", "0.05", "--phi-deg", "90", "--noise-nm", "0.5"]
 
 

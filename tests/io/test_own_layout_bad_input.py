@@ -16,7 +16,7 @@ import pytest
 
 from _cli import run
 
-SAMPLE = Path(__file__).resolve().parent.parent / "sample_data" / "knee_60dps.csv"
+SAMPLE = Path(__file__).resolve().parents[2] / "sample_data" / "knee_60dps.csv"
 
 
 def _rows() -> tuple[list[str], int, list[str]]:
