@@ -13,7 +13,7 @@ import re
 import pytest
 
 from isocorrect.cli.main import main
-from test_cybex_variants import _table, _variants, _write
+from _cybex_variants import _table, _variants, _write
 
 FT_LBF_NM = 0.3048 * 4.4482216152605  # 1 ft·lbf in N·m, from the definitions of ft and lbf
 APPLY = ["--E", "0.05", "--phi-deg", "90", "--gravity", "perfect", "--json"]
