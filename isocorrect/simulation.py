@@ -171,7 +171,9 @@ class SimulationSpec:
 
 
 def _gb(n_bytes: float) -> str:
-    """``"3.2 GB"`` (or MB below a gigabyte)."""
+    """``"3.2 GB"`` (MB below a gigabyte, TB from a terabyte)."""
+    if n_bytes >= 1e12:
+        return f"{n_bytes / 1e12:.3g} TB"
     return f"{n_bytes / 1e9:.3g} GB" if n_bytes >= 1e9 else f"{n_bytes / 1e6:.3g} MB"
 
 

@@ -154,13 +154,21 @@ def _listed(p) -> bool:
 def _tune_malloc() -> None:
     """Keep freed memory for reuse (glibc): a correction allocates and drops many
     large arrays, and returning each to the system makes the next one page-fault
-    afresh. Saves about a third of the time on a million rows; no-op elsewhere."""
+    afresh. Saves about a third of the time on a million rows; no-op elsewhere.
+
+    For that reuse to bound the memory as well, every array comes from one heap: one
+    malloc arena for all threads (an array a worker thread made is freed into its
+    own arena, which the others never reuse), and pyarrow's buffers from the same
+    allocator (its own pool keeps what the reader freed apart from numpy's)."""
     if not sys.platform.startswith("linux"):
         return
+    if "pyarrow" not in sys.modules:  # read when pyarrow is first imported
+        os.environ.setdefault("ARROW_DEFAULT_MEMORY_POOL", "system")
     try:
         import ctypes
 
         libc = ctypes.CDLL("libc.so.6")
+        libc.mallopt(-8, 1)  # M_ARENA_MAX: one arena, shared by the threads
         libc.mallopt(-3, 1 << 30)  # M_MMAP_THRESHOLD: large arrays from the heap
         libc.mallopt(-1, 1 << 31)  # M_TRIM_THRESHOLD: do not hand freed memory back at once
         libc.mallopt(-2, 1 << 26)  # M_TOP_PAD: grow the heap in 64 MB steps

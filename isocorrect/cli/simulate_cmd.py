@@ -31,7 +31,7 @@ def simulate(
     profile: str = typer.Option("constant", help="constant | physiological (a torque–angle bell peaking at --peak-angle-deg)."),
     contraction: str = typer.Option("fixed", help="fixed | concentric | eccentric | con-ecc."),
     peak_angle_deg: Optional[float] = typer.Option(None, help="Angle of peak torque (physiological)."),
-    reps: int = typer.Option(3, help="Repetitions per set."),
+    reps: float = typer.Option(3, metavar="N", help="Repetitions per set (a whole number; 1e3 is read as 1000)."),
     fs: float = typer.Option(100.0, "--fs", help="Sampling rate, Hz."),
     noise_nm: float = typer.Option(0.0, help="Sensor noise SD as recorded, N·m."),
     lowpass_hz: Optional[float] = typer.Option(None, help="Low-pass corner of the noise (2nd-order Butterworth), Hz."),
@@ -47,6 +47,7 @@ def simulate(
     from isocorrect.cli import checks
 
     checks.out_file(out, (".csv", ".parquet", ".pq", ""), fmt=fmt, allow_stdout=True)
+    reps = _whole(reps, "--reps")
     with plugin_effects(effect_file):
         _simulate(out, fmt, effects, set_, effect_file, dict(
             protocol=protocol.lower(), range_deg=tuple(range_deg),
@@ -56,6 +57,15 @@ def simulate(
             peak_angle_deg=peak_angle_deg, reps=reps, fs_hz=fs, noise_nm=noise_nm,
             lowpass_hz=lowpass_hz, seed=seed, n_angles=n_angles, hold_s=hold_s,
             ramp_s=ramp_s))
+
+
+def _whole(value: float, flag: str) -> int:
+    """A count given as ``3`` or ``1e8``, as an int; a fraction or a value below 1 is refused."""
+    from isocorrect.errors import UsageError
+
+    if not (value >= 1 and float(value).is_integer()):
+        raise UsageError(f"{flag} {value:g}: give a whole number of at least 1")
+    return int(value)
 
 
 def _simulate(out: Path, fmt, effects: str, set_, effect_files, spec_args: dict) -> None:

@@ -16,6 +16,8 @@ Movements come from :func:`isocorrect.correct.reps.segment`. See ``docs/physics.
 
 from __future__ import annotations
 
+import functools
+
 import math
 from typing import Any
 
@@ -220,6 +222,7 @@ def peak_values(seg: Segmentation, torque_nm: np.ndarray, *, smooth_n: int = 1,
     return np.minimum(peak, peak_max_values(seg, c)), hit[first]
 
 
+@functools.lru_cache(maxsize=256)
 def _slope_noise_factor(width: int, order: int = 3) -> float:
     """√Σ d_j² of the weights d of the central difference (S[i+1] − S[i−1]) / 2 of the
     Savitzky–Golay smooth S (``width`` samples; no smoothing for 4 or fewer)."""
@@ -265,7 +268,7 @@ def peak_angle_noise_sd(seg: Segmentation, angle_rad: np.ndarray, smooth_nm: np.
         curv = 2.0 * (sgn * (s[hi] - s[p]) / d_hi - sgn * (s[p] - s[lo]) / d_lo) / (d_lo + d_hi)
         step = np.abs(th[np.minimum(p + 1, b)] - th[np.maximum(p - 1, a)]) / np.maximum(
             np.minimum(p + 1, b) - np.maximum(p - 1, a), 1)
-        factor = np.array([_slope_noise_factor(w) for w in np.asarray(widths)])  # per movement
+        factor = np.array([_slope_noise_factor(int(w)) for w in np.asarray(widths)])  # per movement
         sd = np.asarray(noise_sd_nm, float) * factor / (step * np.abs(curv))
     span = np.abs(th[b] - th[a]) / math.sqrt(12.0)
     sd = np.where(np.isfinite(sd) & (curv < 0), np.minimum(sd, span), span)

@@ -43,6 +43,7 @@ from isocorrect.correct.uncertainty import (Uncertainty, nonlinearity_index, per
                                             propagate, use_monte_carlo)
 from isocorrect.errors import InputError
 from isocorrect.io.readers import read_session
+from isocorrect.io.readers.c3d import map_path
 from isocorrect.io.write import file_sha256, provenance
 from isocorrect.kinematics import Kinematics
 from isocorrect.signal.noise import (estimate_noise_sd, noise_correlation_samples,
@@ -54,6 +55,29 @@ ISO_PEAK_SMOOTH_S = 0.3
 
 #: File extensions a folder scan picks up by default.
 READABLE_EXTENSIONS = (".csv", ".tsv", ".txt", ".ctm", ".parquet", ".pq", ".dat")
+
+#: Extensions a folder scan picks up only when the file's channel map lies beside it (a lab
+#: folder's other C3D files are motion-capture trials without dynamometer channels).
+MAPPED_EXTENSIONS = (".c3d",)
+
+
+def readable_by_default(path) -> bool:
+    """Whether a folder scan without ``--glob`` picks up ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    bool
+        True for :data:`READABLE_EXTENSIONS`, and for a C3D file whose channel map
+        (``NAME.c3d.toml`` or ``c3d-map.toml``, docs/c3d.md) lies beside it.
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix in READABLE_EXTENSIONS:
+        return True
+    return suffix in MAPPED_EXTENSIONS and map_path(Path(path)) is not None
 
 
 def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: str | None = None,
@@ -103,6 +127,14 @@ def _reading(session) -> np.ndarray:
 
 
 # -- stage 2: the model's inverse at the stated and the perturbed parameters --------
+
+@dataclass
+class _KeptGeometry:
+    """The part of a :class:`~isocorrect.geometry.Geometry` the later stages use."""
+
+    V: np.ndarray
+    beta_rad: np.ndarray
+
 
 @dataclass
 class _Evaluated:
@@ -225,6 +257,19 @@ def _sensitivities(model, unc: Uncertainty, pert, analytic, ev: _Evaluated):
     return derivs, pert_c, pert_beta
 
 
+def _variance(model, unc: Uncertainty, pert, analytic, kin, r, ev: _Evaluated, noise):
+    """∂C/∂R, the per-sample SD and the perturbed curves (corrected torque, limb angle).
+
+    The sensitivities are freed on return and ``ev.perturbed`` is emptied: each array
+    lives only as long as a later stage needs it.
+    """
+    gain = _reading_gain(model, kin, r, ev)
+    derivs, pert_c, pert_beta = _sensitivities(model, unc, pert, analytic, ev)
+    sd = np.sqrt(propagate(derivs, unc.cov) + (gain * noise.sd_nm) ** 2)
+    ev.perturbed = {}
+    return gain, sd, pert_c, pert_beta
+
+
 # -- stage 4: movements and their outcomes ------------------------------------------
 
 def _smoothing(peak_smooth_s: float, fs: float) -> dict:
@@ -253,7 +298,7 @@ def _movements(session, model, unc, kin, r, t, ev: _Evaluated, gain, noise, hs, 
     """Stages 4 and 5: the segmentation, the raw outcomes and the bounded table."""
     beta = ev.geom.beta_rad
     seg = segment(t, kin.alpha_dot_rad_s, ev.c, session.extra, noise_nm=noise.sd_nm,
-                  metadata=session.metadata)
+                  metadata=session.metadata, raw_torque_nm=r)
     warnings.extend(seg.warnings)
     evidence = session_table_evidence(session, seg)  # the file's gravity table, checked
     if evidence is not None:
@@ -294,7 +339,9 @@ def _bounded_table(model, unc: Uncertainty, kin, r, t, seg, c, beta, gain, noise
         cols.update(mc["rep_columns"])
         for row, (lo_r, hi_r) in zip(ratio_rows, mc["ratio_bounds"]):
             row["lo"], row["hi"] = lo_r, hi_r
-    # the bounds are built on the smoothed peak; the recorded peak lies within them too
+    # the bounds are built on the smoothed peak and bound the true peak; the recorded peak
+    # lies within them too: raising the upper bound to it only widens the interval (one
+    # side), so the coverage of the true peak stays at least the level (docs/segmentation.md)
     cols["peak_torque_hi_nm"] = np.maximum(cols["peak_torque_hi_nm"], cols["peak_torque_nm"])
     return _Table(cols, ratio_rows, mc, nonlin)
 
@@ -322,8 +369,8 @@ def _sample_columns(session, kin, t, r, ev: _Evaluated, sd, z, seg, mc) -> dict:
         "correction_factor": ev.geom.V,
         "gravity_residual_nm": ev.grav,
         "torque_corrected_nm": c,
-        "torque_lo_nm": c - z * sd,
-        "torque_hi_nm": c + z * sd,
+        "torque_lo_nm": c - z * sd if mc is None else mc["lo"],
+        "torque_hi_nm": c + z * sd if mc is None else mc["hi"],
         "torque_sd_nm": sd,
         "limb_angle_deg": beta / DEG,
         "limb_angle_file_deg": file_angle_deg(session.frame, beta / DEG),
@@ -332,8 +379,6 @@ def _sample_columns(session, kin, t, r, ev: _Evaluated, sd, z, seg, mc) -> dict:
         "phase": seg.phase,
         "constant_velocity": seg.constant_velocity.astype(np.int8),
     }
-    if mc is not None:
-        cols["torque_lo_nm"], cols["torque_hi_nm"] = mc["lo"], mc["hi"]
     return cols
 
 
@@ -445,17 +490,16 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     pert = perturbed_models(model, unc)
     analytic = _analytic(model, unc)
     ev = _evaluate(model, unc, pert, analytic, kin, r, fs)
+    ev.geom = _KeptGeometry(ev.geom.V, ev.geom.beta_rad)  # the rest of it is not used again
     warnings = list(session.warnings) + list(warnings or [])
     warnings.extend(gravity_warnings(session, model))
     sd_n, known, source = _noise(unc, ev.noise_nm, n, fs, warnings)
     noise = _Noise(sd_n, known, source, ev.tau if sd_n > 0 else 1.0)
-    gain = _reading_gain(model, kin, r, ev)
-    derivs, pert_c, pert_beta = _sensitivities(model, unc, pert, analytic, ev)
-    sd = np.sqrt(propagate(derivs, unc.cov) + (gain * noise.sd_nm) ** 2)
-
+    gain, sd, pert_c, pert_beta = _variance(model, unc, pert, analytic, kin, r, ev, noise)
     seg, raw_o, table = _movements(session, model, unc, kin, r, t, ev, gain, noise,
                                    [h for _, h in pert], pert_c, pert_beta,
                                    _smoothing(peak_smooth_s, fs), warnings)
+    del pert_c, pert_beta, gain  # each array is freed once nothing later needs it
     if table.mc is not None:
         sd = table.mc["sd"]
     if not noise.known and not unc.names:  # nothing the bounds could cover: none claimed
@@ -505,4 +549,5 @@ def correct_file(path, settings: ApplySettings) -> CorrectionResult:
 
 
 __all__ = ["correct_session", "correct_file", "load_session", "READABLE_EXTENSIONS",
+           "MAPPED_EXTENSIONS", "readable_by_default",
            "ISO_PEAK_SMOOTH_S"]

@@ -74,18 +74,35 @@ class CorrectionResult:
     def rep_records(self) -> list[dict[str, Any]]:
         """Per-movement rows as JSON-friendly dicts (NaN → None)."""
         keys = list(self.rep_columns)
-        n = len(self.rep_columns[keys[0]]) if keys else 0
-        out = []
-        for i in range(n):  # per movement
-            row = {}
-            for k in keys:
-                v = self.rep_columns[k][i]
-                v = v.item() if hasattr(v, "item") else v
-                if isinstance(v, float) and not math.isfinite(v):
-                    v = None
-                row[k] = v
-            out.append(row)
-        return out
+        if not keys:
+            return []
+        columns = [_plain_values(self.rep_columns[k]) for k in keys]
+        return [dict(zip(keys, row)) for row in zip(*columns)]
+
+
+def _plain_item(v):
+    """One value as a Python scalar, a non-finite float as None."""
+    v = v.item() if hasattr(v, "item") else v
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def _plain_values(col) -> list:
+    """A column as a list of Python scalars, non-finite floats as None.
+
+    Numeric, bool and text arrays convert in one ``tolist`` (whole-column masks find
+    the non-finite floats); any other column, value by value.
+    """
+    arr = col if isinstance(col, np.ndarray) else None
+    if arr is None or arr.ndim != 1 or arr.dtype.kind not in "fiubUS":
+        return [_plain_item(v) for v in col]
+    values = arr.tolist()
+    if arr.dtype.kind == "f":
+        for i in np.flatnonzero(~np.isfinite(arr)).tolist():
+            values[i] = None
+    return values
+
 
 def file_angle_deg(frame: dict, angle_model_deg):
     """An angle of the model frame in the file's own frame, degrees.

@@ -305,8 +305,11 @@ def verify_output(path: str | Path, prov: dict[str, Any] | None = None) -> str |
 
 # -- tables -------------------------------------------------------------------------------
 
-#: Rows formatted and written at a time: bounds the extra memory a write takes.
+#: Rows of a Parquet row group (each written from its own block of the columns).
 WRITE_BLOCK_ROWS = 500_000
+
+#: Rows of CSV formatted at a time: bounds the extra memory a write takes.
+CSV_BLOCK_ROWS = 32_768
 
 
 class _HashingFile:
@@ -358,39 +361,43 @@ def _arrow_table(cols: dict[str, np.ndarray], start: int = 0, stop: int | None =
     return pa.Table.from_arrays(arrays, names=names)
 
 
-def _write_csv_parallel(table, fh, min_rows: int = 200_000, header: bool = True) -> None:
-    """CSV of ``table`` into ``fh``: large tables are formatted in parts on several
-    threads (pyarrow releases the GIL), then written in order; same bytes as one pass."""
+def _csv_block(cols: dict[str, np.ndarray], lo: int, hi: int, header: bool) -> bytes:
+    """Rows ``lo:hi`` of ``cols`` as CSV bytes (the header too when ``header``)."""
     import io
-    from concurrent.futures import ThreadPoolExecutor
 
     import pyarrow.csv as pcsv
 
-    n = table.num_rows
-    parts = min(os.cpu_count() or 1, 4, max(1, n // min_rows))
-
-    def fmt(i: int, lo: int, hi: int) -> bytes:
-        buf = io.BytesIO()
-        opts = pcsv.WriteOptions(quoting_style="needed", include_header=header and i == 0)
-        pcsv.write_csv(table.slice(lo, hi - lo), buf, opts)
-        return buf.getvalue()
-
-    bounds = np.linspace(0, n, parts + 1).astype(int)
-    if parts <= 1:
-        fh.write(fmt(0, 0, n))
-        return
-    with ThreadPoolExecutor(max_workers=parts - 1) as ex:
-        later = [ex.submit(fmt, i, bounds[i], bounds[i + 1]) for i in range(1, parts)]
-        fh.write(fmt(0, 0, bounds[1]))
-        for f in later:
-            fh.write(f.result())
+    buf = io.BytesIO()
+    pcsv.write_csv(_arrow_table(cols, lo, hi), buf,
+                   pcsv.WriteOptions(quoting_style="needed", include_header=header))
+    return buf.getvalue()
 
 
 def _write_csv_blocks(cols: dict[str, np.ndarray], fh) -> None:
-    """CSV of ``cols`` into ``fh``, :data:`WRITE_BLOCK_ROWS` rows at a time."""
+    """CSV of ``cols`` into ``fh``, :data:`CSV_BLOCK_ROWS` rows at a time.
+
+    Blocks are formatted on a few threads (pyarrow releases the GIL) and written in
+    order, with at most one block per thread waiting: the same bytes as one pass, and
+    the extra memory of a write stays a few blocks whatever the table's length.
+    """
+    from collections import deque
+    from concurrent.futures import ThreadPoolExecutor
+
     n = _n_rows(cols)
-    for lo in range(0, max(n, 1), WRITE_BLOCK_ROWS):
-        _write_csv_parallel(_arrow_table(cols, lo, lo + WRITE_BLOCK_ROWS), fh, header=lo == 0)
+    starts = range(0, max(n, 1), CSV_BLOCK_ROWS)
+    threads = min(os.cpu_count() or 1, 4, len(starts))
+    if threads <= 1:
+        for lo in starts:
+            fh.write(_csv_block(cols, lo, lo + CSV_BLOCK_ROWS, lo == 0))
+        return
+    with ThreadPoolExecutor(max_workers=threads) as ex:
+        pending: deque = deque()
+        for lo in starts:
+            pending.append(ex.submit(_csv_block, cols, lo, lo + CSV_BLOCK_ROWS, lo == 0))
+            if len(pending) > threads:
+                fh.write(pending.popleft().result())
+        while pending:
+            fh.write(pending.popleft().result())
 
 
 def _csv_writer(cols, state: dict):

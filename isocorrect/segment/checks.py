@@ -57,15 +57,24 @@ def count_warnings(found: int, what: str, stated: dict[str, int]) -> list[str]:
             for source, count in stated.items() if count != found]
 
 
-def largest_torque_check(t: np.ndarray, c: np.ndarray, movement: np.ndarray) -> dict[str, Any]:
+#: The largest |torque| outside the movements must exceed the largest inside by this fraction
+#: of it (and by 3 noise SD) to be said: an edge sample of a flat plateau is not a finding.
+OUTSIDE_MARGIN = 0.01
+
+
+def largest_torque_check(t: np.ndarray, c: np.ndarray, movement: np.ndarray,
+                         noise_nm: float = 0.0) -> dict[str, Any]:
     """Where the file's largest |torque| lies against the scored movements.
 
     Parameters
     ----------
     t, c : ndarray
-        Sample times (s) and torque (N·m).
+        Sample times (s) and torque (N·m): the file's own reading.
     movement : ndarray of int
         Movement number per sample (0 outside).
+    noise_nm : float
+        Sensor-noise SD, N·m: a largest value within 3 SD (or :data:`OUTSIDE_MARGIN`)
+        of the largest inside is not said to lie outside.
 
     Returns
     -------
@@ -80,13 +89,15 @@ def largest_torque_check(t: np.ndarray, c: np.ndarray, movement: np.ndarray) -> 
     i = int(np.argmax(a))
     inside = movement > 0
     best_in = float(np.max(a[inside])) if np.any(inside) else float("nan")
-    outside = bool(movement[i] == 0 and (not np.isfinite(best_in) or a[i] > best_in))
+    margin = max(3.0 * float(noise_nm), OUTSIDE_MARGIN * best_in) if np.isfinite(best_in) else 0
+    outside = bool(movement[i] == 0 and (not np.isfinite(best_in) or a[i] > best_in + margin))
     return {"largest_nm": float(a[i]), "largest_time_s": float(t[i]),
             "largest_in_movements_nm": best_in, "outside": outside and bool(np.any(inside))}
 
 
 def cross_checks(t: np.ndarray, c: np.ndarray, movement: np.ndarray, found: int, what: str,
-                 metadata: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
+                 metadata: dict[str, Any], noise_nm: float = 0.0
+                 ) -> tuple[dict[str, Any], list[str]]:
     """The cross-checks and their warnings.
 
     Parameters
@@ -99,6 +110,8 @@ def cross_checks(t: np.ndarray, c: np.ndarray, movement: np.ndarray, found: int,
         ``repetitions`` or ``isometric contractions``.
     metadata : dict
         As :func:`stated_counts`.
+    noise_nm : float
+        As :func:`largest_torque_check`.
 
     Returns
     -------
@@ -106,7 +119,7 @@ def cross_checks(t: np.ndarray, c: np.ndarray, movement: np.ndarray, found: int,
     """
     stated = stated_counts(metadata)
     warnings = count_warnings(found, what, stated)
-    big = largest_torque_check(t, c, movement)
+    big = largest_torque_check(t, c, movement, noise_nm)
     if big["outside"]:
         warnings.append(
             f"the largest |torque| ({big['largest_nm']:.1f} N·m at {big['largest_time_s']:.2f} s)"

@@ -86,7 +86,8 @@ def still_torque(t: np.ndarray, c: np.ndarray, still: np.ndarray, noise_nm: floa
     s, e = s[keep], e[keep]
     if s.size:
         # a run that straddles a contraction's rise or fall sits near the limit, not at rest
-        med_abs = np.array([np.median(a[i:j]) for i, j in zip(s, e)])
+        lab = label(n, s, e)
+        med_abs = label_median(a[lab > 0], lab[lab > 0] - 1, s.size, np.zeros(s.size))
         calm = med_abs < 0.5 * limit
         if calm.any():
             s, e = s[calm], e[calm]

@@ -149,7 +149,8 @@ def _targets(mv: Movements, movement: np.ndarray, speed_dps: np.ndarray, moving:
 
 
 def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = None, *,
-            noise_nm: float = 0.0, metadata: dict[str, Any] | None = None) -> Segmentation:
+            noise_nm: float = 0.0, metadata: dict[str, Any] | None = None,
+            raw_torque_nm=None) -> Segmentation:
     """Split a session into movements and label every sample (docs/segmentation.md).
 
     Parameters
@@ -166,6 +167,9 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     metadata : dict, optional
         ``Session.metadata``: ``speeds_dps``, ``program``, ``repetitions`` and the
         counts the file states (:func:`isocorrect.segment.checks.stated_counts`).
+    raw_torque_nm : ndarray, optional
+        The file's own reading, N·m, when ``torque_nm`` is the corrected torque: the
+        largest-|torque| cross-check compares the file's values (default: ``torque_nm``).
 
     Returns
     -------
@@ -200,7 +204,8 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     phase_arr = np.asarray(PHASES)[code]
     found = int(np.unique(m_rep[m_rep > 0]).size)
     what = "isometric contractions" if mv.size and np.all(mv.kind == "iso") else "repetitions"
-    checks, check_warns = cross_checks(t, c, movement, found, what, metadata)
+    q = c if raw_torque_nm is None else np.asarray(raw_torque_nm, float)
+    checks, check_warns = cross_checks(t, q, movement, found, what, metadata, noise_nm)
     return Segmentation(phase=phase_arr, rep=rep_arr, movement=movement,
                         constant_velocity=const, starts=mv.start.astype(int),
                         stops=mv.stop.astype(int), movement_rep=m_rep.astype(int),

@@ -147,15 +147,32 @@ def load_c3d_map(path) -> C3DMap:
     return c3d_map_from_dict(d, source=str(p))
 
 
-def find_map(path: Path | None) -> C3DMap | None:
-    """The map beside a C3D file (``NAME.c3d.toml``, else ``c3d-map.toml``), if any."""
+def map_path(path: Path | None) -> Path | None:
+    """Where the map beside a C3D file is (``NAME.c3d.toml``, else ``c3d-map.toml``).
+
+    Parameters
+    ----------
+    path : Path or None
+        The C3D file.
+
+    Returns
+    -------
+    Path or None
+        The first of :data:`MAP_NAMES` that is a file; None when there is none.
+    """
     if path is None:
         return None
     for pattern in MAP_NAMES:
-        cand = path.with_name(pattern.format(stem=path.stem))
+        cand = Path(path).with_name(pattern.format(stem=Path(path).stem))
         if cand.is_file():
-            return load_c3d_map(cand)
+            return cand
     return None
+
+
+def find_map(path: Path | None) -> C3DMap | None:
+    """The map beside a C3D file (``NAME.c3d.toml``, else ``c3d-map.toml``), if any."""
+    where = map_path(path)
+    return None if where is None else load_c3d_map(where)
 
 
 def as_c3d_map(spec) -> C3DMap | None:
@@ -346,5 +363,4 @@ def read_c3d(raw: RawInput, *, c3d_map: C3DMap | None = None, columns=None, unit
 
 
 __all__ = ["C3DMap", "Channel", "read_c3d", "load_c3d_map", "c3d_map_from_dict", "find_map",
-           "as_c3d_map",
-           "C3D_MAGIC_BYTE"]
+           "map_path", "as_c3d_map", "C3D_MAGIC_BYTE"]

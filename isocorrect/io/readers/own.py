@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from isocorrect.io.arrow import to_numpy
+from isocorrect.io.inputs import FIRST_BLOCK, binary_head
 from isocorrect.io.session import Session, angle_range_warning, session_from_frame
 from isocorrect.io.write import PROVENANCE_PREFIX, file_sha256, sidecar_path
 
@@ -29,6 +30,9 @@ _WANTED = (*OWN_COLUMNS, "reference_torque_nm", "limb_angle_deg", "set", "rep", 
 
 #: Columns whose cells must be finite numbers (when present).
 _ROLE_COLUMNS = (*OWN_COLUMNS, "reference_torque_nm", "limb_angle_deg")
+
+#: Longest header or ``#`` line looked at, bytes (a longer one is not an own table's).
+_LONGEST_LINE = 1 << 20
 
 #: The frame of every own table: the model frame.
 OWN_FRAME = {"name": "model", "sign": 1.0, "zero_deg": 0.0,
@@ -54,8 +58,13 @@ def own_layout_header(path: Path) -> tuple[int, dict] | None:
         return None
     try:
         with open(path, "rb") as fh:
+            if binary_head(fh.read(FIRST_BLOCK)):  # judged from its first block, not read whole
+                return None
+            fh.seek(0)
             skip, prov = 0, {}
-            for raw in fh:
+            for raw in iter(lambda: fh.readline(_LONGEST_LINE), b""):
+                if len(raw) >= _LONGEST_LINE and not raw.endswith(b"\n"):
+                    return None
                 if raw.startswith(b"#"):
                     line = raw.decode("utf-8", "replace")
                     if line.startswith(PROVENANCE_PREFIX):
