@@ -141,7 +141,7 @@ class _Evaluated:
     """The inverse at the stated parameters, and what the perturbed models gave."""
 
     c: np.ndarray
-    geom: object
+    geom: _KeptGeometry
     grav: np.ndarray
     perturbed: dict = field(default_factory=dict)
     noise_nm: float | None = None
@@ -189,8 +189,9 @@ def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs) -> _Evaluated
             return estimate_noise_sd(r_noise, fs, speed_dps=v_noise)
         if what == "tau":  # the noise's correlation length (work and power bounds)
             return noise_correlation_samples(r_noise, fs, speed_dps=v_noise)
-        if what == "geometry":
-            return m_i.geometry(kin.alpha_rad)
+        if what == "geometry":  # only V and β are used again: the rest is freed at once
+            g = m_i.geometry(kin.alpha_rad)
+            return _KeptGeometry(g.V, g.beta_rad)
         if what == "beta":
             return m_i.inverse_and_limb_angle(kin, r)
         return m_i.inverse(kin, r)
@@ -490,7 +491,6 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     pert = perturbed_models(model, unc)
     analytic = _analytic(model, unc)
     ev = _evaluate(model, unc, pert, analytic, kin, r, fs)
-    ev.geom = _KeptGeometry(ev.geom.V, ev.geom.beta_rad)  # the rest of it is not used again
     warnings = list(session.warnings) + list(warnings or [])
     warnings.extend(gravity_warnings(session, model))
     sd_n, known, source = _noise(unc, ev.noise_nm, n, fs, warnings)
