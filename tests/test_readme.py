@@ -39,3 +39,52 @@ def test_api_page_python_example_runs(root):
     assert np.allclose(first["model"].inverse(first["kin"], first["reading"]), 100.0)
     reps = env["result"].reps
     assert len(reps) == 6 and np.all(np.abs(reps["peak_torque_nm"] - 150) < 2.5)
+
+
+_NUMBER = re.compile(r"[-−]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def _same_line(expected: str, actual: str) -> bool:
+    """The same words, and numbers within 5 % (or 0.02) of the pasted ones."""
+    if _NUMBER.sub("#", expected) != _NUMBER.sub("#", actual):
+        return False
+    for e, a in zip(_NUMBER.findall(expected), _NUMBER.findall(actual)):
+        e, a = float(e.replace("−", "-")), float(a.replace("−", "-"))
+        if abs(e - a) > max(0.05 * abs(e), 0.02):
+            return False
+    return True
+
+
+def _shell_blocks(text: str):
+    """(argv, pasted output lines) of each ``$ isocorrect …`` block."""
+    import shlex
+
+    for block in re.findall(r"```\n(\$ isocorrect .*?)```", text, re.S):
+        lines = block.splitlines()
+        cmd = lines.pop(0)[2:]
+        while cmd.endswith("\\"):
+            cmd = cmd[:-1] + lines.pop(0)
+        yield shlex.split(cmd)[1:], [ln for ln in lines if ln.strip()]
+
+
+def test_tutorial_two_effect_example_runs_and_prints_what_it_shows(root, tmp_path, capsys,
+                                                                  monkeypatch):
+    """Tutorial §6: the simulate and diagnose commands run, and print the pasted output
+    (every line, in any order, numbers within 5 %)."""
+    from _cli import run
+
+    text = (root / "docs" / "tutorial.md").read_text(encoding="utf-8")
+    section = text.split("## 6. Two effects at once")[1].split("\n## ")[0]
+    blocks = list(_shell_blocks(section))
+    assert [b[0][0] for b in blocks] == ["simulate", "diagnose"]
+    monkeypatch.chdir(tmp_path)
+    for argv, pasted in blocks:
+        code, out, err = run(argv, capsys)
+        assert code == 0, err
+        actual = (out + err).splitlines()
+        unused = list(actual)
+        for line in pasted:
+            hit = next((a for a in unused if _same_line(line, a)), None)
+            assert hit is not None, f"{argv[0]}: not printed: {line!r}"
+            unused.remove(hit)
+    assert "explained: friction + strap" in section

@@ -103,7 +103,8 @@ def diagnose_hint(run_path: Path, spec: str, set_, free, effect_files,
     return "next: " + " ".join(parts) + "   # which effect is missing?"
 
 
-def write_extras(ladder, report, run, stages, rows, prov, summary, candidates=None) -> None:
+def write_extras(ladder, report, run, stages, rows, prov, summary, candidates=None,
+                 stop=None) -> None:
     """The ladder JSON and the HTML report, where asked for."""
     from isocorrect.diagnose.ladder import ladder_document
     from isocorrect.io.write import to_plain, write_json
@@ -115,6 +116,8 @@ def write_extras(ladder, report, run, stages, rows, prov, summary, candidates=No
         from isocorrect.diagnose.report import write_report
 
         kw = {} if candidates is None else {"candidates": candidates}
+        if stop is not None:
+            kw["stop"] = stop
         out = write_report(report, run, stages, prov=prov, ladder=rows, summary=summary, **kw)
         message(f"wrote {out} and its PNG figures")
 

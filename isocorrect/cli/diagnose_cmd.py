@@ -70,6 +70,7 @@ def diagnose(
         render.candidates(d, print)
     write_extras(ladder, report, run, [(s.model.spec, s.comparison) for s in d.steps],
                  [s.row() for s in d.steps], prov, d.words,
-                 candidates=[c.to_dict() for c in d.candidates if c.fit is not None])
+                 candidates=[c.to_dict() for c in d.candidates if c.fit is not None],
+                 stop=d.stop)
     if d.explained:
         message(apply_hint(d.final.model, effect_files=effect_file or ()))

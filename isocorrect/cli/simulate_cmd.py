@@ -42,13 +42,22 @@ def simulate(
     effects: str = typer.Option("offset", metavar="NAMES", help="Effects: offset,gravity,inertia,strap,friction or a --effect-file effect (',' or '+')."),
     effect_file: Optional[List[Path]] = O.EFFECT_FILE,
     set_: Optional[List[str]] = O.set_option("E=0.1 --set phi_deg=90"),
+    arm_length_cm: Optional[float] = O.arm_length_cm(detail="default 40 cm"),
     fmt: Optional[str] = O.FORMAT,
 ) -> None:
     from isocorrect.cli import checks
 
     checks.out_file(out, (".csv", ".parquet", ".pq", ""), fmt=fmt, allow_stdout=True)
+    checks.positive("--arm-length-cm", arm_length_cm)
+    values = parse_set(set_)
+    if arm_length_cm is not None:
+        if "arm_length_m" in values:
+            from isocorrect.errors import UsageError
+
+            raise UsageError("give the arm length once: --arm-length-cm or --set arm_length_m")
+        values["arm_length_m"] = arm_length_cm / 100.0
     with plugin_effects(effect_file):
-        _simulate(out, fmt, effects, set_, effect_file, dict(
+        _simulate(out, fmt, effects, values, effect_file, dict(
             protocol=protocol.lower(), range_deg=tuple(range_deg),
             speeds_dps=list(speed_dps) if speed_dps else [60.0],
             torques_nm=list(torque_nm) if torque_nm else [50.0],
@@ -58,13 +67,13 @@ def simulate(
             ramp_s=ramp_s))
 
 
-def _simulate(out: Path, fmt, effects: str, set_, effect_files, spec_args: dict) -> None:
+def _simulate(out: Path, fmt, effects: str, values: dict, effect_files, spec_args: dict) -> None:
     """Write the session: the model, the simulation, the file and what to do next."""
     from isocorrect.io.write import check_output_path, output_format, provenance, write_table
     from isocorrect.model import Model
     from isocorrect.simulation import SimulationSpec, simulate_session, spec_record
 
-    model = Model(effects, **parse_set(set_))
+    model = Model(effects, **values)
     spec = SimulationSpec(**spec_args).check()
     output_format(out, fmt)  # before the work: .xlsx and friends are refused
     if str(out) != "-":

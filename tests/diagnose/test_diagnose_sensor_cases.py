@@ -1,0 +1,83 @@
+"""diagnose on sensor errors and a far weighing, with values and seeds of their own (not
+those of test_diagnose_stopping.py): a torque-gain error and an angle-encoder zero error
+are named, or reported as not separable together with the run that would separate them;
+a limb weighed far from horizontal is found as gravity with its weighing angle. The runs
+carry no provenance: everything comes from the samples."""
+
+from __future__ import annotations
+
+import pytest
+
+from isocorrect import Model, SimulationSpec, effects as fx, simulate_session
+from isocorrect.diagnose.compare import fit_params
+from isocorrect.diagnose.diagnose import diagnose_run
+from isocorrect.diagnose.run import run_from_session
+from isocorrect.io.session import session_from_frame
+
+
+def _run(model, **spec):
+    kw = dict(reps=4, noise_nm=0.2, lowpass_hz=15.0)
+    kw.update(spec)
+    df = simulate_session(model, SimulationSpec(**kw))
+    s = session_from_frame(df)
+    s.provenance = {}
+    s.extra["acceleration_deg_s2"] = df["acceleration_deg_s2"].to_numpy()
+    return run_from_session(s)
+
+
+def _holds(params, name, truth, turn: float = 0.0):
+    """The 95 % interval holds the truth (for an angle, ``turn`` = 360: up to whole turns)."""
+    lo, hi = params[name]["ci95"]
+    if turn:
+        k = round((params[name]["value"] - truth) / turn)
+        lo, hi = lo - k * turn, hi - k * turn
+    return lo <= truth <= hi
+
+
+def _named_or_not_separable(d, effect, truths):
+    """The effect is named with the truth inside its 95 % intervals, or the diagnosis says
+    the run cannot separate it and names the run that would."""
+    if d.explained:
+        assert effect in d.explanation
+        p = fit_params(d.final.fit)
+        for name, value in truths.items():
+            assert _holds(p, name, value), (name, p[name], value)
+        return
+    assert d.stop["reason"] in ("tie", "outside")
+    runs = {fx.CATALOGUE[effect].identified_by}
+    if d.stop["tie"]:
+        assert effect in [t["effect"] for t in d.stop["tie"]]
+        runs |= {t["identified_by"] for t in d.stop["tie"]}
+        assert all(t["identified_by"] for t in d.stop["tie"])
+    text = " ".join(d.words)
+    assert "separa" in text and any(r in text for r in runs), d.words
+
+
+def test_a_torque_gain_error_below_one_is_named_or_not_separable():
+    truth = Model("offset+torque_gain", E=0.09, phi_deg=80, torque_gain_error=-0.025)
+    d = diagnose_run(_run(truth, speeds_dps=[60, 240], torques_nm=[15, 50], seed=42),
+                     Model("offset"))
+    _named_or_not_separable(d, "torque_gain", {"torque_gain_error": -0.025, "E": 0.09})
+    assert d.explanation != ["gravity"]
+
+
+def test_a_negative_encoder_zero_with_a_limb_is_named_or_not_separable():
+    truth = Model("offset+gravity+angle_zero", E=0.07, phi_deg=110, limb_mass_kg=3.5,
+                  limb_com_m=0.2, gravity_model="perfect", angle_zero_deg=-2.5)
+    d = diagnose_run(_run(truth, speeds_dps=[90], torques_nm=[15, 45], seed=41),
+                     Model("offset"))
+    assert not (d.explained and d.explanation == ["gravity"])
+    _named_or_not_separable(d, "angle_zero", {"angle_zero_deg": -2.5, "limb_mass_kg": 3.5})
+
+
+@pytest.mark.parametrize("weigh_deg, seed", [(-60.0, 43)])
+def test_a_far_weighing_is_gravity_with_its_angle(weigh_deg, seed):
+    truth = Model("offset+gravity", E=0.06, phi_deg=120, limb_mass_kg=3.8, limb_com_m=0.2,
+                  gravity_model="weigh", weigh_angle_deg=weigh_deg)
+    d = diagnose_run(_run(truth, speeds_dps=[90], torques_nm=[15, 45], seed=seed),
+                     Model("offset"))
+    assert d.explained and d.explanation == ["gravity"], d.words
+    assert d.steps[-1].variant == "weigh"
+    p = fit_params(d.final.fit)
+    assert _holds(p, "weigh_angle_deg", weigh_deg, turn=360.0), p["weigh_angle_deg"]
+    assert not any("strap" == c for c in d.explanation)
