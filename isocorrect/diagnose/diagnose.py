@@ -51,6 +51,7 @@ from isocorrect.diagnose.compare import (REACH_FACTOR, Comparison, at_noise_floo
                                          whiteness)
 from isocorrect.diagnose.run import Run
 from isocorrect.diagnose.signatures import describe_residual
+from isocorrect.diagnose.weighing import equivalent_weigh_angles
 from isocorrect.errors import FitError, ParameterError
 from isocorrect.model import Model
 
@@ -137,6 +138,9 @@ class Diagnosis:
     noise_floor_nm: float
     notes: list[str] = field(default_factory=list)
     stop: dict[str, Any] = field(default_factory=dict)
+    #: A one-angle gravity weighing in the final model: every angle in the run's range that
+    #: fits equally well (:mod:`.weighing`); None otherwise.
+    weigh_angles_deg: list[float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -158,6 +162,7 @@ class Diagnosis:
             "summary": self.words,
             "base": self.base.to_dict(),
             "notes": self.notes,
+            "weigh_angles_deg": self.weigh_angles_deg,
         }
 
 
@@ -421,10 +426,31 @@ def diagnose_run(run: Run, model: Model, *, fixed: Sequence[str] = (),
                                             effects=final.model.effects, structured=True)
     explained = stop["reason"] == "explained"
     words = _summary(base, final, ranked, added, stop, noise.sd_nm)
+    weigh = _weigh_angles(run, final.model)
+    if weigh is not None:
+        words.append(_weigh_words(weigh, final.model.params["weigh_angle_deg"]))
     return Diagnosis(base=base, base_cv_rms_nm=base_cv, candidates=ranked, steps=ladder,
                      explained=explained, explanation=added if explained else [],
                      words=words, final=final, noise_floor_nm=noise.sd_nm,
-                     notes=list(base.notes), stop=stop)
+                     notes=list(base.notes), stop=stop, weigh_angles_deg=weigh)
+
+
+def _weigh_angles(run: Run, model: Model) -> list[float] | None:
+    """The weighing angles in the run's range equivalent to the fitted one (weigh form)."""
+    p = model.params
+    if "gravity" not in model.names or p.get("gravity_model") != "weigh":
+        return None
+    return equivalent_weigh_angles(p, float(np.min(run.alpha_deg)), float(np.max(run.alpha_deg)))
+
+
+def _weigh_words(angles: Sequence[float], fitted_deg: float) -> str:
+    if len(angles) == 1:
+        return (f"gravity weighed at one angle: {angles[0]:.1f}°, the only angle in the run's "
+                f"range with the fitted weighing scale (fitted as {fitted_deg:.1f}°)")
+    listed = ", ".join(f"{a:.1f}°" for a in angles) or "none in the run's range"
+    return (f"gravity weighed at one angle: the run fixes only the weighing's scale, which "
+            f"these angles share: {listed} (fitted as {fitted_deg:.1f}°); the ergometer's "
+            "record of where it weighed the limb tells them apart")
 
 
 def _summary(base, final, ranked, added, stop, floor) -> list[str]:

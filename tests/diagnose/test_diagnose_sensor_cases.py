@@ -6,6 +6,7 @@ carry no provenance: everything comes from the samples."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from isocorrect import Model, SimulationSpec, effects as fx, simulate_session
@@ -72,6 +73,8 @@ def test_a_negative_encoder_zero_with_a_limb_is_named_or_not_separable():
 
 @pytest.mark.parametrize("weigh_deg, seed", [(-60.0, 43)])
 def test_a_far_weighing_is_gravity_with_its_angle(weigh_deg, seed):
+    """The run fixes only the weighing's scale: the diagnosis names gravity weighed at one
+    angle and lists the angles in the run's range with that scale, the truth among them."""
     truth = Model("offset+gravity", E=0.06, phi_deg=120, limb_mass_kg=3.8, limb_com_m=0.2,
                   gravity_model="weigh", weigh_angle_deg=weigh_deg)
     d = diagnose_run(_run(truth, speeds_dps=[90], torques_nm=[15, 45], seed=seed),
@@ -79,5 +82,36 @@ def test_a_far_weighing_is_gravity_with_its_angle(weigh_deg, seed):
     assert d.explained and d.explanation == ["gravity"], d.words
     assert d.steps[-1].variant == "weigh"
     p = fit_params(d.final.fit)
-    assert _holds(p, "weigh_angle_deg", weigh_deg, turn=360.0), p["weigh_angle_deg"]
-    assert not any("strap" == c for c in d.explanation)
+    assert _holds(p, "limb_mass_kg", 3.8)
+    angles = d.weigh_angles_deg
+    assert angles and all(-90.0 <= a <= 0.0 for a in angles)
+    near = min(angles, key=lambda a: abs(a - weigh_deg))
+    assert abs(near - weigh_deg) < 3.0, angles
+    assert f"{near:.1f}°" in " ".join(d.words)
+    assert d.to_dict()["weigh_angles_deg"] == angles
+
+
+def test_equivalent_weighing_angles_share_one_scale():
+    """Each angle returned has the fitted angle's scale V cos β / cos α_w (computed here with
+    the geometry module, one angle at a time), and no other angle in the range has it."""
+    import math
+
+    from isocorrect.diagnose.weighing import equivalent_weigh_angles
+
+    E, phi, arm = 0.06, 120.0, 0.4
+    params = {"E": E, "phi_deg": phi, "arm_length_m": arm, "weigh_angle_deg": -60.0}
+    angles = equivalent_weigh_angles(params, -90.0, 0.0)
+    assert len(angles) == 2 and any(abs(a + 60.0) < 0.01 for a in angles)
+
+    def scale(a_deg):
+        from isocorrect.geometry import Geometry
+
+        g = Geometry.at(np.array([math.radians(a_deg)]), E, math.radians(phi), arm)
+        return g.V[0] * math.cos(g.beta_rad[0]) / math.cos(math.radians(a_deg))
+
+    for a in angles:
+        assert scale(a) == pytest.approx(scale(-60.0), abs=1e-6)
+    # and nowhere else in the range: the scale minus the target changes sign only there
+    grid = np.linspace(-89.0, -0.5, 400)
+    d = np.array([scale(a) - scale(-60.0) for a in grid])
+    assert np.count_nonzero(np.diff(np.sign(d))) == 2
