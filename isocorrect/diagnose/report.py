@@ -78,14 +78,15 @@ def whiteness_rows(stages: Sequence[tuple[str, Any]], stop: dict[str, Any] | Non
         w = comp.whiteness
         rows.append({"model": label, "test": "display (compare)", "Q": w["q"], "lags": w["lags"],
                      "p": w["p_value"], "samples tested": f"{w['n']} (one in {w['step']})",
-                     "effective n": comp.noise.n_eff(len(comp.residual_nm)), "level": 0.01,
+                     "effective n": round(comp.noise.n_eff(len(comp.residual_nm))), "level": 0.01,
                      "result": _yes(w["white"])})
     if stop and stop.get("whiteness") and stages:
         w = stop["whiteness"]
         rows.append({"model": stages[-1][0], "test": "stopping rule", "Q": w["q"],
                      "lags": w["lags"], "p": w["p_value"],
                      "samples tested": f"{w['n']} (one in {w['step']})",
-                     "effective n": stop.get("n_eff", ""), "level": stop["white_p_level"],
+                     "effective n": round(stop["n_eff"]) if "n_eff" in stop else "",
+                     "level": stop["white_p_level"],
                      "result": _yes(stop["white"])})
     return rows
 

@@ -173,9 +173,9 @@ def test_the_page_shows_whiteness_stop_and_tie(page_with_tie):
     white = _section(text, "whiteness")
     w = comp.whiteness
     assert f"{w['q']:.4g}" in white and f"{w['n']} (one in {w['step']})" in white
-    assert f"{comp.noise.n_eff(len(comp.residual_nm)):.4g}" in white
+    assert f"<td>{round(comp.noise.n_eff(len(comp.residual_nm)))}</td>" in white
     sw = stop["whiteness"]
-    assert f"{sw['q']:.4g}" in white and f"{stop['n_eff']:.4g}" in white
+    assert f"{sw['q']:.4g}" in white and f"<td>{round(stop['n_eff'])}</td>" in white
     assert "stopping rule" in white and "FAIL" in white  # the strap is missing: not white
     assert not stop["white"]
     why = _section(text, "stop")
@@ -221,7 +221,8 @@ def test_diagnose_report_carries_the_json_values(tmp_path, capsys):
     text = (tmp_path / "rep" / "report.html").read_text(encoding="utf-8")
     assert STOP_WORDS[stop["reason"]] in _section(text, "stop")
     white = _section(text, "whiteness")
-    assert f"{stop['whiteness']['q']:.4g}" in white and f"{stop['n_eff']:.4g}" in white
+    assert f"{stop['whiteness']['q']:.4g}" in white
+    assert f"<td>{round(stop['n_eff'])}</td>" in white
     assert ("No tie" in _section(text, "tie")) == (stop["tie"] is None)
 
 
