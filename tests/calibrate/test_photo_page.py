@@ -10,13 +10,12 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
-import os
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from _browser import ARGS, CHROMIUM, need_browser
 from _cli import run
 from isocorrect.calibrate import points as PT
 from isocorrect.calibrate.schema import load_calibration
@@ -27,29 +26,10 @@ _spec = importlib.util.spec_from_file_location("make_photo_sample",
 MPS = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(MPS)
 
-CHROMIUM = os.environ.get("ISOCORRECT_CHROMIUM") or shutil.which("chromium") or \
-    ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-
-
-def _need_browser():
-    why = None
-    try:
-        import playwright.sync_api  # noqa: F401
-    except ImportError:
-        why = "Playwright's Python package is not installed (pip install playwright)"
-    if why is None and CHROMIUM is None:
-        why = "no chromium on PATH (apt-get install -y chromium)"
-    if why is not None:
-        if os.environ.get("ISOCORRECT_REQUIRE_BROWSER") == "1":
-            pytest.fail(f"browser required (ISOCORRECT_REQUIRE_BROWSER=1): {why}")
-        pytest.skip(why)
-
 
 @pytest.fixture(scope="module")
 def browser():
-    _need_browser()
+    need_browser()
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:

@@ -14,14 +14,13 @@ from __future__ import annotations
 
 import html
 import json
-import os
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from _browser import ARGS, CHROMIUM, need_browser
 from _cli import run as run_cli
 from isocorrect import Model, SimulationSpec, simulate_session
 from isocorrect.diagnose.compare import compare_model
@@ -32,10 +31,6 @@ from isocorrect.diagnose.report import STOP_WORDS, write_report
 from isocorrect.diagnose.run import run_from_session
 from isocorrect.io.session import session_from_frame
 
-CHROMIUM = os.environ.get("ISOCORRECT_CHROMIUM") or shutil.which("chromium") or \
-    ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 TRUTH = Model("offset+strap", E=0.08, phi_deg=100, strap_k_n_per_m=700, strap_angle_deg=-90)
 SPEC = dict(reps=3, noise_nm=0.2, lowpass_hz=15.0, speeds_dps=[60], torques_nm=[10, 30],
             seed=31)
@@ -228,22 +223,9 @@ def test_diagnose_report_carries_the_json_values(tmp_path, capsys):
 
 # -- in a browser -----------------------------------------------------------------------
 
-def _need_browser():
-    why = None
-    try:
-        import playwright.sync_api  # noqa: F401
-    except ImportError:
-        why = "Playwright's Python package is not installed (pip install playwright)"
-    if why is None and CHROMIUM is None:
-        why = "no chromium on PATH (apt-get install -y chromium)"
-    if why is not None:
-        if os.environ.get("ISOCORRECT_REQUIRE_BROWSER") == "1":
-            pytest.fail(f"browser required (ISOCORRECT_REQUIRE_BROWSER=1): {why}")
-        pytest.skip(why)
-
 
 def test_the_page_in_chromium_shows_every_figure(page_with_tie, tmp_path):
-    _need_browser()
+    need_browser()
     from playwright.sync_api import sync_playwright
 
     out, _, _ = page_with_tie
