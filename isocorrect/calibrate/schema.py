@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect.errors import InputError
-from isocorrect.io.inputs import check_regular
+from isocorrect.io.inputs import check_regular, parse_document
 from isocorrect.io.write import to_plain
 
 #: The schema version this isocorrect writes and reads.
@@ -296,19 +296,7 @@ def _clean(obj: Any) -> Any:
 def loads_calibration(text: str, fmt: str, path: str | Path | None = None) -> Calibration:
     """Parse calibration text (``toml`` or ``json``)."""
     where = None if path is None else str(path)
-    if fmt == "json":
-        try:
-            doc = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(f"not valid JSON: {exc.msg}", path=where, line=exc.lineno,
-                             column=exc.colno) from None
-    else:
-        import tomllib
-
-        try:
-            doc = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"not valid TOML: {exc}", path=where) from None
+    doc = parse_document(text, "json" if fmt == "json" else "toml", where)
     return Calibration.from_dict(doc, path=path)
 
 

@@ -270,7 +270,9 @@ def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: boo
         return out
     as_dir = os.path.isdir(out) or out_is_dir  # (an unusable path is refused when written)
     if as_dir:
-        out.mkdir(parents=True, exist_ok=True)
+        from isocorrect.io.atomic import make_output_folder
+
+        make_output_folder(out)
         ext = ".parquet" if (fmt or "").lower() == "parquet" else ".csv"
         from isocorrect.io.privacy import public_file_name
 

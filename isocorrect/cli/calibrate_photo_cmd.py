@@ -53,6 +53,7 @@ def calibrate_photo(
     from isocorrect.errors import InputError, UsageError
     from isocorrect.io.inputs import check_regular
     from isocorrect.io.privacy import public_file_name
+    from isocorrect.io.atomic import check_output_folder, make_output_folder
     from isocorrect.io.write import atomic_write
 
     if not (math.isfinite(arm_length_cm) and arm_length_cm > 0):
@@ -72,8 +73,7 @@ def calibrate_photo(
         conds = conds * len(photos)
     if conds and (len(conds) != len(photos) or any(c not in ("rest", "effort") for c in conds)):
         raise UsageError("--condition: rest or effort, once for all photos or once per photo")
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: not a folder")
+    check_output_folder(out)
     items = []
     for p in photos:
         if not os.path.lexists(p):
@@ -92,7 +92,7 @@ def calibrate_photo(
                           conditions=conds, version=__version__)
     except ValueError as exc:
         raise InputError(str(exc)) from None
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_folder(out)
     target = out / PAGE_NAME
     atomic_write(target, lambda tmp: tmp.write_text(html, encoding="utf-8"))
     typer.echo(str(target))

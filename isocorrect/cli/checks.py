@@ -12,6 +12,9 @@ from pathlib import Path
 
 from isocorrect.errors import UsageError
 
+#: The names an option may be typed with, where more than one (``-o`` for ``--out``).
+_ALIASES = {"--out": ("--out", "-o")}
+
 
 def _number(flag: str, value) -> float:
     try:
@@ -33,6 +36,48 @@ def finite(flag: str, value) -> None:
     """``value`` (if given) is a finite number."""
     if value is not None:
         _number(flag, value)
+
+
+def sampling_rate(flag: str, value) -> None:
+    """``value`` (if given) is a sampling rate a recording can have
+    (:data:`isocorrect.io.session.RATE_RANGE_HZ`)."""
+    if value is None:
+        return
+    from isocorrect.io.session import RATE_RANGE_HZ
+
+    x = _number(flag, value)
+    lo, hi = RATE_RANGE_HZ
+    if not lo <= x <= hi:
+        raise UsageError(f"{flag} {value:g}: give a sampling rate from {lo:g} to {hi:g} Hz")
+
+
+def typed(flag: str, value) -> str:
+    """``value`` as the user typed it after ``flag`` (``--out x.csv/`` keeps its '/', which
+    a path loses), else ``str(value)``."""
+    text = str(value)
+    from isocorrect.cli.common import STATE
+
+    argv = STATE.get("argv") or []
+    names = _ALIASES.get(flag, (flag,))
+    for i, a in enumerate(argv):
+        raw = None
+        if a in names and i + 1 < len(argv):
+            raw = argv[i + 1]
+        elif "=" in a and a.split("=", 1)[0] in names:
+            raw = a.split("=", 1)[1]
+        if raw is not None and raw.endswith(("/", "\\")) and \
+                os.path.normpath(raw) == os.path.normpath(text):
+            return raw
+    return text
+
+
+def file_not_folder(flag: str, value, named: str) -> str:
+    """The text of ``value`` (as typed); refused when it names a folder (ends with '/' or
+    is one): a file is written there, never a folder's worth."""
+    text = typed(flag, value)
+    if text.endswith(("/", "\\")) or os.path.isdir(text):
+        raise UsageError(f"{flag} {text}: names a folder; give a file name ({named})")
+    return text
 
 
 def at_least(flag: str, value, low: int) -> None:
@@ -58,13 +103,11 @@ def out_file(out, suffixes: tuple[str, ...], *, fmt: str | None = None,
     if out is None:
         return
     named = " or ".join(x for x in suffixes if x)
-    text = str(out)
-    if text == "-":
+    if str(out) == "-":
         if not allow_stdout:
             raise UsageError("--out -: this command writes a file; give its name")
         return
-    if text.endswith(("/", "\\")) or os.path.isdir(text):
-        raise UsageError(f"--out {text}: names a folder; give a file name ({named})")
+    text = file_not_folder("--out", out, named)
     if fmt is None and Path(text).suffix.lower() not in suffixes:
         raise UsageError(f"--out {text}: unknown output format "
                          f"{Path(text).suffix or '(no extension)'}; use {named}")
@@ -89,10 +132,7 @@ def output_suffix(path, suffixes: tuple[str, ...], flag: str) -> None:
     """A figure or report file whose extension is one this command writes."""
     if path is None:
         return
-    text = str(path)
-    if text.endswith(("/", "\\")) or os.path.isdir(text):
-        raise UsageError(f"{flag} {text}: names a folder; give a file name "
-                         f"({' or '.join(suffixes)})")
+    text = file_not_folder(flag, path, " or ".join(suffixes))
     if Path(text).suffix.lower() not in suffixes:
         raise UsageError(f"{flag} {text}: unknown format {Path(text).suffix or '(none)'}; "
                          f"use {' or '.join(suffixes)}")

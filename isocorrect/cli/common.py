@@ -32,14 +32,35 @@ def register_inputs(paths) -> None:
 
 
 class _Scrubbed:
-    """A text stream that writes every registered input's name in public form."""
+    """A text stream that writes every registered input's name in public form (``scrub``
+    None: as it is). A failed write to stdout (``/dev/full``, a full disk) is one
+    :class:`~isocorrect.errors.InputError` naming ``<stdout>``."""
 
-    def __init__(self, stream, scrubber):
+    def __init__(self, stream, scrubber, name: str | None = None):
         self._stream = stream
         self._scrub = scrubber
+        self._name = name
 
     def write(self, text):
-        return self._stream.write(self._scrub(text))
+        if self._scrub is not None and isinstance(text, str):
+            text = self._scrub(text)
+        return self._guard(self._stream.write, text)
+
+    def flush(self):
+        return self._guard(self._stream.flush)
+
+    def _guard(self, call, *args):
+        try:
+            return call(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            if self._name is None or args == ("",):  # an empty write probes the stream
+                raise
+            from isocorrect.io.atomic import os_reason
+            from isocorrect.io.write import stdout_failed
+
+            raise stdout_failed(os_reason(exc)) from None
 
     def __getattr__(self, name):
         return getattr(self._stream, name)
@@ -47,20 +68,22 @@ class _Scrubbed:
 
 def guard_streams(argv: list[str]):
     """Wrap ``sys.stdout`` and ``sys.stderr`` so that no subject name from a file name
-    reaches the terminal unless ``--show-personal`` is on the command line.
+    reaches the terminal unless ``--show-personal`` is on the command line, and a
+    failed write to stdout is one error line naming it.
 
     Returns a function that restores the streams. Binary output through
     ``sys.stdout.buffer`` (corrected data on stdout) carries no file names and is
     not touched.
     """
-    if "--show-personal" in argv:
-        return lambda: None
-    from isocorrect.io.privacy import Scrubber
+    scrubber = None
+    if "--show-personal" not in argv:
+        from isocorrect.io.privacy import Scrubber
 
-    scrubber = Scrubber(a for a in argv if not a.startswith("-"))
+        scrubber = Scrubber(a for a in argv if not a.startswith("-"))
     STATE["scrubber"] = scrubber
     saved = sys.stdout, sys.stderr
-    sys.stdout, sys.stderr = _Scrubbed(sys.stdout, scrubber), _Scrubbed(sys.stderr, scrubber)
+    sys.stdout = _Scrubbed(sys.stdout, scrubber, "<stdout>")
+    sys.stderr = _Scrubbed(sys.stderr, scrubber)
 
     def restore() -> None:
         sys.stdout, sys.stderr = saved
@@ -383,6 +406,13 @@ def command_class():
     from typer.core import TyperArgument, TyperCommand
 
     class Command(TyperCommand):
+        def parse_args(self, ctx, args):
+            for p in self.params:  # a file that cannot be read is the reader's error, exit 1
+                info = getattr(getattr(p, "type_descriptor", None), "parameter_info", None)
+                if getattr(info, "readable", False):
+                    info.readable = False
+            return super().parse_args(ctx, args)
+
         def format_help(self, ctx, formatter):
             for p in self.params:
                 if isinstance(p, TyperArgument):

@@ -46,14 +46,14 @@ def check_common(*, bin_deg, arm_length_cm, fs, ladder, report, run_path) -> Non
 
     checks.positive("--bin-deg", bin_deg)
     checks.positive("--arm-length-cm", arm_length_cm)
-    checks.positive("--fs", fs)
+    checks.sampling_rate("--fs", fs)
     if ladder is not None:
         checks.output_suffix(ladder, (".json",), "--ladder")
         check_output_path(ladder, [run_path])
-    if report is not None and Path(report).exists() and not Path(report).is_dir():
-        from isocorrect.errors import UsageError
+    if report is not None:
+        from isocorrect.io.atomic import check_output_folder
 
-        raise UsageError(f"--report {report}: a file; give a folder")
+        check_output_folder(report)
 
 
 def setup(run_path: Path, specs: list[str], set_, arm_length_cm, effect_files, *, frame,

@@ -98,7 +98,7 @@ def estimate_offset(
     checks.choice("--loss", loss, tuple(LOSSES))
     checks.choice("--uncertainty", uncertainty, ("ess", "bootstrap"))
     checks.positive("--arm-length-cm", arm_length_cm)
-    checks.positive("--fs", fs)
+    checks.sampling_rate("--fs", fs)
     checks.positive("--f-scale", f_scale_nm)
     checks.finite("--min-reference-nm", min_reference_nm)
     checks.at_least("--bootstrap", n_boot, 1)

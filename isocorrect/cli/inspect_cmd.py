@@ -36,7 +36,7 @@ def inspect(
     from isocorrect.io.readers import read_session
     from isocorrect.io.readers.summary import summarize
 
-    checks.positive("--fs", fs)
+    checks.sampling_rate("--fs", fs)
     s = read_session(file, columns=parse_pairs(column, "--column"),
                      units=parse_pairs(unit, "--unit"), angle_frame=angle_frame,
                      include_personal=show_personal, fs_hz=fs)

@@ -68,11 +68,20 @@ def main(argv: list[str] | None = None) -> None:
     import sys
 
     from isocorrect.cli.common import guard_streams
+    from isocorrect.errors import IsocorrectError
 
     click_error = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
-    restore = guard_streams(list(sys.argv[1:] if argv is None else argv))
+    args = list(sys.argv[1:] if argv is None else argv)
+    STATE["argv"] = args
+    restore = guard_streams(args)
     try:
         rv = _run(argv, click_error)
+        sys.stdout.flush()  # a stdout that cannot take the last lines fails here, in one line
+    except IsocorrectError as exc:  # outside a command (--version to a full disk)
+        if STATE["debug"]:
+            raise
+        sys.stderr.write(f"error: {exc}\n")
+        rv = exc.exit_code
     except Exception as exc:  # only with --debug: the traceback, through the guarded stderr
         import traceback
 

@@ -96,6 +96,7 @@ def _thresholds(deficit_pct: float, hq_conv: float, hq_func: float):
 def report(**kw) -> None:
     from isocorrect.cli.apply_cmd import build_settings
     from isocorrect.errors import UsageError
+    from isocorrect.io.atomic import check_output_folder
     from isocorrect.report.session import write_reports
 
     inputs, out = kw.pop("inputs"), kw.pop("out")
@@ -109,8 +110,7 @@ def report(**kw) -> None:
     with plugin_effects(kw.pop("effect_file", None)):
         settings = build_settings(**kw)
         settings.include_personal = show_personal
-        if out.exists() and not out.is_dir():
-            raise UsageError(f"--out {out} is a file; reports go into a folder")
+        check_output_folder(out)
         files = _files(inputs, out)
         register_inputs(files)
         written = write_reports(files, settings, out, thresholds=th,
@@ -151,8 +151,9 @@ def summarize(
 
     if not folder.is_dir():
         raise InputError("not a folder of corrected outputs", path=folder)
-    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
-        raise UsageError(f"--out {out}: give a .parquet or .csv file")
+    from isocorrect.cli import checks
+
+    checks.out_file(out, (".parquet", ".csv", ".pq"))
     th = _thresholds(deficit_pct, hq_conv, hq_func)
     if involved is not None and involved.lower() not in ("left", "right"):
         raise UsageError(f"--involved {involved!r}: choose left or right")

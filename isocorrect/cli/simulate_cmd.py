@@ -47,6 +47,7 @@ def simulate(
     from isocorrect.cli import checks
 
     checks.out_file(out, (".csv", ".parquet", ".pq", ""), fmt=fmt, allow_stdout=True)
+    checks.sampling_rate("--fs", fs)
     with plugin_effects(effect_file):
         _simulate(out, fmt, effects, set_, effect_file, dict(
             protocol=protocol.lower(), range_deg=tuple(range_deg),

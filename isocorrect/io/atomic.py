@@ -13,6 +13,7 @@ file. See docs/guarantees.md.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import stat
@@ -157,9 +158,89 @@ def check_output_path(out: str | Path, inputs=()) -> Path:
     st = stat_or_fail(folder, "output folder does not exist", "cannot write here")
     if not stat.S_ISDIR(st.st_mode):
         raise InputError("output folder is not a folder", path=folder)
+    writable_folder(folder)
+    return out
+
+
+def writable_folder(folder: str | Path) -> None:
+    """Refuse a folder no file can be made in, by making (and removing) a hidden temporary
+    there: permissions, a read-only file system, ``/proc``, and the super-user alike.
+
+    Raises
+    ------
+    InputError
+        One line naming the folder and the reason.
+    """
     if not os.access(folder, os.W_OK | os.X_OK):
         raise InputError("output folder is not writable", path=folder)
-    return out
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".isocorrect-probe.", suffix=TMP_SUFFIX, dir=folder)
+    except OSError as exc:
+        raise InputError(f"output folder is not writable: {os_reason(exc)}",
+                         path=folder) from None
+    os.close(fd)
+    os.unlink(tmp)
+
+
+def check_output_folder(folder: str | Path) -> Path:
+    """Refuse, before any work, a folder outputs cannot go into: one that exists and is not
+    a folder (or is one that cannot be written), or whose nearest existing parent cannot
+    hold it.
+
+    Raises
+    ------
+    UsageError
+        ``folder`` is a file or another non-folder node (exit code 2).
+    InputError
+        It cannot be looked at or written (exit code 1).
+    """
+    folder = Path(folder)
+    probe = folder
+    while True:
+        try:
+            st = os.stat(probe)
+            break
+        except FileNotFoundError:
+            if probe.parent == probe:
+                raise InputError("output folder does not exist", path=folder) from None
+            probe = probe.parent if str(probe.parent) else Path(".")
+        except OSError as exc:
+            raise InputError(f"cannot write here: {os_reason(exc)}", path=folder) from None
+    if not stat.S_ISDIR(st.st_mode):
+        if probe == folder:
+            kind = "a file" if stat.S_ISREG(st.st_mode) else node_kind(st.st_mode)
+            raise UsageError(f"is {kind}, not a folder; outputs go into a folder here",
+                             path=folder)
+        raise InputError("cannot make this folder: a part of the path is not a folder",
+                         path=folder)
+    writable_folder(probe)
+    return folder
+
+
+def make_output_folder(folder: str | Path) -> Path:
+    """``folder`` made (with its parents) where missing; refused in one line as
+    :func:`check_output_folder` says where it cannot be."""
+    folder = check_output_folder(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot make the output folder: {os_reason(exc)}",
+                         path=folder) from None
+    return folder
+
+
+@contextlib.contextmanager
+def all_or_none():
+    """Outputs that belong together: paths appended to the yielded list are removed again
+    when a later write fails, so no part of the set stays behind."""
+    written: list[Path] = []
+    try:
+        yield written
+    except BaseException:
+        for p in written:
+            with contextlib.suppress(OSError):
+                Path(p).unlink()
+        raise
 
 
 def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
@@ -243,5 +324,6 @@ def is_own_temporary(name: str) -> bool:
     return name.startswith(".") and name.endswith(TMP_SUFFIX) and name.count(".") >= 3
 
 
-__all__ = ["check_output_path", "atomic_write", "output_target", "in_place_device",
+__all__ = ["check_output_path", "check_output_folder", "make_output_folder", "writable_folder",
+           "all_or_none", "atomic_write", "output_target", "in_place_device",
            "node_kind", "os_reason", "is_own_temporary", "IN_PLACE_DEVICES", "TMP_SUFFIX"]

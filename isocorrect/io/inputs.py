@@ -8,6 +8,7 @@ rather than after it was read whole. See docs/guarantees.md.
 
 from __future__ import annotations
 
+import json
 import os
 import stat
 from pathlib import Path
@@ -87,5 +88,40 @@ def binary_head(head: bytes, suffix: str = "") -> bool:
     return ctrl > max(2, 0.01 * len(head))
 
 
-__all__ = ["check_regular", "read_regular", "open_nonblocking", "binary_head", "FIRST_BLOCK",
+def parse_document(text: str, fmt: str, path=None, what: str = "") -> object:
+    """JSON or TOML text parsed, with one :class:`InputError` naming ``path`` (and the line
+    and column where the parser says them) for text that is not valid, nested too deeply
+    to read, or too large.
+
+    Parameters
+    ----------
+    text : str
+    fmt : {"json", "toml"}
+    path : path, optional
+    what : str
+        What the file is, for the message (``"calibration file "``).
+
+    Returns
+    -------
+    object
+        The parsed document (any JSON value; a dict for TOML).
+    """
+    import tomllib
+
+    try:
+        if fmt == "json":
+            return json.loads(text)
+        return tomllib.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{what}not valid JSON: {exc.msg}", path=path, line=exc.lineno,
+                         column=exc.colno) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{what}not valid TOML: {exc}", path=path) from None
+    except (RecursionError, MemoryError):
+        raise InputError(f"{what}nested too deeply (or too large) to be read as "
+                         f"{fmt.upper()}", path=path) from None
+
+
+__all__ = ["parse_document", "check_regular", "read_regular", "open_nonblocking", "binary_head",
+           "FIRST_BLOCK",
            "NOT_TEXT"]

@@ -112,6 +112,53 @@ class Session:
                                        smooth_s=smooth_s)
 
 
+#: Sampling rates a dynamometer recording can have, Hz (lowest, highest).
+RATE_RANGE_HZ = (0.01, 1e6)
+
+#: Largest torque magnitude a dynamometer reads, N·m: beyond it a unit or a column is wrong.
+TORQUE_LIMIT_NM = 1e5
+
+#: Largest arm speed a dynamometer records, rad/s (about 100,000 °/s).
+SPEED_LIMIT_RAD_S = 1745.0
+
+
+def check_values(s: "Session") -> "Session":
+    """``s`` unchanged when its samples can be a dynamometer recording.
+
+    Raises
+    ------
+    InputError
+        A sampling rate outside :data:`RATE_RANGE_HZ`, or a torque or arm speed beyond
+        :data:`TORQUE_LIMIT_NM` / :data:`SPEED_LIMIT_RAD_S` (the sample named): arithmetic
+        on such numbers overflows to infinities instead of a correction.
+    """
+    from isocorrect.errors import InputError
+
+    t = np.asarray(s.time_s, dtype=float)
+    if t.size >= 2:
+        fs = 1.0 / float(np.median(np.diff(t)))
+        lo, hi = RATE_RANGE_HZ
+        if not lo <= fs <= hi:
+            raise InputError(f"the sampling rate is {fs:.3g} Hz, outside {lo:g} to {hi:g} Hz: "
+                             "not a dynamometer recording (check the time column and its unit)",
+                             path=s.source)
+    for what, values, limit, unit, factor in (
+            ("torque", s.torque_nm, TORQUE_LIMIT_NM, "N·m", 1.0),
+            ("reference torque", s.reference_torque_nm, TORQUE_LIMIT_NM, "N·m", 1.0),
+            ("arm speed", s.alpha_dot_rad_s, SPEED_LIMIT_RAD_S, "°/s", 180.0 / np.pi)):
+        if values is None:
+            continue
+        v = np.abs(np.asarray(values, dtype=float))
+        over = np.flatnonzero(v > limit)
+        if over.size:
+            i = int(over[0])
+            raise InputError(f"{what} reaches {v[i] * factor:.3g} {unit} at sample {i + 1} "
+                             f"(t = {t[i]:g} s), beyond ±{limit * factor:.3g} {unit}: not a "
+                             f"dynamometer reading (check the column and its unit)",
+                             path=s.source)
+    return s
+
+
 #: Largest arm angle (magnitude) and angle range a dynamometer session can have, deg.
 ANGLE_LIMIT_DEG = 360.0
 

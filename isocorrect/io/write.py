@@ -185,8 +185,14 @@ def write_stdout(data: bytes) -> None:
     except BrokenPipeError:
         raise
     except OSError as exc:
-        _stdout_to_null()
-        raise InputError(f"cannot write: {os_reason(exc)}", path="<stdout>") from None
+        raise stdout_failed(os_reason(exc)) from None
+
+
+def stdout_failed(reason: str) -> InputError:
+    """The error for a write to stdout that failed (``reason`` in words); stdout is then
+    pointed at the null device so that the exit does not fail a second time."""
+    _stdout_to_null()
+    return InputError(f"cannot write: {reason}", path="<stdout>")
 
 
 def _stdout_to_null() -> None:
@@ -242,6 +248,17 @@ def write_sidecar(path: str | Path, prov: dict[str, Any], *, rows: int, sha256: 
     text = json.dumps(rec, sort_keys=True, indent=1, default=str) + "\n"
     side = sidecar_path(path)
     return atomic_write(side, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def parse_provenance(text: str | bytes) -> dict[str, Any]:
+    """The provenance record in ``text`` (a comment line's JSON, a sidecar, Parquet
+    metadata): ``{}`` when it is not JSON or not a JSON object (a damaged or foreign record
+    is no provenance, never an error of the table it describes)."""
+    try:
+        rec = json.loads(text)
+    except (ValueError, RecursionError):
+        return {}
+    return rec if isinstance(rec, dict) else {}
 
 
 def read_provenance(path: str | Path) -> dict[str, Any]:
@@ -538,5 +555,6 @@ def write_table(df, path: str | Path, prov: dict[str, Any], fmt: str | None = No
 
 __all__ = ["PROVENANCE_PREFIX", "SIDECAR_SUFFIX", "file_sha256", "provenance", "write_json",
            "to_plain", "output_format", "write_stdout", "sidecar_path", "public_record",
-           "write_sidecar", "read_provenance", "verify_output", "write_columns", "write_result",
+           "write_sidecar", "parse_provenance", "read_provenance", "verify_output", "write_columns",
+           "write_result",
            "output_names", "write_table", "atomic_write", "check_output_path"]

@@ -16,6 +16,7 @@ from typing import Any, Mapping
 
 from isocorrect.errors import InputError, IsocorrectError
 from isocorrect.io.privacy import personal_prefix
+from isocorrect.io.atomic import all_or_none
 from isocorrect.io.write import PROVENANCE_PREFIX, atomic_write, file_sha256
 from isocorrect.outcomes.peaks import (KNEE_MUSCLES, FilePeaks, facts_from_name, file_peaks,
                                        session_facts, speed_label, subject_tag)
@@ -101,21 +102,29 @@ def output_provenance(path: Path) -> dict[str, Any]:
     for side in sidecar_paths(path):
         if side.is_file():
             try:
-                return json.loads(side.read_text(encoding="utf-8"))
-            except (ValueError, UnicodeDecodeError) as exc:
+                return _record(side.read_text(encoding="utf-8"), side)
+            except UnicodeDecodeError as exc:
                 raise InputError(f"provenance sidecar is not JSON: {exc}", path=side) from None
     with open(path, encoding="utf-8", errors="replace") as fh:
         for n, line in enumerate(fh, 1):
             if not line.startswith("#"):
                 break
             if line.startswith(PROVENANCE_PREFIX):
-                try:
-                    return json.loads(line[len(PROVENANCE_PREFIX):])
-                except ValueError as exc:
-                    raise InputError(f"provenance is not JSON: {exc}", path=path,
-                                     line=n) from None
+                return _record(line[len(PROVENANCE_PREFIX):], path, n)
     raise InputError("no isocorrect provenance (neither a sidecar nor a comment line): "
                      "not a table 'apply' wrote", path=path)
+
+
+def _record(text: str, path: Path, line: int | None = None) -> dict[str, Any]:
+    """A provenance record: a JSON object, else one error line naming where it is."""
+    try:
+        rec = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise InputError(f"provenance is not JSON: {exc}", path=path, line=line) from None
+    if not isinstance(rec, dict):
+        raise InputError(f"provenance is a JSON {type(rec).__name__}, not an object: not a "
+                         "record 'apply' wrote", path=path, line=line)
+    return rec
 
 
 def read_reps_table(path: Path):
@@ -247,8 +256,11 @@ def write_study_table(df, path: Path, schema: Mapping[str, str], prov: dict[str,
                            schema.items()], metadata={b"isocorrect": text.encode()})
         table = pa.Table.from_pandas(df, schema=arrow, preserve_index=False)
         return atomic_write(path, lambda tmp: pq.write_table(table, tmp))
-    atomic_write(sidecar_paths(path)[0], lambda tmp: tmp.write_text(text + "\n", encoding="utf-8"))
-    return atomic_write(path, lambda tmp: df.to_csv(tmp, index=False))
+    with all_or_none() as written:
+        written.append(atomic_write(path, lambda tmp: df.to_csv(tmp, index=False)))
+        atomic_write(sidecar_paths(path)[0],
+                     lambda tmp: tmp.write_text(text + "\n", encoding="utf-8"))
+    return path
 
 
 def ratios_path(out: Path) -> Path:
@@ -312,10 +324,12 @@ def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
     prov = {"tool": "isocorrect", "version": __version__, "command": "summarize",
             "inputs": {o.source: o.sha256 for o in outputs},
             "thresholds": vars(thresholds), "involved": involved, "salted": bool(salt)}
-    a = write_study_table(_frame(rows, OUTCOME_SCHEMA), out, OUTCOME_SCHEMA,
-                          prov | {"table": "outcomes per movement"})
-    b = write_study_table(_frame(ratio_rows, RATIO_SCHEMA), ratios_path(out), RATIO_SCHEMA,
-                          prov | {"table": "ratios per subject and speed"})
+    with all_or_none() as written:  # both tables, with their sidecars, or none
+        a = write_study_table(_frame(rows, OUTCOME_SCHEMA), out, OUTCOME_SCHEMA,
+                              prov | {"table": "outcomes per movement"})
+        written += [a, *sidecar_paths(a)[:1]]
+        b = write_study_table(_frame(ratio_rows, RATIO_SCHEMA), ratios_path(out), RATIO_SCHEMA,
+                              prov | {"table": "ratios per subject and speed"})
     return [a, b]
 
 

@@ -18,6 +18,7 @@ from typing import Any
 from isocorrect.calibrate.points import CONDITIONS, JOINTS, SIDES, UNITS_M, PhotoPoints, \
     default_precision_px
 from isocorrect.errors import InputError
+from isocorrect.io.inputs import parse_document
 
 #: Keys a photo may carry (TOML tables or CSV columns); the top level gives defaults.
 PHOTO_KEYS = ("name", "condition", "axis", "pad", "joint_centre", "level", "alpha_deg",
@@ -64,12 +65,7 @@ def read_points_file(path: str | Path) -> tuple[list[dict[str, Any]], dict[str, 
     if path.suffix.lower() == ".csv":
         top, raw = {}, _csv_rows(text, path)
     else:
-        import tomllib
-
-        try:
-            doc = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"not valid TOML: {exc}", path=path) from None
+        doc = parse_document(text, "toml", path)
         raw = doc.pop("photo", None)
         if not isinstance(raw, list) or not raw or not all(isinstance(r, dict) for r in raw):
             raise InputError("no [[photo]] tables (each photo: axis, pad, joint_centre)",

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from isocorrect.io.readers.detect import DIALECTS, detect_dialect
 from isocorrect.io.readers.own import read_own_layout
+from isocorrect.io.session import check_values
 
 __all__ = ["read_session", "detect_dialect", "DIALECTS"]
 
@@ -73,6 +74,18 @@ def read_session(path, *, columns: dict[str, str] | None = None,
     ParameterError
         A bad override (unknown role, unit or frame).
     """
+    return check_values(_read_any(
+        path, columns=columns, angle_frame=angle_frame, units=units,
+        include_personal=include_personal, fs_hz=fs_hz, dialect=dialect,
+        default_angle_frame=default_angle_frame, c3d_map=c3d_map, own_layout=own_layout))
+
+
+def _read_any(path, *, columns: dict[str, str] | None = None,
+             angle_frame: str | None = None, units: dict[str, str] | None = None,
+             include_personal: bool = False, fs_hz: float | None = None,
+             dialect: str | None = None, default_angle_frame: str | None = None,
+             c3d_map=None, own_layout: bool = False):
+    """:func:`read_session` before its samples are checked."""
     from isocorrect.errors import InputError
     from isocorrect.io.readers._common import decode, load
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 import os
 import re
 import tempfile
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -27,6 +26,7 @@ import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
+from isocorrect.io.inputs import parse_document
 from isocorrect.io.readers._common import RawInput, assemble
 from isocorrect.units import DEG, canonical, to_si
 
@@ -139,11 +139,12 @@ def load_c3d_map(path) -> C3DMap:
     """
     p = Path(path)
     try:
-        d = tomllib.loads(p.read_text(encoding="utf-8"))
+        text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError("channel map not found", path=p) from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+    except UnicodeDecodeError as exc:
         raise InputError(f"channel map is not TOML: {exc}", path=p) from None
+    d = parse_document(text, "toml", p, "channel map: ")
     return c3d_map_from_dict(d, source=str(p))
 
 

@@ -50,11 +50,14 @@ Conventions found in the files:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import RawInput, assemble, cell_shape, check_time
+from isocorrect.io.session import RATE_RANGE_HZ
 
 
 def _num(text: str) -> float | None:
@@ -121,6 +124,70 @@ def _get(sections, sec, key):
     return None
 
 
+def _line(sections, sec, key) -> int | None:
+    for i, k, _ in sections.get(sec, []):
+        if k == key:
+            return i
+    return None
+
+
+def header_number(sections, sec: str, key: str, name, *, low=-math.inf, high=math.inf):
+    """The first value of ``key`` in ``[sec]`` as a number (None when absent).
+
+    Raises
+    ------
+    InputError
+        The value is there but not a finite number within [low, high] (its line named).
+    """
+    vals = _get(sections, sec, key)
+    if not vals or not vals[0].strip():
+        return None
+    x = _num(vals[0])
+    if x is None or not math.isfinite(x) or not low <= x <= high:
+        span = "" if (low, high) == (-math.inf, math.inf) else f" from {low:g} to {high:g}"
+        raise InputError(f"[{sec}] {key}: {cell_shape(vals[0])}, not a finite number{span}",
+                         path=name, line=_line(sections, sec, key))
+    return x
+
+
+def marker_indices(sections, key: str, name) -> list[int]:
+    """The sample indices of ``[markers by index] key`` (whole numbers ≥ 0).
+
+    Raises
+    ------
+    InputError
+        A value that is not a whole number (its line named).
+    """
+    out = []
+    for x in _get(sections, "markers by index", key) or []:
+        if not x.strip():
+            continue
+        if not x.strip().isdigit():
+            raise InputError(f"[markers by index] {key}: {cell_shape(x)}, not a sample "
+                             "index", path=name, line=_line(sections, "markers by index", key))
+        out.append(int(x))
+    return out
+
+
+def valid_positions(angle: np.ndarray, name) -> np.ndarray:
+    """Samples whose angle is an arm position: within ±180° anatomical and within 180° of
+    the file's median (the first samples may hold −(anatomical zero) − 0.3 before the
+    position was read).
+
+    Raises
+    ------
+    InputError
+        No sample holds a valid position.
+    """
+    med = float(np.median(angle))
+    ok = (np.abs(angle - med) <= 180.0) & (np.abs(angle) <= 180.0)
+    if not ok.any():
+        raise InputError(f"no sample holds a valid arm position (every angle is beyond "
+                         f"±180°, e.g. {angle[0]:g}°): the position was never read",
+                         path=name)
+    return ok
+
+
 def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
              include_personal=False):
     """Read a CON-TREX MJ .CTM file (see the module docstring).
@@ -140,9 +207,9 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
         raise InputError("CON-TREX file without a [data] section (truncated?)", path=name)
     if not data_lines:
         raise InputError("CON-TREX file with an empty [data] section", path=name)
-    fs_vals = _get(sections, "measurement", "samplingrate")
-    fs = _num(fs_vals[0]) if fs_vals else None
-    if not fs or fs <= 0:
+    fs = header_number(sections, "measurement", "samplingrate", name, low=RATE_RANGE_HZ[0],
+                       high=RATE_RANGE_HZ[1])
+    if fs is None:
         raise InputError("CON-TREX file without a sampling rate ([Measurement] samplingrate)",
                          path=name)
     n_said = _get(sections, "measurement", "samples")
@@ -183,8 +250,7 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
                          f"[data] holds {arr.shape[0]}", path=name)
     torque, speed, angle = arr[:, 0], arr[:, 1], arr[:, 2]
     warnings: list[str] = []
-    med = float(np.median(angle))
-    invalid = np.abs(angle - med) > 180.0
+    invalid = ~valid_positions(angle, name)
     if invalid.any():
         keep = ~invalid
         warnings.append(f"dropped {int(invalid.sum())} samples whose angle ({angle[invalid][0]:g}°) "
@@ -215,8 +281,7 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
     sp = _get(sections, "configuration", "speed")
     if sp:
         md["speeds_dps"] = [x for x in (_num(s) for s in sp) if x is not None]
-    zero_v = _get(sections, "setup", "anatomical zero")
-    zero = _num(zero_v[0]) if zero_v else None
+    zero = header_number(sections, "setup", "anatomical zero", name, low=-360.0, high=360.0)
     md["anatomical_zero_deg"] = zero
     for key in ("mov1", "mov2", "end position"):
         v = _get(sections, "setup", key)
@@ -235,8 +300,7 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
 
     # movement markers → per-sample movement index
     extra: dict = {}
-    m1 = [int(x) for x in (_get(sections, "markers by index", "move 1") or []) if x.strip()]
-    m2 = [int(x) for x in (_get(sections, "markers by index", "move 2") or []) if x.strip()]
+    m1, m2 = marker_indices(sections, "move 1", name), marker_indices(sections, "move 2", name)
     if m1 or m2:
         starts = np.array(sorted(m1 + m2))
         kinds = np.array([1 if s in set(m1) else 2 for s in starts])

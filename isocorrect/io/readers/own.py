@@ -10,7 +10,6 @@ same checks cell by cell and names the file, line and column of the first proble
 
 from __future__ import annotations
 
-import json
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -18,7 +17,7 @@ import numpy as np
 
 from isocorrect.io.arrow import to_numpy
 from isocorrect.io.session import Session, angle_range_warning, session_from_frame
-from isocorrect.io.write import PROVENANCE_PREFIX, file_sha256, sidecar_path
+from isocorrect.io.write import PROVENANCE_PREFIX, file_sha256, parse_provenance, sidecar_path
 
 #: The columns that make a table isocorrect's own (model frame, degrees, N·m).
 OWN_COLUMNS = ("time_s", "angle_deg", "velocity_deg_s", "torque_nm")
@@ -59,10 +58,7 @@ def own_layout_header(path: Path) -> tuple[int, dict] | None:
                 if raw.startswith(b"#"):
                     line = raw.decode("utf-8", "replace")
                     if line.startswith(PROVENANCE_PREFIX):
-                        try:
-                            prov = json.loads(line[len(PROVENANCE_PREFIX):])
-                        except ValueError:
-                            pass
+                        prov = parse_provenance(line[len(PROVENANCE_PREFIX):]) or prov
                     skip += 1
                     continue
                 header = [h.strip().strip('"') for h in raw.decode("utf-8", "replace").split(",")]
@@ -75,8 +71,7 @@ def own_layout_header(path: Path) -> tuple[int, dict] | None:
         return None
     if not prov:  # the provenance sits in a sidecar beside every table isocorrect writes
         try:
-            rec = json.loads(sidecar_path(path).read_text(encoding="utf-8"))
-            prov = rec if isinstance(rec, dict) else {}
+            prov = parse_provenance(sidecar_path(path).read_text(encoding="utf-8"))
         except (OSError, ValueError):
             prov = {}
     return skip, prov

@@ -27,7 +27,6 @@ missing time column needs the sampling rate (``fs_hz``, CLI ``--fs``).
 
 from __future__ import annotations
 
-import json
 import re
 
 import numpy as np
@@ -40,7 +39,7 @@ from isocorrect.io.readers._common import (
     check_roles, check_row_lengths, check_time, column_values, find_column, guess_role,
     parse_unit_override, radians_suspect, split_table, unit_from_name, unit_override_warning,
 )
-from isocorrect.io.write import PROVENANCE_PREFIX, sidecar_path
+from isocorrect.io.write import PROVENANCE_PREFIX, parse_provenance, sidecar_path
 from isocorrect.units import DEG, TO_SI
 
 
@@ -75,6 +74,8 @@ def assign_roles(header: list[str], columns: dict | None, units: dict | None,
             index[role] = j
             taken.add(j)
     for role, j in index.items():
+        if not (role in over_cols and over_cols[role].strip().isdigit()):
+            same_name(header, j, role, name)
         base, u, text = unit_from_name(header[j])
         if role in over_units:
             unit[role] = over_units[role]
@@ -100,6 +101,23 @@ def assign_roles(header: list[str], columns: dict | None, units: dict | None,
                                 f"{UNIT_LABEL[u]} (override with --unit {role}=UNIT)")
         unit[role] = u
     return index, unit, warnings
+
+
+def same_name(header: list[str], j: int, role: str, name: str) -> None:
+    """Refuse a role column whose name another column has too: which one is meant?
+
+    Raises
+    ------
+    InputError
+        Naming both columns and the ``--column ROLE=NUMBER`` that picks one.
+    """
+    key = header[j].strip().lower()
+    twins = [k for k, h in enumerate(header) if h.strip().lower() == key]
+    if len(twins) > 1:
+        raise InputError(f"{len(twins)} columns are named {header[j].strip()!r} (columns "
+                         f"{', '.join(str(k + 1) for k in twins)}): say which holds the {role} "
+                         f"with --column {role}=NUMBER (e.g. --column {role}={twins[0] + 1})",
+                         path=name, column=j + 1)
 
 
 def _convert(role: str, values: np.ndarray, u: str) -> np.ndarray:
@@ -363,10 +381,7 @@ def _provenance(comments: list[str]) -> dict:
     for c in comments:
         s = c.strip()
         if s.startswith(PROVENANCE_PREFIX.strip()):
-            try:
-                prov = json.loads(s[len(PROVENANCE_PREFIX.strip()):].strip())
-            except json.JSONDecodeError:
-                pass
+            prov = parse_provenance(s[len(PROVENANCE_PREFIX.strip()):].strip()) or prov
     return prov
 
 
@@ -376,10 +391,9 @@ def _sidecar(raw: RawInput) -> dict:
         return {}
     side = sidecar_path(raw.path)
     try:
-        rec = json.loads(side.read_text(encoding="utf-8")) if side.is_file() else {}
+        return parse_provenance(side.read_text(encoding="utf-8")) if side.is_file() else {}
     except (OSError, ValueError):
         return {}
-    return rec if isinstance(rec, dict) else {}
 
 
 def _dialect(prov: dict) -> tuple[str, bool | None]:
@@ -433,12 +447,7 @@ def read_parquet(raw: RawInput, *, columns=None, units=None, angle_frame=None, f
     except Exception as exc:  # pyarrow raises several types for damaged files
         raise InputError(f"cannot read Parquet: {exc}", path=name) from None
     meta = table.schema.metadata or {}
-    prov = {}
-    if b"isocorrect" in meta:
-        try:
-            prov = json.loads(meta[b"isocorrect"])
-        except json.JSONDecodeError:
-            prov = {}
+    prov = parse_provenance(meta[b"isocorrect"]) if b"isocorrect" in meta else {}
     df = table.to_pandas()
     header = [str(c) for c in df.columns]
     if len(df) == 0:
