@@ -77,15 +77,13 @@ def main(argv: list[str] | None = None) -> None:
     try:
         rv = _run(argv, click_error)
         sys.stdout.flush()  # a stdout that cannot take the last lines fails here, in one line
-    except IsocorrectError as exc:  # outside a command (--version to a full disk)
-        if STATE["debug"]:
-            raise
-        sys.stderr.write(f"error: {exc}\n")
-        rv = exc.exit_code
-    except Exception as exc:  # only with --debug: the traceback, through the guarded stderr
-        import traceback
+    except Exception as exc:  # with --debug: the traceback, through the guarded stderr
+        if isinstance(exc, IsocorrectError) and not STATE["debug"]:
+            sys.stderr.write(f"error: {exc}\n")  # outside a command (--version, full disk)
+        else:
+            import traceback
 
-        traceback.print_exc()
+            traceback.print_exc()
         rv = getattr(exc, "exit_code", 1)
     finally:
         restore()

@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import re
 import tempfile
+import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -26,7 +27,6 @@ import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
-from isocorrect.io.inputs import parse_document
 from isocorrect.io.readers._common import RawInput, assemble
 from isocorrect.units import DEG, canonical, to_si
 
@@ -139,12 +139,14 @@ def load_c3d_map(path) -> C3DMap:
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        d = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError("channel map not found", path=p) from None
-    except UnicodeDecodeError as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"channel map is not TOML: {exc}", path=p) from None
-    d = parse_document(text, "toml", p, "channel map: ")
+    except RecursionError:
+        raise InputError("channel map is not TOML that can be read: nested too deeply",
+                         path=p) from None
     return c3d_map_from_dict(d, source=str(p))
 
 
