@@ -48,6 +48,7 @@ def simulate(
     from isocorrect.cli import checks
 
     checks.out_file(out, (".csv", ".parquet", ".pq", ""), fmt=fmt, allow_stdout=True)
+    checks.sampling_rate("--fs", fs)
     reps = _whole(reps, "--reps")
     checks.positive("--arm-length-cm", arm_length_cm)
     values = parse_set(set_)

@@ -144,6 +144,9 @@ def load_c3d_map(path) -> C3DMap:
         raise InputError("channel map not found", path=p) from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"channel map is not TOML: {exc}", path=p) from None
+    except RecursionError:
+        raise InputError("channel map is not TOML that can be read: nested too deeply",
+                         path=p) from None
     return c3d_map_from_dict(d, source=str(p))
 
 
