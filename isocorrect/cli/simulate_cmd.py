@@ -48,7 +48,6 @@ def simulate(
     from isocorrect.cli import checks
 
     checks.out_file(out, (".csv", ".parquet", ".pq", ""), fmt=fmt, allow_stdout=True)
-    checks.sampling_rate("--fs", fs)
     reps = _whole(reps, "--reps")
     checks.positive("--arm-length-cm", arm_length_cm)
     values = parse_set(set_)
@@ -80,12 +79,14 @@ def _whole(value: float, flag: str) -> int:
 
 def _simulate(out: Path, fmt, effects: str, values: dict, effect_files, spec_args: dict) -> None:
     """Write the session: the model, the simulation, the file and what to do next."""
+    from isocorrect.cli import checks
     from isocorrect.io.write import check_output_path, output_format, provenance, write_table
     from isocorrect.model import Model
     from isocorrect.simulation import SimulationSpec, simulate_session, spec_record
 
     model = Model(effects, **values)
-    spec = SimulationSpec(**spec_args).check()
+    spec = SimulationSpec(**spec_args).check()  # first: a session too large says its size
+    checks.sampling_rate("--fs", spec.fs_hz)
     output_format(out, fmt)  # before the work: .xlsx and friends are refused
     if str(out) != "-":
         check_output_path(out)
