@@ -34,9 +34,13 @@ from typing import Any
 from isocorrect.batch_safety import (FolderLock, parent_gone, remove_stale_temporaries,
                                     skip_reason, worker_init)
 from isocorrect.batch_dask import run_on_dask
+from isocorrect.batch_resume import stale_reason, up_to_date
+from isocorrect.correct.apply import correct_file
 from isocorrect.errors import IsocorrectError, UsageError
 from isocorrect.io.atomic import is_own_temporary, os_reason
 from isocorrect.io.inputs import check_regular
+from isocorrect.io.privacy import public_file_name, public_path, scrub
+from isocorrect.io.write import check_output_path, file_sha256, write_result
 
 #: Default extensions picked up by a folder scan (case-insensitive).
 DEFAULT_EXTENSIONS = (".csv", ".tsv", ".txt", ".ctm", ".parquet", ".pq", ".dat")
@@ -207,8 +211,6 @@ def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
     UsageError
         Two inputs would write the same output.
     """
-    from isocorrect.io.privacy import public_file_name
-
     ext = ".parquet" if fmt == "parquet" else ".csv"
     rels = [Path(p).relative_to(root) if root is not None else Path(Path(p).name) for p in inputs]
 
@@ -249,8 +251,6 @@ def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
 
 
 def _tag(path) -> str:
-    from isocorrect.io.write import file_sha256
-
     try:
         if not Path(path).is_file():  # a FIFO is never opened
             return "notafile"
@@ -267,94 +267,12 @@ def shown_label(label: str, include_personal: bool = False) -> str:
     The folders are kept (they are the user's own layout); output files are
     named the same way (:func:`plan`).
     """
-    from isocorrect.io.privacy import public_path
-
     return public_path(label, include_personal)
-
-
-def stale_reason(job: Job, settings=None) -> str | None:
-    """Why ``job`` must be (re)done, or None when its outputs are current.
-
-    Current means: both outputs exist, are at least as new as the input, their
-    provenance records the input's SHA-256, the tool version, and (``settings``
-    given) the same :meth:`ApplySettings.fingerprint_sha256`, and each output is
-    still the file that was written (size and SHA-256 recorded in its sidecar,
-    :func:`isocorrect.io.write.verify_output`).
-
-    Returns
-    -------
-    str or None
-        ``""`` when there are no earlier outputs (a first run), a short reason
-        (``"settings changed (E, phi_deg)"``, ``"input changed"``...) when
-        earlier outputs are out of date, None when they are current.
-    """
-    from isocorrect import __version__
-    from isocorrect.io.write import file_sha256, read_provenance, verify_output
-
-    outs = job.outputs
-    present = [o.exists() for o in outs]
-    if not any(present):
-        return ""
-    if not all(present):
-        return "an earlier output is missing"
-    try:
-        t_in = job.input.stat().st_mtime
-        if any(o.stat().st_mtime < t_in for o in outs):
-            return "input newer than its outputs"
-        provs = [read_provenance(o) for o in outs]
-    except (OSError, ValueError):
-        return "earlier outputs unreadable"
-    if any(p.get("tool") != "isocorrect" for p in provs):
-        return "earlier outputs have no provenance"
-    versions = {str(p.get("version")) for p in provs}
-    if versions != {__version__}:
-        return f"made by isocorrect {', '.join(sorted(versions))}, this is {__version__}"
-    if settings is not None:
-        want = settings.fingerprint_sha256()
-        if any(p.get("settings_sha256") is None for p in provs):
-            return "earlier outputs do not record their settings"
-        if any(p.get("settings_sha256") != want for p in provs):
-            return "settings changed" + _changed(provs[0].get("settings"),
-                                                 settings.fingerprint())
-    try:
-        h = file_sha256(job.input)
-    except OSError:
-        return "input unreadable"
-    if any(list((p.get("inputs") or {}).values()) != [h] for p in provs):
-        return "input changed"
-    for o, p in zip(outs, provs):
-        bad = verify_output(o, p)
-        if bad:
-            return f"an earlier output is not as written ({bad})"
-    return None
-
-
-def _changed(old, new) -> str:
-    """`` (E, phi_deg)``: the settings (parameters by name) that differ, for a reason."""
-    if not isinstance(old, dict):
-        return ""
-    keys = []
-    for k in sorted(set(old) | set(new)):
-        a, b = old.get(k), new.get(k)
-        if a == b:
-            continue
-        if isinstance(a, dict) and isinstance(b, dict) and k in ("params", "sd"):
-            keys += [n if k == "params" else f"SD of {n}" for n in sorted(set(a) | set(b))
-                     if a.get(n) != b.get(n)]
-        else:
-            keys.append(k)
-    return f" ({', '.join(keys)})" if keys else ""
-
-
-def up_to_date(job: Job, settings=None) -> bool:
-    """True when the outputs of ``job`` are current (:func:`stale_reason` is None)."""
-    return stale_reason(job, settings) is None
 
 
 def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcome:
     """Correct one file and write its outputs; never raises for a bad file.
 
-    Runs in a worker process: imports the correction code on first use only.
     ``why`` (from :func:`stale_reason`) is said in the outcome when earlier
     outputs are replaced.
     """
@@ -363,9 +281,6 @@ def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcom
     if parent_gone():  # the batch was killed: write nothing more
         os._exit(1)
     try:
-        from isocorrect.correct.apply import correct_file
-        from isocorrect.io.write import check_output_path, write_result
-
         check_regular(job.input)  # a FIFO or device is never opened
         job.output.parent.mkdir(parents=True, exist_ok=True)
         check_output_path(job.output, [job.input])
@@ -405,8 +320,6 @@ def _public_text(text: str, job: Job, settings) -> str:
     """``text`` with the input's file name replaced by its public form."""
     if getattr(settings, "include_personal", False):
         return text
-    from isocorrect.io.privacy import scrub
-
     return scrub(text, [job.input])
 
 
@@ -558,7 +471,6 @@ def _run_dask(jobs, todo, why, settings, fmt, results, workers, scheduler, on_st
 
 def _run_pool(jobs, todo, why, settings, fmt, results, workers, on_start, on_done) -> None:
     """Run ``todo`` on worker processes that die with this one; Ctrl-C: see :func:`run_batch`."""
-    import isocorrect.correct.apply  # noqa: F401  (imported once, inherited by forked workers)
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     personal = getattr(settings, "include_personal", False)

@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 
 from isocorrect import effects as _fx
-from isocorrect.effects.base import Context, Effect, Option, Parameter, as_array
+from isocorrect.effects.base import (Context, Effect, Option, Parameter, as_array,
+                                     implausible_values)
 from isocorrect.errors import ParameterError
 from isocorrect.geometry import Geometry
 from isocorrect.kinematics import Kinematics
@@ -65,6 +66,11 @@ def parse_effects(spec: str | Iterable[str | Effect | type[Effect]]) -> list[Eff
     order = {name: i for i, name in enumerate(_fx.CATALOGUE)}
     out.sort(key=lambda e: order.get(e.name, len(order)))
     return out
+
+
+def _moves_limb(effects) -> bool:
+    """True when an effect moves the limb angle (the offset): E means something."""
+    return any(e.limb_angle_parameters for e in effects)
 
 
 @dataclass(frozen=True)
@@ -119,7 +125,7 @@ class Model:
     @classmethod
     def _resolve(cls, effs, given: Mapping[str, Any]) -> dict[str, Any]:
         specs = cls._specs(effs)
-        has_offset = any(e.name == "offset" for e in effs)
+        has_offset = _moves_limb(effs)
         known_elsewhere = {p.name: name for name, c in _fx.CATALOGUE.items()
                            for p in (*c.parameters, *c.options)}
         out: dict[str, Any] = {}
@@ -180,8 +186,6 @@ class Model:
         >>> [(x.name, x.value, x.plausible) for x in m.implausible()]
         [('E', 0.75, (0.0, 0.25))]
         """
-        from isocorrect.effects.base import implausible_values
-
         specs = self.parameter_specs()
         if names is None:
             names = [k for k, p in specs.items() if float(self.params[k]) != float(p.default)]
@@ -191,7 +195,7 @@ class Model:
         """A copy with some parameters changed."""
         merged = {k: v for k, v in self.params.items()}
         merged.update(params)
-        if "offset" not in self.names:
+        if not _moves_limb(self.effects):
             merged.pop("E", None)
         return Model(self.effects, **merged)
 
@@ -199,9 +203,59 @@ class Model:
         """A copy with one more effect (parameters kept)."""
         merged = {k: v for k, v in self.params.items()}
         merged.update(params)
-        if "offset" not in self.names:
+        if not _moves_limb(self.effects):
             merged.pop("E", None)
         return Model([*self.effects, effect], **merged)
+
+    # -- what the effects say of themselves (docs/plugins.md) ----------------
+    @property
+    def needs_acceleration(self) -> bool:
+        """True when the inverse needs α̈: an effect uses it, or adds a term of the reading."""
+        return any(e.needs_acceleration or e.has_reading_term for e in self.effects)
+
+    @property
+    def inverse_gain_varies(self) -> bool:
+        """True when ∂C/∂R is not 1/V: an effect's inverse is not (R + terms free of R)/V."""
+        return any(e.inverse_gain_varies for e in self.effects)
+
+    @property
+    def limb_angle_parameters(self) -> tuple[str, ...]:
+        """The parameters that move the limb angle β (the offset's E and φ)."""
+        return tuple(dict.fromkeys(p for e in self.effects for p in e.limb_angle_parameters))
+
+    @property
+    def has_weight(self) -> bool:
+        """True when an effect is the limb's weight (the gravity effect)."""
+        return any(e.limb_weight for e in self.effects)
+
+    @property
+    def gravity_model(self) -> str | None:
+        """The ergometer gravity model of the limb's weight; None without a weight effect."""
+        return self.params.get("gravity_model") if self.has_weight else None
+
+    @property
+    def limb_parameters(self) -> tuple[str, ...]:
+        """The limb's own parameters declared by the model's effects."""
+        return tuple(dict.fromkeys(p for e in self.effects for p in e.limb_parameters))
+
+    @property
+    def weight_scales_with_mgl(self) -> bool:
+        """True when every gravity term is ∝ m·l_G, so ∂C/∂m = ΔG/m and ∂C/∂l_G = ΔG/l_G:
+        the weight's gravity model scales (a weighing, or none) and the inverse is linear
+        in the reading."""
+        weights = [e for e in self.effects if e.limb_weight]
+        return (bool(weights) and not self.inverse_gain_varies
+                and all(self.params.get("gravity_model") in e.weight_scaling_models
+                        for e in weights))
+
+    def without_weight(self) -> "Model":
+        """The same model without its weight effect (and without E if it has no offset)."""
+        keep = [e for e in self.effects if not e.limb_weight]
+        specs = Model._specs(keep)
+        params = {k: v for k, v in self.params.items() if k in specs}
+        if not _moves_limb(keep):
+            params.pop("E", None)
+        return Model(keep, **params)
 
     def describe(self) -> dict[str, Any]:
         """JSON-friendly record of the model: effects and every parameter value."""

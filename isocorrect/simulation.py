@@ -283,6 +283,63 @@ def _bell(alpha_rad, lo, hi, peak):
 
 # -- the simulator -----------------------------------------------------------
 
+def _isometric_protocol(track: "_Track", spec: SimulationSpec, lo: float, hi: float,
+                        shape) -> None:
+    """Holds at ``spec.n_angles`` angles, a contraction per torque level and repetition."""
+    set_no = 0
+    angles = np.linspace(lo, hi, spec.n_angles) if spec.n_angles > 1 else np.array([lo])
+    rep = 0
+    for ang in angles:
+        track.move(float(ang), 30 * DEG, 0.2, lambda a, v: 0.0 * a)
+        track.hold(spec.rest_s)
+        for level in spec.torques_nm:
+            set_no += 1
+            for _ in range(spec.reps):
+                rep += 1
+                amp = level * float(shape(np.array([ang]))[0])
+                rise = spec.rise_s
+
+                def env(t, amp=amp, rise=rise, hold=spec.hold_s):
+                    up = np.clip(t / rise, 0, 1) if rise > 0 else np.ones_like(t)
+                    down = (np.clip((rise * 2 + hold - t) / rise, 0, 1) if rise > 0
+                            else (t <= hold).astype(float))
+                    return amp * 0.5 * (1 - np.cos(np.pi * np.minimum(up, down)))
+
+                track.hold(2 * spec.rise_s + spec.hold_s, env, set=set_no, rep=rep,
+                           torque_level_nm=level)
+                track.hold(spec.rest_s)
+
+
+def _moving_protocol(track: "_Track", spec: SimulationSpec, lo: float, hi: float,
+                     shape) -> None:
+    """Sweeps ``lo`` → ``hi`` → ``lo`` per speed, torque level, mode and repetition."""
+    set_no = 0
+    levels = [0.0] if spec.protocol == "passive" else list(spec.torques_nm)
+    modes = ["concentric", "eccentric"] if spec.contraction == "con-ecc" else [spec.contraction]
+    rep = 0
+    for speed in spec.speeds_dps:
+        w = speed * DEG
+        for level in levels:
+            for mode in modes:
+                set_no += 1
+
+                def torque(alpha, vel, level=level, mode=mode):
+                    mag = level * shape(alpha)
+                    if mode == "fixed":
+                        return mag
+                    sgn = np.sign(vel)
+                    return np.abs(mag) * (sgn if mode == "concentric" else -sgn)
+
+                for _ in range(spec.reps):
+                    rep += 1
+                    lab = dict(set=set_no, rep=rep, speed_dps=speed, torque_level_nm=level)
+                    track.move(hi, w, spec.ramp_s, torque, **lab)
+                    track.hold(spec.pause_s, lambda t, level=level: 0.0 * t, **lab)
+                    track.move(lo, w, spec.ramp_s, torque, **lab)
+                    track.hold(spec.pause_s, lambda t: 0.0 * t, **lab)
+                track.hold(spec.rest_s)
+
+
 def simulate_session(model: Model, spec: SimulationSpec):
     """Simulate a session.
 
@@ -320,54 +377,10 @@ def simulate_session(model: Model, spec: SimulationSpec):
             return np.ones_like(np.asarray(alpha, float))
         return _bell(np.asarray(alpha, float), lo, hi, peak)
 
-    set_no = 0
     if spec.protocol == "isometric":
-        angles = np.linspace(lo, hi, spec.n_angles) if spec.n_angles > 1 else np.array([lo])
-        rep = 0
-        for ang in angles:
-            track.move(float(ang), 30 * DEG, 0.2, lambda a, v: 0.0 * a)
-            track.hold(spec.rest_s)
-            for level in spec.torques_nm:
-                set_no += 1
-                for _ in range(spec.reps):
-                    rep += 1
-                    amp = level * float(shape(np.array([ang]))[0])
-                    rise = spec.rise_s
-
-                    def env(t, amp=amp, rise=rise, hold=spec.hold_s):
-                        up = np.clip(t / rise, 0, 1) if rise > 0 else np.ones_like(t)
-                        down = (np.clip((rise * 2 + hold - t) / rise, 0, 1) if rise > 0
-                                else (t <= hold).astype(float))
-                        return amp * 0.5 * (1 - np.cos(np.pi * np.minimum(up, down)))
-
-                    track.hold(2 * spec.rise_s + spec.hold_s, env, set=set_no, rep=rep,
-                               torque_level_nm=level)
-                    track.hold(spec.rest_s)
+        _isometric_protocol(track, spec, lo, hi, shape)
     else:
-        levels = [0.0] if spec.protocol == "passive" else list(spec.torques_nm)
-        modes = ["concentric", "eccentric"] if spec.contraction == "con-ecc" else [spec.contraction]
-        rep = 0
-        for speed in spec.speeds_dps:
-            w = speed * DEG
-            for level in levels:
-                for mode in modes:
-                    set_no += 1
-
-                    def torque(alpha, vel, level=level, mode=mode):
-                        mag = level * shape(alpha)
-                        if mode == "fixed":
-                            return mag
-                        sgn = np.sign(vel)
-                        return np.abs(mag) * (sgn if mode == "concentric" else -sgn)
-
-                    for _ in range(spec.reps):
-                        rep += 1
-                        lab = dict(set=set_no, rep=rep, speed_dps=speed, torque_level_nm=level)
-                        track.move(hi, w, spec.ramp_s, torque, **lab)
-                        track.hold(spec.pause_s, lambda t, level=level: 0.0 * t, **lab)
-                        track.move(lo, w, spec.ramp_s, torque, **lab)
-                        track.hold(spec.pause_s, lambda t: 0.0 * t, **lab)
-                    track.hold(spec.rest_s)
+        _moving_protocol(track, spec, lo, hi, shape)
     d = track.collect(defaults)
     kin = Kinematics(d["alpha"], d["vel"], d["acc"], d["time_s"])
     cm = d["cm"]

@@ -17,22 +17,14 @@ MAX_FUNCTION_LINES = 80
 # Modules and functions still over the limits, or importing the project's own modules inside
 # functions. The lists may only shrink: a test below fails when an entry is no longer needed,
 # so the next change that fixes one removes it here.
-LONG_MODULES = {"isocorrect.batch", "isocorrect.calibrate.estimate", "isocorrect.io.readers._common"}
+LONG_MODULES = {"isocorrect.calibrate.estimate"}
 LONG_FUNCTIONS = {
-    "isocorrect.calibrate.estimate.estimate_offset", "isocorrect.calibrate.schema.from_dict",
-    "isocorrect.diagnose.noise._repeat", "isocorrect.diagnose.signatures.describe_residual",
-    "isocorrect.fit.leastsq.fit_model", "isocorrect.io.readers.read_session",
-    "isocorrect.io.readers.contrex.read_ctm", "isocorrect.io.readers.cybex.read_cybex",
-    "isocorrect.io.readers.plain._fast", "isocorrect.simulation.simulate_session",
+    "isocorrect.calibrate.estimate.estimate_offset", "isocorrect.diagnose.noise._repeat",
+    "isocorrect.diagnose.signatures.describe_residual", "isocorrect.fit.leastsq.fit_model",
 }
 LAZY_IMPORTERS = {
-    "isocorrect.batch", "isocorrect.calibrate.estimate", "isocorrect.calibrate.identify",
-    "isocorrect.calibrate.runs", "isocorrect.calibrate.schema", "isocorrect.diagnose.compare",
-    "isocorrect.diagnose.plots", "isocorrect.diagnose.report", "isocorrect.diagnose.run",
-    "isocorrect.io.readers", "isocorrect.io.readers._common", "isocorrect.io.readers.biodex",
-    "isocorrect.io.readers.plain", "isocorrect.io.readers.summary", "isocorrect.io.session",
-    "isocorrect.io.write", "isocorrect.model", "isocorrect.outcomes.study",
-    "isocorrect.report.session",
+    "isocorrect.calibrate.estimate", "isocorrect.diagnose.compare", "isocorrect.diagnose.plots",
+    "isocorrect.diagnose.report", "isocorrect.diagnose.run",
 }
 
 

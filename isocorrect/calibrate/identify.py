@@ -30,6 +30,9 @@ import math
 
 import numpy as np
 
+from isocorrect.effects.gravity import Gravity
+from isocorrect.effects.offset import Offset
+
 RANGE_PROBLEM_DEG = {"reference": 20.0, "limb-angle": 20.0, "gravity": 45.0}
 RANGE_WARN_DEG = {"reference": 60.0, "limb-angle": 60.0, "gravity": 80.0}
 #: A noise floor below this (in the residual's unit) means numerically noise-free data:
@@ -137,9 +140,6 @@ def plausibility_warnings(arm_length_m: float, limb_mass_kg: float | None = None
     The ranges are those of the ``arm_length_m`` (:mod:`isocorrect.effects.offset`),
     ``limb_mass_kg`` and ``limb_com_m`` (:mod:`isocorrect.effects.gravity`) parameters.
     """
-    from isocorrect.effects.gravity import Gravity
-    from isocorrect.effects.offset import Offset
-
     def plaus(effect, name):
         return next(p.plausible for p in effect.parameters if p.name == name)
 

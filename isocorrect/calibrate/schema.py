@@ -39,9 +39,10 @@ from typing import Any
 
 import numpy as np
 
+from isocorrect.calibrate.tomlw import dumps as toml_dumps
 from isocorrect.errors import InputError
 from isocorrect.io.inputs import check_regular
-from isocorrect.io.write import to_plain
+from isocorrect.io.write import atomic_write, to_plain
 
 #: The schema version this isocorrect writes and reads.
 SCHEMA_VERSION = 1
@@ -175,9 +176,7 @@ class Calibration(OffsetNumbers):
         if fmt == "json":
             return json.dumps(doc, indent=2) + "\n"
         if fmt == "toml":
-            from isocorrect.calibrate.tomlw import dumps
-
-            return dumps(doc, header=(
+            return toml_dumps(doc, header=(
                 "isocorrect offset calibration (schema version 1).\n"
                 "E = d / l_e; phi_deg: direction of the joint centre from the ergometer axis,\n"
                 "model frame (x horizontal, y up, counter-clockwise). cov: covariance of\n"
@@ -187,8 +186,6 @@ class Calibration(OffsetNumbers):
 
     def write(self, path: str | Path, fmt: str | None = None) -> Path:
         """Write atomically; format from the suffix (``.json`` → JSON, else TOML)."""
-        from isocorrect.io.write import atomic_write
-
         path = Path(path)
         fmt = fmt or ("json" if path.suffix.lower() == ".json" else "toml")
         text = self.dumps(fmt)
@@ -212,18 +209,8 @@ class Calibration(OffsetNumbers):
         def bad(msg: str) -> InputError:
             return InputError(f"not a usable calibration file: {msg}", path=where)
 
-        if not isinstance(doc, dict):
-            raise bad("the top level is not a table")
-        if "schema_version" not in doc:
-            raise bad("no schema_version (expected schema_version = 1)")
+        _check_version(doc, bad)
         ver = doc["schema_version"]
-        if isinstance(ver, bool) or not isinstance(ver, int):
-            raise bad(f"schema_version = {ver!r} is not an integer")
-        if ver != SCHEMA_VERSION:
-            if ver > SCHEMA_VERSION:
-                raise bad(f"schema_version {ver} is newer than this isocorrect reads "
-                          f"({SCHEMA_VERSION}); upgrade isocorrect")
-            raise bad(f"unknown schema_version {ver} (this isocorrect reads {SCHEMA_VERSION})")
         kind = doc.get("kind", KIND)
         if kind != KIND:
             raise bad(f"kind = {kind!r}, expected {KIND!r}")
@@ -250,21 +237,7 @@ class Calibration(OffsetNumbers):
         if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
             raise bad("warnings must be a list of strings")
         warnings = list(warnings)
-        if "cov" in doc:
-            try:
-                cov = np.asarray(doc["cov"], dtype=float)
-            except (TypeError, ValueError):
-                raise bad("cov is not a 2×2 array of numbers") from None
-            if cov.shape != (2, 2) or not np.all(np.isfinite(cov)):
-                raise bad("cov must be a 2×2 array of finite numbers (covariance of E, phi_deg)")
-            if abs(cov[0, 1] - cov[1, 0]) > 1e-9 * max(1.0, float(np.abs(cov).max())):
-                raise bad("cov is not symmetric")
-            if cov[0, 0] < 0 or cov[1, 1] < 0:
-                raise bad("cov has a negative variance")
-        else:
-            cov = np.zeros((2, 2))
-            warnings.append("the calibration file gives no covariance: E and phi are "
-                            "treated as exact")
+        cov = _covariance(doc, bad, warnings)
         frame = doc.get("frame", {})
         angle_frame = doc.get("angle_frame", frame.get("name", "model") if isinstance(frame, dict)
                               else "model")
@@ -286,6 +259,43 @@ class Calibration(OffsetNumbers):
                    identifiable=identifiable, warnings=warnings,
                    provenance=dict(doc.get("provenance", {})), schema_version=ver,
                    path=None if path is None else Path(path))
+
+
+def _check_version(doc: Any, bad) -> None:
+    """Refuse a document that is not a table or has no readable schema version."""
+    if not isinstance(doc, dict):
+        raise bad("the top level is not a table")
+    if "schema_version" not in doc:
+        raise bad("no schema_version (expected schema_version = 1)")
+    ver = doc["schema_version"]
+    if isinstance(ver, bool) or not isinstance(ver, int):
+        raise bad(f"schema_version = {ver!r} is not an integer")
+    if ver != SCHEMA_VERSION:
+        if ver > SCHEMA_VERSION:
+            raise bad(f"schema_version {ver} is newer than this isocorrect reads "
+                      f"({SCHEMA_VERSION}); upgrade isocorrect")
+        raise bad(f"unknown schema_version {ver} (this isocorrect reads {SCHEMA_VERSION})")
+
+
+def _covariance(doc: dict, bad, warnings: list[str]) -> np.ndarray:
+    """The file's covariance of (E, phi_deg), checked; zeros (and a warning appended to
+    ``warnings``) when it gives none."""
+    if "cov" in doc:
+        try:
+            cov = np.asarray(doc["cov"], dtype=float)
+        except (TypeError, ValueError):
+            raise bad("cov is not a 2×2 array of numbers") from None
+        if cov.shape != (2, 2) or not np.all(np.isfinite(cov)):
+            raise bad("cov must be a 2×2 array of finite numbers (covariance of E, phi_deg)")
+        if abs(cov[0, 1] - cov[1, 0]) > 1e-9 * max(1.0, float(np.abs(cov).max())):
+            raise bad("cov is not symmetric")
+        if cov[0, 0] < 0 or cov[1, 1] < 0:
+            raise bad("cov has a negative variance")
+    else:
+        cov = np.zeros((2, 2))
+        warnings.append("the calibration file gives no covariance: E and phi are "
+                        "treated as exact")
+    return cov
 
 
 def _clean(obj: Any) -> Any:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from isocorrect.correct.effect_roles import gravity_model_of
 from isocorrect.errors import InputError, ParameterError
 
 #: The ergometer gravity models a correction accepts (see :func:`gravity_for`).
@@ -113,7 +112,7 @@ def gravity_warnings(session, model) -> list[str]:
     """
     if session.gravity_corrected is not False:
         return []
-    gm = gravity_model_of(model)
+    gm = model.gravity_model
     mass = float(model.params.get("limb_mass_kg", 0.0) or 0.0) if gm else 0.0
     if gm == "table_in_reading" or (gm == "none" and mass > 0):
         return []

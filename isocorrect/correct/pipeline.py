@@ -26,9 +26,6 @@ from pathlib import Path
 
 import numpy as np
 
-from isocorrect.correct.effect_roles import (LIMB_ANGLE_PARAMS, gain_is_inverse_v,
-                                             gravity_model_of, has_weight, needs_acceleration,
-                                             weight_scales_with_mgl, without_weight)
 from isocorrect.correct.gravity import gravity_warnings
 from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.correct.montecarlo import monte_carlo_bounds
@@ -87,7 +84,7 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
 
 def _kinematics(session, model, kin_smooth_s: float) -> Kinematics:
     """The arm's kinematics; α̈ from the smoothed velocity only when an effect needs it."""
-    if needs_acceleration(model):
+    if model.needs_acceleration:
         return session.kinematics(smooth_s=kin_smooth_s)
     return Kinematics(session.alpha_rad, session.alpha_dot_rad_s,
                       np.zeros(len(session)), session.time_s)
@@ -136,7 +133,7 @@ def _blocks(x: np.ndarray, n_blocks: int, size: int) -> np.ndarray:
 def _analytic(model, unc: Uncertainty) -> set[str]:
     """The limb parameters whose sensitivity is exact without an evaluation: every
     gravity term ∝ m·l_G, so ∂C/∂m = ΔG/m and ∂C/∂l_G = ΔG/l_G."""
-    scales = weight_scales_with_mgl(model)
+    scales = model.weight_scales_with_mgl
     return {name for name in unc.names
             if scales and name in ("limb_mass_kg", "limb_com_m")
             and float(model.params.get(name, 0.0) or 0.0) > 0}
@@ -163,13 +160,14 @@ def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs) -> _Evaluated
             return m_i.inverse_and_limb_angle(kin, r)
         return m_i.inverse(kin, r)
 
-    weight = has_weight(model)
+    weight = model.has_weight
+    moves_beta = model.limb_angle_parameters
     jobs = [("inverse", model, ""), ("geometry", model, "")]
     if weight:
-        jobs.append(("inverse", without_weight(model), ""))
+        jobs.append(("inverse", model.without_weight(), ""))
     for (m_i, h), name in zip(pert, unc.names):
         if name not in analytic:
-            jobs.append(("beta" if name in LIMB_ANGLE_PARAMS else "inverse", m_i, name))
+            jobs.append(("beta" if name in moves_beta else "inverse", m_i, name))
     side = [("tau", None, "")] + ([("noise", None, "")] if unc.noise_nm is None else [])
     out = _map_threads(evaluate, jobs + side, parallel=n >= 100_000)
     side_out = dict(zip([j[0] for j in side], out[len(jobs):]))
@@ -200,7 +198,7 @@ def _noise(unc: Uncertainty, estimated, n: int, fs: float, warnings: list[str]):
 
 def _reading_gain(model, kin, r, ev: _Evaluated) -> np.ndarray:
     """∂C/∂R per sample: 1/V when the inverse is linear in R, else numerically."""
-    if gain_is_inverse_v(model):
+    if not model.inverse_gain_varies:
         return 1.0 / ev.geom.V  # C = (R + G_erg + S ds/dα) / V + limb terms
     delta = 1e-3
     return (model.inverse(kin, r + delta) - ev.c) / delta
@@ -218,7 +216,7 @@ def _sensitivities(model, unc: Uncertainty, pert, analytic, ev: _Evaluated):
             pert_beta.append(beta)
             continue
         res_i = ev.perturbed[name]
-        c_i, b_i = res_i if name in LIMB_ANGLE_PARAMS else (res_i, beta)
+        c_i, b_i = res_i if name in model.limb_angle_parameters else (res_i, beta)
         derivs.append((c_i - ev.c) / h)
         pert_c.append(c_i)
         pert_beta.append(b_i)
@@ -363,7 +361,7 @@ def _summary(session, model, unc: Uncertainty, name, ev: _Evaluated, sd, seg, no
         "model": model.describe(),
         "uncertainty": uncertainty,
         # a model without gravity takes the reading as free of the limb's weight: perfect
-        "gravity_model": gravity_model_of(model) if has_weight(model) else "perfect",
+        "gravity_model": model.gravity_model if model.has_weight else "perfect",
         "segmentation": seg.method,
         "n_movements": seg.n_movements,
         "n_repetitions": int(np.unique(seg.movement_rep[seg.movement_rep > 0]).size),

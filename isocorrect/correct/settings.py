@@ -21,12 +21,16 @@ import numpy as np
 from isocorrect import __version__
 from isocorrect.calibrate.schema import load_calibration
 from isocorrect.correct.anthropometry import get_segment, segment_parameters
-from isocorrect.correct.effect_roles import LIMB_PARAMS, gravity_model_of, has_weight, named_role
 from isocorrect.correct.gravity import gravity_for
 from isocorrect.correct.uncertainty import Uncertainty, parameter_steps
+from isocorrect.effects import CATALOGUE, Gravity
 from isocorrect.errors import ParameterError, UsageError
 from isocorrect.io.write import file_sha256, to_plain
 from isocorrect.model import Model
+
+
+#: The limb's parameters (those of the limb-weight effect): dropped where no limb is used.
+LIMB_PARAMS = Gravity.limb_parameters
 
 
 @dataclass
@@ -160,8 +164,8 @@ class ApplySettings:
         the limb when that model does not use the limb (no gravity effect, or the
         file's own table removed: ``table_in_reading``)."""
         sd = self.sd
-        if model is not None and (not has_weight(model)
-                                  or gravity_model_of(model) == "table_in_reading"):
+        if model is not None and (not model.has_weight
+                                  or model.gravity_model == "table_in_reading"):
             sd = {k: v for k, v in sd.items() if k not in LIMB_PARAMS}
         return Uncertainty.build(sd, self.blocks, self.noise_nm, self.level)
 
@@ -348,8 +352,10 @@ def _effect_parameters(params: dict, sd: dict, effects, given: dict, seg_inertia
         raise UsageError("`limb_mass_sd_kg`/`limb_com_sd_cm` need the limb: give "
                          "`limb_mass_kg` and `limb_com_cm` (or `body_mass_kg`)",
                          param="limb_mass_kg")
-    # the table's limb inertia goes to the effect that uses α̈ (limb inertia)
-    if named_role(effects, "acceleration") and "limb_inertia_kgm2" not in params and seg_inertia:
+    # the table's limb inertia goes to the effect that has it as a parameter (limb inertia)
+    takes_inertia = any("limb_inertia_kgm2" in {p.name for p in CATALOGUE[e].parameters}
+                        for e in effects if e in CATALOGUE)
+    if takes_inertia and "limb_inertia_kgm2" not in params and seg_inertia:
         params["limb_inertia_kgm2"] = seg_inertia
     return effects
 

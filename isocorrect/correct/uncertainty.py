@@ -23,7 +23,6 @@ from statistics import NormalDist
 
 import numpy as np
 
-from isocorrect.correct.effect_roles import has_role, has_weight
 from isocorrect.errors import ParameterError
 from isocorrect.units import DEG
 
@@ -266,7 +265,7 @@ def nonlinearity_index(model, unc: Uncertainty) -> float:
     sd = unc.sd
     names = list(unc.names)
     nu = 0.0
-    if has_role(model, "limb_angle") and "phi_deg" in sd:
+    if "phi_deg" in model.limb_angle_parameters and "phi_deg" in sd:
         E = abs(float(model.params.get("E", 0.0)))
         ip = names.index("phi_deg")
         cov = np.zeros((2, 2))
@@ -285,7 +284,7 @@ def nonlinearity_index(model, unc: Uncertainty) -> float:
         hs = hess @ cov
         var2 = 0.5 * np.einsum("mij,mji->m", hs, hs)
         nu = max(nu, float(np.sqrt(np.max(var2 / np.maximum(var1, NONLINEAR_FLOOR ** 2)))))
-    if has_weight(model) and "limb_mass_kg" in sd and "limb_com_m" in sd:
+    if model.has_weight and "limb_mass_kg" in sd and "limb_com_m" in sd:
         m = float(model.params.get("limb_mass_kg", 0.0) or 0.0)
         lg = float(model.params.get("limb_com_m", 0.0) or 0.0)
         if m > 0 and lg > 0:

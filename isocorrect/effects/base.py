@@ -269,6 +269,20 @@ class Effect:
     inverse_gain_varies : bool
         Whether ∂C_m/∂R differs from 1/V (the correction must differentiate
         the inverse); derived True for reading and sensor hooks.
+    limb_angle_parameters : tuple of str
+        The parameters that move the limb angle β (the offset's ``E`` and
+        ``phi_deg``): a correction's sensitivity to them moves β too.
+    limb_weight : bool
+        Whether the effect is the limb's weight: its ``gravity_model`` option
+        names the ergometer's own gravity model, and the correction reports the
+        weight's share of the corrected torque.
+    limb_parameters : tuple of str
+        The limb's own parameters (mass, centre of mass...), unused when the
+        ergometer's gravity table already holds the limb (``table_in_reading``).
+    weight_scaling_models : tuple of str
+        The gravity models under which each of the effect's terms is ∝ m·l_G, so
+        that its sensitivities to ``limb_mass_kg`` and ``limb_com_m`` are exact
+        without an evaluation.
     hooks : tuple of str
         Derived: the hooks (:data:`HOOKS`) the class overrides.
     """
@@ -283,6 +297,10 @@ class Effect:
     identified_by: ClassVar[str] = ""
     has_reading_term: ClassVar[bool] = False
     inverse_gain_varies: ClassVar[bool] = False
+    limb_angle_parameters: ClassVar[tuple[str, ...]] = ()
+    limb_weight: ClassVar[bool] = False
+    limb_parameters: ClassVar[tuple[str, ...]] = ()
+    weight_scaling_models: ClassVar[tuple[str, ...]] = ()
     hooks: ClassVar[tuple[str, ...]] = ()
 
     def __init_subclass__(cls, **kwargs):

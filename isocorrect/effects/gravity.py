@@ -94,6 +94,9 @@ class Gravity(Effect):
             raise ParameterError(f"gravity_model = {model} needs a gravity_table")
 
     free_parameters = ("limb_mass_kg",)  # only m·l_G is identifiable: l_G stays fixed
+    limb_weight = True
+    limb_parameters = ("limb_mass_kg", "limb_com_m", "weigh_angle_deg")
+    weight_scaling_models = ("none", "perfect", "weigh")  # a table is not ∝ m·l_G
     signature = ("constant",)
     identified_by = "a passive sweep with the limb on the pad (no muscle torque) over a wide range"
 

@@ -44,6 +44,7 @@ class Offset(Effect):
     )
 
     free_parameters = ("E", "phi_deg")  # arm_length_m: the lever the user gave
+    limb_angle_parameters = ("E", "phi_deg")
     signature = ("torque",)
     identified_by = "reference-torque holds at angles spread over the range"
 

@@ -13,6 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from isocorrect.io.privacy import public_path
+from isocorrect.kinematics import Kinematics
+from isocorrect.units import DEG
+
 
 @dataclass
 class Session:
@@ -99,15 +103,11 @@ class Session:
         """
         if self.source is None:
             return "<memory>"
-        from isocorrect.io.privacy import public_path
-
         shown = public_path(self.source, include_personal)
         return shown if full_path else Path(shown).name
 
     def kinematics(self, smooth_s: float = 0.02):
         """:class:`~isocorrect.kinematics.Kinematics` of the arm (α̈ from smoothed velocity)."""
-        from isocorrect.kinematics import Kinematics
-
         return Kinematics.from_samples(self.time_s, self.alpha_rad, self.alpha_dot_rad_s,
                                        smooth_s=smooth_s)
 
@@ -155,8 +155,6 @@ def session_from_frame(df, *, source=None, dialect: str = "simulated") -> Sessio
     ``phase`` columns when present. This is the form ``isocorrect simulate``
     writes; files in other layouts go through :func:`isocorrect.io.read_session`.
     """
-    from isocorrect.units import DEG
-
     def col(name):
         return None if name not in df.columns else df[name].to_numpy(dtype=float)
 

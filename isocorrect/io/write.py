@@ -25,7 +25,9 @@ from typing import Any
 
 import numpy as np
 
+from isocorrect import __version__
 from isocorrect.errors import InputError, UsageError
+from isocorrect.io.arrow import from_numpy
 from isocorrect.io.atomic import (atomic_write, check_output_path, in_place_device,  # noqa: F401
                                   os_reason)
 from isocorrect.io.privacy import scrub_record
@@ -57,8 +59,6 @@ def provenance(*, command: str, inputs: dict[str, str] | None = None,
     **extra
         Anything else worth keeping (settings, seeds, warnings).
     """
-    from isocorrect import __version__
-
     rec: dict[str, Any] = {
         "tool": "isocorrect",
         "version": __version__,
@@ -345,8 +345,6 @@ def _arrow_table(cols: dict[str, np.ndarray], start: int = 0, stop: int | None =
     """Rows ``start:stop`` of ``cols`` as a pyarrow table, floats rounded to 6 decimals
     (float32 columns widened to float64: no output is single precision)."""
     import pyarrow as pa
-
-    from isocorrect.io.arrow import from_numpy
 
     arrays, names = [], []
     for k, v in cols.items():

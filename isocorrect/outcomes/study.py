@@ -14,8 +14,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+from isocorrect import __version__
+from isocorrect.batch import discover
 from isocorrect.errors import InputError, IsocorrectError
 from isocorrect.io.privacy import personal_prefix
+from isocorrect.io.readers import read_session
 from isocorrect.io.write import PROVENANCE_PREFIX, atomic_write, file_sha256
 from isocorrect.outcomes.peaks import (KNEE_MUSCLES, FilePeaks, facts_from_name, file_peaks,
                                        session_facts, speed_label, subject_tag)
@@ -149,8 +152,6 @@ def index_inputs(folder: Path | None) -> dict[str, Path]:
     """SHA-256 → path of every readable file under ``folder`` (empty without one)."""
     if folder is None:
         return {}
-    from isocorrect.batch import discover
-
     return {file_sha256(p): p for p in discover(Path(folder))}
 
 
@@ -160,8 +161,6 @@ def _facts(prov: Mapping[str, Any], source: str, original: Path | None,
     ``sides`` (public name → side) overrides."""
     facts = session_facts(prov.get("metadata") or {}, str(prov.get("dialect", "")), source)
     if original is not None:
-        from isocorrect.io.readers import read_session
-
         try:
             ses = read_session(original)
         except IsocorrectError:  # e.g. read with options the study does not know: name only
@@ -291,8 +290,6 @@ def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
         No corrected output in ``folder``, or one that cannot be read (nothing is
         written then).
     """
-    from isocorrect import __version__
-
     folder = Path(folder)
     files = sorted(p for p in folder.rglob("*" + REPS_SUFFIX) if p.is_file())
     if not files:

@@ -13,9 +13,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
+from isocorrect import __version__
 from isocorrect.correct import ApplySettings, CorrectionResult, correct_file
+from isocorrect.errors import UsageError
 from isocorrect.io.privacy import SHORTENED, Scrubber, personal_prefix, public_file_name
 from isocorrect.io.readers import read_session
+from isocorrect.io.write import atomic_write
 from isocorrect.outcomes.peaks import FilePeaks, file_peaks, session_facts, subject_tag
 from isocorrect.outcomes.ratios import Thresholds, call_changes, subject_ratios
 from isocorrect.report import figures as F
@@ -117,8 +120,6 @@ def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
     -------
     str
     """
-    from isocorrect import __version__
-
     res = cs.result
     figs = F.session_figures(res.samples, res.reps, cs.facts["joint"],
                              cs.peaks.level)
@@ -159,9 +160,6 @@ def write_reports(paths: Sequence[Path], settings: ApplySettings, out_dir: Path,
         A file that cannot be corrected (nothing is written then), two inputs
         with one report name.
     """
-    from isocorrect.errors import UsageError
-    from isocorrect.io.write import atomic_write
-
     sessions = [correct_one(p, settings, salt) for p in paths]
     names = [report_name(cs) for cs in sessions]
     dup = {n for n in names if names.count(n) > 1}

@@ -14,8 +14,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from isocorrect.errors import InputError
+from isocorrect.io.readers._common import decode, load
+from isocorrect.io.readers.biodex import read_biodex
+from isocorrect.io.readers.c3d import as_c3d_map, read_c3d
+from isocorrect.io.readers.contrex import read_ctm
+from isocorrect.io.readers.cybex import read_cybex
 from isocorrect.io.readers.detect import DIALECTS, detect_dialect
+from isocorrect.io.readers.isomed import read_isomed
 from isocorrect.io.readers.own import read_own_layout
+from isocorrect.io.readers.plain import read_parquet, read_plain_text
 
 __all__ = ["read_session", "detect_dialect", "DIALECTS"]
 
@@ -73,9 +81,6 @@ def read_session(path, *, columns: dict[str, str] | None = None,
     ParameterError
         A bad override (unknown role, unit or frame).
     """
-    from isocorrect.errors import InputError
-    from isocorrect.io.readers._common import decode, load
-
     if own_layout and _own_layout_candidate(path, columns, angle_frame, units, fs_hz, dialect,
                                             default_angle_frame):
         s = read_own_layout(path)
@@ -85,38 +90,26 @@ def read_session(path, *, columns: dict[str, str] | None = None,
     if not raw.data.strip():
         raise InputError("the file is empty", path=raw.name)
     kind = dialect or detect_dialect(raw.data)
-    if kind == "parquet":
-        from isocorrect.io.readers.plain import read_parquet
-
-        return read_parquet(raw, columns=columns, units=units, angle_frame=angle_frame,
-                            fs_hz=fs_hz, include_personal=include_personal,
-                            default_frame=default_angle_frame)
-    if kind == "c3d":
-        from isocorrect.io.readers.c3d import as_c3d_map, read_c3d
-
-        return read_c3d(raw, c3d_map=as_c3d_map(c3d_map), columns=columns, units=units,
-                        angle_frame=angle_frame, include_personal=include_personal)
-    text, enc = decode(raw)
     opts = dict(columns=columns, units=units, angle_frame=angle_frame,
                 include_personal=include_personal)
-    if kind == "contrex-ctm":
-        from isocorrect.io.readers.contrex import read_ctm
+    if kind == "parquet":
+        return read_parquet(raw, fs_hz=fs_hz, default_frame=default_angle_frame, **opts)
+    if kind == "c3d":
+        return read_c3d(raw, c3d_map=as_c3d_map(c3d_map), **opts)
+    return _read_text(raw, kind, opts, fs_hz, default_angle_frame)
 
+
+def _read_text(raw, kind: str, opts: dict, fs_hz, default_angle_frame):
+    """A text export of dialect ``kind``, decoded and handed to its reader."""
+    text, enc = decode(raw)
+    if kind == "contrex-ctm":
         return read_ctm(raw, text, **opts)
     if kind in ("cybex-5col", "cybex-16col"):
-        from isocorrect.io.readers.cybex import read_cybex
-
         return read_cybex(raw, text, dialect=kind, **opts)
     if kind == "biodex":
-        from isocorrect.io.readers.biodex import read_biodex
-
         return read_biodex(raw, text, **opts)
     if kind == "isomed":
-        from isocorrect.io.readers.isomed import read_isomed
-
         return read_isomed(raw, text, fs_hz=fs_hz, **opts)
-    from isocorrect.io.readers.plain import read_plain_text
-
     return read_plain_text(raw, text, fs_hz=fs_hz, encoding=enc,
                            default_frame=default_angle_frame, **opts)
 

@@ -30,7 +30,7 @@ from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import (
     RawInput, assemble, check_row_lengths, check_time, column_values, split_table,
 )
-from isocorrect.units import FT_LBF_TO_NM
+from isocorrect.units import FT_LBF_TO_NM, to_si
 
 NOT_VERIFIED = "Biodex reader: not verified against a real export (layout from documentation)"
 
@@ -57,7 +57,6 @@ def read_biodex(raw: RawInput, text: str, *, columns=None, units=None, angle_fra
     ft = bool(re.search(r"ft[- .]?lb|foot[- ]?pound", head))
     tq = v["torque"] * (FT_LBF_TO_NM if ft else 1.0)
     if units and "torque" in units:
-        from isocorrect.units import to_si
         tq = to_si(v["torque"], units["torque"])
     elif not ft:
         warnings.append("Biodex: torque unit not stated in the header; taken as N·m")

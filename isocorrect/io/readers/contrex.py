@@ -121,34 +121,18 @@ def _get(sections, sec, key):
     return None
 
 
-def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
-             include_personal=False):
-    """Read a CON-TREX MJ .CTM file (see the module docstring).
-
-    Raises
-    ------
-    InputError
-        No [data] section, a row cut short or not numeric (line and column
-        named), fewer rows than the header's sample count, or no sampling rate.
-    """
-    name = raw.name
-    sections, data_lines = parse_sections(text, name)
-    if data_lines is None:
-        if str(name).lower().endswith(".cta"):  # the header a practice trial leaves behind
-            raise InputError("CON-TREX .CTA file: a practice trial without samples (no [data] "
-                             "section); nothing to read", path=name)
-        raise InputError("CON-TREX file without a [data] section (truncated?)", path=name)
-    if not data_lines:
-        raise InputError("CON-TREX file with an empty [data] section", path=name)
+def _sampling_rate(sections, name) -> float:
+    """[Measurement] samplingrate, in Hz; an InputError when it is missing or not positive."""
     fs_vals = _get(sections, "measurement", "samplingrate")
     fs = _num(fs_vals[0]) if fs_vals else None
     if not fs or fs <= 0:
         raise InputError("CON-TREX file without a sampling rate ([Measurement] samplingrate)",
                          path=name)
-    n_said = _get(sections, "measurement", "samples")
-    n_said = int(_num(n_said[0])) if n_said and _num(n_said[0]) is not None else None
+    return fs
 
-    # [data]: three tab-separated numbers per row
+
+def _data_array(data_lines, name):
+    """The [data] rows as an (n, 3) array (torque, speed, angle) and their line numbers."""
     rows = [ln.split("\t") for _, ln in data_lines]
     lines = np.array([i for i, _ in data_lines])
     lens = np.fromiter((len([c for c in r if c.strip()]) for r in rows), int, len(rows))
@@ -175,26 +159,12 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
             raise InputError(f"[data] column {j + 1} is not finite", path=name,
                              line=int(lines[i]), column=j + 1)
         arr[:, j] = v
-    index = np.arange(len(rows))
-    if len(rows) and np.all(arr[-1] == 0):
-        arr, index, lines = arr[:-1], index[:-1], lines[:-1]
-    if n_said is not None and arr.shape[0] < n_said:
-        raise InputError(f"the file looks truncated: [Measurement] says {n_said} samples, "
-                         f"[data] holds {arr.shape[0]}", path=name)
-    torque, speed, angle = arr[:, 0], arr[:, 1], arr[:, 2]
-    warnings: list[str] = []
-    med = float(np.median(angle))
-    invalid = np.abs(angle - med) > 180.0
-    if invalid.any():
-        keep = ~invalid
-        warnings.append(f"dropped {int(invalid.sum())} samples whose angle ({angle[invalid][0]:g}°) "
-                        f"is not a valid arm position (before the position was read)")
-        torque, speed, angle, index, lines = (x[keep] for x in (torque, speed, angle, index,
-                                                                 lines))
-    t = index / fs
-    check_time(t, name, lines)
+    return arr, lines
 
-    # metadata (never [session] unless asked)
+
+def _metadata(sections, fs: float):
+    """What the header says (never [session]): (metadata, side, anatomical zero in °,
+    whether the machine's gravity correction was on)."""
     md: dict = {"vendor": "CON-TREX MJ", "sampling_rate_hz": fs}
     for key, sec, label in (("system name", "measurement", "system"),
                             ("software", "measurement", "software"),
@@ -232,8 +202,12 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
         flag = " ".join(grav).lower()
         gravity_corrected = False if ("off" in flag or grav[0] == "0") else True
         md["gravity_setting"] = " ".join(g for g in grav if g)
+    return md, side_name, zero, gravity_corrected
 
-    # movement markers → per-sample movement index
+
+def _markers(sections, index: np.ndarray, md: dict) -> dict:
+    """Movement markers → per-sample movement index (``rep_marker``, ``move``); the
+    marker counts go into ``md``."""
     extra: dict = {}
     m1 = [int(x) for x in (_get(sections, "markers by index", "move 1") or []) if x.strip()]
     m2 = [int(x) for x in (_get(sections, "markers by index", "move 2") or []) if x.strip()]
@@ -246,17 +220,12 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
         md["markers"] = {"move 1": m1, "move 2": m2}
         md["repetitions"] = min(len(m1), len(m2)) if m1 and m2 else max(len(m1), len(m2))
         md["movements"] = len(starts)
+    return extra
 
-    pattern = (md.get("pattern", "") + " " + md.get("protocol_name", "")).lower()
-    names_knee = any(w in pattern for w in ("polv", "knee", "knie"))
-    if angle_frame is None:
-        frame = get_frame("contrex-knee")
-        if not names_knee:
-            warnings.append("the pattern does not name the knee: the angle column is read in "
-                            "the CON-TREX knee convention (α = angle); use --angle-frame")
-    else:
-        frame = get_frame(angle_frame)
 
+def _gravity_table(sections, zero, frame, side_name, md: dict, warnings: list[str]):
+    """The machine's gravity table → (α_deg model frame, G_erg N·m) by the side's rule, and
+    every candidate mapping; (None, None) when the file has none."""
     # gravity table: system degree k, 0.1 N·m, → (α_deg model frame, G_erg = −table)
     table_vals = []
     for r in range(18):
@@ -275,6 +244,68 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
             "-side rule; checked against the file's passive segments where it has any)")
     elif len(table_vals) not in (0, 360):
         warnings.append(f"gravity table has {len(table_vals)} values, not 360: ignored")
+    return gravity_table, candidates
+
+
+def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
+             include_personal=False):
+    """Read a CON-TREX MJ .CTM file (see the module docstring).
+
+    Raises
+    ------
+    InputError
+        No [data] section, a row cut short or not numeric (line and column
+        named), fewer rows than the header's sample count, or no sampling rate.
+    """
+    name = raw.name
+    sections, data_lines = parse_sections(text, name)
+    if data_lines is None:
+        if str(name).lower().endswith(".cta"):  # the header a practice trial leaves behind
+            raise InputError("CON-TREX .CTA file: a practice trial without samples (no [data] "
+                             "section); nothing to read", path=name)
+        raise InputError("CON-TREX file without a [data] section (truncated?)", path=name)
+    if not data_lines:
+        raise InputError("CON-TREX file with an empty [data] section", path=name)
+    fs = _sampling_rate(sections, name)
+    n_said = _get(sections, "measurement", "samples")
+    n_said = int(_num(n_said[0])) if n_said and _num(n_said[0]) is not None else None
+
+    arr, lines = _data_array(data_lines, name)
+    index = np.arange(len(arr))
+    if len(arr) and np.all(arr[-1] == 0):
+        arr, index, lines = arr[:-1], index[:-1], lines[:-1]
+    if n_said is not None and arr.shape[0] < n_said:
+        raise InputError(f"the file looks truncated: [Measurement] says {n_said} samples, "
+                         f"[data] holds {arr.shape[0]}", path=name)
+    torque, speed, angle = arr[:, 0], arr[:, 1], arr[:, 2]
+    warnings: list[str] = []
+    med = float(np.median(angle))
+    invalid = np.abs(angle - med) > 180.0
+    if invalid.any():
+        keep = ~invalid
+        warnings.append(f"dropped {int(invalid.sum())} samples whose angle ({angle[invalid][0]:g}°) "
+                        f"is not a valid arm position (before the position was read)")
+        torque, speed, angle, index, lines = (x[keep] for x in (torque, speed, angle, index,
+                                                                 lines))
+    t = index / fs
+    check_time(t, name, lines)
+
+    md, side_name, zero, gravity_corrected = _metadata(sections, fs)
+
+    extra = _markers(sections, index, md)
+
+    pattern = (md.get("pattern", "") + " " + md.get("protocol_name", "")).lower()
+    names_knee = any(w in pattern for w in ("polv", "knee", "knie"))
+    if angle_frame is None:
+        frame = get_frame("contrex-knee")
+        if not names_knee:
+            warnings.append("the pattern does not name the knee: the angle column is read in "
+                            "the CON-TREX knee convention (α = angle); use --angle-frame")
+    else:
+        frame = get_frame(angle_frame)
+
+    gravity_table, candidates = _gravity_table(sections, zero, frame, side_name, md,
+                                               warnings)
     pnames = (_get(sections, "measurement", "parameter names") or []) + ["", "", ""]
     pnames = [p or f"column {i + 1}" for i, p in enumerate(pnames[:3])]
     if include_personal:
@@ -290,5 +321,6 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
                  "angle": f"{pnames[2]} (column 3)", "time": "sample index / samplingrate"},
         units={"time": "s", "angle": "deg", "velocity": "deg/s", "torque": "N·m"},
         extra=extra, metadata=md, warnings=warnings, gravity_corrected=gravity_corrected,
-        gravity_table=gravity_table, gravity_table_candidates=candidates, file_frame="contrex-knee" if names_knee else None,
+        gravity_table=gravity_table, gravity_table_candidates=candidates,
+        file_frame="contrex-knee" if names_knee else None,
     )

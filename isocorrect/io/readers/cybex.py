@@ -59,9 +59,10 @@ from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.privacy import EXPORT_NAME
 from isocorrect.io.readers._common import (
-    RawInput, assemble, auxiliary_column, check_row_lengths, check_time, column_values, direction_from_speed,
-    split_table, unit_from_name, unit_override_warning,
+    RawInput, assemble, auxiliary_column, check_row_lengths, check_time, column_values,
+    direction_from_speed, split_table, unit_override_warning,
 )
+from isocorrect.io.readers.headers import unit_from_name
 from isocorrect.units import TO_SI, canonical
 
 
@@ -145,6 +146,82 @@ def _end_row(row: list[str], status, roles: tuple[int, ...]) -> bool:
         return False
 
 
+def _speed_in_position_sense(pos, speed, t, md: dict) -> np.ndarray:
+    """The speed column signed as d(position)/dt: its sense relative to the position is
+    taken from the data (and said in ``md["speed_sense"]``)."""
+    dpos = np.gradient(pos, t)
+    moving = np.abs(speed) > 1.0
+    sense = 1.0
+    if moving.sum() > 10:
+        c = float(np.sum(speed[moving] * dpos[moving]))
+        sense = 1.0 if c >= 0 else -1.0
+    md["speed_sense"] = "speed = +d(position)/dt" if sense > 0 else "speed = −d(position)/dt"
+    return sense * speed  # deg/s in the position's sense
+
+
+def _half_repetitions(table, name, used: tuple, md: dict, extra: dict,
+                      warnings: list[str]) -> None:
+    """The 16-column export's half-repetition index (``extra["half_rep"]``, movement and
+    repetition counts in ``md``) and its event columns (sample indices)."""
+    hdr = table.header
+    low = [h.lower() for h in hdr]
+    md["repetitions"] = None
+    jh = low.index("end pnt 0") if "end pnt 0" in low else None
+    hv = None if jh is None else auxiliary_column(table, jh, name, warnings)
+    if hv is not None:
+        # the half-repetition index; blank before the first movement (and wherever the
+        # export leaves it out): -1, no movement
+        marker = np.where(np.isnan(hv), -1, hv).astype(int)
+        extra["half_rep"] = marker
+        extra["rep_marker"] = marker
+        n_moves = int(np.unique(marker[marker >= 0]).size)
+        md["movements"] = n_moves
+        md["repetitions"] = int(np.ceil(n_moves / 2))
+    if jh is not None:
+        events = {}
+        for j in range(len(hdr)):
+            if j in used or j == jh:
+                continue
+            ev = auxiliary_column(table, j, name, warnings)
+            if ev is not None:
+                events[hdr[j]] = [int(i) for i in np.flatnonzero(~np.isnan(ev))]
+        md["events_sample_index"] = events
+
+
+def _column(low: list[str], prefix: str, name, required: bool = True) -> int | None:
+    """The first column whose (lower-case) header starts with ``prefix``."""
+    for j, h in enumerate(low):
+        if h.startswith(prefix):
+            return j
+    if not required:
+        return None
+    raise InputError(f"Cybex export without a {prefix!r} column", path=name)
+
+
+def _frame_and_torque(angle_frame, torque_abs, direction, known: bool,
+                      warnings: list[str]):
+    """The angle frame (knee unless given) and the unsigned torque signed: by the direction
+    of motion when it is known, else positive in the model frame (said in ``warnings``)."""
+    if angle_frame is None:
+        frame = get_frame("knee")
+        warnings.append("the export does not name the joint: position read as knee flexion "
+                        "(angle frame 'knee', α = −position); use --angle-frame for another "
+                        "joint")
+    else:
+        frame = get_frame(angle_frame)
+    # one line per cause: an isometric file has no motion to take a sign from
+    if known:
+        torque_file = torque_abs * direction
+        warnings.append("Cybex torque is unsigned: its sign is taken from the direction of "
+                        "motion, which is right for concentric work only")
+    else:
+        torque_file = torque_abs * frame.sign  # positive in the model frame
+        warnings.append("Cybex torque is unsigned and its direction unknown: the arm does not "
+                        "move (isometric); torque taken as positive in the model frame (knee "
+                        "extension for 'knee')")
+    return frame, torque_file
+
+
 def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=None,
                angle_frame=None, include_personal=False):
     """Read a Cybex/HUMAC CSV export (see the module docstring).
@@ -161,18 +238,10 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
     hdr = table.header
     low = [h.lower() for h in hdr]
 
-    def idx(prefix: str, required: bool = True) -> int | None:
-        for j, h in enumerate(low):
-            if h.startswith(prefix):
-                return j
-        if not required:
-            return None
-        raise InputError(f"Cybex export without a {prefix!r} column", path=name)
-
-    jt, jp, jq, jv = idx("time"), idx("position"), idx("torque"), idx("speed")
+    jt, jp, jq, jv = (_column(low, p, name) for p in ("time", "position", "torque", "speed"))
     warnings: list[str] = []
     # Status is auxiliary: blank, garbage or missing, the samples are still read
-    js = idx("status", required=False)
+    js = _column(low, "status", name, required=False)
     status = None if js is None else auxiliary_column(table, js, name, warnings)
     if js is None:
         warnings.append("no Status column: the export's end-of-file row is recognised by its "
@@ -201,35 +270,12 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
           "cybex-5col" else "16 columns, ft·lbf, half-repetition index"}
     md.update(_from_file_name(raw.path.stem if raw.path else "", include_personal))
 
-    # the speed's sense relative to the position, from the data
-    dpos = np.gradient(pos, t)
-    moving = np.abs(speed) > 1.0
-    sense = 1.0
-    if moving.sum() > 10:
-        c = float(np.sum(speed[moving] * dpos[moving]))
-        sense = 1.0 if c >= 0 else -1.0
-    md["speed_sense"] = "speed = +d(position)/dt" if sense > 0 else "speed = −d(position)/dt"
-    vel_pos = sense * speed  # deg/s in the position's sense
+    vel_pos = _speed_in_position_sense(pos, speed, t, md)  # deg/s
     # below 5 deg/s the speed is noise and arm compliance (isometric files reach 1.6 deg/s)
     direction, known = direction_from_speed(np.where(np.abs(vel_pos) > 5.0, vel_pos, 0.0))
 
-    if angle_frame is None:
-        frame = get_frame("knee")
-        warnings.append("the export does not name the joint: position read as knee flexion "
-                        "(angle frame 'knee', α = −position); use --angle-frame for another "
-                        "joint")
-    else:
-        frame = get_frame(angle_frame)
-    # one line per cause: an isometric file has no motion to take a sign from
-    if known:
-        torque_file = torque_abs * direction
-        warnings.append("Cybex torque is unsigned: its sign is taken from the direction of "
-                        "motion, which is right for concentric work only")
-    else:
-        torque_file = torque_abs * frame.sign  # positive in the model frame
-        warnings.append("Cybex torque is unsigned and its direction unknown: the arm does not "
-                        "move (isometric); torque taken as positive in the model frame (knee "
-                        "extension for 'knee')")
+    frame, torque_file = _frame_and_torque(angle_frame, torque_abs, direction, known,
+                                           warnings)
 
     extra = {}
     if status is not None:
@@ -241,32 +287,12 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
         # is the machine's return (its torque sign unknown: see the segmentation)
         md["speeds_dps"] = [prog]
         extra["speed_dps"] = np.full(t.size, prog)
-    md["repetitions"] = None
-    jh = low.index("end pnt 0") if "end pnt 0" in low else None
-    hv = None if jh is None else auxiliary_column(table, jh, name, warnings)
-    if hv is not None:
-        # the half-repetition index; blank before the first movement (and wherever the
-        # export leaves it out): -1, no movement
-        marker = np.where(np.isnan(hv), -1, hv).astype(int)
-        extra["half_rep"] = marker
-        extra["rep_marker"] = marker
-        n_moves = int(np.unique(marker[marker >= 0]).size)
-        md["movements"] = n_moves
-        md["repetitions"] = int(np.ceil(n_moves / 2))
-    if jh is not None:
-        events = {}
-        for j in range(len(hdr)):
-            if j in (js, jt, jp, jq, jv, jh):
-                continue
-            ev = auxiliary_column(table, j, name, warnings)
-            if ev is not None:
-                events[hdr[j]] = [int(i) for i in np.flatnonzero(~np.isnan(ev))]
-        md["events_sample_index"] = events
+    _half_repetitions(table, name, (js, jt, jp, jq, jv), md, extra, warnings)
     return assemble(
         raw=raw, dialect=dialect, time_s=t, angle_file_deg=pos, torque_file_nm=torque_file,
         frame=frame, velocity_file_deg_s=vel_pos,
-        columns={**({"status": hdr[js]} if js is not None else {}), "time": hdr[jt], "angle": hdr[jp], "torque": hdr[jq],
-                 "velocity": hdr[jv]},
+        columns={**({"status": hdr[js]} if js is not None else {}), "time": hdr[jt],
+                 "angle": hdr[jp], "torque": hdr[jq], "velocity": hdr[jv]},
         units={"time": "s", "angle": "deg", "velocity": "deg/s",
                "torque": "ft·lbf" if q_unit == "ftlbf" else "N·m"},
         extra=extra, metadata=md, warnings=warnings, gravity_corrected=None,

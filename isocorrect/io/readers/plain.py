@@ -35,11 +35,11 @@ import numpy as np
 from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import (
-    cell_shape,
-    DEFAULT_UNITS, ROLE_KIND, UNIT_KIND, UNIT_LABEL, RawInput, assemble, check_finite,
-    check_roles, check_row_lengths, check_time, column_values, find_column, guess_role,
-    parse_unit_override, radians_suspect, split_table, unit_from_name, unit_override_warning,
+    DEFAULT_UNITS, ROLE_KIND, UNIT_KIND, UNIT_LABEL, RawInput, Table, _is_number, assemble,
+    cell_shape, check_finite, check_roles, check_row_lengths, check_time, column_values,
+    parse_unit_override, radians_suspect, split_table, unit_override_warning,
 )
+from isocorrect.io.readers.headers import find_column, guess_role, unit_from_name
 from isocorrect.io.write import PROVENANCE_PREFIX, sidecar_path
 from isocorrect.units import DEG, TO_SI
 
@@ -261,11 +261,52 @@ def _read_plain_fast(raw: RawInput, text: str, *, columns=None, units=None, angl
         return None
 
 
+def _arrow_values(arrow, table, role_cols: set, name):
+    """The columns of the table pyarrow read: (role and other numeric columns by index,
+    columns without a role by header), or None when the exact path must decide."""
+    import pyarrow as pa
+
+    header = table.header
+    vals: dict[int, np.ndarray] = {}
+    extra = {}
+    for j, h in enumerate(header):
+        col = arrow.column(j)
+        if pa.types.is_floating(col.type):
+            v = col.to_numpy()
+            if not np.isfinite(v).all():
+                return None
+            vals[j] = v
+            if j not in role_cols:
+                extra[h] = v
+            continue
+        # a text column without a role: the exact path's own rule (cell by cell) on
+        # each distinct cell, then spread over the rows
+        col = col.combine_chunks()
+        cells = col.dictionary.to_pylist()
+        if any(c[:1] == " " or '"' in c for c in cells):
+            return None  # cells csv would have cut differently
+        codes = col.indices.to_numpy(zero_copy_only=False)
+        one = Table([h], [[c] for c in cells], table.line_no[:0], table.header_line,
+                    table.delimiter, table.decimal_comma)
+        v = column_values(one, 0, name, required=False)
+        extra[h] = (v if v is not None else np.array(cells, dtype=object))[codes]
+    return vals, extra
+
+
+def _fast_path_fits(text: str, off: int, data: bytes) -> bool:
+    """False when the data rows hold what only the exact path handles: odd line breaks,
+    or a comment line among the rows (which the exact path sets aside)."""
+    if data.isascii():
+        if any(b in data for b in _ODD_BREAK_BYTES):
+            return False
+    elif _ODD_BREAKS.search(text, off):
+        return False
+    return not (b"#" in data and _COMMENT_LINE.search(text, off))
+
+
 def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding, default_frame=None):
     import pyarrow as pa
     import pyarrow.csv as pcsv
-
-    from isocorrect.io.readers._common import Table, _is_number
 
     name = raw.name
     got = _prefix_table(text, name)
@@ -275,13 +316,8 @@ def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding, default_fr
     if table.delimiter == "whitespace" or len(table.header) < 2:
         return None
     data = text[off:].encode("utf-8")
-    if data.isascii():
-        if any(b in data for b in _ODD_BREAK_BYTES):
-            return None
-    elif _ODD_BREAKS.search(text, off):
+    if not _fast_path_fits(text, off, data):
         return None
-    if b"#" in data and _COMMENT_LINE.search(text, off):
-        return None  # a comment line among the data rows: the exact path sets it aside
     header = table.header
     ncol = len(header)
     index, _, _ = assign_roles(header, columns, units, name)
@@ -320,29 +356,10 @@ def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding, default_fr
     lines = data.count(b"\n") + (not data.endswith(b"\n"))
     if lines != n and _non_empty_lines(data) != n:
         return None  # a quoted line break (or lone CR line ends): rows are not lines
-    vals: dict[int, np.ndarray] = {}
-    extra = {}
-    for j, h in enumerate(header):
-        col = arrow.column(j)
-        if pa.types.is_floating(col.type):
-            v = col.to_numpy()
-            if not np.isfinite(v).all():
-                return None
-            vals[j] = v
-            if j not in role_cols:
-                extra[h] = v
-            continue
-        # a text column without a role: the exact path's own rule (cell by cell) on
-        # each distinct cell, then spread over the rows
-        col = col.combine_chunks()
-        cells = col.dictionary.to_pylist()
-        if any(c[:1] == " " or '"' in c for c in cells):
-            return None  # cells csv would have cut differently
-        codes = col.indices.to_numpy(zero_copy_only=False)
-        one = Table([h], [[c] for c in cells], table.line_no[:0], table.header_line,
-                    table.delimiter, table.decimal_comma)
-        v = column_values(one, 0, name, required=False)
-        extra[h] = (v if v is not None else np.array(cells, dtype=object))[codes]
+    got = _arrow_values(arrow, table, role_cols, name)
+    if got is None:
+        return None
+    vals, extra = got
     prov = _provenance(table.comments) or _sidecar(raw)
     dialect, gc = _dialect(prov)
     md = {"delimiter": table.delimiter, "decimal_comma": table.decimal_comma,

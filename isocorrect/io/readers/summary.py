@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from isocorrect.io.frames import AngleFrame
 from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.segment import segment
 from isocorrect.units import DEG
@@ -58,8 +59,6 @@ def summarize(session, include_personal: bool = False) -> dict:
     against the file's passive movement, :mod:`isocorrect.io.gravity_table`), metadata,
     warnings, provenance_command.
     """
-    from isocorrect.io.frames import AngleFrame
-
     fr = session.frame
     frame = AngleFrame(fr.get("name", "model"), fr.get("sign", 1.0), fr.get("zero_deg", 0.0))
     a_model = session.alpha_rad / DEG
