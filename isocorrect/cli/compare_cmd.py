@@ -23,17 +23,6 @@ FLAGS = {"arm_length_m": ("--arm-length-cm", 100), "fs_hz": "--fs"}
 #: What compare and diagnose write their figures as (besides report.html).
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
-RUN = typer.Argument(..., metavar="RUN",
-                     help="Run file with a reference (e.g. from 'isocorrect simulate').")
-SET = O.set_option("limb_mass_kg=4")
-FREE = typer.Option(None, "--free", metavar="NAME", help="Also fit this parameter (repeatable).")
-LADDER = typer.Option(None, "--ladder", metavar="FILE.json", help="Save the model ladder as JSON.")
-REPORT = typer.Option(None, "--report", metavar="FOLDER",
-                      help="Write PNG figures and report.html into FOLDER.")
-BIN_DEG = typer.Option(15.0, "--bin-deg", metavar="DEG",
-                       help="Angle bin width of the failure table, deg.")
-ARM = O.arm_length_cm(detail="default: what a simulated run records, else 40 cm")
-
 
 def register(app: typer.Typer) -> None:
     app.command("compare", help=HELP, cls=command_class())(compare)
@@ -131,17 +120,16 @@ def print_json(doc) -> None:
 
 @handle_errors(flags=FLAGS)
 def compare(
-    run_path: Path = RUN,
-    model: Optional[List[str]] = typer.Option(None, "--model", "-m", metavar="EFFECTS",
-                                              help="Effects, e.g. offset+gravity (repeatable: a ladder)."),
-    set_: Optional[List[str]] = SET,
-    arm_length_cm: Optional[float] = ARM,
-    free: Optional[List[str]] = FREE,
+    run_path: Path = O.RUN_WITH_REFERENCE,
+    model: Optional[List[str]] = O.fit_model(None),
+    set_: Optional[List[str]] = O.FIT_SET,
+    arm_length_cm: Optional[float] = O.FIT_ARM_LENGTH_CM,
+    free: Optional[List[str]] = O.FREE,
     effect_file: Optional[List[Path]] = O.EFFECT_FILE,
-    bin_deg: float = BIN_DEG,
+    bin_deg: float = O.BIN_DEG,
     json_: bool = O.JSON,
-    ladder: Optional[Path] = LADDER,
-    report: Optional[Path] = REPORT,
+    ladder: Optional[Path] = O.LADDER,
+    report: Optional[Path] = O.REPORT,
     angle_frame: Optional[str] = O.ANGLE_FRAME,
     column: Optional[List[str]] = O.COLUMN,
     unit: Optional[List[str]] = O.UNIT,

@@ -9,8 +9,7 @@ import typer
 
 from isocorrect.cli import options as O
 from isocorrect.cli.common import apply_hint, command_class, handle_errors, message
-from isocorrect.cli.compare_cmd import (ARM, BIN_DEG, FLAGS, FREE, LADDER, REPORT, RUN, SET,
-                                        check_common, print_json, provenance, setup,
+from isocorrect.cli.compare_cmd import (FLAGS, check_common, print_json, provenance, setup,
                                         write_extras)
 
 HELP = ("Find the effect a model is missing: fit every catalogue effect (and --effect-file "
@@ -25,21 +24,20 @@ def register(app: typer.Typer) -> None:
 
 @handle_errors(flags=FLAGS)
 def diagnose(
-    run_path: Path = RUN,
-    model: str = typer.Option("offset", "--model", "-m", metavar="EFFECTS",
-                              help="The starting model, e.g. offset."),
-    set_: Optional[List[str]] = SET,
-    arm_length_cm: Optional[float] = ARM,
-    free: Optional[List[str]] = FREE,
+    run_path: Path = O.RUN_WITH_REFERENCE,
+    model: str = O.fit_model("offset"),
+    set_: Optional[List[str]] = O.FIT_SET,
+    arm_length_cm: Optional[float] = O.FIT_ARM_LENGTH_CM,
+    free: Optional[List[str]] = O.FREE,
     effect_file: Optional[List[Path]] = O.EFFECT_FILE,
     folds: int = typer.Option(5, "--folds", metavar="N",
                               help="Cross-validation folds (whole repetitions)."),
     steps: int = typer.Option(4, "--steps", metavar="N",
                               help="At most this many effects added in turn."),
-    bin_deg: float = BIN_DEG,
+    bin_deg: float = O.BIN_DEG,
     json_: bool = O.JSON,
-    ladder: Optional[Path] = LADDER,
-    report: Optional[Path] = REPORT,
+    ladder: Optional[Path] = O.LADDER,
+    report: Optional[Path] = O.REPORT,
     angle_frame: Optional[str] = O.ANGLE_FRAME,
     column: Optional[List[str]] = O.COLUMN,
     unit: Optional[List[str]] = O.UNIT,

@@ -104,3 +104,26 @@ def choices_extra(choices: str) -> str:
     return (" | table (the file's own per-degree table: removed from the reading of a file "
             "that is not gravity-corrected, C = (R − table)/V, no limb mass needed; a file "
             "corrected by its table keeps R = M − table and needs the limb)")
+
+
+# -- compare and diagnose: fitting a model to a run with a reference ------------------
+
+RUN_WITH_REFERENCE = typer.Argument(
+    ..., metavar="RUN", help="Run file with a reference (e.g. from 'isocorrect simulate').")
+
+
+def fit_model(default: str | None) -> Any:
+    """``--model``/``-m``: the effects fitted (compare: repeatable, a ladder)."""
+    return typer.Option(default, "--model", "-m", metavar="EFFECTS",
+                        help="The model's effects, e.g. offset+gravity (compare: repeat it "
+                             "for a ladder of models; diagnose: the model it starts from).")
+
+
+FIT_SET = set_option("limb_mass_kg=4")
+FREE = typer.Option(None, "--free", metavar="NAME", help="Also fit this parameter (repeatable).")
+LADDER = typer.Option(None, "--ladder", metavar="FILE.json", help="Save the model ladder as JSON.")
+REPORT = typer.Option(None, "--report", metavar="FOLDER",
+                      help="Write PNG figures and report.html into FOLDER.")
+BIN_DEG = typer.Option(15.0, "--bin-deg", metavar="DEG",
+                       help="Angle bin width of the failure table, deg.")
+FIT_ARM_LENGTH_CM = arm_length_cm(detail="default: what a simulated run records, else 40 cm")

@@ -1,5 +1,6 @@
 """The same options mean the same on every command: --arm-length-cm, --effect-file, --fs;
-directions in a clinician's words; a long session's terminal table; shortened names."""
+compare and diagnose describe every option they share in the same words; directions in a
+clinician's words; a long session's terminal table; shortened names."""
 
 from __future__ import annotations
 
@@ -42,6 +43,32 @@ def test_compare_arm_length_cm_is_set_arm_length_m(arm_cm, tmp_path, capsys):
     assert code == 0, err
     # the next step carries the same option
     assert f"--arm-length-cm {arm_cm:g}" in err
+
+
+# -- compare and diagnose: one option, one help text -------------------------------------
+
+def _params(command: str) -> dict[str, object]:
+    import click
+    import typer.main
+
+    from isocorrect.cli.main import app
+
+    group = typer.main.get_command(app)
+    cmd = group.get_command(click.Context(group), command)
+    return {name: p for p in cmd.params for name in p.opts}
+
+
+def test_compare_and_diagnose_say_the_same_of_each_option_they_share():
+    compare, diagnose = _params("compare"), _params("diagnose")
+    shared = set(compare) & set(diagnose)
+    assert {"--model", "--set", "--arm-length-cm", "--free", "--effect-file", "--bin-deg",
+            "--json", "--ladder", "--report", "--angle-frame", "--column", "--unit",
+            "--fs"} <= shared
+    for name in sorted(shared):
+        a, b = compare[name], diagnose[name]
+        assert getattr(a, "help", None) == getattr(b, "help", None), name
+        assert a.metavar == b.metavar, name
+        assert a.opts == b.opts, name  # the same short form too (-m)
 
 
 # -- --fs: isometric tables need no time column --------------------------------------
