@@ -7,6 +7,7 @@ module, including ones no test imports.
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "isocorrect"
@@ -184,6 +185,51 @@ def test_the_layers_import_one_way():
             for dep in graph[m]:
                 assert not dep.startswith(("isocorrect.correct", "isocorrect.diagnose",
                                            "isocorrect.calibrate", "isocorrect.batch")), (m, dep)
+
+
+#: A command-line option in a string (not a CSS custom property ``var(--ink)``/``--ink:``).
+OPTION = re.compile(r"(?<!var\()(?<![\w`-])--[a-z][a-z0-9-]*(?![\w:(-])")
+# Library modules whose messages (warnings and notes, recorded in the outputs as worded)
+# still name command-line options. The list may only shrink: the library names its
+# parameters (in backticks, ``fs_hz``) and the command line words them as its options.
+FLAG_NAMING_MODULES = {
+    "isocorrect.batch", "isocorrect.batch_dask", "isocorrect.batch_safety",
+    "isocorrect.calibrate.estimate", "isocorrect.calibrate.identify",
+    "isocorrect.calibrate.problems", "isocorrect.correct.gravity", "isocorrect.correct.pipeline",
+    "isocorrect.correct.plausibility", "isocorrect.correct.result", "isocorrect.diagnose.compare",
+    "isocorrect.diagnose.report", "isocorrect.effects.strap", "isocorrect.io.gravity_table",
+    "isocorrect.io.readers._common", "isocorrect.io.readers.biodex",
+    "isocorrect.io.readers.contrex", "isocorrect.io.readers.cybex", "isocorrect.io.readers.plain",
+    "isocorrect.io.session",
+}
+
+
+def _message_strings(tree: ast.AST) -> list[str]:
+    """Every string constant of a module but its docstrings (f-strings' literal parts too)."""
+    docs = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            first = node.body[0] if node.body else None
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+                docs.add(id(first.value))
+    return [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
+            and isinstance(n.value, str) and id(n) not in docs]
+
+
+def test_the_library_names_its_parameters_not_command_line_options():
+    """A Python caller is told ``fs_hz``, not ``--fs``: only the command line (isocorrect.cli)
+    names options; docstrings may say how the command line spells a parameter."""
+    naming = {}
+    for m, p in _modules().items():
+        if m.startswith("isocorrect.cli") or m == "isocorrect.__main__":
+            continue
+        found = {f for text in _message_strings(ast.parse(p.read_text(encoding="utf-8")))
+                 for f in OPTION.findall(text)}
+        if found:
+            naming[m] = sorted(found)
+    assert {m: f for m, f in naming.items() if m not in FLAG_NAMING_MODULES} == {}
+    assert FLAG_NAMING_MODULES - set(naming) == set(), \
+        "names no option now: remove from FLAG_NAMING_MODULES"
 
 
 TESTS = Path(__file__).resolve().parent

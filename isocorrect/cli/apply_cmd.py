@@ -10,9 +10,10 @@ from typing import List, Optional
 import typer
 
 from isocorrect.cli import options as O
-from isocorrect.cli.common import (STATE, command_class, err_console, handle_errors, message,
-                                   out_console, parse_pairs, parse_set, plugin_effects,
-                                   register_inputs, reworded, wide_when_piped)
+from isocorrect.cli.common import (STATE, command_class, command_flags, err_console,
+                                   handle_errors, message, out_console, parse_pairs, parse_set,
+                                   plugin_effects, register_inputs, reworded, wide_when_piped,
+                                   with_options)
 
 HELP = (
     "Correct recorded torque for the joint-axis offset (and gravity, inertia, strap, friction): "
@@ -29,7 +30,7 @@ FLAGS = {"E": "--E", "phi_deg": "--phi-deg", "arm_length_m": ("--arm-length-cm",
          "fs_hz": "--column time=NAME"}
 
 #: Library hints at options apply does not have, in apply's words.
-REWORD = {" or give the sampling rate with --fs": " (apply needs a time column; "
+REWORD = {" or give the sampling rate with `fs_hz`": " (apply needs a time column; "
           "isocorrect inspect --fs reads a table without one)"}
 
 #: Extensions apply writes the per-sample table as.
@@ -403,8 +404,9 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
     finally:
         if progress is not None:
             progress.stop()
+    known = command_flags(apply)
     for o in outcomes:  # a file's failure in apply's words
-        o.reason = reworded(o.reason, REWORD)
+        o.reason = with_options(reworded(o.reason, REWORD), FLAGS, known)
     counts = {k: sum(o.status == k for o in outcomes) for k in ("ok", "skipped", "failed")}
     if json_:
         sys.stdout.write(json.dumps({"counts": counts, "files": [o.to_dict() for o in outcomes]},

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import os
+import re
 import sys
 from typing import Any, Callable
 
@@ -191,25 +192,46 @@ def command_flags(func: Callable) -> set[str]:
     return names
 
 
+#: Library keywords whose option is not ``--`` + the keyword, on every command that has it.
+LIBRARY_OPTIONS = {"columns": "--column", "units": "--unit", "fs_hz": "--fs",
+                   "angle_frame": "--angle-frame", "fmt": "--format",
+                   "include_personal": "--show-personal"}
+
+
 def flag_for(param: str, flags: dict, known: set[str]) -> tuple[str | None, float]:
     """The command-line words for library parameter ``param`` on one command, and the
     factor from the library's unit to the option's (100 for ``arm_length_m`` →
     ``--arm-length-cm``).
 
     ``flags`` (the command's own map: ``{"arm_length_m": ("--arm-length-cm", 100)}`` or
-    just a name) first; else ``--`` + ``param`` with ``_`` → ``-`` where the command has
-    that option; else ``--set PARAM`` where it has ``--set``; else None (the error is
-    printed as the library worded it).
+    just a name) first; else the option of :data:`LIBRARY_OPTIONS` or ``--`` + ``param``
+    with ``_`` → ``-`` where the command has that option; else ``--set PARAM`` for an
+    effect parameter where it has ``--set``; else None (the error is printed as the
+    library worded it).
     """
     if param in flags:
         entry = flags[param]
         return (entry, 1.0) if isinstance(entry, str) else (entry[0], float(entry[1]))
-    flag = "--" + param.replace("_", "-")
+    flag = LIBRARY_OPTIONS.get(param) or "--" + param.replace("_", "-")
     if flag in known or not known:
         return flag, 1.0
-    if "--set" in known:
+    if "--set" in known and param not in LIBRARY_OPTIONS:
         return f"--set {param}", 1.0
     return None, 1.0
+
+
+def with_options(text: str, flags: dict, known: set[str]) -> str:
+    """A library message with each library keyword it names in backticks (```fs_hz```)
+    as the command's option (``--fs``); a keyword the command has no option for stays."""
+    def option(m: re.Match) -> str:
+        name = m.group(1)
+        if name not in flags and name not in LIBRARY_OPTIONS and \
+                "--" + name.replace("_", "-") not in known:
+            return m.group(0)
+        flag, _ = flag_for(name, flags, known)
+        return flag or m.group(0)
+
+    return re.sub(r"`(\w+)`", option, text)
 
 
 def _value_text(value, factor: float = 1.0) -> str:
@@ -230,7 +252,7 @@ def error_text(exc: IsocorrectError, flags: dict[str, str], known: set[str],
     """The one line printed for ``exc``: prefixed with the option and value the user typed
     when the error names a library parameter and not already an option; the command's
     ``reword`` pairs (old words → new) applied."""
-    text = reworded(str(exc), reword)
+    text = with_options(reworded(str(exc), reword), flags, known)
     param = getattr(exc, "param", None)
     if not param:
         return text

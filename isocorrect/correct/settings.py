@@ -142,8 +142,8 @@ class ApplySettings:
         has_mass = float(params.get("limb_mass_kg", 0.0) or 0.0) > 0
         if gravity in ("weigh", "table") and not has_mass:
             raise ParameterError(
-                f"--gravity {gravity} needs the limb: give --limb-mass-kg and --limb-com-cm "
-                "(or --body-mass-kg with a segment length)")
+                f"`gravity` {gravity} needs the limb: give `limb_mass_kg` and `limb_com_cm` "
+                "(or `body_mass_kg` with a segment length)", param="limb_mass_kg")
         effects = ["offset"]
         if gravity == "table_in_reading":
             for k in LIMB_PARAMS:

@@ -161,7 +161,7 @@ def _format_from_suffix(path: str | Path) -> str:
         return "csv"
     if suffix not in SUFFIX_FORMATS:
         raise UsageError(f"cannot tell the output format from the extension {suffix!r}: "
-                         "use .csv or .parquet, or give --format", path=path)
+                         "use .csv or .parquet, or give `fmt`", path=path, param="fmt")
     return SUFFIX_FORMATS[suffix]
 
 

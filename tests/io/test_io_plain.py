@@ -155,7 +155,7 @@ def test_angle_frame_knee_maps_sign_and_torque(tmp_path):
 
 def test_time_missing_needs_fs(tmp_path):
     p = _write(tmp_path, "n.csv", "angle_deg,torque_nm\n1,2\n2,3\n3,4\n")
-    with pytest.raises(InputError, match="--fs"):
+    with pytest.raises(InputError, match="`fs_hz`"):
         read_session(p)
     s = read_session(p, fs_hz=200)
     np.testing.assert_allclose(s.time_s, [0, 0.005, 0.01])

@@ -417,14 +417,17 @@ def parse_unit_override(units: dict | None) -> dict[str, str]:
     out = {}
     for role, u in (units or {}).items():
         if role not in ROLE_KIND:
-            raise ParameterError(f"--unit {role}=...: unknown role; roles are {', '.join(ROLES)}")
+            raise ParameterError(f"`units` {role}=...: unknown role; roles are "
+                                 f"{', '.join(ROLES)}", param="units", value=role)
         try:
             c = canonical(str(u))
         except KeyError:
-            raise ParameterError(f"--unit {role}={u}: unknown unit") from None
+            raise ParameterError(f"`units` {role}={u}: unknown unit", param="units",
+                                 value=f"{role}={u}") from None
         if UNIT_KIND.get(c) != ROLE_KIND[role]:
-            raise ParameterError(f"--unit {role}={u}: a {UNIT_KIND.get(c, '?')} unit, "
-                                 f"not a {ROLE_KIND[role]} unit")
+            raise ParameterError(f"`units` {role}={u}: a {UNIT_KIND.get(c, '?')} unit, "
+                                 f"not a {ROLE_KIND[role]} unit", param="units",
+                                 value=f"{role}={u}")
         out[role] = c
     return out
 
@@ -475,8 +478,8 @@ def check_roles(columns: dict | None) -> dict[str, str]:
     out = {}
     for role, col in (columns or {}).items():
         if role not in ROLE_KIND:
-            raise ParameterError(f"--column {role}=...: unknown role; roles are "
-                                 f"{', '.join(ROLES)}")
+            raise ParameterError(f"`columns` {role}=...: unknown role; roles are "
+                                 f"{', '.join(ROLES)}", param="columns", value=role)
         out[role] = str(col)
     return out
 

@@ -96,17 +96,17 @@ def _torque_unit_override(units, header_unit: str) -> str:
     out = header_unit
     for role, u in (units or {}).items():
         if role != "torque":
-            raise ParameterError(f"--unit {role}={u}: a Cybex export states its {role} unit "
+            raise ParameterError(f"`units` {role}={u}: a Cybex export states its {role} unit "
                                  "itself; only the torque unit can be overridden (accepted: "
-                                 f"{accepted})")
+                                 f"{accepted})", param="units", value=f"{role}={u}")
         try:
             c = canonical(str(u))
         except KeyError:
             c = None
         if c not in TORQUE_UNITS:
-            raise ParameterError(f"--unit torque={u}: unknown torque unit for a Cybex export; "
-                                 f"accepted: {accepted} (also spelled Nm, N-m, ft-lb, "
-                                 "foot-pounds)")
+            raise ParameterError(f"`units` torque={u}: unknown torque unit for a Cybex "
+                                 f"export; accepted: {accepted} (also spelled Nm, N-m, ft-lb, "
+                                 "foot-pounds)", param="units", value=f"torque={u}")
         out = c
     return out
 

@@ -50,9 +50,11 @@ def read_isomed(raw: RawInput, text: str, *, columns=None, units=None, angle_fra
     layout = dict(LAYOUT)
     for role, c in (columns or {}).items():
         if role not in layout:
-            raise ParameterError(f"--column {role}=...: IsoMed roles are {', '.join(layout)}")
+            raise ParameterError(f"`columns` {role}=...: IsoMed roles are {', '.join(layout)}",
+                                 param="columns", value=role)
         if not str(c).isdigit() or not 1 <= int(c) <= 10:
-            raise ParameterError(f"--column {role}={c}: IsoMed columns are numbers 1-10")
+            raise ParameterError(f"`columns` {role}={c}: IsoMed columns are numbers 1-10",
+                                 param="columns", value=f"{role}={c}")
         layout[role] = int(c)
     lines = text.splitlines()
     data = [(i + 1, ln) for i, ln in enumerate(lines) if ln.strip()]

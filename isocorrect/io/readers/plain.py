@@ -85,8 +85,8 @@ def assign_roles(header: list[str], columns: dict | None, units: dict | None,
         if u is None and text is not None:
             # the header cell is not quoted (a damaged header may hold a personal word)
             raise InputError(f"unknown unit in the header of column {j + 1} ({role}; "
-                             f"{cell_shape(text)}); give it with --unit {role}=UNIT",
-                             path=name, column=j + 1)
+                             f"{cell_shape(text)}); give it with `units` {role}=UNIT",
+                             path=name, column=j + 1, param="units")
         if u is not None and UNIT_KIND.get(u) != ROLE_KIND[role]:
             raise InputError(f"column {header[j]!r} is used as {role} but its unit {text!r} is "
                              f"a {UNIT_KIND.get(u, 'different')} unit", path=name, column=j + 1)
@@ -125,10 +125,10 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
     warnings = list(warnings or []) + warn
     if "torque" not in index:
         raise InputError(f"no torque column found (columns: {', '.join(header)}); name it "
-                         f"with --column torque=NAME", path=name)
+                         f"with `columns` torque=NAME", path=name, param="columns")
     if "angle" not in index:
         raise InputError(f"no angle column found (columns: {', '.join(header)}); name it "
-                         f"with --column angle=NAME", path=name)
+                         f"with `columns` angle=NAME", path=name, param="columns")
     vals = {role: _convert(role, get(j), unit[role]) for role, j in index.items()}
     if "time" in vals:
         t = vals["time"]
@@ -138,7 +138,8 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
         warnings.append(f"no time column: time built from the sampling rate {fs_hz:g} Hz")
     else:
         raise InputError(f"no time column found (columns: {', '.join(header)}); name it with "
-                         f"--column time=NAME or give the sampling rate with --fs", path=name)
+                         f"`columns` time=NAME or give the sampling rate with `fs_hz`", path=name,
+                         param="fs_hz")
     if unit["angle"] == "deg" and radians_suspect(vals["angle"]):
         lo, hi = float(np.min(vals["angle"])), float(np.max(vals["angle"]))
         warnings.append(f"the angle column {header[index['angle']]!r} is read as degrees but "
