@@ -13,6 +13,11 @@ from typing import Any
 
 import numpy as np
 
+from isocorrect.errors import InputError
+from isocorrect.io.privacy import public_path
+from isocorrect.kinematics import Kinematics
+from isocorrect.units import DEG
+
 
 @dataclass
 class Session:
@@ -99,15 +104,11 @@ class Session:
         """
         if self.source is None:
             return "<memory>"
-        from isocorrect.io.privacy import public_path
-
         shown = public_path(self.source, include_personal)
         return shown if full_path else Path(shown).name
 
     def kinematics(self, smooth_s: float = 0.02):
         """:class:`~isocorrect.kinematics.Kinematics` of the arm (α̈ from smoothed velocity)."""
-        from isocorrect.kinematics import Kinematics
-
         return Kinematics.from_samples(self.time_s, self.alpha_rad, self.alpha_dot_rad_s,
                                        smooth_s=smooth_s)
 
@@ -132,8 +133,6 @@ def check_values(s: "Session") -> "Session":
         :data:`TORQUE_LIMIT_NM` / :data:`SPEED_LIMIT_RAD_S` (the sample named): arithmetic
         on such numbers overflows to infinities instead of a correction.
     """
-    from isocorrect.errors import InputError
-
     t = np.asarray(s.time_s, dtype=float)
     if t.size >= 2:
         fs = 1.0 / float(np.median(np.diff(t)))
@@ -202,8 +201,6 @@ def session_from_frame(df, *, source=None, dialect: str = "simulated") -> Sessio
     ``phase`` columns when present. This is the form ``isocorrect simulate``
     writes; files in other layouts go through :func:`isocorrect.io.read_session`.
     """
-    from isocorrect.units import DEG
-
     def col(name):
         return None if name not in df.columns else df[name].to_numpy(dtype=float)
 
