@@ -179,3 +179,77 @@ class Geometry:
     def offset_m(self) -> float:
         """Offset distance d = E l_e, m."""
         return self.E * self.arm_length_m
+
+
+@dataclass(frozen=True)
+class GeometryPartials:
+    """Derivatives of the :class:`Geometry` quantities with respect to one offset parameter.
+
+    Attributes
+    ----------
+    beta_rad, V, dV_dalpha, s_m, ds_dalpha_m : ndarray
+        ∂β, ∂V, ∂(dV/dα), ∂s, ∂(ds/dα) per unit of the parameter (per rad for φ).
+    """
+
+    beta_rad: np.ndarray
+    V: np.ndarray
+    dV_dalpha: np.ndarray
+    s_m: np.ndarray
+    ds_dalpha_m: np.ndarray
+
+
+def geometry_partials(alpha_rad, E: float, phi_rad: float,
+                      arm_length_m: float) -> dict[str, GeometryPartials]:
+    """Exact derivatives of β, V, dV/dα, s and ds/dα with respect to E, φ and l_e.
+
+    With u = α − φ, c = cos u, σ = sin u and q = 1 − 2E c + E², ∂q/∂E = 2(E − c)::
+
+        ∂β/∂E = σ / q                      ∂β/∂φ = 1 − V
+        ∂V/∂E = (−c q − (1 − E c) ∂q/∂E) / q²
+        ∂V/∂φ = −dV/dα,   ∂(dV/dα)/∂φ = −E (E² − 1)(c q − 4E σ²) / q³
+        ∂(dV/dα)/∂E = σ (3E² − 1) / q² − 2E σ (E² − 1) ∂q/∂E / q³
+        ∂s/∂E = l_e (E − c) / √q           ∂s/∂φ = −ds/dα,   ∂s/∂l_e = √q
+        ∂(ds/dα)/∂E = l_e σ (1 − E c) / q^{3/2}
+        ∂(ds/dα)/∂φ = −l_e E (c q − E σ²) / q^{3/2},   ∂(ds/dα)/∂l_e = E σ / √q
+
+    Parameters
+    ----------
+    alpha_rad : array_like
+        Arm angles, rad.
+    E, phi_rad, arm_length_m : float
+        The offset.
+
+    Returns
+    -------
+    dict
+        ``{"E": ..., "phi_rad": ..., "arm_length_m": ...}`` of :class:`GeometryPartials`.
+
+    Raises
+    ------
+    ParameterError
+        For an offset out of range (:func:`check_offset`).
+    """
+    check_offset(E, phi_rad, arm_length_m)
+    a = _alpha(alpha_rad)
+    u = a - phi_rad
+    c, sn = np.cos(u), np.sin(u)
+    q = 1.0 - 2.0 * E * c + E * E
+    rq = np.sqrt(q)
+    q15 = q * rq
+    le = arm_length_m
+    q_e = 2.0 * (E - c)
+    V = (1.0 - E * c) / q
+    e2m1 = E * E - 1.0
+    zero = np.zeros_like(a)
+    return {
+        "E": GeometryPartials(
+            beta_rad=sn / q, V=(-c * q - (1.0 - E * c) * q_e) / (q * q),
+            dV_dalpha=sn * (3.0 * E * E - 1.0) / (q * q) - 2.0 * E * sn * e2m1 * q_e / (q * q * q),
+            s_m=le * (E - c) / rq, ds_dalpha_m=le * sn * (1.0 - E * c) / q15),
+        "phi_rad": GeometryPartials(
+            beta_rad=1.0 - V, V=-E * sn * e2m1 / (q * q),
+            dV_dalpha=-E * e2m1 * (c * q - 4.0 * E * sn * sn) / (q * q * q),
+            s_m=-le * E * sn / rq, ds_dalpha_m=-le * E * (c * q - E * sn * sn) / q15),
+        "arm_length_m": GeometryPartials(
+            beta_rad=zero, V=zero, dV_dalpha=zero, s_m=rq, ds_dalpha_m=E * sn / rq),
+    }

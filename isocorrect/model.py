@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect import effects as _fx
-from isocorrect.effects.base import Context, Effect, Option, Parameter, as_array
+from isocorrect.effects.base import FD_STEP, Context, Effect, Option, Parameter, as_array
 from isocorrect.errors import ParameterError
 from isocorrect.geometry import Geometry
 from isocorrect.kinematics import Kinematics
@@ -335,6 +335,105 @@ class Model:
         for name, c in contrib.items():
             out[f"contribution_{name}_nm"] = c
         return out
+
+    # -- derivatives -----------------------------------------------------
+    def jacobian(self, kin: Kinematics, muscle_torque_nm, names) -> np.ndarray:
+        """∂R/∂θ of the reading :meth:`forward` gives, for each parameter in ``names``.
+
+        The chain rule through the forward map: each effect gives the derivative
+        of its own hooks (:meth:`Effect.derivatives`, exact for the built-ins,
+        finite differences by default), the geometry its exact partials
+        (:func:`isocorrect.geometry.geometry_partials`) and the torque channel its
+        slope. Parameters of angle-channel effects (encoder zero, channel lag),
+        which move every term, take central differences of the whole model.
+
+        Parameters
+        ----------
+        kin : Kinematics
+        muscle_torque_nm : float or ndarray
+            C_m, N·m.
+        names : sequence of str
+            Numeric parameters of the model (public names and units: per degree for
+            ``phi_deg``).
+
+        Returns
+        -------
+        ndarray
+            Shape (len(kin), len(names)), N·m per unit of each parameter.
+
+        Raises
+        ------
+        ParameterError
+            For a name that is not a numeric parameter of the model.
+        """
+        specs = self.parameter_specs()
+        for name in names:
+            if name not in specs:
+                raise ParameterError(f"unknown parameter {name!r}; known: {', '.join(specs)}")
+        ctx = self.context(kin, muscle_torque_nm)
+        state = self._jacobian_state(ctx)
+        moved = {p.name for e in self.effects if "kinematics" in e.hooks for p in e.parameters}
+        cols = [self._numeric_column(kin, ctx.muscle_torque_nm, name) if name in moved
+                else self._chain_column(ctx, state, name) for name in names]
+        return np.column_stack(cols) if cols else np.zeros((len(kin), 0))
+
+    def _jacobian_state(self, ctx: Context) -> dict[str, Any]:
+        """The forward map's intermediate values that the chain rule needs."""
+        n = len(ctx.kin)
+        g = ctx.geom
+        limb, axial, gain, erg = self._parts(ctx)
+        q = ctx.muscle_torque_nm - limb
+        r0 = (g.V * q - axial * g.ds_dalpha_m - gain * np.abs(q) * g.ds_dalpha_m / g.s_m - erg
+              + self._reading_terms(ctx))
+        sensors = [e for e in self.effects if "sensor" in e.hooks]
+        inputs, slopes, r = [], [], r0
+        for e in sensors:
+            inputs.append(r)
+            slopes.append(as_array(e.sensor_slope(r, ctx), n))
+            r = as_array(e.sensor(r, ctx), n)
+        after = [np.prod(slopes[i + 1:], axis=0) if i + 1 < len(slopes) else np.ones(n)
+                 for i in range(len(slopes))]
+        total = np.prod(slopes, axis=0) if slopes else np.ones(n)
+        return {"q": q, "axial": axial, "gain": gain, "sensors": sensors, "inputs": inputs,
+                "after": after, "slope": total}
+
+    def _chain_column(self, ctx: Context, st: dict[str, Any], name: str) -> np.ndarray:
+        """∂R/∂name by the chain rule (``name`` not a parameter of an angle-channel effect)."""
+        n = len(ctx.kin)
+        g = ctx.geom
+        geometric = name in GEOMETRY_PARAMS
+        d = {k: np.zeros(n) for k in ("limb", "axial", "gain", "erg", "reading")}
+        for e in self.effects:
+            if geometric or any(p.name == name for p in e.parameters):
+                for k, v in e.derivatives(ctx, name).items():
+                    d[k] = d[k] + v
+        q, lever_ratio = st["q"], g.ds_dalpha_m / g.s_m
+        dq = -d["limb"]
+        dr0 = (g.V * dq - d["axial"] * g.ds_dalpha_m
+               - (d["gain"] * np.abs(q) + st["gain"] * np.sign(q) * dq) * lever_ratio
+               - d["erg"] + d["reading"])
+        if geometric:
+            p = ctx.geometry_partial(name)
+            d_ratio = p.ds_dalpha_m / g.s_m - g.ds_dalpha_m * p.s_m / (g.s_m * g.s_m)
+            dr0 = dr0 + p.V * q - st["axial"] * p.ds_dalpha_m - st["gain"] * np.abs(q) * d_ratio
+        col = st["slope"] * dr0
+        for e, inp, after in zip(st["sensors"], st["inputs"], st["after"]):
+            if geometric or any(p.name == name for p in e.parameters):
+                col = col + after * as_array(e.sensor_derivative(inp, ctx, name), n)
+        return col
+
+    def _numeric_column(self, kin: Kinematics, cm: np.ndarray, name: str) -> np.ndarray:
+        """∂R/∂name by central differences of the whole model (one-sided at a bound)."""
+        v = float(self.params[name])
+        h = FD_STEP * max(abs(v), 1.0)
+        ends = []
+        for x in (v + h, v - h):
+            try:
+                ends.append((x, self.with_params(**{name: x}).forward(kin, cm)))
+            except ParameterError:
+                ends.append((v, self.forward(kin, cm)))
+        (x1, f1), (x0, f0) = ends
+        return (f1 - f0) / (x1 - x0) if x1 != x0 else np.zeros(len(kin))
 
     def _inverse_core(self, ctx: Context, reading: np.ndarray, parts) -> np.ndarray:
         limb, axial, gain, erg = parts

@@ -21,7 +21,7 @@ LONG_MODULES = {"isocorrect.batch", "isocorrect.calibrate.estimate", "isocorrect
 LONG_FUNCTIONS = {
     "isocorrect.calibrate.estimate.estimate_offset", "isocorrect.calibrate.schema.from_dict",
     "isocorrect.diagnose.noise._repeat", "isocorrect.diagnose.signatures.describe_residual",
-    "isocorrect.fit.leastsq.fit_model", "isocorrect.io.readers.read_session",
+    "isocorrect.io.readers.read_session",
     "isocorrect.io.readers.contrex.read_ctm", "isocorrect.io.readers.cybex.read_cybex",
     "isocorrect.io.readers.plain._fast", "isocorrect.simulation.simulate_session",
 }

@@ -25,8 +25,14 @@ from typing import Any, ClassVar
 import numpy as np
 
 from isocorrect.errors import ParameterError
-from isocorrect.geometry import Geometry
+from isocorrect.geometry import Geometry, GeometryPartials, geometry_partials
 from isocorrect.kinematics import Kinematics
+from isocorrect.units import DEG
+
+#: The offset's parameters (public names), on which every geometric quantity depends.
+GEOMETRY_NAMES = ("E", "phi_deg", "arm_length_m")
+#: Relative step of the finite-difference defaults of :class:`Effect`'s derivatives.
+FD_STEP = 1e-6
 
 
 @dataclass(frozen=True)
@@ -234,6 +240,40 @@ class Context:
         """ṡ = (ds/dα) α̇: the rate the limb slides along the pad, m/s."""
         return self.geom.ds_dalpha_m * self.kin.alpha_dot_rad_s
 
+    def geometry_partial(self, name: str) -> GeometryPartials:
+        """∂(β, V, dV/dα, s, ds/dα)/∂name at ``kin`` for a geometry parameter.
+
+        Parameters
+        ----------
+        name : str
+            ``E``, ``phi_deg`` (per degree) or ``arm_length_m``.
+
+        Returns
+        -------
+        GeometryPartials
+        """
+        key = "geometry_partials"
+        if key not in self.cache:
+            g = self.geom
+            self.cache[key] = geometry_partials(self.kin.alpha_rad, g.E, g.phi_rad,
+                                                g.arm_length_m)
+        if name == "phi_deg":
+            p = self.cache[key]["phi_rad"]
+            return GeometryPartials(*(DEG * x for x in (p.beta_rad, p.V, p.dV_dalpha, p.s_m,
+                                                        p.ds_dalpha_m)))
+        return self.cache[key][name]
+
+    def with_param(self, name: str, value: float) -> "Context":
+        """A copy with one parameter changed (the geometry recomputed for E, φ, l_e)."""
+        params = {**self.params, name: value}
+        geom = self.geom
+        if name in GEOMETRY_NAMES:
+            geom = Geometry.at(self.kin.alpha_rad, params["E"], params["phi_deg"] * DEG,
+                               params["arm_length_m"])
+        return Context(kin=self.kin, geom=geom, params=params,
+                       muscle_torque_nm=self.muscle_torque_nm, recorded=self.recorded,
+                       to_arm=self.to_arm)
+
 
 #: Hooks of the pad mechanics; an effect uses the ones its class overrides.
 HOOKS = ("kinematics", "limb_torque", "axial_force", "friction_gain", "ergometer_torque",
@@ -334,6 +374,50 @@ class Effect:
         """R₀ from the recorded torque: the exact inverse of :meth:`sensor`."""
         return recorded_nm
 
+    # -- derivatives (for fits) -------------------------------------------
+    def derivatives(self, ctx: Context, name: str) -> dict[str, np.ndarray | float]:
+        """∂/∂name of the pad-mechanics hooks this effect uses, at ``ctx``.
+
+        Fits use them for an exact Jacobian (:meth:`isocorrect.model.Model.jacobian`).
+        The default takes central finite differences of the hooks (so plug-ins
+        work unchanged); built-in effects override it with exact derivatives.
+
+        Parameters
+        ----------
+        ctx : Context
+        name : str
+            One of this effect's parameters, or a geometry parameter
+            (:data:`GEOMETRY_NAMES`: E, phi_deg, arm_length_m).
+
+        Returns
+        -------
+        dict
+            Keys among ``limb``, ``axial``, ``gain``, ``erg``, ``reading`` (a missing
+            key: zero), per unit of the parameter.
+        """
+        used = [k for k, h in _HOOK_KEYS.items() if h in self.hooks]
+        if not used:
+            return {}
+
+        def hooks_at(c: Context) -> dict[str, np.ndarray]:
+            n = len(c.kin)
+            return {k: as_array(getattr(self, _HOOK_KEYS[k])(c), n) for k in used}
+
+        return _central(ctx, name, hooks_at)
+
+    def sensor_slope(self, reading_nm: np.ndarray, ctx: Context) -> np.ndarray:
+        """∂sensor(R₀)/∂R₀ (default: central finite differences)."""
+        r = np.asarray(reading_nm, float)
+        h = FD_STEP * np.maximum(np.abs(r), 1.0)
+        return (as_array(self.sensor(r + h, ctx), r.size)
+                - as_array(self.sensor(r - h, ctx), r.size)) / (2.0 * h)
+
+    def sensor_derivative(self, reading_nm: np.ndarray, ctx: Context, name: str) -> np.ndarray:
+        """∂sensor(R₀)/∂name at fixed R₀ (default: central finite differences)."""
+        r = np.asarray(reading_nm, float)
+        d = _central(ctx, name, lambda c: {"s": as_array(self.sensor(r, c), r.size)})
+        return d.get("s", 0.0)
+
     # -- self-description ------------------------------------------------
     def start(self, run) -> dict[str, float]:
         """Start values of the free parameters for a fit to ``run``.
@@ -397,10 +481,35 @@ class Effect:
         return f"<effect {self.name}>"
 
 
+#: Keys of :meth:`Effect.derivatives` and the hooks they differentiate.
+_HOOK_KEYS = {"limb": "limb_torque", "axial": "axial_force", "gain": "friction_gain",
+              "erg": "ergometer_torque", "reading": "reading_term"}
+
+
+def _central(ctx: Context, name: str, evaluate) -> dict[str, np.ndarray]:
+    """Central differences of ``evaluate(ctx) -> dict of arrays`` in parameter ``name``.
+
+    One-sided next to a hard bound (a step that leaves the parameter's range).
+    """
+    v = float(ctx.params[name])
+    h = FD_STEP * max(abs(v), 1.0)
+    points = []
+    for x in (v + h, v - h):
+        try:
+            points.append((x, evaluate(ctx.with_param(name, x))))
+        except ParameterError:
+            points.append((v, evaluate(ctx)))
+    (x1, f1), (x0, f0) = points
+    if x1 == x0:
+        return {k: np.zeros_like(f1[k]) for k in f1}
+    return {k: (f1[k] - f0[k]) / (x1 - x0) for k in f1}
+
+
 def as_array(x, n: int) -> np.ndarray:
     """Broadcast a hook result (scalar or array) to length ``n``."""
     return np.broadcast_to(np.asarray(x, dtype=float), (n,))
 
 
 __all__ = ["Parameter", "Implausible", "implausible_values", "Option", "Context", "Effect",
-           "Geometry", "Kinematics", "as_array", "HOOKS", "SIGNATURE_FAMILIES"]
+           "Geometry", "Kinematics", "as_array", "HOOKS", "SIGNATURE_FAMILIES",
+           "GEOMETRY_NAMES", "FD_STEP"]

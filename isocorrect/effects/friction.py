@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from isocorrect.effects.base import Context, Effect, Parameter
+from isocorrect.effects.base import GEOMETRY_NAMES, Context, Effect, Parameter
 
 
 class Friction(Effect):
@@ -48,3 +48,19 @@ class Friction(Effect):
         if f == 0.0:
             return 0.0
         return f * np.tanh(ctx.s_dot_m_s / p["friction_stick_m_s"])
+
+    def derivatives(self, ctx: Context, name: str):
+        """Exact: ∂g/∂f = tanh x, ∂g/∂v_s = −f sech²x · x / v_s, ∂g/∂θ = f sech²x · ∂ṡ/∂θ / v_s
+        (x = ṡ / v_s, θ a geometry parameter)."""
+        p = ctx.params
+        f, vs = p["friction_coef"], p["friction_stick_m_s"]
+        x = ctx.s_dot_m_s / vs
+        if name == "friction_coef":
+            return {"gain": np.tanh(x)}
+        sech2 = 1.0 / np.cosh(np.clip(x, -350.0, 350.0)) ** 2
+        if name == "friction_stick_m_s":
+            return {"gain": -f * sech2 * x / vs}
+        if name in GEOMETRY_NAMES:
+            ds = ctx.geometry_partial(name).ds_dalpha_m
+            return {"gain": f * sech2 * ds * ctx.kin.alpha_dot_rad_s / vs}
+        return {}

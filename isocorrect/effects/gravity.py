@@ -47,9 +47,10 @@ import math
 
 import numpy as np
 
-from isocorrect.effects.base import Context, Effect, Option, Parameter
+from isocorrect.effects.base import GEOMETRY_NAMES, Context, Effect, Option, Parameter
 from isocorrect.errors import ParameterError
 from isocorrect.geometry import Geometry
+from isocorrect.kinematics import Kinematics
 from isocorrect.units import DEG, G
 
 
@@ -145,6 +146,63 @@ class Gravity(Effect):
         if model == "table_in_reading":  # R = M₀ + G_table, i.e. G_erg = −G_table
             return -table_torque(p["gravity_table"], alpha)
         raise ParameterError(f"unknown gravity_model {model!r}")  # pragma: no cover
+
+    def derivatives(self, ctx: Context, name: str):
+        """Exact derivatives of the limb's weight moment and the ergometer's gravity model.
+
+        Both are linear in m·g·l_G; the weight moment moves with the geometry through
+        ∂β, a one-angle weighing through ∂V and ∂β at the weighing angle
+        (:func:`weighing_partial`); a table has no parameter.
+        """
+        p = ctx.params
+        model = p["gravity_model"]
+        mass, com = p["limb_mass_kg"], p["limb_com_m"]
+        per_mgl = {"limb_mass_kg": G * com, "limb_com_m": G * mass}.get(name)
+        out = {}
+        if model != "table_in_reading":
+            beta = ctx.geom.beta_rad
+            if per_mgl is not None:
+                out["limb"] = per_mgl * np.cos(beta)
+            elif name in GEOMETRY_NAMES:
+                out["limb"] = -mass * G * com * np.sin(beta) * ctx.geometry_partial(name).beta_rad
+        alpha = ctx.recorded_kin.alpha_rad
+        if model == "perfect" and per_mgl is not None:
+            out["erg"] = -per_mgl * np.cos(alpha)
+        elif model == "weigh":
+            d = weighing_partial(ctx, name, mass * G * com)
+            if per_mgl is not None:
+                aw = p["weigh_angle_deg"] * DEG
+                out["erg"] = per_mgl * weighing_torque(alpha, aw, ctx.arm_angle_rad(aw),
+                                                       ctx.geom, 1.0)
+            elif d is not None:
+                out["erg"] = d
+        return out
+
+
+def weighing_partial(ctx: Context, name: str, mgl_nm: float) -> np.ndarray | None:
+    """∂G_erg/∂name of a one-angle weighing for a geometry parameter or the weighing angle.
+
+    With a the arm's angle at the weighing and M_w = −V(a) m g l_G cos β(a):
+    ∂M_w/∂θ = −m g l_G (∂V cos β − V sin β ∂β) at a, and for the weighing angle
+    α_w, ∂G_erg/∂α_w = (∂M_w/∂a · da/dα_w) cos α / cos α_w + M_w cos α sin α_w / cos² α_w
+    (dβ/da = V; da/dα_w from the model's recorded → arm map). None for other names.
+    """
+    p, g = ctx.params, ctx.geom
+    aw = p["weigh_angle_deg"] * DEG
+    a = ctx.arm_angle_rad(aw)
+    at = Geometry.at(np.array([a]), g.E, g.phi_rad, g.arm_length_m)
+    v, beta = float(at.V[0]), float(at.beta_rad[0])
+    scale = np.cos(ctx.recorded_kin.alpha_rad) / math.cos(aw)
+    if name in GEOMETRY_NAMES:
+        pt = Context(kin=Kinematics.static([a]), geom=at, params=p).geometry_partial(name)
+        return -mgl_nm * (pt.V[0] * math.cos(beta) - v * math.sin(beta) * pt.beta_rad[0]) * scale
+    if name != "weigh_angle_deg":
+        return None
+    h = 1e-6
+    da = (ctx.arm_angle_rad(aw + h) - ctx.arm_angle_rad(aw - h)) / (2 * h)
+    dm_da = -mgl_nm * (float(at.dV_dalpha[0]) * math.cos(beta) - v * v * math.sin(beta))
+    m_w = -v * mgl_nm * math.cos(beta)
+    return (dm_da * da * scale + m_w * scale * math.tan(aw)) * DEG
 
 
 def weighing_torque(alpha_rad, weigh_angle_rad, weigh_arm_angle_rad, geom: Geometry,

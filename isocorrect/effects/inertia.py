@@ -18,7 +18,7 @@ kg·m² (plausible 0.02–1.5; a shank and foot is about 0.2–0.4).
 
 from __future__ import annotations
 
-from isocorrect.effects.base import Context, Effect, Parameter
+from isocorrect.effects.base import GEOMETRY_NAMES, Context, Effect, Parameter
 
 
 class Inertia(Effect):
@@ -38,3 +38,14 @@ class Inertia(Effect):
         if inertia == 0.0:
             return 0.0
         return inertia * ctx.beta_ddot_rad_s2
+
+    def derivatives(self, ctx: Context, name: str):
+        """Exact: ∂/∂I = β̈; ∂/∂θ = I (∂(dV/dα) α̇² + ∂V α̈) for a geometry parameter θ."""
+        if name == "limb_inertia_kgm2":
+            return {"limb": ctx.beta_ddot_rad_s2}
+        if name in GEOMETRY_NAMES:
+            p = ctx.geometry_partial(name)
+            k = ctx.kin
+            return {"limb": ctx.params["limb_inertia_kgm2"]
+                    * (p.dV_dalpha * k.alpha_dot_rad_s ** 2 + p.V * k.alpha_ddot_rad_s2)}
+        return {}

@@ -25,8 +25,9 @@ import math
 
 import numpy as np
 
-from isocorrect.effects.base import Context, Effect, Parameter
-from isocorrect.geometry import lever
+from isocorrect.effects.base import GEOMETRY_NAMES, Context, Effect, Parameter
+from isocorrect.geometry import Geometry, lever
+from isocorrect.kinematics import Kinematics
 from isocorrect.units import DEG
 
 
@@ -62,3 +63,24 @@ class Strap(Effect):
         s0 = float(lever(np.array([p["strap_angle_deg"] * DEG]), g.E, g.phi_rad,
                          g.arm_length_m)[0])
         return k * (g.s_m - s0) + c * ctx.s_dot_m_s
+
+    def derivatives(self, ctx: Context, name: str):
+        """Exact: ∂F/∂k = s − s0, ∂F/∂c = ṡ, ∂F/∂α0 = −k ds/dα(α0),
+        ∂F/∂θ = k (∂s − ∂s0) + c ∂(ds/dα) α̇ for a geometry parameter θ."""
+        p = ctx.params
+        k, c = p["strap_k_n_per_m"], p["strap_c_ns_per_m"]
+        g = ctx.geom
+        a0 = np.array([p["strap_angle_deg"] * DEG])
+        at0 = Geometry.at(a0, g.E, g.phi_rad, g.arm_length_m)
+        if name == "strap_k_n_per_m":
+            return {"axial": g.s_m - at0.s_m[0]}
+        if name == "strap_c_ns_per_m":
+            return {"axial": ctx.s_dot_m_s}
+        if name == "strap_angle_deg":
+            return {"axial": np.full(len(ctx.kin), -k * at0.ds_dalpha_m[0] * DEG)}
+        if name in GEOMETRY_NAMES:
+            pt = ctx.geometry_partial(name)
+            p0 = Context(kin=Kinematics.static(a0), geom=at0, params=p).geometry_partial(name)
+            return {"axial": k * (pt.s_m - p0.s_m[0])
+                    + c * pt.ds_dalpha_m * ctx.kin.alpha_dot_rad_s}
+        return {}

@@ -40,3 +40,11 @@ class TorqueGain(Effect):
 
     def sensor_inverse(self, recorded_nm, ctx: Context):
         return recorded_nm / (1.0 + ctx.params["torque_gain_error"])
+
+    def sensor_slope(self, reading_nm, ctx: Context):
+        """∂R/∂R₀ = 1 + ε."""
+        return 1.0 + ctx.params["torque_gain_error"]
+
+    def sensor_derivative(self, reading_nm, ctx: Context, name: str):
+        """∂R/∂ε = R₀; nothing else moves it."""
+        return reading_nm if name == "torque_gain_error" else 0.0

@@ -36,3 +36,11 @@ class TorqueZero(Effect):
 
     def sensor_inverse(self, recorded_nm, ctx: Context):
         return recorded_nm - ctx.params["torque_zero_nm"]
+
+    def sensor_slope(self, reading_nm, ctx: Context):
+        """∂R/∂R₀ = 1."""
+        return 1.0
+
+    def sensor_derivative(self, reading_nm, ctx: Context, name: str):
+        """∂R/∂b = 1; nothing else moves it."""
+        return 1.0 if name == "torque_zero_nm" else 0.0

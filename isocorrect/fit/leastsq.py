@@ -136,7 +136,7 @@ def information_criteria(rss: float, n_eff: float, k: int, n: int) -> tuple[floa
 
 
 def multistart(residual, starts, lower, upper, *, loss: str = "linear", f_scale: float = 1.0,
-               max_nfev: int | None = None):
+               max_nfev: int | None = None, jac=None):
     """:func:`scipy.optimize.least_squares` (trust-region reflective) from each start.
 
     Parameters
@@ -149,6 +149,8 @@ def multistart(residual, starts, lower, upper, *, loss: str = "linear", f_scale:
         Bounds.
     loss, f_scale, max_nfev
         As :func:`scipy.optimize.least_squares`.
+    jac : callable, optional
+        ``jac(x) -> ndarray`` (n × k), the exact Jacobian; finite differences when None.
 
     Returns
     -------
@@ -164,7 +166,8 @@ def multistart(residual, starts, lower, upper, *, loss: str = "linear", f_scale:
     best, costs, xs = None, [], []
     for x0 in starts:
         try:
-            sol = least_squares(residual, x0, bounds=(lower, upper), loss=loss, f_scale=f_scale,
+            sol = least_squares(residual, x0, jac=jac if jac is not None else "2-point",
+                                bounds=(lower, upper), loss=loss, f_scale=f_scale,
                                 x_scale="jac", method="trf", max_nfev=max_nfev)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError):
             continue
@@ -177,12 +180,87 @@ def multistart(residual, starts, lower, upper, *, loss: str = "linear", f_scale:
     return best, costs, xs
 
 
+#: Residual value standing in for a sample the model cannot evaluate (keeps the fit inside).
+BAD_RESIDUAL = 1e6
+
+
+class _Problem:
+    """The residual and its exact Jacobian of one fit, as functions of the free values x."""
+
+    def __init__(self, model: Model, kin: Kinematics, cm: np.ndarray, reading,
+                 free: Sequence[str], residual_fn=None):
+        self.model, self.kin, self.cm, self.reading = model, kin, cm, reading
+        self.free, self.residual_fn = list(free), residual_fn
+
+    def make(self, x) -> Model:
+        return self.model.with_params(**dict(zip(self.free, map(float, x))))
+
+    def residual(self, x) -> np.ndarray:
+        try:
+            m = self.make(x)
+            r = (self.residual_fn(m) if self.residual_fn is not None
+                 else m.forward(self.kin, self.cm) - self.reading)
+        except ParameterError:
+            return np.full(len(self.kin), BAD_RESIDUAL)
+        return np.where(np.isfinite(r), r, BAD_RESIDUAL)
+
+    def jacobian(self, x) -> np.ndarray:
+        """∂r/∂x from :meth:`Model.jacobian` (zero where the model cannot be evaluated)."""
+        try:
+            J = self.make(x).jacobian(self.kin, self.cm, self.free)
+        except ParameterError:
+            return np.zeros((len(self.kin), len(self.free)))
+        return np.where(np.isfinite(J), J, 0.0)
+
+    @property
+    def jac(self):
+        """The Jacobian callable, or None (finite differences) for a custom residual."""
+        return None if self.residual_fn is not None else self.jacobian
+
+
+def _bounds(specs, free, bounds) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper fit bounds (``bounds`` overriding the hard ones; open ends kept open)."""
+    lo = np.array([(bounds or {}).get(n, specs[n].bounds)[0] for n in free], dtype=float)
+    hi = np.array([(bounds or {}).get(n, specs[n].bounds)[1] for n in free], dtype=float)
+    hi = np.where([specs[n].upper_open for n in free], np.nextafter(hi, -np.inf) - 1e-9, hi)
+    return lo, hi
+
+
+def _start_points(model: Model, free, starts, lo, hi) -> list[np.ndarray]:
+    """The starts as vectors, strictly inside finite bounds."""
+    start_list = list(starts) if starts else [{}]
+    x0s = [np.array([float(st.get(n, model.params[n])) for n in free]) for st in start_list]
+    with np.errstate(invalid="ignore"):
+        inner_lo = np.where(np.isfinite(lo), lo + 1e-12 * (np.abs(lo) + 1), -np.inf)
+        inner_hi = np.where(np.isfinite(hi), hi - 1e-12 * (np.abs(hi) + 1), np.inf)
+    return [np.clip(x, inner_lo, inner_hi) for x in x0s]
+
+
+def _covariance(J: np.ndarray, rss: float, n: int, neff: float) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Newton covariance σ² (JᵀJ)⁻¹ · n / n_eff and the correlation matrix."""
+    k = J.shape[1]
+    sigma2 = rss / max(n - k, 1)
+    try:
+        cov = np.linalg.pinv(J.T @ J) * sigma2 * (n / max(neff, 1.0))
+    except np.linalg.LinAlgError:
+        cov = np.full((k, k), np.nan)
+    sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    corr = np.where(np.isfinite(corr), corr, 0.0)
+    np.fill_diagonal(corr, 1.0)
+    return cov, corr
+
+
 def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
               free: Sequence[str], *, starts: Sequence[dict[str, float]] | None = None,
               loss: str = "linear", f_scale: float = 1.0, n_eff: float | None = None,
               bounds: dict[str, tuple[float, float]] | None = None,
               residual_fn=None) -> FitResult:
     """Fit the ``free`` parameters of ``model`` to the readings.
+
+    The Jacobian is exact (:meth:`Model.jacobian`); with ``residual_fn`` it is
+    taken by finite differences.
 
     Parameters
     ----------
@@ -209,6 +287,10 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
         ``residual_fn(model) -> residual array`` replacing forward − reading
         (used for fits of other observables, e.g. a limb-angle channel).
 
+    Returns
+    -------
+    FitResult
+
     Raises
     ------
     FitError
@@ -222,57 +304,25 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
             raise ParameterError(f"cannot fit {name!r}: not a parameter of {model.spec}")
     cm = np.broadcast_to(np.asarray(muscle_torque_nm, dtype=float), (len(kin),))
     r_meas = np.asarray(reading_nm, dtype=float) if reading_nm is not None else None
-    lo = np.array([(bounds or {}).get(n, specs[n].bounds)[0] for n in free], dtype=float)
-    hi = np.array([(bounds or {}).get(n, specs[n].bounds)[1] for n in free], dtype=float)
-    # open upper bounds (E < 1) stay open
-    hi = np.where([specs[n].upper_open for n in free], np.nextafter(hi, -np.inf) - 1e-9, hi)
-
-    def make(x):
-        return model.with_params(**dict(zip(free, map(float, x))))
-
-    def resid(x):
-        try:
-            m = make(x)
-            r = residual_fn(m) if residual_fn is not None else m.forward(kin, cm) - r_meas
-        except ParameterError:
-            return np.full(len(kin), 1e6)
-        return np.where(np.isfinite(r), r, 1e6)
-
-    start_list = list(starts) if starts else [{}]
-    x0s = [np.array([float(st.get(n, model.params[n])) for n in free]) for st in start_list]
-    with np.errstate(invalid="ignore"):  # keep starts strictly inside finite bounds
-        inner_lo = np.where(np.isfinite(lo), lo + 1e-12 * (np.abs(lo) + 1), -np.inf)
-        inner_hi = np.where(np.isfinite(hi), hi - 1e-12 * (np.abs(hi) + 1), np.inf)
-    best, costs, _ = multistart(resid, [np.clip(x, inner_lo, inner_hi) for x in x0s], lo, hi,
-                                loss=loss, f_scale=f_scale)
+    lo, hi = _bounds(specs, free, bounds)
+    prob = _Problem(model, kin, cm, r_meas, free, residual_fn)
+    best, costs, _ = multistart(prob.residual, _start_points(model, free, starts, lo, hi), lo, hi,
+                                loss=loss, f_scale=f_scale, jac=prob.jac)
     if best is None:
         raise FitError(f"fit of {', '.join(free)} did not converge from any start")
-
-    fitted = make(best.x)
-    res = resid(best.x)
-    n = res.size
-    k = len(free)
+    res = prob.residual(best.x)
+    n, k = res.size, len(free)
     rss = float(np.dot(res, res))
     neff = effective_sample_size(res) if n_eff is None else float(n_eff)
-    dof = max(n - k, 1)
-    sigma2 = rss / dof
-    J = best.jac
-    try:
-        cov = np.linalg.pinv(J.T @ J) * sigma2 * (n / max(neff, 1.0))
-    except np.linalg.LinAlgError:
-        cov = np.full((k, k), np.nan)
+    cov, corr = _covariance(best.jac, rss, n, neff)
     sd = np.sqrt(np.clip(np.diag(cov), 0, None))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        corr = cov / np.outer(sd, sd)
-    corr = np.where(np.isfinite(corr), corr, 0.0)
-    np.fill_diagonal(corr, 1.0)
     aic, bic = information_criteria(rss, neff, k, n)
     return FitResult(
-        model=fitted, free=list(free),
+        model=prob.make(best.x), free=list(free),
         values={nm: float(v) for nm, v in zip(free, best.x)},
         stderr={nm: float(s) for nm, s in zip(free, sd)},
         covariance=cov, correlation=corr, residuals_nm=res,
         rms_nm=float(math.sqrt(rss / max(n, 1))), n=n, n_eff=neff, aic=aic, bic=bic,
         success=bool(best.success), message=str(best.message), nfev=int(best.nfev),
-        starts_tried=len(start_list), all_costs=costs,
+        starts_tried=max(len(list(starts or [])), 1), all_costs=costs,
     )
