@@ -28,7 +28,8 @@ the exact lever is ``s`` above).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -134,18 +135,21 @@ class Geometry:
 
     Attributes
     ----------
-    alpha_rad, beta_rad : ndarray
-        Arm and limb angles, rad.
+    alpha_rad : ndarray
+        Arm angles, rad.
     V, dV_dalpha : ndarray
         Velocity ratio dβ/dα and its derivative (per rad).
     s_m, ds_dalpha_m : ndarray
         Lever joint centre → pad (m) and its derivative (m/rad).
     E, phi_rad, arm_length_m : float
         The offset that produced them.
+    cos_u, sin_u : ndarray
+        cos(α − φ), sin(α − φ).
+    beta_rad, cos_beta, sin_beta : ndarray
+        Limb angle β (rad) and its cosine and sine, computed when first asked for.
     """
 
     alpha_rad: np.ndarray
-    beta_rad: np.ndarray
     V: np.ndarray
     dV_dalpha: np.ndarray
     s_m: np.ndarray
@@ -153,19 +157,42 @@ class Geometry:
     E: float
     phi_rad: float
     arm_length_m: float
+    cos_u: np.ndarray = field(repr=False, compare=False, default=None)
+    sin_u: np.ndarray = field(repr=False, compare=False, default=None)
 
     @classmethod
-    def at(cls, alpha_rad, E: float, phi_rad: float, arm_length_m: float) -> "Geometry":
-        """Evaluate every quantity at ``alpha_rad`` in one pass."""
+    def at(cls, alpha_rad, E: float, phi_rad: float, arm_length_m: float,
+           trig: tuple[np.ndarray, np.ndarray] | None = None) -> "Geometry":
+        """Evaluate every quantity at ``alpha_rad`` in one pass.
+
+        Parameters
+        ----------
+        alpha_rad : array_like
+            Arm angles, rad.
+        E, phi_rad, arm_length_m : float
+            The offset.
+        trig : (ndarray, ndarray), optional
+            (cos α, sin α) when already known (:attr:`Kinematics.trig`): then
+            cos(α − φ) and sin(α − φ) follow by the angle-difference identities.
+
+        Raises
+        ------
+        ParameterError
+            For an offset out of range or a non-finite angle.
+        """
         check_offset(E, phi_rad, arm_length_m)
         a = _alpha(alpha_rad)
-        u = a - phi_rad
-        c, sn = np.cos(u), np.sin(u)
+        if trig is None:
+            u = a - phi_rad
+            c, sn = np.cos(u), np.sin(u)
+        else:
+            ca, sa = trig
+            cp, sp = math.cos(phi_rad), math.sin(phi_rad)
+            c, sn = ca * cp + sa * sp, sa * cp - ca * sp
         q = 1.0 - 2.0 * E * c + E * E
         rq = np.sqrt(q)
         return cls(
             alpha_rad=a,
-            beta_rad=a + np.arctan2(E * sn, 1.0 - E * c),
             V=(1.0 - E * c) / q,
             dV_dalpha=E * sn * (E * E - 1.0) / (q * q),
             s_m=arm_length_m * rq,
@@ -173,12 +200,42 @@ class Geometry:
             E=float(E),
             phi_rad=float(phi_rad),
             arm_length_m=float(arm_length_m),
+            cos_u=c, sin_u=sn,
         )
+
+    @cached_property
+    def beta_rad(self) -> np.ndarray:
+        """Limb angle β = α + atan2(E sin u, 1 − E cos u), rad."""
+        return self.alpha_rad + np.arctan2(self.E * self.sin_u, 1.0 - self.E * self.cos_u)
+
+    @cached_property
+    def _cos_sin_beta(self) -> tuple[np.ndarray, np.ndarray]:
+        # β = α + δ with cos δ = (1 − E cos u)/√q, sin δ = E sin u/√q, and α = u + φ
+        E, c, sn = self.E, self.cos_u, self.sin_u
+        rq = self.s_m / self.arm_length_m
+        cd, sd = (1.0 - E * c) / rq, E * sn / rq
+        cp, sp = math.cos(self.phi_rad), math.sin(self.phi_rad)
+        ca, sa = c * cp - sn * sp, sn * cp + c * sp
+        return ca * cd - sa * sd, sa * cd + ca * sd
+
+    @property
+    def cos_beta(self) -> np.ndarray:
+        """cos β, without computing β."""
+        return self._cos_sin_beta[0]
+
+    @property
+    def sin_beta(self) -> np.ndarray:
+        """sin β, without computing β."""
+        return self._cos_sin_beta[1]
 
     @property
     def offset_m(self) -> float:
         """Offset distance d = E l_e, m."""
         return self.E * self.arm_length_m
+
+    def partials(self, names=("E", "phi_rad", "arm_length_m")) -> dict[str, "GeometryPartials"]:
+        """Exact derivatives in ``names`` among E, φ (per rad) and l_e (:func:`geometry_partials`)."""
+        return _partials(self, names)
 
 
 @dataclass(frozen=True)
@@ -229,27 +286,29 @@ def geometry_partials(alpha_rad, E: float, phi_rad: float,
     ParameterError
         For an offset out of range (:func:`check_offset`).
     """
-    check_offset(E, phi_rad, arm_length_m)
-    a = _alpha(alpha_rad)
-    u = a - phi_rad
-    c, sn = np.cos(u), np.sin(u)
-    q = 1.0 - 2.0 * E * c + E * E
-    rq = np.sqrt(q)
-    q15 = q * rq
-    le = arm_length_m
-    q_e = 2.0 * (E - c)
-    V = (1.0 - E * c) / q
+    return Geometry.at(alpha_rad, E, phi_rad, arm_length_m).partials()
+
+
+def _partials(g: Geometry, names) -> dict[str, GeometryPartials]:
+    """The formulas of :func:`geometry_partials` from a :class:`Geometry`, for ``names``."""
+    E, c, sn, le = g.E, g.cos_u, g.sin_u, g.arm_length_m
+    rq = g.s_m / le
+    q = rq * rq
     e2m1 = E * E - 1.0
-    zero = np.zeros_like(a)
-    return {
-        "E": GeometryPartials(
+    out = {}
+    if "E" in names:
+        q_e = 2.0 * (E - c)
+        out["E"] = GeometryPartials(
             beta_rad=sn / q, V=(-c * q - (1.0 - E * c) * q_e) / (q * q),
             dV_dalpha=sn * (3.0 * E * E - 1.0) / (q * q) - 2.0 * E * sn * e2m1 * q_e / (q * q * q),
-            s_m=le * (E - c) / rq, ds_dalpha_m=le * sn * (1.0 - E * c) / q15),
-        "phi_rad": GeometryPartials(
-            beta_rad=1.0 - V, V=-E * sn * e2m1 / (q * q),
+            s_m=le * (E - c) / rq, ds_dalpha_m=le * sn * (1.0 - E * c) / (q * rq))
+    if "phi_rad" in names:
+        out["phi_rad"] = GeometryPartials(
+            beta_rad=1.0 - g.V, V=-g.dV_dalpha,
             dV_dalpha=-E * e2m1 * (c * q - 4.0 * E * sn * sn) / (q * q * q),
-            s_m=-le * E * sn / rq, ds_dalpha_m=-le * E * (c * q - E * sn * sn) / q15),
-        "arm_length_m": GeometryPartials(
-            beta_rad=zero, V=zero, dV_dalpha=zero, s_m=rq, ds_dalpha_m=E * sn / rq),
-    }
+            s_m=-g.ds_dalpha_m, ds_dalpha_m=-le * E * (c * q - E * sn * sn) / (q * rq))
+    if "arm_length_m" in names:
+        zero = np.zeros_like(c)
+        out["arm_length_m"] = GeometryPartials(
+            beta_rad=zero, V=zero, dV_dalpha=zero, s_m=rq, ds_dalpha_m=g.ds_dalpha_m / le)
+    return out

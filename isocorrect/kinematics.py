@@ -7,6 +7,7 @@ closed-form function of these three arrays (no ODE is ever solved).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -49,6 +50,11 @@ class Kinematics:
 
     def __len__(self) -> int:
         return self.alpha_rad.size
+
+    @cached_property
+    def trig(self) -> tuple[np.ndarray, np.ndarray]:
+        """(cos α, sin α), computed once for these kinematics (fits reuse them)."""
+        return np.cos(self.alpha_rad), np.sin(self.alpha_rad)
 
     @classmethod
     def static(cls, alpha_rad) -> "Kinematics":

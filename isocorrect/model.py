@@ -235,7 +235,10 @@ class Model:
         c = None if muscle_torque_nm is None else as_array(muscle_torque_nm, len(kin))
         moved = any("kinematics" in e.hooks for e in self.effects)
         arm = self.arm_kinematics(kin) if moved else kin
-        return Context(kin=arm, geom=self.geometry(arm.alpha_rad), params=dict(self.params),
+        p = self.params
+        geom = Geometry.at(arm.alpha_rad, p["E"], p["phi_deg"] * DEG, p["arm_length_m"],
+                           trig=arm.trig)
+        return Context(kin=arm, geom=geom, params=dict(self.params),
                        muscle_torque_nm=c, recorded=kin if moved else None,
                        to_arm=self.arm_kinematics if moved else None)
 
@@ -257,7 +260,9 @@ class Model:
         return recorded
 
     def _hooks(self, ctx: Context) -> dict[str, dict[str, np.ndarray]]:
-        """Every effect's hook values at ``ctx``, evaluated once."""
+        """Every effect's hook values at ``ctx``, evaluated once (memoised in ``ctx.cache``)."""
+        if "hooks" in ctx.cache:
+            return ctx.cache["hooks"]
         n = len(ctx.kin)
         out = {}
         for e in self.effects:
@@ -267,6 +272,7 @@ class Model:
                 "gain": as_array(e.friction_gain(ctx), n),
                 "erg": as_array(e.ergometer_torque(ctx), n),
             }
+        ctx.cache["hooks"] = out
         return out
 
     @staticmethod
@@ -277,9 +283,13 @@ class Model:
         return total
 
     def _parts(self, ctx: Context):
-        hooks = self._hooks(ctx)
-        n = len(ctx.kin)
-        return tuple(self._sum(hooks, k, n) for k in ("limb", "axial", "gain", "erg"))
+        """Σ limb, Σ axial, Σ friction gain, Σ ergometer torque (memoised in ``ctx.cache``)."""
+        if "parts" not in ctx.cache:
+            hooks = self._hooks(ctx)
+            n = len(ctx.kin)
+            ctx.cache["parts"] = tuple(self._sum(hooks, k, n)
+                                       for k in ("limb", "axial", "gain", "erg"))
+        return ctx.cache["parts"]
 
     def _reading_terms(self, ctx: Context) -> np.ndarray:
         total = np.zeros(len(ctx.kin))
@@ -303,7 +313,30 @@ class Model:
         ndarray
             The reading, N·m, after the ergometer's own gravity model.
         """
-        return self.components(kin, muscle_torque_nm)["reading_nm"]
+        return self.forward_with_context(kin, muscle_torque_nm)[0]
+
+    def forward_with_context(self, kin: Kinematics, muscle_torque_nm
+                             ) -> tuple[np.ndarray, Context]:
+        """:meth:`forward` and the evaluation context it used (for :meth:`jacobian`).
+
+        Returns
+        -------
+        (reading_nm, Context)
+        """
+        ctx = self.context(kin, muscle_torque_nm)
+        return self._sensor(self._reading_before_sensor(ctx), ctx), ctx
+
+    def _reading_before_sensor(self, ctx: Context) -> np.ndarray:
+        """R₀ = V·Q − F_axial·ds/dα − g·|Q|·(ds/dα)/s − G_erg + Σ reading_term (memoised)."""
+        if "r0" not in ctx.cache:
+            g = ctx.geom
+            limb, axial, gain, erg = self._parts(ctx)
+            q = ctx.muscle_torque_nm - limb
+            ctx.cache["q"] = q
+            ctx.cache["r0"] = (g.V * q - axial * g.ds_dalpha_m
+                               - gain * np.abs(q) * (g.ds_dalpha_m / g.s_m) - erg
+                               + self._reading_terms(ctx))
+        return ctx.cache["r0"]
 
     def components(self, kin: Kinematics, muscle_torque_nm) -> dict[str, np.ndarray]:
         """The forward model with every contribution to the reading, N·m.
@@ -337,7 +370,8 @@ class Model:
         return out
 
     # -- derivatives -----------------------------------------------------
-    def jacobian(self, kin: Kinematics, muscle_torque_nm, names) -> np.ndarray:
+    def jacobian(self, kin: Kinematics, muscle_torque_nm, names, *,
+                 context: Context | None = None) -> np.ndarray:
         """∂R/∂θ of the reading :meth:`forward` gives, for each parameter in ``names``.
 
         The chain rule through the forward map: each effect gives the derivative
@@ -355,6 +389,9 @@ class Model:
         names : sequence of str
             Numeric parameters of the model (public names and units: per degree for
             ``phi_deg``).
+        context : Context, optional
+            The context of a :meth:`forward_with_context` of this model at the same
+            ``kin`` and ``muscle_torque_nm`` (its work is reused).
 
         Returns
         -------
@@ -370,7 +407,7 @@ class Model:
         for name in names:
             if name not in specs:
                 raise ParameterError(f"unknown parameter {name!r}; known: {', '.join(specs)}")
-        ctx = self.context(kin, muscle_torque_nm)
+        ctx = self.context(kin, muscle_torque_nm) if context is None else context
         state = self._jacobian_state(ctx)
         moved = {p.name for e in self.effects if "kinematics" in e.hooks for p in e.parameters}
         cols = [self._numeric_column(kin, ctx.muscle_torque_nm, name) if name in moved
@@ -381,46 +418,75 @@ class Model:
         """The forward map's intermediate values that the chain rule needs."""
         n = len(ctx.kin)
         g = ctx.geom
-        limb, axial, gain, erg = self._parts(ctx)
-        q = ctx.muscle_torque_nm - limb
-        r0 = (g.V * q - axial * g.ds_dalpha_m - gain * np.abs(q) * g.ds_dalpha_m / g.s_m - erg
-              + self._reading_terms(ctx))
+        r0 = self._reading_before_sensor(ctx)
+        _, axial, gain, _ = self._parts(ctx)
+        q = ctx.cache["q"]
         sensors = [e for e in self.effects if "sensor" in e.hooks]
         inputs, slopes, r = [], [], r0
         for e in sensors:
             inputs.append(r)
             slopes.append(as_array(e.sensor_slope(r, ctx), n))
             r = as_array(e.sensor(r, ctx), n)
-        after = [np.prod(slopes[i + 1:], axis=0) if i + 1 < len(slopes) else np.ones(n)
+        after = [np.prod(slopes[i + 1:], axis=0) if i + 1 < len(slopes) else None
                  for i in range(len(slopes))]
-        total = np.prod(slopes, axis=0) if slopes else np.ones(n)
-        return {"q": q, "axial": axial, "gain": gain, "sensors": sensors, "inputs": inputs,
-                "after": after, "slope": total}
+        lever_ratio = g.ds_dalpha_m / g.s_m
+        has = {h: any(h in e.hooks for e in self.effects) for h in ("axial_force", "friction_gain")}
+        return {"q": q, "abs_q": np.abs(q), "lever_ratio": lever_ratio,
+                "axial": axial if has["axial_force"] else None,
+                "gain": gain if has["friction_gain"] else None,
+                "gain_sign_lever": (gain * np.sign(q) * lever_ratio
+                                    if has["friction_gain"] else None),
+                "sensors": sensors, "inputs": inputs, "after": after,
+                "slope": np.prod(slopes, axis=0) if slopes else None}
 
     def _chain_column(self, ctx: Context, st: dict[str, Any], name: str) -> np.ndarray:
         """∂R/∂name by the chain rule (``name`` not a parameter of an angle-channel effect)."""
         n = len(ctx.kin)
-        g = ctx.geom
         geometric = name in GEOMETRY_PARAMS
-        d = {k: np.zeros(n) for k in ("limb", "axial", "gain", "erg", "reading")}
+        d: dict[str, Any] = {}
         for e in self.effects:
             if geometric or any(p.name == name for p in e.parameters):
                 for k, v in e.derivatives(ctx, name).items():
-                    d[k] = d[k] + v
-        q, lever_ratio = st["q"], g.ds_dalpha_m / g.s_m
-        dq = -d["limb"]
-        dr0 = (g.V * dq - d["axial"] * g.ds_dalpha_m
-               - (d["gain"] * np.abs(q) + st["gain"] * np.sign(q) * dq) * lever_ratio
-               - d["erg"] + d["reading"])
-        if geometric:
-            p = ctx.geometry_partial(name)
-            d_ratio = p.ds_dalpha_m / g.s_m - g.ds_dalpha_m * p.s_m / (g.s_m * g.s_m)
-            dr0 = dr0 + p.V * q - st["axial"] * p.ds_dalpha_m - st["gain"] * np.abs(q) * d_ratio
-        col = st["slope"] * dr0
+                    d[k] = d[k] + v if k in d else v
+        dr0 = self._chain_r0(ctx, st, d, name if geometric else None)
+        col = dr0 if st["slope"] is None else st["slope"] * dr0
         for e, inp, after in zip(st["sensors"], st["inputs"], st["after"]):
             if geometric or any(p.name == name for p in e.parameters):
-                col = col + after * as_array(e.sensor_derivative(inp, ctx, name), n)
-        return col
+                ds = as_array(e.sensor_derivative(inp, ctx, name), n)
+                col = col + (ds if after is None else after * ds)
+        return as_array(col, n)
+
+    @staticmethod
+    def _chain_r0(ctx: Context, st: dict[str, Any], d: dict[str, Any], geometric: str | None):
+        """∂R₀ from the hooks' derivatives ``d`` (and the geometry's, for a geometry name).
+
+        ∂R₀ = V ∂Q − ∂F·ds/dα − (∂g·|Q| + g·sgn Q·∂Q)·(ds/dα)/s − ∂G_erg + ∂reading,
+        ∂Q = −∂limb; plus ∂V·Q − F·∂(ds/dα) − g·|Q|·∂((ds/dα)/s) for E, φ, l_e.
+        """
+        g = ctx.geom
+        dr0: Any = 0.0
+        if "limb" in d:
+            dq = -d["limb"]
+            dr0 = g.V * dq
+            if st["gain_sign_lever"] is not None:
+                dr0 = dr0 - st["gain_sign_lever"] * dq
+        if "axial" in d:
+            dr0 = dr0 - d["axial"] * g.ds_dalpha_m
+        if "gain" in d:
+            dr0 = dr0 - d["gain"] * (st["abs_q"] * st["lever_ratio"])
+        if "erg" in d:
+            dr0 = dr0 - d["erg"]
+        if "reading" in d:
+            dr0 = dr0 + d["reading"]
+        if geometric is not None:
+            p = ctx.geometry_partial(geometric)
+            dr0 = dr0 + p.V * st["q"]
+            if st["axial"] is not None:
+                dr0 = dr0 - st["axial"] * p.ds_dalpha_m
+            if st["gain"] is not None:
+                d_ratio = (p.ds_dalpha_m - st["lever_ratio"] * p.s_m) / g.s_m
+                dr0 = dr0 - st["gain"] * st["abs_q"] * d_ratio
+        return dr0
 
     def _numeric_column(self, kin: Kinematics, cm: np.ndarray, name: str) -> np.ndarray:
         """∂R/∂name by central differences of the whole model (one-sided at a bound)."""

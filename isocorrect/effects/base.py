@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from isocorrect.errors import ParameterError
-from isocorrect.geometry import Geometry, GeometryPartials, geometry_partials
+from isocorrect.geometry import Geometry, GeometryPartials
 from isocorrect.kinematics import Kinematics
 from isocorrect.units import DEG
 
@@ -252,16 +252,16 @@ class Context:
         -------
         GeometryPartials
         """
-        key = "geometry_partials"
+        key = f"geometry_partial_{name}"
         if key not in self.cache:
-            g = self.geom
-            self.cache[key] = geometry_partials(self.kin.alpha_rad, g.E, g.phi_rad,
-                                                g.arm_length_m)
-        if name == "phi_deg":
-            p = self.cache[key]["phi_rad"]
-            return GeometryPartials(*(DEG * x for x in (p.beta_rad, p.V, p.dV_dalpha, p.s_m,
-                                                        p.ds_dalpha_m)))
-        return self.cache[key][name]
+            if name == "phi_deg":
+                p = self.geom.partials(("phi_rad",))["phi_rad"]
+                p = GeometryPartials(*(DEG * x for x in (p.beta_rad, p.V, p.dV_dalpha, p.s_m,
+                                                         p.ds_dalpha_m)))
+            else:
+                p = self.geom.partials((name,))[name]
+            self.cache[key] = p
+        return self.cache[key]
 
     def with_param(self, name: str, value: float) -> "Context":
         """A copy with one parameter changed (the geometry recomputed for E, φ, l_e)."""
@@ -269,7 +269,7 @@ class Context:
         geom = self.geom
         if name in GEOMETRY_NAMES:
             geom = Geometry.at(self.kin.alpha_rad, params["E"], params["phi_deg"] * DEG,
-                               params["arm_length_m"])
+                               params["arm_length_m"], trig=self.kin.trig)
         return Context(kin=self.kin, geom=geom, params=params,
                        muscle_torque_nm=self.muscle_torque_nm, recorded=self.recorded,
                        to_arm=self.to_arm)

@@ -47,7 +47,7 @@ class Friction(Effect):
         f = p["friction_coef"]
         if f == 0.0:
             return 0.0
-        return f * np.tanh(ctx.s_dot_m_s / p["friction_stick_m_s"])
+        return f * _tanh(ctx.s_dot_m_s / p["friction_stick_m_s"])
 
     def derivatives(self, ctx: Context, name: str):
         """Exact: ∂g/∂f = tanh x, ∂g/∂v_s = −f sech²x · x / v_s, ∂g/∂θ = f sech²x · ∂ṡ/∂θ / v_s
@@ -55,12 +55,26 @@ class Friction(Effect):
         p = ctx.params
         f, vs = p["friction_coef"], p["friction_stick_m_s"]
         x = ctx.s_dot_m_s / vs
+        th = _tanh(x)
         if name == "friction_coef":
-            return {"gain": np.tanh(x)}
-        sech2 = 1.0 / np.cosh(np.clip(x, -350.0, 350.0)) ** 2
+            return {"gain": th}
+        sech2 = 1.0 - th * th
         if name == "friction_stick_m_s":
             return {"gain": -f * sech2 * x / vs}
         if name in GEOMETRY_NAMES:
             ds = ctx.geometry_partial(name).ds_dalpha_m
             return {"gain": f * sech2 * ds * ctx.kin.alpha_dot_rad_s / vs}
         return {}
+
+
+#: Beyond this |x|, tanh x is ±1 to double precision.
+_TANH_SATURATED = 20.0
+
+
+def _tanh(x: np.ndarray) -> np.ndarray:
+    """tanh x, evaluated only where it is not ±1 to double precision (most sliding samples)."""
+    x = np.asarray(x, dtype=float)
+    out = np.sign(x)
+    near = np.abs(x) < _TANH_SATURATED
+    out[near] = np.tanh(x[near])
+    return out

@@ -121,7 +121,7 @@ class Gravity(Effect):
     def weight_moment(ctx: Context) -> np.ndarray:
         """m g l_G cos β, N·m."""
         p = ctx.params
-        return p["limb_mass_kg"] * G * p["limb_com_m"] * np.cos(ctx.geom.beta_rad)
+        return p["limb_mass_kg"] * G * p["limb_com_m"] * ctx.geom.cos_beta
 
     def limb_torque(self, ctx: Context):
         p = ctx.params
@@ -137,10 +137,11 @@ class Gravity(Effect):
         if model == "none":
             return 0.0
         if model == "perfect":
-            return -mgl * np.cos(alpha)
+            return -mgl * ctx.recorded_kin.trig[0]
         if model == "weigh":
             aw = p["weigh_angle_deg"] * DEG
-            return weighing_torque(alpha, aw, ctx.arm_angle_rad(aw), ctx.geom, mgl)
+            return weighing_torque(alpha, aw, ctx.arm_angle_rad(aw), ctx.geom, mgl,
+                                   cos_alpha=ctx.recorded_kin.trig[0])
         if model == "table":
             return table_torque(p["gravity_table"], alpha)
         if model == "table_in_reading":  # R = M₀ + G_table, i.e. G_erg = −G_table
@@ -160,20 +161,21 @@ class Gravity(Effect):
         per_mgl = {"limb_mass_kg": G * com, "limb_com_m": G * mass}.get(name)
         out = {}
         if model != "table_in_reading":
-            beta = ctx.geom.beta_rad
+            g = ctx.geom
             if per_mgl is not None:
-                out["limb"] = per_mgl * np.cos(beta)
+                out["limb"] = per_mgl * g.cos_beta
             elif name in GEOMETRY_NAMES:
-                out["limb"] = -mass * G * com * np.sin(beta) * ctx.geometry_partial(name).beta_rad
+                out["limb"] = -mass * G * com * g.sin_beta * ctx.geometry_partial(name).beta_rad
         alpha = ctx.recorded_kin.alpha_rad
+        cos_alpha = ctx.recorded_kin.trig[0]
         if model == "perfect" and per_mgl is not None:
-            out["erg"] = -per_mgl * np.cos(alpha)
+            out["erg"] = -per_mgl * cos_alpha
         elif model == "weigh":
             d = weighing_partial(ctx, name, mass * G * com)
             if per_mgl is not None:
                 aw = p["weigh_angle_deg"] * DEG
                 out["erg"] = per_mgl * weighing_torque(alpha, aw, ctx.arm_angle_rad(aw),
-                                                       ctx.geom, 1.0)
+                                                       ctx.geom, 1.0, cos_alpha=cos_alpha)
             elif d is not None:
                 out["erg"] = d
         return out
@@ -192,7 +194,7 @@ def weighing_partial(ctx: Context, name: str, mgl_nm: float) -> np.ndarray | Non
     a = ctx.arm_angle_rad(aw)
     at = Geometry.at(np.array([a]), g.E, g.phi_rad, g.arm_length_m)
     v, beta = float(at.V[0]), float(at.beta_rad[0])
-    scale = np.cos(ctx.recorded_kin.alpha_rad) / math.cos(aw)
+    scale = ctx.recorded_kin.trig[0] / math.cos(aw)
     if name in GEOMETRY_NAMES:
         pt = Context(kin=Kinematics.static([a]), geom=at, params=p).geometry_partial(name)
         return -mgl_nm * (pt.V[0] * math.cos(beta) - v * math.sin(beta) * pt.beta_rad[0]) * scale
@@ -206,7 +208,7 @@ def weighing_partial(ctx: Context, name: str, mgl_nm: float) -> np.ndarray | Non
 
 
 def weighing_torque(alpha_rad, weigh_angle_rad, weigh_arm_angle_rad, geom: Geometry,
-                    mgl_nm: float) -> np.ndarray:
+                    mgl_nm: float, cos_alpha=None) -> np.ndarray:
     """G_erg of a one-angle weighing: M_w cos α / cos α_w, M_w = −V(α_w) m g l_G cos β(α_w).
 
     Parameters
@@ -221,6 +223,8 @@ def weighing_torque(alpha_rad, weigh_angle_rad, weigh_arm_angle_rad, geom: Geome
         The offset (E, φ, l_e) the weighing was made with.
     mgl_nm : float
         m·g·l_G, N·m.
+    cos_alpha : ndarray, optional
+        cos α when already known.
 
     Returns
     -------
@@ -229,7 +233,8 @@ def weighing_torque(alpha_rad, weigh_angle_rad, weigh_arm_angle_rad, geom: Geome
     """
     gw = Geometry.at(np.array([weigh_arm_angle_rad]), geom.E, geom.phi_rad, geom.arm_length_m)
     m_w = -gw.V[0] * mgl_nm * math.cos(gw.beta_rad[0])
-    return m_w * np.cos(alpha_rad) / math.cos(weigh_angle_rad)
+    ca = np.cos(alpha_rad) if cos_alpha is None else cos_alpha
+    return m_w * ca / math.cos(weigh_angle_rad)
 
 
 def table_torque(table, alpha_rad) -> np.ndarray:

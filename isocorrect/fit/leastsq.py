@@ -191,23 +191,37 @@ class _Problem:
                  free: Sequence[str], residual_fn=None):
         self.model, self.kin, self.cm, self.reading = model, kin, cm, reading
         self.free, self.residual_fn = list(free), residual_fn
+        self.last = None  # (x, model, context) of the latest residual evaluation
 
     def make(self, x) -> Model:
         return self.model.with_params(**dict(zip(self.free, map(float, x))))
 
     def residual(self, x) -> np.ndarray:
+        self.last = None
         try:
             m = self.make(x)
-            r = (self.residual_fn(m) if self.residual_fn is not None
-                 else m.forward(self.kin, self.cm) - self.reading)
+            if self.residual_fn is not None:
+                r = self.residual_fn(m)
+            else:
+                reading, ctx = m.forward_with_context(self.kin, self.cm)
+                r = reading - self.reading
+                self.last = (np.array(x, dtype=float), m, ctx)
         except ParameterError:
             return np.full(len(self.kin), BAD_RESIDUAL)
         return np.where(np.isfinite(r), r, BAD_RESIDUAL)
 
     def jacobian(self, x) -> np.ndarray:
-        """∂r/∂x from :meth:`Model.jacobian` (zero where the model cannot be evaluated)."""
+        """∂r/∂x from :meth:`Model.jacobian` (zero where the model cannot be evaluated).
+
+        Reuses the evaluation of :meth:`residual` at the same x (the solver asks for
+        the Jacobian where it has just evaluated the residual).
+        """
         try:
-            J = self.make(x).jacobian(self.kin, self.cm, self.free)
+            last = self.last
+            if last is not None and np.array_equal(last[0], x):
+                J = last[1].jacobian(self.kin, self.cm, self.free, context=last[2])
+            else:
+                J = self.make(x).jacobian(self.kin, self.cm, self.free)
         except ParameterError:
             return np.zeros((len(self.kin), len(self.free)))
         return np.where(np.isfinite(J), J, 0.0)
