@@ -8,8 +8,10 @@ Run from the project root (any Python with isocorrect installed)::
 It simulates a run with a hidden effect (friction), then times
 ``diagnose_run(run, Model("offset"))`` (every catalogue candidate, the ladder
 and the cross-validation) and one forward evaluation of ``offset+friction`` on
-the same samples, and prints both and their ratio. Nothing here is a unit test:
-the numbers depend on the machine.
+the same samples, and prints both and their ratio, in wall-clock time and in
+this process's CPU time (on a shared machine the CPU time is the steadier of
+the two; the ratio is what to compare across machines). Nothing here is a unit
+test: the numbers depend on the machine.
 """
 
 from __future__ import annotations
@@ -35,13 +37,15 @@ def make_run(reps: int):
     return truth, run_from_session(s)
 
 
-def best_of(fn, repeat: int) -> float:
-    best = float("inf")
+def best_of(fn, repeat: int) -> tuple[float, float]:
+    """Shortest wall-clock and shortest CPU time of ``repeat`` calls, s."""
+    wall = cpu = float("inf")
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+        wall = min(wall, time.perf_counter() - t)
+        cpu = min(cpu, time.process_time() - c)
+    return wall, cpu
 
 
 def main() -> None:
@@ -50,12 +54,13 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1, help="best of this many diagnoses")
     args = ap.parse_args()
     truth, run = make_run(4 if args.quick else 20)
-    one = best_of(lambda: truth.forward(run.kin, run.reference_nm), 50)
-    diag = best_of(lambda: diagnose_run(run, Model("offset")), args.repeat)
+    one, one_cpu = best_of(lambda: truth.forward(run.kin, run.reference_nm), 50)
+    diag, diag_cpu = best_of(lambda: diagnose_run(run, Model("offset")), args.repeat)
     print(f"samples: {len(run)}; candidates: {len(CATALOGUE) - 1} catalogue effects")
-    print(f"one model evaluation: {one * 1e3:.3f} ms")
-    print(f"diagnose:             {diag:.2f} s")
-    print(f"ratio:                {diag / one:,.0f} model evaluations")
+    print(f"one model evaluation: {one * 1e3:.3f} ms wall, {one_cpu * 1e3:.3f} ms CPU")
+    print(f"diagnose:             {diag:.2f} s wall, {diag_cpu:.2f} s CPU")
+    print(f"ratio:                {diag / one:,.0f} model evaluations (wall), "
+          f"{diag_cpu / one_cpu:,.0f} (CPU)")
 
 
 if __name__ == "__main__":

@@ -264,14 +264,14 @@ class Model:
         if "hooks" in ctx.cache:
             return ctx.cache["hooks"]
         n = len(ctx.kin)
+        zero = np.zeros(n)
+        zero.flags.writeable = False
         out = {}
-        for e in self.effects:
+        for e in self.effects:  # hooks the class does not override contribute the shared zero
             out[e.name] = {
-                "limb": as_array(e.limb_torque(ctx), n),
-                "axial": as_array(e.axial_force(ctx), n),
-                "gain": as_array(e.friction_gain(ctx), n),
-                "erg": as_array(e.ergometer_torque(ctx), n),
-            }
+                key: as_array(getattr(e, hook)(ctx), n) if hook in e.hooks else zero
+                for key, hook in (("limb", "limb_torque"), ("axial", "axial_force"),
+                                  ("gain", "friction_gain"), ("erg", "ergometer_torque"))}
         ctx.cache["hooks"] = out
         return out
 
@@ -279,7 +279,8 @@ class Model:
     def _sum(hooks, key: str, n: int) -> np.ndarray:
         total = np.zeros(n)
         for h in hooks.values():
-            total = total + h[key]
+            if h[key].any():
+                total = total + h[key]
         return total
 
     def _parts(self, ctx: Context):

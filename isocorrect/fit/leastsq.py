@@ -232,6 +232,49 @@ class _Problem:
         return None if self.residual_fn is not None else self.jacobian
 
 
+#: Fits from several starts on runs of at least this many samples screen the starts first.
+SCREEN_MIN_SAMPLES = 8000
+#: About this many samples (every k-th) in the screening run.
+SCREEN_SAMPLES = 4000
+#: End points of the screening refitted on the whole run, best first.
+SCREEN_KEEP = 2
+
+
+def _thinned(prob: _Problem, step: int) -> _Problem:
+    """The same problem on every ``step``-th sample."""
+    k = prob.kin
+    kin = Kinematics(k.alpha_rad[::step], k.alpha_dot_rad_s[::step], k.alpha_ddot_rad_s2[::step],
+                     None if k.time_s is None else k.time_s[::step])
+    return _Problem(prob.model, kin, prob.cm[::step], prob.reading[::step], prob.free)
+
+
+def _solve(prob: _Problem, x0s, lo, hi, *, loss: str, f_scale: float):
+    """:func:`multistart` of ``prob``; on a long run with several starts, screened.
+
+    Screening: every start is fitted on the run thinned to about
+    ``SCREEN_SAMPLES`` samples, and only the ``SCREEN_KEEP`` best distinct end
+    points are refitted on the whole run (a start that ends in the same
+    minimum as a better one is not fitted twice on every sample). Returns as
+    :func:`multistart`; the costs are those of the whole-run refits.
+    """
+    n = len(prob.kin)
+    if len(x0s) < 2 or n < SCREEN_MIN_SAMPLES or prob.residual_fn is not None:
+        return multistart(prob.residual, x0s, lo, hi, loss=loss, f_scale=f_scale, jac=prob.jac)
+    sub = _thinned(prob, n // SCREEN_SAMPLES)
+    _, costs, xs = multistart(sub.residual, x0s, lo, hi, loss=loss, f_scale=f_scale,
+                              jac=sub.jac)
+    if not xs:
+        return multistart(prob.residual, x0s, lo, hi, loss=loss, f_scale=f_scale, jac=prob.jac)
+    width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    keep: list[np.ndarray] = []
+    for i in np.argsort(costs):
+        if all(np.max(np.abs(xs[i] - x) / width) > 1e-4 for x in keep):
+            keep.append(xs[i])
+        if len(keep) == SCREEN_KEEP:
+            break
+    return multistart(prob.residual, keep, lo, hi, loss=loss, f_scale=f_scale, jac=prob.jac)
+
+
 def _bounds(specs, free, bounds) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper fit bounds (``bounds`` overriding the hard ones; open ends kept open)."""
     lo = np.array([(bounds or {}).get(n, specs[n].bounds)[0] for n in free], dtype=float)
@@ -274,7 +317,8 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
     """Fit the ``free`` parameters of ``model`` to the readings.
 
     The Jacobian is exact (:meth:`Model.jacobian`); with ``residual_fn`` it is
-    taken by finite differences.
+    taken by finite differences. Several starts on a long run are screened on a
+    thinned copy of the run first (:func:`_solve`).
 
     Parameters
     ----------
@@ -320,8 +364,8 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
     r_meas = np.asarray(reading_nm, dtype=float) if reading_nm is not None else None
     lo, hi = _bounds(specs, free, bounds)
     prob = _Problem(model, kin, cm, r_meas, free, residual_fn)
-    best, costs, _ = multistart(prob.residual, _start_points(model, free, starts, lo, hi), lo, hi,
-                                loss=loss, f_scale=f_scale, jac=prob.jac)
+    best, costs, _ = _solve(prob, _start_points(model, free, starts, lo, hi), lo, hi,
+                            loss=loss, f_scale=f_scale)
     if best is None:
         raise FitError(f"fit of {', '.join(free)} did not converge from any start")
     res = prob.residual(best.x)
