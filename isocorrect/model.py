@@ -20,7 +20,6 @@ No ODE is solved and there is no per-sample Python loop.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -31,12 +30,10 @@ from isocorrect import effects as _fx
 from isocorrect.effects.base import (Context, Effect, Option, Parameter, as_array,
                                      implausible_values)
 from isocorrect.errors import ParameterError
-from isocorrect.geometry import Geometry
+from isocorrect import jacobian as _jac
+from isocorrect.geometry import GEOMETRY_PARAMS, Geometry
 from isocorrect.kinematics import Kinematics
 from isocorrect.units import DEG
-
-#: Geometry parameters every model has (E is forced to 0 without ``offset``).
-GEOMETRY_PARAMS = ("E", "phi_deg", "arm_length_m")
 
 
 def parse_effects(spec: str | Iterable[str | Effect | type[Effect]]) -> list[Effect]:
@@ -289,7 +286,10 @@ class Model:
         c = None if muscle_torque_nm is None else as_array(muscle_torque_nm, len(kin))
         moved = any("kinematics" in e.hooks for e in self.effects)
         arm = self.arm_kinematics(kin) if moved else kin
-        return Context(kin=arm, geom=self.geometry(arm.alpha_rad), params=dict(self.params),
+        p = self.params
+        geom = Geometry.at(arm.alpha_rad, p["E"], p["phi_deg"] * DEG, p["arm_length_m"],
+                           trig=arm.trig)
+        return Context(kin=arm, geom=geom, params=dict(self.params),
                        muscle_torque_nm=c, recorded=kin if moved else None,
                        to_arm=self.arm_kinematics if moved else None)
 
@@ -311,29 +311,37 @@ class Model:
         return recorded
 
     def _hooks(self, ctx: Context) -> dict[str, dict[str, np.ndarray]]:
-        """Every effect's hook values at ``ctx``, evaluated once."""
+        """Every effect's hook values at ``ctx``, evaluated once (memoised in ``ctx.cache``)."""
+        if "hooks" in ctx.cache:
+            return ctx.cache["hooks"]
         n = len(ctx.kin)
+        zero = np.zeros(n)
+        zero.flags.writeable = False
         out = {}
-        for e in self.effects:
+        for e in self.effects:  # hooks the class does not override contribute the shared zero
             out[e.name] = {
-                "limb": as_array(e.limb_torque(ctx), n),
-                "axial": as_array(e.axial_force(ctx), n),
-                "gain": as_array(e.friction_gain(ctx), n),
-                "erg": as_array(e.ergometer_torque(ctx), n),
-            }
+                key: as_array(getattr(e, hook)(ctx), n) if hook in e.hooks else zero
+                for key, hook in (("limb", "limb_torque"), ("axial", "axial_force"),
+                                  ("gain", "friction_gain"), ("erg", "ergometer_torque"))}
+        ctx.cache["hooks"] = out
         return out
 
     @staticmethod
     def _sum(hooks, key: str, n: int) -> np.ndarray:
         total = np.zeros(n)
         for h in hooks.values():
-            total = total + h[key]
+            if h[key].any():
+                total = total + h[key]
         return total
 
     def _parts(self, ctx: Context):
-        hooks = self._hooks(ctx)
-        n = len(ctx.kin)
-        return tuple(self._sum(hooks, k, n) for k in ("limb", "axial", "gain", "erg"))
+        """Σ limb, Σ axial, Σ friction gain, Σ ergometer torque (memoised in ``ctx.cache``)."""
+        if "parts" not in ctx.cache:
+            hooks = self._hooks(ctx)
+            n = len(ctx.kin)
+            ctx.cache["parts"] = tuple(self._sum(hooks, k, n)
+                                       for k in ("limb", "axial", "gain", "erg"))
+        return ctx.cache["parts"]
 
     def _reading_terms(self, ctx: Context) -> np.ndarray:
         total = np.zeros(len(ctx.kin))
@@ -357,7 +365,30 @@ class Model:
         ndarray
             The reading, N·m, after the ergometer's own gravity model.
         """
-        return self.components(kin, muscle_torque_nm)["reading_nm"]
+        return self.forward_with_context(kin, muscle_torque_nm)[0]
+
+    def forward_with_context(self, kin: Kinematics, muscle_torque_nm
+                             ) -> tuple[np.ndarray, Context]:
+        """:meth:`forward` and the evaluation context it used (for :meth:`jacobian`).
+
+        Returns
+        -------
+        (reading_nm, Context)
+        """
+        ctx = self.context(kin, muscle_torque_nm)
+        return self._sensor(self._reading_before_sensor(ctx), ctx), ctx
+
+    def _reading_before_sensor(self, ctx: Context) -> np.ndarray:
+        """R₀ = V·Q − F_axial·ds/dα − g·|Q|·(ds/dα)/s − G_erg + Σ reading_term (memoised)."""
+        if "r0" not in ctx.cache:
+            g = ctx.geom
+            limb, axial, gain, erg = self._parts(ctx)
+            q = ctx.muscle_torque_nm - limb
+            ctx.cache["q"] = q
+            ctx.cache["r0"] = (g.V * q - axial * g.ds_dalpha_m
+                               - gain * np.abs(q) * (g.ds_dalpha_m / g.s_m) - erg
+                               + self._reading_terms(ctx))
+        return ctx.cache["r0"]
 
     def components(self, kin: Kinematics, muscle_torque_nm) -> dict[str, np.ndarray]:
         """The forward model with every contribution to the reading, N·m.
@@ -389,6 +420,51 @@ class Model:
         for name, c in contrib.items():
             out[f"contribution_{name}_nm"] = c
         return out
+
+    # -- derivatives -----------------------------------------------------
+    def jacobian(self, kin: Kinematics, muscle_torque_nm, names, *,
+                 context: Context | None = None) -> np.ndarray:
+        """∂R/∂θ of the reading :meth:`forward` gives, for each parameter in ``names``.
+
+        The chain rule through the forward map: each effect gives the derivative
+        of its own hooks (:meth:`Effect.derivatives`, exact for the built-ins,
+        finite differences by default), the geometry its exact partials
+        (:func:`isocorrect.geometry.geometry_partials`) and the torque channel its
+        slope. Parameters of angle-channel effects (encoder zero, channel lag),
+        which move every term, take central differences of the whole model.
+
+        Parameters
+        ----------
+        kin : Kinematics
+        muscle_torque_nm : float or ndarray
+            C_m, N·m.
+        names : sequence of str
+            Numeric parameters of the model (public names and units: per degree for
+            ``phi_deg``).
+        context : Context, optional
+            The context of a :meth:`forward_with_context` of this model at the same
+            ``kin`` and ``muscle_torque_nm`` (its work is reused).
+
+        Returns
+        -------
+        ndarray
+            Shape (len(kin), len(names)), N·m per unit of each parameter.
+
+        Raises
+        ------
+        ParameterError
+            For a name that is not a numeric parameter of the model.
+        """
+        specs = self.parameter_specs()
+        for name in names:
+            if name not in specs:
+                raise ParameterError(f"unknown parameter {name!r}; known: {', '.join(specs)}")
+        ctx = self.context(kin, muscle_torque_nm) if context is None else context
+        state = _jac.chain_state(self, ctx)
+        moved = {p.name for e in self.effects if "kinematics" in e.hooks for p in e.parameters}
+        cols = [_jac.numeric_column(self, kin, ctx.muscle_torque_nm, name) if name in moved
+                else _jac.chain_column(self, ctx, state, name) for name in names]
+        return np.column_stack(cols) if cols else np.zeros((len(kin), 0))
 
     def _inverse_core(self, ctx: Context, reading: np.ndarray, parts) -> np.ndarray:
         limb, axial, gain, erg = parts

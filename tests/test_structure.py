@@ -21,7 +21,7 @@ MAX_FUNCTION_LINES = 80
 LONG_MODULES = {"isocorrect.calibrate.estimate"}
 LONG_FUNCTIONS = {
     "isocorrect.calibrate.estimate.estimate_offset", "isocorrect.diagnose.noise._repeat",
-    "isocorrect.diagnose.signatures.describe_residual", "isocorrect.fit.leastsq.fit_model",
+    "isocorrect.diagnose.signatures.describe_residual",
 }
 LAZY_IMPORTERS = {
     "isocorrect.calibrate.estimate", "isocorrect.diagnose.compare", "isocorrect.diagnose.plots",
