@@ -1,7 +1,8 @@
 """Arm kinematics: α(t), α̇(t), α̈(t) in SI.
 
 The isokinetic constraint fixes the arm's motion, so every effect is a
-closed-form function of these three arrays (no ODE is ever solved).
+closed-form function of these three arrays (no ODE is ever solved). α̈ (and α̇
+when a file has no velocity) comes from :func:`isocorrect.signal.derivative.derivative`.
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from isocorrect.errors import ParameterError
+from isocorrect.signal.derivative import (derivative, derivative_noise_sd,
+                                          derivative_with_gain)
 
 
 @dataclass(frozen=True)
@@ -27,12 +30,16 @@ class Kinematics:
         α̈, rad/s² (zero in the isokinetic phase, large in the ramps).
     time_s : ndarray or None
         Sample times, s, when known.
+    alpha_ddot_sd_rad_s2 : ndarray or None
+        SD of α̈ from the noise of the velocity it was differentiated from, rad/s²
+        (None: α̈ is exact, e.g. given by the file or by the protocol).
     """
 
     alpha_rad: np.ndarray
     alpha_dot_rad_s: np.ndarray
     alpha_ddot_rad_s2: np.ndarray
     time_s: np.ndarray | None = None
+    alpha_ddot_sd_rad_s2: np.ndarray | None = None
 
     def __post_init__(self):
         a = np.atleast_1d(np.asarray(self.alpha_rad, dtype=float))
@@ -46,6 +53,9 @@ class Kinematics:
         object.__setattr__(self, "alpha_rad", a)
         object.__setattr__(self, "alpha_dot_rad_s", ad)
         object.__setattr__(self, "alpha_ddot_rad_s2", add)
+        if self.alpha_ddot_sd_rad_s2 is not None:
+            sd = np.broadcast_to(np.asarray(self.alpha_ddot_sd_rad_s2, dtype=float), n).copy()
+            object.__setattr__(self, "alpha_ddot_sd_rad_s2", sd)
 
     def __len__(self) -> int:
         return self.alpha_rad.size
@@ -64,8 +74,12 @@ class Kinematics:
 
     @classmethod
     def from_samples(cls, time_s, alpha_rad, alpha_dot_rad_s=None,
-                     smooth_s: float = 0.0) -> "Kinematics":
+                     smooth_s: float | None = None) -> "Kinematics":
         """Build from sampled angle (and, when the file has it, velocity).
+
+        α̈ is the Savitzky–Golay derivative of the velocity (zero lag; window from the
+        sampling rate, :func:`isocorrect.signal.derivative.derivative_window`), with its
+        SD from the velocity's own noise (:attr:`alpha_ddot_sd_rad_s2`).
 
         Parameters
         ----------
@@ -75,9 +89,9 @@ class Kinematics:
             Arm angle, rad.
         alpha_dot_rad_s : array_like, optional
             Measured velocity; differentiated from the angle when absent.
-        smooth_s : float
-            Width of a centred moving average applied to the velocity before it
-            is differentiated for α̈ (0: none). Real velocity channels are noisy.
+        smooth_s : float, optional
+            Span of the derivative's window, s (None or 0: the default,
+            :data:`isocorrect.signal.derivative.DERIVATIVE_WINDOW_S`, at least 7 samples).
 
         Raises
         ------
@@ -92,12 +106,9 @@ class Kinematics:
         if t.size < 2:
             z = np.zeros_like(a)
             return cls(a, z if alpha_dot_rad_s is None else alpha_dot_rad_s, z, t)
-        ad = np.gradient(a, t) if alpha_dot_rad_s is None else np.asarray(alpha_dot_rad_s, float)
-        v = ad
-        if smooth_s > 0:
-            dt = float(np.median(np.diff(t)))
-            w = max(1, int(round(smooth_s / dt)))
-            if w > 1:
-                v = np.convolve(ad, np.ones(w) / w, mode="same")
-        add = np.gradient(v, t)
-        return cls(a, ad, add, t)
+        window_s = smooth_s if smooth_s else None
+        ad = (derivative(a, t, window_s=window_s) if alpha_dot_rad_s is None
+              else np.asarray(alpha_dot_rad_s, float))
+        add, gain = derivative_with_gain(ad, t, window_s=window_s)
+        sd_v = derivative_noise_sd(ad, t, window_s=window_s)
+        return cls(a, ad, add, t, np.sqrt(gain) * sd_v)

@@ -31,6 +31,7 @@ from isocorrect.geometry import Geometry
 from isocorrect.effects.gravity import GRAVITY_MODELS, LIMB_MODELS
 from isocorrect.errors import FitError, InputError, UsageError
 from isocorrect.segment import motion_direction
+from isocorrect.signal.derivative import derivative
 from isocorrect.units import G
 
 METHOD_NAMES = ("reference", "limb-angle", "gravity")
@@ -82,7 +83,7 @@ def pool(sessions: Sequence, need: str | None = None) -> Pooled:
     acc = []
     for s in sessions:
         try:
-            acc.append(s.kinematics(smooth_s=0.05).alpha_ddot_rad_s2)
+            acc.append(s.kinematics().alpha_ddot_rad_s2)
         except Exception:
             acc.append(np.zeros(len(s)))
     cat = np.concatenate
@@ -744,5 +745,5 @@ def _moving(data: Pooled, ok: np.ndarray) -> np.ndarray:
             continue
         tt = t[sel]
         if np.all(np.diff(tt) > 0):
-            out[sel] = motion_direction(tt, np.gradient(a[sel], tt)) != 0
+            out[sel] = motion_direction(tt, derivative(a[sel], tt)) != 0
     return out

@@ -39,8 +39,9 @@ from isocorrect.correct.reptable import rep_table
 from isocorrect.correct.result import (CorrectionResult, bounds_scope, file_angle_deg,
                                        public_input_name, with_file_angles)
 from isocorrect.correct.settings import ApplySettings
-from isocorrect.correct.uncertainty import (Uncertainty, nonlinearity_index, perturbed_models,
-                                            propagate, use_monte_carlo)
+from isocorrect.correct.uncertainty import (Uncertainty, acceleration_variance,
+                                            nonlinearity_index, perturbed_models, propagate,
+                                            use_monte_carlo)
 from isocorrect.errors import InputError
 from isocorrect.io.readers import read_session
 from isocorrect.io.write import file_sha256, provenance
@@ -85,8 +86,8 @@ def load_session(path, *, columns: dict[str, str] | None = None, angle_frame: st
 
 # -- stage 1: kinematics and reading ----------------------------------------------
 
-def _kinematics(session, model, kin_smooth_s: float) -> Kinematics:
-    """The arm's kinematics; α̈ from the smoothed velocity only when an effect needs it."""
+def _kinematics(session, model, kin_smooth_s: float | None) -> Kinematics:
+    """The arm's kinematics; α̈ (the velocity's derivative) only when an effect needs it."""
     if needs_acceleration(model):
         return session.kinematics(smooth_s=kin_smooth_s)
     return Kinematics(session.alpha_rad, session.alpha_dot_rad_s,
@@ -262,7 +263,7 @@ def _movements(session, model, unc, kin, r, t, ev: _Evaluated, gain, noise, hs, 
     cor_o = outcomes(seg, beta, ev.c, t, **sm)
     pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)
     table = _bounded_table(model, unc, kin, r, t, seg, ev.c, beta, gain, noise.sd_nm,
-                           noise.tau, raw_o, cor_o, pert_o, hs, sm)
+                           noise.tau, raw_o, cor_o, pert_o, hs, sm, noise.accel_var)
     return seg, raw_o, table
 
 
@@ -279,17 +280,19 @@ class _Table:
 
 
 def _bounded_table(model, unc: Uncertainty, kin, r, t, seg, c, beta, gain, noise, tau,
-                   raw_o, cor_o, pert_o, hs, sm) -> _Table:
+                   raw_o, cor_o, pert_o, hs, sm, accel_var=0.0) -> _Table:
     """First-order bounds; Monte Carlo bounds instead when (E, φ) or the limb are
     poorly known (first order misses the curvature)."""
     z = unc.z
     cols, ratio_rows = rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
-                                 beta, tau=tau)
+                                 beta, tau=tau, accel_var=accel_var)
     mc, nonlin = None, (nonlinearity_index(model, unc) if unc.names else 0.0)
     if use_monte_carlo(model, unc):
         noise_cols, noise_ratios = rep_table(seg, raw_o, cor_o, pert_o, hs, 0.0 * unc.cov,
-                                             gain, noise, z, t, beta, tau=tau)
-        mc = monte_carlo_bounds(model, unc, kin, r, t, seg, c, np.abs(gain) * noise,
+                                             gain, noise, z, t, beta, tau=tau,
+                                             accel_var=accel_var)
+        mc = monte_carlo_bounds(model, unc, kin, r, t, seg, c,
+                                np.sqrt((gain * noise) ** 2 + accel_var),
                                 noise_cols, noise_ratios, smooth=sm)
         cols.update(mc["rep_columns"])
         for row, (lo_r, hi_r) in zip(ratio_rows, mc["ratio_bounds"]):
@@ -345,6 +348,7 @@ class _Noise:
     known: bool
     source: str
     tau: float
+    accel_var: object = 0.0  # Var C per sample from the noise of α̈, N·m²
 
 
 def _summary(session, model, unc: Uncertainty, name, ev: _Evaluated, sd, seg, noise: _Noise,
@@ -397,7 +401,7 @@ def _provenance(session, model, name, summary) -> dict:
 
 
 def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
-                    peak_smooth_s: float = 0.1, kin_smooth_s: float = 0.02,
+                    peak_smooth_s: float = 0.1, kin_smooth_s: float | None = None,
                     notes: list[str] | None = None, warnings: list[str] | None = None,
                     include_personal: bool = False) -> CorrectionResult:
     """Correct one session, with error bounds and per-movement outcomes.
@@ -413,8 +417,9 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         exact, noise estimated from the data).
     peak_smooth_s : float
         Longest Savitzky–Golay (cubic) window for peak torque, s (and at most 3°).
-    kin_smooth_s : float
-        Velocity smoothing before it is differentiated for α̈, s.
+    kin_smooth_s : float, optional
+        Window of the Savitzky–Golay derivative that gives α̈ from the velocity, s
+        (None: chosen from the sampling rate, :mod:`isocorrect.signal.derivative`).
     notes : list of str, optional
         Lines to keep in the summary (where the settings came from).
     warnings : list of str, optional
@@ -450,8 +455,9 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     sd_n, known, source = _noise(unc, ev.noise_nm, n, fs, warnings)
     noise = _Noise(sd_n, known, source, ev.tau if sd_n > 0 else 1.0)
     gain = _reading_gain(model, kin, r, ev)
+    noise.accel_var = acceleration_variance(model, kin, r, ev.c)
     derivs, pert_c, pert_beta = _sensitivities(model, unc, pert, analytic, ev)
-    sd = np.sqrt(propagate(derivs, unc.cov) + (gain * noise.sd_nm) ** 2)
+    sd = np.sqrt(propagate(derivs, unc.cov) + (gain * noise.sd_nm) ** 2 + noise.accel_var)
 
     seg, raw_o, table = _movements(session, model, unc, kin, r, t, ev, gain, noise,
                                    [h for _, h in pert], pert_c, pert_beta,

@@ -3,7 +3,8 @@
 First-order bounds of peak torque, angle of peak, work, power and the cw/ccw ratios,
 from the same perturbed evaluations as the per-sample bounds
 (:mod:`isocorrect.correct.uncertainty`) plus the sensor noise: at the peak sample, and
-over a movement with the noise's correlation length.
+over a movement with the noise's correlation length; and at the peak the noise of the
+arm's acceleration where an effect uses it (:func:`~isocorrect.correct.uncertainty.acceleration_variance`).
 """
 
 from __future__ import annotations
@@ -29,13 +30,14 @@ def _majority_phases(seg) -> np.ndarray:
     return majority_phases(seg.phase, seg.movement, seg.n_movements)
 
 
-def _outcome_sds(seg, cor_o, pert_o, hs, cov, gain, noise, beta, tau):
+def _outcome_sds(seg, cor_o, pert_o, hs, cov, gain, noise, beta, tau, accel_var=0.0):
     """SDs of peak torque, work, power and angle of peak, one each per movement."""
     k = seg.n_movements
     keys = ("peak_nm", "peak_angle_deg", "work_j", "power_w")
     d = {key: [(po[key] - cor_o[key]) / h for po, h in zip(pert_o, hs)] for key in keys}
     pidx = cor_o["peak_index"]
-    var_peak = propagate(d["peak_nm"], cov) + (gain[pidx] * noise) ** 2 if k else np.zeros(0)
+    var_peak = (propagate(d["peak_nm"], cov) + (gain[pidx] * noise) ** 2
+                + _at(accel_var, pidx) if k else np.zeros(0))
     # noise in the work: σ_n √(τ Σ (∂C/∂R Δβ)²), τ the noise's integrated correlation length
     # (samples, from the data: signal.noise.noise_correlation_samples)
     tau = (NOISE_CORRELATION_SAMPLES if tau is None else float(tau)) if noise > 0 else 1.0
@@ -54,6 +56,11 @@ def _outcome_sds(seg, cor_o, pert_o, hs, cov, gain, noise, beta, tau):
                    if k and noise > 0 and "peak_smooth_nm" in cor_o else np.zeros(k))
     var_angle = propagate(d["peak_angle_deg"], cov) + angle_noise ** 2 if k else np.zeros(0)
     return np.sqrt(var_peak), np.sqrt(var_work), np.sqrt(var_power), np.sqrt(var_angle)
+
+
+def _at(var, idx):
+    """A per-sample variance (or a scalar) at the samples ``idx``."""
+    return np.asarray(var)[idx] if np.ndim(var) else float(var)
 
 
 def _movement_columns(seg, t) -> dict:
@@ -85,7 +92,8 @@ def _bounded(name: str, unit: str, value, half_width) -> dict:
             f"{name}_hi{unit}": value + half_width}
 
 
-def rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, beta, tau=None):
+def rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, beta, tau=None,
+              accel_var=0.0):
     """The per-movement table with first-order bounds, and the cw/ccw ratio rows.
 
     Parameters
@@ -105,6 +113,8 @@ def rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, beta, tau=N
     tau : float, optional
         The noise's correlation length, samples (default
         :data:`NOISE_CORRELATION_SAMPLES`).
+    accel_var : ndarray or float
+        Var C per sample from the noise of α̈, N·m² (0: none uses it).
 
     Returns
     -------
@@ -112,7 +122,8 @@ def rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, beta, tau=N
         The columns (one value per movement) and the ratio rows (:func:`ratio_table`).
     """
     k = seg.n_movements
-    sp, sw, spw, s_angle = _outcome_sds(seg, cor_o, pert_o, hs, cov, gain, noise, beta, tau)
+    sp, sw, spw, s_angle = _outcome_sds(seg, cor_o, pert_o, hs, cov, gain, noise, beta, tau,
+                                        accel_var)
     rows = _movement_columns(seg, t) | {
         # the peaks as vendor reports give them (the largest sample); the smoothed
         # estimator, which the bounds are built on, under its own name
@@ -134,10 +145,11 @@ def rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, beta, tau=N
     }
     rows = {key: (np.broadcast_to(np.asarray(v), (k,)).copy() if np.ndim(v) == 0
                   else np.asarray(v)) for key, v in rows.items()}
-    return rows, ratio_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z)
+    return rows, ratio_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, accel_var)
 
 
-def ratio_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z) -> list[dict]:
+def ratio_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z,
+                accel_var=0.0) -> list[dict]:
     """cw/ccw peak ratios, raw and corrected, with first-order bounds.
 
     Parameters
@@ -159,8 +171,10 @@ def ratio_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z) -> list[dict
         ratio = rr["ratio"]
         dr = [((po["peak_nm"][i] / po["peak_nm"][j]) - ratio) / h for po, h in zip(pert_o, hs)]
         # noise: relative errors of the two peaks add in quadrature
-        rel = math.hypot(gain[pidx[i]] * noise / max(rr["cw_peak_nm"], 1e-12),
-                         gain[pidx[j]] * noise / max(rr["ccw_peak_nm"], 1e-12))
+        sd_i = math.sqrt((gain[pidx[i]] * noise) ** 2 + _at(accel_var, pidx[i]))
+        sd_j = math.sqrt((gain[pidx[j]] * noise) ** 2 + _at(accel_var, pidx[j]))
+        rel = math.hypot(sd_i / max(rr["cw_peak_nm"], 1e-12),
+                         sd_j / max(rr["ccw_peak_nm"], 1e-12))
         v = float(propagate([np.asarray(x) for x in dr], cov)) if dr else 0.0
         s = math.sqrt(v + (ratio * rel) ** 2)
         raw = raw_r.get((rr["speed_dps"], rr["cw_phase"], rr["ccw_phase"]),

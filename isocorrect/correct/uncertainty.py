@@ -7,7 +7,9 @@ same perturbed evaluations give the bounds of every movement outcome.
 :func:`nonlinearity_index` says, before anything is evaluated, when the curvature in
 (E, φ) or in mass × centre of mass makes first order too short; the bounds then come
 from :mod:`isocorrect.correct.montecarlo`. The sensor noise is estimated by
-:mod:`isocorrect.signal.noise`. See ``docs/physics.md`` (error bounds).
+:mod:`isocorrect.signal.noise`; the noise of the arm's acceleration, which every term in
+α̈ (limb inertia) carries, by :mod:`isocorrect.signal.derivative`
+(:func:`acceleration_variance`). See ``docs/physics.md`` (error bounds, acceleration).
 
 References
 ----------
@@ -18,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from statistics import NormalDist
 
 import numpy as np
@@ -228,6 +230,42 @@ def propagate(derivatives: Sequence[np.ndarray], cov: np.ndarray) -> np.ndarray:
                 var = var + 2.0 * cov[i, j] * derivatives[i] * derivatives[j]
     return np.maximum(var, 0.0)
 
+#: Step in α̈ of the sensitivity ∂C/∂α̈, rad/s² (every catalogue term is linear in α̈).
+ACCEL_STEP_RAD_S2 = 1.0
+
+
+def acceleration_variance(model, kin, reading_nm, corrected_nm):
+    """Var C per sample from the noise of the arm's acceleration α̈.
+
+    α̈ is differentiated from a noisy velocity (:mod:`isocorrect.signal.derivative`),
+    with SD s_α̈ per sample (``kin.alpha_ddot_sd_rad_s2``); to first order::
+
+        Var_α̈ C = (∂C/∂α̈)² s_α̈²,   ∂C/∂α̈ = (C(α̈ + h) − C(α̈)) / h
+
+    (for limb inertia ∂C/∂α̈ = ±I V: the term I β̈ with β̈ = V′ α̇² + V α̈).
+
+    Parameters
+    ----------
+    model : Model
+    kin : Kinematics
+        With ``alpha_ddot_sd_rad_s2`` (None: α̈ exact, no contribution).
+    reading_nm, corrected_nm : ndarray
+        The reading R and the corrected torque C = ``model.inverse(kin, R)``.
+
+    Returns
+    -------
+    ndarray or float
+        Variance, N·m², per sample; 0.0 when no effect uses α̈ or α̈ is exact.
+    """
+    sd = getattr(kin, "alpha_ddot_sd_rad_s2", None)
+    uses = has_role(model, "acceleration") or any(e.needs_acceleration for e in model.effects)
+    if sd is None or not uses or not np.any(sd > 0):
+        return 0.0
+    h = ACCEL_STEP_RAD_S2
+    bumped = replace(kin, alpha_ddot_rad_s2=kin.alpha_ddot_rad_s2 + h, alpha_ddot_sd_rad_s2=None)
+    dc = (model.inverse(bumped, reading_nm) - corrected_nm) / h
+    return (dc * sd) ** 2
+
 #: Non-linearity index above which the bounds come from Monte Carlo (see the module notes).
 NONLINEAR_THRESHOLD = 0.3
 #: Relative torque below which a first-order SD counts as no spread (0.2 % of the torque).
@@ -301,4 +339,4 @@ def use_monte_carlo(model, unc: Uncertainty) -> bool:
 
 __all__ = ["Uncertainty", "z_value", "parameter_steps", "perturbed_models", "propagate",
            "STEP_FRACTION", "nonlinearity_index", "use_monte_carlo", "NONLINEAR_THRESHOLD",
-           "NONLINEAR_FLOOR"]
+           "NONLINEAR_FLOOR", "acceleration_variance", "ACCEL_STEP_RAD_S2"]

@@ -53,6 +53,7 @@ from isocorrect.signal.noise import autocorrelation, robust_sd
 
 from isocorrect.errors import InputError
 from isocorrect.segment import motion_direction
+from isocorrect.signal.derivative import derivative
 
 #: The smallest noise floor reported, N·m (numerical precision of a noise-free file).
 MIN_FLOOR_NM = 1e-6
@@ -195,7 +196,7 @@ def estimate_noise_floor(residual_nm, alpha_rad, *, alpha_dot_rad_s=None, time_s
         raise InputError("too few samples to estimate the noise floor")
     if alpha_dot_rad_s is None:
         t = np.arange(n, dtype=float) if time_s is None else np.asarray(time_s, float)
-        alpha_dot_rad_s = np.gradient(a, t)
+        alpha_dot_rad_s = derivative(a, t)
     t = np.arange(n, dtype=float) if time_s is None else np.asarray(time_s, float)
     if method not in ("auto", "repeat", "diff"):
         raise InputError(f"noise-floor method {method!r}: choose auto, repeat or diff")

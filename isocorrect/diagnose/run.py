@@ -169,10 +169,8 @@ def run_from_session(session, *, source: str = "") -> Run:
         kin = Kinematics(session.alpha_rad, session.alpha_dot_rad_s,
                          np.asarray(ex["acceleration_deg_s2"], float) * DEG, session.time_s)
     else:
-        fs = session.sampling_rate_hz
-        smooth = 0.0 if session.dialect == "simulated" else 3.0 / fs
         kin = Kinematics.from_samples(session.time_s, session.alpha_rad,
-                                      session.alpha_dot_rad_s, smooth_s=smooth)
+                                      session.alpha_dot_rad_s)
     ref = session.reference_torque_nm
     motion = movement_direction(kin.alpha_dot_rad_s, session.time_s)
     notes: list[str] = []

@@ -104,8 +104,9 @@ class Session:
         shown = public_path(self.source, include_personal)
         return shown if full_path else Path(shown).name
 
-    def kinematics(self, smooth_s: float = 0.02):
-        """:class:`~isocorrect.kinematics.Kinematics` of the arm (α̈ from smoothed velocity)."""
+    def kinematics(self, smooth_s: float | None = None):
+        """:class:`~isocorrect.kinematics.Kinematics` of the arm (α̈ by the Savitzky–Golay
+        derivative of the velocity; ``smooth_s``: its window, s, None: from the rate)."""
         from isocorrect.kinematics import Kinematics
 
         return Kinematics.from_samples(self.time_s, self.alpha_rad, self.alpha_dot_rad_s,

@@ -17,6 +17,7 @@ import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.inputs import FIRST_BLOCK, NOT_TEXT as _NOT_TEXT, read_regular
+from isocorrect.signal.derivative import derivative
 from isocorrect.units import ALIASES, canonical
 
 #: Dimension of each canonical unit.
@@ -594,7 +595,8 @@ def assemble(*, raw: RawInput, dialect: str, time_s, angle_file_deg, torque_file
     """Apply the angle frame and build the :class:`~isocorrect.io.session.Session`.
 
     α = frame.to_model_rad(angle_file); α̇ = sign·velocity_file (or dα/dt by
-    central differences when the file has no velocity); torque = sign·torque_file.
+    its Savitzky–Golay derivative, :func:`isocorrect.signal.derivative.derivative`, when
+    the file has no velocity); torque = sign·torque_file.
 
     ``file_frame`` is the frame the file itself states (a preset name), if any:
     a different ``frame`` (given by the user) is warned about. An arm angle
@@ -611,9 +613,9 @@ def assemble(*, raw: RawInput, dialect: str, time_s, angle_file_deg, torque_file
         if w:
             warnings.append(w)
     if velocity_file_deg_s is None:
-        alpha_dot = np.gradient(alpha, t) if t.size >= 2 else np.zeros_like(alpha)
+        alpha_dot = derivative(alpha, t) if t.size >= 2 else np.zeros_like(alpha)
         warnings.append("no velocity column: velocity derived from the angle "
-                        "(central differences)")
+                        "(Savitzky–Golay derivative)")
     else:
         alpha_dot = frame.rate_to_model(velocity_file_deg_s) * DEG
     torque = frame.rate_to_model(torque_file_nm)

@@ -27,6 +27,7 @@ import numpy as np
 
 from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
+from isocorrect.signal.derivative import derivative
 from isocorrect.io.readers._common import (
     RawInput, assemble, check_row_lengths, check_time, column_values, split_table,
 )
@@ -62,7 +63,7 @@ def read_biodex(raw: RawInput, text: str, *, columns=None, units=None, angle_fra
     elif not ft:
         warnings.append("Biodex: torque unit not stated in the header; taken as N·m")
     pos, vel = v["pos_anat"], v["velocity"]
-    dpos = np.gradient(pos, t)
+    dpos = derivative(pos, t)
     moving = np.abs(vel) > 1.0
     sense = -1.0 if moving.sum() > 10 and float(np.sum(vel[moving] * dpos[moving])) < 0 else 1.0
     if angle_frame is None:

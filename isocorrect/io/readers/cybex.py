@@ -58,6 +58,7 @@ import numpy as np
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.privacy import EXPORT_NAME
+from isocorrect.signal.derivative import derivative
 from isocorrect.io.readers._common import (
     RawInput, assemble, auxiliary_column, check_row_lengths, check_time, column_values, direction_from_speed,
     split_table, unit_from_name, unit_override_warning,
@@ -202,7 +203,7 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
     md.update(_from_file_name(raw.path.stem if raw.path else "", include_personal))
 
     # the speed's sense relative to the position, from the data
-    dpos = np.gradient(pos, t)
+    dpos = derivative(pos, t)
     moving = np.abs(speed) > 1.0
     sense = 1.0
     if moving.sum() > 10:
