@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from isocorrect.errors import ParameterError
-from isocorrect.signal.derivative import (derivative, derivative_noise_sd,
-                                          derivative_with_gain)
+from isocorrect.signal.derivative import (commanded_stretches, constant_stretches, derivative,
+                                          derivative_noise_sd, derivative_with_gain)
 
 
 @dataclass(frozen=True)
@@ -74,12 +74,15 @@ class Kinematics:
 
     @classmethod
     def from_samples(cls, time_s, alpha_rad, alpha_dot_rad_s=None,
-                     smooth_s: float | None = None) -> "Kinematics":
+                     smooth_s: float | None = None,
+                     commanded_speed_rad_s=None) -> "Kinematics":
         """Build from sampled angle (and, when the file has it, velocity).
 
         α̈ is the Savitzky–Golay derivative of the velocity (zero lag; window from the
-        sampling rate, :func:`isocorrect.signal.derivative.derivative_window`), with its
-        SD from the velocity's own noise (:attr:`alpha_ddot_sd_rad_s2`).
+        sampling rate, :func:`isocorrect.signal.derivative.derivative_window`), zero where
+        the angle does not change (the arm still) and where the speed holds the commanded
+        isokinetic speed within its noise, with its SD from the velocity's own noise
+        (:attr:`alpha_ddot_sd_rad_s2`).
 
         Parameters
         ----------
@@ -92,6 +95,9 @@ class Kinematics:
         smooth_s : float, optional
             Span of the derivative's window, s (None or 0: the default,
             :data:`isocorrect.signal.derivative.DERIVATIVE_WINDOW_S`, at least 7 samples).
+        commanded_speed_rad_s : array_like, optional
+            The programmed isokinetic speed per sample, rad/s (magnitude; 0 where none),
+            e.g. a file's ``speed_dps`` column.
 
         Raises
         ------
@@ -109,6 +115,12 @@ class Kinematics:
         window_s = smooth_s if smooth_s else None
         ad = (derivative(a, t, window_s=window_s) if alpha_dot_rad_s is None
               else np.asarray(alpha_dot_rad_s, float))
-        add, gain = derivative_with_gain(ad, t, window_s=window_s)
-        sd_v = derivative_noise_sd(ad, t, window_s=window_s)
+        # where the angle does not change the arm is still: α̈ = 0 whatever the velocity's
+        # noise, and no window reaches across the start of a movement
+        still = constant_stretches(a, t, window_s=window_s)
+        sd_v = derivative_noise_sd(ad, t, window_s=window_s, still=still)
+        if commanded_speed_rad_s is not None:
+            still = still | commanded_stretches(ad, t, commanded_speed_rad_s, sd_v,
+                                                window_s=window_s)
+        add, gain = derivative_with_gain(ad, t, window_s=window_s, still=still)
         return cls(a, ad, add, t, np.sqrt(gain) * sd_v)

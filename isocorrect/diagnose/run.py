@@ -169,8 +169,7 @@ def run_from_session(session, *, source: str = "") -> Run:
         kin = Kinematics(session.alpha_rad, session.alpha_dot_rad_s,
                          np.asarray(ex["acceleration_deg_s2"], float) * DEG, session.time_s)
     else:
-        kin = Kinematics.from_samples(session.time_s, session.alpha_rad,
-                                      session.alpha_dot_rad_s)
+        kin = session.kinematics()
     ref = session.reference_torque_nm
     motion = movement_direction(kin.alpha_dot_rad_s, session.time_s)
     notes: list[str] = []

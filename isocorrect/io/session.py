@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from isocorrect.units import DEG
+
 
 @dataclass
 class Session:
@@ -109,8 +111,10 @@ class Session:
         derivative of the velocity; ``smooth_s``: its window, s, None: from the rate)."""
         from isocorrect.kinematics import Kinematics
 
-        return Kinematics.from_samples(self.time_s, self.alpha_rad, self.alpha_dot_rad_s,
-                                       smooth_s=smooth_s)
+        speed = (self.extra or {}).get("speed_dps")
+        return Kinematics.from_samples(
+            self.time_s, self.alpha_rad, self.alpha_dot_rad_s, smooth_s=smooth_s,
+            commanded_speed_rad_s=None if speed is None else np.asarray(speed, float) * DEG)
 
 
 #: Largest arm angle (magnitude) and angle range a dynamometer session can have, deg.

@@ -6,7 +6,8 @@ in isocorrect comes from :func:`derivative`: a local least-squares polynomial of
 number of samples follows the sampling rate), centred, so it has no lag. Stretches where
 the signal is exactly constant (a rest, the commanded speed of an isokinetic phase) have
 a zero derivative and no window reaches across their edges, so a ramp that starts from
-rest gives no spike. :func:`derivative_with_gain` also returns the noise gain of every
+rest gives no spike; so have the samples a caller knows to be still (the arm's angle not
+changing, :func:`constant_stretches`), whatever the noise of the velocity there. :func:`derivative_with_gain` also returns the noise gain of every
 sample, so the noise of the result can be propagated. See ``docs/physics.md``
 (acceleration).
 """
@@ -107,6 +108,69 @@ def _constant_stretches(x: np.ndarray, min_run: int) -> np.ndarray:
     return np.cumsum(mark[:n]) > 0
 
 
+def constant_stretches(x, t, *, window_s: float | None = None,
+                       order: int = DERIVATIVE_ORDER) -> np.ndarray:
+    """Samples in a run of at least one derivative window of exactly equal values.
+
+    Parameters
+    ----------
+    x, t : array_like
+        Samples and their times, s (as :func:`derivative_with_gain`).
+    window_s, order
+        The derivative's window (:func:`derivative_window`).
+
+    Returns
+    -------
+    ndarray of bool
+        True where ``x`` is constant: e.g. for the arm's angle, where the arm is still.
+    """
+    x = np.asarray(x, dtype=float)
+    if x.size < 2:
+        return np.zeros(x.size, bool)
+    step, _ = _spacing(np.asarray(t, dtype=float))
+    return _constant_stretches(x, derivative_window(1.0 / step, window_s, order))
+
+
+#: A velocity within this many noise SDs of the commanded speed is taken as that speed.
+COMMANDED_TOLERANCE_SD = 3.0
+
+
+def commanded_stretches(v, t, commanded, noise_sd: float, *, window_s: float | None = None,
+                        order: int = DERIVATIVE_ORDER) -> np.ndarray:
+    """Samples where a velocity holds its commanded (isokinetic) speed: α̈ = 0 there.
+
+    Parameters
+    ----------
+    v : array_like
+        Velocity (any unit).
+    t : array_like
+        Times, s.
+    commanded : array_like
+        The commanded speed per sample, same unit as ``v`` (its magnitude; 0 or NaN where
+        none is commanded).
+    noise_sd : float
+        SD of the velocity's noise (:func:`derivative_noise_sd`).
+    window_s, order
+        The derivative's window (:func:`derivative_window`): shorter runs are left out.
+
+    Returns
+    -------
+    ndarray of bool
+        True in each run of at least a window of samples whose speed is within
+        :data:`COMMANDED_TOLERANCE_SD` noise SDs of the commanded speed.
+    """
+    v = np.abs(np.asarray(v, dtype=float))
+    c = np.abs(np.nan_to_num(np.asarray(commanded, dtype=float)))
+    if v.size < 2:
+        return np.zeros(v.size, bool)
+    tol = COMMANDED_TOLERANCE_SD * noise_sd + 1e-9 * max(1.0, float(np.max(c)))
+    near = (c > 0) & (np.abs(v - c) <= tol)
+    step, _ = _spacing(np.asarray(t, dtype=float))
+    # runs of True in `near`, at least a window long
+    return _constant_stretches(np.where(near, 0.0, np.arange(v.size) + 1.0),
+                               derivative_window(1.0 / step, window_s, order)) & near
+
+
 def _pieces(n: int, flat: np.ndarray, gaps: np.ndarray) -> list[tuple[int, int]]:
     """[start, stop) of every stretch to differentiate on its own: the runs between
     constant stretches, each with the edge sample of its constant neighbours (a ramp
@@ -153,8 +217,8 @@ def _spacing(t: np.ndarray) -> tuple[float, np.ndarray]:
     return step, dt > 1.5 * step
 
 
-def derivative_with_gain(x, t, *, window_s: float | None = None,
-                         order: int = DERIVATIVE_ORDER) -> tuple[np.ndarray, np.ndarray]:
+def derivative_with_gain(x, t, *, window_s: float | None = None, order: int = DERIVATIVE_ORDER,
+                         still=None) -> tuple[np.ndarray, np.ndarray]:
     """dx/dt and its noise gain per sample, so that Var(dx/dt) = gain · Var(noise of x).
 
     Parameters
@@ -169,6 +233,9 @@ def derivative_with_gain(x, t, *, window_s: float | None = None,
         :func:`derivative_window`).
     order : int
         Degree of the local polynomial (exact for polynomials up to it).
+    still : array_like of bool, optional
+        Samples known to have a zero derivative (the arm still: its angle constant,
+        :func:`constant_stretches`); treated as a constant stretch.
 
     Returns
     -------
@@ -192,7 +259,7 @@ def derivative_with_gain(x, t, *, window_s: float | None = None,
         return d, g
     step, gaps = _spacing(t)
     window = derivative_window(1.0 / step, window_s, order)
-    flat = _constant_stretches(x, window)
+    flat = _flat(x, window, still)
     for a, b in _pieces(n, flat, gaps):
         da, ga = _piece(x[a:b], window, order)
         d[a:b] = da / step
@@ -200,18 +267,27 @@ def derivative_with_gain(x, t, *, window_s: float | None = None,
     return d, g
 
 
-def derivative(x, t, *, window_s: float | None = None, order: int = DERIVATIVE_ORDER) -> np.ndarray:
+def _flat(x: np.ndarray, window: int, still) -> np.ndarray:
+    """Constant stretches of ``x``, and the samples the caller knows to be still."""
+    flat = _constant_stretches(x, window)
+    if still is not None:
+        flat |= np.asarray(still, dtype=bool)
+    return flat
+
+
+def derivative(x, t, *, window_s: float | None = None, order: int = DERIVATIVE_ORDER,
+               still=None) -> np.ndarray:
     """dx/dt by the Savitzky–Golay derivative (:func:`derivative_with_gain`, value only)."""
-    return derivative_with_gain(x, t, window_s=window_s, order=order)[0]
+    return derivative_with_gain(x, t, window_s=window_s, order=order, still=still)[0]
 
 
-def derivative_noise_sd(x, t, *, window_s: float | None = None,
-                        order: int = DERIVATIVE_ORDER) -> float:
+def derivative_noise_sd(x, t, *, window_s: float | None = None, order: int = DERIVATIVE_ORDER,
+                        still=None) -> float:
     """SD of the white noise in ``x``, from its residual about the same local polynomial.
 
     The residual x − S(x) of the Savitzky–Golay smooth S over the derivative's window has
     variance σ² (1 − h₀) (h₀ the smoother's centre weight); its robust SD over the samples
-    that are not in a constant stretch, divided by √(1 − h₀), is σ.
+    that are not in a constant stretch (nor ``still``), divided by √(1 − h₀), is σ.
 
     Returns
     -------
@@ -227,7 +303,7 @@ def derivative_noise_sd(x, t, *, window_s: float | None = None,
     if window <= order + 1:
         return 0.0
     h = savgol_centre_weights(window, order)
-    flat = _constant_stretches(x, window)
+    flat = _flat(x, window, still)
     resid = []
     for a, b in _pieces(x.size, flat, gaps):
         if b - a >= window:
@@ -240,4 +316,5 @@ def derivative_noise_sd(x, t, *, window_s: float | None = None,
 
 
 __all__ = ["derivative", "derivative_with_gain", "derivative_noise_sd", "derivative_weights",
+           "constant_stretches", "commanded_stretches", "COMMANDED_TOLERANCE_SD",
            "derivative_window", "DERIVATIVE_WINDOW_S", "DERIVATIVE_ORDER", "MIN_WINDOW"]
