@@ -418,8 +418,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     peak_smooth_s : float
         Longest Savitzky–Golay (cubic) window for peak torque, s (and at most 3°).
     kin_smooth_s : float, optional
-        Window of the Savitzky–Golay derivative that gives α̈ from the velocity, s
-        (None: chosen from the sampling rate, :mod:`isocorrect.signal.derivative`).
+        Window of the derivative giving α̈, s (None: chosen from the sampling rate).
     notes : list of str, optional
         Lines to keep in the summary (where the settings came from).
     warnings : list of str, optional
@@ -450,12 +449,11 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     pert = perturbed_models(model, unc)
     analytic = _analytic(model, unc)
     ev = _evaluate(model, unc, pert, analytic, kin, r, fs)
-    warnings = list(session.warnings) + list(warnings or [])
-    warnings.extend(gravity_warnings(session, model))
+    warnings = [*session.warnings, *(warnings or []), *gravity_warnings(session, model)]
     sd_n, known, source = _noise(unc, ev.noise_nm, n, fs, warnings)
-    noise = _Noise(sd_n, known, source, ev.tau if sd_n > 0 else 1.0)
+    noise = _Noise(sd_n, known, source, ev.tau if sd_n > 0 else 1.0,
+                   acceleration_variance(model, kin, r, ev.c))
     gain = _reading_gain(model, kin, r, ev)
-    noise.accel_var = acceleration_variance(model, kin, r, ev.c)
     derivs, pert_c, pert_beta = _sensitivities(model, unc, pert, analytic, ev)
     sd = np.sqrt(propagate(derivs, unc.cov) + (gain * noise.sd_nm) ** 2 + noise.accel_var)
 
