@@ -1,1 +1,2 @@
-"""Signal processing shared by every command: smoothing (:mod:`.smooth`) and noise (:mod:`.noise`)."""
+"""Signal processing shared by every command: smoothing (:mod:`.smooth`), noise (:mod:`.noise`)
+and the one differentiator (:mod:`.derivative`)."""
