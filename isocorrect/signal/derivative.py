@@ -211,9 +211,12 @@ def _piece(x: np.ndarray, window: int, order: int) -> tuple[np.ndarray, np.ndarr
 
 
 def _spacing(t: np.ndarray) -> tuple[float, np.ndarray]:
-    """The median sample spacing, s, and where the time axis has a gap (> 1.5 spacings)."""
+    """The median sample spacing, s (1 when it is not positive), and where the time axis
+    has a gap (> 1.5 spacings)."""
     dt = np.diff(t)
     step = float(np.median(dt)) if dt.size else 1.0
+    if not (step > 0 and math.isfinite(step)):  # no time axis to speak of: per sample
+        step = 1.0
     return step, dt > 1.5 * step
 
 
