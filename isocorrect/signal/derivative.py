@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from isocorrect.signal.noise import robust_sd
-from isocorrect.signal.smooth import savgol_centre_weights
+from isocorrect.signal.smooth import fft_convolve_valid, savgol_centre_weights
 
 #: Span of the derivative's window, s (31 samples at 1 kHz; never fewer than 7).
 DERIVATIVE_WINDOW_S = 0.03
@@ -177,10 +177,11 @@ def _pieces(n: int, flat: np.ndarray, gaps: np.ndarray) -> list[tuple[int, int]]
     starts where the rest ends), split at gaps in the time axis."""
     out = []
     edges = np.diff(np.concatenate(([0], (~flat).astype(np.int8), [0])))
+    gap_at = np.flatnonzero(gaps) + 1  # a gap between samples c − 1 and c
     for s, e in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):
         s, e = max(s - 1, 0), min(e + 1, n)
-        cuts = [c for c in np.flatnonzero(gaps) + 1 if s < c < e]
-        bounds = [s, *cuts, e]
+        cuts = gap_at[np.searchsorted(gap_at, s, side="right"):np.searchsorted(gap_at, e)]
+        bounds = [s, *cuts.tolist(), e]
         out.extend((a, b) for a, b in zip(bounds[:-1], bounds[1:]))
     return out
 
@@ -199,7 +200,11 @@ def _piece(x: np.ndarray, window: int, order: int) -> tuple[np.ndarray, np.ndarr
     half = size // 2
     if n > size:
         w = fit[half]
-        d[half:n - (size - 1 - half)] = np.convolve(x, w[::-1], mode="valid")
+        # long windows (fast sampling) by FFT, as the smoother does
+        d[half:n - (size - 1 - half)] = (fft_convolve_valid(x, w[::-1])
+                                         if size > 48 and n > 8 * size
+                                         and np.isfinite(x).all()
+                                         else np.convolve(x, w[::-1], mode="valid"))
         g[half:n - (size - 1 - half)] = float(w @ w)
     d[:half] = fit[:half] @ x[:size]
     g[:half] = np.sum(fit[:half] ** 2, axis=1)

@@ -150,3 +150,10 @@ def test_window_follows_the_sampling_rate(fs, window):
 def test_mismatched_lengths_are_refused():
     with pytest.raises(ValueError):
         derivative([1.0, 2.0], [0.0])
+
+
+def test_long_windows_of_fast_sampling_are_exact_too():
+    fs = 2000.0  # a 61-sample window over 4000 samples: the FFT path
+    t = np.arange(4000) / fs
+    x = 2.0 - t + 3.0 * t ** 2 - 0.5 * t ** 4
+    assert np.allclose(derivative(x, t), -1.0 + 6.0 * t - 2.0 * t ** 3, atol=1e-6)
