@@ -107,10 +107,13 @@ class Session:
         shown = public_path(self.source, include_personal)
         return shown if full_path else Path(shown).name
 
-    def kinematics(self, smooth_s: float = 0.02):
-        """:class:`~isocorrect.kinematics.Kinematics` of the arm (α̈ from smoothed velocity)."""
-        return Kinematics.from_samples(self.time_s, self.alpha_rad, self.alpha_dot_rad_s,
-                                       smooth_s=smooth_s)
+    def kinematics(self, smooth_s: float | None = None):
+        """:class:`~isocorrect.kinematics.Kinematics` of the arm (α̈ by the Savitzky–Golay
+        derivative of the velocity; ``smooth_s``: its window, s, None: from the rate)."""
+        speed = (self.extra or {}).get("speed_dps")
+        return Kinematics.from_samples(
+            self.time_s, self.alpha_rad, self.alpha_dot_rad_s, smooth_s=smooth_s,
+            commanded_speed_rad_s=None if speed is None else np.asarray(speed, float) * DEG)
 
 
 #: Sampling rates a dynamometer recording can have, Hz (lowest, highest).

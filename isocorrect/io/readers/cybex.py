@@ -63,6 +63,7 @@ from isocorrect.io.readers._common import (
     direction_from_speed, split_table, unit_override_warning,
 )
 from isocorrect.io.readers.headers import unit_from_name
+from isocorrect.signal.derivative import derivative
 from isocorrect.units import TO_SI, canonical
 
 
@@ -149,7 +150,7 @@ def _end_row(row: list[str], status, roles: tuple[int, ...]) -> bool:
 def _speed_in_position_sense(pos, speed, t, md: dict) -> np.ndarray:
     """The speed column signed as d(position)/dt: its sense relative to the position is
     taken from the data (and said in ``md["speed_sense"]``)."""
-    dpos = np.gradient(pos, t)
+    dpos = derivative(pos, t)
     moving = np.abs(speed) > 1.0
     sense = 1.0
     if moving.sum() > 10:
