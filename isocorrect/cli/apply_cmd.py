@@ -42,7 +42,7 @@ def register(app: typer.Typer) -> None:
 
 @handle_errors(flags=FLAGS, reword=REWORD)
 def apply(
-    inputs: List[Path] = typer.Argument(..., metavar="INPUT", help="Session files or folders (one or more)."),
+    inputs: List[str] = typer.Argument(..., metavar="INPUT", help="Session files or folders (one or more); fsspec URLs too (s3://bucket/clinic/, pip install 'isocorrect[remote]')."),
     calibration: Optional[Path] = O.CALIBRATION,
     offset_cm: Optional[float] = typer.Option(None, "--offset-cm", metavar="CM", help="Offset d of the joint centre from the axis, cm."),
     arm_length_cm: Optional[float] = O.arm_length_cm(),
@@ -80,6 +80,7 @@ def apply(
         help="Run a batch on a Dask cluster (pip install 'isocorrect[dask]'): 'local' starts "
              "one of --workers processes here; tcp://HOST:PORT uses a running scheduler whose "
              "workers see the same folders."),
+    report: Optional[str] = typer.Option(None, "--report", metavar="FOLDER", help="Also write the session report of each corrected input into FOLDER (the page 'isocorrect report' makes: NAME_report.html)."),
     show_personal: bool = O.SHOW_PERSONAL,
 ) -> None:
     from isocorrect.cli import checks
@@ -104,14 +105,59 @@ def apply(
             angle_frame=angle_frame, columns=parse_pairs(column, "--column"),
             units=parse_pairs(unit, "--unit"))
         settings.include_personal = show_personal
-        _run(inputs, settings, out=out, fmt=fmt, json_=json_, force=force, workers=workers,
-             glob=glob, scheduler=scheduler)
+        run = dict(out=out, fmt=fmt, json_=json_, force=force, workers=workers, glob=glob,
+                   scheduler=scheduler, report=report)
+        if _remote_wanted(inputs, out, report):
+            _run_remote(inputs, settings, **run)
+        else:
+            _run([Path(p) for p in inputs], settings, **run)
 
 
-def _run(inputs, settings, *, out, fmt, json_, force, workers, glob, scheduler=None) -> None:
-    """One file, or a batch (several inputs or a folder)."""
+def _remote_wanted(inputs, out, report) -> bool:
+    from isocorrect.io.remote import is_url
+
+    return any(is_url(p) for p in [*inputs, out or "", report or ""])
+
+
+def _run_remote(inputs, settings, *, out, report, **run) -> None:
+    """:func:`_run` on local copies of the URLs among the inputs and outputs
+    (:class:`isocorrect.io.remote.Staging`); errors and messages name the URLs."""
+    from isocorrect.errors import IsocorrectError, UsageError
+    from isocorrect.io import remote
+
+    with remote.Staging() as st:
+        try:
+            remote_out = out is not None and remote.is_url(out)
+            local = [st.input(p, exclude=[out] if remote_out else []) if remote.is_url(p)
+                     else Path(p) for p in inputs]
+            batch = len(local) > 1 or any(os.path.isdir(p) for p in local)
+            for p, q in zip(inputs, local):
+                if remote_out and remote.is_url(p) and q.is_dir() and st.same_folder(p, out):
+                    raise UsageError(f"--out {remote.shown_url(out)} is an input folder: the "
+                                     "outputs would be written among the inputs; choose "
+                                     "another folder (a sub-folder is fine)")
+            if remote_out:
+                o = st.output(out, folder=batch)
+                out = str(o) + ("/" if o.is_dir() else "")
+            if report is not None and remote.is_url(report):
+                report = str(st.output(report, folder=True))
+            try:
+                _run(local, settings, out=out, report=report, staging=st, **run)
+            finally:
+                st.upload_new()  # what a single file or the reports wrote
+        except IsocorrectError as exc:
+            raise st.reworded(exc) from None
+
+
+def _run(inputs, settings, *, out, fmt, json_, force, workers, glob, scheduler=None,
+         report=None, staging=None) -> None:
+    """One file, or a batch (several inputs or a folder); ``staging`` holds the local copies
+    of remote inputs and outputs (:func:`_run_remote`)."""
     from isocorrect.errors import InputError, UsageError
 
+    shown = staging.shown if staging is not None else str
+    if report is not None and os.path.exists(report) and not os.path.isdir(report):
+        raise UsageError(f"--report {shown(report)} is a file; reports go into a folder")
     stdin = [p for p in inputs if str(p) == "-"]
     if stdin and len(inputs) > 1:
         raise UsageError("'-' (standard input) must be the only input")
@@ -134,10 +180,10 @@ def _run(inputs, settings, *, out, fmt, json_, force, workers, glob, scheduler=N
     else:
         code = _run_batch(inputs, settings, out=out_path if out != "-" else "-", fmt=fmt,
                           json_=json_, force=force, workers=workers, glob=glob,
-                          scheduler=scheduler)
+                          scheduler=scheduler, report=report, staging=staging)
         raise typer.Exit(code)
     _run_single(inputs[0], settings, out=out_path, out_is_dir=out_is_dir, fmt=fmt, json_=json_,
-                force=force)
+                force=force, report=report, shown=shown)
 
 
 def _listed(p) -> bool:
@@ -280,7 +326,8 @@ def _single_target(inp: Path, out: Path | None, fmt: str | None, out_is_dir: boo
     return out
 
 
-def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> None:
+def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force, report=None,
+                shown=str) -> None:
     import json
 
     from isocorrect.cli import render
@@ -318,10 +365,13 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
                 else str(output_names(target)[1]))
         render.correction(res, console, full_table=full)
     if written:
-        message(f"wrote {written[0]} (per sample) and {written[1]} (per repetition)")
+        message(f"wrote {shown(written[0])} (per sample) and {shown(written[1])} "
+                "(per repetition)")
+    if report is not None:
+        _reports([inp], settings, report, shown)
     if json_:
         doc = dict(res.summary)
-        doc["outputs"] = [str(w) for w in written]
+        doc["outputs"] = [shown(w) for w in written]
         doc["repetitions"] = res.rep_records()
         doc["provenance"] = res.provenance
         sys.stdout.write(json.dumps(doc, indent=2, default=str) + "\n")
@@ -330,15 +380,25 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force) -> N
                 f"per-repetition table; a whole folder: isocorrect apply FOLDER --out out/ "
                 f"--workers 2 (same options)")
     elif str(target) != "-":
-        message(f"next: plot {written[0]} (torque_corrected_nm with torque_lo_nm/torque_hi_nm "
+        message(f"next: plot {shown(written[0])} (torque_corrected_nm with torque_lo_nm/torque_hi_nm "
                 f"against limb_angle_deg), or correct a whole folder: isocorrect apply FOLDER "
                 f"--out out/ --workers 2 (same options)")
 
 
 # -- batches ---------------------------------------------------------------------------
 
+def _reports(files, settings, folder, shown=str) -> None:
+    """The session report of each of ``files`` into ``folder`` (as ``isocorrect report``)."""
+    from isocorrect.report.session import write_reports
+
+    written = write_reports(files, settings, Path(folder))
+    if not STATE["quiet"]:
+        message(f"wrote {len(written)} report(s) under {shown(folder)}/ (open in a browser; "
+                "print to PDF for paper)")
+
+
 def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
-               scheduler=None) -> int:
+               scheduler=None, report=None, staging=None) -> int:
     import json
 
     from isocorrect import batch as B
@@ -355,6 +415,8 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
     for p in inputs:
         if os.path.isdir(p):
             files = B.discover(p, glob, exclude=[out])
+            if staging is not None:  # a remote folder: fetch the files chosen
+                staging.fetch_inputs(files)
             jobs.extend(B.plan(files, out / p.resolve().name if len(inputs) > 1 else out,
                                root=p, fmt=fmt_, include_personal=personal))
     loose = [p for p in inputs if not os.path.isdir(p)]
@@ -376,6 +438,8 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
         raise InputError(f"cannot create the output folder: {exc.strerror}", path=out) from None
     if not os.access(out, os.W_OK):
         raise InputError("output folder is not writable", path=out)
+    if staging is not None and not force:  # earlier remote outputs, for the resume rule
+        staging.fetch_outputs(o for j in jobs if not j.skip for o in j.outputs)
 
     show = (not STATE["quiet"]) and sys.stderr.isatty()
     progress = None
@@ -394,6 +458,11 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
             task = progress.add_task("files", total=n)
 
     def on_done(o):
+        if staging is not None and o.status == "ok":
+            try:
+                staging.upload(o.outputs)
+            except InputError as exc:
+                o.status, o.reason = "failed", f"cannot write its output: {exc}"
         if progress is not None and o.status != "skipped":
             progress.advance(task)
 
@@ -403,8 +472,10 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
     finally:
         if progress is not None:
             progress.stop()
+    shown = staging.shown if staging is not None else str
     for o in outcomes:  # a file's failure in apply's words
-        o.reason = reworded(o.reason, REWORD)
+        o.reason = shown(reworded(o.reason, REWORD))
+        o.outputs = [shown(x) for x in o.outputs]
     counts = {k: sum(o.status == k for o in outcomes) for k in ("ok", "skipped", "failed")}
     if json_:
         sys.stdout.write(json.dumps({"counts": counts, "files": [o.to_dict() for o in outcomes]},
@@ -417,7 +488,7 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
         render.batch_table(outcomes, counts, con)
         for line in render.batch_warnings(outcomes):
             message(line)
-        message(f"outputs under {out}/ (<name>_corrected.{fmt_} per sample, "
+        message(f"outputs under {shown(out)}/ (<name>_corrected.{fmt_} per sample, "
                 f"<name>_corrected_reps.csv per repetition)")
         if counts["failed"]:
             message("next: fix or remove the failed files and run the same command again "
@@ -426,4 +497,10 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
     if n_int:
         message(f"interrupted (Ctrl-C): {len(outcomes) - n_int} files done or skipped, {n_int} "
                 "not done; run the same command again to finish them")
-    return B.exit_code(outcomes)
+    code = B.exit_code(outcomes)
+    if report is not None and code != 130 and len(outcomes) == len(jobs):
+        done = [j.input for j, o in zip(jobs, outcomes)
+                if o.status == "ok" or (o.status == "skipped" and o.outputs)]
+        if done:
+            _reports(done, settings, report, shown)
+    return code

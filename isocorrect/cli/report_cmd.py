@@ -30,7 +30,8 @@ SUMMARIZE_HELP = (
 )
 
 #: ``apply`` options a report does not take (it writes pages, not tables).
-_NOT_FOR_REPORT = ("inputs", "out", "fmt", "json_", "force", "workers", "glob", "scheduler")
+_NOT_FOR_REPORT = ("inputs", "out", "fmt", "json_", "force", "workers", "glob", "scheduler",
+                   "report")
 
 
 def _report_options() -> list[inspect.Parameter]:

@@ -91,7 +91,11 @@ def public_path(path: str | Path, include_personal: bool = False) -> str:
         return s
     p = Path(s)
     public = public_file_name(p.name)
-    return s if public == p.name else str(p.with_name(SHORTENED + public))
+    if public == p.name:
+        return s
+    if s.endswith(p.name):  # the folders as typed (a URL's '//' kept)
+        return s[:len(s) - len(p.name)] + SHORTENED + public
+    return str(p.with_name(SHORTENED + public))
 
 
 #: How the outputs may spell a name: as is, both Unicode normal forms, JSON-escaped
