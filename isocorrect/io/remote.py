@@ -200,7 +200,8 @@ class Staging:
         if is_dir:
             root = _Root(url, fs, path, self.root / "in" / str(k) / name)
             self.inputs.append(root)
-            self._mirror(root, [shown_url(u) for u in exclude])
+            self._mirror(root, [q.rstrip("/") for f, q in map(open_url, exclude)
+                                if type(f) is type(fs)])
             return root.local
         root = _Root(_parent(url), fs, posixpath.dirname(path), self.root / "in" / str(k))
         self.inputs.append(root)
@@ -215,6 +216,7 @@ class Staging:
         return local
 
     def _mirror(self, root: _Root, exclude: list[str]) -> None:
+        """Empty placeholders for the files under ``root`` (not under ``exclude`` paths)."""
         root.local.mkdir(parents=True, exist_ok=True)
         try:
             found = root.fs.find(root.path, withdirs=False, detail=True)
@@ -225,7 +227,7 @@ class Staging:
             parts = rel.split("/")
             if info.get("type", "file") != "file" or any(p.startswith(".") for p in parts[:-1]):
                 continue
-            if any(f"{root.shown()}/{rel}".startswith(e.rstrip("/") + "/") for e in exclude):
+            if any(path.startswith(e + "/") for e in exclude):
                 continue
             local = root.local.joinpath(*parts)
             local.parent.mkdir(parents=True, exist_ok=True)

@@ -198,3 +198,53 @@ def test_shown_urls_never_hold_credentials_or_queries(scheme, user, secret, quer
 ])
 def test_what_is_a_url(text, want):
     assert is_url(text) is want
+
+
+def test_a_remote_batch_on_a_local_dask_cluster(bucket, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    fs, b = bucket
+    args = ["apply", f"memory:/{b}/clinic/Patient 01", "--out", f"memory:/{b}/{{}}/", *OPTS,
+            "--workers", "2"]
+    code, _, err = run([a.format("dask") for a in args] + ["--scheduler", "local"], capsys)
+    assert code == 0, err
+    assert run([a.format("pool") for a in args], capsys)[0] == 0
+    dask, pool = _remote_files(fs, f"{b}/dask"), _remote_files(fs, f"{b}/pool")
+    assert len(dask) == 8 and dask.keys() == pool.keys()
+    for rel in pool:
+        assert _comparable(rel, dask[rel]) == _comparable(rel, pool[rel]), rel
+
+
+def test_an_output_folder_inside_the_remote_input_folder_is_not_read_back(bucket, capsys):
+    fs, b = bucket
+    args = ["apply", f"memory:/{b}/clinic/", "--out", f"memory:/{b}/clinic/corrected/", *OPTS,
+            "--json"]
+    code, out, err = run(args, capsys)
+    assert code == 0, err
+    first = json.loads(out)["counts"]
+    code, out, err = run(args, capsys)
+    files = json.loads(out)["files"]
+    assert code == 0 and first == {"ok": 5, "skipped": 2, "failed": 0}
+    assert len(files) == 7 and not any(f["file"].startswith("corrected") for f in files)
+
+
+def test_without_fsspec_a_url_is_one_usage_line(monkeypatch, capsys):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "fsspec", None)  # as if not installed
+    code, _, err = run(["apply", "memory://b/x.csv", *OPTS], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "pip install 'isocorrect[remote]'" in err
+
+
+def test_file_urls_and_a_remote_report_folder(bucket, tmp_path, capsys):
+    fs, b = bucket
+    src = CLINIC / "Patient 02" / "knee isometric right.csv"
+    code, _, err = run(["apply", f"file://{src}", "--out", f"file://{tmp_path}/out/",
+                        "--report", f"memory:/{b}/reports", *OPTS], capsys)
+    assert code == 0, err
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "knee isometric right_corrected.csv", "knee isometric right_corrected.csv.provenance.json",
+        "knee isometric right_corrected_reps.csv",
+        "knee isometric right_corrected_reps.csv.provenance.json"]
+    page = fs.cat_file(f"{b}/reports/knee isometric right_report.html").decode()
+    assert "knee isometric right.csv" in page and "isocorrect-remote-" not in page
