@@ -132,7 +132,7 @@ def _run_remote(inputs, settings, *, out, report, **run) -> None:
                      else Path(p) for p in inputs]
             batch = len(local) > 1 or any(os.path.isdir(p) for p in local)
             for p, q in zip(inputs, local):
-                if remote_out and remote.is_url(p) and q.is_dir() and st.same_folder(p, out):
+                if remote_out and remote.is_url(p) and q.is_dir() and remote.same_folder(p, out):
                     raise UsageError(f"--out {remote.shown_url(out)} is an input folder: the "
                                      "outputs would be written among the inputs; choose "
                                      "another folder (a sub-folder is fine)")

@@ -127,9 +127,16 @@ def put(fs, local: Path, path: str) -> None:
     except BaseException:
         try:
             fs.rm(tmp)
-        except (OSError, FileNotFoundError, NotImplementedError):
+        except Exception:  # the temporary may be gone already
             pass
         raise
+
+
+def same_folder(a: str, b: str) -> bool:
+    """True when URLs ``a`` and ``b`` name the same folder of one file system."""
+    fa, pa = open_url(a)
+    fb, pb = open_url(b)
+    return type(fa) is type(fb) and pa.rstrip("/") == pb.rstrip("/")
 
 
 class _Root:
@@ -194,7 +201,7 @@ class Staging:
                 info = fs.info(path)
         except FileNotFoundError:
             raise InputError("no such file or folder", path=shown_url(url)) from None
-        except (OSError, ValueError) as exc:
+        except Exception as exc:  # a back end's own error (permission, network)
             raise InputError(f"cannot read: {_reason(exc)}", path=shown_url(url)) from None
         name = posixpath.basename(path.rstrip("/")) or "root"
         if is_dir:
@@ -208,7 +215,7 @@ class Staging:
         local = root.local / name
         try:
             fetch(fs, path, local)
-        except (OSError, ValueError) as exc:
+        except Exception as exc:  # a back end's own error (permission, network)
             raise InputError(f"cannot read: {_reason(exc)}", path=shown_url(url)) from None
         if info.get("type") not in (None, "file"):
             local.unlink()
@@ -220,7 +227,7 @@ class Staging:
         root.local.mkdir(parents=True, exist_ok=True)
         try:
             found = root.fs.find(root.path, withdirs=False, detail=True)
-        except (OSError, ValueError) as exc:
+        except Exception as exc:  # a back end's own error (permission, network)
             raise InputError(f"cannot list: {_reason(exc)}", path=root.shown()) from None
         for path, info in sorted(found.items()):
             rel = posixpath.relpath(path, root.path)
@@ -245,7 +252,7 @@ class Staging:
                 continue
             try:
                 fetch(root.fs, root.remote(f), Path(f))
-            except (OSError, ValueError):
+            except Exception:  # this file alone fails (not found), naming its URL
                 Path(f).unlink(missing_ok=True)
 
     # -- outputs ------------------------------------------------------------------------
@@ -272,12 +279,6 @@ class Staging:
         local.mkdir(parents=True, exist_ok=True)
         return local / posixpath.basename(path)
 
-    def same_folder(self, a: str, b: str) -> bool:
-        """True when URLs ``a`` and ``b`` name the same remote folder."""
-        fa, pa = open_url(a)
-        fb, pb = open_url(b)
-        return type(fa) is type(fb) and pa.rstrip("/") == pb.rstrip("/")
-
     def fetch_outputs(self, outputs: Iterable[Path]) -> None:
         """Copy back the earlier remote outputs (and sidecars) of these local outputs, so
         that a batch's resume rule judges them; an output without a sidecar is not fetched
@@ -290,7 +291,7 @@ class Staging:
             try:
                 fetch(root.fs, root.remote(side), side)
                 fetch(root.fs, root.remote(o), Path(o))
-            except (OSError, ValueError):
+            except Exception:  # none there, or unreadable: the file is redone
                 continue
             self._done[Path(o)] = _stamp(o)
             self._done[side] = _stamp(side)
@@ -329,7 +330,7 @@ class Staging:
             return
         try:
             put(root.fs, local, root.remote(local))
-        except (OSError, ValueError) as exc:
+        except Exception as exc:  # a back end's own error (permission, network, quota)
             raise InputError(f"cannot write: {_reason(exc)}", path=root.shown(local)) from None
         self._done[local] = _stamp(local)
 
@@ -390,4 +391,5 @@ def _reason(exc: Exception) -> str:
     return re.sub(r"[A-Za-z][A-Za-z0-9+.\-]+://\S*", lambda m: shown_url(m.group(0)), text)
 
 
-__all__ = ["is_url", "shown_url", "open_url", "fetch", "put", "Staging", "OBJECT_STORES"]
+__all__ = ["is_url", "shown_url", "open_url", "fetch", "put", "same_folder", "Staging",
+           "OBJECT_STORES"]
