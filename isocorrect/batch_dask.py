@@ -3,7 +3,8 @@ local pool, with the files spread over a cluster's workers (``pip install 'isoco
 
 ``scheduler`` is ``"local"`` (a :class:`distributed.LocalCluster` on this machine) or the
 address of a running scheduler (``tcp://HOST:PORT``). Every worker must see the input and output
-folders at the same paths (a shared file system). See docs/commands/apply.md.
+folders at the same paths (a shared file system); URL inputs and outputs reach the workers as the
+local staging copies of :mod:`isocorrect.io.remote`. See docs/commands/apply.md.
 """
 
 from __future__ import annotations
