@@ -146,7 +146,6 @@ def test_a_url_that_cannot_be_read_is_one_line(bucket, capsys, url, words, want)
 
 
 def test_a_protocol_whose_file_system_is_not_installed_says_what_to_install(capsys):
-    pytest.importorskip("fsspec.implementations.memory")
     try:
         import s3fs  # noqa: F401
 
