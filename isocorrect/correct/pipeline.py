@@ -45,8 +45,8 @@ from isocorrect.errors import InputError
 from isocorrect.io.readers import read_session
 from isocorrect.io.write import file_sha256, provenance
 from isocorrect.kinematics import Kinematics
-from isocorrect.signal.noise import (estimate_noise_sd, noise_correlation_samples,
-                                     noise_min_samples)
+from isocorrect.diagnose.noise import estimate_noise_floor
+from isocorrect.signal.noise import NoiseModel, estimate_noise, noise_min_samples
 from isocorrect.units import DEG
 
 #: Moving-average window for the peak of isometric contractions, s.
@@ -114,6 +114,7 @@ class _Evaluated:
     perturbed: dict = field(default_factory=dict)
     noise_nm: float | None = None
     tau: float = 1.0
+    noise_model: NoiseModel | None = None
 
 
 def _map_threads(fn, args: list[tuple], parallel: bool) -> list:
@@ -142,7 +143,37 @@ def _analytic(model, unc: Uncertainty) -> set[str]:
             and float(model.params.get(name, 0.0) or 0.0) > 0}
 
 
-def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs) -> _Evaluated:
+def session_noise(r, fs, kin, extra=None) -> NoiseModel:
+    """The sensor noise of a reading (:func:`isocorrect.signal.noise.estimate_noise`), its
+    correlation from the differences between repetitions where the run has them.
+
+    Parameters
+    ----------
+    r : ndarray
+        Reading, N·m.
+    fs : float
+        Sampling rate, Hz.
+    kin : Kinematics
+    extra : dict, optional
+        The session's ``set`` and ``rep`` labels.
+
+    Returns
+    -------
+    NoiseModel
+    """
+    ex = extra or {}
+    v = np.abs(kin.alpha_dot_rad_s) / DEG
+    try:
+        floor = estimate_noise_floor(r, kin.alpha_rad, alpha_dot_rad_s=kin.alpha_dot_rad_s,
+                                     time_s=kin.time_s, condition=ex.get("set"),
+                                     rep=ex.get("rep"), method="repeat")
+        diffs, rep_sd = floor.extra.get("differences"), floor.sd_nm
+    except InputError:
+        diffs, rep_sd = None, None
+    return estimate_noise(r, fs, speed_dps=v, differences=diffs, repeat_sd=rep_sd)
+
+
+def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs, extra=None) -> _Evaluated:
     """Every independent array program of stage 2, on threads for long sessions."""
     n = r.size
     # the noise of a long session from 50 evenly spaced blocks of 2000 samples: its
@@ -153,10 +184,10 @@ def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs) -> _Evaluated
     v_noise = _blocks(v_noise, 50, 2000) if big else v_noise
 
     def evaluate(what, m_i, name):
-        if what == "noise":
-            return estimate_noise_sd(r_noise, fs, speed_dps=v_noise)
-        if what == "tau":  # the noise's correlation length (work and power bounds)
-            return noise_correlation_samples(r_noise, fs, speed_dps=v_noise)
+        if what == "noise":  # its SD and correlation length (work and power bounds)
+            if big:
+                return estimate_noise(r_noise, fs, speed_dps=v_noise)
+            return session_noise(r, fs, kin, extra)
         if what == "geometry":
             return m_i.geometry(kin.alpha_rad)
         if what == "beta":
@@ -170,14 +201,15 @@ def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs) -> _Evaluated
     for (m_i, h), name in zip(pert, unc.names):
         if name not in analytic:
             jobs.append(("beta" if name in LIMB_ANGLE_PARAMS else "inverse", m_i, name))
-    side = [("tau", None, "")] + ([("noise", None, "")] if unc.noise_nm is None else [])
+    side = [("noise", None, "")]
     out = _map_threads(evaluate, jobs + side, parallel=n >= 100_000)
     side_out = dict(zip([j[0] for j in side], out[len(jobs):]))
     first = 3 if weight else 2
     c = out[0]
+    nm = side_out["noise"]
     return _Evaluated(c=c, geom=out[1], grav=c - out[2] if weight else np.zeros(n),
                       perturbed=dict(zip([j[2] for j in jobs[first:]], out[first:len(jobs)])),
-                      noise_nm=side_out.get("noise"), tau=side_out["tau"])
+                      noise_nm=nm.sd_nm, tau=nm.tau_samples, noise_model=nm)
 
 
 # -- stage 3: noise, sensitivities, per-sample variance ------------------------------
@@ -186,8 +218,11 @@ def _noise(unc: Uncertainty, estimated, n: int, fs: float, warnings: list[str]):
     """(noise SD, whether it is known, where it came from); a warning when unknown."""
     if unc.noise_nm is not None:
         return float(unc.noise_nm), True, "given"
-    if math.isfinite(estimated):
-        return estimated, True, "estimated from the data (Savitzky–Golay residual)"
+    if math.isfinite(estimated.sd_nm):
+        if estimated.lower_bound:
+            warnings.append(f"sensor noise: {estimated.note}; the bounds may be too narrow: "
+                            "give --noise-nm if it is known")
+        return estimated.sd_nm, True, f"estimated from the data: {estimated.note}"
     # too short for the smoother: say so, claim nothing
     need = noise_min_samples(fs)
     why = (f"{n} samples are too few to estimate it, {need} are needed at {fs:g} Hz"
@@ -444,10 +479,10 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     fs = session.sampling_rate_hz
     pert = perturbed_models(model, unc)
     analytic = _analytic(model, unc)
-    ev = _evaluate(model, unc, pert, analytic, kin, r, fs)
+    ev = _evaluate(model, unc, pert, analytic, kin, r, fs, session.extra)
     warnings = list(session.warnings) + list(warnings or [])
     warnings.extend(gravity_warnings(session, model))
-    sd_n, known, source = _noise(unc, ev.noise_nm, n, fs, warnings)
+    sd_n, known, source = _noise(unc, ev.noise_model, n, fs, warnings)
     noise = _Noise(sd_n, known, source, ev.tau if sd_n > 0 else 1.0)
     gain = _reading_gain(model, kin, r, ev)
     derivs, pert_c, pert_beta = _sensitivities(model, unc, pert, analytic, ev)

@@ -304,7 +304,7 @@ def _repeat(r, a, v, t, condition, rep, tol) -> NoiseFloor | None:
                             f"(systematic errors cancel; σ² = mean(d²)/2"
                             + (f"; {dropped} mismatched pairs beyond 5 robust SD dropped)"
                                if dropped else ")")),
-                      extra={"dropped": dropped})
+                      extra={"dropped": dropped, "differences": diffs})
 
 
 def _codes(x) -> np.ndarray:

@@ -8,11 +8,14 @@ window follows the arm's speed). See ``docs/physics.md`` (error bounds) for the 
 
 from __future__ import annotations
 
+import functools
 import math
+from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import butter, freqz
 
-from isocorrect.signal.smooth import running_max, savgol_residual
+from isocorrect.signal.smooth import running_max, savgol_centre_weights, savgol_residual
 
 
 def robust_sd(x: np.ndarray) -> float:
@@ -172,7 +175,7 @@ def _window_ladder(w_long: int, w_short: int) -> list[int]:
 
 
 def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
-                   speed_dps=None, arc_deg: float = NOISE_ARC_DEG):
+                   speed_dps=None, arc_deg: float = NOISE_ARC_DEG, with_windows: bool = False):
     """The normalised Savitzky–Golay residual :func:`estimate_noise_sd` works on.
 
     Per sample, the residual of the longest window, from the full ``window_s · fs``
@@ -191,7 +194,8 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     (z, keep, windows) or None
         ``z`` per sample (NaN at the ends no window covers), ``keep`` the samples used
         (covered, away from jumps), ``windows`` the windows used (samples). None when there
-        are fewer samples than :func:`noise_min_samples`.
+        are fewer samples than :func:`noise_min_samples`. With ``with_windows``, a
+        fourth item: per sample, the index into ``windows[::-1]`` of its window (−1: none).
     """
     r = np.asarray(torque_nm, dtype=float)
     need = noise_min_samples(fs_hz, window_s, order)
@@ -208,12 +212,13 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
         # fast movement get its short window too
         v_near = running_max(v, 2 * w0 + 1)
     z = np.full(r.size, np.nan)
+    choice = np.full(r.size, -1, dtype=np.int8)
     if len(ws) == 1:
         res, h0 = savgol_residual(r, w0, order)
         z[w0 // 2: w0 // 2 + res.size] = res / math.sqrt(max(1.0 - h0, 1e-12))
+        choice[w0 // 2: w0 // 2 + res.size] = 0
     else:
         # which window each sample takes (-1: none covers it), then each residual only there
-        choice = np.full(r.size, -1, dtype=np.int8)
         for j, w in enumerate(ws[::-1]):  # shortest first, replaced by longer ones where allowed
             half = w // 2
             n_valid = r.size - w + 1
@@ -233,7 +238,7 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
                 res, h0 = savgol_residual(r, w, order, r_fft)
                 z[w // 2: r.size - w // 2][sel] = res[sel] / math.sqrt(max(1.0 - h0, 1e-12))
     _, keep = _robust_sd_without_jumps(z, np.isfinite(z), w_top)
-    return z, keep, ws
+    return (z, keep, ws, choice) if with_windows else (z, keep, ws)
 
 
 def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
@@ -284,14 +289,10 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
     10 % high there (a little of the torque curve taken for noise). Give the
     noise SD when it is known.
     """
-    res = noise_residual(torque_nm, fs_hz, window_s, order, speed_dps=speed_dps,
-                         arc_deg=arc_deg)
-    if res is None:
-        return float("nan")
-    z, keep, _ = res
     # every sample counts, the fast ones too: a machine's noise while it moves (motor,
     # gears) may exceed its noise at rest, so rests alone could read it low
-    return robust_sd(z[keep])
+    return estimate_noise(torque_nm, fs_hz, window_s, order, speed_dps=speed_dps,
+                          arc_deg=arc_deg).sd_nm
 
 
 #: For its autocorrelation, the noise residual's window spans at least this many
@@ -352,7 +353,275 @@ def noise_correlation_samples(torque_nm, fs_hz: float, window_s: float = 0.25, o
         w = 2 * w + 1
 
 
+# -- the noise model: low-passed white noise, its corner fitted, the smoother corrected --
+
+#: Corners of the noise family, fractions of the sampling rate (white noise above the
+#: largest): 2nd-order Butterworth low-passed white noise, as ergometers filter.
+CORNER_GRID = tuple(float(f) for f in np.geomspace(0.4, 0.004, 64))
+#: Lags of the family's autocorrelation kept, samples.
+_FAMILY_LAGS = 4096
+#: A smoother must leave at least this fraction of the noise's variance in its residual
+#: for the correction to be trusted (beyond it the corner is not seen by the window).
+MIN_RESIDUAL_FRACTION = 0.1
+
+
+@functools.lru_cache(maxsize=1)
+def _family_acf() -> np.ndarray:
+    """ρ_k of every corner of :data:`CORNER_GRID` (rows), lags 0.._FAMILY_LAGS; row 0 white."""
+    nfft = 1 << 16
+    omega = np.linspace(0.0, math.pi, nfft // 2 + 1)
+    rows = [np.eye(1, _FAMILY_LAGS + 1)[0]]
+    for fc in CORNER_GRID:
+        b, a = butter(2, 2.0 * fc)
+        _, h = freqz(b, a, worN=omega)
+        acf = np.fft.irfft(np.abs(h) ** 2, nfft)[: _FAMILY_LAGS + 1]
+        rows.append(acf / acf[0])
+    return np.array(rows)
+
+
+def noise_family_acf(corner_frac: float | None, max_lag: int) -> np.ndarray:
+    """Autocorrelation ρ_0..ρ_max_lag of the noise family at one corner of the grid.
+
+    Parameters
+    ----------
+    corner_frac : float or None
+        Corner / sampling rate (nearest of :data:`CORNER_GRID`); None: white.
+    max_lag : int
+
+    Returns
+    -------
+    ndarray
+    """
+    fam = _family_acf()
+    row = 0 if corner_frac is None else 1 + int(np.argmin(np.abs(np.log(CORNER_GRID)
+                                                                    - math.log(corner_frac))))
+    out = np.zeros(max_lag + 1)
+    m = min(max_lag, _FAMILY_LAGS)
+    out[: m + 1] = fam[row, : m + 1]
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def _residual_covariances(window: int, order: int, max_lag: int) -> np.ndarray:
+    """Covariance of the Savitzky–Golay residual R − SG(R) of unit noise, lags
+    0..max_lag, for every member of the family (rows as :func:`_family_acf`)."""
+    h = -savgol_centre_weights(window, order)
+    h[window // 2] += 1.0
+    a = np.correlate(h, h, "full")  # lags −(w−1)..(w−1)
+    lags = np.arange(-(window - 1), window)
+    idx = np.abs(np.arange(max_lag + 1)[:, None] - lags[None, :])
+    idx = np.minimum(idx, _FAMILY_LAGS)
+    return _family_acf()[:, idx] @ a
+
+
+def residual_fraction(window: int, order: int, corner_frac: float | None) -> float:
+    """Fraction of a noise's variance left in its Savitzky–Golay residual.
+
+    1 − 2 s·ρ + sᵀ R s for the centre weights s, R the family's correlation at
+    ``corner_frac`` (white: 1 − h₀).
+
+    Parameters
+    ----------
+    window, order : int
+        The smooth.
+    corner_frac : float or None
+        Corner / sampling rate; None: white.
+
+    Returns
+    -------
+    float
+    """
+    h = -savgol_centre_weights(window, order)
+    h[window // 2] += 1.0
+    a = np.correlate(h, h, "full")
+    rho = noise_family_acf(corner_frac, window)
+    return float(a @ rho[np.abs(np.arange(-(window - 1), window))])
+
+
+def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None:
+    """The noise family's corner whose smoother residual has the observed autocorrelation.
+
+    Each piece (a noise-only series: differences between repetitions, or a fit
+    residual) is reduced to its Savitzky–Golay residual (``window``, ``order``);
+    samples beyond 4 robust SDs are set to zero; the pieces' autocorrelation
+    (lags 1..window/2, length-weighted) is matched in least squares to the one each
+    corner predicts for that residual.
+
+    Parameters
+    ----------
+    pieces : sequence of ndarray
+    window : int or None
+        Odd; pieces shorter than two windows are not used. None: the pieces as they
+        are (their median removed), matched to the family's own autocorrelation.
+    order : int
+
+    Returns
+    -------
+    float or None
+        Corner / sampling rate; None for white noise or when no piece is long enough.
+    """
+    raw = window is None
+    if raw:
+        longest = max((np.size(p) for p in pieces), default=0)
+        max_lag, window = max(2, longest // 4), 1
+    else:
+        max_lag = max(2, window // 2)
+    acc = np.zeros(max_lag + 1)
+    wsum = 0.0
+    for p in pieces:
+        p = np.asarray(p, float)
+        p = p[np.isfinite(p)]
+        if p.size < 2 * window or p.size < 8:
+            continue
+        res = p if raw else savgol_residual(p, window, order)[0]
+        res = res - np.median(res)
+        sd = robust_sd(res)
+        if not sd > 0:
+            continue
+        res = np.where(np.abs(res) > 4.0 * sd, 0.0, res)
+        a = autocorrelation(res, min(max_lag, res.size // 4))
+        acc[: a.size] += a * res.size
+        wsum += res.size
+    if wsum == 0:
+        return None
+    observed = acc / wsum
+    if raw:  # the family's own autocorrelation, the lags the pieces hold
+        pred = _family_acf()[:, 1: max_lag + 1]
+    else:
+        cov = _residual_covariances(window, order, max_lag)
+        pred = cov[:, 1:] / cov[:, :1]
+    best = int(np.argmin(np.sum((pred - observed[1:]) ** 2, axis=1)))
+    return None if best == 0 else CORNER_GRID[best - 1]
+
+
+def corner_correlation_samples(corner_frac: float | None) -> float:
+    """Integrated correlation length τ = Σ_k ρ_k over all lags of the family, samples."""
+    if corner_frac is None:
+        return 1.0
+    rho = noise_family_acf(corner_frac, _FAMILY_LAGS)
+    return float(max(1.0, 2.0 * rho.sum() - 1.0))
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """The sensor noise of a run as every command uses it.
+
+    Attributes
+    ----------
+    sd_nm : float
+        SD of the noise, N·m (or the unit of the series); NaN when it cannot be estimated.
+    corner_hz : float or None
+        Corner of the 2nd-order low-pass the noise follows; None: white.
+    tau_samples : float
+        Integrated correlation length, samples (1: white).
+    method : str
+        ``smooth-residual`` or ``fit-residual``; ``+repetitions`` when the
+        correlation came from differences between repetitions.
+    lower_bound : bool
+        True when the noise is correlated beyond what the smooth can see: the SD
+        may be higher.
+    note : str
+    """
+
+    sd_nm: float
+    corner_hz: float | None = None
+    tau_samples: float = 1.0
+    method: str = "smooth-residual"
+    lower_bound: bool = False
+    note: str = ""
+
+    def n_eff(self, n: int) -> float:
+        """Effective number of independent samples among ``n``: n / τ, at least 1."""
+        return float(max(1.0, n / max(self.tau_samples, 1.0)))
+
+    def to_dict(self) -> dict:
+        """JSON-friendly record."""
+        return {"sd": self.sd_nm, "corner_hz": self.corner_hz, "tau_samples": self.tau_samples,
+                "method": self.method, "lower_bound": self.lower_bound, "note": self.note}
+
+
+def _trusted_corner(corner: float | None, windows, order: int) -> tuple[float | None, bool]:
+    """The corner, raised until every window leaves :data:`MIN_RESIDUAL_FRACTION` of the
+    noise in its residual; True when it had to be raised (the estimate a lower bound)."""
+    if corner is None:
+        return None, False
+    w = min(windows)
+    if residual_fraction(w, order, corner) >= MIN_RESIDUAL_FRACTION:
+        return corner, False
+    for fc in sorted(c for c in CORNER_GRID if c > corner):
+        if residual_fraction(w, order, fc) >= MIN_RESIDUAL_FRACTION:
+            return fc, True
+    return None, True
+
+
+def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
+                   speed_dps=None, arc_deg: float = NOISE_ARC_DEG,
+                   differences=None, repeat_sd: float | None = None) -> NoiseModel:
+    """Sensor noise of a reading, honest for low-passed noise: SD, corner, correlation length.
+
+    The Savitzky–Golay residual of :func:`noise_residual` takes the slow part of a
+    low-passed noise for signal. The noise is modelled as white noise through a
+    2nd-order low-pass of corner f_c (white: no corner); f_c is fitted to the
+    autocorrelation of noise-only pieces (:func:`fit_noise_corner`): the
+    ``differences`` between repetitions at the same angle when given (the torque
+    cancels, the noise stays; a smooth of up to 1 s removes what differs between
+    them), else the reading itself (the shortest window). Each sample's residual is then divided by the
+    fraction of the noise its window leaves (:func:`residual_fraction`) instead of
+    the white-noise 1 − h₀.
+
+    Parameters
+    ----------
+    torque_nm : ndarray
+        Reading, N·m, in time order.
+    fs_hz : float
+        Sampling rate, Hz.
+    window_s, order, speed_dps, arc_deg
+        As :func:`estimate_noise_sd`.
+    differences : sequence of ndarray, optional
+        Differences between repetitions (e.g.
+        ``isocorrect.diagnose.noise.NoiseFloor.extra["differences"]``).
+    repeat_sd : float, optional
+        The noise SD those differences give (√(mean d²/2)): an upper bound (they also
+        hold whatever differs between the repetitions), so the estimate never exceeds it.
+
+    Returns
+    -------
+    NoiseModel
+        ``sd_nm`` NaN when the run is shorter than :func:`noise_min_samples`.
+    """
+    res = noise_residual(torque_nm, fs_hz, window_s, order, speed_dps=speed_dps,
+                         arc_deg=arc_deg, with_windows=True)
+    if res is None:
+        return NoiseModel(float("nan"), note="too few samples")
+    z, keep, ws, choice = res
+    longest = max((np.size(d) for d in differences), default=0) if differences else 0
+    if longest >= 2 * ws[0]:
+        corner, source = fit_noise_corner(differences, None), "+repetitions"
+    else:
+        corner, source = fit_noise_corner([np.asarray(torque_nm, float)], ws[-1], order), ""
+    corner, low = _trusted_corner(corner, ws, order)
+    scale = np.ones(z.size)
+    if corner is not None:
+        for j, w in enumerate(ws[::-1]):
+            h0 = float(savgol_centre_weights(w, order)[w // 2])
+            scale[choice == j] = math.sqrt((1.0 - h0) / residual_fraction(w, order, corner))
+    sd = robust_sd((z * scale)[keep])
+    capped = repeat_sd is not None and math.isfinite(repeat_sd) and sd > repeat_sd
+    if capped:  # differences between repetitions hold the noise and what differs: the most
+        sd = float(repeat_sd)
+    fc_hz = None if corner is None else corner * fs_hz
+    words = ("white" if fc_hz is None else f"low-passed near {fc_hz:.3g} Hz")
+    note = (f"sensor noise {words} (correlation from "
+            + ("differences between repetitions" if source else "the residual itself") + ")"
+            + ("; correlated beyond what the smooth can see: a lower bound" if low else "")
+            + ("; no more than the differences between repetitions allow" if capped else ""))
+    return NoiseModel(sd, fc_hz, corner_correlation_samples(corner),
+                      "smooth-residual" + source, low, note)
+
+
 __all__ = ["robust_sd", "autocorrelation", "effective_sample_size", "estimate_noise_sd",
            "noise_residual", "noise_window", "noise_min_samples", "noise_correlation_samples",
            "NOISE_ARC_DEG", "NOISE_STILL_DEG", "NOISE_CORRELATION_WINDOWS",
-           "NOISE_CORRELATION_MAX_WINDOW_S"]
+           "NOISE_CORRELATION_MAX_WINDOW_S", "NoiseModel", "estimate_noise", "fit_noise_corner",
+           "residual_fraction", "noise_family_acf", "corner_correlation_samples", "CORNER_GRID",
+           "MIN_RESIDUAL_FRACTION"]
