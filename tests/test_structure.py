@@ -17,9 +17,9 @@ MAX_FUNCTION_LINES = 80
 # Modules and functions still over the limits, or importing the project's own modules inside
 # functions. The lists may only shrink: a test below fails when an entry is no longer needed,
 # so the next change that fixes one removes it here.
-LONG_MODULES = {"isocorrect.batch", "isocorrect.calibrate.estimate", "isocorrect.io.readers._common"}
+LONG_MODULES = {"isocorrect.batch", "isocorrect.io.readers._common"}
 LONG_FUNCTIONS = {
-    "isocorrect.calibrate.estimate.estimate_offset", "isocorrect.calibrate.schema.from_dict",
+    "isocorrect.calibrate.schema.from_dict",
     "isocorrect.diagnose.noise._repeat", "isocorrect.diagnose.signatures.describe_residual",
     "isocorrect.fit.leastsq.fit_model", "isocorrect.io.readers.read_session",
     "isocorrect.io.readers.contrex.read_ctm", "isocorrect.io.readers.cybex.read_cybex",

@@ -3,7 +3,9 @@
 The one copy in isocorrect of the robust SD (1.4826 × MAD), the autocorrelation of a
 series and the effective number of independent samples it implies, and the estimate of
 a dynamometer's sensor noise from a recorded session (a Savitzky–Golay residual whose
-window follows the arm's speed). See ``docs/physics.md`` (error bounds) for the method.
+window follows the arm's speed), modelled as white noise through a 2nd-order low-pass
+whose corner is fitted (:func:`estimate_noise`, :class:`NoiseModel`): every command's
+noise SD and correlation length. See ``docs/uncertainty.md`` (sensor noise).
 """
 
 from __future__ import annotations
@@ -281,13 +283,9 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
 
     Notes
     -----
-    Noise low-passed by the ergometer below about 2/window Hz is partly taken
-    as signal and underestimated, the more the shorter the window: for noise
-    filtered at 20 Hz and sampled at 100 Hz, by about 2 %, −2 %, 5 % and 21 %
-    at 60, 120, 180 and 300 °/s (short simulated sessions, 3 repetitions); at
-    11 Hz and 256 Hz by 13 %, 13 %, 25 % and 56 %. White noise reads up to about
-    10 % high there (a little of the torque curve taken for noise). Give the
-    noise SD when it is known.
+    The SD of :func:`estimate_noise`: a noise low-passed by the ergometer is partly
+    taken as signal by the smooth, and that part is put back from its fitted corner.
+    Give the noise SD when it is known.
     """
     # every sample counts, the fast ones too: a machine's noise while it moves (motor,
     # gears) may exceed its noise at rest, so rests alone could read it low
@@ -295,74 +293,37 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
                           arc_deg=arc_deg).sd_nm
 
 
-#: For its autocorrelation, the noise residual's window spans at least this many
-#: correlation lengths (a shorter one takes the slow part of a low-passed noise for signal).
-NOISE_CORRELATION_WINDOWS = 8.0
-#: ... up to this window (s).
-NOISE_CORRELATION_MAX_WINDOW_S = 1.0
-
-
 def noise_correlation_samples(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3,
                               *, speed_dps=None, arc_deg: float = NOISE_ARC_DEG) -> float:
-    """Integrated correlation length of the sensor noise, samples.
+    """Integrated correlation length τ = 1 + 2 Σ_k ρ_k of the sensor noise, samples.
 
-    τ = 1 + 2 Σ_k ρ_k, the autocorrelation ρ_k of the Savitzky–Golay residual
-    R − SG(R) (:func:`noise_window`; samples beyond 4 robust SDs, jumps the smooth
-    cannot follow, set to zero) summed while it stays positive (initial positive
-    sequence, :func:`effective_sample_size`). The smooth
-    removes the noise's slowest part with the signal; while τ exceeds 1/8 of the
-    window (:data:`NOISE_CORRELATION_WINDOWS`), the window is doubled, up to
-    :data:`NOISE_CORRELATION_MAX_WINDOW_S` = 1 s (or a quarter of the session).
-
-    The sum of a noise over m samples with weights a_i has the variance
-    σ² Σ_ij a_i a_j ρ_|i−j| ≈ σ² τ Σ a_i² when the a_i change slowly over the
-    correlation length: τ = 1 for white noise, about 2.7 for noise low-passed
-    (2nd-order Butterworth) at 20 Hz and sampled at 100 Hz, 11 for 11 Hz at
-    256 Hz.
+    τ of the noise model :func:`estimate_noise` fits to the reading (a 2nd-order
+    low-passed white noise): 1 for white noise, about 2.5 for noise low-passed at
+    20 Hz and sampled at 100 Hz, 9.5 at 5 Hz. The sum of a noise over m samples with
+    slowly changing weights a_i has the variance ≈ σ² τ Σ a_i².
 
     Returns
     -------
     float
         τ ≥ 1; 1 when the session is too short (fewer than
         :func:`noise_min_samples`) or has no sampling rate.
-
-    Notes
-    -----
-    Noise low-passed near or below the smooth's own cut-off (about 5 Hz for
-    0.25 s) still reads short: for noise filtered at 5 Hz about 60 % of τ at
-    100 Hz and 65 % at 256 Hz.
-
-    References
-    ----------
-    Geyer, C. J. (1992). Practical Markov chain Monte Carlo. Statist. Sci. 7, 473–483.
     """
-    r = np.asarray(torque_nm, dtype=float)
-    need = noise_min_samples(fs_hz, window_s, order)
-    if need is None or r.size < need:
-        return 1.0
-    w = noise_window(fs_hz, window_s, order, speed_dps=speed_dps, arc_deg=arc_deg)
-    w_max = max(w, min(int(NOISE_CORRELATION_MAX_WINDOW_S * fs_hz), r.size // 4) | 1)
-    while True:
-        res, _ = savgol_residual(r, w, order)
-        res = res - np.median(res)
-        sd = robust_sd(res)
-        res = np.where(np.abs(res) > 4.0 * sd, 0.0, res)
-        tau = res.size / effective_sample_size(res) if sd > 0 else 1.0
-        if NOISE_CORRELATION_WINDOWS * tau <= w or 2 * w + 1 > w_max:
-            return float(max(tau, 1.0))
-        w = 2 * w + 1
+    return estimate_noise(torque_nm, fs_hz, window_s, order, speed_dps=speed_dps,
+                          arc_deg=arc_deg).tau_samples
 
 
 # -- the noise model: low-passed white noise, its corner fitted, the smoother corrected --
 
 #: Corners of the noise family, fractions of the sampling rate (white noise above the
 #: largest): 2nd-order Butterworth low-passed white noise, as ergometers filter.
-CORNER_GRID = tuple(float(f) for f in np.geomspace(0.4, 0.004, 64))
+CORNER_GRID = tuple(float(f) for f in np.geomspace(0.4, 0.004, 128))
 #: Lags of the family's autocorrelation kept, samples.
 _FAMILY_LAGS = 4096
 #: A smoother must leave at least this fraction of the noise's variance in its residual
-#: for the correction to be trusted (beyond it the corner is not seen by the window).
+#: for the correction to be trusted (beyond it the corner is not seen by the window) ...
 MIN_RESIDUAL_FRACTION = 0.1
+#: ... or this fraction when the corner comes from differences between repetitions.
+MIN_RESIDUAL_FRACTION_REPEATS = 0.04
 
 
 @functools.lru_cache(maxsize=1)
@@ -409,9 +370,11 @@ def _residual_covariances(window: int, order: int, max_lag: int) -> np.ndarray:
     h[window // 2] += 1.0
     a = np.correlate(h, h, "full")  # lags −(w−1)..(w−1)
     lags = np.arange(-(window - 1), window)
-    idx = np.abs(np.arange(max_lag + 1)[:, None] - lags[None, :])
-    idx = np.minimum(idx, _FAMILY_LAGS)
-    return _family_acf()[:, idx] @ a
+    fam = _family_acf()
+    out = np.empty((fam.shape[0], max_lag + 1))
+    for m in range(max_lag + 1):  # one lag at a time: memory stays O(family × window)
+        out[:, m] = fam[:, np.minimum(np.abs(m - lags), _FAMILY_LAGS)] @ a
+    return out
 
 
 def residual_fraction(window: int, order: int, corner_frac: float | None) -> float:
@@ -467,7 +430,7 @@ def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None
     else:
         max_lag = max(2, window // 2)
     acc = np.zeros(max_lag + 1)
-    wsum = 0.0
+    wsum = wsq = 0.0
     for p in pieces:
         p = np.asarray(p, float)
         p = p[np.isfinite(p)]
@@ -482,11 +445,16 @@ def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None
         a = autocorrelation(res, min(max_lag, res.size // 4))
         acc[: a.size] += a * res.size
         wsum += res.size
+        wsq += float(res.size) ** 2
     if wsum == 0:
         return None
     observed = acc / wsum
-    if raw:  # the family's own autocorrelation, the lags the pieces hold
-        pred = _family_acf()[:, 1: max_lag + 1]
+    if raw:  # the family's own autocorrelation, less the bias of each piece's level
+        # removed: E ρ̂_k ≈ (ρ_k − τ/n)/(1 − τ/n) for a piece of n samples
+        fam = _family_acf()
+        tau = np.maximum(2.0 * fam.sum(axis=1) - 1.0, 1.0)[:, None]
+        frac = np.minimum(tau / (wsq / wsum), 0.9)
+        pred = (fam[:, 1: max_lag + 1] - frac) / (1.0 - frac)
     else:
         cov = _residual_covariances(window, order, max_lag)
         pred = cov[:, 1:] / cov[:, :1]
@@ -540,18 +508,33 @@ class NoiseModel:
                 "method": self.method, "lower_bound": self.lower_bound, "note": self.note}
 
 
-def _trusted_corner(corner: float | None, windows, order: int) -> tuple[float | None, bool]:
-    """The corner, raised until every window leaves :data:`MIN_RESIDUAL_FRACTION` of the
-    noise in its residual; True when it had to be raised (the estimate a lower bound)."""
+def _trusted_corner(corner: float | None, windows, order: int,
+                    least: float = MIN_RESIDUAL_FRACTION) -> tuple[float | None, bool]:
+    """The corner, raised until every window leaves ``least`` of the noise in its
+    residual; True when it had to be raised (the estimate a lower bound)."""
     if corner is None:
         return None, False
     w = min(windows)
-    if residual_fraction(w, order, corner) >= MIN_RESIDUAL_FRACTION:
+    if residual_fraction(w, order, corner) >= least:
         return corner, False
     for fc in sorted(c for c in CORNER_GRID if c > corner):
-        if residual_fraction(w, order, fc) >= MIN_RESIDUAL_FRACTION:
+        if residual_fraction(w, order, fc) >= least:
             return fc, True
     return None, True
+
+
+def _corner_from_reading(r: np.ndarray, ws, choice: np.ndarray, order: int) -> float | None:
+    """The noise's corner from the reading: over the stretches that keep the longest window
+    (rests, slow movements: the least torque curve in the residual) when they hold four
+    windows, else over the whole reading with the shortest window."""
+    w = ws[0]
+    slow = np.concatenate(([False], choice == len(ws) - 1, [False]))
+    edges = np.flatnonzero(np.diff(slow.astype(np.int8)))
+    pieces = [r[max(a - w // 2, 0): b + w // 2] for a, b in zip(edges[::2], edges[1::2])]
+    pieces = [p for p in pieces if p.size >= 2 * w]
+    if sum(p.size for p in pieces) >= 4 * w and len(ws) > 1:
+        return fit_noise_corner(pieces, w, order)
+    return fit_noise_corner([r], ws[-1], order)
 
 
 def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
@@ -598,14 +581,20 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     if longest >= 2 * ws[0]:
         corner, source = fit_noise_corner(differences, None), "+repetitions"
     else:
-        corner, source = fit_noise_corner([np.asarray(torque_nm, float)], ws[-1], order), ""
-    corner, low = _trusted_corner(corner, ws, order)
+        corner, source = _corner_from_reading(np.asarray(torque_nm, float), ws, choice, order), ""
+    corner, low = _trusted_corner(corner, ws, order, MIN_RESIDUAL_FRACTION_REPEATS if source
+                                  else MIN_RESIDUAL_FRACTION)
     scale = np.ones(z.size)
     if corner is not None:
         for j, w in enumerate(ws[::-1]):
             h0 = float(savgol_centre_weights(w, order)[w // 2])
             scale[choice == j] = math.sqrt((1.0 - h0) / residual_fraction(w, order, corner))
-    sd = robust_sd((z * scale)[keep])
+    longest = keep & (choice == len(ws) - 1)
+    # the short windows of fast movements take a little of the torque curve, and the
+    # correction for a low-passed noise magnifies it: the longest window's samples
+    # (slow movements as well as rests) when they are a quarter of the run
+    use = longest if corner is not None and longest.sum() >= 0.25 * keep.sum() else keep
+    sd = robust_sd((z * scale)[use])
     capped = repeat_sd is not None and math.isfinite(repeat_sd) and sd > repeat_sd
     if capped:  # differences between repetitions hold the noise and what differs: the most
         sd = float(repeat_sd)
@@ -621,7 +610,6 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
 
 __all__ = ["robust_sd", "autocorrelation", "effective_sample_size", "estimate_noise_sd",
            "noise_residual", "noise_window", "noise_min_samples", "noise_correlation_samples",
-           "NOISE_ARC_DEG", "NOISE_STILL_DEG", "NOISE_CORRELATION_WINDOWS",
-           "NOISE_CORRELATION_MAX_WINDOW_S", "NoiseModel", "estimate_noise", "fit_noise_corner",
+           "NOISE_ARC_DEG", "NOISE_STILL_DEG", "NoiseModel", "estimate_noise", "fit_noise_corner",
            "residual_fraction", "noise_family_acf", "corner_correlation_samples", "CORNER_GRID",
-           "MIN_RESIDUAL_FRACTION"]
+           "MIN_RESIDUAL_FRACTION", "MIN_RESIDUAL_FRACTION_REPEATS"]

@@ -143,10 +143,14 @@ def test_noise_correlation_length_of_pure_noise(fs_hz, lowpass_hz):
 
     rng = np.random.default_rng(7)
     x = rng.standard_normal(400_000)
+    truth = 1.0
     if lowpass_hz:
         b, a = butter(2, lowpass_hz / (fs_hz / 2))
         x = lfilter(b, a, x)
-    truth = _block_tau(x, 4000)
+        # the exact τ of filtered white noise: (Σ h)² / Σ h², h the filter's impulse response
+        h = lfilter(b, a, np.eye(1, 20_000)[0])
+        truth = float(h.sum() ** 2 / np.sum(h ** 2))
+    assert abs(_block_tau(x, 4000) / truth - 1.0) < 0.5  # the block-mean estimate agrees
     est = noise_correlation_samples(x[:5000] / x.std(), fs_hz, speed_dps=np.zeros(5000))
     assert 0.7 * truth <= est <= 1.3 * truth, f"τ {est:.2f} vs {truth:.2f} samples"
 
