@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect.calibrate import problems as M
+from isocorrect.calibrate.identify import misfit_hint
 from isocorrect.effects.gravity import GRAVITY_MODELS, LIMB_MODELS
 from isocorrect.errors import FitError, UsageError
 from isocorrect.fit.covariance import Z95, ess_covariance
@@ -232,6 +233,8 @@ def mgl_checks(est) -> None:
 #: A sensor effect is named when the fit with it free puts it this many SDs from zero
 #: (its SD from the effective number of independent samples).
 SHAPE_Z = 3.0
+#: It explains the residual when the fit with it free leaves at most this × the noise floor.
+SHAPE_FLOOR = 1.3
 #: Not named, it is still noted when freeing it widens the interval of E or φ this much.
 SHAPE_WIDER = 1.5
 
@@ -346,10 +349,15 @@ def shape_checks(est, prob, x, run, *, loss="linear", f_scale=1.0, alpha_rad=Non
         sd = np.sqrt(np.clip(np.diag(cov), 0, None))
         z = abs(y[k]) / sd[k] if sd[k] > 0 else float("inf")
         ratio = float(np.sum(ext.residual(y) ** 2)) / rss0 if rss0 > 0 else 1.0
+        rms2 = math.sqrt(float(np.mean(ext.residual(y) ** 2))) * (180 / math.pi
+                                                                  if prob.unit == "deg" else 1)
         found = bool(z > SHAPE_Z)
+        # named only when it brings the residual to the noise floor; else part of a misfit
+        alone = bool(found and not rms2 > SHAPE_FLOOR * est.noise_floor)
         E2, phi2 = float(y[0]), float(M.wrap_deg(math.degrees(y[1])))
         rec = {"parameter": ext.names[k], "value": float(y[k]), "sd": float(sd[k]),
-               "z": float(z), "rss_ratio": ratio, "E": E2, "phi_deg": phi2, "found": found}
+               "z": float(z), "rss_ratio": ratio, "E": E2, "phi_deg": phi2, "found": found,
+               "explains_residual": alone, "residual_rms": rms2}
         if effect == "angle_zero":
             rec.update(value=math.degrees(y[k]), sd=math.degrees(sd[k]))
         est.shape[effect] = rec
@@ -374,6 +382,14 @@ def _hidden_note(effect, rec, sd_E2, sd_phi2) -> str:
 
 def _shape_warning(est, effect, rec, cov) -> None:
     """The warning of a sensor effect found in the residual's shape."""
+    if not rec["explains_residual"]:
+        est.warnings.append(
+            f"the residual has structure the offset model cannot make, and a sensor effect "
+            f"({effect}) explains only part of it (with it free the residual RMS is "
+            f"{rec['residual_rms']:.3g}, {rec['residual_rms'] / est.noise_floor:.1f}× the noise "
+            f"floor; E = {100 * rec['E']:.2f} %, φ = {rec['phi_deg']:.1f}°): the intervals of E "
+            f"and φ are widened to cover both fits; {misfit_hint(est.method)}")
+        return
     corr = float(cov[0, -1] / math.sqrt(cov[0, 0] * cov[-1, -1])) if cov[0, 0] > 0 else 0.0
     v, s = rec["value"], rec["sd"]
     what = (f"a torque-sensor gain error (torque_gain: the reading × {1 + v:.3f}, "
@@ -387,4 +403,7 @@ def _shape_warning(est, effect, rec, cov) -> None:
         f"{100 * rec['rss_ratio']:.0f} % of the residual; the intervals of E and φ are "
         f"widened to cover both"
         + (f" (these runs cannot tell it from E: correlation {corr:+.2f})" if tied else "")
+        + ("; at a single torque level a strap or another term that follows the angle looks "
+           "the same (a gain scales with the torque: holds at two or more torque levels tell "
+           "them apart)" if effect == "torque_gain" else "")
         + f". A run that measures it apart from E and φ: {SENSOR_EFFECTS[effect][1]}")

@@ -8,9 +8,10 @@ and :mod:`isocorrect.fit`) → covariance that allows for correlated residuals
 (:mod:`isocorrect.calibrate.identify`).
 
 Noise floor (reported next to the residual RMS): the project's noise model
-(:func:`isocorrect.signal.noise.estimate_noise`) on each run's observations, a
+(:func:`isocorrect.signal.noise.estimate_noise`) on each run's fit residual, a
 local quadratic (Savitzky–Golay, 0.2 s) removed and the part of a low-passed noise
-the smooth takes put back, pooled over runs. It removes anything smooth (signal,
+the smooth takes put back, pooled over runs (before the fit, the same on the
+observations sets the robust losses' scale). It removes anything smooth (signal,
 slow model misfit) and keeps the sensor noise, white or filtered. The residual's
 shape (sensor effects): :mod:`isocorrect.calibrate.checks`.
 """
@@ -407,6 +408,9 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
         raise FitError(f"the {method} fit ran to the bound E → 1 (E = {x[0]:.3f}: the joint "
                        "centre at the pad): the data do not follow the offset model; check the "
                        "reference torque's units and sign and the angle frame", path=where)
+    # the floor from the fit's residual: the torque curve (ramps, holds) is gone from it and
+    # what is left of a misfit is smooth, so the smooth takes it and leaves the noise
+    floor = noise_floor(prob.residual(x), data.time_s[ok], run) * scale
     cov_full, n_eff, blocks = _covariance(prob, x, run, uncertainty, n_boot, seed, loss, fs,
                                           warnings)
     est = _estimate(prob, x, cov_full, n_eff, blocks, method, arm_length_m, a, run, scale,

@@ -515,8 +515,8 @@ def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
     white = whiteness(resid, step=noise.decorrelation_lag)
     notes = list(run.notes) + notes
     if noise.lower_bound:
-        notes.append("noise floor from second differences (no repetitions): a lower bound "
-                     "if the export was filtered")
+        notes.append(f"noise floor {noise.note}: a lower bound if the export was filtered"
+                     if noise.method == "diff" else f"noise floor {noise.note}")
     guessed = [g for g in guessed if g not in fit.free]
     if guessed and at_noise_floor(fit.rms_nm, noise.sd_nm):
         notes.append("the fit reaches the noise floor, but " + ", ".join(guessed)

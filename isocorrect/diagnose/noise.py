@@ -17,7 +17,13 @@ Method ``repeat`` (default when a run has repetitions)
     isometric hold), never interpolated: interpolating noise averages it and
     would bias σ̂ low. Matches further apart than ``tol`` are dropped.
 
-Method ``diff`` (fallback without repetitions)
+Method ``smooth`` (fallback without repetitions, when the times are known)
+    The project's noise model (:func:`isocorrect.signal.noise.estimate_noise`): the
+    residual about a Savitzky–Golay smooth, with the share of a low-passed noise the
+    smooth takes put back from the noise's fitted corner; a lower bound only when the
+    noise is correlated beyond what the smooth can see (then labelled so).
+
+Method ``diff`` (without repetitions or times)
     The second difference of the residual removes any smooth systematic
     part; for white noise ``var(r_{i+1} − 2 r_i + r_{i−1}) = 6 σ²``. Filtered
     (low-pass) noise is smooth too, so this underestimates it: the result is
@@ -49,7 +55,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from isocorrect.signal.noise import autocorrelation, robust_sd
+from isocorrect.signal.noise import autocorrelation, estimate_noise, noise_family_acf, robust_sd
 
 from isocorrect.errors import InputError
 from isocorrect.segment import motion_direction
@@ -173,8 +179,9 @@ def estimate_noise_floor(residual_nm, alpha_rad, *, alpha_dot_rad_s=None, time_s
     rep : array_like, optional
         Repetition number per sample (0: not in a repetition). Without it
         every run of the same condition and direction counts as a repetition.
-    method : {"auto", "repeat", "diff"}
-        ``auto``: ``repeat`` when enough repeated samples exist, else ``diff``.
+    method : {"auto", "repeat", "smooth", "diff"}
+        ``auto``: ``repeat`` when enough repeated samples exist, else ``smooth`` (with
+        ``time_s``), else ``diff``.
     angle_tol_rad : float, optional
         Largest angle mismatch of a matched pair (default: the larger of
         0.5° and the median angle step of moving samples).
@@ -197,15 +204,35 @@ def estimate_noise_floor(residual_nm, alpha_rad, *, alpha_dot_rad_s=None, time_s
         t = np.arange(n, dtype=float) if time_s is None else np.asarray(time_s, float)
         alpha_dot_rad_s = np.gradient(a, t)
     t = np.arange(n, dtype=float) if time_s is None else np.asarray(time_s, float)
-    if method not in ("auto", "repeat", "diff"):
-        raise InputError(f"noise-floor method {method!r}: choose auto, repeat or diff")
+    if method not in ("auto", "repeat", "smooth", "diff"):
+        raise InputError(f"noise-floor method {method!r}: choose auto, repeat, smooth or diff")
     nf = None
     if method in ("auto", "repeat"):
         nf = _repeat(r, a, np.asarray(alpha_dot_rad_s, float), t, condition, rep, angle_tol_rad)
         if nf is None and method == "repeat":
             raise InputError("no repeated samples to estimate the noise floor from "
                              "(the run needs at least two repetitions of a condition)")
+    if nf is None and method in ("auto", "smooth") and time_s is not None:
+        nf = _smooth(r, t, np.asarray(alpha_dot_rad_s, float))
     return _at_least_numerical(nf if nf is not None else _diff(r))
+
+
+def _smooth(r: np.ndarray, t: np.ndarray, v: np.ndarray) -> NoiseFloor | None:
+    """The project's noise model on the residual (:func:`isocorrect.signal.noise.estimate_noise`):
+    a Savitzky–Golay residual, the share a low-passed noise loses to the smooth put back."""
+    dt = np.diff(t)
+    dt = dt[np.isfinite(dt) & (dt > 0)]
+    if not dt.size or not np.isfinite(r).all():
+        return None
+    nm = estimate_noise(r, 1.0 / float(np.median(dt)), speed_dps=np.degrees(np.abs(v)))
+    if not math.isfinite(nm.sd_nm):
+        return None
+    lag = int(np.argmax(noise_family_acf(None if nm.corner_hz is None else
+                                         nm.corner_hz * float(np.median(dt)), 4096) < 0.1))
+    return NoiseFloor(sd_nm=nm.sd_nm, method="smooth", n_pairs=int(r.size), tau=nm.tau_samples,
+                      decorrelation_lag=max(lag, 1), lower_bound=nm.lower_bound,
+                      note=f"from the residual about a smooth (no repetitions to compare): "
+                           f"{nm.note}")
 
 
 def _at_least_numerical(nf: NoiseFloor) -> NoiseFloor:

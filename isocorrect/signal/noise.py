@@ -547,10 +547,13 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     2nd-order low-pass of corner f_c (white: no corner); f_c is fitted to the
     autocorrelation of noise-only pieces (:func:`fit_noise_corner`): the
     ``differences`` between repetitions at the same angle when given (the torque
-    cancels, the noise stays; a smooth of up to 1 s removes what differs between
-    them), else the reading itself (the shortest window). Each sample's residual is then divided by the
-    fraction of the noise its window leaves (:func:`residual_fraction`) instead of
-    the white-noise 1 − h₀.
+    cancels, the noise stays; the bias of each piece's removed level allowed for),
+    else the reading's residual over the stretches that keep the full window
+    (rests, slow movements). Each sample's residual is then divided by the square
+    root of the fraction of the noise its window leaves (:func:`residual_fraction`)
+    instead of the white-noise 1 − h₀. When the shortest window cannot see the
+    corner (it would keep under :data:`MIN_RESIDUAL_FRACTION` of the noise), the
+    corner is raised to one it can and the result is marked a lower bound.
 
     Parameters
     ----------

@@ -81,3 +81,23 @@ def test_noise_free_run_gets_the_numerical_floor_and_a_diagnosis():
     assert nf.sd_nm == MIN_FLOOR_NM and "numerical floor" in nf.note
     d = diagnose_run(run_from_session(s), Model("offset"))
     assert d.base.reaches_floor and d.explained and d.noise_floor_nm == MIN_FLOOR_NM
+
+
+@pytest.mark.parametrize("lowpass_frac", [None, 0.05], ids=["white", "lowpass-5Hz"])
+def test_without_repetitions_the_floor_is_the_noise_model(lowpass_frac):
+    # no repetitions, times known: the smooth residual with the low-passed noise's share put
+    # back (second differences read a noise low-passed at 5 Hz of 100 Hz at a fraction)
+    from scipy.signal import butter, lfilter
+    rng = np.random.default_rng(3)
+    t = np.arange(3000) / 100.0
+    a = np.deg2rad(-90 + 90 * t / t[-1])
+    e = rng.normal(0, 1, a.size + 500)
+    if lowpass_frac:
+        b, c = butter(2, 2 * lowpass_frac)
+        e = lfilter(b, c, e)
+    e = e[500:] / e[500:].std() * 0.3
+    nf = estimate_noise_floor(30 * np.cos(a) + e, a, time_s=t)
+    assert nf.method == "smooth"
+    # a low-passed noise: its corner fitted from one run of 3000 samples, ±20 %
+    assert nf.sd_nm == pytest.approx(0.3, rel=0.2 if lowpass_frac else 0.1)
+    assert (nf.tau > 5) == bool(lowpass_frac)
