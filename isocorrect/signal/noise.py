@@ -539,17 +539,19 @@ def _corner_from_reading(r: np.ndarray, ws, choice: np.ndarray, order: int) -> f
 
 def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
                    speed_dps=None, arc_deg: float = NOISE_ARC_DEG,
-                   differences=None, repeat_sd: float | None = None) -> NoiseModel:
+                   differences=None) -> NoiseModel:
     """Sensor noise of a reading, honest for low-passed noise: SD, corner, correlation length.
 
     The Savitzky–Golay residual of :func:`noise_residual` takes the slow part of a
     low-passed noise for signal. The noise is modelled as white noise through a
     2nd-order low-pass of corner f_c (white: no corner); f_c is fitted to the
     autocorrelation of noise-only pieces (:func:`fit_noise_corner`): the
-    ``differences`` between repetitions at the same angle when given (the torque
-    cancels, the noise stays; the bias of each piece's removed level allowed for),
-    else the reading's residual over the stretches that keep the full window
-    (rests, slow movements). Each sample's residual is then divided by the square
+    reading's residual over the stretches that keep the full window (rests, slow
+    movements), and from the ``differences`` between repetitions at the same angle
+    when given (the torque cancels, the noise stays; the bias of each piece's
+    removed level allowed for): the higher of the two corners, since what differs
+    between repetitions and the torque curve a smooth keeps can only make a noise
+    look more correlated. Each sample's residual is then divided by the square
     root of the fraction of the noise its window leaves (:func:`residual_fraction`)
     instead of the white-noise 1 − h₀. When the shortest window cannot see the
     corner (it would keep under :data:`MIN_RESIDUAL_FRACTION` of the noise), the
@@ -566,10 +568,6 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     differences : sequence of ndarray, optional
         Differences between repetitions (e.g.
         ``isocorrect.diagnose.noise.NoiseFloor.extra["differences"]``).
-    repeat_sd : float, optional
-        The noise SD those differences give (√(mean d²/2)): an upper bound (they also
-        hold whatever differs between the repetitions), so the estimate never exceeds it.
-
     Returns
     -------
     NoiseModel
@@ -581,10 +579,13 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
         return NoiseModel(float("nan"), note="too few samples")
     z, keep, ws, choice = res
     longest = max((np.size(d) for d in differences), default=0) if differences else 0
-    if longest >= 2 * ws[0]:
-        corner, source = fit_noise_corner(differences, None), "+repetitions"
-    else:
-        corner, source = _corner_from_reading(np.asarray(torque_nm, float), ws, choice, order), ""
+    corner, source = _corner_from_reading(np.asarray(torque_nm, float), ws, choice, order), ""
+    if longest >= 2 * ws[0] and corner is not None:
+        # what differs between repetitions (the subject) and the torque curve a smooth keeps
+        # can only make a noise look more correlated: the less correlated of the two
+        by_reps = fit_noise_corner(differences, None)
+        if by_reps is None or by_reps > corner:
+            corner, source = by_reps, "+repetitions"
     corner, low = _trusted_corner(corner, ws, order, MIN_RESIDUAL_FRACTION_REPEATS if source
                                   else MIN_RESIDUAL_FRACTION)
     scale = np.ones(z.size)
@@ -598,15 +599,12 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     # (slow movements as well as rests) when they are a quarter of the run
     use = longest if corner is not None and longest.sum() >= 0.25 * keep.sum() else keep
     sd = robust_sd((z * scale)[use])
-    capped = repeat_sd is not None and math.isfinite(repeat_sd) and sd > repeat_sd
-    if capped:  # differences between repetitions hold the noise and what differs: the most
-        sd = float(repeat_sd)
     fc_hz = None if corner is None else corner * fs_hz
     words = ("white" if fc_hz is None else f"low-passed near {fc_hz:.3g} Hz")
     note = (f"sensor noise {words} (correlation from "
             + ("differences between repetitions" if source else "the residual itself") + ")"
             + ("; correlated beyond what the smooth can see: a lower bound" if low else "")
-            + ("; no more than the differences between repetitions allow" if capped else ""))
+            )
     return NoiseModel(sd, fc_hz, corner_correlation_samples(corner),
                       "smooth-residual" + source, low, note)
 
