@@ -126,11 +126,8 @@ def choose_method(sessions: Sequence) -> tuple[str, str]:
 
 
 def noise_floor(values: np.ndarray, time_s: np.ndarray, run: np.ndarray) -> float:
-    """The sensor noise of ``values`` per run, pooled by sample count (module docstring).
-
-    Each run's is :func:`isocorrect.signal.noise.estimate_noise` (a 0.2 s quadratic
-    Savitzky–Golay residual, corrected for a low-passed noise).
-    """
+    """The sensor noise of ``values`` per run (:func:`isocorrect.signal.noise.estimate_noise`,
+    a 0.2 s quadratic smooth), pooled by sample count (module docstring)."""
     num, den = 0.0, 0
     for k in np.unique(run):
         sel = run == k

@@ -253,12 +253,8 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
     samples where the torque changes faster than the smooth can follow; the
     neighbourhoods of jumps (|r| > 4 σ̂) are left out, twice.
 
-    With the arm's speed, the window is shortened, except at rest, so that it
-    spans at most ``arc_deg`` (25°) of rotation at the top speed near each sample
-    (:func:`noise_window`, :func:`noise_residual`):
-    a window fixed in time fills with a torque–angle curve the cubic cannot follow
-    at high speed (0.25 s at 300 °/s is 75°), and its residual is taken for noise
-    (a noise-free 300 °/s session read as 3 N·m, 0.5 N·m of white noise as 1.3).
+    With the arm's speed, the window is shortened except at rest, to span at most
+    ``arc_deg`` (25°) at the top speed near each sample (:func:`noise_residual`).
 
     Parameters
     ----------
@@ -341,18 +337,8 @@ def _family_acf() -> np.ndarray:
 
 
 def noise_family_acf(corner_frac: float | None, max_lag: int) -> np.ndarray:
-    """Autocorrelation ρ_0..ρ_max_lag of the noise family at one corner of the grid.
-
-    Parameters
-    ----------
-    corner_frac : float or None
-        Corner / sampling rate (nearest of :data:`CORNER_GRID`); None: white.
-    max_lag : int
-
-    Returns
-    -------
-    ndarray
-    """
+    """Autocorrelation ρ_0..ρ_max_lag of the noise family at the grid corner nearest
+    ``corner_frac`` (corner / sampling rate; None: white)."""
     fam = _family_acf()
     row = 0 if corner_frac is None else 1 + int(np.argmin(np.abs(np.log(CORNER_GRID)
                                                                     - math.log(corner_frac))))
@@ -378,21 +364,9 @@ def _residual_covariances(window: int, order: int, max_lag: int) -> np.ndarray:
 
 
 def residual_fraction(window: int, order: int, corner_frac: float | None) -> float:
-    """Fraction of a noise's variance left in its Savitzky–Golay residual.
-
-    1 − 2 s·ρ + sᵀ R s for the centre weights s, R the family's correlation at
-    ``corner_frac`` (white: 1 − h₀).
-
-    Parameters
-    ----------
-    window, order : int
-        The smooth.
-    corner_frac : float or None
-        Corner / sampling rate; None: white.
-
-    Returns
-    -------
-    float
+    """Fraction of a noise's variance left in its Savitzky–Golay residual (``window``,
+    ``order``): 1 − 2 s·ρ + sᵀ R s for the centre weights s, R the family's correlation at
+    ``corner_frac`` (corner / sampling rate; None: white, 1 − h₀).
     """
     h = -savgol_centre_weights(window, order)
     h[window // 2] += 1.0
@@ -483,11 +457,9 @@ class NoiseModel:
     tau_samples : float
         Integrated correlation length, samples (1: white).
     method : str
-        ``smooth-residual`` or ``fit-residual``; ``+repetitions`` when the
-        correlation came from differences between repetitions.
+        ``smooth-residual``, ``+repetitions`` when the corner came from them.
     lower_bound : bool
-        True when the noise is correlated beyond what the smooth can see: the SD
-        may be higher.
+        The noise is correlated beyond what the smooth can see: the SD may be higher.
     note : str
     """
 
