@@ -320,58 +320,33 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
     sessions : sequence of :class:`~isocorrect.io.session.Session`
         Calibration runs, model frame; pooled into one fit.
     method : {"auto", "reference", "limb-angle", "gravity"}
-    arm_length_m : float
-        Axis-to-pad distance l_e, m (for d = E·l_e).
-    loss : {"linear", "soft_l1", "huber", "cauchy"}
-        Robust losses down-weight outliers (residual scale ``f_scale``,
-        default 3 × the noise floor).
-    min_reference_nm : float, optional
-        Reference method: samples with |C_ref| below it are not used
-        (default :func:`default_min_reference`).
-    uncertainty : {"ess", "bootstrap"}
-        Effective-sample-size covariance or moving-block bootstrap.
-    n_boot, seed : int
-        Bootstrap replicates and random seed.
-    fit_zero : bool
-        Limb-angle method: also fit a constant zero offset of the β channel.
-    n_phi_starts : int
-        Extra starts on a ring of φ values.
-    max_nfev : int, optional
-        Evaluation budget per start.
-    limb_mass_kg, limb_com_m : float, optional
-        Reference method: the limb on the pad (mass, kg; joint centre to its
-        centre of mass, m). The fit is then the forward model offset+gravity
-        with m·g·l_G held, ``R = V·(C_ref − m g l_G cos β) − G_erg(α)``, so the
-        gravity residual follows E and φ (:func:`~isocorrect.calibrate.problems.reading_with_gravity`).
-        Without them the weight is not modelled, and the estimate says how far an
-        example limb (:data:`EXAMPLE_LIMB`) would move E and φ.
-    gravity_model : {"none", "perfect", "weigh"}, optional
-        The ergometer's gravity model in the runs. Default: ``none`` when every
-        run says it is not gravity-corrected, else ``perfect`` (as ``apply``);
-        ``weigh`` when only ``weigh_angle_deg`` is given. The gravity method
-        needs ``none`` (a sweep with the correction off).
-    weigh_angle_deg : float, optional
-        Arm angle of the ergometer's one-angle weighing (``weigh``), model frame.
-    fit_mgl : bool
-        Reference method: fit m·g·l_G as a third parameter (start: the limb
-        given, else the example limb). Identifiable only when the gravity term
-        does not mimic the offset term: several torque levels, or a wide range.
+    arm_length_m, loss, f_scale, min_reference_nm, uncertainty, n_boot, seed
+        l_e (m, d = E·l_e); ``linear``/``soft_l1``/``huber``/``cauchy`` with the scale
+        (default 3 × the noise floor); |C_ref| threshold (:func:`default_min_reference`);
+        ``ess`` or ``bootstrap`` (moving blocks) with its replicates and seed.
+    fit_zero, n_phi_starts, max_nfev
+        Limb-angle: fit the β channel's zero; extra φ starts; evaluations per start.
+    limb_mass_kg, limb_com_m, gravity_model, weigh_angle_deg, fit_mgl
+        Reference method: the limb on the pad (kg, m) held in the forward model
+        offset+gravity; the ergometer's gravity model (``none``/``perfect``/``weigh``,
+        :func:`~isocorrect.calibrate.checks.resolve_gravity`); ``fit_mgl`` fits m·g·l_G.
+        Without a limb, the estimate says how far :data:`EXAMPLE_LIMB` would move E and φ.
 
     Returns
     -------
     OffsetEstimate
-        Check :attr:`OffsetEstimate.problems`: non-empty means E and φ are not
-        identifiable from these runs (the CLI then refuses to write a file).
+        ``problems`` non-empty: E and φ not identifiable (the CLI writes no file). The
+        residual's shape: :func:`~isocorrect.calibrate.checks.shape_checks`.
 
     Raises
     ------
     InputError
         Missing channel, constant angle, too few usable samples.
     FitError
-        The fit did not converge, or ran to the bound E → 1.
+        No convergence, or the bound E → 1.
     UsageError
-        Unknown method, loss or uncertainty option; a limb mass without its
-        centre of mass; a gravity model the method cannot use.
+        Unknown option; a limb mass without its centre of mass; a gravity model the method
+        cannot use.
     """
     from isocorrect.calibrate.identify import check, plausibility_warnings
 
@@ -389,25 +364,14 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
     where = data.names[0] if len(data.names) == 1 else f"{len(data.names)} runs"
     ok, thr = _usable(data, sessions, method, min_reference_nm, where, notes, warnings)
     a, run = data.alpha_rad[ok], data.run[ok]
-    gterm = None
-    if method == "reference" and (limb_mass_kg is not None or fit_mgl):
-        mass, com = ((limb_mass_kg, limb_com_m) if limb_mass_kg is not None else EXAMPLE_LIMB)
-        gterm = M.GravityTerm(mgl_nm=float(mass * G * com), model=grav_model,
-                              weigh_angle_rad=math.radians(weigh_angle_deg or 0.0), fit=fit_mgl)
+    gterm = _gravity_term(method, grav_model, limb_mass_kg, limb_com_m, weigh_angle_deg, fit_mgl)
     prob, obs_for_floor = _problem(data, ok, method, fit_zero, gterm, where)
     scale = 1.0 if method != "limb-angle" else 180 / math.pi
     floor = noise_floor(obs_for_floor, data.time_s[ok], run) * scale
     fs = f_scale if f_scale is not None else (3 * floor / scale if floor > 0 else 1.0)
     starts = prob.starts(n_phi_starts)
-    sol = M.solve(prob, starts, loss=loss, f_scale=fs, max_nfev=max_nfev)
-    x = sol.x
-    if x[0] >= M.E_FAIL:
-        raise FitError(f"the {method} fit ran to the bound E → 1 (E = {x[0]:.3f}: the joint "
-                       "centre at the pad): the data do not follow the offset model; check the "
-                       "reference torque's units and sign and the angle frame", path=where)
-    # the floor from the fit's residual: the torque curve (ramps, holds) is gone from it and
-    # what is left of a misfit is smooth, so the smooth takes it and leaves the noise
-    floor = noise_floor(prob.residual(x), data.time_s[ok], run) * scale
+    x = (sol := _solve(prob, starts, loss, fs, max_nfev, where)).x
+    floor = noise_floor(prob.residual(x), data.time_s[ok], run) * scale  # (module docstring)
     cov_full, n_eff, blocks = _covariance(prob, x, run, uncertainty, n_boot, seed, loss, fs,
                                           warnings)
     est = _estimate(prob, x, cov_full, n_eff, blocks, method, arm_length_m, a, run, scale,
@@ -415,16 +379,41 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
                     data)
     _limb_results(est, data, ok, x, cov_full, gterm, grav_model, limb_mass_kg, limb_com_m,
                   weigh_angle_deg, fit_zero)
-    ref_for_check = data.reference_nm[ok] if method == "reference" else None
-    est.problems, more = check(est, ref_for_check, a, _moving(data, ok))
+    est.problems, more = check(est, data.reference_nm[ok] if method == "reference" else None, a,
+                               _moving(data, ok))
     est.warnings.extend(more)
-    if method == "reference" and gterm is None:
+    _fit_checks(est, prob, x, run, gterm, loss, fs, grav_model, weigh_angle_deg, a)
+    return est
+
+
+def _gravity_term(method, grav_model, limb_mass_kg, limb_com_m, weigh_angle_deg,
+                  fit_mgl) -> M.GravityTerm | None:
+    """The limb's weight in a reference fit (given, or fitted from the example limb)."""
+    if method != "reference" or (limb_mass_kg is None and not fit_mgl):
+        return None
+    mass, com = (limb_mass_kg, limb_com_m) if limb_mass_kg is not None else EXAMPLE_LIMB
+    return M.GravityTerm(mgl_nm=float(mass * G * com), model=grav_model,
+                         weigh_angle_rad=math.radians(weigh_angle_deg or 0.0), fit=fit_mgl)
+
+
+def _solve(prob, starts, loss, fs, max_nfev, where) -> M.Solution:
+    """The fit from every start; FitError when it ran to the bound E → 1."""
+    sol = M.solve(prob, starts, loss=loss, f_scale=fs, max_nfev=max_nfev)
+    if sol.x[0] >= M.E_FAIL:
+        raise FitError(f"the {prob.method} fit ran to the bound E → 1 (E = {sol.x[0]:.3f}: the "
+                       "joint centre at the pad): the data do not follow the offset model; check "
+                       "the reference torque's units and sign and the angle frame", path=where)
+    return sol
+
+
+def _fit_checks(est, prob, x, run, gterm, loss, fs, grav_model, weigh_angle_deg, a) -> None:
+    """The limb's weight (unmodelled, or m·g·l_G fitted) and the residual's shape."""
+    if est.method == "reference" and gterm is None:
         gravity_hint(est, prob, run, loss, fs, grav_model, weigh_angle_deg)
     if gterm is not None and gterm.fit:
         mgl_checks(est)
     if gterm is None and not est.gravity.get("residual_looks_like_gravity"):
         shape_checks(est, prob, x, run, loss=loss, f_scale=fs, alpha_rad=a)
-    return est
 
 
 def _check_options(method, loss, uncertainty, arm_length_m) -> None:
