@@ -167,10 +167,10 @@ def session_noise(r, fs, kin, extra=None) -> NoiseModel:
         floor = estimate_noise_floor(r, kin.alpha_rad, alpha_dot_rad_s=kin.alpha_dot_rad_s,
                                      time_s=kin.time_s, condition=ex.get("set"),
                                      rep=ex.get("rep"), method="repeat")
-        diffs = floor.extra.get("differences")
+        diffs, rep_sd = floor.extra.get("differences"), floor.sd_nm
     except InputError:
-        diffs = None
-    return estimate_noise(r, fs, speed_dps=v, differences=diffs)
+        diffs, rep_sd = None, None
+    return estimate_noise(r, fs, speed_dps=v, differences=diffs, repeat_sd=rep_sd)
 
 
 def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs, extra=None) -> _Evaluated:

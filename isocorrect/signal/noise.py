@@ -511,7 +511,7 @@ def _corner_from_reading(r: np.ndarray, ws, choice: np.ndarray, order: int) -> f
 
 def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
                    speed_dps=None, arc_deg: float = NOISE_ARC_DEG,
-                   differences=None) -> NoiseModel:
+                   differences=None, repeat_sd: float | None = None) -> NoiseModel:
     """Sensor noise of a reading, honest for low-passed noise: SD, corner, correlation length.
 
     The Savitzky–Golay residual of :func:`noise_residual` takes the slow part of a
@@ -540,6 +540,9 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     differences : sequence of ndarray, optional
         Differences between repetitions (e.g.
         ``isocorrect.diagnose.noise.NoiseFloor.extra["differences"]``).
+    repeat_sd : float, optional
+        The SD those differences give, √(mean d²/2): an upper bound (they also hold what
+        differs between the repetitions), so the estimate never exceeds it.
     Returns
     -------
     NoiseModel
@@ -571,12 +574,15 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     # (slow movements as well as rests) when they are a quarter of the run
     use = longest if corner is not None and longest.sum() >= 0.25 * keep.sum() else keep
     sd = robust_sd((z * scale)[use])
+    capped = repeat_sd is not None and math.isfinite(repeat_sd) and sd > repeat_sd
+    if capped:  # differences between repetitions hold the noise and what differs: the most
+        sd = float(repeat_sd)
     fc_hz = None if corner is None else corner * fs_hz
     words = ("white" if fc_hz is None else f"low-passed near {fc_hz:.3g} Hz")
     note = (f"sensor noise {words} (correlation from "
             + ("differences between repetitions" if source else "the residual itself") + ")"
             + ("; correlated beyond what the smooth can see: a lower bound" if low else "")
-            )
+            + ("; no more than the differences between repetitions allow" if capped else ""))
     return NoiseModel(sd, fc_hz, corner_correlation_samples(corner),
                       "smooth-residual" + source, low, note)
 
