@@ -18,10 +18,9 @@ MAX_FUNCTION_LINES = 80
 # Modules and functions still over the limits, or importing the project's own modules inside
 # functions. The lists may only shrink: a test below fails when an entry is no longer needed,
 # so the next change that fixes one removes it here.
-LONG_MODULES = {"isocorrect.calibrate.estimate"}
+LONG_MODULES = set()
 LONG_FUNCTIONS = {
-    "isocorrect.calibrate.estimate.estimate_offset", "isocorrect.diagnose.noise._repeat",
-    "isocorrect.diagnose.signatures.describe_residual",
+    "isocorrect.diagnose.noise._repeat", "isocorrect.diagnose.signatures.describe_residual",
 }
 LAZY_IMPORTERS = {
     "isocorrect.calibrate.estimate", "isocorrect.diagnose.compare", "isocorrect.diagnose.plots",
@@ -194,7 +193,7 @@ OPTION = re.compile(r"(?<!var\()(?<![\w`-])--[a-z][a-z0-9-]*(?![\w:(-])")
 # parameters (in backticks, ``fs_hz``) and the command line words them as its options.
 FLAG_NAMING_MODULES = {
     "isocorrect.batch", "isocorrect.batch_dask", "isocorrect.batch_safety",
-    "isocorrect.calibrate.estimate", "isocorrect.calibrate.identify",
+    "isocorrect.calibrate.checks", "isocorrect.calibrate.estimate", "isocorrect.calibrate.identify",
     "isocorrect.calibrate.problems", "isocorrect.correct.gravity", "isocorrect.correct.pipeline",
     "isocorrect.correct.plausibility", "isocorrect.correct.result", "isocorrect.diagnose.compare",
     "isocorrect.diagnose.report", "isocorrect.effects.strap", "isocorrect.io.gravity_table",

@@ -257,7 +257,7 @@ def acceleration_variance(model, kin, reading_nm, corrected_nm):
         Variance, N·m², per sample; 0.0 when no effect uses α̈ or α̈ is exact.
     """
     sd = getattr(kin, "alpha_ddot_sd_rad_s2", None)
-    uses = has_role(model, "acceleration") or any(e.needs_acceleration for e in model.effects)
+    uses = model.needs_acceleration
     if sd is None or not uses or not np.any(sd > 0):
         return 0.0
     h = ACCEL_STEP_RAD_S2

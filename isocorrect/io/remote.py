@@ -269,7 +269,7 @@ class Staging:
         fs, path = open_url(url)
         as_dir = folder or url.endswith("/") or _isdir(fs, path)
         if folder and _isfile(fs, path):
-            raise UsageError(f"--out {shown_url(url)} is a file; a batch needs a folder")
+            raise UsageError(f"`out` {shown_url(url)} is a file; a batch needs a folder")
         local = self.root / "out" / str(k)
         if as_dir:
             self.outputs.append(_Root(url, fs, path, local))

@@ -3,16 +3,21 @@
 The one copy in isocorrect of the robust SD (1.4826 × MAD), the autocorrelation of a
 series and the effective number of independent samples it implies, and the estimate of
 a dynamometer's sensor noise from a recorded session (a Savitzky–Golay residual whose
-window follows the arm's speed). See ``docs/physics.md`` (error bounds) for the method.
+window follows the arm's speed), modelled as white noise through a 2nd-order low-pass
+whose corner is fitted (:func:`estimate_noise`, :class:`NoiseModel`): every command's
+noise SD and correlation length. See ``docs/uncertainty.md`` (sensor noise).
 """
 
 from __future__ import annotations
 
+import functools
 import math
+from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import butter, freqz
 
-from isocorrect.signal.smooth import running_max, savgol_residual
+from isocorrect.signal.smooth import running_max, savgol_centre_weights, savgol_residual
 
 
 def robust_sd(x: np.ndarray) -> float:
@@ -172,7 +177,7 @@ def _window_ladder(w_long: int, w_short: int) -> list[int]:
 
 
 def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
-                   speed_dps=None, arc_deg: float = NOISE_ARC_DEG):
+                   speed_dps=None, arc_deg: float = NOISE_ARC_DEG, with_windows: bool = False):
     """The normalised Savitzky–Golay residual :func:`estimate_noise_sd` works on.
 
     Per sample, the residual of the longest window, from the full ``window_s · fs``
@@ -191,7 +196,8 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     (z, keep, windows) or None
         ``z`` per sample (NaN at the ends no window covers), ``keep`` the samples used
         (covered, away from jumps), ``windows`` the windows used (samples). None when there
-        are fewer samples than :func:`noise_min_samples`.
+        are fewer samples than :func:`noise_min_samples`. With ``with_windows``, a
+        fourth item: per sample, the index into ``windows[::-1]`` of its window (−1: none).
     """
     r = np.asarray(torque_nm, dtype=float)
     need = noise_min_samples(fs_hz, window_s, order)
@@ -208,12 +214,13 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
         # fast movement get its short window too
         v_near = running_max(v, 2 * w0 + 1)
     z = np.full(r.size, np.nan)
+    choice = np.full(r.size, -1, dtype=np.int8)
     if len(ws) == 1:
         res, h0 = savgol_residual(r, w0, order)
         z[w0 // 2: w0 // 2 + res.size] = res / math.sqrt(max(1.0 - h0, 1e-12))
+        choice[w0 // 2: w0 // 2 + res.size] = 0
     else:
         # which window each sample takes (-1: none covers it), then each residual only there
-        choice = np.full(r.size, -1, dtype=np.int8)
         for j, w in enumerate(ws[::-1]):  # shortest first, replaced by longer ones where allowed
             half = w // 2
             n_valid = r.size - w + 1
@@ -233,7 +240,7 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
                 res, h0 = savgol_residual(r, w, order, r_fft)
                 z[w // 2: r.size - w // 2][sel] = res[sel] / math.sqrt(max(1.0 - h0, 1e-12))
     _, keep = _robust_sd_without_jumps(z, np.isfinite(z), w_top)
-    return z, keep, ws
+    return (z, keep, ws, choice) if with_windows else (z, keep, ws)
 
 
 def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
@@ -246,12 +253,8 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
     samples where the torque changes faster than the smooth can follow; the
     neighbourhoods of jumps (|r| > 4 σ̂) are left out, twice.
 
-    With the arm's speed, the window is shortened, except at rest, so that it
-    spans at most ``arc_deg`` (25°) of rotation at the top speed near each sample
-    (:func:`noise_window`, :func:`noise_residual`):
-    a window fixed in time fills with a torque–angle curve the cubic cannot follow
-    at high speed (0.25 s at 300 °/s is 75°), and its residual is taken for noise
-    (a noise-free 300 °/s session read as 3 N·m, 0.5 N·m of white noise as 1.3).
+    With the arm's speed, the window is shortened except at rest, to span at most
+    ``arc_deg`` (25°) at the top speed near each sample (:func:`noise_residual`).
 
     Parameters
     ----------
@@ -276,83 +279,316 @@ def estimate_noise_sd(torque_nm, fs_hz: float, window_s: float = 0.25, order: in
 
     Notes
     -----
-    Noise low-passed by the ergometer below about 2/window Hz is partly taken
-    as signal and underestimated, the more the shorter the window: for noise
-    filtered at 20 Hz and sampled at 100 Hz, by about 2 %, −2 %, 5 % and 21 %
-    at 60, 120, 180 and 300 °/s (short simulated sessions, 3 repetitions); at
-    11 Hz and 256 Hz by 13 %, 13 %, 25 % and 56 %. White noise reads up to about
-    10 % high there (a little of the torque curve taken for noise). Give the
-    noise SD when it is known.
+    The SD of :func:`estimate_noise`: a noise low-passed by the ergometer is partly
+    taken as signal by the smooth, and that part is put back from its fitted corner.
+    Give the noise SD when it is known.
     """
-    res = noise_residual(torque_nm, fs_hz, window_s, order, speed_dps=speed_dps,
-                         arc_deg=arc_deg)
-    if res is None:
-        return float("nan")
-    z, keep, _ = res
     # every sample counts, the fast ones too: a machine's noise while it moves (motor,
     # gears) may exceed its noise at rest, so rests alone could read it low
-    return robust_sd(z[keep])
-
-
-#: For its autocorrelation, the noise residual's window spans at least this many
-#: correlation lengths (a shorter one takes the slow part of a low-passed noise for signal).
-NOISE_CORRELATION_WINDOWS = 8.0
-#: ... up to this window (s).
-NOISE_CORRELATION_MAX_WINDOW_S = 1.0
+    return estimate_noise(torque_nm, fs_hz, window_s, order, speed_dps=speed_dps,
+                          arc_deg=arc_deg).sd_nm
 
 
 def noise_correlation_samples(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3,
                               *, speed_dps=None, arc_deg: float = NOISE_ARC_DEG) -> float:
-    """Integrated correlation length of the sensor noise, samples.
+    """Integrated correlation length τ = 1 + 2 Σ_k ρ_k of the sensor noise, samples.
 
-    τ = 1 + 2 Σ_k ρ_k, the autocorrelation ρ_k of the Savitzky–Golay residual
-    R − SG(R) (:func:`noise_window`; samples beyond 4 robust SDs, jumps the smooth
-    cannot follow, set to zero) summed while it stays positive (initial positive
-    sequence, :func:`effective_sample_size`). The smooth
-    removes the noise's slowest part with the signal; while τ exceeds 1/8 of the
-    window (:data:`NOISE_CORRELATION_WINDOWS`), the window is doubled, up to
-    :data:`NOISE_CORRELATION_MAX_WINDOW_S` = 1 s (or a quarter of the session).
-
-    The sum of a noise over m samples with weights a_i has the variance
-    σ² Σ_ij a_i a_j ρ_|i−j| ≈ σ² τ Σ a_i² when the a_i change slowly over the
-    correlation length: τ = 1 for white noise, about 2.7 for noise low-passed
-    (2nd-order Butterworth) at 20 Hz and sampled at 100 Hz, 11 for 11 Hz at
-    256 Hz.
+    τ of the noise model :func:`estimate_noise` fits to the reading (a 2nd-order
+    low-passed white noise): 1 for white noise, about 2.5 for noise low-passed at
+    20 Hz and sampled at 100 Hz, 9.5 at 5 Hz. The sum of a noise over m samples with
+    slowly changing weights a_i has the variance ≈ σ² τ Σ a_i².
 
     Returns
     -------
     float
         τ ≥ 1; 1 when the session is too short (fewer than
         :func:`noise_min_samples`) or has no sampling rate.
-
-    Notes
-    -----
-    Noise low-passed near or below the smooth's own cut-off (about 5 Hz for
-    0.25 s) still reads short: for noise filtered at 5 Hz about 60 % of τ at
-    100 Hz and 65 % at 256 Hz.
-
-    References
-    ----------
-    Geyer, C. J. (1992). Practical Markov chain Monte Carlo. Statist. Sci. 7, 473–483.
     """
-    r = np.asarray(torque_nm, dtype=float)
-    need = noise_min_samples(fs_hz, window_s, order)
-    if need is None or r.size < need:
-        return 1.0
-    w = noise_window(fs_hz, window_s, order, speed_dps=speed_dps, arc_deg=arc_deg)
-    w_max = max(w, min(int(NOISE_CORRELATION_MAX_WINDOW_S * fs_hz), r.size // 4) | 1)
-    while True:
-        res, _ = savgol_residual(r, w, order)
+    return estimate_noise(torque_nm, fs_hz, window_s, order, speed_dps=speed_dps,
+                          arc_deg=arc_deg).tau_samples
+
+
+# -- the noise model: low-passed white noise, its corner fitted, the smoother corrected --
+
+#: Corners of the noise family, fractions of the sampling rate (white noise above the
+#: largest): 2nd-order Butterworth low-passed white noise, as ergometers filter.
+CORNER_GRID = tuple(float(f) for f in np.geomspace(0.4, 0.004, 128))
+#: Lags of the family's autocorrelation kept, samples.
+_FAMILY_LAGS = 4096
+#: A smoother must leave at least this fraction of the noise's variance in its residual
+#: for the correction to be trusted (beyond it the corner is not seen by the window) ...
+MIN_RESIDUAL_FRACTION = 0.1
+#: ... or this fraction when the corner comes from differences between repetitions.
+MIN_RESIDUAL_FRACTION_REPEATS = 0.04
+
+
+@functools.lru_cache(maxsize=1)
+def _family_acf() -> np.ndarray:
+    """ρ_k of every corner of :data:`CORNER_GRID` (rows), lags 0.._FAMILY_LAGS; row 0 white."""
+    nfft = 1 << 16
+    omega = np.linspace(0.0, math.pi, nfft // 2 + 1)
+    rows = [np.eye(1, _FAMILY_LAGS + 1)[0]]
+    for fc in CORNER_GRID:
+        b, a = butter(2, 2.0 * fc)
+        _, h = freqz(b, a, worN=omega)
+        acf = np.fft.irfft(np.abs(h) ** 2, nfft)[: _FAMILY_LAGS + 1]
+        rows.append(acf / acf[0])
+    return np.array(rows)
+
+
+def noise_family_acf(corner_frac: float | None, max_lag: int) -> np.ndarray:
+    """Autocorrelation ρ_0..ρ_max_lag of the noise family at the grid corner nearest
+    ``corner_frac`` (corner / sampling rate; None: white)."""
+    fam = _family_acf()
+    row = 0 if corner_frac is None else 1 + int(np.argmin(np.abs(np.log(CORNER_GRID)
+                                                                    - math.log(corner_frac))))
+    out = np.zeros(max_lag + 1)
+    m = min(max_lag, _FAMILY_LAGS)
+    out[: m + 1] = fam[row, : m + 1]
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def _residual_covariances(window: int, order: int, max_lag: int) -> np.ndarray:
+    """Covariance of the Savitzky–Golay residual R − SG(R) of unit noise, lags
+    0..max_lag, for every member of the family (rows as :func:`_family_acf`)."""
+    h = -savgol_centre_weights(window, order)
+    h[window // 2] += 1.0
+    a = np.correlate(h, h, "full")  # lags −(w−1)..(w−1)
+    lags = np.arange(-(window - 1), window)
+    fam = _family_acf()
+    out = np.empty((fam.shape[0], max_lag + 1))
+    for m in range(max_lag + 1):  # one lag at a time: memory stays O(family × window)
+        out[:, m] = fam[:, np.minimum(np.abs(m - lags), _FAMILY_LAGS)] @ a
+    return out
+
+
+def residual_fraction(window: int, order: int, corner_frac: float | None) -> float:
+    """Fraction of a noise's variance left in its Savitzky–Golay residual (``window``,
+    ``order``): 1 − 2 s·ρ + sᵀ R s for the centre weights s, R the family's correlation at
+    ``corner_frac`` (corner / sampling rate; None: white, 1 − h₀).
+    """
+    h = -savgol_centre_weights(window, order)
+    h[window // 2] += 1.0
+    a = np.correlate(h, h, "full")
+    rho = noise_family_acf(corner_frac, window)
+    return float(a @ rho[np.abs(np.arange(-(window - 1), window))])
+
+
+def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None:
+    """The noise family's corner whose smoother residual has the observed autocorrelation.
+
+    Each piece (a noise-only series: differences between repetitions, or a fit
+    residual) is reduced to its Savitzky–Golay residual (``window``, ``order``);
+    samples beyond 4 robust SDs are set to zero; the pieces' autocorrelation
+    (lags 1..window/2, length-weighted) is matched in least squares to the one each
+    corner predicts for that residual.
+
+    Parameters
+    ----------
+    pieces : sequence of ndarray
+    window : int or None
+        Odd; pieces shorter than two windows are not used. None: the pieces as they
+        are (their median removed), matched to the family's own autocorrelation.
+    order : int
+
+    Returns
+    -------
+    float or None
+        Corner / sampling rate; None for white noise or when no piece is long enough.
+    """
+    raw = window is None
+    if raw:
+        longest = max((np.size(p) for p in pieces), default=0)
+        max_lag, window = max(2, longest // 4), 1
+    else:
+        max_lag = max(2, window // 2)
+    acc = np.zeros(max_lag + 1)
+    wsum = wsq = 0.0
+    for p in pieces:
+        p = np.asarray(p, float)
+        p = p[np.isfinite(p)]
+        if p.size < 2 * window or p.size < 8:
+            continue
+        res = p if raw else savgol_residual(p, window, order)[0]
         res = res - np.median(res)
         sd = robust_sd(res)
+        if not sd > 0:
+            continue
         res = np.where(np.abs(res) > 4.0 * sd, 0.0, res)
-        tau = res.size / effective_sample_size(res) if sd > 0 else 1.0
-        if NOISE_CORRELATION_WINDOWS * tau <= w or 2 * w + 1 > w_max:
-            return float(max(tau, 1.0))
-        w = 2 * w + 1
+        a = autocorrelation(res, min(max_lag, res.size // 4))
+        acc[: a.size] += a * res.size
+        wsum += res.size
+        wsq += float(res.size) ** 2
+    if wsum == 0:
+        return None
+    observed = acc / wsum
+    if raw:  # the family's own autocorrelation, less the bias of each piece's level
+        # removed: E ρ̂_k ≈ (ρ_k − τ/n)/(1 − τ/n) for a piece of n samples
+        fam = _family_acf()
+        tau = np.maximum(2.0 * fam.sum(axis=1) - 1.0, 1.0)[:, None]
+        frac = np.minimum(tau / (wsq / wsum), 0.9)
+        pred = (fam[:, 1: max_lag + 1] - frac) / (1.0 - frac)
+    else:
+        cov = _residual_covariances(window, order, max_lag)
+        pred = cov[:, 1:] / cov[:, :1]
+    best = int(np.argmin(np.sum((pred - observed[1:]) ** 2, axis=1)))
+    return None if best == 0 else CORNER_GRID[best - 1]
+
+
+def corner_correlation_samples(corner_frac: float | None) -> float:
+    """Integrated correlation length τ = Σ_k ρ_k over all lags of the family, samples."""
+    if corner_frac is None:
+        return 1.0
+    rho = noise_family_acf(corner_frac, _FAMILY_LAGS)
+    return float(max(1.0, 2.0 * rho.sum() - 1.0))
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """The sensor noise of a run as every command uses it.
+
+    Attributes
+    ----------
+    sd_nm : float
+        SD of the noise, N·m (or the unit of the series); NaN when it cannot be estimated.
+    corner_hz : float or None
+        Corner of the 2nd-order low-pass the noise follows; None: white.
+    tau_samples : float
+        Integrated correlation length, samples (1: white).
+    method : str
+        ``smooth-residual``, ``+repetitions`` when the corner came from them.
+    lower_bound : bool
+        The noise is correlated beyond what the smooth can see: the SD may be higher.
+    note : str
+    """
+
+    sd_nm: float
+    corner_hz: float | None = None
+    tau_samples: float = 1.0
+    method: str = "smooth-residual"
+    lower_bound: bool = False
+    note: str = ""
+
+    def n_eff(self, n: int) -> float:
+        """Effective number of independent samples among ``n``: n / τ, at least 1."""
+        return float(max(1.0, n / max(self.tau_samples, 1.0)))
+
+    def to_dict(self) -> dict:
+        """JSON-friendly record."""
+        return {"sd": self.sd_nm, "corner_hz": self.corner_hz, "tau_samples": self.tau_samples,
+                "method": self.method, "lower_bound": self.lower_bound, "note": self.note}
+
+
+def _trusted_corner(corner: float | None, windows, order: int,
+                    least: float = MIN_RESIDUAL_FRACTION) -> tuple[float | None, bool]:
+    """The corner, raised until every window leaves ``least`` of the noise in its
+    residual; True when it had to be raised (the estimate a lower bound)."""
+    if corner is None:
+        return None, False
+    w = min(windows)
+    if residual_fraction(w, order, corner) >= least:
+        return corner, False
+    for fc in sorted(c for c in CORNER_GRID if c > corner):
+        if residual_fraction(w, order, fc) >= least:
+            return fc, True
+    return None, True
+
+
+def _corner_from_reading(r: np.ndarray, ws, choice: np.ndarray, order: int) -> float | None:
+    """The noise's corner from the reading: over the stretches that keep the longest window
+    (rests, slow movements: the least torque curve in the residual) when they hold four
+    windows, else over the whole reading with the shortest window."""
+    w = ws[0]
+    slow = np.concatenate(([False], choice == len(ws) - 1, [False]))
+    edges = np.flatnonzero(np.diff(slow.astype(np.int8)))
+    pieces = [r[max(a - w // 2, 0): b + w // 2] for a, b in zip(edges[::2], edges[1::2])]
+    pieces = [p for p in pieces if p.size >= 2 * w]
+    if sum(p.size for p in pieces) >= 4 * w and len(ws) > 1:
+        return fit_noise_corner(pieces, w, order)
+    return fit_noise_corner([r], ws[-1], order)
+
+
+def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
+                   speed_dps=None, arc_deg: float = NOISE_ARC_DEG,
+                   differences=None, repeat_sd: float | None = None) -> NoiseModel:
+    """Sensor noise of a reading, honest for low-passed noise: SD, corner, correlation length.
+
+    The Savitzky–Golay residual of :func:`noise_residual` takes the slow part of a
+    low-passed noise for signal. The noise is modelled as white noise through a
+    2nd-order low-pass of corner f_c (white: no corner); f_c is fitted to the
+    autocorrelation of noise-only pieces (:func:`fit_noise_corner`): the
+    reading's residual over the stretches that keep the full window (rests, slow
+    movements), and from the ``differences`` between repetitions at the same angle
+    when given (the torque cancels, the noise stays; the bias of each piece's
+    removed level allowed for): the higher of the two corners, since what differs
+    between repetitions and the torque curve a smooth keeps can only make a noise
+    look more correlated. Each sample's residual is then divided by the square
+    root of the fraction of the noise its window leaves (:func:`residual_fraction`)
+    instead of the white-noise 1 − h₀. When the shortest window cannot see the
+    corner (it would keep under :data:`MIN_RESIDUAL_FRACTION` of the noise), the
+    corner is raised to one it can and the result is marked a lower bound.
+
+    Parameters
+    ----------
+    torque_nm : ndarray
+        Reading, N·m, in time order.
+    fs_hz : float
+        Sampling rate, Hz.
+    window_s, order, speed_dps, arc_deg
+        As :func:`estimate_noise_sd`.
+    differences : sequence of ndarray, optional
+        Differences between repetitions (e.g.
+        ``isocorrect.diagnose.noise.NoiseFloor.extra["differences"]``).
+    repeat_sd : float, optional
+        The SD those differences give, √(mean d²/2): an upper bound (they also hold what
+        differs between the repetitions), so the estimate never exceeds it.
+    Returns
+    -------
+    NoiseModel
+        ``sd_nm`` NaN when the run is shorter than :func:`noise_min_samples`.
+    """
+    res = noise_residual(torque_nm, fs_hz, window_s, order, speed_dps=speed_dps,
+                         arc_deg=arc_deg, with_windows=True)
+    if res is None:
+        return NoiseModel(float("nan"), note="too few samples")
+    z, keep, ws, choice = res
+    longest = max((np.size(d) for d in differences), default=0) if differences else 0
+    corner, source = _corner_from_reading(np.asarray(torque_nm, float), ws, choice, order), ""
+    if longest >= 2 * ws[0] and corner is not None:
+        # what differs between repetitions (the subject) and the torque curve a smooth keeps
+        # can only make a noise look more correlated: the less correlated of the two
+        by_reps = fit_noise_corner(differences, None)
+        if by_reps is None or by_reps > corner:
+            corner, source = by_reps, "+repetitions"
+    corner, low = _trusted_corner(corner, ws, order, MIN_RESIDUAL_FRACTION_REPEATS if source
+                                  else MIN_RESIDUAL_FRACTION)
+    scale = np.ones(z.size)
+    if corner is not None:
+        for j, w in enumerate(ws[::-1]):
+            h0 = float(savgol_centre_weights(w, order)[w // 2])
+            scale[choice == j] = math.sqrt((1.0 - h0) / residual_fraction(w, order, corner))
+    longest = keep & (choice == len(ws) - 1)
+    # the short windows of fast movements take a little of the torque curve, and the
+    # correction for a low-passed noise magnifies it: the longest window's samples
+    # (slow movements as well as rests) when they are a quarter of the run
+    use = longest if corner is not None and longest.sum() >= 0.25 * keep.sum() else keep
+    sd = robust_sd((z * scale)[use])
+    capped = repeat_sd is not None and math.isfinite(repeat_sd) and sd > repeat_sd
+    if capped:  # differences between repetitions hold the noise and what differs: the most
+        sd = float(repeat_sd)
+    fc_hz = None if corner is None else corner * fs_hz
+    words = ("white" if fc_hz is None else f"low-passed near {fc_hz:.3g} Hz")
+    note = (f"sensor noise {words} (correlation from "
+            + ("differences between repetitions" if source else "the residual itself") + ")"
+            + ("; correlated beyond what the smooth can see: a lower bound" if low else "")
+            + ("; no more than the differences between repetitions allow" if capped else ""))
+    return NoiseModel(sd, fc_hz, corner_correlation_samples(corner),
+                      "smooth-residual" + source, low, note)
 
 
 __all__ = ["robust_sd", "autocorrelation", "effective_sample_size", "estimate_noise_sd",
            "noise_residual", "noise_window", "noise_min_samples", "noise_correlation_samples",
-           "NOISE_ARC_DEG", "NOISE_STILL_DEG", "NOISE_CORRELATION_WINDOWS",
-           "NOISE_CORRELATION_MAX_WINDOW_S"]
+           "NOISE_ARC_DEG", "NOISE_STILL_DEG", "NoiseModel", "estimate_noise", "fit_noise_corner",
+           "residual_fraction", "noise_family_acf", "corner_correlation_samples", "CORNER_GRID",
+           "MIN_RESIDUAL_FRACTION", "MIN_RESIDUAL_FRACTION_REPEATS"]
