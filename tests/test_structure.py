@@ -19,13 +19,8 @@ MAX_FUNCTION_LINES = 80
 # functions. The lists may only shrink: a test below fails when an entry is no longer needed,
 # so the next change that fixes one removes it here.
 LONG_MODULES = set()
-LONG_FUNCTIONS = {
-    "isocorrect.diagnose.noise._repeat", "isocorrect.diagnose.signatures.describe_residual",
-}
-LAZY_IMPORTERS = {
-    "isocorrect.calibrate.estimate", "isocorrect.diagnose.compare", "isocorrect.diagnose.plots",
-    "isocorrect.diagnose.report", "isocorrect.diagnose.run",
-}
+LONG_FUNCTIONS: set[str] = set()
+LAZY_IMPORTERS: set[str] = set()
 
 
 def _modules() -> dict[str, Path]:

@@ -20,17 +20,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
 from isocorrect.calibrate import problems as M
-from isocorrect.calibrate.checks import (EXAMPLE_LIMB, GRAVITY_WORDS,  # noqa: F401 (re-exported)
-                                         check_gravity_options, gravity_hint, gravity_record,
-                                         mgl_checks, resolve_gravity, shape_checks,
-                                         unmodelled_gravity)
-from isocorrect.calibrate.schema import OffsetNumbers
+from isocorrect.calibrate.checks import (  # noqa: F401 (re-exported)
+    EXAMPLE_LIMB,
+    GRAVITY_WORDS,
+    check_gravity_options,
+    gravity_hint,
+    gravity_record,
+    mgl_checks,
+    resolve_gravity,
+    shape_checks,
+    unmodelled_gravity,
+)
+from isocorrect.calibrate.identify import check, plausibility_warnings
+from isocorrect.calibrate.schema import Calibration, OffsetNumbers
 from isocorrect.errors import FitError, InputError, UsageError
 from isocorrect.fit.covariance import Z95, block_bootstrap_covariance, ess_covariance
 from isocorrect.segment import motion_direction
@@ -256,8 +263,6 @@ class OffsetEstimate(OffsetNumbers):
 
     def to_calibration(self, provenance: dict[str, Any] | None = None):
         """The :class:`~isocorrect.calibrate.schema.Calibration` to write."""
-        from isocorrect.calibrate.schema import Calibration
-
         fit = {"residual_rms": self.residual_rms, "noise_floor": self.noise_floor,
                "residual_unit": self.residual_unit, "n_samples": self.n_samples,
                "n_eff": self.n_eff, "loss": self.loss, "starts": self.starts,
@@ -349,8 +354,6 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
         Unknown option; a limb mass without its centre of mass; a gravity model the method
         cannot use.
     """
-    from isocorrect.calibrate.identify import check, plausibility_warnings
-
     _check_options(method, loss, uncertainty, arm_length_m)
     notes: list[str] = []
     warnings: list[str] = plausibility_warnings(arm_length_m, limb_mass_kg, limb_com_m)

@@ -49,25 +49,17 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from isocorrect.diagnose.noise import NoiseFloor, estimate_noise_floor
+from isocorrect.diagnose.noise import REACH_FACTOR, NoiseFloor, at_noise_floor, estimate_noise_floor
 from isocorrect.diagnose.run import Run
+from isocorrect.diagnose.signatures import describe_residual
 from isocorrect.errors import InputError, ParameterError
+from isocorrect.fit.leastsq import FitResult, fit_model, information_criteria
 from isocorrect.model import Model
 from isocorrect.units import DEG
 
 #: Words for the direction labels.
 DIRECTION_WORDS = {"con": "concentric", "ecc": "eccentric", "iso": "isometric",
                    "passive": "passive", "rest": "at rest", "moving": "moving"}
-
-#: "Reaches the noise floor": RMS at most this many times the noise floor. The one
-#: threshold for compare, diagnose and the residual's signature.
-REACH_FACTOR = 1.1
-
-
-def at_noise_floor(rms_nm: float, floor_nm: float) -> bool:
-    """Whether a residual RMS reaches the noise floor: RMS ≤ REACH_FACTOR × floor."""
-    return bool(rms_nm <= REACH_FACTOR * floor_nm)
-
 
 def effect_free_parameters(effect) -> tuple[str, ...]:
     """Names of the parameters a fit frees for ``effect``: its ``free_parameters``."""
@@ -237,8 +229,6 @@ def fit_run(run: Run, model: Model, free: Sequence[str], *, n_eff: float | None 
     InputError
         If the run has no reference torque.
     """
-    from isocorrect.fit.leastsq import fit_model
-
     if run.reference_nm is None:
         raise InputError("the run has no reference torque (reference_torque_nm): compare needs "
                          "the true muscle torque, or use a limb-angle channel", path=run.source)
@@ -247,8 +237,6 @@ def fit_run(run: Run, model: Model, free: Sequence[str], *, n_eff: float | None 
     if starts is None and free:
         starts = fit_starts(run, model, free, previous)
     if not free:
-        from isocorrect.fit.leastsq import FitResult, information_criteria
-
         res = model.forward(run.kin, run.reference_nm) - run.reading_nm
         rss = float(np.dot(res, res))
         ne = float(n_eff or res.size)
@@ -524,8 +512,6 @@ def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
                      "without raising the error, so their values depend on the guess")
     sig = None
     if signature:
-        from isocorrect.diagnose.signatures import describe_residual
-
         sig = describe_residual(run, resid, noise, effects=fit.model.effects)
     return Comparison(model=fit.model, fit=fit, noise=noise, residual_nm=resid,
                       predicted_nm=resid + run.reading_nm, table=table, worst=worst,
@@ -537,8 +523,6 @@ def fit_limb_angle(run: Run, model: Model, fixed: Sequence[str] = ()) -> dict[st
 
     Returns a dict with the fitted model, values, 95 % bounds and the RMS in degrees.
     """
-    from isocorrect.fit.leastsq import fit_model
-
     if run.limb_angle_rad is None:
         raise InputError("the run has neither a reference torque nor a limb angle",
                          path=run.source)

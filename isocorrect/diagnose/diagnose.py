@@ -45,10 +45,18 @@ from typing import Any, Sequence
 import numpy as np
 
 from isocorrect import effects as _fx
-from isocorrect.diagnose.compare import (REACH_FACTOR, Comparison, at_noise_floor,
-                                         compare_model, fit_params, fit_run,
-                                         fit_starts, free_parameters, prepare_model,
-                                         whiteness)
+from isocorrect.diagnose.compare import (
+    REACH_FACTOR,
+    Comparison,
+    at_noise_floor,
+    compare_model,
+    fit_params,
+    fit_run,
+    fit_starts,
+    free_parameters,
+    prepare_model,
+    whiteness,
+)
 from isocorrect.diagnose.run import Run
 from isocorrect.diagnose.signatures import describe_residual
 from isocorrect.diagnose.weighing import equivalent_weigh_angles

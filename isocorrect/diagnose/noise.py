@@ -55,11 +55,20 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from isocorrect.signal.noise import autocorrelation, estimate_noise, noise_family_acf, robust_sd
-
 from isocorrect.errors import InputError
 from isocorrect.segment import motion_direction
 from isocorrect.signal.derivative import derivative
+from isocorrect.signal.noise import autocorrelation, estimate_noise, noise_family_acf, robust_sd
+
+#: "Reaches the noise floor": RMS at most this many times the noise floor. The one
+#: threshold for compare, diagnose and the residual's signature.
+REACH_FACTOR = 1.1
+
+
+def at_noise_floor(rms_nm: float, floor_nm: float) -> bool:
+    """Whether a residual RMS reaches the noise floor: RMS ≤ REACH_FACTOR × floor."""
+    return bool(rms_nm <= REACH_FACTOR * floor_nm)
+
 
 #: The smallest noise floor reported, N·m (numerical precision of a noise-free file).
 MIN_FLOOR_NM = 1e-6
@@ -296,20 +305,8 @@ def _repeat(r, a, v, t, condition, rep, tol) -> NoiseFloor | None:
                 ka, kb, tl = t[sa:ea] - t[sa], t[sb:eb] - t[sb], 0.5 * dt
                 if abs(float(np.mean(a[sa:ea]) - np.mean(a[sb:eb]))) > tol:
                     continue
-            order = np.argsort(ka, kind="stable")
-            ks = ka[order]
-            pos = np.clip(np.searchsorted(ks, kb), 1, ks.size - 1)
-            left = ks[pos - 1]
-            right = ks[pos]
-            pick = np.where(np.abs(kb - left) <= np.abs(right - kb), pos - 1, pos)
-            ok = np.abs(ks[pick] - kb) <= tl
-            if np.count_nonzero(ok) < 3:
-                continue
-            da = r[sa:ea][order[pick[ok]]]
-            db = r[sb:eb][ok]
-            dd = db - da
-            dd = dd[np.isfinite(dd)]
-            if dd.size:
+            dd = _paired_differences(r[sa:ea], r[sb:eb], ka, kb, tl)
+            if dd is not None and dd.size:
                 diffs.append(dd)
     total = sum(x.size for x in diffs)
     if total < 20:
@@ -333,6 +330,21 @@ def _repeat(r, a, v, t, condition, rep, tol) -> NoiseFloor | None:
                             + (f"; {dropped} mismatched pairs beyond 5 robust SD dropped)"
                                if dropped else ")")),
                       extra={"dropped": dropped, "differences": diffs})
+
+
+def _paired_differences(ra, rb, ka, kb, tol) -> np.ndarray | None:
+    """Reading differences rb − ra between two runs, each sample of run b paired with the
+    sample of run a nearest in key (angle, or time since the run's start) within ``tol``;
+    None when fewer than 3 samples pair."""
+    order = np.argsort(ka, kind="stable")
+    ks = ka[order]
+    pos = np.clip(np.searchsorted(ks, kb), 1, ks.size - 1)
+    pick = np.where(np.abs(kb - ks[pos - 1]) <= np.abs(ks[pos] - kb), pos - 1, pos)
+    ok = np.abs(ks[pick] - kb) <= tol
+    if np.count_nonzero(ok) < 3:
+        return None
+    dd = rb[ok] - ra[order[pick[ok]]]
+    return dd[np.isfinite(dd)]
 
 
 def _codes(x) -> np.ndarray:

@@ -12,6 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from isocorrect.diagnose.compare import failure_table
+from isocorrect.diagnose.noise import NoiseFloor
+from isocorrect.io.write import atomic_write
+
 DIRECTION_COLOURS = {"con": "tab:blue", "ecc": "tab:red", "iso": "tab:green",
                      "passive": "tab:gray", "moving": "tab:purple"}
 MAX_PANELS = 12
@@ -114,8 +118,6 @@ def binned_residual(run, residual_nm, noise, bin_deg: float = 15.0):
         ``direction, speed_dps, torque_level_nm, angle_lo_deg, angle_hi_deg,
         angle_mid_deg, n, mean_nm, se_nm`` (speed 0 for isometric), rest excluded.
     """
-    from isocorrect.diagnose.compare import failure_table
-
     t = failure_table(run, np.asarray(residual_nm, float), noise, bin_deg).copy()
     t["angle_mid_deg"] = 0.5 * (t["angle_lo_deg"] + t["angle_hi_deg"])
     return t[["direction", "speed_dps", "torque_level_nm", "angle_lo_deg", "angle_hi_deg",
@@ -126,8 +128,6 @@ def _noise_of(noise):
     """A NoiseFloor from a NoiseFloor or a bare SD (white noise)."""
     if hasattr(noise, "sd_nm"):
         return noise
-    from isocorrect.diagnose.noise import NoiseFloor
-
     return NoiseFloor(sd_nm=float(noise), method="given", n_pairs=0)
 
 
@@ -210,8 +210,6 @@ def png_bytes(fig, dpi: int = 110) -> bytes:
 
 def save_png(data: bytes, path: str | Path) -> Path:
     """Write PNG bytes atomically."""
-    from isocorrect.io.write import atomic_write
-
     return atomic_write(path, lambda tmp: tmp.write_bytes(data))
 
 

@@ -18,8 +18,10 @@ import re
 from pathlib import Path
 from typing import Any, Sequence
 
+from isocorrect.diagnose.plots import measured_vs_model, png_bytes, residual_vs_angle, save_png
 from isocorrect.errors import InputError
 from isocorrect.io.privacy import public_file_name
+from isocorrect.io.write import atomic_write
 
 
 def _slug(text: str) -> str:
@@ -125,8 +127,6 @@ def stop_section(stop: dict[str, Any]) -> str:
 
 def _stage_parts(folder: Path, name: str, run, label: str, comp) -> list[str]:
     """One model's heading, worst regions and figures (PNGs saved as ``name_*.png``)."""
-    from isocorrect.diagnose.plots import measured_vs_model, png_bytes, residual_vs_angle, save_png
-
     fig1 = png_bytes(measured_vs_model(run, comp.predicted_nm, label))
     fig2 = png_bytes(residual_vs_angle(run, comp.residual_nm, comp.noise, label))
     save_png(fig1, folder / f"{name}_measured.png")
@@ -170,8 +170,6 @@ def write_report(folder: str | Path, run, stages: Sequence[tuple[str, Any]], *,
     Path
         The HTML file.
     """
-    from isocorrect.io.write import atomic_write
-
     folder = Path(folder)
     if not folder.exists():
         if not folder.parent.exists():

@@ -28,8 +28,12 @@ from typing import Any
 
 import numpy as np
 
+from isocorrect.diagnose.noise import movement_direction
 from isocorrect.errors import InputError
+from isocorrect.io import readers
 from isocorrect.io.atomic import stat_or_fail
+from isocorrect.io.session import session_from_frame
+from isocorrect.io.write import file_sha256, read_provenance
 from isocorrect.kinematics import Kinematics
 from isocorrect.units import DEG
 
@@ -109,16 +113,11 @@ def read_run_session(path: str | Path, **kwargs):
     path = Path(path)
     stat_or_fail(path, "file not found", "cannot read")  # a loop, a name too long: one line
     if importlib.util.find_spec("isocorrect.io.readers") is not None:
-        from isocorrect.io import readers
-
         if hasattr(readers, "read_session"):
             s = readers.read_session(path, **{k: v for k, v in kwargs.items() if v is not None})
             _add_acceleration(s, path)
             return s
     import pandas as pd
-
-    from isocorrect.io.session import session_from_frame
-    from isocorrect.io.write import file_sha256, read_provenance
 
     try:
         if path.suffix.lower() in (".parquet", ".pq"):
@@ -158,8 +157,6 @@ def _add_acceleration(session, path: Path) -> None:
 
 def run_from_session(session, *, source: str = "") -> Run:
     """Prepare a :class:`Run` from a Session (kinematics, labels)."""
-    from isocorrect.diagnose.noise import movement_direction
-
     n = len(session)
     if n < 20:
         raise InputError("too few samples to compare a model with (need at least 20)",

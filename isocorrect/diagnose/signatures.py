@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from isocorrect.diagnose.compare import REACH_FACTOR, at_noise_floor
+from isocorrect.diagnose.noise import REACH_FACTOR, at_noise_floor
 from isocorrect.effects.base import SIGNATURE_FAMILIES
 from isocorrect.effects.registry import effects_with_signature
 
@@ -133,39 +133,12 @@ def describe_residual(run, residual_nm: np.ndarray, noise, effects=(),
     """
     r = np.asarray(residual_nm, float)
     n = r.size
-    B = _basis(run.kin.alpha_rad)
-    facs = family_factors(run)
-    cols: dict[str, np.ndarray] = {}
-    for name in FAMILIES:
-        f = facs[name]
-        scale = float(np.sqrt(np.mean(f ** 2)))
-        if scale == 0 or not np.isfinite(scale):
-            continue
-        cols[name] = (f / scale)[:, None] * B
+    cols = _family_columns(run)
     # subsample long runs: the regression needs shapes, not every sample
-    step = max(1, n // 20000)
-    idx = np.arange(0, n, step)
-
-    def rss(names):
-        if not names:
-            return float(np.dot(r[idx], r[idx]))
-        X = np.hstack([cols[c][idx] for c in names])
-        coef, *_ = np.linalg.lstsq(X, r[idx], rcond=None)
-        e = r[idx] - X @ coef
-        return float(np.dot(e, e)), coef
-
+    idx = np.arange(0, n, max(1, n // 20000))
+    shares, coef, systematic = _shares(r[idx], {k: v[idx] for k, v in cols.items()},
+                                       idx.size * noise.sd_nm ** 2)
     names = list(cols)
-    rss0 = float(np.dot(r[idx], r[idx]))
-    full, coef = rss(names)
-    floor = idx.size * noise.sd_nm ** 2
-    systematic = max(rss0 - floor, 0.0)
-    shares: dict[str, float] = {}
-    for name in names:
-        rest = [c for c in names if c != name]
-        drop = (rss(rest)[0] if rest else rss0) - full
-        shares[name] = float(np.clip(drop / systematic, 0.0, 1.0)) if systematic > 0 else 0.0
-    for name in FAMILIES:
-        shares.setdefault(name, 0.0)
     sep = _separability(run)
     sys_rms = math.sqrt(systematic / idx.size)
     rms = math.sqrt(float(np.dot(r, r)) / max(n, 1))
@@ -179,12 +152,11 @@ def describe_residual(run, residual_nm: np.ndarray, noise, effects=(),
         words.append(f"the residual is at the noise floor (RMS {rms:.2g} N·m against noise "
                      f"{noise.sd_nm:.2g} N·m, within {REACH_FACTOR:g}×): nothing left to "
                      "describe")
-    thr = 0.15
 
     def verdict(val: float, separable: bool) -> bool | None:
         if small:
             return False
-        return None if not separable else bool(val > thr)
+        return None if not separable else bool(val > SHARE_THRESHOLD)
 
     g_t = verdict(shares["torque"] + shares["torque_dir"], sep["torque"])
     g_d = verdict(shares["torque_dir"] + shares["speed"], sep["direction"])
@@ -194,30 +166,82 @@ def describe_residual(run, residual_nm: np.ndarray, noise, effects=(),
     shape = "flat"
     if not small and dominant in cols:
         j = names.index(dominant)
-        c5 = coef[5 * j: 5 * j + 5]
-        shape = _shape_words(run, c5, dominant)
-    looks = []
+        shape = _shape_words(run, coef[5 * j: 5 * j + 5], dominant)
+    looks: list = []
     if not small:
-        for fam in sorted(FAMILIES, key=lambda k: -shares[k]):
-            if shares[fam] > thr:
-                for e in effects_with_signature(fam, effects):
-                    if e not in looks:
-                        looks.append(e)
-        for fam in sorted(FAMILIES, key=lambda k: -shares[k]):
-            if shares[fam] > thr:
-                words.append(f"{shares[fam]:.0%} of the systematic residual is "
-                             f"{FAMILY_WORDS[fam]}")
-        for key, label in (("torque", "torque level"), ("direction", "direction (con/ecc)"),
-                           ("speed", "speed")):
-            if not sep[key]:
-                words.append(f"the run does not vary {label}: effects that differ only in "
-                             f"their {label} dependence cannot be told apart")
-        words.append(f"angle shape: {shape}")
+        looks = _looks_like(shares, effects)
+        words.extend(_share_words(shares, sep, shape))
         words.insert(0, f"systematic part {sys_rms:.2g} N·m RMS on top of the noise "
                         f"{noise.sd_nm:.2g} N·m")
     return Signature(systematic_rms_nm=sys_rms, shares=shares, separable=sep,
                      grows_with_torque=g_t, depends_on_direction=g_d, grows_with_speed=g_s,
                      angle_shape=shape, looks_like=looks, words=words)
+
+
+#: Share of the systematic residual above which a family counts as present.
+SHARE_THRESHOLD = 0.15
+
+
+def _family_columns(run) -> dict[str, np.ndarray]:
+    """Each signature family's regressors: its factor (scaled to unit RMS) × the angle basis."""
+    B = _basis(run.kin.alpha_rad)
+    facs = family_factors(run)
+    cols: dict[str, np.ndarray] = {}
+    for name in FAMILIES:
+        f = facs[name]
+        scale = float(np.sqrt(np.mean(f ** 2)))
+        if scale == 0 or not np.isfinite(scale):
+            continue
+        cols[name] = (f / scale)[:, None] * B
+    return cols
+
+
+def _shares(r: np.ndarray, cols: dict, floor: float):
+    """(share of the systematic residual each family explains, the full fit's coefficients,
+    the systematic sum of squares), from the drop in RSS when a family is left out."""
+    def rss(names):
+        X = np.hstack([cols[c] for c in names])
+        coef, *_ = np.linalg.lstsq(X, r, rcond=None)
+        e = r - X @ coef
+        return float(np.dot(e, e)), coef
+
+    names = list(cols)
+    rss0 = float(np.dot(r, r))
+    full, coef = rss(names) if names else (rss0, np.zeros(0))
+    systematic = max(rss0 - floor, 0.0)
+    shares: dict[str, float] = {}
+    for name in names:
+        rest = [c for c in names if c != name]
+        drop = (rss(rest)[0] if rest else rss0) - full
+        shares[name] = float(np.clip(drop / systematic, 0.0, 1.0)) if systematic > 0 else 0.0
+    for name in FAMILIES:
+        shares.setdefault(name, 0.0)
+    return shares, coef, systematic
+
+
+def _looks_like(shares: dict, effects) -> list:
+    """The effects whose signature is a family above the threshold, strongest first."""
+    looks: list = []
+    for fam in sorted(FAMILIES, key=lambda k: -shares[k]):
+        if shares[fam] > SHARE_THRESHOLD:
+            for e in effects_with_signature(fam, effects):
+                if e not in looks:
+                    looks.append(e)
+    return looks
+
+
+def _share_words(shares: dict, sep: dict, shape: str) -> list[str]:
+    """The signature in words: each family's share, what the run cannot separate, the shape."""
+    words = [f"{shares[fam]:.0%} of the systematic residual is {FAMILY_WORDS[fam]}"
+             for fam in sorted(FAMILIES, key=lambda k: -shares[k])
+             if shares[fam] > SHARE_THRESHOLD]
+    for key, label in (("torque", "torque level"), ("direction", "direction (con/ecc)"),
+                       ("speed", "speed")):
+        if not sep[key]:
+            words.append(f"the run does not vary {label}: effects that differ only in "
+                         f"their {label} dependence cannot be told apart")
+    words.append(f"angle shape: {shape}")
+    return words
 
 
 def _shape_words(run, c5: np.ndarray, family: str) -> str:
