@@ -195,7 +195,7 @@ def offset_vector(z: np.ndarray, mode: str, sign: float,
     ParameterError
         The pad is on the axis, or the level points coincide.
     """
-    a, m, p = z[0:2], z[4:6] - z[0:2], z[2:4] - z[0:2]
+    m, p = z[4:6] - z[0:2], z[2:4] - z[0:2]
     pp = float(p @ p)
     if pp == 0.0:
         raise ParameterError("the pad point is on the axis point: the arm has no length")

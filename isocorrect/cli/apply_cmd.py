@@ -387,9 +387,9 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force, repo
         doc["provenance"] = res.provenance
         sys.stdout.write(json.dumps(doc, indent=2, default=str) + "\n")
     if target is None:
-        message(f"next: add --out out/ to write the corrected samples with bounds and the "
-                f"per-repetition table; a whole folder: isocorrect apply FOLDER --out out/ "
-                f"--workers 2 (same options)")
+        message("next: add --out out/ to write the corrected samples with bounds and the "
+                "per-repetition table; a whole folder: isocorrect apply FOLDER --out out/ "
+                "--workers 2 (same options)")
     elif str(target) != "-":
         message(f"next: plot {shown(written[0])} (torque_corrected_nm with torque_lo_nm/torque_hi_nm "
                 f"against limb_angle_deg), or correct a whole folder: isocorrect apply FOLDER "
@@ -455,7 +455,6 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
     show = (not STATE["quiet"]) and sys.stderr.isatty()
     progress = None
     task = None
-    state = {"n": 0}
 
     def on_start(n):
         nonlocal progress, task

@@ -28,7 +28,7 @@ import numpy as np
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import RawInput, assemble
-from isocorrect.units import DEG, canonical, to_si
+from isocorrect.units import DEG, to_si
 
 #: The magic of a C3D file: byte 1 is 0x50 (the header's key); byte 0 points at the
 #: parameter block (detection: :mod:`isocorrect.io.readers.detect`).

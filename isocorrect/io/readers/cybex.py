@@ -51,7 +51,6 @@ Conventions found in the files and how they are mapped:
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
