@@ -243,11 +243,11 @@ SHAPE_WIDER = 1.5
 SENSOR_EFFECTS = {
     "torque_gain": ("torque_gain_error", "a known torque: hang a known weight on the arm at "
                     "several angles (or check the sensor with the ergometer's reference-torque "
-                    "procedure) and correct with --effects torque_gain --set "
+                    "procedure) and correct with isocorrect apply … --effects torque_gain --set "
                     "torque_gain_error=VALUE"),
     "angle_zero": ("angle_zero_deg", "a hold with the arm set level against a spirit level "
-                   "(the encoder's zero), then correct with --effects angle_zero --set "
-                   "angle_zero_deg=VALUE"),
+                   "(the encoder's zero), then correct with isocorrect apply … --effects "
+                   "angle_zero --set angle_zero_deg=VALUE"),
 }
 
 

@@ -114,14 +114,18 @@ def _console(**kwargs):
 
 
 def err_console():
-    """A rich console on stderr (no colour unless a terminal and no NO_COLOR)."""
-    return _console(stderr=True, highlight=False, soft_wrap=False,
+    """A rich console on stderr (no colour unless a terminal and no NO_COLOR; lines not
+    wrapped off a terminal)."""
+    tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
+    return _console(stderr=True, highlight=False, soft_wrap=not tty,
                     **_style_options(sys.stderr))
 
 
 def out_console():
-    """A rich console on stdout."""
-    return _console(highlight=False, **_style_options(sys.stdout))
+    """A rich console on stdout. Piped or redirected, its lines are never wrapped (a file
+    name stays on one line for the next program); tables keep the console's width."""
+    tty = bool(getattr(sys.stdout, "isatty", lambda: False)())
+    return _console(highlight=False, soft_wrap=not tty, **_style_options(sys.stdout))
 
 
 def _style_options(stream) -> dict:
