@@ -36,14 +36,16 @@ from isocorrect.batch_safety import (FolderLock, parent_gone, remove_stale_tempo
 from isocorrect.batch_dask import run_on_dask
 from isocorrect.batch_resume import stale_reason, up_to_date
 from isocorrect.correct import apply as correct_apply
+from isocorrect.correct.pipeline import MAPPED_EXTENSIONS, READABLE_EXTENSIONS, readable_by_default
 from isocorrect.errors import IsocorrectError, UsageError
 from isocorrect.io.atomic import is_own_temporary, os_reason
 from isocorrect.io.inputs import check_regular
 from isocorrect.io.privacy import public_file_name, public_path, scrub
 from isocorrect.io.write import check_output_path, file_sha256, write_result
 
-#: Default extensions picked up by a folder scan (case-insensitive).
-DEFAULT_EXTENSIONS = (".csv", ".tsv", ".txt", ".ctm", ".parquet", ".pq", ".dat")
+#: Default extensions picked up by a folder scan (case-insensitive); a ``.c3d`` file too when
+#: its channel map lies beside it (:func:`~isocorrect.correct.pipeline.readable_by_default`).
+DEFAULT_EXTENSIONS = READABLE_EXTENSIONS
 OUTPUT_SUFFIX = "_corrected"
 
 
@@ -134,7 +136,13 @@ def discover(root: Path, patterns: Sequence[str] | None = None,
                              and (here / d).resolve() not in skip)
         for f in sorted(filenames):
             p = here / f
-            if not (_matches(f, patterns) or (not patterns and f.lower().endswith(".cta"))):
+            if not patterns and Path(f).suffix.lower() in MAPPED_EXTENSIONS \
+                    and not readable_by_default(p):
+                found.skipped.append((p, "C3D file without a channel map beside it "
+                                          "(NAME.c3d.toml or c3d-map.toml): not read"))
+                continue
+            if not (_matches(f, patterns) or (not patterns and (readable_by_default(p)
+                                                                 or f.lower().endswith(".cta")))):
                 continue
             why = skip_reason(p, OUTPUT_SUFFIX)
             if why is None:

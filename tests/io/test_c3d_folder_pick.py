@@ -36,3 +36,20 @@ def test_other_files_are_not_taken(tmp_path, name):
     p = tmp_path / name
     p.write_text("x")
     assert not readable_by_default(p)
+
+
+def test_a_folder_scan_takes_a_mapped_c3d_and_says_why_it_left_one_out(tmp_path):
+    from isocorrect.batch import discover
+
+    lab = tmp_path / "lab"
+    (lab / "a").mkdir(parents=True)
+    (lab / "b").mkdir()
+    for d in ("a", "b"):
+        (lab / d / "trial.c3d").write_bytes(b"\x02\x50" + b"\x00" * 510)
+    (lab / "a" / "c3d-map.toml").write_text("[channels]\n")
+    (lab / "b" / "session.csv").write_text("t,angle\n")
+    found = discover(lab)
+    assert found == [lab / "a" / "trial.c3d", lab / "b" / "session.csv"]
+    (skipped, why), = found.skipped
+    assert skipped == lab / "b" / "trial.c3d" and "channel map" in why
+    assert discover(lab, ["*.c3d"]) == [lab / "a" / "trial.c3d", lab / "b" / "trial.c3d"]
