@@ -379,7 +379,7 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force, repo
         message(f"wrote {shown(written[0])} (per sample) and {shown(written[1])} "
                 "(per repetition)")
     if report is not None:
-        _reports([inp], settings, report, shown)
+        _reports({Path(): [inp]}, settings, report, shown)
     if json_:
         doc = dict(res.summary)
         doc["outputs"] = [shown(w) for w in written]
@@ -398,11 +398,13 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force, repo
 
 # -- batches ---------------------------------------------------------------------------
 
-def _reports(files, settings, folder, shown=str) -> None:
-    """The session report of each of ``files`` into ``folder`` (as ``isocorrect report``)."""
+def _reports(groups: dict, settings, folder, shown=str) -> None:
+    """The session report of each file into ``folder`` (as ``isocorrect report``): ``groups``
+    maps a sub-folder of ``folder`` to the files whose reports go there."""
     from isocorrect.report.session import write_reports
 
-    written = write_reports(files, settings, Path(folder))
+    written = [w for rel, files in groups.items()
+               for w in write_reports(files, settings, Path(folder) / rel)]
     if not STATE["quiet"]:
         message(f"wrote {len(written)} report(s) under {shown(folder)}/ (open in a browser; "
                 "print to PDF for paper)")
@@ -510,8 +512,10 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
                 "not done; run the same command again to finish them")
     code = B.exit_code(outcomes)
     if report is not None and code != 130 and len(outcomes) == len(jobs):
-        done = [j.input for j, o in zip(jobs, outcomes)
-                if o.status == "ok" or (o.status == "skipped" and o.outputs)]
+        done: dict[Path, list[Path]] = {}  # the reports mirror the output tree, folder by folder
+        for j, o in zip(jobs, outcomes):
+            if o.status == "ok" or (o.status == "skipped" and o.outputs):
+                done.setdefault(j.output.parent.relative_to(out), []).append(j.input)
         if done:
             _reports(done, settings, report, shown)
     return code

@@ -40,7 +40,9 @@ def test_a_batch_writes_the_report_command_s_pages_and_none_for_a_failed_file(tm
     (clinic / "Patient 01" / "broken.csv").unlink()
     code, _, err = run(["report", clinic, "--out", tmp_path / "ref", *OPTS], capsys)
     assert code == 0, err
-    got, want = _pages(tmp_path / "rep"), _pages(tmp_path / "ref")
+    # the pages mirror the tree, as the outputs do
+    assert [p.name for p in (tmp_path / "rep").iterdir()] == ["Patient 01"]
+    got, want = _pages(tmp_path / "rep" / "Patient 01"), _pages(tmp_path / "ref")
     assert len(got) == 2 and got == want  # no page for the failed file, no temporary left
 
 
@@ -70,3 +72,18 @@ def test_a_report_folder_that_is_a_file_is_refused_first(tmp_path, capsys):
                         *OPTS], capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1 and "is a file" in err
     assert (tmp_path / "rep").read_text() == "mine" and not (tmp_path / "out").exists()
+
+
+def test_same_named_sessions_in_two_folders_each_get_their_page(tmp_path, capsys):
+    """A clinic tree often repeats a file name in each patient's folder: the pages mirror the
+    tree, so neither overwrites the other (and the run does not stop at the clash)."""
+    clinic = tmp_path / "clinic"
+    for who in ("a", "b"):
+        (clinic / who).mkdir(parents=True)
+        shutil.copy(CLINIC / "Patient 02" / "knee 60dps right.csv", clinic / who / "s.csv")
+    code, _, err = run(["apply", clinic, "--out", tmp_path / "out", "--report",
+                        tmp_path / "rep", *OPTS], capsys)
+    assert code == 0 and "wrote 2 report(s)" in err, err
+    pages = sorted(p.relative_to(tmp_path / "rep").as_posix()
+                   for p in (tmp_path / "rep").rglob("*.html"))
+    assert pages == ["a/s_report.html", "b/s_report.html"]
