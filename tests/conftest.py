@@ -51,6 +51,13 @@ def root() -> Path:
 
 
 @pytest.fixture(autouse=True)
+def _output_to_a_pipe(monkeypatch):
+    """Every test sees the command line's output as a pipe does: no COLUMNS (pytest-xdist's
+    workers set COLUMNS=80); a test that wants a terminal width sets it itself."""
+    monkeypatch.delenv("COLUMNS", raising=False)
+
+
+@pytest.fixture(autouse=True)
 def _fresh_privacy_registry():
     """Each test is a run of its own: the names an earlier test met are forgotten."""
     from isocorrect.io.privacy import forget

@@ -115,17 +115,22 @@ def _console(**kwargs):
 
 def err_console():
     """A rich console on stderr (no colour unless a terminal and no NO_COLOR; lines not
-    wrapped off a terminal)."""
-    tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
-    return _console(stderr=True, highlight=False, soft_wrap=not tty,
+    wrapped off a terminal unless COLUMNS is set)."""
+    return _console(stderr=True, highlight=False, soft_wrap=_unwrapped(sys.stderr),
                     **_style_options(sys.stderr))
 
 
 def out_console():
-    """A rich console on stdout. Piped or redirected, its lines are never wrapped (a file
-    name stays on one line for the next program); tables keep the console's width."""
-    tty = bool(getattr(sys.stdout, "isatty", lambda: False)())
-    return _console(highlight=False, soft_wrap=not tty, **_style_options(sys.stdout))
+    """A rich console on stdout (lines not wrapped off a terminal unless COLUMNS is set)."""
+    return _console(highlight=False, soft_wrap=_unwrapped(sys.stdout),
+                    **_style_options(sys.stdout))
+
+
+def _unwrapped(stream) -> bool:
+    """Piped or redirected, with no COLUMNS, lines are never wrapped (a file name stays on one
+    line for the next program); on a terminal, or with COLUMNS, they fit the width."""
+    tty = bool(getattr(stream, "isatty", lambda: False)())
+    return not tty and not os.environ.get("COLUMNS")
 
 
 def _style_options(stream) -> dict:

@@ -294,9 +294,11 @@ def _unreadable_cli(args, cwd):
         if shutil.which("setpriv") is None:
             pytest.skip("running as root without setpriv: no user who cannot read the file")
         prefix = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
-        probe = subprocess.run([*prefix, sys.executable, "-c", "pass"], capture_output=True)
+        probe = subprocess.run([*prefix, sys.executable, "-c", "import isocorrect.cli.main"],
+                               env=env, capture_output=True, cwd=cwd)
         if probe.returncode != 0:
-            pytest.skip("the user nobody cannot run this Python")
+            pytest.skip("the user nobody cannot run this Python with isocorrect's dependencies "
+                        "(a virtual environment in a private folder)")
     return subprocess.run([*prefix, sys.executable, "-m", "isocorrect", *map(str, args)],
                           env=env, capture_output=True, text=True, timeout=120, cwd=cwd)
 
