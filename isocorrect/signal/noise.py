@@ -15,7 +15,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import butter, freqz
 
 from isocorrect.signal.smooth import running_max, savgol_centre_weights, savgol_residual
 
@@ -322,16 +321,22 @@ MIN_RESIDUAL_FRACTION = 0.1
 MIN_RESIDUAL_FRACTION_REPEATS = 0.04
 
 
+def _butterworth2_power(tan_half_omega: np.ndarray, fc: float) -> np.ndarray:
+    """|H(e^{iω})|² of the 2nd-order digital Butterworth low-pass with corner ``fc`` (cycles per
+    sample), made by the bilinear transform: 1 / (1 + (tan(ω/2) / tan(π fc))⁴)."""
+    return 1.0 / (1.0 + (tan_half_omega / math.tan(math.pi * fc)) ** 4)
+
+
 @functools.lru_cache(maxsize=1)
 def _family_acf() -> np.ndarray:
     """ρ_k of every corner of :data:`CORNER_GRID` (rows), lags 0.._FAMILY_LAGS; row 0 white."""
     nfft = 1 << 16
     omega = np.linspace(0.0, math.pi, nfft // 2 + 1)
     rows = [np.eye(1, _FAMILY_LAGS + 1)[0]]
+    half = np.tan(omega / 2.0)
+    half[-1] = np.inf  # tan(π/2): the filter's zero at Nyquist
     for fc in CORNER_GRID:
-        b, a = butter(2, 2.0 * fc)
-        _, h = freqz(b, a, worN=omega)
-        acf = np.fft.irfft(np.abs(h) ** 2, nfft)[: _FAMILY_LAGS + 1]
+        acf = np.fft.irfft(_butterworth2_power(half, fc), nfft)[: _FAMILY_LAGS + 1]
         rows.append(acf / acf[0])
     return np.array(rows)
 
