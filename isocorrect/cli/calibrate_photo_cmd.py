@@ -53,7 +53,7 @@ def calibrate_photo(
     from isocorrect.errors import InputError, UsageError
     from isocorrect.io.inputs import check_regular
     from isocorrect.io.privacy import public_file_name
-    from isocorrect.io.atomic import check_output_folder, make_output_folder
+    from isocorrect.io.atomic import check_output_folder, output_set
     from isocorrect.io.write import atomic_write
 
     if not (math.isfinite(arm_length_cm) and arm_length_cm > 0):
@@ -92,9 +92,9 @@ def calibrate_photo(
                           conditions=conds, version=__version__)
     except ValueError as exc:
         raise InputError(str(exc)) from None
-    make_output_folder(out)
     target = out / PAGE_NAME
-    atomic_write(target, lambda tmp: tmp.write_text(html, encoding="utf-8"))
+    with output_set(out):
+        atomic_write(target, lambda tmp: tmp.write_text(html, encoding="utf-8"))
     typer.echo(str(target))
     message(f"wrote {target}: open it in a browser, click the points, save the calibration; "
             "then: isocorrect apply SESSION --calibration calibration.json")

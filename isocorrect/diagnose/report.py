@@ -20,6 +20,7 @@ from typing import Any, Sequence
 
 from isocorrect.diagnose.plots import measured_vs_model, png_bytes, residual_vs_angle, save_png
 from isocorrect.errors import InputError
+from isocorrect.io.atomic import output_set
 from isocorrect.io.privacy import public_file_name
 from isocorrect.io.write import atomic_write
 
@@ -125,12 +126,14 @@ def stop_section(stop: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-def _stage_parts(folder: Path, name: str, run, label: str, comp) -> list[str]:
-    """One model's heading, worst regions and figures (PNGs saved as ``name_*.png``)."""
+def _stage_parts(folder: Path, name: str, run, label: str, comp,
+                 written: list[Path]) -> list[str]:
+    """One model's heading, worst regions and figures (PNGs saved as ``name_*.png`` and
+    appended to ``written``)."""
     fig1 = png_bytes(measured_vs_model(run, comp.predicted_nm, label))
     fig2 = png_bytes(residual_vs_angle(run, comp.residual_nm, comp.noise, label))
-    save_png(fig1, folder / f"{name}_measured.png")
-    save_png(fig2, folder / f"{name}_residual.png")
+    written.append(save_png(fig1, folder / f"{name}_measured.png"))
+    written.append(save_png(fig2, folder / f"{name}_residual.png"))
     parts = [f"<h2>{html.escape(label)}: RMS {comp.rms_nm:.3g} N·m, noise floor "
              f"{comp.noise.sd_nm:.3g} N·m</h2>"]
     if comp.worst:
@@ -174,9 +177,16 @@ def write_report(folder: str | Path, run, stages: Sequence[tuple[str, Any]], *,
     if not folder.exists():
         if not folder.parent.exists():
             raise InputError("report folder's parent does not exist", path=folder.parent)
-        folder.mkdir()
     elif not folder.is_dir():
         raise InputError("--report must be a folder", path=folder)
+    with output_set(folder) as written:
+        return _write_page(folder, run, stages, prov, ladder, candidates, summary, stop,
+                           written)
+
+
+def _write_page(folder: Path, run, stages, prov, ladder, candidates, summary, stop,
+                written: list[Path]) -> Path:
+    """The body of :func:`write_report`, writing into an existing ``folder``."""
     parts = [f"<h1>isocorrect {html.escape(prov.get('command', 'compare'))}: "
              f"{html.escape(public_file_name(Path(run.source).name) if run.source else '')}</h1>"]
     if summary:
@@ -199,7 +209,8 @@ def write_report(folder: str | Path, run, stages: Sequence[tuple[str, Any]], *,
         whiteness_rows(stages, stop), ["model", "test", "Q", "lags", "p", "samples tested",
                                        "effective n", "level", "result"]) + "</section>")
     for i, (label, comp) in enumerate(stages):
-        parts.extend(_stage_parts(folder, f"{i:02d}_{_slug(label)}", run, label, comp))
+        parts.extend(_stage_parts(folder, f"{i:02d}_{_slug(label)}", run, label, comp,
+                                  written))
     parts.append("<h2>Provenance</h2><pre>" + html.escape(
         json.dumps(prov, indent=2, default=str)) + "</pre>")
     page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>isocorrect report</title>"

@@ -243,6 +243,36 @@ def all_or_none():
         raise
 
 
+@contextlib.contextmanager
+def output_set(folder: str | Path):
+    """A folder of outputs that belong together, made (with its parents) where missing.
+
+    Paths appended to the yielded list are removed when a later step fails, and so are
+    the folders this call made, once empty: a failed set leaves nothing behind, not even
+    an empty folder.
+
+    Raises
+    ------
+    InputError, UsageError
+        As :func:`make_output_folder`.
+    """
+    folder = Path(folder)
+    made = []
+    probe = folder
+    while not os.path.lexists(probe) and probe.parent != probe:
+        made.append(probe)
+        probe = probe.parent
+    make_output_folder(folder)
+    try:
+        with all_or_none() as written:
+            yield written
+    except BaseException:
+        for d in made:  # deepest first
+            with contextlib.suppress(OSError):
+                d.rmdir()
+        raise
+
+
 def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
     """Call ``writer(tmp_path)`` then rename ``tmp_path`` over ``path``.
 
@@ -325,5 +355,5 @@ def is_own_temporary(name: str) -> bool:
 
 
 __all__ = ["check_output_path", "check_output_folder", "make_output_folder", "writable_folder",
-           "all_or_none", "atomic_write", "output_target", "in_place_device",
+           "output_set", "all_or_none", "atomic_write", "output_target", "in_place_device",
            "node_kind", "os_reason", "is_own_temporary", "IN_PLACE_DEVICES", "TMP_SUFFIX"]

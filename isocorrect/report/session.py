@@ -16,6 +16,7 @@ from typing import Any, Sequence
 from isocorrect import __version__
 from isocorrect.correct import ApplySettings, CorrectionResult, correct_file
 from isocorrect.errors import UsageError
+from isocorrect.io.atomic import output_set
 from isocorrect.io.privacy import SHORTENED, Scrubber, personal_prefix, public_file_name
 from isocorrect.io.readers import read_session
 from isocorrect.io.write import atomic_write
@@ -176,12 +177,11 @@ def write_reports(paths: Sequence[Path], settings: ApplySettings, out_dir: Path,
             ratios[src] = [r for r in rows if src in (r.get("numerator"), r.get("denominator"))]
     scrub = None if settings.include_personal else Scrubber(paths)
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for cs, name in zip(sessions, names):
-        text = session_page(cs, ratios[cs.peaks.source], scrub=scrub)
-        written.append(atomic_write(out_dir / name,
-                                    lambda tmp, t=text: tmp.write_text(t, encoding="utf-8")))
+    with output_set(out_dir) as written:
+        for cs, name in zip(sessions, names):
+            text = session_page(cs, ratios[cs.peaks.source], scrub=scrub)
+            written.append(atomic_write(out_dir / name,
+                                        lambda tmp, t=text: tmp.write_text(t, encoding="utf-8")))
     return written
 
 
