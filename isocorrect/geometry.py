@@ -274,10 +274,8 @@ def geometry_partials(alpha_rad, E: float, phi_rad: float,
 
     Parameters
     ----------
-    alpha_rad : array_like
-        Arm angles, rad.
-    E, phi_rad, arm_length_m : float
-        The offset.
+    alpha_rad, E, phi_rad, arm_length_m
+        As :meth:`Geometry.at`.
 
     Returns
     -------
