@@ -262,6 +262,9 @@ def comparison(c, out) -> None:
         flag = "" if p["plausible"] else (f"   NOT PLAUSIBLE (range {p['plausible_range'][0]:g}"
                                           f"…{p['plausible_range'][1]:g})")
         unit = "" if p["unit"] == "1" else f" {p['unit']}"
+        if not p.get("determined", True):
+            out(f"  {name:<22s} = {p['value']:.5g}{unit}   (undetermined by this run){flag}")
+            continue
         out(f"  {name:<22s} = {p['value']:.5g} ± {p['stderr']:.2g}{unit}   "
             f"[95%: {p['ci95'][0]:.5g}, {p['ci95'][1]:.5g}]{flag}")
     nf = c.noise
@@ -297,6 +300,7 @@ def limb_angle_fit(spec: str, res: dict, out) -> None:
 
 def candidates(d, out) -> None:
     """The ranked candidate effects of a diagnosis, its words and its ladder."""
+    from isocorrect.diagnose.compare import interval_text
     from isocorrect.diagnose.ladder import ladder_text
 
     out("candidate effects (ranked; ΔBIC < −10 is strong evidence):")
@@ -306,8 +310,7 @@ def candidates(d, out) -> None:
             out(f"  {c.label:<16s} fit failed: {c.error}")
             continue
         new = {k: v for k, v in c.params.items() if k not in ("E", "phi_deg")}
-        shown = ", ".join(f"{k} = {v['value']:.4g} [{v['ci95'][0]:.4g}, {v['ci95'][1]:.4g}]"
-                          for k, v in new.items())
+        shown = ", ".join(f"{k} = {v['value']:.4g} {interval_text(v)}" for k, v in new.items())
         # an effect that fits to nothing (every interval holds zero) is absent, not implausible
         absent = bool(new) and all(v["ci95"][0] <= 0 <= v["ci95"][1] for v in new.values())
         verdict = "yes" if c.plausible else ("no effect" if absent else "NO")

@@ -53,6 +53,7 @@ from isocorrect.diagnose.noise import REACH_FACTOR, NoiseFloor, at_noise_floor, 
 from isocorrect.diagnose.run import Run
 from isocorrect.diagnose.signatures import describe_residual
 from isocorrect.errors import InputError, ParameterError
+from isocorrect.fit.covariance import Z95
 from isocorrect.fit.leastsq import FitResult, fit_model, information_criteria
 from isocorrect.model import Model
 from isocorrect.units import DEG
@@ -209,7 +210,8 @@ def fit_starts(run: Run, model: Model, free: Sequence[str],
 
 def fit_run(run: Run, model: Model, free: Sequence[str], *, n_eff: float | None = None,
             starts: Sequence[dict[str, float]] | None = None,
-            previous: dict[str, float] | None = None):
+            previous: dict[str, float] | None = None, warm_up: bool = False,
+            thorough: bool = False):
     """Fit ``free`` parameters of ``model`` to ``run`` (against its reference torque).
 
     Parameters
@@ -218,6 +220,8 @@ def fit_run(run: Run, model: Model, free: Sequence[str], *, n_eff: float | None 
         Starting points; default :func:`fit_starts` (with ``previous``).
     previous : dict, optional
         An earlier fit's values, used as one more start.
+    warm_up, thorough : bool
+        As :func:`isocorrect.fit.leastsq.fit_model`.
 
     Returns
     -------
@@ -246,7 +250,8 @@ def fit_run(run: Run, model: Model, free: Sequence[str], *, n_eff: float | None 
                          rms_nm=math.sqrt(rss / res.size), n=res.size, n_eff=ne, aic=aic,
                          bic=bic, success=True, message="nothing to fit", nfev=1)
     fit = fit_model(model, run.kin, run.reference_nm, run.reading_nm, list(free),
-                    starts=starts, n_eff=n_eff, bounds=finite_bounds(model, free))
+                    starts=starts, n_eff=n_eff, bounds=finite_bounds(model, free),
+                    warm_up=warm_up, thorough=thorough)
     return wrap_phi(fit)
 
 
@@ -434,21 +439,34 @@ def fit_params(fit) -> dict[str, dict[str, Any]]:
     ``Parameter.plausible`` range: −2 ± 15 N·s/m of damping is consistent with
     none, −260 ± 90 N/m of stiffness is not. The interval is cut at the
     parameter's hard bounds (a limb fitted to 0 kg gets [0, 0.23], not
-    [−0.23, 0.23]): no value beyond them is possible.
+    [−0.23, 0.23]): no value beyond them is possible. A parameter the run does
+    not determine (``FitResult.undetermined``: a degenerate covariance) has no
+    interval: SE and bounds NaN, ``determined`` false.
     """
     specs = fit.model.parameter_specs()
+    loose = set(getattr(fit, "undetermined", ()))
     out = {}
-    for name in fit.free:
+    for i, name in enumerate(fit.free):
         v = fit.values[name]
         spec = specs[name]
-        lo, hi = fit.interval(name)
-        lo, hi = max(lo, spec.bounds[0]), min(hi, spec.bounds[1])
+        # plausibility from the Gauss–Newton covariance as fitted (a degenerate one included)
+        half = Z95 * math.sqrt(max(float(fit.covariance[i, i]), 0.0))
+        lo, hi = max(v - half, spec.bounds[0]), min(v + half, spec.bounds[1])
         plo, phi = spec.plausible
         ok = bool(spec.is_plausible(v) or (hi >= plo and lo <= phi))
+        if name in loose:
+            lo = hi = float("nan")
         out[name] = {"value": v, "stderr": fit.stderr[name], "ci95": [lo, hi],
                      "unit": spec.unit, "plausible_range": list(spec.plausible),
-                     "plausible": ok}
+                     "plausible": ok, "determined": name not in loose}
     return out
+
+
+def interval_text(p: dict[str, Any], digits: int = 4) -> str:
+    """``[lo, hi]`` of one :func:`fit_params` entry, or ``undetermined`` (no interval)."""
+    if not p.get("determined", True):
+        return "undetermined"
+    return f"[{p['ci95'][0]:.{digits}g}, {p['ci95'][1]:.{digits}g}]"
 
 
 def run_noise(run: Run, residual_nm: np.ndarray) -> NoiseFloor:
@@ -461,7 +479,8 @@ def run_noise(run: Run, residual_nm: np.ndarray) -> NoiseFloor:
 def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
                   extra_free: Sequence[str] = (), noise: NoiseFloor | None = None,
                   bin_deg: float = 15.0, signature: bool = True, fit=None,
-                  previous: dict[str, float] | None = None) -> Comparison:
+                  previous: dict[str, float] | None = None,
+                  thorough: bool = False) -> Comparison:
     """Fit ``model`` to ``run`` and describe the residual.
 
     Parameters
@@ -483,6 +502,8 @@ def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
     previous : dict, optional
         Fitted values of another model on this run (one rung down the ladder):
         one more start for the fit (:func:`fit_starts`).
+    thorough : bool
+        Fit every start on every sample (:func:`isocorrect.fit.leastsq.fit_model`).
 
     Returns
     -------
@@ -496,7 +517,7 @@ def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
         noise = run_noise(run, raw)
     n_eff = noise.n_eff(len(run))
     if fit is None:
-        fit = fit_run(run, model, free, n_eff=n_eff, previous=previous)
+        fit = fit_run(run, model, free, n_eff=n_eff, previous=previous, thorough=thorough)
     resid = fit.residuals_nm
     table = failure_table(run, resid, noise, bin_deg)
     worst = worst_regions(table, noise)
@@ -544,6 +565,6 @@ def fit_limb_angle(run: Run, model: Model, fixed: Sequence[str] = ()) -> dict[st
 
 
 __all__ = ["compare_model", "Comparison", "fit_run", "failure_table", "worst_regions",
-           "whiteness", "free_parameters", "effect_free_parameters", "fit_params",
+           "whiteness", "free_parameters", "effect_free_parameters", "fit_params", "interval_text",
            "prepare_model", "prepare_fixed", "recorded_parameters", "fit_starts",
            "at_noise_floor", "run_noise", "fit_limb_angle", "REACH_FACTOR"]

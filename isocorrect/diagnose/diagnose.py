@@ -57,6 +57,7 @@ from isocorrect.diagnose.compare import (
     prepare_model,
     whiteness,
 )
+from isocorrect.diagnose.crossval import cross_validated_rms, linearised_cv_rms
 from isocorrect.diagnose.run import Run
 from isocorrect.diagnose.signatures import describe_residual
 from isocorrect.diagnose.weighing import equivalent_weigh_angles
@@ -96,6 +97,10 @@ class Candidate:
     variant: str = ""
     #: (own parameter, model parameter, correlation) when entangled (``ENTANGLED``).
     entangled: tuple | None = None
+    #: The start of the form's own free parameters (e.g. the weighing angle's), if any.
+    form: dict[str, Any] = field(default_factory=dict)
+    #: Starts of other forms of this effect that ended at the same fit (:func:`merge_same`).
+    merged_forms: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def label(self) -> str:
@@ -108,6 +113,7 @@ class Candidate:
                 "cv_rms_nm": self.cv_rms_nm, "rms_nm": self.rms_nm, "params": self.params,
                 "plausible": self.plausible, "reaches_noise_floor": self.reaches_floor,
                 "entangled": None if self.entangled is None else list(self.entangled),
+                "form": dict(self.form), "merged_forms": [dict(f) for f in self.merged_forms],
                 **({"error": self.error} if self.error else {})}
 
 
@@ -174,34 +180,6 @@ class Diagnosis:
         }
 
 
-def cross_validated_rms(run: Run, model: Model, free: Sequence[str], start: dict[str, float],
-                        folds: np.ndarray) -> float:
-    """RMS of held-out residuals, each fold fitted on the others (blocked by repetition).
-
-    Returns NaN when the run has fewer than two folds.
-    """
-    ids = np.unique(folds[folds >= 0])
-    if ids.size < 2:
-        return float("nan")
-    sq = 0.0
-    count = 0
-    for f in ids:
-        test = folds == f
-        train = ~test
-        sub = run.subset(train)
-        try:
-            fit = fit_run(sub, model, free, n_eff=float(np.count_nonzero(train)),
-                          starts=[start]) if free else None
-        except FitError:
-            return float("nan")
-        m = fit.model if fit is not None else model
-        held = run.subset(test)
-        e = m.forward(held.kin, held.reference_nm) - held.reading_nm
-        sq += float(np.dot(e, e))
-        count += e.size
-    return math.sqrt(sq / max(count, 1))
-
-
 def candidate_effects(model: Model, plugins: Sequence = ()) -> list:
     """Catalogue effects not in ``model``, then plug-ins not in it (instances)."""
     out = [cls() for name, cls in _fx.CATALOGUE.items() if name not in model.names]
@@ -239,13 +217,18 @@ def _augment(model: Model, effect, extra_params: dict[str, Any]) -> Model:
 def score_candidate(run: Run, current: Comparison, current_model: Model, effect, *,
                     fixed: Sequence[str], extra_free: Sequence[str], extra_params: dict,
                     folds: np.ndarray, variant: tuple = ("", {}, ()),
-                    cross_validate: bool = True, one_start: bool = False) -> Candidate:
+                    cross_validate: bool = True, one_start: bool = False,
+                    thorough: bool = False) -> Candidate:
     """Fit ``current_model`` + ``effect`` (in form ``variant``) and score it against ``current``.
 
-    ``cross_validate=False`` leaves the cross-validated RMS out (NaN) unless the
-    candidate is plausible with strong evidence (the only case it decides).
-    ``one_start``: start only from the current fit (a model already at the
-    noise floor, checked for anything further).
+    The cross-validated RMS of a candidate it can decide (plausible, strong,
+    not entangled: :func:`accepted`) comes from refits of every fold
+    (:func:`cross_validated_rms`); any other's, shown only, from one
+    Gauss–Newton step per fold (:func:`linearised_cv_rms`), or NaN with
+    ``cross_validate=False``. ``one_start``: start only from the current fit
+    (a model already at the noise floor, checked for anything further).
+    ``thorough``: every start fitted on every sample and every candidate
+    cross-validated by refits (the reference the default is checked against).
     """
     label, vparams, vfree = variant
     n_eff = current.noise.n_eff(len(run))
@@ -257,12 +240,16 @@ def score_candidate(run: Run, current: Comparison, current_model: Model, effect,
         # the missing effect, so the effects' own starts are others (compare.fit_starts)
         starts = fit_starts(run, aug, free, dict(current.fit.values))[:1] if one_start else None
         fit = fit_run(run, aug, free, n_eff=n_eff, previous=dict(current.fit.values),
-                      starts=starts)
+                      starts=starts, warm_up=one_start, thorough=thorough)
         params = fit_params(fit)
         plausible = all(v["plausible"] for v in params.values())
         delta = float(fit.bic - current.fit.bic)
-        cv = (cross_validated_rms(run, aug, free, dict(fit.values), folds)
-              if cross_validate or (plausible and delta < STRONG_DELTA_BIC) else float("nan"))
+        tangle = entanglement(fit, current.fit.free)
+        if (thorough and cross_validate) or (plausible and delta < STRONG_DELTA_BIC
+                                           and tangle is None):
+            cv = cross_validated_rms(run, aug, free, dict(fit.values), folds, thorough=thorough)
+        else:
+            cv = linearised_cv_rms(fit, folds) if cross_validate else float("nan")
     except (FitError, ParameterError) as exc:
         return Candidate(effect=effect.name, model=current_model, fit=None,
                          delta_bic=float("inf"), cv_rms_nm=float("nan"), rms_nm=float("nan"),
@@ -271,7 +258,8 @@ def score_candidate(run: Run, current: Comparison, current_model: Model, effect,
     return Candidate(effect=effect.name, model=fit.model, fit=fit, delta_bic=delta,
                      cv_rms_nm=cv, rms_nm=fit.rms_nm, params=params, plausible=plausible,
                      reaches_floor=at_noise_floor(fit.rms_nm, current.noise.sd_nm),
-                     variant=label, entangled=entanglement(fit, current.fit.free))
+                     variant=label, entangled=tangle, form={k: v for k, v in vparams.items()
+                                                            if k in vfree})
 
 
 def entanglement(fit, model_free: Sequence[str]) -> tuple | None:
@@ -287,6 +275,55 @@ def entanglement(fit, model_free: Sequence[str]) -> tuple | None:
             if b in model_free and abs(r) > ENTANGLED and (worst is None or abs(r) > abs(worst[2])):
                 worst = (a, b, r)
     return worst
+
+
+#: Two forms of one effect end at the same fit when their residuals differ by less than
+#: this fraction of the noise floor (RMS of the difference).
+SAME_FIT = 1e-3
+
+
+def merge_same(cands: Sequence[Candidate], noise_sd_nm: float) -> list[Candidate]:
+    """The candidates with forms of one effect that ended at the same fit listed once.
+
+    Two forms (e.g. one-angle gravity weighing started either side of vertical)
+    are the same fit when their residuals differ by less than ``SAME_FIT`` ×
+    the noise floor; the better one (lower ΔBIC) stays, and records the other's
+    start in ``merged_forms``. Order kept.
+    """
+    out: list[Candidate] = []
+    for c in cands:
+        twin = next((i for i, o in enumerate(out) if _same_fit(o, c, noise_sd_nm)), None)
+        if twin is None:
+            out.append(c)
+            continue
+        keep, drop = (out[twin], c) if out[twin].delta_bic <= c.delta_bic else (c, out[twin])
+        keep.merged_forms = [*keep.merged_forms, drop.form, *drop.merged_forms]
+        out[twin] = keep
+    return out
+
+
+def _same_fit(a: Candidate, b: Candidate, noise_sd_nm: float) -> bool:
+    if a.fit is None or b.fit is None or a.effect != b.effect or a.variant != b.variant:
+        return False
+    d = np.asarray(a.fit.residuals_nm) - np.asarray(b.fit.residuals_nm)
+    return bool(math.sqrt(float(np.mean(d * d))) < SAME_FIT * noise_sd_nm)
+
+
+def merged_words(cands: Sequence[Candidate]) -> list[str]:
+    """One line per candidate whose forms merged: which starts ended at the same fit."""
+    out = []
+    for c in cands:
+        if not c.merged_forms or not c.form:
+            continue
+        starts = [c.form, *c.merged_forms]
+        names = list(c.form)
+        shown = " and ".join(", ".join(f"{k} = {_fmt(f.get(k))}" for k in names) for f in starts)
+        out.append(f"{c.label}: the starts {shown} end at the same fit (listed once)")
+    return out
+
+
+def _fmt(v) -> str:
+    return f"{v:g}" if isinstance(v, float) else str(v)
 
 
 def rank(cands: list[Candidate]) -> list[Candidate]:
@@ -333,7 +370,7 @@ def residual_test(comp: Comparison) -> dict[str, Any]:
 
 
 def _ladder(run, base, base_cv, noise, fold_ids, *, fixed, extra_free, extra_params, plugins,
-            steps, bin_deg):
+            steps, bin_deg, thorough=False):
     """Add the strongest candidate while one is strong; return the ladder and why it stopped."""
     ladder = [Step(base.model, base, base_cv, 0.0)]
     first_ranked: list[Candidate] = []
@@ -343,12 +380,12 @@ def _ladder(run, base, base_cv, noise, fold_ids, *, fixed, extra_free, extra_par
     reason = "steps"
     for step in range(max(int(steps), 0) + 1):
         forms = candidate_forms(current.model, run, plugins, extra_params)
-        ranked = rank([score_candidate(run, current, current.model, e, fixed=fixed,
-                                       extra_free=extra_free, extra_params=extra_params,
-                                       folds=fold_ids, variant=(label, params, free),
-                                       cross_validate=step == 0,
-                                       one_start=step > 0 and current.reaches_floor)
-                       for e, label, params, free in forms])
+        ranked = rank(merge_same([
+            score_candidate(run, current, current.model, e, fixed=fixed, extra_free=extra_free,
+                            extra_params=extra_params, folds=fold_ids,
+                            variant=(label, params, free), cross_validate=step == 0,
+                            one_start=step > 0 and current.reaches_floor, thorough=thorough)
+            for e, label, params, free in forms], noise.sd_nm))
         if step == 0:
             first_ranked = ranked
         strong = strong_candidates(ranked, current_cv)
@@ -396,7 +433,7 @@ def _identified_by(name: str) -> str:
 def diagnose_run(run: Run, model: Model, *, fixed: Sequence[str] = (),
                  extra_free: Sequence[str] = (), extra_params: dict[str, Any] | None = None,
                  plugins: Sequence = (), folds: int = 5, steps: int = 4,
-                 bin_deg: float = 15.0) -> Diagnosis:
+                 bin_deg: float = 15.0, thorough: bool = False) -> Diagnosis:
     """Compare ``model`` with ``run`` and rank the effects that could be missing.
 
     Parameters
@@ -413,6 +450,10 @@ def diagnose_run(run: Run, model: Model, *, fixed: Sequence[str] = (),
         Cross-validation folds (whole repetitions).
     steps : int
         Largest number of effects added one after the other.
+    thorough : bool
+        Fit every start of every fit on every sample and cross-validate every
+        first-rank candidate by refits (:func:`score_candidate`): the same
+        conclusions, several times slower; the reference the default is tested against.
 
     Returns
     -------
@@ -421,19 +462,22 @@ def diagnose_run(run: Run, model: Model, *, fixed: Sequence[str] = (),
     """
     extra_params = dict(extra_params or {})
     fold_ids = run.folds(folds)
-    base = compare_model(run, model, fixed=fixed, extra_free=extra_free, bin_deg=bin_deg)
+    base = compare_model(run, model, fixed=fixed, extra_free=extra_free, bin_deg=bin_deg,
+                         thorough=thorough)
     noise = base.noise
     base_free = free_parameters(base.model, fixed, extra_free)
-    base_cv = cross_validated_rms(run, base.model, base_free, dict(base.fit.values), fold_ids)
+    base_cv = cross_validated_rms(run, base.model, base_free, dict(base.fit.values), fold_ids,
+                                  thorough=thorough)
     ladder, ranked, added, final, reason, tie = _ladder(
         run, base, base_cv, noise, fold_ids, fixed=fixed, extra_free=extra_free,
-        extra_params=extra_params, plugins=plugins, steps=steps, bin_deg=bin_deg)
+        extra_params=extra_params, plugins=plugins, steps=steps, bin_deg=bin_deg,
+        thorough=thorough)
     stop = stop_record(reason, residual_test(final), tie, steps, plugins)
     if stop["at_noise_floor"] and not stop["white"]:  # small, but structured: describe it
         final.signature = describe_residual(run, final.residual_nm, noise,
                                             effects=final.model.effects, structured=True)
     explained = stop["reason"] == "explained"
-    words = _summary(base, final, ranked, added, stop, noise.sd_nm)
+    words = _summary(base, final, ranked, added, stop, noise.sd_nm) + merged_words(ranked)
     weigh = _weigh_angles(run, final.model)
     if weigh is not None:
         words.append(_weigh_words(weigh, final.model.params["weigh_angle_deg"]))
@@ -519,5 +563,6 @@ def _not_explained_words(stop, ranked, final) -> list[str]:
 
 
 __all__ = ["diagnose_run", "Diagnosis", "Candidate", "Step", "cross_validated_rms",
+           "linearised_cv_rms", "merge_same",
            "candidate_effects", "candidate_forms", "strong_candidates", "residual_test",
            "STRONG_DELTA_BIC", "TIE_DELTA_BIC"]

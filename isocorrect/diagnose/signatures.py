@@ -198,15 +198,31 @@ def _family_columns(run) -> dict[str, np.ndarray]:
 
 def _shares(r: np.ndarray, cols: dict, floor: float):
     """(share of the systematic residual each family explains, the full fit's coefficients,
-    the systematic sum of squares), from the drop in RSS when a family is left out."""
-    def rss(names):
-        X = np.hstack([cols[c] for c in names])
-        coef, *_ = np.linalg.lstsq(X, r, rcond=None)
-        e = r - X @ coef
-        return float(np.dot(e, e)), coef
+    the systematic sum of squares), from the drop in RSS when a family is left out.
 
+    Every regression is solved in the triangular factor of one QR of all the
+    columns (X = QR: the least squares of X_S c ≈ r is that of R_S c ≈ Qᵀr, plus
+    the part of r outside X), with the rank cut of a least squares on X itself."""
     names = list(cols)
     rss0 = float(np.dot(r, r))
+    if names:
+        X = np.hstack([cols[c] for c in names])
+        Q, R = np.linalg.qr(X)
+        qr_ = Q.T @ r
+        e_out = r - Q @ qr_
+        outside = float(np.dot(e_out, e_out))
+        where, at = {}, 0
+        for c in names:
+            where[c] = np.arange(at, at + cols[c].shape[1])
+            at += cols[c].shape[1]
+        rcond = np.finfo(float).eps * max(X.shape)
+
+    def rss(subset):
+        idx = np.concatenate([where[c] for c in subset])
+        coef, *_ = np.linalg.lstsq(R[:, idx], qr_, rcond=rcond)
+        e = qr_ - R[:, idx] @ coef
+        return float(np.dot(e, e)) + outside, coef
+
     full, coef = rss(names) if names else (rss0, np.zeros(0))
     systematic = max(rss0 - floor, 0.0)
     shares: dict[str, float] = {}

@@ -54,6 +54,12 @@ class FitResult:
     starts_tried : int
     all_costs : list of float
         Final cost of every start (local minima show up here).
+    jacobian : ndarray or None
+        ∂residual/∂θ at the fitted values (n × k, order of ``free``).
+    undetermined : list of str
+        Free parameters the run does not determine to first order (a zero or
+        collinear Jacobian column, e.g. at a stationary point): their ``stderr``
+        is NaN, not the zero a pseudo-inverse gives.
     """
 
     model: Model
@@ -73,6 +79,8 @@ class FitResult:
     nfev: int
     starts_tried: int = 1
     all_costs: list[float] = field(default_factory=list)
+    jacobian: np.ndarray | None = field(default=None, repr=False)
+    undetermined: list[str] = field(default_factory=list)
 
     def interval(self, name: str, level: float = 0.95) -> tuple[float, float]:
         """Normal-approximation confidence interval of one parameter."""
@@ -97,6 +105,9 @@ class FitResult:
         for name in self.free:
             unit = specs[name].unit
             v, s = self.values[name], self.stderr[name]
+            if name in self.undetermined:
+                lines.append(f"    {name:<20s} = {v:.6g} {unit}   (undetermined by this run)")
+                continue
             lo, hi = self.interval(name)
             lines.append(f"    {name:<20s} = {v:.6g} +/- {s:.3g} {unit}"
                          f"   [95%: {lo:.5g}, {hi:.5g}]")
@@ -121,6 +132,7 @@ class FitResult:
             "correlation": self.correlation.tolist(),
             "rms_nm": self.rms_nm, "n": self.n, "n_eff": self.n_eff,
             "aic": self.aic, "bic": self.bic, "success": self.success,
+            "undetermined": list(self.undetermined),
         }
 
 
@@ -136,7 +148,7 @@ def information_criteria(rss: float, n_eff: float, k: int, n: int) -> tuple[floa
 
 
 def multistart(residual, starts, lower, upper, *, loss: str = "linear", f_scale: float = 1.0,
-               max_nfev: int | None = None, jac=None):
+               max_nfev: int | None = None, jac=None, tol: float = 1e-8):
     """:func:`scipy.optimize.least_squares` (trust-region reflective) from each start.
 
     Parameters
@@ -151,6 +163,8 @@ def multistart(residual, starts, lower, upper, *, loss: str = "linear", f_scale:
         As :func:`scipy.optimize.least_squares`.
     jac : callable, optional
         ``jac(x) -> ndarray`` (n × k), the exact Jacobian; finite differences when None.
+    tol : float
+        ``ftol``, ``xtol`` and ``gtol`` of :func:`scipy.optimize.least_squares`.
 
     Returns
     -------
@@ -168,7 +182,8 @@ def multistart(residual, starts, lower, upper, *, loss: str = "linear", f_scale:
         try:
             sol = least_squares(residual, x0, jac=jac if jac is not None else "2-point",
                                 bounds=(lower, upper), loss=loss, f_scale=f_scale,
-                                x_scale="jac", method="trf", max_nfev=max_nfev)
+                                x_scale="jac", method="trf", max_nfev=max_nfev,
+                                ftol=tol, xtol=tol, gtol=tol)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError):
             continue
         if not np.all(np.isfinite(sol.x)) or not np.isfinite(sol.cost):
@@ -238,6 +253,13 @@ SCREEN_MIN_SAMPLES = 8000
 SCREEN_SAMPLES = 4000
 #: End points of the screening refitted on the whole run, best first.
 SCREEN_KEEP = 2
+#: Tolerance of the screening fits (their end points only start the whole-run refits,
+#: which converge to the default tolerance).
+SCREEN_TOL = 1e-5
+#: A screened end point other than the best is refitted only when its cost on the thinned
+#: run is within this factor of the best's (a worse minimum by more stays worse on every
+#: sample: the thinned run is every k-th sample of the same run).
+SCREEN_MARGIN = 1.25
 
 
 def _thinned(prob: _Problem, step: int) -> _Problem:
@@ -248,35 +270,73 @@ def _thinned(prob: _Problem, step: int) -> _Problem:
     return _Problem(prob.model, kin, prob.cm[::step], prob.reading[::step], prob.free)
 
 
-def _solve(prob: _Problem, x0s, lo, hi, *, loss: str, f_scale: float):
+#: Two screened end points whose costs agree to this (relative) are the same fit: the same
+#: minimum, or one the model reaches at several points (φ and φ + 360°, a parameter the
+#: run does not determine); only one is refitted.
+SCREEN_SAME_COST = 1e-7
+
+
+def _screened(costs, xs, lo, hi) -> list[np.ndarray]:
+    """The best distinct end points of a screening (at most ``SCREEN_KEEP``, best first).
+
+    Distinct: apart in the parameters (1e-4 of the bounds' width) and in cost
+    (``SCREEN_SAME_COST``); one worse than the best by more than
+    ``SCREEN_MARGIN`` is left out.
+    """
+    width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    keep: list[int] = []
+    best = min(costs)
+    for i in np.argsort(costs):
+        if keep and costs[i] > SCREEN_MARGIN * best:
+            break
+        if all(np.max(np.abs(xs[i] - xs[j]) / width) > 1e-4
+               and abs(costs[i] - costs[j]) > SCREEN_SAME_COST * max(costs[j], 1e-300)
+               for j in keep):
+            keep.append(int(i))
+        if len(keep) == SCREEN_KEEP:
+            break
+    return [xs[i] for i in keep]
+
+
+def _solve(prob: _Problem, x0s, lo, hi, *, loss: str, f_scale: float, warm_up: bool = False):
     """:func:`multistart` of ``prob``; on a long run with several starts, screened.
 
     Screening: every start is fitted on the run thinned to about
-    ``SCREEN_SAMPLES`` samples, and only the ``SCREEN_KEEP`` best distinct end
-    points are refitted on the whole run (a start that ends in the same
-    minimum as a better one is not fitted twice on every sample). Returns as
-    :func:`multistart`; the costs are those of the whole-run refits.
+    ``SCREEN_SAMPLES`` samples, and only the best distinct end points
+    (:func:`_screened`) are refitted on the whole run (a start that ends in
+    the same minimum as a better one is not fitted twice on every sample).
+    ``warm_up`` screens a single start too: most of its iterations are then
+    taken on the thinned run. Returns as :func:`multistart`; the costs are
+    those of the whole-run refits.
     """
     n = len(prob.kin)
-    if len(x0s) < 2 or n < SCREEN_MIN_SAMPLES or prob.residual_fn is not None:
+    if (len(x0s) < (1 if warm_up else 2) or n < SCREEN_MIN_SAMPLES
+            or prob.residual_fn is not None):
         return multistart(prob.residual, x0s, lo, hi, loss=loss, f_scale=f_scale, jac=prob.jac)
     sub = _thinned(prob, n // SCREEN_SAMPLES)
     _, costs, xs = multistart(sub.residual, x0s, lo, hi, loss=loss, f_scale=f_scale,
-                              jac=sub.jac)
+                              jac=sub.jac, tol=SCREEN_TOL)
     if not xs:
         return multistart(prob.residual, x0s, lo, hi, loss=loss, f_scale=f_scale, jac=prob.jac)
-    width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
-    keep: list[np.ndarray] = []
-    for i in np.argsort(costs):
-        if all(np.max(np.abs(xs[i] - x) / width) > 1e-4 for x in keep):
-            keep.append(xs[i])
-        if len(keep) == SCREEN_KEEP:
-            break
-    return multistart(prob.residual, keep, lo, hi, loss=loss, f_scale=f_scale, jac=prob.jac)
+    return multistart(prob.residual, _screened(costs, xs, lo, hi), lo, hi, loss=loss,
+                      f_scale=f_scale, jac=prob.jac)
 
 
-def _bounds(specs, free, bounds) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper fit bounds (``bounds`` overriding the hard ones; open ends kept open)."""
+def fit_bounds(specs, free, bounds) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper fit bounds (``bounds`` overriding the hard ones; open ends kept open).
+
+    Parameters
+    ----------
+    specs : dict
+        ``Model.parameter_specs()``.
+    free : sequence of str
+    bounds : dict or None
+        ``name -> (lo, hi)`` overrides.
+
+    Returns
+    -------
+    lower, upper : ndarray
+    """
     lo = np.array([(bounds or {}).get(n, specs[n].bounds)[0] for n in free], dtype=float)
     hi = np.array([(bounds or {}).get(n, specs[n].bounds)[1] for n in free], dtype=float)
     hi = np.where([specs[n].upper_open for n in free], np.nextafter(hi, -np.inf) - 1e-9, hi)
@@ -293,11 +353,55 @@ def _start_points(model: Model, free, starts, lo, hi) -> list[np.ndarray]:
     return [np.clip(x, inner_lo, inner_hi) for x in x0s]
 
 
+#: A free parameter is undetermined when it weighs more than this in a direction whose
+#: eigenvalue is below ``NULL_EIGEN`` × the largest in the column-scaled JᵀJ, or below
+#: ``PINV_RCOND`` × the largest in JᵀJ itself (the pseudo-inverse then drops it and would
+#: report a zero-width interval).
+NULL_WEIGHT = 0.1
+NULL_EIGEN = 1e-12
+PINV_RCOND = 1e-15
+
+
+def _null_weight(A: np.ndarray, tol: float) -> np.ndarray:
+    """Whether each variable weighs more than ``NULL_WEIGHT`` in a null direction of A."""
+    w, v = np.linalg.eigh(A)
+    null = w < tol * max(float(w[-1]), 1e-300)
+    return np.any(np.abs(v[:, null]) > NULL_WEIGHT, axis=1)
+
+
+def undetermined_columns(J: np.ndarray) -> np.ndarray:
+    """Which columns of J the fit does not determine to first order (bool per column).
+
+    Parameters
+    ----------
+    J : ndarray
+        The Jacobian at the fit (n × k).
+
+    Returns
+    -------
+    ndarray of bool
+        True for a zero or non-finite column, one (nearly) in the span of the
+        others (a null direction of the column-scaled JᵀJ), or one the
+        Gauss–Newton pseudo-inverse drops (a null direction of JᵀJ at its cutoff).
+    """
+    k = J.shape[1]
+    norms = np.sqrt(np.einsum("ij,ij->j", J, J)) if J.size else np.zeros(k)
+    out = ~(np.isfinite(norms) & (norms > 0))
+    live = np.flatnonzero(~out)
+    if live.size:
+        Jl = J[:, live]
+        A = Jl.T @ Jl
+        out[live] = (_null_weight(A / np.outer(norms[live], norms[live]), NULL_EIGEN)
+                     | _null_weight(A, PINV_RCOND))
+    return out
+
+
 def _covariance(J: np.ndarray, rss: float, n: int, neff: float) -> tuple[np.ndarray, np.ndarray]:
     """Gauss–Newton covariance σ² (JᵀJ)⁻¹ · n / n_eff and the correlation matrix."""
     k = J.shape[1]
     sigma2 = rss / max(n - k, 1)
     try:
+        # the pseudo-inverse drops directions below numpy's cutoff, PINV_RCOND
         cov = np.linalg.pinv(J.T @ J) * sigma2 * (n / max(neff, 1.0))
     except np.linalg.LinAlgError:
         cov = np.full((k, k), np.nan)
@@ -313,7 +417,7 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
               free: Sequence[str], *, starts: Sequence[dict[str, float]] | None = None,
               loss: str = "linear", f_scale: float = 1.0, n_eff: float | None = None,
               bounds: dict[str, tuple[float, float]] | None = None,
-              residual_fn=None) -> FitResult:
+              residual_fn=None, warm_up: bool = False, thorough: bool = False) -> FitResult:
     """Fit the ``free`` parameters of ``model`` to the readings.
 
     The Jacobian is exact (:meth:`Model.jacobian`); with ``residual_fn`` it is
@@ -344,6 +448,12 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
     residual_fn : callable, optional
         ``residual_fn(model) -> residual array`` replacing forward − reading
         (used for fits of other observables, e.g. a limb-angle channel).
+    warm_up : bool
+        On a long run, fit a single start on the thinned run first too (a start
+        far from the minimum then costs few iterations on every sample).
+    thorough : bool
+        Fit every start on every sample (no screening): the reference the
+        screened fits are checked against.
 
     Returns
     -------
@@ -362,18 +472,32 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
             raise ParameterError(f"cannot fit {name!r}: not a parameter of {model.spec}")
     cm = np.broadcast_to(np.asarray(muscle_torque_nm, dtype=float), (len(kin),))
     r_meas = np.asarray(reading_nm, dtype=float) if reading_nm is not None else None
-    lo, hi = _bounds(specs, free, bounds)
+    lo, hi = fit_bounds(specs, free, bounds)
     prob = _Problem(model, kin, cm, r_meas, free, residual_fn)
-    best, costs, _ = _solve(prob, _start_points(model, free, starts, lo, hi), lo, hi,
-                            loss=loss, f_scale=f_scale)
+    x0s = _start_points(model, free, starts, lo, hi)
+    if thorough:
+        best, costs, _ = multistart(prob.residual, x0s, lo, hi, loss=loss, f_scale=f_scale,
+                                    jac=prob.jac)
+    else:
+        best, costs, _ = _solve(prob, x0s, lo, hi, loss=loss, f_scale=f_scale, warm_up=warm_up)
     if best is None:
         raise FitError(f"fit of {', '.join(free)} did not converge from any start")
+    return _result(prob, best, costs, n_eff, loss, max(len(list(starts or [])), 1))
+
+
+def _result(prob: _Problem, best, costs: list[float], n_eff: float | None, loss: str,
+            starts_tried: int) -> FitResult:
+    """The :class:`FitResult` of the solver's best end point ``best`` of ``prob``."""
+    free = prob.free
     res = prob.residual(best.x)
     n, k = res.size, len(free)
     rss = float(np.dot(res, res))
     neff = effective_sample_size(res) if n_eff is None else float(n_eff)
-    cov, corr = _covariance(best.jac, rss, n, neff)
+    J = np.asarray(best.jac, dtype=float)
+    cov, corr = _covariance(J, rss, n, neff)
     sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+    loose = undetermined_columns(J)
+    sd = np.where(loose, np.nan, sd)
     aic, bic = information_criteria(rss, neff, k, n)
     return FitResult(
         model=prob.make(best.x), free=list(free),
@@ -382,5 +506,7 @@ def fit_model(model: Model, kin: Kinematics, muscle_torque_nm, reading_nm,
         covariance=cov, correlation=corr, residuals_nm=res,
         rms_nm=float(math.sqrt(rss / max(n, 1))), n=n, n_eff=neff, aic=aic, bic=bic,
         success=bool(best.success), message=str(best.message), nfev=int(best.nfev),
-        starts_tried=max(len(list(starts or [])), 1), all_costs=costs,
+        starts_tried=starts_tried, all_costs=costs,
+        jacobian=J if loss == "linear" else None,
+        undetermined=[nm for nm, u in zip(free, loose) if u],
     )
