@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
+from scipy.special import chdtrc
 
 from isocorrect.diagnose.noise import REACH_FACTOR, NoiseFloor, at_noise_floor, estimate_noise_floor
 from isocorrect.diagnose.run import Run
@@ -298,8 +299,6 @@ def whiteness(residual: np.ndarray, step: int = 1, lags: int = 20) -> dict[str, 
     dict
         ``q``, ``lags``, ``p_value``, ``step``, ``n`` and ``white`` (p > 0.01).
     """
-    from scipy.stats import chi2
-
     x = np.asarray(residual, float)[:: max(int(step), 1)]
     x = x[np.isfinite(x)]
     n = x.size
@@ -311,7 +310,7 @@ def whiteness(residual: np.ndarray, step: int = 1, lags: int = 20) -> dict[str, 
     denom = float(np.dot(x, x))
     rho = np.array([np.dot(x[:-k], x[k:]) / denom for k in range(1, h + 1)])
     q = float(n * (n + 2) * np.sum(rho ** 2 / (n - np.arange(1, h + 1))))
-    p = float(chi2.sf(q, h))
+    p = float(chdtrc(h, q))  # χ²(h) survival function
     return {"q": q, "lags": h, "p_value": p, "step": int(step), "n": n, "white": bool(p > 0.01)}
 
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
+from scipy.special import ndtri
 
 from isocorrect.errors import FitError, ParameterError
 from isocorrect.kinematics import Kinematics
@@ -84,9 +85,7 @@ class FitResult:
 
     def interval(self, name: str, level: float = 0.95) -> tuple[float, float]:
         """Normal-approximation confidence interval of one parameter."""
-        from scipy.stats import norm
-
-        z = float(norm.ppf(0.5 + level / 2))
+        z = float(ndtri(0.5 + level / 2))  # the normal quantile
         v, s = self.values[name], self.stderr[name]
         return v - z * s, v + z * s
 
