@@ -11,14 +11,16 @@ augmented model is fitted and scored by
   residual) from buying a smaller penalty. ΔBIC < −10 is strong evidence.
 - the cross-validated RMS on held-out repetitions: folds are whole
   repetitions (rep i → fold i mod k), never shuffled samples, so a model
-  that only memorises one repetition's noise gains nothing.
+  that only memorises one repetition's noise gains nothing. Refitted per
+  fold where it decides; one Gauss–Newton step per fold for a candidate
+  that cannot be accepted anyway (:mod:`.crossval`).
 - plausibility: every fitted parameter inside its ``Parameter.plausible``
   range (a negative stiffness, friction above 1.5 or a 40 kg limb are not).
 
 Candidates are ranked plausible first, then by ΔBIC; an effect with several
 forms (``Effect.variants``: gravity as perfect weighing, one-angle weighing
 with the angle free, the file's table) is tried in each and its best form
-counts. A candidate is *strong* when it is plausible, ΔBIC < −10 and it
+counts; forms that end at the same fit are listed once (:func:`merge_same`). A candidate is *strong* when it is plausible, ΔBIC < −10 and it
 lowers the cross-validated error. The ladder adds the strongest candidate
 and searches again while one is strong (``steps`` times at most), also after
 the error has reached the noise floor. It stops, and the JSON says why

@@ -356,7 +356,7 @@ def _start_points(model: Model, free, starts, lo, hi) -> list[np.ndarray]:
 #: eigenvalue is below ``NULL_EIGEN`` × the largest in the column-scaled JᵀJ, or below
 #: ``PINV_RCOND`` × the largest in JᵀJ itself (the pseudo-inverse then drops it and would
 #: report a zero-width interval).
-NULL_WEIGHT = 0.1
+NULL_WEIGHT = 1e-3
 NULL_EIGEN = 1e-12
 PINV_RCOND = 1e-15
 

@@ -11,28 +11,25 @@ import math
 import numpy as np
 import pytest
 
-from isocorrect import Model, SimulationSpec, simulate_session
+from test_diagnose_stopping import _run as stopping_run
+
+from isocorrect import Model
 from isocorrect.diagnose.crossval import cross_validated_rms, linearised_cv_rms
 from isocorrect.diagnose.compare import fit_run
 from isocorrect.diagnose.diagnose import accepted, diagnose_run
-from isocorrect.diagnose.run import run_from_session
+from isocorrect.diagnose.weighing import weighing_scale
 from isocorrect.fit import leastsq
-from isocorrect.io.session import session_from_frame
 
 
-def _run(model, seed, reps=10, **kw):
-    spec = dict(speeds_dps=[60, 180], torques_nm=[15, 45], reps=reps, noise_nm=0.2,
-                lowpass_hz=15.0, seed=seed)
-    spec.update(kw)
-    df = simulate_session(model, SimulationSpec(**spec))
-    s = session_from_frame(df)
-    s.provenance = {}
-    s.extra["acceleration_deg_s2"] = df["acceleration_deg_s2"].to_numpy()
-    return run_from_session(s)
+def _run(model, seed, reps=10):
+    return stopping_run(model, speeds_dps=[60, 180], torques_nm=[15, 45], reps=reps, seed=seed)
 
 
 def _key(c):
-    return (c.label, tuple(sorted(c.form.items())))
+    """The candidate and every start of its form that ended at its fit (merged forms: which
+    of two equal fits is kept is a matter of the last digits)."""
+    starts = sorted(tuple(sorted(f.items())) for f in [c.form, *c.merged_forms])
+    return (c.label, tuple(starts))
 
 
 def _close(a: float, b: float, se: float) -> bool:
@@ -69,6 +66,8 @@ def test_fast_path_concludes_as_the_careful_path(truth, seed, monkeypatch):
         for name, p in b.params.items():
             if not p["determined"] or not a.params[name]["determined"]:
                 continue  # a parameter the run leaves free may sit anywhere on its line
+            if b.merged_forms and name in b.form:
+                continue  # two starts, one fit: the weighing angle may be either equivalent one
             assert _close(a.params[name]["value"], p["value"], p["stderr"]), (a.label, name)
         # the cross-validated error: refitted where it decides, one step elsewhere
         assert abs(a.cv_rms_nm - b.cv_rms_nm) <= 0.01 * b.cv_rms_nm, a.label
@@ -77,7 +76,11 @@ def test_fast_path_concludes_as_the_careful_path(truth, seed, monkeypatch):
         assert pa.keys() == pb.keys()
         for name in pb:
             se = b.comparison.fit.stderr[name]
-            if math.isfinite(se):
+            if name == "weigh_angle_deg":  # either of the angles with the same weighing scale
+                sa, sb = (weighing_scale(p[name], p["E"], p["phi_deg"],
+                                         b.model.params["arm_length_m"])[0] for p in (pa, pb))
+                assert abs(sa - sb) <= 1e-3 * abs(sb)
+            elif math.isfinite(se):
                 assert _close(pa[name], pb[name], se), name
 
 
