@@ -20,8 +20,9 @@ augmented model is fitted and scored by
 Candidates are ranked plausible first, then by ΔBIC; an effect with several
 forms (``Effect.variants``: gravity as perfect weighing, one-angle weighing
 with the angle free, the file's table) is tried in each and its best form
-counts; forms that end at the same fit are listed once (:func:`merge_same`). A candidate is *strong* when it is plausible, ΔBIC < −10 and it
-lowers the cross-validated error. The ladder adds the strongest candidate
+counts; forms that end at the same fit are listed once (:func:`merge_same`).
+A candidate is *strong* when it is plausible, ΔBIC < −10 and it lowers the
+cross-validated error. The ladder adds the strongest candidate
 and searches again while one is strong (``steps`` times at most), also after
 the error has reached the noise floor. It stops, and the JSON says why
 (``stop``), when
