@@ -14,7 +14,8 @@ import numpy as np
 
 from isocorrect.errors import ParameterError
 from isocorrect.signal.derivative import (commanded_stretches, constant_stretches, derivative,
-                                          derivative_noise_sd, derivative_with_gain)
+                                          derivative_noise_sd, derivative_truncation,
+                                          derivative_with_gain)
 
 
 @dataclass(frozen=True)
@@ -87,8 +88,9 @@ class Kinematics:
         α̈ is the Savitzky–Golay derivative of the velocity (zero lag; window from the
         sampling rate, :func:`isocorrect.signal.derivative.derivative_window`), zero where
         the angle does not change (the arm still) and where the speed holds the commanded
-        isokinetic speed within its noise, with its SD from the velocity's own noise
-        (:attr:`alpha_ddot_sd_rad_s2`).
+        isokinetic speed within its noise, with its SD from the velocity's own noise and
+        the truncation error of the fit (short ramps,
+        :func:`isocorrect.signal.derivative.derivative_truncation`) (:attr:`alpha_ddot_sd_rad_s2`).
 
         Parameters
         ----------
@@ -129,4 +131,5 @@ class Kinematics:
             still = still | commanded_stretches(ad, t, commanded_speed_rad_s, sd_v,
                                                 window_s=window_s)
         add, gain = derivative_with_gain(ad, t, window_s=window_s, still=still)
-        return cls(a, ad, add, t, np.sqrt(gain) * sd_v)
+        trunc = derivative_truncation(ad, t, window_s=window_s, still=still, noise_sd=sd_v)
+        return cls(a, ad, add, t, np.hypot(np.sqrt(gain) * sd_v, trunc))

@@ -186,14 +186,17 @@ def _pieces(n: int, flat: np.ndarray, gaps: np.ndarray) -> list[tuple[int, int]]
     return out
 
 
-def _piece(x: np.ndarray, window: int, order: int) -> tuple[np.ndarray, np.ndarray]:
+def _piece(x: np.ndarray, window: int, order: int,
+           deg: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Derivative per unit sample of one stretch and each sample's Σ w²: centre weights
-    inside, the one-sided fits of the first and last window at the ends."""
+    inside, the one-sided fits of the first and last window at the ends (degree ``deg``
+    when given, else ``order`` as far as the window allows)."""
     n = x.size
     if n < 2:
         return np.zeros(n), np.zeros(n)
     size = min(window, n)
-    deg = min(order, size - 2) if size >= 4 else 1
+    if deg is None:
+        deg = min(order, size - 2) if size >= 4 else 1
     fit = _fit_weights(size, deg)
     d = np.empty(n)
     g = np.empty(n)
@@ -289,6 +292,76 @@ def derivative(x, t, *, window_s: float | None = None, order: int = DERIVATIVE_O
     return derivative_with_gain(x, t, window_s=window_s, order=order, still=still)[0]
 
 
+#: The truncation check's shorter window, a fraction of the derivative's window.
+TRUNCATION_WINDOW_RATIO = 0.5
+
+
+def _piece_truncation(x: np.ndarray, window: int, order: int, noise_sd: float) -> np.ndarray:
+    """√(max((d_w − d_w')² − Var, 0)) per sample of one stretch (per unit sample), Var the
+    noise the difference carries; w' the shorter window (the same degree), or, where the window is already the shortest, the fit two degrees higher. A
+    stretch shorter than the shortest window of ``order`` (a ramp of a few samples) cannot
+    be followed by any fit: its derivative is uncertain by at least its own size."""
+    n = x.size
+    if n < 2:
+        return np.zeros(n)
+    size = min(window, n)
+    deg = min(order, size - 2) if size >= 4 else 1
+    d, g = _piece(x, size, order)
+    short = max(int(size * TRUNCATION_WINDOW_RATIO) | 1, (deg + 2) | 1)
+    if short < size:
+        d_alt, g_alt = _piece(x, short, order)
+    elif size > deg + 2:  # the shortest window already: the fit two degrees higher
+        d_alt, g_alt = _piece(x, size, order, deg + 2)
+    else:
+        d_alt, g_alt = _piece(x, size, order, max(deg - 2, 1))
+    diff = d - d_alt
+    var = noise_sd ** 2 * np.abs(g_alt - g)  # nested least squares: Var of the difference
+    u = np.sqrt(np.maximum(diff ** 2 - var, 0.0))
+    if n < ((order + 2) | 1):
+        u = np.maximum(u, np.abs(d))
+    return u
+
+
+def derivative_truncation(x, t, *, window_s: float | None = None,
+                          order: int = DERIVATIVE_ORDER, still=None,
+                          noise_sd: float = 0.0) -> np.ndarray:
+    """Truncation error of :func:`derivative` per sample: what its polynomial cannot follow.
+
+    A stretch shorter than the window (a short acceleration ramp) or a signal that bends
+    faster than the window's polynomial leaves an error no noise gain holds. The same
+    derivative over a window :data:`TRUNCATION_WINDOW_RATIO` as long has about 2⁻⁵ of that
+    error (the error of a degree-4 fit grows as the window's 5th power), so their
+    difference estimates it; where the window is already the shortest, the fit two
+    degrees higher stands in. The noise the difference carries (from ``noise_sd``) is
+    taken out of its square: that noise is in the bounds already. A stretch shorter than
+    the shortest window (a ramp of a few samples) is uncertain by its derivative's own size.
+
+    Parameters
+    ----------
+    x, t, window_s, order, still
+        As :func:`derivative_with_gain`.
+    noise_sd : float
+        SD of the white noise in ``x`` (:func:`derivative_noise_sd`).
+
+    Returns
+    -------
+    ndarray
+        The error's size, units of x per s: zero in constant stretches and wherever the
+        polynomial follows the signal within its noise.
+    """
+    x = np.asarray(x, dtype=float)
+    t = np.asarray(t, dtype=float)
+    n = x.size
+    u = np.zeros(n)
+    if n < 2 or x.shape != t.shape:
+        return u
+    step, gaps = _spacing(t)
+    window = derivative_window(1.0 / step, window_s, order)
+    for a, b in _pieces(n, _flat(x, window, still), gaps):
+        u[a:b] = _piece_truncation(x[a:b], window, order, float(noise_sd)) / step
+    return u
+
+
 def derivative_noise_sd(x, t, *, window_s: float | None = None, order: int = DERIVATIVE_ORDER,
                         still=None) -> float:
     """SD of the white noise in ``x``, from its residual about the same local polynomial.
@@ -324,5 +397,6 @@ def derivative_noise_sd(x, t, *, window_s: float | None = None, order: int = DER
 
 
 __all__ = ["derivative", "derivative_with_gain", "derivative_noise_sd", "derivative_weights",
+           "derivative_truncation", "TRUNCATION_WINDOW_RATIO",
            "constant_stretches", "commanded_stretches", "COMMANDED_TOLERANCE_SD",
            "derivative_window", "DERIVATIVE_WINDOW_S", "DERIVATIVE_ORDER", "MIN_WINDOW"]
