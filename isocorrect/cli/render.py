@@ -54,7 +54,10 @@ def correction(res, console, full_table: str) -> None:
     sdv = unc.get("sd", {})
     fr = s["frame"] or {}
     words = direction_words(fr.get("name"))
-    console.print(f"{s['input']}: {s['n_samples']} samples at {s['sampling_rate_hz']:.0f} Hz, "
+    rate = s["sampling_rate_hz"]
+    rate = (f"at {rate:.0f} Hz" if rate is not None and math.isfinite(rate)
+            else "(no time: sample by sample)")
+    console.print(f"{s['input']}: {s['n_samples']} samples {rate}, "
                   f"dialect {s['dialect']}, angle frame {fr.get('name', 'model')}")
     console.print(
         f"model {'+'.join(s['model']['effects'])}: E = {p['E']:.4f}"
@@ -441,7 +444,8 @@ def session_info(info: dict, con) -> None:
     if fr.get("description"):
         t.add_row("", fr["description"])
     t.add_row("samples", f"{info['samples']}  at {info['sampling_rate_hz']:.6g} Hz, "
-                         f"{info['duration_s']:.4g} s")
+                         f"{info['duration_s']:.4g} s" if info["duration_s"] is not None
+              else f"{info['samples']}  (no time: sample by sample)")
     reps = info["repetitions"]
     t.add_row("repetitions", f"{reps if reps is not None else '?'}  ({info['repetitions_from']})")
     stated = info.get("repetitions_stated") or {}

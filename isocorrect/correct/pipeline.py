@@ -36,6 +36,7 @@ from isocorrect.correct.reptable import rep_table
 from isocorrect.correct.result import (CorrectionResult, bounds_scope, file_angle_deg,
                                        public_input_name, with_file_angles)
 from isocorrect.correct.settings import ApplySettings
+from isocorrect.correct.untimed import UNTIMED_SMOOTHING, without_time
 from isocorrect.correct.uncertainty import (Uncertainty, acceleration_variance,
                                             nonlinearity_index, perturbed_models, propagate,
                                             use_monte_carlo)
@@ -307,8 +308,10 @@ def _variance(model, unc: Uncertainty, pert, analytic, kin, r, ev: _Evaluated, n
 
 # -- stage 4: movements and their outcomes ------------------------------------------
 
-def _smoothing(peak_smooth_s: float, fs: float) -> dict:
+def _smoothing(peak_smooth_s: float, fs: float, timed: bool = True) -> dict:
     """The peak smooths, samples: ``smooth_n`` (Savitzky–Golay) and ``smooth_n_iso``."""
+    if not timed:
+        return dict(UNTIMED_SMOOTHING)
     smooth_n = max(1, int(round(peak_smooth_s * fs)) | 1) if math.isfinite(fs) else 1
     iso_n = max(1, int(round(ISO_PEAK_SMOOTH_S * fs)) | 1) if math.isfinite(fs) else 1
     return dict(smooth_n=smooth_n, smooth_n_iso=iso_n)
@@ -498,13 +501,11 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         Longest Savitzky–Golay (cubic) window for peak torque, s (and at most 3°).
     kin_smooth_s : float, optional
         Window of the derivative giving α̈, s (None: chosen from the sampling rate).
-    notes : list of str, optional
-        Lines to keep in the summary (where the settings came from).
-    warnings : list of str, optional
-        Warnings to keep with the session's own (e.g. an assumed gravity model).
+    notes, warnings : list of str, optional
+        Notes (where the settings came from) and warnings (an assumed gravity model) to
+        keep in the summary with the session's own.
     include_personal : bool
-        Keep a personal prefix of the input's file name (a Cybex export's
-        subject name) in the summary and provenance; default: left out.
+        Keep a Cybex file name's subject prefix in the summary and provenance.
 
     Returns
     -------
@@ -524,10 +525,12 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     kin = _kinematics(session, model, kin_smooth_s)
     r = _reading(session)
     t = np.asarray(session.time_s, dtype=float)
-    fs = session.sampling_rate_hz
+    fs = session.sampling_rate_hz if session.time_known else 1.0  # no time: per sample
     pert = perturbed_models(model, unc)
     analytic = _analytic(model, unc)
     ev = _evaluate(model, unc, pert, analytic, kin, r, fs, session.extra)
+    if not session.time_known:
+        ev.noise_model = ev.noise_model.without_time()
     warnings = [*session.warnings, *(warnings or []), *gravity_warnings(session, model)]
     sd_n, known, source = _noise(unc, ev.noise_model, n, fs, warnings)
     noise = _Noise(sd_n, known, source, ev.tau if sd_n > 0 else 1.0,
@@ -535,7 +538,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     gain, sd, pert_c, pert_beta = _variance(model, unc, pert, analytic, kin, r, ev, noise)
     seg, raw_o, table = _movements(session, model, unc, kin, r, t, ev, gain, noise,
                                    [h for _, h in pert], pert_c, pert_beta,
-                                   _smoothing(peak_smooth_s, fs), warnings)
+                                   _smoothing(peak_smooth_s, fs, session.time_known), warnings)
     del pert_c, pert_beta, gain  # each array is freed once nothing later needs it
     if table.mc is not None:
         sd = table.mc["sd"]
@@ -546,8 +549,9 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     raw_peak = np.asarray(raw_o["peak_index"], dtype=np.int64)
     table.columns["time_of_peak_raw_s"] = t[raw_peak]
     table.columns["velocity_at_peak_raw_dps"] = kin.alpha_dot_rad_s[raw_peak] / DEG
-
     cols = _sample_columns(session, kin, t, r, ev, sd, unc.z, seg, table.mc)
+    if not session.time_known:
+        notes = [*(notes or []), *without_time(table.columns, cols)]
     name = public_input_name(session, include_personal)
     if seg.n_movements == 0:
         warnings.append("no repetition found (no movement or contraction above the thresholds)")

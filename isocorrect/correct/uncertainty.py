@@ -265,6 +265,34 @@ def acceleration_variance(model, kin, reading_nm, corrected_nm):
     dc = (model.inverse(bumped, reading_nm) - corrected_nm) / h
     return (dc * sd) ** 2
 
+def input_acceleration_variance(model, kin, reference_nm):
+    """Var of a model's predicted reading per sample from the noise of its input α̈.
+
+    The forward counterpart of :func:`acceleration_variance`: a fit's residual holds,
+    besides the reading's noise, the noise α̈ injects through the model's own terms,
+    (∂F/∂α̈)² s_α̈² with F = ``model.forward(kin, reference_nm)``.
+
+    Parameters
+    ----------
+    model : Model
+    kin : Kinematics
+        With ``alpha_ddot_sd_rad_s2`` (None: α̈ exact, no contribution).
+    reference_nm : ndarray
+        The muscle torque the forward model takes.
+
+    Returns
+    -------
+    ndarray or float
+        Variance, N·m², per sample; 0.0 when no effect uses α̈ or α̈ is exact.
+    """
+    sd = getattr(kin, "alpha_ddot_sd_rad_s2", None)
+    if sd is None or not model.needs_acceleration or not np.any(sd > 0):
+        return 0.0
+    h = ACCEL_STEP_RAD_S2
+    bumped = replace(kin, alpha_ddot_rad_s2=kin.alpha_ddot_rad_s2 + h, alpha_ddot_sd_rad_s2=None)
+    df = (model.forward(bumped, reference_nm) - model.forward(kin, reference_nm)) / h
+    return (df * sd) ** 2
+
 #: Non-linearity index above which the bounds come from Monte Carlo (see the module notes).
 NONLINEAR_THRESHOLD = 0.3
 #: Relative torque below which a first-order SD counts as no spread (0.2 % of the torque).
@@ -338,4 +366,5 @@ def use_monte_carlo(model, unc: Uncertainty) -> bool:
 
 __all__ = ["Uncertainty", "z_value", "parameter_steps", "perturbed_models", "propagate",
            "STEP_FRACTION", "nonlinearity_index", "use_monte_carlo", "NONLINEAR_THRESHOLD",
-           "NONLINEAR_FLOOR", "acceleration_variance", "ACCEL_STEP_RAD_S2"]
+           "NONLINEAR_FLOOR", "acceleration_variance", "input_acceleration_variance",
+           "ACCEL_STEP_RAD_S2"]

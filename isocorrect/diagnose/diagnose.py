@@ -39,7 +39,7 @@ the error has reached the noise floor. It stops, and the JSON says why
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 import numpy as np
@@ -57,11 +57,13 @@ from isocorrect.diagnose.compare import (
     prepare_model,
     whiteness,
 )
+from isocorrect.correct.uncertainty import input_acceleration_variance
 from isocorrect.diagnose.run import Run
 from isocorrect.diagnose.signatures import describe_residual
 from isocorrect.diagnose.weighing import equivalent_weigh_angles
 from isocorrect.errors import FitError, ParameterError
 from isocorrect.model import Model
+from isocorrect.signal.derivative import derivative_window
 
 #: ΔBIC below this is strong evidence for the added effect.
 STRONG_DELTA_BIC = -10.0
@@ -428,12 +430,14 @@ def diagnose_run(run: Run, model: Model, *, fixed: Sequence[str] = (),
     ladder, ranked, added, final, reason, tie = _ladder(
         run, base, base_cv, noise, fold_ids, fixed=fixed, extra_free=extra_free,
         extra_params=extra_params, plugins=plugins, steps=steps, bin_deg=bin_deg)
+    final, input_words = with_input_noise(run, final)
     stop = stop_record(reason, residual_test(final), tie, steps, plugins)
     if stop["at_noise_floor"] and not stop["white"]:  # small, but structured: describe it
         final.signature = describe_residual(run, final.residual_nm, noise,
                                             effects=final.model.effects, structured=True)
     explained = stop["reason"] == "explained"
     words = _summary(base, final, ranked, added, stop, noise.sd_nm)
+    words[1 + len(added):1 + len(added)] = input_words
     weigh = _weigh_angles(run, final.model)
     if weigh is not None:
         words.append(_weigh_words(weigh, final.model.params["weigh_angle_deg"]))
@@ -441,6 +445,38 @@ def diagnose_run(run: Run, model: Model, *, fixed: Sequence[str] = (),
                      explained=explained, explanation=added if explained else [],
                      words=words, final=final, noise_floor_nm=noise.sd_nm,
                      notes=list(base.notes), stop=stop, weigh_angles_deg=weigh)
+
+
+def with_input_noise(run: Run, comp: Comparison) -> tuple[Comparison, list[str]]:
+    """``comp`` with the noise floor its own model makes: the reading's noise and the noise
+    the model's inputs inject (α̈ differentiated from a noisy velocity, its truncation at
+    short ramps: :func:`isocorrect.correct.uncertainty.input_acceleration_variance`).
+
+    The floor becomes √(σ² + mean (∂F/∂α̈)² s_α̈²); the whiteness test's decimation is at
+    least the derivative's window (the noise it injects is correlated over it). A model
+    without α̈ (or an exact one) is returned as it is.
+
+    Returns
+    -------
+    (Comparison, list of str)
+        The comparison, and the words saying what the floor now holds (none if unchanged).
+    """
+    var = input_acceleration_variance(comp.model, run.kin, run.reference_nm)
+    extra = float(np.mean(var)) if np.ndim(var) else float(var)
+    if not extra > 0:
+        return comp, []
+    nf = comp.noise
+    t = run.kin.time_s
+    step = float(np.median(np.diff(t))) if t is not None and len(t) > 1 else 0.0
+    lag = max(int(nf.decorrelation_lag), derivative_window(1.0 / step) if step > 0 else 1)
+    sd = math.sqrt(nf.sd_nm ** 2 + extra)
+    floor = replace(nf, sd_nm=sd, decorrelation_lag=lag,
+                    note=f"{nf.note}; with the noise the model's acceleration input carries "
+                         f"({math.sqrt(extra):.3g} N·m RMS)")
+    words = [f"{comp.model.spec}: its noise floor is {sd:.3g} N·m: the reading's "
+             f"{nf.sd_nm:.3g} N·m and {math.sqrt(extra):.3g} N·m the acceleration it takes "
+             f"carries (differentiated from the velocity), in quadrature"]
+    return replace(comp, noise=floor), words
 
 
 def _weigh_angles(run: Run, model: Model) -> list[float] | None:
@@ -473,7 +509,7 @@ def _summary(base, final, ranked, added, stop, floor) -> list[str]:
         w.append(f"adding {eff}" if explained else f"adding {eff} lowers the error")
     if added:
         w.append(f"{final.model.spec}: residual RMS {final.rms_nm:.3g} N·m "
-                 f"({final.rms_nm / floor:.2f}× the noise floor)")
+                 f"({final.ratio:.2f}× the noise floor)")
     if explained:
         w.append(f"explained: {' + '.join(added)} brings the error to the noise floor, the "
                  "residual is white and no further effect has strong evidence")

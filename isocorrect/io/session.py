@@ -89,9 +89,15 @@ class Session:
         return int(self.time_s.size)
 
     @property
+    def time_known(self) -> bool:
+        """False for an isometric table read without time or rate: :attr:`time_s` counts
+        samples (:data:`SAMPLE_INDEX_TIME`), and nothing in seconds can be taken from it."""
+        return not (self.metadata or {}).get(SAMPLE_INDEX_TIME)
+
+    @property
     def sampling_rate_hz(self) -> float:
-        """Median sampling rate, Hz."""
-        if self.time_s.size < 2:
+        """Median sampling rate, Hz (NaN when :attr:`time_known` is False)."""
+        if self.time_s.size < 2 or not self.time_known:
             return float("nan")
         return float(1.0 / np.median(np.diff(self.time_s)))
 
@@ -114,6 +120,73 @@ class Session:
         return Kinematics.from_samples(
             self.time_s, self.alpha_rad, self.alpha_dot_rad_s, smooth_s=smooth_s,
             commanded_speed_rad_s=None if speed is None else np.asarray(speed, float) * DEG)
+
+
+#: ``Session.metadata`` key: True when the table had neither a time column nor a sampling
+#: rate and its ``time_s`` is the sample index (an isometric table, :func:`angle_is_held`).
+SAMPLE_INDEX_TIME = "time_from_sample_index"
+#: The words of the one warning such a session carries.
+SAMPLE_INDEX_WARNING = ("no time column and no sampling rate: the isometric table is read "
+                        "sample by sample; time to peak, rate of torque development and the "
+                        "noise's correlation in seconds are left empty (a sampling rate, "
+                        "`fs_hz`, would give them)")
+#: An arm held still stays within this many degrees of its hold angle.
+HOLD_WIDTH_DEG = 2.0
+#: Share of the samples that must sit at a hold angle (the rest: moves between holds).
+HOLD_SHARE = 0.95
+#: A held arm's velocity stays under this, °/s, where the table gives a velocity.
+HOLD_SPEED_DPS = 2.0
+
+
+def _hold_runs(a: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) of the runs of consecutive samples within ±HOLD_WIDTH_DEG/2 of their
+    run's first sample."""
+    runs, start = [], 0
+    half = HOLD_WIDTH_DEG / 2.0
+    while start < a.size:
+        away = np.flatnonzero(np.abs(a[start:] - a[start]) > half)
+        stop = start + int(away[0]) if away.size else a.size
+        runs.append((start, stop))
+        start = stop
+    return runs
+
+
+def angle_is_held(angle_deg, velocity_deg_s=None) -> bool:
+    """Whether a table without time is isometric: its angle held at a few hold angles.
+
+    Time is not known, so speed is not either. The samples are cut into runs that stay
+    within ±:data:`HOLD_WIDTH_DEG`/2 of their first sample; a run is a hold when it holds
+    at least 1 % of the samples (10 at least) and its angle does not drift across it (its
+    first and last tenths within a quarter of the width: a sweep drifts the whole half
+    width in every run). Holds must cover :data:`HOLD_SHARE` of the samples, and a
+    velocity column, if any, must stay under :data:`HOLD_SPEED_DPS` for that share.
+
+    Parameters
+    ----------
+    angle_deg : array_like
+    velocity_deg_s : array_like, optional
+
+    Returns
+    -------
+    bool
+    """
+    a = np.asarray(angle_deg, dtype=float)
+    a = a[np.isfinite(a)]
+    if a.size < 10:
+        return False
+    if velocity_deg_s is not None:
+        v = np.abs(np.asarray(velocity_deg_s, dtype=float))
+        if np.mean(v[np.isfinite(v)] < HOLD_SPEED_DPS) < HOLD_SHARE:
+            return False
+    held, least = 0, max(10, int(0.01 * a.size))
+    for start, stop in _hold_runs(a):
+        m = stop - start
+        tenth = max(m // 10, 1)
+        if m >= least and abs(float(np.median(a[stop - tenth:stop]))
+                              - float(np.median(a[start:start + tenth]))) \
+                < HOLD_WIDTH_DEG / 4.0:
+            held += m
+    return held >= HOLD_SHARE * a.size
 
 
 #: Sampling rates a dynamometer recording can have, Hz (lowest, highest).

@@ -7,9 +7,11 @@ number of samples follows the sampling rate), centred, so it has no lag. Stretch
 the signal is exactly constant (a rest, the commanded speed of an isokinetic phase) have
 a zero derivative and no window reaches across their edges, so a ramp that starts from
 rest gives no spike; so have the samples a caller knows to be still (the arm's angle not
-changing, :func:`constant_stretches`), whatever the noise of the velocity there. :func:`derivative_with_gain` also returns the noise gain of every
-sample, so the noise of the result can be propagated. See ``docs/physics.md``
-(acceleration).
+changing, :func:`constant_stretches`), whatever the noise of the velocity there.
+:func:`derivative_with_gain` also returns the noise gain of every sample, so the noise of
+the result can be propagated, and :func:`derivative_truncation` the error its polynomial
+leaves where the signal bends faster than the window (short ramps). See
+``docs/physics.md`` (acceleration) and ``docs/uncertainty.md``.
 """
 
 from __future__ import annotations
@@ -292,31 +294,32 @@ def derivative(x, t, *, window_s: float | None = None, order: int = DERIVATIVE_O
     return derivative_with_gain(x, t, window_s=window_s, order=order, still=still)[0]
 
 
-#: The truncation check's shorter window, a fraction of the derivative's window.
-TRUNCATION_WINDOW_RATIO = 0.5
+#: A difference between the two fits counts as truncation beyond this many of its noise
+#: SDs (below it, the noise the bounds already hold may explain it).
+TRUNCATION_SIGNIFICANCE_SD = 3.0
 
 
 def _piece_truncation(x: np.ndarray, window: int, order: int, noise_sd: float) -> np.ndarray:
-    """√(max((d_w − d_w')² − Var, 0)) per sample of one stretch (per unit sample), Var the
-    noise the difference carries; w' the shorter window (the same degree), or, where the window is already the shortest, the fit two degrees higher. A
-    stretch shorter than the shortest window of ``order`` (a ramp of a few samples) cannot
-    be followed by any fit: its derivative is uncertain by at least its own size."""
+    """|d − d'| per sample of one stretch (per unit sample), d' the fit two degrees higher
+    over the same window (two lower where the window is too short for it), where the
+    difference exceeds :data:`TRUNCATION_SIGNIFICANCE_SD` of the noise it carries (the
+    noise's part then taken out of its square), else 0. A stretch shorter than the
+    shortest window of ``order`` (a ramp of a few samples) cannot be followed by any fit:
+    its derivative is uncertain by at least its own size."""
     n = x.size
     if n < 2:
         return np.zeros(n)
     size = min(window, n)
     deg = min(order, size - 2) if size >= 4 else 1
     d, g = _piece(x, size, order)
-    short = max(int(size * TRUNCATION_WINDOW_RATIO) | 1, (deg + 2) | 1)
-    if short < size:
-        d_alt, g_alt = _piece(x, short, order)
-    elif size > deg + 2:  # the shortest window already: the fit two degrees higher
+    if size > deg + 2:  # the fit two degrees higher: a fraction of the truncation left
         d_alt, g_alt = _piece(x, size, order, deg + 2)
     else:
         d_alt, g_alt = _piece(x, size, order, max(deg - 2, 1))
     diff = d - d_alt
     var = noise_sd ** 2 * np.abs(g_alt - g)  # nested least squares: Var of the difference
-    u = np.sqrt(np.maximum(diff ** 2 - var, 0.0))
+    big = diff ** 2 > TRUNCATION_SIGNIFICANCE_SD ** 2 * var
+    u = np.where(big, np.sqrt(np.maximum(diff ** 2 - var, 0.0)), 0.0)
     if n < ((order + 2) | 1):
         u = np.maximum(u, np.abs(d))
     return u
@@ -328,12 +331,13 @@ def derivative_truncation(x, t, *, window_s: float | None = None,
     """Truncation error of :func:`derivative` per sample: what its polynomial cannot follow.
 
     A stretch shorter than the window (a short acceleration ramp) or a signal that bends
-    faster than the window's polynomial leaves an error no noise gain holds. The same
-    derivative over a window :data:`TRUNCATION_WINDOW_RATIO` as long has about 2⁻⁵ of that
-    error (the error of a degree-4 fit grows as the window's 5th power), so their
-    difference estimates it; where the window is already the shortest, the fit two
-    degrees higher stands in. The noise the difference carries (from ``noise_sd``) is
-    taken out of its square: that noise is in the bounds already. A stretch shorter than
+    faster than the window's polynomial leaves an error no noise gain holds. The fit two
+    degrees higher over the same samples keeps only a small part of that error (the
+    degree-4 fit's error comes from the 6th-derivative term the degree-6 fit follows), so
+    their difference estimates it. A difference within :data:`TRUNCATION_SIGNIFICANCE_SD`
+    of the noise it carries (from ``noise_sd``; nested least squares: the variance of the
+    difference is the difference of the variances) is left out, and the noise's share is
+    taken out of a larger one: the noise is in the bounds already. A stretch shorter than
     the shortest window (a ramp of a few samples) is uncertain by its derivative's own size.
 
     Parameters
@@ -397,6 +401,6 @@ def derivative_noise_sd(x, t, *, window_s: float | None = None, order: int = DER
 
 
 __all__ = ["derivative", "derivative_with_gain", "derivative_noise_sd", "derivative_weights",
-           "derivative_truncation", "TRUNCATION_WINDOW_RATIO",
+           "derivative_truncation", "TRUNCATION_SIGNIFICANCE_SD",
            "constant_stretches", "commanded_stretches", "COMMANDED_TOLERANCE_SD",
            "derivative_window", "DERIVATIVE_WINDOW_S", "DERIVATIVE_ORDER", "MIN_WINDOW"]

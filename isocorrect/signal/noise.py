@@ -1,101 +1,24 @@
-"""Sensor noise: robust SD, the noise of a reading, its correlation length and effective n.
+"""Sensor noise: the noise of a reading, its correlation length and effective n.
 
-The one copy in isocorrect of the robust SD (1.4826 × MAD), the autocorrelation of a
-series and the effective number of independent samples it implies, and the estimate of
-a dynamometer's sensor noise from a recorded session (a Savitzky–Golay residual whose
-window follows the arm's speed), modelled as white noise through a 2nd-order low-pass
-whose corner is fitted (:func:`estimate_noise`, :class:`NoiseModel`): every command's
-noise SD and correlation length. See ``docs/uncertainty.md`` (sensor noise).
+The estimate of a dynamometer's sensor noise from a recorded session (a Savitzky–Golay
+residual whose window follows the arm's speed), modelled as white noise through a
+2nd-order low-pass whose corner is fitted (:func:`estimate_noise`, :class:`NoiseModel`):
+every command's noise SD and correlation length; for movements too fast for a smooth to
+see a low corner, the SD of the differences between repetitions. The robust SD,
+autocorrelation and effective sample size live in :mod:`isocorrect.signal.stats` and are
+re-exported here. See ``docs/uncertainty.md`` (sensor noise).
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from isocorrect.signal.smooth import running_max, savgol_centre_weights, savgol_residual
-
-
-def robust_sd(x: np.ndarray) -> float:
-    """Robust SD: 1.4826 × the median absolute deviation from the median.
-
-    Parameters
-    ----------
-    x : ndarray
-
-    Returns
-    -------
-    float
-        The SD of a normal sample, robust to a minority of outliers.
-    """
-    med = np.median(x)
-    return 1.4826 * float(np.median(np.abs(x - med)))
-
-
-def autocorrelation(x: np.ndarray, max_lag: int) -> np.ndarray:
-    """Autocorrelation ρ_0..ρ_max_lag of a series (FFT, biased estimator).
-
-    Parameters
-    ----------
-    x : ndarray
-        The series (finite values).
-    max_lag : int
-
-    Returns
-    -------
-    ndarray
-        ρ_k, ρ_0 = 1; ``[1.0]`` alone for a constant series or fewer than 4 samples.
-    """
-    x = x - x.mean()
-    n = x.size
-    var = float(np.dot(x, x)) / n
-    if var == 0 or n < 4:
-        return np.ones(1)
-    nfft = 1 << int(math.ceil(math.log2(2 * n)))
-    f = np.fft.rfft(x, nfft)
-    return np.fft.irfft(f * np.conj(f), nfft)[: max_lag + 1] / (n * var)
-
-
-def effective_sample_size(residuals: np.ndarray, max_lag: int | None = None) -> float:
-    """Effective number of independent samples of a correlated series.
-
-    n_eff = n / (1 + 2 Σ_k ρ_k), summing the autocorrelation ρ_k until it first
-    drops below zero (initial positive sequence), capped to [1, n].
-
-    Parameters
-    ----------
-    residuals : ndarray
-        A series, e.g. fit residuals in time order (non-finite values left out).
-    max_lag : int, optional
-        Largest lag considered (default n // 4).
-
-    Returns
-    -------
-    float
-
-    References
-    ----------
-    Geyer, C. J. (1992). Practical Markov chain Monte Carlo. Statist. Sci. 7, 473–483.
-    """
-    r = np.asarray(residuals, dtype=float)
-    r = r[np.isfinite(r)]
-    n = r.size
-    if n < 4:
-        return float(max(n, 1))
-    c = r - r.mean()
-    if float(np.dot(c, c)) / n == 0:
-        return float(n)
-    max_lag = max_lag or n // 4
-    acf = autocorrelation(r, max_lag)
-    tau = 1.0
-    for k in range(1, max_lag + 1):
-        if acf[k] <= 0:
-            break
-        tau += 2.0 * acf[k]
-    return float(min(max(n / tau, 1.0), n))
+from isocorrect.signal.stats import autocorrelation, effective_sample_size, robust_sd
 
 
 def noise_min_samples(fs_hz: float, window_s: float = 0.25, order: int = 3) -> int | None:
@@ -479,6 +402,16 @@ class NoiseModel:
         """Effective number of independent samples among ``n``: n / τ, at least 1."""
         return float(max(1.0, n / max(self.tau_samples, 1.0)))
 
+    def without_time(self) -> "NoiseModel":
+        """The model of a run read sample by sample (no time, no rate): the corner, in
+        cycles per sample, has no frequency; the correlation stays, in samples."""
+        if self.corner_hz is None:
+            return self
+        return replace(self, corner_hz=None,
+                       note=self.note.replace(f"near {self.corner_hz:.3g} Hz",
+                                              f"(correlated over {self.tau_samples:.3g} "
+                                              "samples; in seconds only with a sampling rate)"))
+
     def to_dict(self) -> dict:
         """JSON-friendly record."""
         return {"sd": self.sd_nm, "corner_hz": self.corner_hz, "tau_samples": self.tau_samples,
@@ -514,6 +447,41 @@ def _corner_from_reading(r: np.ndarray, ws, choice: np.ndarray, order: int) -> f
     return fit_noise_corner([r], ws[-1], order)
 
 
+def _fitted_corner(r: np.ndarray, ws, choice: np.ndarray, order: int,
+                   differences) -> tuple[float | None, str]:
+    """The noise's corner, and ``+repetitions`` when the differences between repetitions
+    gave it: what differs between repetitions (the subject) and the torque curve a smooth
+    keeps can only make a noise look more correlated, so the less correlated of the two."""
+    longest = max((np.size(d) for d in differences), default=0) if differences else 0
+    corner = _corner_from_reading(r, ws, choice, order)
+    if longest >= 2 * ws[0] and corner is not None:
+        by_reps = fit_noise_corner(differences, None)
+        if by_reps is None or by_reps > corner:
+            return by_reps, "+repetitions"
+    return corner, ""
+
+
+def _repeats_instead(corner: float | None, windows, order: int, repeat_sd, pooled: int) -> bool:
+    """Whether the differences between repetitions, not the smooth, give the SD: the noise is
+    so correlated that the shortest window keeps under :data:`MIN_RESIDUAL_FRACTION` of it
+    (fast movements, a low corner), and the differences, pooled over the run's
+    repetitions, hold two full windows."""
+    if corner is None or repeat_sd is None or not math.isfinite(repeat_sd) or repeat_sd <= 0:
+        return False
+    return pooled >= 2 * windows[0] and residual_fraction(min(windows), order, corner) \
+        < MIN_RESIDUAL_FRACTION
+
+
+def _from_repeats(corner: float, fs_hz: float, repeat_sd: float) -> NoiseModel:
+    """The noise model whose SD is the differences' own, √(mean d²/2)."""
+    return NoiseModel(repeat_sd, corner * fs_hz, corner_correlation_samples(corner),
+                      "repetitions", False,
+                      f"sensor noise low-passed near {corner * fs_hz:.3g} Hz, beyond what a "
+                      "smooth of these fast movements can see: its SD from the differences "
+                      "between repetitions at the same angle (what differs between them "
+                      "counts as noise: the bounds err wide)")
+
+
 def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
                    speed_dps=None, arc_deg: float = NOISE_ARC_DEG,
                    differences=None, repeat_sd: float | None = None) -> NoiseModel:
@@ -532,7 +500,12 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     root of the fraction of the noise its window leaves (:func:`residual_fraction`)
     instead of the white-noise 1 − h₀. When the shortest window cannot see the
     corner (it would keep under :data:`MIN_RESIDUAL_FRACTION` of the noise), the
-    corner is raised to one it can and the result is marked a lower bound.
+    corner is raised to one it can and the result is marked a lower bound, unless the
+    run has repetitions: where the shortest window keeps under
+    :data:`MIN_RESIDUAL_FRACTION` of the fitted corner's noise (fast movements under a
+    low corner) and the differences between repetitions, pooled over the run, hold two
+    full windows, their SD ``repeat_sd`` is the estimate (method ``repetitions``): honest
+    for any correlation, wide where the repetitions differ.
 
     Parameters
     ----------
@@ -558,16 +531,14 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     if res is None:
         return NoiseModel(float("nan"), note="too few samples")
     z, keep, ws, choice = res
-    longest = max((np.size(d) for d in differences), default=0) if differences else 0
-    corner, source = _corner_from_reading(np.asarray(torque_nm, float), ws, choice, order), ""
-    if longest >= 2 * ws[0] and corner is not None:
-        # what differs between repetitions (the subject) and the torque curve a smooth keeps
-        # can only make a noise look more correlated: the less correlated of the two
-        by_reps = fit_noise_corner(differences, None)
-        if by_reps is None or by_reps > corner:
-            corner, source = by_reps, "+repetitions"
+    corner, source = _fitted_corner(np.asarray(torque_nm, float), ws, choice, order,
+                                    differences)
+    seen = corner
     corner, low = _trusted_corner(corner, ws, order, MIN_RESIDUAL_FRACTION_REPEATS if source
                                   else MIN_RESIDUAL_FRACTION)
+    pooled = sum(np.size(d) for d in differences) if differences else 0
+    if _repeats_instead(seen, ws, order, repeat_sd, pooled):
+        return _from_repeats(seen, fs_hz, float(repeat_sd))
     scale = np.ones(z.size)
     if corner is not None:
         for j, w in enumerate(ws[::-1]):

@@ -18,7 +18,7 @@ import numpy as np
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.inputs import FIRST_BLOCK, NOT_TEXT as _NOT_TEXT, read_regular
-from isocorrect.io.session import Session, angle_range_warning
+from isocorrect.io.session import SAMPLE_INDEX_TIME, Session, angle_range_warning
 from isocorrect.signal.derivative import derivative
 from isocorrect.units import DEG, canonical
 
@@ -541,7 +541,7 @@ def assemble(*, raw: RawInput, dialect: str, time_s, angle_file_deg, torque_file
         reference_torque_file_nm)
     limb = None if limb_angle_file_deg is None else frame.to_model_rad(limb_angle_file_deg)
     md = dict(metadata or {})
-    if t.size >= 2:
+    if t.size >= 2 and not md.get(SAMPLE_INDEX_TIME):
         md.setdefault("sampling_rate_hz", float(1.0 / np.median(np.diff(t))))
     return Session(
         time_s=t, alpha_rad=alpha, alpha_dot_rad_s=alpha_dot, torque_nm=torque,

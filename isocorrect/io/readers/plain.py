@@ -22,7 +22,9 @@ three to the model frame (:mod:`isocorrect.io.frames`). Files written by
 isocorrect are in the model frame already (the default frame, ``model``).
 
 A missing velocity is differentiated from the angle (with a warning). A
-missing time column needs the sampling rate (``fs_hz``, CLI ``--fs``).
+missing time column needs the sampling rate (``fs_hz``, CLI ``--fs``), except in an
+isometric table (the angle held, :func:`isocorrect.io.session.angle_is_held`): without a
+rate it is read sample by sample, ``Session.time_known`` False.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from isocorrect.io.readers._common import (
     parse_unit_override, radians_suspect, split_table, unit_override_warning,
 )
 from isocorrect.io.readers.headers import find_column, guess_role, unit_from_name
+from isocorrect.io.session import SAMPLE_INDEX_TIME, SAMPLE_INDEX_WARNING, angle_is_held
 from isocorrect.io.write import PROVENANCE_PREFIX, parse_provenance, sidecar_path
 from isocorrect.units import DEG, TO_SI
 
@@ -154,8 +157,13 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
     elif fs_hz:
         t = np.arange(n) / float(fs_hz)
         warnings.append(f"no time column: time built from the sampling rate {fs_hz:g} Hz")
+    elif angle_is_held(vals["angle"], vals.get("velocity")):
+        t = np.arange(n, dtype=float)  # sample indices: nothing in seconds is taken from them
+        warnings.append(SAMPLE_INDEX_WARNING)
+        metadata = {**(metadata or {}), SAMPLE_INDEX_TIME: True}
     else:
-        raise InputError(f"no time column found (columns: {', '.join(header)}); name it with "
+        raise InputError(f"no time column found (columns: {', '.join(header)}) and the arm "
+                         f"moves: velocity and acceleration need the time; name it with "
                          f"`columns` time=NAME or give the sampling rate with `fs_hz`", path=name,
                          param="fs_hz")
     if unit["angle"] == "deg" and radians_suspect(vals["angle"]):

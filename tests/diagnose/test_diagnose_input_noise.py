@@ -1,0 +1,72 @@
+"""diagnose's noise floor counts the noise a model's own inputs inject.
+
+Virtual sessions at 120 and 300 °/s, 100 Hz, limb inertia 0.5 kg·m², the acceleration
+column dropped and white noise added to the velocity channel: α̈ is differentiated from a
+noisy velocity, so the fit of offset+inertia carries I·∂F/∂α̈·(α̈ noise) in its residual,
+noise the reading's own floor (differences between repetitions) does not hold. diagnose
+must find I within its interval and say "explained"; with a torque the catalogue cannot
+make (a ripple of three cycles over the range, 0.5 N·m) on top, it must not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from isocorrect import Model, SimulationSpec, simulate_session
+from isocorrect.diagnose.diagnose import diagnose_run
+from isocorrect.diagnose.run import run_from_session
+from isocorrect.io.session import session_from_frame
+
+INERTIA = 0.5
+
+
+def _run(seed: int, velocity_noise_dps: float, ripple_nm: float = 0.0):
+    truth = Model("offset+inertia", E=0.07, phi_deg=80.0, arm_length_m=0.42,
+                  limb_inertia_kgm2=INERTIA)
+    df = simulate_session(truth, SimulationSpec(
+        speeds_dps=[120, 300], torques_nm=[30, 60], reps=2, noise_nm=0.35, lowpass_hz=20.0,
+        seed=seed, ramp_s=0.1, fs_hz=100.0))
+    df = df.drop(columns=["acceleration_deg_s2"])
+    rng = np.random.default_rng(seed + 100)
+    df["velocity_deg_s"] += velocity_noise_dps * rng.standard_normal(len(df))
+    if ripple_nm:  # a gear ripple: torque in the reading no catalogue effect makes
+        df["torque_nm"] += ripple_nm * np.sin(np.radians(3.0 * 360.0 / 90.0
+                                                         * df["angle_deg"].to_numpy()))
+    return run_from_session(session_from_frame(df))
+
+
+@pytest.mark.parametrize("seed", [31, 47])
+def test_inertia_with_a_noisy_velocity_is_explained(seed):
+    run = _run(seed, velocity_noise_dps=0.3)
+    d = diagnose_run(run, Model("offset"))
+    top = d.candidates[0]
+    assert top.effect == "inertia"
+    lo, hi = top.params["limb_inertia_kgm2"]["ci95"]
+    assert lo <= INERTIA <= hi, (lo, hi)
+    assert d.explained, (d.stop, d.words)
+    assert d.explanation == ["inertia"]
+    # the floor of the final model holds the reading's noise and the acceleration's, and
+    # that much only: the residual is near it, not far below
+    assert d.final.noise.sd_nm > d.noise_floor_nm
+    assert 0.8 <= d.final.rms_nm / d.final.noise.sd_nm <= 1.1
+    assert any("acceleration it takes carries" in w for w in d.words)
+
+
+def test_a_missing_torque_is_not_hidden_by_the_input_noise():
+    run = _run(31, velocity_noise_dps=0.3, ripple_nm=0.5)
+    d = diagnose_run(run, Model("offset"))
+    assert d.candidates[0].effect == "inertia"
+    assert not d.explained, d.words
+    assert d.stop["reason"] != "explained"
+
+
+def test_an_exact_acceleration_leaves_the_floor_as_it_is():
+    """With the file's own α̈ (no derivative) nothing is added to the reading's floor."""
+    truth = Model("offset+inertia", E=0.07, phi_deg=80.0, arm_length_m=0.42,
+                  limb_inertia_kgm2=INERTIA)
+    df = simulate_session(truth, SimulationSpec(speeds_dps=[300], torques_nm=[40], reps=2,
+                                                noise_nm=0.35, seed=5, ramp_s=0.1))
+    run = run_from_session(session_from_frame(df))
+    d = diagnose_run(run, Model("offset"))
+    assert d.final.noise.sd_nm == d.noise_floor_nm
