@@ -133,7 +133,9 @@ SAMPLE_INDEX_WARNING = ("no time column and no sampling rate: the isometric tabl
 #: An arm held still stays within this many degrees of its hold angle.
 HOLD_WIDTH_DEG = 2.0
 #: Share of the samples that must sit at a hold angle (the rest: moves between holds).
-HOLD_SHARE = 0.95
+HOLD_SHARE = 0.8
+#: The arm goes from hold to hold at most this many times the span of the hold angles.
+HOLD_ARC_FACTOR = 2.5
 #: A held arm's velocity stays under this, °/s, where the table gives a velocity.
 HOLD_SPEED_DPS = 2.0
 
@@ -158,8 +160,10 @@ def angle_is_held(angle_deg, velocity_deg_s=None) -> bool:
     within ±:data:`HOLD_WIDTH_DEG`/2 of their first sample; a run is a hold when it holds
     at least 1 % of the samples (10 at least) and its angle does not drift across it (its
     first and last tenths within a quarter of the width: a sweep drifts the whole half
-    width in every run). Holds must cover :data:`HOLD_SHARE` of the samples, and a
-    velocity column, if any, must stay under :data:`HOLD_SPEED_DPS` for that share.
+    width in every run). Holds must cover :data:`HOLD_SHARE` of the samples, the arm must
+    go from hold to hold no further than :data:`HOLD_ARC_FACTOR` times the span of the
+    hold angles (sweeps back and forth between rests at the ends go many times that), and
+    a velocity column, if any, must stay under :data:`HOLD_SPEED_DPS` for that share.
 
     Parameters
     ----------
@@ -178,15 +182,19 @@ def angle_is_held(angle_deg, velocity_deg_s=None) -> bool:
         v = np.abs(np.asarray(velocity_deg_s, dtype=float))
         if np.mean(v[np.isfinite(v)] < HOLD_SPEED_DPS) < HOLD_SHARE:
             return False
-    held, least = 0, max(10, int(0.01 * a.size))
+    held, least, levels = 0, max(10, int(0.01 * a.size)), []
     for start, stop in _hold_runs(a):
         m = stop - start
         tenth = max(m // 10, 1)
-        if m >= least and abs(float(np.median(a[stop - tenth:stop]))
-                              - float(np.median(a[start:start + tenth]))) \
+        first = float(np.median(a[start:start + tenth]))
+        if m >= least and abs(float(np.median(a[stop - tenth:stop])) - first) \
                 < HOLD_WIDTH_DEG / 4.0:
             held += m
-    return held >= HOLD_SHARE * a.size
+            levels.append(float(np.median(a[start:stop])))
+    if held < HOLD_SHARE * a.size:
+        return False
+    arc = float(np.sum(np.abs(np.diff(levels)))) if len(levels) > 1 else 0.0
+    return arc <= HOLD_ARC_FACTOR * (max(levels) - min(levels)) + HOLD_WIDTH_DEG
 
 
 #: Sampling rates a dynamometer recording can have, Hz (lowest, highest).
