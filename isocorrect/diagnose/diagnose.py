@@ -26,7 +26,9 @@ the error has reached the noise floor. It stops, and the JSON says why
 
 - ``explained``: no candidate is strong, the residual is at the noise floor
   (RMS ≤ 1.1 × floor) *and* white (Ljung–Box on the residual decimated to the
-  effective number of independent samples, n / τ, p > ``WHITE_P``);
+  effective number of independent samples, n / τ, p > ``WHITE_P``); the floor of
+  a model that takes α̈ from a noisy velocity holds the noise α̈ carries too
+  (:func:`with_input_noise`);
 - ``tie``: two effects are strong and their ΔBIC differ by less than
   ``TIE_DELTA_BIC``: the run cannot tell them apart, and the diagnosis names
   the runs that would (``Effect.identified_by``);
@@ -45,6 +47,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from isocorrect import effects as _fx
+from isocorrect.correct.uncertainty import input_acceleration_variance
 from isocorrect.diagnose.compare import (
     REACH_FACTOR,
     Comparison,
@@ -57,7 +60,6 @@ from isocorrect.diagnose.compare import (
     prepare_model,
     whiteness,
 )
-from isocorrect.correct.uncertainty import input_acceleration_variance
 from isocorrect.diagnose.run import Run
 from isocorrect.diagnose.signatures import describe_residual
 from isocorrect.diagnose.weighing import equivalent_weigh_angles

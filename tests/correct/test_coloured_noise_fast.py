@@ -12,6 +12,7 @@ time with no warning, and white noise must stay right at the same speeds.
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from isocorrect.correct.apply import correct_session
@@ -21,24 +22,26 @@ from isocorrect.model import Model
 from isocorrect.simulation import SimulationSpec, simulate_session
 
 TRUTH = dict(E=0.05, phi_deg=95.0, arm_length_m=0.42)
+#: Four concentric repetitions of a physiological torque curve per session.
+FAST = dict(protocol="isokinetic", profile="physiological", contraction="concentric", reps=4)
 
 
 def _session(rng, seed, speed, lowpass_hz):
     """(peaks inside, samples inside, noise read / true, warnings) of one session."""
-    noise = float(rng.uniform(0.5, 2.0))
-    spec = SimulationSpec(protocol="isokinetic", speeds_dps=[speed],
-                          torques_nm=[float(rng.uniform(40, 200))], profile="physiological",
-                          contraction="concentric", reps=4, noise_nm=noise,
-                          lowpass_hz=lowpass_hz, seed=seed)
-    df = simulate_session(Model("offset", **TRUTH), spec)
-    res = correct_session(session_from_frame(df), Model("offset", **TRUTH), Uncertainty())
+    noise, level = (float(x) for x in rng.uniform([0.5, 40.0], [2.0, 200.0]))
+    model = Model("offset", **TRUTH)
+    df = simulate_session(model, SimulationSpec(**FAST, speeds_dps=[speed], torques_nm=[level],
+                                                noise_nm=noise, lowpass_hz=lowpass_hz,
+                                                seed=seed))
+    res = correct_session(session_from_frame(df), model, Uncertainty())
     truth = df["reference_torque_nm"].to_numpy()
     cols = res.columns
-    peaks = []
-    for _, row in res.reps.iterrows():
-        sign = 1.0 if row["torque_direction"] == "ccw" else -1.0
-        peak = float(np.max(sign * truth[cols["movement"] == row["movement"]]))
-        peaks.append(row["peak_torque_lo_nm"] <= peak <= row["peak_torque_hi_nm"])
+    # each movement's true peak, in the movement's torque direction
+    true_peak = pd.Series(truth).groupby(cols["movement"]).agg(["max", "min"])
+    reps = res.reps.set_index("movement")
+    peak = np.where(reps["torque_direction"] == "ccw", true_peak.loc[reps.index, "max"],
+                    -true_peak.loc[reps.index, "min"])
+    peaks = list((reps["peak_torque_lo_nm"] <= peak) & (peak <= reps["peak_torque_hi_nm"]))
     samples = (cols["torque_lo_nm"] <= truth) & (truth <= cols["torque_hi_nm"])
     return (peaks, samples, res.summary["uncertainty"]["noise_nm"] / noise,
             res.summary.get("warnings", []))

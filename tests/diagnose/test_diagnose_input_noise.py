@@ -22,18 +22,16 @@ INERTIA = 0.5
 
 
 def _run(seed: int, velocity_noise_dps: float, ripple_nm: float = 0.0):
-    truth = Model("offset+inertia", E=0.07, phi_deg=80.0, arm_length_m=0.42,
-                  limb_inertia_kgm2=INERTIA)
-    df = simulate_session(truth, SimulationSpec(
-        speeds_dps=[120, 300], torques_nm=[30, 60], reps=2, noise_nm=0.35, lowpass_hz=20.0,
-        seed=seed, ramp_s=0.1, fs_hz=100.0))
-    df = df.drop(columns=["acceleration_deg_s2"])
+    spec = SimulationSpec(speeds_dps=[120, 300], torques_nm=[30, 60], reps=2, noise_nm=0.35,
+                          lowpass_hz=20.0, seed=seed, ramp_s=0.1, fs_hz=100.0)
+    df = simulate_session(Model("offset+inertia", E=0.07, phi_deg=80.0, arm_length_m=0.42,
+                                limb_inertia_kgm2=INERTIA), spec)
     rng = np.random.default_rng(seed + 100)
-    df["velocity_deg_s"] += velocity_noise_dps * rng.standard_normal(len(df))
-    if ripple_nm:  # a gear ripple: torque in the reading no catalogue effect makes
-        df["torque_nm"] += ripple_nm * np.sin(np.radians(3.0 * 360.0 / 90.0
-                                                         * df["angle_deg"].to_numpy()))
-    return run_from_session(session_from_frame(df))
+    noisy = df["velocity_deg_s"] + velocity_noise_dps * rng.standard_normal(len(df))
+    # a gear ripple of three cycles over 90°: torque no catalogue effect makes
+    ripple = ripple_nm * np.sin(np.radians(12.0 * df["angle_deg"].to_numpy()))
+    df = df.assign(velocity_deg_s=noisy, torque_nm=df["torque_nm"] + ripple)
+    return run_from_session(session_from_frame(df.drop(columns=["acceleration_deg_s2"])))
 
 
 @pytest.mark.parametrize("seed", [31, 47])
