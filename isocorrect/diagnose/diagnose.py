@@ -332,6 +332,7 @@ def residual_test(comp: Comparison) -> dict[str, Any]:
     below = comp.rms_nm < WELL_BELOW_FLOOR * nf.sd_nm
     white = bool(w["p_value"] > WHITE_P) if math.isfinite(w["p_value"]) else True
     return {"at_noise_floor": bool(comp.reaches_floor), "rms_over_noise": comp.ratio,
+            "noise_floor_nm": nf.sd_nm, "noise_floor_note": nf.note,
             "white": bool(white or below), "white_p_level": WHITE_P, "whiteness": w,
             "n_eff": nf.n_eff(comp.residual_nm.size)}
 

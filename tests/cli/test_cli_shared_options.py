@@ -71,7 +71,7 @@ def test_compare_and_diagnose_say_the_same_of_each_option_they_share():
         assert a.opts == b.opts, name  # the same short form too (-m)
 
 
-# -- --fs: isometric tables need no time column --------------------------------------
+# -- --fs: isometric tables need no time column (with it, time is built from it) ------
 
 @pytest.mark.parametrize("fs", [100.0, 250.0])
 def test_estimate_offset_reads_a_table_without_time_at_the_given_rate(fs, tmp_path, capsys):
@@ -91,9 +91,13 @@ def test_estimate_offset_reads_a_table_without_time_at_the_given_rate(fs, tmp_pa
     assert without["E"] == pytest.approx(with_time["E"], abs=1e-6)
     assert without["phi_deg"] == pytest.approx(with_time["phi_deg"], abs=1e-3)
     assert "sampling rate" in err
-    # without --fs: refused, and the hint names an option estimate-offset has
-    code, _, err = run(["estimate-offset", bare, "--arm-length-cm", "40"], capsys)
-    assert code == 1 and "--fs" in err and len(err.strip().splitlines()) == 1
+    # without --fs: read sample by sample (holds need no time), the same E and φ
+    code, out, err = run(["estimate-offset", bare, "--arm-length-cm", "40", "--json"], capsys)
+    assert code == 0, err
+    assert "sample by sample" in err
+    untimed = json.loads(out)
+    assert untimed["E"] == pytest.approx(with_time["E"], rel=1e-3)
+    assert untimed["phi_deg"] == pytest.approx(with_time["phi_deg"], abs=0.05)
 
 
 # -- --effect-file on simulate, apply, effects ----------------------------------------
