@@ -29,7 +29,9 @@ the error has reached the noise floor. It stops, and the JSON says why
 
 - ``explained``: no candidate is strong, the residual is at the noise floor
   (RMS ≤ 1.1 × floor) *and* white (Ljung–Box on the residual decimated to the
-  effective number of independent samples, n / τ, p > ``WHITE_P``);
+  effective number of independent samples, n / τ, p > ``WHITE_P``); the floor of
+  a model that takes α̈ from a noisy velocity holds the noise α̈ carries too
+  (:func:`with_input_noise`);
 - ``tie``: two effects are strong and their ΔBIC differ by less than
   ``TIE_DELTA_BIC``: the run cannot tell them apart, and the diagnosis names
   the runs that would (``Effect.identified_by``);
@@ -61,6 +63,7 @@ from isocorrect.diagnose.compare import (
     whiteness,
 )
 from isocorrect.diagnose.crossval import cross_validated_rms, linearised_cv_rms
+from isocorrect.diagnose.floor import with_input_noise
 from isocorrect.diagnose.run import Run
 from isocorrect.diagnose.signatures import describe_residual
 from isocorrect.diagnose.weighing import equivalent_weigh_angles
@@ -368,6 +371,7 @@ def residual_test(comp: Comparison) -> dict[str, Any]:
     below = comp.rms_nm < WELL_BELOW_FLOOR * nf.sd_nm
     white = bool(w["p_value"] > WHITE_P) if math.isfinite(w["p_value"]) else True
     return {"at_noise_floor": bool(comp.reaches_floor), "rms_over_noise": comp.ratio,
+            "noise_floor_nm": nf.sd_nm, "noise_floor_note": nf.note,
             "white": bool(white or below), "white_p_level": WHITE_P, "whiteness": w,
             "n_eff": nf.n_eff(comp.residual_nm.size)}
 
@@ -475,12 +479,15 @@ def diagnose_run(run: Run, model: Model, *, fixed: Sequence[str] = (),
         run, base, base_cv, noise, fold_ids, fixed=fixed, extra_free=extra_free,
         extra_params=extra_params, plugins=plugins, steps=steps, bin_deg=bin_deg,
         thorough=thorough)
+    final, input_words = with_input_noise(run, final)
     stop = stop_record(reason, residual_test(final), tie, steps, plugins)
     if stop["at_noise_floor"] and not stop["white"]:  # small, but structured: describe it
         final.signature = describe_residual(run, final.residual_nm, noise,
                                             effects=final.model.effects, structured=True)
     explained = stop["reason"] == "explained"
-    words = _summary(base, final, ranked, added, stop, noise.sd_nm) + merged_words(ranked)
+    words = _summary(base, final, ranked, added, stop, noise.sd_nm)
+    words[1 + len(added):1 + len(added)] = input_words
+    words += merged_words(ranked)
     weigh = _weigh_angles(run, final.model)
     if weigh is not None:
         words.append(_weigh_words(weigh, final.model.params["weigh_angle_deg"]))
@@ -520,7 +527,7 @@ def _summary(base, final, ranked, added, stop, floor) -> list[str]:
         w.append(f"adding {eff}" if explained else f"adding {eff} lowers the error")
     if added:
         w.append(f"{final.model.spec}: residual RMS {final.rms_nm:.3g} N·m "
-                 f"({final.rms_nm / floor:.2f}× the noise floor)")
+                 f"({final.ratio:.2f}× the noise floor)")
     if explained:
         w.append(f"explained: {' + '.join(added)} brings the error to the noise floor, the "
                  "residual is white and no further effect has strong evidence")

@@ -1,7 +1,6 @@
 """compare: where the model fails, whiteness, ladder, report, CLI behaviour."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -11,7 +11,6 @@ claimed as the explanation.
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from isocorrect import Model, SimulationSpec, simulate_session

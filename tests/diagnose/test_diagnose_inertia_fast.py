@@ -11,7 +11,6 @@ channel I is still found and the residual is within the noise the acceleration c
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from isocorrect import Model, SimulationSpec, simulate_session
 from isocorrect.diagnose.diagnose import diagnose_run

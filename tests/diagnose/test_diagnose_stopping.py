@@ -5,7 +5,6 @@ the samples."""
 
 from __future__ import annotations
 
-import pytest
 
 from isocorrect import Model, SimulationSpec, simulate_session
 from isocorrect.diagnose.diagnose import TIE_DELTA_BIC, diagnose_run

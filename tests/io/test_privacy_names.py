@@ -1,7 +1,6 @@
 """A Cybex/HUMAC file name starts with the subject's name: it is never printed or recorded
 unless asked for (--show-personal)."""
 
-import json
 import re
 
 import pytest

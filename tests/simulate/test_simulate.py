@@ -1,7 +1,6 @@
 """The virtual ergometer: protocols, reproducibility, recorded truth."""
 
 import hashlib
-import json
 import subprocess
 import sys
 
