@@ -181,6 +181,16 @@ def test_the_layers_import_one_way():
                                            "isocorrect.calibrate", "isocorrect.batch")), (m, dep)
 
 
+def test_the_correction_does_not_depend_on_diagnosis():
+    """``apply`` (isocorrect.correct) uses the shared signal code, never the diagnosis
+    package: neither at the top of a module nor inside a function."""
+    _, graph, lazy = _graph()
+    bad = {m: sorted(d for d in graph[m] | lazy[m] if d.startswith("isocorrect.diagnose"))
+           for m in graph if m == "isocorrect.correct" or m.startswith("isocorrect.correct.")}
+    assert {m: d for m, d in bad.items() if d} == {}
+    assert "isocorrect.correct.pipeline" in bad  # the walk saw the package
+
+
 #: A command-line option in a string (not a CSS custom property ``var(--ink)``/``--ink:``).
 OPTION = re.compile(r"(?<!var\()(?<![\w`-])--[a-z][a-z0-9-]*(?![\w:(-])")
 # Library modules whose messages (warnings and notes, recorded in the outputs as worded)

@@ -31,7 +31,7 @@ from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.correct.montecarlo import monte_carlo_bounds
 from isocorrect.correct.outcomes import outcomes, peak_at, work_values
 from isocorrect.correct.plausibility import plausibility_warnings
-from isocorrect.segment import segment
+from isocorrect.segment import motion_direction, segment
 from isocorrect.correct.reptable import rep_table
 from isocorrect.correct.result import (CorrectionResult, bounds_scope, file_angle_deg,
                                        public_input_name, with_file_angles)
@@ -39,13 +39,13 @@ from isocorrect.correct.settings import ApplySettings
 from isocorrect.correct.uncertainty import (Uncertainty, acceleration_variance,
                                             nonlinearity_index, perturbed_models, propagate,
                                             use_monte_carlo)
-from isocorrect.diagnose.noise import estimate_noise_floor
 from isocorrect.errors import InputError
 from isocorrect.io.readers import read_session
 from isocorrect.io.readers.c3d import map_path
 from isocorrect.io.write import file_sha256, provenance
 from isocorrect.kinematics import Kinematics
 from isocorrect.signal.noise import NoiseModel, estimate_noise, noise_min_samples
+from isocorrect.signal.pairing import repetition_differences
 from isocorrect.units import DEG
 
 #: Moving-average window for the peak of isometric contractions, s.
@@ -193,13 +193,10 @@ def session_noise(r, fs, kin, extra=None) -> NoiseModel:
     """
     ex = extra or {}
     v = np.abs(kin.alpha_dot_rad_s) / DEG
-    try:
-        floor = estimate_noise_floor(r, kin.alpha_rad, alpha_dot_rad_s=kin.alpha_dot_rad_s,
-                                     time_s=kin.time_s, condition=ex.get("set"),
-                                     rep=ex.get("rep"), method="repeat")
-        diffs, rep_sd = floor.extra.get("differences"), floor.sd_nm
-    except InputError:
-        diffs, rep_sd = None, None
+    rd = repetition_differences(r, kin.alpha_rad, motion_direction(kin.time_s,
+                                                                   kin.alpha_dot_rad_s),
+                                kin.time_s, condition=ex.get("set"), rep=ex.get("rep"))
+    diffs, rep_sd = (None, None) if rd is None else (rd.differences, rd.floor_sd_nm)
     return estimate_noise(r, fs, speed_dps=v, differences=diffs, repeat_sd=rep_sd)
 
 

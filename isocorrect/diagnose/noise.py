@@ -15,7 +15,8 @@ Method ``repeat`` (default when a run has repetitions)
     filtered sensor noise, so the estimate is right for white and low-pass
     noise alike. Pairs are matched by nearest angle (nearest time within an
     isometric hold), never interpolated: interpolating noise averages it and
-    would bias σ̂ low. Matches further apart than ``tol`` are dropped.
+    would bias σ̂ low. Matches further apart than ``tol`` are dropped. The pairing is
+    :func:`isocorrect.signal.pairing.repetition_differences` (``apply`` uses it too).
 
 Method ``smooth`` (fallback without repetitions, when the times are known)
     The project's noise model (:func:`isocorrect.signal.noise.estimate_noise`): the
@@ -58,7 +59,8 @@ import numpy as np
 from isocorrect.errors import InputError
 from isocorrect.segment import motion_direction
 from isocorrect.signal.derivative import derivative
-from isocorrect.signal.noise import autocorrelation, estimate_noise, noise_family_acf, robust_sd
+from isocorrect.signal.noise import autocorrelation, estimate_noise, noise_family_acf
+from isocorrect.signal.pairing import MIN_FLOOR_NM, repetition_differences
 
 #: "Reaches the noise floor": RMS at most this many times the noise floor. The one
 #: threshold for compare, diagnose and the residual's signature.
@@ -68,10 +70,6 @@ REACH_FACTOR = 1.1
 def at_noise_floor(rms_nm: float, floor_nm: float) -> bool:
     """Whether a residual RMS reaches the noise floor: RMS ≤ REACH_FACTOR × floor."""
     return bool(rms_nm <= REACH_FACTOR * floor_nm)
-
-
-#: The smallest noise floor reported, N·m (numerical precision of a noise-free file).
-MIN_FLOOR_NM = 1e-6
 
 
 @dataclass
@@ -119,14 +117,6 @@ def movement_direction(alpha_dot_rad_s, time_s) -> np.ndarray:
     """−1, 0, +1 per sample: the direction of the arm inside each sweep the segmentation
     finds (:func:`isocorrect.segment.motion_direction`), 0 on a still arm."""
     return motion_direction(time_s, alpha_dot_rad_s)
-
-
-def _runs(keys: np.ndarray) -> np.ndarray:
-    """Run index per sample: increments whenever the (row-wise) key changes."""
-    if keys.shape[0] == 0:
-        return np.zeros(0, dtype=int)
-    change = np.any(keys[1:] != keys[:-1], axis=1)
-    return np.concatenate([[0], np.cumsum(change)]).astype(int)
 
 
 def correlation_time(series_list: list[np.ndarray], max_lag: int = 200) -> tuple[float, int]:
@@ -259,100 +249,21 @@ def noise_floor_nm(residual_nm, alpha_rad, **kwargs) -> float:
 
 
 def _repeat(r, a, v, t, condition, rep, tol) -> NoiseFloor | None:
-    n = r.size
-    direction = movement_direction(v, t)
-    cond = np.zeros(n) if condition is None else _codes(condition)
-    repc = np.zeros(n) if rep is None else _codes(rep)
-    moving = direction != 0
-    if tol is None:
-        steps = np.abs(np.diff(a))[moving[1:] & moving[:-1]]
-        tol = max(0.5 * math.pi / 180, float(np.median(steps)) if steps.size else 0.0)
-    run = _runs(np.column_stack([cond, repc, direction]))
-    # per run: condition, rep, direction, ordinal among runs of the same rep
-    starts = np.flatnonzero(np.concatenate([[True], run[1:] != run[:-1]]))
-    ends = np.concatenate([starts[1:], [n]])
-    run_cond = cond[starts]
-    run_rep = repc[starts]
-    run_dir = direction[starts]
-    ordinal = np.zeros(starts.size, dtype=int)
-    if rep is not None:
-        # position of the run within its repetition (same rep, consecutive)
-        new_rep = np.concatenate([[True], (run_rep[1:] != run_rep[:-1])
-                                  | (run_cond[1:] != run_cond[:-1])])
-        grp = np.cumsum(new_rep)
-        first = np.flatnonzero(new_rep)
-        ordinal = np.arange(starts.size) - first[grp - 1]
-    else:
-        # without repetitions: isometric holds differ by angle; keep them apart
-        for i in np.flatnonzero(run_dir == 0):
-            ordinal[i] = int(round(float(np.mean(a[starts[i]:ends[i]])) / (math.pi / 180)))
-    rep_zero = 0.0 if (rep is not None and np.asarray(rep).dtype.kind in "fiub") else None
-    groups: dict[tuple, list[int]] = {}
-    for i in range(starts.size):
-        if rep is not None and run_rep[i] == rep_zero:
-            continue  # not in a repetition (rest, moves between holds)
-        groups.setdefault((run_cond[i], run_dir[i], ordinal[i]), []).append(i)
-    diffs: list[np.ndarray] = []
-    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
-    for (_, d, _), members in groups.items():
-        for i, j in zip(members[:-1], members[1:]):
-            sa, ea, sb, eb = starts[i], ends[i], starts[j], ends[j]
-            if ea - sa < 3 or eb - sb < 3:
-                continue
-            if d != 0:
-                ka, kb, tl = a[sa:ea], a[sb:eb], tol
-            else:
-                ka, kb, tl = t[sa:ea] - t[sa], t[sb:eb] - t[sb], 0.5 * dt
-                if abs(float(np.mean(a[sa:ea]) - np.mean(a[sb:eb]))) > tol:
-                    continue
-            dd = _paired_differences(r[sa:ea], r[sb:eb], ka, kb, tl)
-            if dd is not None and dd.size:
-                diffs.append(dd)
-    total = sum(x.size for x in diffs)
-    if total < 20:
+    """The ``repeat`` method: :func:`isocorrect.signal.pairing.repetition_differences`,
+    with the correlation of the differences."""
+    rd = repetition_differences(r, a, movement_direction(v, t), t, condition=condition,
+                                rep=rep, angle_tol_rad=tol)
+    if rd is None:
         return None
-    allv = np.concatenate(diffs)
-    # mismatched pairs (run edges, a rep that differs) are gross outliers:
-    # drop differences beyond 5 robust SDs (no Gaussian sample is lost)
-    scale = robust_sd(allv)
-    keep = np.abs(allv) <= 5.0 * scale if scale > 0 else np.abs(allv) == 0
-    dropped = int(allv.size - np.count_nonzero(keep))
-    allv = allv[keep]
-    if allv.size < 20:
-        return None
-    sd = math.sqrt(float(np.mean(allv ** 2)) / 2.0)
-    total = int(allv.size)
-    tau, lag = correlation_time(diffs)
-    return NoiseFloor(sd_nm=sd, method="repeat", n_pairs=int(total), tau=tau,
+    tau, lag = correlation_time(rd.differences)
+    total, dropped = rd.n_used, rd.dropped
+    return NoiseFloor(sd_nm=rd.sd_nm, method="repeat", n_pairs=total, tau=tau,
                       decorrelation_lag=lag,
                       note=(f"from {total} differences between repetitions at the same angle "
                             f"(systematic errors cancel; σ² = mean(d²)/2"
                             + (f"; {dropped} mismatched pairs beyond 5 robust SD dropped)"
                                if dropped else ")")),
-                      extra={"dropped": dropped, "differences": diffs})
-
-
-def _paired_differences(ra, rb, ka, kb, tol) -> np.ndarray | None:
-    """Reading differences rb − ra between two runs, each sample of run b paired with the
-    sample of run a nearest in key (angle, or time since the run's start) within ``tol``;
-    None when fewer than 3 samples pair."""
-    order = np.argsort(ka, kind="stable")
-    ks = ka[order]
-    pos = np.clip(np.searchsorted(ks, kb), 1, ks.size - 1)
-    pick = np.where(np.abs(kb - ks[pos - 1]) <= np.abs(ks[pos] - kb), pos - 1, pos)
-    ok = np.abs(ks[pick] - kb) <= tol
-    if np.count_nonzero(ok) < 3:
-        return None
-    dd = rb[ok] - ra[order[pick[ok]]]
-    return dd[np.isfinite(dd)]
-
-
-def _codes(x) -> np.ndarray:
-    arr = np.asarray(x)
-    if arr.dtype.kind in "fiub":
-        return arr.astype(float)
-    _, inv = np.unique(arr.astype(str), return_inverse=True)
-    return inv.astype(float)
+                      extra={"dropped": dropped, "differences": rd.differences})
 
 
 def _diff(r: np.ndarray) -> NoiseFloor:

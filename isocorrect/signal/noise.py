@@ -1,11 +1,11 @@
-"""Sensor noise: robust SD, the noise of a reading, its correlation length and effective n.
+"""Sensor noise: the noise of a reading, its correlation length and effective n.
 
-The one copy in isocorrect of the robust SD (1.4826 × MAD), the autocorrelation of a
-series and the effective number of independent samples it implies, and the estimate of
-a dynamometer's sensor noise from a recorded session (a Savitzky–Golay residual whose
-window follows the arm's speed), modelled as white noise through a 2nd-order low-pass
-whose corner is fitted (:func:`estimate_noise`, :class:`NoiseModel`): every command's
-noise SD and correlation length. See ``docs/uncertainty.md`` (sensor noise).
+The estimate of a dynamometer's sensor noise from a recorded session (a Savitzky–Golay
+residual whose window follows the arm's speed), modelled as white noise through a
+2nd-order low-pass whose corner is fitted (:func:`estimate_noise`, :class:`NoiseModel`):
+every command's noise SD and correlation length. The robust SD, autocorrelation and
+effective sample size it uses live in :mod:`.stats` (also importable from here). See
+``docs/uncertainty.md`` (sensor noise).
 """
 
 from __future__ import annotations
@@ -17,85 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from isocorrect.signal.smooth import running_max, savgol_centre_weights, savgol_residual
-
-
-def robust_sd(x: np.ndarray) -> float:
-    """Robust SD: 1.4826 × the median absolute deviation from the median.
-
-    Parameters
-    ----------
-    x : ndarray
-
-    Returns
-    -------
-    float
-        The SD of a normal sample, robust to a minority of outliers.
-    """
-    med = np.median(x)
-    return 1.4826 * float(np.median(np.abs(x - med)))
-
-
-def autocorrelation(x: np.ndarray, max_lag: int) -> np.ndarray:
-    """Autocorrelation ρ_0..ρ_max_lag of a series (FFT, biased estimator).
-
-    Parameters
-    ----------
-    x : ndarray
-        The series (finite values).
-    max_lag : int
-
-    Returns
-    -------
-    ndarray
-        ρ_k, ρ_0 = 1; ``[1.0]`` alone for a constant series or fewer than 4 samples.
-    """
-    x = x - x.mean()
-    n = x.size
-    var = float(np.dot(x, x)) / n
-    if var == 0 or n < 4:
-        return np.ones(1)
-    nfft = 1 << int(math.ceil(math.log2(2 * n)))
-    f = np.fft.rfft(x, nfft)
-    return np.fft.irfft(f * np.conj(f), nfft)[: max_lag + 1] / (n * var)
-
-
-def effective_sample_size(residuals: np.ndarray, max_lag: int | None = None) -> float:
-    """Effective number of independent samples of a correlated series.
-
-    n_eff = n / (1 + 2 Σ_k ρ_k), summing the autocorrelation ρ_k until it first
-    drops below zero (initial positive sequence), capped to [1, n].
-
-    Parameters
-    ----------
-    residuals : ndarray
-        A series, e.g. fit residuals in time order (non-finite values left out).
-    max_lag : int, optional
-        Largest lag considered (default n // 4).
-
-    Returns
-    -------
-    float
-
-    References
-    ----------
-    Geyer, C. J. (1992). Practical Markov chain Monte Carlo. Statist. Sci. 7, 473–483.
-    """
-    r = np.asarray(residuals, dtype=float)
-    r = r[np.isfinite(r)]
-    n = r.size
-    if n < 4:
-        return float(max(n, 1))
-    c = r - r.mean()
-    if float(np.dot(c, c)) / n == 0:
-        return float(n)
-    max_lag = max_lag or n // 4
-    acf = autocorrelation(r, max_lag)
-    tau = 1.0
-    for k in range(1, max_lag + 1):
-        if acf[k] <= 0:
-            break
-        tau += 2.0 * acf[k]
-    return float(min(max(n / tau, 1.0), n))
+from isocorrect.signal.stats import (autocorrelation, effective_sample_size,  # noqa: F401
+                                     median, robust_sd)
 
 
 def noise_min_samples(fs_hz: float, window_s: float = 0.25, order: int = 3) -> int | None:
@@ -341,6 +264,12 @@ def _family_acf() -> np.ndarray:
     return np.array(rows)
 
 
+@functools.lru_cache(maxsize=1)
+def _family_tau() -> np.ndarray:
+    """τ = 2 Σ_k ρ_k − 1 (at least 1) of every row of :func:`_family_acf`."""
+    return np.maximum(2.0 * _family_acf().sum(axis=1) - 1.0, 1.0)
+
+
 def noise_family_acf(corner_frac: float | None, max_lag: int) -> np.ndarray:
     """Autocorrelation ρ_0..ρ_max_lag of the noise family at the grid corner nearest
     ``corner_frac`` (corner / sampling rate; None: white)."""
@@ -412,11 +341,12 @@ def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None
     wsum = wsq = 0.0
     for p in pieces:
         p = np.asarray(p, float)
-        p = p[np.isfinite(p)]
+        if not np.isfinite(p).all():
+            p = p[np.isfinite(p)]
         if p.size < 2 * window or p.size < 8:
             continue
         res = p if raw else savgol_residual(p, window, order)[0]
-        res = res - np.median(res)
+        res = res - median(res)
         sd = robust_sd(res)
         if not sd > 0:
             continue
@@ -431,7 +361,7 @@ def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None
     if raw:  # the family's own autocorrelation, less the bias of each piece's level
         # removed: E ρ̂_k ≈ (ρ_k − τ/n)/(1 − τ/n) for a piece of n samples
         fam = _family_acf()
-        tau = np.maximum(2.0 * fam.sum(axis=1) - 1.0, 1.0)[:, None]
+        tau = _family_tau()[:, None]
         frac = np.minimum(tau / (wsq / wsum), 0.9)
         pred = (fam[:, 1: max_lag + 1] - frac) / (1.0 - frac)
     else:
