@@ -54,13 +54,25 @@ def label(n: int, starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
     return lab
 
 
+def order_within_labels(values: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """``np.lexsort((values, labels))``: the samples by label, then by value (ties in their
+    order), several times faster: one stable sort of (label, value) as complex numbers,
+    which numpy orders lexicographically. A NaN value is sorted last within its label."""
+    if values.dtype.kind == "f" and np.isnan(values).any():
+        return np.lexsort((values, labels))  # (a complex NaN sorts after every label)
+    z = np.empty(values.size, dtype=complex)
+    z.real = labels
+    z.imag = values
+    return np.argsort(z, kind="stable")
+
+
 def label_median(values: np.ndarray, label0: np.ndarray, k: int,
                  default: np.ndarray) -> np.ndarray:
     """Median of ``values`` per 0-based label (``k`` labels; ``default`` where a label is empty)."""
     out = np.asarray(default, float).copy()
     if values.size == 0:
         return out
-    order = np.lexsort((values, label0))
+    order = order_within_labels(values, label0)
     v, lab = values[order], label0[order]
     cnt = np.bincount(lab, minlength=k)
     first = np.concatenate(([0], np.cumsum(cnt)[:-1]))

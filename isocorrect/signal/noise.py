@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from isocorrect.signal.smooth import running_max, savgol_centre_weights, savgol_residual
-from isocorrect.signal.stats import (autocorrelation, effective_sample_size,  # noqa: F401
-                                     median, robust_sd)
+from isocorrect.signal.stats import (autocorrelation, centred_pieces,  # noqa: F401
+                                     effective_sample_size, robust_sd)
 
 
 def noise_min_samples(fs_hz: float, window_s: float = 0.25, order: int = 3) -> int | None:
@@ -337,17 +337,16 @@ def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None
         max_lag, window = max(2, longest // 4), 1
     else:
         max_lag = max(2, window // 2)
-    acc = np.zeros(max_lag + 1)
-    wsum = wsq = 0.0
+    kept = []
     for p in pieces:
         p = np.asarray(p, float)
         if not np.isfinite(p).all():
             p = p[np.isfinite(p)]
-        if p.size < 2 * window or p.size < 8:
-            continue
-        res = p if raw else savgol_residual(p, window, order)[0]
-        res = res - median(res)
-        sd = robust_sd(res)
+        if p.size >= 2 * window and p.size >= 8:
+            kept.append(p if raw else savgol_residual(p, window, order)[0])
+    acc = np.zeros(max_lag + 1)
+    wsum = wsq = 0.0
+    for res, sd in zip(*centred_pieces(kept)) if kept else ():
         if not sd > 0:
             continue
         res = np.where(np.abs(res) > 4.0 * sd, 0.0, res)

@@ -35,9 +35,60 @@ def median(x) -> float:
     part = np.partition(v, [k - 1, k, n - 1] if n % 2 == 0 else [k, n - 1])
     if math.isnan(part[-1]):
         return float("nan")
-    if n % 2:
-        return float(part[k])
-    return float(np.add.reduce(part[k - 1: k + 1]) / 2.0)  # as numpy.median's mean of the two
+    # numpy.median's mean of the middle one or two: a sum from 0.0 (so -0.0 becomes 0.0)
+    return float(np.add.reduce(part[k - 1 + n % 2: k + 1]) / (2 - n % 2))
+
+
+def piece_medians(values: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """:func:`median` of each consecutive piece of ``values``, all at once, to the last bit.
+
+    Parameters
+    ----------
+    values : ndarray
+        The pieces one after the other (finite values).
+    lengths : ndarray of int
+        Each piece's length (at least 1).
+
+    Returns
+    -------
+    ndarray
+        One median per piece.
+    """
+    lengths = np.asarray(lengths, dtype=np.int64)
+    z = np.empty(values.size, dtype=complex)  # (piece, value), ordered lexicographically
+    z.real = np.repeat(np.arange(lengths.size), lengths)
+    z.imag = values
+    v = np.sort(z).imag
+    first = np.concatenate(([0], np.cumsum(lengths)[:-1]))
+    k = lengths // 2
+    hi = v[first + k]
+    lo = v[first + np.maximum(k - 1, 0)]
+    # numpy.median's mean of the middle one or two: a sum from 0.0 (so -0.0 becomes 0.0)
+    return np.where(lengths % 2 == 1, hi + 0.0, (lo + 0.0 + hi) / 2.0)
+
+
+def centred_pieces(pieces) -> tuple[list[np.ndarray], np.ndarray]:
+    """Each piece less its median, and its :func:`robust_sd`, all pieces at once.
+
+    Parameters
+    ----------
+    pieces : list of ndarray
+        Finite values, at least one per piece.
+
+    Returns
+    -------
+    (centred, sd) : list of ndarray, ndarray
+        ``p - median(p)`` and ``robust_sd(p)`` of every piece ``p``, to the last bit.
+    """
+    if len(pieces) <= 4 or sum(p.size for p in pieces) > 256 * len(pieces):  # a few long ones
+        res = [p - median(p) for p in pieces]
+        return res, np.array([robust_sd(x) for x in res])
+    lengths = np.array([p.size for p in pieces], dtype=np.int64)
+    values = np.concatenate(pieces)
+    res = values - np.repeat(piece_medians(values, lengths), lengths)
+    dev = np.abs(res - np.repeat(piece_medians(res, lengths), lengths))
+    sd = 1.4826 * piece_medians(dev, lengths)
+    return np.split(res, np.cumsum(lengths)[:-1]), sd
 
 
 def robust_sd(x: np.ndarray) -> float:
@@ -120,4 +171,5 @@ def effective_sample_size(residuals: np.ndarray, max_lag: int | None = None) -> 
     return float(min(max(n / tau, 1.0), n))
 
 
-__all__ = ["median", "robust_sd", "autocorrelation", "effective_sample_size"]
+__all__ = ["median", "piece_medians", "centred_pieces", "robust_sd", "autocorrelation",
+           "effective_sample_size"]
