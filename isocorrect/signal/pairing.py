@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from isocorrect.signal.noise import robust_sd
+from isocorrect.signal.stats import median, robust_sd
 
 #: The smallest noise SD a repetition difference reports, N·m (a noise-free file's rounding).
 MIN_FLOOR_NM = 1e-6
@@ -168,9 +168,9 @@ def paired_differences(r, a, t, runs_a, runs_b, hold, tol) -> list[np.ndarray]:
     ok &= enough[pb]
     dd = r[ib[ok]] - r[ia[order[pick[ok]]]]
     finite = np.isfinite(dd)
-    cuts = np.cumsum(np.bincount(pb[ok][finite], minlength=hold.size))[:-1]
-    pieces = np.split(dd[finite], cuts)
-    return [p for p, e in zip(pieces, enough) if e and p.size]
+    dd = dd[finite]
+    ends = np.cumsum(np.bincount(pb[ok][finite], minlength=hold.size)).tolist()
+    return [dd[a:b] for a, b, e in zip([0] + ends[:-1], ends, enough.tolist()) if e and b > a]
 
 
 def repetition_differences(reading_nm, alpha_rad, direction, time_s, *, condition=None,
@@ -217,7 +217,7 @@ def repetition_differences(reading_nm, alpha_rad, direction, time_s, *, conditio
     if tol is None:
         moving = d != 0
         steps = np.abs(np.diff(a))[moving[1:] & moving[:-1]]
-        tol = max(0.5 * math.pi / 180, float(np.median(steps)) if steps.size else 0.0)
+        tol = max(0.5 * math.pi / 180, median(steps) if steps.size else 0.0)
     run = run_index(np.column_stack([cond, repc, d]))
     starts = np.flatnonzero(np.concatenate([[True], run[1:] != run[:-1]]))
     ends = np.concatenate([starts[1:], [n]])
@@ -228,7 +228,7 @@ def repetition_differences(reading_nm, alpha_rad, direction, time_s, *, conditio
         eligible = eligible[run_rep != 0.0]  # not in a repetition (rests, moves between holds)
     key = np.column_stack([run_cond[eligible], run_dir[eligible], ordinal[eligible]])
     i, j = _consecutive_pairs(eligible, np.nan_to_num(key), np.isnan(key).any(axis=1))
-    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
+    dt = median(np.diff(t)) if n > 1 else 1.0
     diffs = _pairs_differences(r, a, t, starts, ends, i, j, run_dir, tol, dt)
     return repeat_sd(diffs)
 

@@ -88,7 +88,8 @@ def centred_pieces(pieces) -> tuple[list[np.ndarray], np.ndarray]:
     res = values - np.repeat(piece_medians(values, lengths), lengths)
     dev = np.abs(res - np.repeat(piece_medians(res, lengths), lengths))
     sd = 1.4826 * piece_medians(dev, lengths)
-    return np.split(res, np.cumsum(lengths)[:-1]), sd
+    ends = np.cumsum(lengths).tolist()
+    return [res[a:b] for a, b in zip([0] + ends[:-1], ends)], sd
 
 
 def robust_sd(x: np.ndarray) -> float:
