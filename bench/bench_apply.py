@@ -139,15 +139,20 @@ def make_session(path: Path, rows: int, fs_hz: float, seed: int = 1,
     write_columns(cols, path, {"tool": "isocorrect", "command": "simulate"})
 
 
-def small_batch(tmp: Path, n_files: int, env, repeat: int) -> None:
-    """[2b]: files per second of a batch of small files (1 worker) against its I/O floor."""
-    one = tmp / "small.csv"
-    make_session(one, 2500, fs_hz=100.0, seed=3)
-    folder = tmp / "small clinic"
+def clinic(folder: Path, n_files: int, rows: int, seed: int) -> Path:
+    """A folder of ``n_files`` copies of one simulated session (100 Hz), 50 per sub-folder."""
+    one = folder.with_name(folder.name + ".csv")
+    make_session(one, rows, fs_hz=100.0, seed=seed)
     for i in range(n_files):
         sub = folder / f"patient {i // 50:02d}"
         sub.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(one, sub / f"session {i:04d}.csv")
+    return folder
+
+
+def small_batch(tmp: Path, n_files: int, env, repeat: int) -> None:
+    """[2b]: files per second of a batch of small files (1 worker) against its I/O floor."""
+    folder = clinic(tmp / "small clinic", n_files, 2500, seed=3)
     print(f"\n[2b] batch of {n_files} files of 2,500 rows, 1 worker")
     out = tmp / "small out"
     app = timed([PY, "-m", "isocorrect", "--quiet", "apply", str(folder), *APPLY_OPTS,
@@ -196,13 +201,7 @@ def short_movements(tmp: Path, rows: int, env, repeat: int) -> None:
 
 def batch(tmp: Path, n_files: int, env) -> None:
     """[2]: files per second of a batch with 1 and with 2 workers."""
-    one = tmp / "one.csv"
-    make_session(one, 6000, fs_hz=100.0, seed=2)
-    folder = tmp / "clinic"
-    for i in range(n_files):
-        sub = folder / f"patient {i // 50:02d}"
-        sub.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(one, sub / f"session {i:04d}.csv")
+    folder = clinic(tmp / "clinic", n_files, 6000, seed=2)
     print(f"\n[2] batch of {n_files} files of 6,000 rows")
     rates = {}
     for w in (1, 2):

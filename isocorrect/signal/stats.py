@@ -98,12 +98,13 @@ def robust_sd(x: np.ndarray) -> float:
     Parameters
     ----------
     x : array_like
+        Any values (all of them, flattened).
 
     Returns
     -------
     float
-        The SD of a normal sample, robust to a minority of outliers (NaN when ``x`` is
-        empty or holds a NaN).
+        The SD of a normal sample, robust to a minority of outliers; NaN for no values or
+        a NaN among them.
     """
     v = np.asarray(x)
     return 1.4826 * median(np.abs(v - median(v)))
