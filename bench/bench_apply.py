@@ -20,8 +20,9 @@ What it measures (each a fresh process, best of ``--repeat`` runs):
 2b. Many small files: a batch of 500 files of 2,500 rows with 1 worker, against a
    floor timed in the same run: a separate Python process that reads each file with
    pyarrow and writes two tables of the outputs' shapes (per sample and per movement)
-   with pyarrow. Target: ≥ 35 files/s on a quiet 2-core machine, which is ≤ 6 × the
-   floor's time per file.
+   with pyarrow. Target: ≥ 35 files/s on a quiet 2-core machine, and ≤ 4 × the floor's
+   time per file (the same target where the floor does 140 files/s; the ratio can be
+   compared between machines).
 3. ``isocorrect --help`` against ``python -c "import typer"``. Target ≤ 2 ×.
 
 Nothing here is a unit test: the numbers depend on the machine.
@@ -166,7 +167,7 @@ def small_batch(tmp: Path, n_files: int, env, repeat: int) -> None:
           f"{n_files / floor:6.1f} files/s")
     print(f"    isocorrect apply --workers 1:                             {app:6.2f} s, "
           f"{n_files / app:6.1f} files/s  (target ≥ 35)")
-    print(f"    ratio apply / floor: {app / floor:.2f}  (target ≤ 6)")
+    print(f"    ratio apply / floor: {app / floor:.2f}  (target ≤ 4)")
 
 
 def one_file(tmp: Path, rows: int, env, repeat: int) -> None:
