@@ -72,6 +72,10 @@ def _read(p: Path) -> bytes:
         return head + fh.read()
 
 
+#: The control bytes a text export does not hold (tab, line ends, form feed and Ctrl-Z do).
+_CONTROL = bytes(c for c in range(32) if c not in (9, 10, 11, 12, 13, 26))
+
+
 def binary_head(head: bytes, suffix: str = "") -> bool:
     """True when a file's first block is not text nor a format isocorrect reads.
 
@@ -84,7 +88,7 @@ def binary_head(head: bytes, suffix: str = "") -> bool:
         return False
     if b"\x00" in head:
         return True
-    ctrl = sum(head.count(bytes([c])) for c in range(32) if c not in (9, 10, 11, 12, 13, 26))
+    ctrl = len(head) - len(head.translate(None, _CONTROL))  # control bytes, one pass
     return ctrl > max(2, 0.01 * len(head))
 
 
