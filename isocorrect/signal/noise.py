@@ -18,7 +18,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from isocorrect.signal.smooth import running_max, savgol_centre_weights, savgol_residual
-from isocorrect.signal.stats import autocorrelation, effective_sample_size, robust_sd
+from isocorrect.signal.stats import (autocorrelation, centred_pieces,  # noqa: F401
+                                     effective_sample_size, robust_sd)
 
 
 def noise_min_samples(fs_hz: float, window_s: float = 0.25, order: int = 3) -> int | None:
@@ -264,6 +265,12 @@ def _family_acf() -> np.ndarray:
     return np.array(rows)
 
 
+@functools.lru_cache(maxsize=1)
+def _family_tau() -> np.ndarray:
+    """τ = 2 Σ_k ρ_k − 1 (at least 1) of every row of :func:`_family_acf`."""
+    return np.maximum(2.0 * _family_acf().sum(axis=1) - 1.0, 1.0)
+
+
 def noise_family_acf(corner_frac: float | None, max_lag: int) -> np.ndarray:
     """Autocorrelation ρ_0..ρ_max_lag of the noise family at the grid corner nearest
     ``corner_frac`` (corner / sampling rate; None: white)."""
@@ -331,16 +338,16 @@ def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None
         max_lag, window = max(2, longest // 4), 1
     else:
         max_lag = max(2, window // 2)
-    acc = np.zeros(max_lag + 1)
-    wsum = wsq = 0.0
+    kept = []
     for p in pieces:
         p = np.asarray(p, float)
-        p = p[np.isfinite(p)]
-        if p.size < 2 * window or p.size < 8:
-            continue
-        res = p if raw else savgol_residual(p, window, order)[0]
-        res = res - np.median(res)
-        sd = robust_sd(res)
+        if not np.isfinite(p).all():
+            p = p[np.isfinite(p)]
+        if p.size >= 2 * window and p.size >= 8:
+            kept.append(p if raw else savgol_residual(p, window, order)[0])
+    acc = np.zeros(max_lag + 1)
+    wsum = wsq = 0.0
+    for res, sd in zip(*centred_pieces(kept)) if kept else ():
         if not sd > 0:
             continue
         res = np.where(np.abs(res) > 4.0 * sd, 0.0, res)
@@ -354,7 +361,7 @@ def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None
     if raw:  # the family's own autocorrelation, less the bias of each piece's level
         # removed: E ρ̂_k ≈ (ρ_k − τ/n)/(1 − τ/n) for a piece of n samples
         fam = _family_acf()
-        tau = np.maximum(2.0 * fam.sum(axis=1) - 1.0, 1.0)[:, None]
+        tau = _family_tau()[:, None]
         frac = np.minimum(tau / (wsq / wsum), 0.9)
         pred = (fam[:, 1: max_lag + 1] - frac) / (1.0 - frac)
     else:

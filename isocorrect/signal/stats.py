@@ -1,7 +1,8 @@
-"""Statistics of a noisy series: the robust SD, the autocorrelation and the effective n.
+"""Robust statistics of a series: its median, robust SD, autocorrelation and effective size.
 
-The one copy in isocorrect of each (re-exported by :mod:`isocorrect.signal.noise`, where
-the sensor-noise model uses them). See ``docs/uncertainty.md`` (sensor noise).
+The one copy in isocorrect of the robust SD (1.4826 × MAD), the autocorrelation of a
+series and the effective number of independent samples it implies. See
+``docs/uncertainty.md`` (sensor noise).
 """
 
 from __future__ import annotations
@@ -11,20 +12,102 @@ import math
 import numpy as np
 
 
+def median(x) -> float:
+    """The median of all values of ``x``: :func:`numpy.median` to the last bit, with less
+    overhead (the order statistics by one partition).
+
+    Parameters
+    ----------
+    x : array_like
+
+    Returns
+    -------
+    float
+        NaN when ``x`` is empty or holds a NaN.
+    """
+    v = np.asarray(x).ravel()
+    if v.dtype.kind != "f":
+        v = v.astype(float)
+    n = v.size
+    if n == 0:
+        return float("nan")
+    k = n // 2
+    part = np.partition(v, [k - 1, k, n - 1] if n % 2 == 0 else [k, n - 1])
+    if math.isnan(part[-1]):
+        return float("nan")
+    # numpy.median's mean of the middle one or two: a sum from 0.0 (so -0.0 becomes 0.0)
+    return float(np.add.reduce(part[k - 1 + n % 2: k + 1]) / (2 - n % 2))
+
+
+def piece_medians(values: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """:func:`median` of each consecutive piece of ``values``, all at once, to the last bit.
+
+    Parameters
+    ----------
+    values : ndarray
+        The pieces one after the other (finite values).
+    lengths : ndarray of int
+        Each piece's length (at least 1).
+
+    Returns
+    -------
+    ndarray
+        One median per piece.
+    """
+    lengths = np.asarray(lengths, dtype=np.int64)
+    z = np.empty(values.size, dtype=complex)  # (piece, value), ordered lexicographically
+    z.real = np.repeat(np.arange(lengths.size), lengths)
+    z.imag = values
+    v = np.sort(z).imag
+    first = np.concatenate(([0], np.cumsum(lengths)[:-1]))
+    k = lengths // 2
+    hi = v[first + k]
+    lo = v[first + np.maximum(k - 1, 0)]
+    # numpy.median's mean of the middle one or two: a sum from 0.0 (so -0.0 becomes 0.0)
+    return np.where(lengths % 2 == 1, hi + 0.0, (lo + 0.0 + hi) / 2.0)
+
+
+def centred_pieces(pieces) -> tuple[list[np.ndarray], np.ndarray]:
+    """Each piece less its median, and its :func:`robust_sd`, all pieces at once.
+
+    Parameters
+    ----------
+    pieces : list of ndarray
+        Finite values, at least one per piece.
+
+    Returns
+    -------
+    (centred, sd) : list of ndarray, ndarray
+        ``p - median(p)`` and ``robust_sd(p)`` of every piece ``p``, to the last bit.
+    """
+    if len(pieces) <= 4 or sum(p.size for p in pieces) > 256 * len(pieces):  # a few long ones
+        res = [p - median(p) for p in pieces]
+        return res, np.array([robust_sd(x) for x in res])
+    lengths = np.array([p.size for p in pieces], dtype=np.int64)
+    values = np.concatenate(pieces)
+    res = values - np.repeat(piece_medians(values, lengths), lengths)
+    dev = np.abs(res - np.repeat(piece_medians(res, lengths), lengths))
+    sd = 1.4826 * piece_medians(dev, lengths)
+    ends = np.cumsum(lengths).tolist()
+    return [res[a:b] for a, b in zip([0] + ends[:-1], ends)], sd
+
+
 def robust_sd(x: np.ndarray) -> float:
     """Robust SD: 1.4826 × the median absolute deviation from the median.
 
     Parameters
     ----------
-    x : ndarray
+    x : array_like
+        Any values (all of them, flattened).
 
     Returns
     -------
     float
-        The SD of a normal sample, robust to a minority of outliers.
+        The SD of a normal sample, robust to a minority of outliers; NaN for no values or
+        a NaN among them.
     """
-    med = np.median(x)
-    return 1.4826 * float(np.median(np.abs(x - med)))
+    v = np.asarray(x)
+    return 1.4826 * median(np.abs(v - median(v)))
 
 
 def autocorrelation(x: np.ndarray, max_lag: int) -> np.ndarray:
@@ -41,8 +124,8 @@ def autocorrelation(x: np.ndarray, max_lag: int) -> np.ndarray:
     ndarray
         ρ_k, ρ_0 = 1; ``[1.0]`` alone for a constant series or fewer than 4 samples.
     """
-    x = x - x.mean()
     n = x.size
+    x = x - np.add.reduce(x) / n  # = x.mean(), without its overhead
     var = float(np.dot(x, x)) / n
     if var == 0 or n < 4:
         return np.ones(1)
@@ -90,4 +173,5 @@ def effective_sample_size(residuals: np.ndarray, max_lag: int | None = None) -> 
     return float(min(max(n / tau, 1.0), n))
 
 
-__all__ = ["robust_sd", "autocorrelation", "effective_sample_size"]
+__all__ = ["median", "piece_medians", "centred_pieces", "robust_sd", "autocorrelation",
+           "effective_sample_size"]
