@@ -183,7 +183,7 @@ def check_out_folder(inputs: Sequence[Path], out_dir: Path) -> None:
         p = Path(p)
         folder = p if os.path.isdir(p) else p.parent
         if folder.resolve() == out_r:
-            raise UsageError(f"--out {out_dir} is an input folder ({p}): the outputs would be "
+            raise UsageError(f"`out_dir` {out_dir} is an input folder ({p}): the outputs would be "
                              "written among the inputs; choose another folder (a sub-folder "
                              "is fine)")
 
@@ -248,7 +248,7 @@ def plan(inputs: Sequence[Path], out_dir: Path, *, root: Path | None = None,
         if out in seen:
             raise UsageError(f"{shown_label(str(seen[out]), include_personal)} and "
                              f"{shown_label(str(p), include_personal)} would both write "
-                             f"{out}; give them different names or separate --out folders")
+                             f"{out}; give them different names or separate `out_dir` folders")
         seen[out] = p
         jobs.append(Job(p, out, str(rel), tag))
     for p, why in getattr(inputs, "skipped", ()):
@@ -386,7 +386,7 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
         Another live batch holds the output folder's lock.
     """
     if workers < 1:
-        raise UsageError(f"--workers {workers}: give at least 1")
+        raise UsageError(f"`workers` {workers}: give at least 1", param="workers", value=workers)
     folder = Path(out_dir) if out_dir is not None else _out_root(jobs)
     folder.mkdir(parents=True, exist_ok=True)
     with FolderLock(folder):
@@ -444,7 +444,7 @@ def _triage(jobs, settings, force, results) -> tuple[list[int], dict[int, str]]:
         if reason is None:
             results[i] = Outcome(job.shown(personal), "skipped",
                                  "outputs current: same input, settings and version, "
-                                 "checksums verified (--force redoes)",
+                                 "checksums verified (`force` redoes)",
                                  [str(o) for o in job.outputs])
         else:
             why[i] = reason

@@ -21,7 +21,7 @@ def _distributed():
     try:
         import distributed
     except ImportError:
-        raise UsageError("--scheduler needs Dask: pip install 'isocorrect[dask]'") from None
+        raise UsageError("`scheduler` needs Dask: pip install 'isocorrect[dask]'") from None
     return distributed
 
 
@@ -39,12 +39,12 @@ def connect(scheduler: str, workers: int = LOCAL_WORKERS):
                                            processes=True, dashboard_address=None)
         return distributed.Client(cluster)
     if "://" not in scheduler:
-        raise UsageError(f"--scheduler {scheduler}: give 'local' or an address such as "
+        raise UsageError(f"`scheduler` {scheduler}: give 'local' or an address such as "
                          "tcp://HOST:8786")
     try:
         return distributed.Client(scheduler, timeout=10)
     except (OSError, TimeoutError) as exc:
-        raise UsageError(f"--scheduler {scheduler}: no Dask scheduler answers there "
+        raise UsageError(f"`scheduler` {scheduler}: no Dask scheduler answers there "
                          f"({type(exc).__name__})") from None
 
 

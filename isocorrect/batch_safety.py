@@ -66,7 +66,7 @@ class FolderLock:
                 raise InputError(f"cannot lock the output folder: {os_reason(exc)}",
                                  path=self.path.parent) from None
             raise InputError(f"another isocorrect batch{holder} is writing into this folder; "
-                             "wait for it to finish or choose another --out",
+                             "wait for it to finish or choose another `out_dir`",
                              path=self.path.parent) from None
         # ours now (a lock whose process died is released by the system: taken over)
         os.ftruncate(fd, 0)

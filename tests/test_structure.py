@@ -183,21 +183,6 @@ def test_the_layers_import_one_way():
 
 #: A command-line option in a string (not a CSS custom property ``var(--ink)``/``--ink:``).
 OPTION = re.compile(r"(?<!var\()(?<![\w`-])--[a-z][a-z0-9-]*(?![\w:(-])")
-# Library modules whose messages (warnings and notes, recorded in the outputs as worded)
-# still name command-line options. The list may only shrink: the library names its
-# parameters (in backticks, ``fs_hz``) and the command line words them as its options.
-FLAG_NAMING_MODULES = {
-    "isocorrect.batch", "isocorrect.batch_dask", "isocorrect.batch_safety",
-    "isocorrect.calibrate.checks", "isocorrect.calibrate.estimate", "isocorrect.calibrate.identify",
-    "isocorrect.calibrate.problems", "isocorrect.correct.gravity", "isocorrect.correct.pipeline",
-    "isocorrect.correct.plausibility", "isocorrect.correct.result", "isocorrect.diagnose.compare",
-    "isocorrect.diagnose.report", "isocorrect.effects.strap", "isocorrect.io.gravity_table",
-    "isocorrect.io.readers._common", "isocorrect.io.readers.biodex",
-    "isocorrect.io.readers.contrex", "isocorrect.io.readers.cybex", "isocorrect.io.readers.plain",
-    "isocorrect.io.session",
-}
-
-
 def _message_strings(tree: ast.AST) -> list[str]:
     """Every string constant of a module but its docstrings (f-strings' literal parts too)."""
     docs = set()
@@ -210,20 +195,35 @@ def _message_strings(tree: ast.AST) -> list[str]:
             and isinstance(n.value, str) and id(n) not in docs]
 
 
-def test_the_library_names_its_parameters_not_command_line_options():
-    """A Python caller is told ``fs_hz``, not ``--fs``: only the command line (isocorrect.cli)
-    names options; docstrings may say how the command line spells a parameter."""
+def _naming_options(modules: dict[str, Path]) -> dict[str, list[str]]:
+    """Module → the command-line options its message strings name (modules naming none left
+    out); the command line (isocorrect.cli, __main__) is not asked."""
     naming = {}
-    for m, p in _modules().items():
+    for m, p in modules.items():
         if m.startswith("isocorrect.cli") or m == "isocorrect.__main__":
             continue
         found = {f for text in _message_strings(ast.parse(p.read_text(encoding="utf-8")))
                  for f in OPTION.findall(text)}
         if found:
             naming[m] = sorted(found)
-    assert {m: f for m, f in naming.items() if m not in FLAG_NAMING_MODULES} == {}
-    assert FLAG_NAMING_MODULES - set(naming) == set(), \
-        "names no option now: remove from FLAG_NAMING_MODULES"
+    return naming
+
+
+def test_the_library_names_its_parameters_not_command_line_options():
+    """A Python caller is told ``fs_hz``, not ``--fs``, in errors, warnings and notes alike:
+    only the command line (isocorrect.cli) names options; docstrings may say how the
+    command line spells a parameter."""
+    assert _naming_options(_modules()) == {}
+
+
+def test_the_option_check_finds_a_planted_option(tmp_path):
+    planted = tmp_path / "planted.py"
+    planted.write_text('"""Doc naming --fs is fine."""\n'
+                       'def f(x):\n    """Also --fs here."""\n'
+                       '    return [f"give --noise-nm {x}", "the `noise_nm` keyword"]\n')
+    assert _naming_options({"isocorrect.planted": planted,
+                            "isocorrect.cli.planted": planted}) == \
+        {"isocorrect.planted": ["--noise-nm"]}
 
 
 TESTS = Path(__file__).resolve().parent

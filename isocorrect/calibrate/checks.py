@@ -50,19 +50,21 @@ def check_gravity_options(limb_mass_kg=None, limb_com_m=None, gravity_model=None
         limb nearly vertical (``weigh`` cannot scale it by cos α).
     """
     if (limb_mass_kg is None) != (limb_com_m is None):
-        raise UsageError("--limb-mass-kg and --limb-com-cm go together (the limb's weight "
-                         "about the joint is m·g·l_G)")
-    for name, v, k in (("--limb-mass-kg", limb_mass_kg, 1.0), ("--limb-com-cm", limb_com_m, 100.0)):
+        raise UsageError("`limb_mass_kg` and `limb_com_m` go together (the limb's weight "
+                         "about the joint is m·g·l_G)",
+                         param="limb_com_m" if limb_com_m is None else "limb_mass_kg")
+    for name, v, what in (("limb_mass_kg", limb_mass_kg, "the limb mass"),
+                          ("limb_com_m", limb_com_m, "the limb's centre of mass")):
         if v is not None and not (v > 0 and math.isfinite(v)):
-            raise UsageError(f"{name} {k * v:g}: must be positive")
+            raise UsageError(f"{what} must be positive", param=name, value=v)
     if gravity_model is not None:
         gravity_model = str(gravity_model).strip().lower()
         if gravity_model not in LIMB_MODELS:
-            raise UsageError(f"--gravity {gravity_model!r}: choose {', '.join(LIMB_MODELS)}")
+            raise UsageError(f"`gravity_model` {gravity_model!r}: choose {', '.join(LIMB_MODELS)}")
     if gravity_model == "weigh" or (gravity_model is None and weigh_angle_deg is not None):
         aw = 0.0 if weigh_angle_deg is None else float(weigh_angle_deg)
         if abs(math.cos(math.radians(aw))) < 0.05:
-            raise UsageError(f"--weigh-angle-deg {aw:g}: a weighing with the limb nearly "
+            raise UsageError(f"`weigh_angle_deg` {aw:g}: a weighing with the limb nearly "
                              "vertical cannot be scaled by cos α; weigh nearer horizontal")
     return gravity_model
 
@@ -85,11 +87,11 @@ def resolve_gravity(sessions, method, gravity_model, weigh_angle_deg, limb_mass_
                                           weigh_angle_deg)
     if method == "gravity":
         if gravity_model not in (None, "none"):
-            raise UsageError(f"--gravity {gravity_model}: the gravity method fits a passive "
-                             "sweep recorded with the ergometer's gravity correction off "
-                             "(--gravity none)")
+            raise UsageError(f"`gravity_model` {gravity_model}: the gravity method fits a "
+                             "passive sweep recorded with the ergometer's gravity correction "
+                             "off (`gravity_model` none)")
         if fit_mgl:
-            raise UsageError("--fit-limb-weight is for the reference method; the gravity "
+            raise UsageError("`fit_mgl` is for the reference method; the gravity "
                              "method always fits m·g·l_G")
         return "none", None
     if method == "limb-angle":
@@ -100,7 +102,7 @@ def resolve_gravity(sessions, method, gravity_model, weigh_angle_deg, limb_mass_
     why = None
     if gravity_model is None:
         if weigh_angle_deg is not None:
-            gravity_model, why = "weigh", "--weigh-angle-deg given"
+            gravity_model, why = "weigh", "`weigh_angle_deg` given"
         elif sessions and all(getattr(s, "gravity_corrected", None) is False for s in sessions):
             gravity_model, why = "none", "the runs say they are not gravity-corrected"
         else:
@@ -108,7 +110,7 @@ def resolve_gravity(sessions, method, gravity_model, weigh_angle_deg, limb_mass_
             gravity_model = "perfect"
             why = ("the runs say they are gravity-corrected" if all(v is True for v in says)
                    else "assumed: the runs do not say whether the ergometer removed the "
-                   "limb's weight; --gravity none|weigh states it")
+                   "limb's weight; `gravity_model` none|weigh states it")
     if limb_mass_kg is None and not fit_mgl:
         return gravity_model, None
     return gravity_model, f"gravity: {GRAVITY_WORDS[gravity_model]} ({why or 'as given'})"
@@ -172,7 +174,7 @@ def gravity_hint(est, prob, run, loss, fs, model, weigh_angle_deg) -> None:
     size = (f"a {mass:g} kg limb at {100 * com:g} cm ({GRAVITY_WORDS[model]}) would leave up to "
             f"{g['example_peak_nm']:.2g} N·m here and move E by {100 * g['example_dE']:+.2f} "
             f"% points and φ by {g['example_dphi_deg']:+.1f}°")
-    opts = ("--limb-mass-kg and --limb-com-cm (and --gravity none|perfect|weigh if the "
+    opts = ("`limb_mass_kg` and `limb_com_m` (and `gravity_model` none|perfect|weigh if the "
             "ergometer did not weigh perfectly)")
     # does the residual look like it? refit with m·g·l_G free
     looks = None
@@ -203,7 +205,7 @@ def gravity_hint(est, prob, run, loss, fs, model, weigh_angle_deg) -> None:
             f"φ = {phi3:.1f}°; give the limb with {opts}")
     else:
         big = abs(g["example_dE"]) > 0.5 * e_half or abs(g["example_dphi_deg"]) > 0.5 * phi_half
-        est.notes.append(f"gravity: the limb's weight is not modelled (no --limb-mass-kg); {size}"
+        est.notes.append(f"gravity: the limb's weight is not modelled (no `limb_mass_kg`); {size}"
                          + (f", comparable to the 95 % interval: if a limb was on the pad give "
                             f"{opts}" if big else " (small against the interval)"))
 
@@ -219,14 +221,14 @@ def mgl_checks(est) -> None:
     if abs(corr_e) > 0.95:
         est.problems.append(f"m·g·l_G and E are entangled (correlation {corr_e:+.3f}): the run "
                             "cannot tell the limb's weight from the offset; give the limb "
-                            "(--limb-mass-kg, --limb-com-cm) instead of --fit-limb-weight, or "
+                            "(`limb_mass_kg`, `limb_com_m`) instead of `fit_mgl`, or "
                             "record holds at two or more torque levels")
     elif lo <= 0 <= hi:
         est.warnings.append(f"m·g·l_G = {est.mgl_nm:.2f} N·m [{lo:.2f}, {hi:.2f}] is "
                             "indistinguishable from 0: this run does not weigh the limb")
     if est.mgl_nm < 0 and hi < 0:
         est.warnings.append(f"m·g·l_G = {est.mgl_nm:.2f} N·m is negative: not a limb's weight; "
-                            "check --gravity and the angle frame")
+                            "check `gravity_model` and the angle frame")
 
 
 
@@ -243,11 +245,11 @@ SHAPE_WIDER = 1.5
 SENSOR_EFFECTS = {
     "torque_gain": ("torque_gain_error", "a known torque: hang a known weight on the arm at "
                     "several angles (or check the sensor with the ergometer's reference-torque "
-                    "procedure) and correct with isocorrect apply … --effects torque_gain --set "
+                    "procedure) and correct with `effects` torque_gain and `params` "
                     "torque_gain_error=VALUE"),
     "angle_zero": ("angle_zero_deg", "a hold with the arm set level against a spirit level "
-                   "(the encoder's zero), then correct with isocorrect apply … --effects "
-                   "angle_zero --set angle_zero_deg=VALUE"),
+                   "(the encoder's zero), then correct with `effects` angle_zero and "
+                   "`params` angle_zero_deg=VALUE"),
 }
 
 

@@ -81,8 +81,9 @@ def pool(sessions: Sequence, need: str | None = None) -> Pooled:
     for s, nm in zip(sessions, names):
         if need == "reference" and s.reference_torque_nm is None:
             raise InputError("no reference torque column (reference_torque_nm): the reference "
-                             "method needs the known joint torque; use --method limb-angle or "
-                             "gravity, or map the column with --column reference_torque=NAME", path=nm)
+                             "method needs the known joint torque; use `method` limb-angle or "
+                             "gravity, or map the column with `columns` reference_torque=NAME",
+                             path=nm)
         if need == "limb" and s.limb_angle_rad is None:
             raise InputError("no limb-angle column (limb_angle_deg): the limb-angle method needs "
                              "the measured limb angle β", path=nm)
@@ -423,11 +424,11 @@ def _fit_checks(est, prob, x, run, gterm, loss, fs, grav_model, weigh_angle_deg,
 def _check_options(method, loss, uncertainty, arm_length_m) -> None:
     """The options of :func:`estimate_offset` on their own (UsageError)."""
     if method not in ("auto", *METHOD_NAMES):
-        raise UsageError(f"--method {method!r}: choose auto, reference, limb-angle or gravity")
+        raise UsageError(f"`method` {method!r}: choose auto, reference, limb-angle or gravity")
     if loss not in LOSSES:
-        raise UsageError(f"--loss {loss!r}: choose {', '.join(LOSSES)}")
+        raise UsageError(f"`loss` {loss!r}: choose {', '.join(LOSSES)}")
     if uncertainty not in ("ess", "bootstrap"):
-        raise UsageError(f"--uncertainty {uncertainty!r}: choose ess or bootstrap")
+        raise UsageError(f"`uncertainty` {uncertainty!r}: choose ess or bootstrap")
     if not (arm_length_m > 0 and math.isfinite(arm_length_m)):
         raise UsageError(f"arm length {arm_length_m!r} m: must be a positive number")
 

@@ -127,7 +127,7 @@ def misfit_hint(method: str) -> str:
         return ("the gravity method needs a slow passive sweep with the ergometer's gravity "
                 "correction off, and this run has more in it (active torque, friction, a "
                 "table already removed?): 'isocorrect inspect FILE' shows its gravity state "
-                "and movements, and estimate-offset with --plot residual.png (and --force "
+                "and movements, and estimate-offset with `plot` residual.png (and `force` "
                 "when the run cannot pin E and φ) draws the residual by angle")
     return ("strap, friction, the limb's weight, a moving joint centre? 'isocorrect diagnose "
             "FILE' ranks the missing effects; 'isocorrect compare FILE' shows the fit by angle")
@@ -135,7 +135,7 @@ def misfit_hint(method: str) -> str:
 
 def plausibility_warnings(arm_length_m: float, limb_mass_kg: float | None = None,
                           limb_com_m: float | None = None) -> list[str]:
-    """Warnings for values outside the catalogue's plausible ranges (option names, units).
+    """Warnings for values outside the catalogue's plausible ranges (keywords, units).
 
     The ranges are those of the ``arm_length_m`` (:mod:`isocorrect.effects.offset`),
     ``limb_mass_kg`` and ``limb_com_m`` (:mod:`isocorrect.effects.gravity`) parameters.
@@ -144,16 +144,17 @@ def plausibility_warnings(arm_length_m: float, limb_mass_kg: float | None = None
         return next(p.plausible for p in effect.parameters if p.name == name)
 
     out = []
-    checks = [("--arm-length-cm", "cm", 100.0, arm_length_m, plaus(Offset, "arm_length_m"),
+    checks = [("arm_length_m", "arm length", "cm", 100.0, arm_length_m,
+               plaus(Offset, "arm_length_m"),
                "the axis-to-pad distance: d = E·l_e and the strap and friction terms use it")]
     if limb_mass_kg is not None:
-        checks.append(("--limb-mass-kg", "kg", 1.0, limb_mass_kg,
+        checks.append(("limb_mass_kg", "limb mass", "kg", 1.0, limb_mass_kg,
                        plaus(Gravity, "limb_mass_kg"), "the limb segment on the pad"))
     if limb_com_m is not None:
-        checks.append(("--limb-com-cm", "cm", 100.0, limb_com_m, plaus(Gravity, "limb_com_m"),
-                       "joint centre to the limb's centre of mass"))
-    for opt, unit, k, v, (lo, hi), what in checks:
+        checks.append(("limb_com_m", "limb centre of mass", "cm", 100.0, limb_com_m,
+                       plaus(Gravity, "limb_com_m"), "joint centre to the limb's centre of mass"))
+    for key, label, unit, k, v, (lo, hi), what in checks:
         if v is not None and math.isfinite(v) and not (lo <= v <= hi):
-            out.append(f"{opt} {k * v:g} {unit} is outside the plausible {k * lo:g}–{k * hi:g} "
-                       f"{unit} ({what}): check the value and that it is in {unit}")
+            out.append(f"{label} {k * v:g} {unit} is outside the plausible {k * lo:g}–"
+                       f"{k * hi:g} {unit} ({what}): check `{key}` and its unit")
     return out

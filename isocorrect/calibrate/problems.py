@@ -239,7 +239,7 @@ def gravity_problem(alpha_rad, reading_nm) -> Problem:
     if mgl <= 0:
         raise FitError("the passive sweep does not look like a limb's weight (the reading does "
                        "not follow −m·g·l_G·cos α): check that the ergometer's gravity correction "
-                       "was off and that the angle frame is right (--angle-frame)")
+                       "was off and that the angle frame is right (`angle_frame`)")
     e_cos, e_sin = coef[1] / mgl, coef[2] / mgl
     x0 = np.array([math.hypot(e_cos, e_sin), math.atan2(e_sin, e_cos), mgl])
 

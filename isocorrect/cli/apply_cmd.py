@@ -10,10 +10,9 @@ from typing import List, Optional
 import typer
 
 from isocorrect.cli import options as O
-from isocorrect.cli.common import (STATE, command_class, command_flags, err_console,
-                                   handle_errors, message, out_console, parse_pairs, parse_set,
-                                   plugin_effects, register_inputs, reworded, wide_when_piped,
-                                   with_options)
+from isocorrect.cli.common import (STATE, command_class, err_console, handle_errors, message,
+                                   out_console, parse_pairs, parse_set, plugin_effects,
+                                   register_inputs, wide_when_piped, worded, worded_record)
 
 HELP = (
     "Correct recorded torque for the joint-axis offset (and gravity, inertia, strap, friction): "
@@ -23,10 +22,10 @@ HELP = (
     "--arm-length-cm and --phi-deg (or --E). Exit codes: 0 ok, 1 some file failed, 2 usage error."
 )
 
-#: Library parameters → this command's options (for the words of errors).
+#: Library parameters → this command's options (for the words of errors and warnings).
 FLAGS = {"E": "--E", "phi_deg": "--phi-deg", "arm_length_m": ("--arm-length-cm", 100),
          "limb_com_m": ("--limb-com-cm", 100), "gravity_model": "--gravity",
-         "noise_nm": "--noise-nm",
+         "noise_nm": "--noise-nm", "params": "--set", "out_dir": "--out",
          "fs_hz": "--column time=NAME"}
 
 #: Library hints at options apply does not have, in apply's words.
@@ -231,8 +230,8 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
                    gravity, weigh_angle_deg, effects, set_, noise_nm, level, angle_frame,
                    columns, units):
     """Turn command-line options into :class:`~isocorrect.correct.settings.ApplySettings`
-    (:func:`~isocorrect.correct.settings.settings_from_values`), its messages worded with
-    the options.
+    (:func:`~isocorrect.correct.settings.settings_from_values`); its errors and notes name
+    the library's keywords, which the command worded as its options when it prints them.
 
     Raises
     ------
@@ -241,73 +240,40 @@ def build_settings(*, calibration, offset_cm, arm_length_cm, phi_deg, e_rel, off
         any file is read).
     """
     from isocorrect.correct.settings import settings_from_values
-    from isocorrect.errors import IsocorrectError
 
     given = parse_set(set_)
     effect_names = [e for e in (effects or "").replace("+", ",").split(",") if e.strip()]
-    try:
-        settings = settings_from_values(
-            calibration=calibration, offset_cm=offset_cm, arm_length_cm=arm_length_cm,
-            phi_deg=phi_deg, E=e_rel, offset_sd_cm=offset_sd_cm, E_sd=e_sd,
-            phi_sd_deg=phi_sd_deg, limb_mass_kg=limb_mass_kg, limb_mass_sd_kg=limb_mass_sd_kg,
-            limb_com_cm=limb_com_cm, limb_com_sd_cm=limb_com_sd_cm, body_mass_kg=body_mass_kg,
-            anthropometry=anthropometry, segment_length_cm=segment_length_cm,
-            height_cm=height_cm, gravity=gravity, weigh_angle_deg=weigh_angle_deg,
-            effects=effect_names, params=given, noise_nm=noise_nm, level=level,
-            angle_frame=angle_frame, columns=columns, units=units,
-            sources=_sources(offset_cm=offset_cm, arm_length_cm=arm_length_cm, e_rel=e_rel,
-                             calibration=calibration, body_mass_kg=body_mass_kg,
-                             anthropometry=anthropometry, limb_mass_kg=limb_mass_kg,
-                             limb_com_cm=limb_com_cm, given=given))
-    except IsocorrectError as exc:
-        raise _worded(exc) from None
-    settings.notes = [_with_options(n) for n in settings.notes]
-    return settings
-
-
-#: The keywords of :func:`~isocorrect.correct.settings.settings_from_values` as options.
-OPTION_OF = {
-    "calibration": "--calibration", "offset_cm": "--offset-cm",
-    "arm_length_cm": "--arm-length-cm", "phi_deg": "--phi-deg", "E": "--E",
-    "offset_sd_cm": "--offset-sd-cm", "E_sd": "--E-sd", "phi_sd_deg": "--phi-sd-deg",
-    "limb_mass_kg": "--limb-mass-kg", "limb_mass_sd_kg": "--limb-mass-sd-kg",
-    "limb_com_cm": "--limb-com-cm", "limb_com_sd_cm": "--limb-com-sd-cm",
-    "body_mass_kg": "--body-mass-kg", "segment_length_cm": "--segment-length-cm",
-    "height_cm": "--height-cm", "anthropometry": "--anthropometry", "gravity": "--gravity",
-    "weigh_angle_deg": "--weigh-angle-deg", "effects": "--effects", "params": "--set",
-    "noise_nm": "--noise-nm", "level": "--level", "angle_frame": "--angle-frame",
-}
-
-
-def _with_options(text: str) -> str:
-    """A library message with its `keyword` names as this command's options."""
-    import re
-
-    return re.sub(r"`(\w+)`", lambda m: OPTION_OF.get(m.group(1), m.group(1)), text)
-
-
-def _worded(exc):
-    """The same error, its message naming the options."""
-    out = type(exc)(_with_options(exc.message), path=exc.path, line=exc.line,
-                    column=exc.column, param=exc.param, value=exc.value)
-    return out
+    return settings_from_values(
+        calibration=calibration, offset_cm=offset_cm, arm_length_cm=arm_length_cm,
+        phi_deg=phi_deg, E=e_rel, offset_sd_cm=offset_sd_cm, E_sd=e_sd,
+        phi_sd_deg=phi_sd_deg, limb_mass_kg=limb_mass_kg, limb_mass_sd_kg=limb_mass_sd_kg,
+        limb_com_cm=limb_com_cm, limb_com_sd_cm=limb_com_sd_cm, body_mass_kg=body_mass_kg,
+        anthropometry=anthropometry, segment_length_cm=segment_length_cm,
+        height_cm=height_cm, gravity=gravity, weigh_angle_deg=weigh_angle_deg,
+        effects=effect_names, params=given, noise_nm=noise_nm, level=level,
+        angle_frame=angle_frame, columns=columns, units=units,
+        sources=_sources(offset_cm=offset_cm, arm_length_cm=arm_length_cm, e_rel=e_rel,
+                         calibration=calibration, body_mass_kg=body_mass_kg,
+                         anthropometry=anthropometry, limb_mass_kg=limb_mass_kg,
+                         limb_com_cm=limb_com_cm, given=given))
 
 
 def _sources(*, offset_cm, arm_length_cm, e_rel, calibration, body_mass_kg, anthropometry,
              limb_mass_kg, limb_com_cm, given) -> dict[str, str]:
-    """How each value was typed, for the words of the implausible-value warnings."""
+    """How each value was given (keywords in backticks, worded as the options when printed),
+    for the words of the implausible-value warnings."""
     sources = {}
     if offset_cm is not None:
         if arm_length_cm is None:  # refused by the library: nothing to word
             return sources
-        sources["E"] = f"--offset-cm {offset_cm:g} with --arm-length-cm {arm_length_cm:g}"
+        sources["E"] = f"`offset_cm` {offset_cm:g} with `arm_length_cm` {arm_length_cm:g}"
     elif e_rel is not None:
-        sources["E"] = f"--E {e_rel:g}"
+        sources["E"] = f"`E` {e_rel:g}"
     elif calibration is not None:
         sources["E"] = f"the calibration {Path(calibration).name}"
     if body_mass_kg is not None:
         for k in ("limb_mass_kg", "limb_com_m", "limb_inertia_kgm2"):
-            sources[k] = f"--body-mass-kg {body_mass_kg:g} and the {anthropometry} table"
+            sources[k] = f"`body_mass_kg` {body_mass_kg:g} and the {anthropometry} table"
         if limb_mass_kg is not None:
             sources.pop("limb_mass_kg")
         if limb_com_cm is not None:
@@ -381,7 +347,7 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force, repo
     if report is not None:
         _reports({Path(): [inp]}, settings, report, shown)
     if json_:
-        doc = dict(res.summary)
+        doc = worded_record(dict(res.summary))
         doc["outputs"] = [shown(w) for w in written]
         doc["repetitions"] = res.rep_records()
         doc["provenance"] = res.provenance
@@ -404,7 +370,7 @@ def _reports(groups: dict, settings, folder, shown=str) -> None:
     from isocorrect.report.session import write_reports
 
     written = [w for rel, files in groups.items()
-               for w in write_reports(files, settings, Path(folder) / rel)]
+               for w in write_reports(files, settings, Path(folder) / rel, words=worded)]
     if not STATE["quiet"]:
         message(f"wrote {len(written)} report(s) under {shown(folder)}/ (open in a browser; "
                 "print to PDF for paper)")
@@ -484,10 +450,11 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
     finally:
         if progress is not None:
             progress.stop()
-    known = command_flags(apply)
     shown = staging.shown if staging is not None else str
-    for o in outcomes:  # a file's failure in apply's words
-        o.reason = shown(with_options(reworded(o.reason, REWORD), FLAGS, known))
+    for o in outcomes:  # a file's failure and warnings in apply's words
+        o.reason = shown(worded(o.reason))
+        if o.info.get("warnings"):
+            o.info["warnings"] = [worded(w) for w in o.info["warnings"]]
         o.outputs = [shown(x) for x in o.outputs]
     counts = {k: sum(o.status == k for o in outcomes) for k in ("ok", "skipped", "failed")}
     if json_:

@@ -11,7 +11,7 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import command_class, handle_errors, message
+from isocorrect.cli.common import command_class, handle_errors, message, worded
 
 HELP = (
     "Write one self-contained HTML page (no network; the photos embedded) to calibrate the "
@@ -140,9 +140,9 @@ def estimate_from_points(files: List[Path], *, arm_length_cm: float, out: Option
     except ParameterError as exc:
         raise InputError(exc.message, path=files[0]) from None
     for w in res.warnings:
-        message(f"warning: {w}")
+        message(f"warning: {worded(w)}")
     for p in res.problems:
-        message(f"problem: {p}")
+        message(f"problem: {worded(p)}")
     if res.problems and not force:
         if as_json:
             typer.echo(json.dumps(points_record(res), indent=2))
@@ -243,6 +243,6 @@ def points_record(res) -> dict:
     mv = res.movement_cm()
     return {"method": "points", **offset(res.chosen), "condition": res.chosen.condition,
             "arm_length_m": res.chosen.arm_length_m, "interval_level": 0.95,
-            "identifiable": res.identifiable, "problems": list(res.problems),
-            "warnings": list(res.warnings), "groups": groups,
+            "identifiable": res.identifiable, "problems": [worded(p) for p in res.problems],
+            "warnings": [worded(w) for w in res.warnings], "groups": groups,
             "movement_effort_minus_rest_cm": None if mv is None else list(mv)}

@@ -19,7 +19,7 @@ import typer
 
 from isocorrect.errors import IsocorrectError
 
-STATE: dict[str, Any] = {"debug": False, "quiet": False, "scrubber": None}
+STATE: dict[str, Any] = {"debug": False, "quiet": False, "scrubber": None, "wording": None}
 
 
 # -- personal data ---------------------------------------------------------------------
@@ -190,6 +190,8 @@ def handle_errors(func: Callable | None = None, *, flags: dict[str, str] | None 
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
+        saved = STATE["wording"]
+        STATE["wording"] = (flags or {}, known, reword or {})
         try:
             return func(*args, **kwargs)
         except typer.Exit:
@@ -209,7 +211,10 @@ def handle_errors(func: Callable | None = None, *, flags: dict[str, str] | None 
                 raise
             name = type(exc).__name__
             fail(f"{name}: {exc} (run with --debug for the traceback)", 1)
+        finally:
+            STATE["wording"] = saved
 
+    wrapper.wording = (flags or {}, known, reword or {})
     return wrapper
 
 
@@ -252,18 +257,76 @@ def flag_for(param: str, flags: dict, known: set[str]) -> tuple[str | None, floa
     return None, 1.0
 
 
+def _effect_parameters() -> set[str]:
+    """The parameter names of every effect known now (the catalogue and loaded plug-ins)."""
+    from isocorrect.effects import CATALOGUE
+
+    return {p.name for e in CATALOGUE.values() for p in e.parameters}
+
+
 def with_options(text: str, flags: dict, known: set[str]) -> str:
     """A library message with each library keyword it names in backticks (```fs_hz```)
-    as the command's option (``--fs``); a keyword the command has no option for stays."""
+    as the command's option (``--fs``); an effect parameter (```strap_k_n_per_m```) as
+    ``--set strap_k_n_per_m`` where the command has ``--set``; a keyword the command has
+    no option for stays."""
+    params: set[str] | None = None
+
     def option(m: re.Match) -> str:
+        nonlocal params
         name = m.group(1)
         if name not in flags and name not in LIBRARY_OPTIONS and \
                 "--" + name.replace("_", "-") not in known:
-            return m.group(0)
+            if "--set" not in known:
+                return m.group(0)
+            params = _effect_parameters() if params is None else params
+            if name not in params:
+                return m.group(0)
         flag, _ = flag_for(name, flags, known)
         return flag or m.group(0)
 
     return re.sub(r"`(\w+)`", option, text)
+
+
+def worded(text: str, wording: tuple | None = None) -> str:
+    """A library message (a warning, a note, a file's failure) in the words of the command
+    that runs: each parameter it names in backticks (```noise_nm```) as that command's
+    option (``--noise-nm``, :func:`with_options`), the command's ``reword`` pairs applied.
+
+    Every warning and note the command line prints or returns (stderr, ``--json``, tables,
+    the reports it asks for) goes through here. ``wording`` is a command's ``(flags, known
+    options, reword)`` (the ``wording`` of a :func:`handle_errors` function); by default
+    that of the command running, and outside a command the text is returned as it is.
+    """
+    wording = STATE["wording"] if wording is None else wording
+    if wording is None:
+        return text
+    flags, known, reword = wording
+    return with_options(reworded(text, reword), flags, known)
+
+
+#: The keys of a library record whose text (a string or a list of strings) is a message
+#: that may name parameters (worded by :func:`worded_record`).
+MESSAGE_KEYS = ("warnings", "notes", "problems", "bounds_scope", "noise_source", "reason")
+
+
+def worded_record(record):
+    """A copy of a library record (dicts and lists, as ``--json`` prints it) with every
+    message in it (:data:`MESSAGE_KEYS`) :func:`worded`; ``provenance`` is left as the
+    library wrote it into the output files."""
+    if isinstance(record, dict):
+        return {k: v if k == "provenance" else _worded_value(v) if k in MESSAGE_KEYS
+                else worded_record(v) for k, v in record.items()}
+    if isinstance(record, (list, tuple)):
+        return [worded_record(x) for x in record]
+    return record
+
+
+def _worded_value(value):
+    if isinstance(value, str):
+        return worded(value)
+    if isinstance(value, (list, tuple)):
+        return [_worded_value(x) for x in value]
+    return worded_record(value)
 
 
 def _value_text(value, factor: float = 1.0) -> str:

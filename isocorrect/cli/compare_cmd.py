@@ -18,7 +18,8 @@ HELP = ("Fit a model to a run that has a reference (reference torque or limb ang
         "models.")
 
 #: Library parameters → the options of compare and diagnose.
-FLAGS = {"arm_length_m": ("--arm-length-cm", 100), "fs_hz": "--fs"}
+FLAGS = {"arm_length_m": ("--arm-length-cm", 100), "fs_hz": "--fs", "extra_free": "--free",
+         "folder": "--report"}
 
 #: What compare and diagnose write their figures as (besides report.html).
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
@@ -112,13 +113,16 @@ def write_extras(ladder, report, run, stages, rows, prov, summary, candidates=No
 
 
 def print_json(doc) -> None:
-    """A JSON document on stdout (NaN as null)."""
+    """A JSON document on stdout (NaN as null), its warnings and notes in the command's
+    words (:func:`~isocorrect.cli.common.worded_record`)."""
     import json
     import sys
 
+    from isocorrect.cli.common import worded_record
     from isocorrect.io.write import to_plain
 
-    sys.stdout.write(json.dumps(to_plain(doc, nan_to_none=True), indent=2, default=str) + "\n")
+    doc = worded_record(to_plain(doc, nan_to_none=True))
+    sys.stdout.write(json.dumps(doc, indent=2, default=str) + "\n")
 
 
 @handle_errors(flags=FLAGS)

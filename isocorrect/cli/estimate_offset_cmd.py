@@ -8,7 +8,8 @@ from typing import List, Optional
 import typer
 
 from isocorrect.cli import options as O
-from isocorrect.cli.common import command_class, handle_errors, message, parse_pairs
+from isocorrect.cli.common import (command_class, handle_errors, message, parse_pairs, worded,
+                                   worded_record)
 
 HELP = (
     "Estimate the joint-centre offset (E = d/l_e and direction φ) from calibration runs and "
@@ -21,10 +22,15 @@ HELP = (
 )
 
 
-#: Library parameters → this command's options (for the words of errors).
+#: Library parameters → this command's options (for the words of errors and warnings).
 FLAGS = {"arm_length_m": ("--arm-length-cm", 100), "limb_com_m": ("--limb-com-cm", 100),
          "gravity_model": "--gravity", "f_scale": "--f-scale", "n_boot": "--bootstrap",
          "fs_hz": "--fs", "fit_mgl": "--fit-limb-weight"}
+
+#: The library's hints at a correction, as the ``apply`` command line that makes it.
+REWORD = {f"correct with `effects` {e} and `params` {p}=VALUE":
+          f"correct with isocorrect apply … --effects {e} --set {p}=VALUE"
+          for e, p in (("torque_gain", "torque_gain_error"), ("angle_zero", "angle_zero_deg"))}
 
 #: What --plot writes.
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -34,7 +40,7 @@ def register(app: typer.Typer) -> None:
     app.command("estimate-offset", help=HELP, cls=command_class())(estimate_offset)
 
 
-@handle_errors(flags=FLAGS)
+@handle_errors(flags=FLAGS, reword=REWORD)
 def estimate_offset(
     runs: List[Path] = typer.Argument(..., metavar="RUN",
                                       help="Calibration run files (combined into one fit)."),
@@ -126,7 +132,7 @@ def estimate_offset(
                              fs_hz=fs) for p in runs]
     for s in sessions:
         for w in getattr(s, "warnings", []) or []:
-            message(f"warning: {s.source}: {w}")
+            message(f"warning: {s.source}: {worded(w)}")
     method = method.lower()
     auto_note = None
     if method == "auto":
@@ -145,15 +151,15 @@ def estimate_offset(
     if auto_note:
         est.notes.insert(0, auto_note)
     for n in est.notes[1 if auto_note else 0:]:
-        message(n)
+        message(worded(n))
     for w in est.warnings:
-        message(f"warning: {w}")
+        message(f"warning: {worded(w)}")
     if est.problems:
         for p in est.problems:
-            message(f"problem: {p}")
+            message(f"problem: {worded(p)}")
         if not force:
             if as_json:
-                rec = est.to_dict()
+                rec = worded_record(est.to_dict())
                 for k in ("E", "E_lo", "E_hi", "phi_deg", "phi_lo_deg", "phi_hi_deg", "d_cm",
                           "d_lo_cm", "d_hi_cm", "cov", "mgl_nm", "mgl_lo_nm", "mgl_hi_nm"):
                     if k in rec:
@@ -181,7 +187,8 @@ def estimate_offset(
         est.to_calibration(prov).write(out)
     if plot is not None:
         _plot(est, plot)
-    say_calibration(est.to_dict, lambda: render.calibration_report(est, bins), out, as_json)
+    say_calibration(lambda: worded_record(est.to_dict()),
+                    lambda: render.calibration_report(est, bins), out, as_json)
 
 
 def say_calibration(record, report, out: Optional[Path], as_json: bool) -> None:

@@ -48,7 +48,9 @@ def inspect(
     if as_json:
         from isocorrect.io.write import _json_default
 
-        sys.stdout.write(json.dumps(info, indent=2, default=_json_default,
+        from isocorrect.cli.common import worded_record
+
+        sys.stdout.write(json.dumps(worded_record(info), indent=2, default=_json_default,
                                     ensure_ascii=False) + "\n")
         return
     from isocorrect.cli import render

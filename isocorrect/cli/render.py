@@ -13,7 +13,7 @@ import math
 from rich.table import Table
 from rich.text import Text
 
-from isocorrect.cli.common import message
+from isocorrect.cli.common import message, worded
 from isocorrect.io.frames import direction_words
 
 #: Largest number of repetitions the terminal table shows (first and last halves).
@@ -65,11 +65,11 @@ def correction(res, console, full_table: str) -> None:
         + f"; correction factor {s['correction_factor_range'][0]:.3f}–"
           f"{s['correction_factor_range'][1]:.3f}")
     noise = "unknown" if unc["noise_nm"] is None else f"{unc['noise_nm']:.2f} N·m"
-    console.print(f"noise {noise} ({unc['noise_source']}); "
+    console.print(f"noise {noise} ({worded(unc['noise_source'])}); "
                   f"{int(unc['level'] * 100)} % bounds: median half-width "
                   f"{fmt(s['median_bound_halfwidth_nm'], 2)} N·m; repetitions from "
                   f"{s['segmentation']}")
-    console.print(s["bounds_scope"])
+    console.print(worded(s["bounds_scope"]))
     frame_txt = fr.get("description") or fr.get("name", "model")
     console.print(f"angle of peak β in the file's frame ({frame_txt}); work ∫C dθ over the "
                   "arm angle α raw, over the limb angle β corrected")
@@ -81,9 +81,9 @@ def correction(res, console, full_table: str) -> None:
                       f"{rr['ratio_cw_ccw_raw']:.3f} → corrected {rr['ratio_cw_ccw']:.3f} "
                       f"[{rr['lo']:.3f}, {rr['hi']:.3f}]")
     for n in s["notes"]:  # notes and warnings are messages: stderr, whatever the data does
-        message(f"note: {n}")
+        message(f"note: {worded(n)}")
     for w in s["warnings"]:
-        message(f"warning: {w}")
+        message(f"warning: {worded(w)}")
 
 
 def rep_cells(r: dict, words: tuple[str, str] = ("ccw", "cw")) -> dict[str, str]:
@@ -236,16 +236,17 @@ def batch_table(outcomes, counts: dict, console) -> None:
 
 def batch_warnings(outcomes) -> list[str]:
     """The warnings of a batch, one line each; one that every corrected file has (from
-    the options, e.g. an implausible value) is said once."""
+    the options, e.g. an implausible value) is said once; each in the command's words
+    (:func:`~isocorrect.cli.common.worded`)."""
     ok = [o for o in outcomes if o.status == "ok"]
     common = set(ok[0].info.get("warnings", [])) if len(ok) > 1 else set()
     for o in ok[1:]:
         common &= set(o.info.get("warnings", []))
-    lines = [f"warning: all {len(ok)} corrected files: {w}" for w in sorted(common)]
+    lines = [f"warning: all {len(ok)} corrected files: {worded(w)}" for w in sorted(common)]
     for o in outcomes:
         for w in o.info.get("warnings", []):
             if not (o.status == "ok" and w in common):
-                lines.append(f"warning: {o.label}: {w}")
+                lines.append(f"warning: {o.label}: {worded(w)}")
     return lines
 
 
@@ -284,7 +285,7 @@ def comparison(c, out) -> None:
         for line in c.signature.words:
             out(f"  {line}")
     for n in c.notes:
-        out(f"note: {n}")
+        out(f"note: {worded(n)}")
 
 
 def limb_angle_fit(spec: str, res: dict, out) -> None:
@@ -303,7 +304,7 @@ def candidates(d, out) -> None:
     out(f"  {'effect':<16s} {'ΔBIC':>9s} {'CV RMS':>8s} {'RMS':>8s}  plausible  fitted")
     for c in d.candidates:
         if c.fit is None:
-            out(f"  {c.label:<16s} fit failed: {c.error}")
+            out(f"  {c.label:<16s} fit failed: {worded(str(c.error))}")
             continue
         new = {k: v for k, v in c.params.items() if k not in ("E", "phi_deg")}
         shown = ", ".join(f"{k} = {v['value']:.4g} [{v['ci95'][0]:.4g}, {v['ci95'][1]:.4g}]"
@@ -315,7 +316,7 @@ def candidates(d, out) -> None:
             f"{verdict:<9s}  {shown}")
     out("")
     for line in d.words:
-        out(line)
+        out(worded(line))
     out("")
     out(ladder_text([s.row() for s in d.steps]))
 
@@ -490,4 +491,4 @@ def session_info(info: dict, con) -> None:
     con.print(Text(f"{'file':<{width}}  {info['source']}"), soft_wrap=True)
     con.print(t)
     for w in info["warnings"]:
-        con.print(Text(f"warning: {w}"))
+        con.print(Text(f"warning: {worded(w)}"))

@@ -10,8 +10,8 @@ from typing import List, Optional
 
 import typer
 
-from isocorrect.cli.common import (STATE, command_class, handle_errors, message, parse_pairs, plugin_effects,
-                                   register_inputs)
+from isocorrect.cli.common import (STATE, command_class, handle_errors, message, parse_pairs,
+                                   plugin_effects, register_inputs, worded)
 
 REPORT_HELP = (
     "Correct sessions and write one self-contained HTML report per session (no network; "
@@ -115,7 +115,7 @@ def report(**kw) -> None:
         files = _files(inputs, out)
         register_inputs(files)
         written = write_reports(files, settings, out, thresholds=th,
-                                involved=involved.lower() if involved else None)
+                                involved=involved.lower() if involved else None, words=worded)
     for p in written:
         sys.stdout.write(f"{p}\n")
     if not STATE["quiet"]:
@@ -169,5 +169,8 @@ def summarize(
 
 
 def register(app: typer.Typer) -> None:
-    app.command("report", help=REPORT_HELP, cls=command_class())(handle_errors(report))
+    from isocorrect.cli.apply_cmd import FLAGS, REWORD  # a report speaks apply's options
+
+    app.command("report", help=REPORT_HELP, cls=command_class())(
+        handle_errors(report, flags=FLAGS, reword=REWORD))
     app.command("summarize", help=SUMMARIZE_HELP, cls=command_class())(summarize)

@@ -60,7 +60,7 @@ def gravity_for(gravity: str | None, params: dict, session) -> tuple[str, list[s
     if gravity is None:
         if corrected is False and has_table:
             gravity = "table_in_reading"
-            notes.append(removed + (" (the limb mass given is not used; --gravity none "
+            notes.append(removed + (" (the limb mass given is not used; `gravity` none "
                                     "would add m·g·l_G·cos β back instead)" if has_mass
                                     else ""))
         elif corrected is False:
@@ -70,15 +70,15 @@ def gravity_for(gravity: str | None, params: dict, session) -> tuple[str, list[s
             if corrected is None:
                 warns.append(
                     "the file does not say whether the ergometer removed the limb's "
-                    "weight: assumed it did, as a perfect weighing (--gravity perfect"
+                    "weight: assumed it did, as a perfect weighing (`gravity` perfect"
                     + (", C = R/V + ΔG" if has_mass else "; without a limb mass C = R/V")
                     + "); if it did not, the weight stays in the corrected torque: give "
-                    "--gravity none with the limb (or --gravity weigh/table) to state it")
+                    "`gravity` none with the limb (or `gravity` weigh/table) to state it")
     gravity = str(gravity).lower()
     if gravity not in GRAVITY_MODELS:
-        raise ParameterError(f"--gravity {gravity!r}: choose none, perfect, weigh or table")
+        raise ParameterError(f"`gravity` {gravity!r}: choose none, perfect, weigh or table")
     if gravity in ("table", "table_in_reading") and not has_table:
-        raise InputError(f"--gravity {gravity}: this file holds no gravity table",
+        raise InputError(f"`gravity` {gravity}: this file holds no gravity table",
                          path=session.source)
     if gravity == "table_in_reading" and corrected is True:
         # the machine already removed its table: removing it again doubles the weight
@@ -88,8 +88,8 @@ def gravity_for(gravity: str | None, params: dict, session) -> tuple[str, list[s
             path=session.source)
     if gravity == "table" and corrected is False:
         gravity = "table_in_reading"
-        notes.append("--gravity table: " + removed
-                     + (" (--limb-mass-kg/--limb-com-cm given are not used)" if has_mass
+        notes.append("`gravity` table: " + removed
+                     + (" (`limb_mass_kg`/`limb_com_cm` given are not used)" if has_mass
                         else ""))
     elif gravity == "table" and corrected is None:
         warns.append("the file does not say whether its gravity table was applied: taken "
@@ -121,8 +121,8 @@ def gravity_warnings(session, model) -> list[str]:
         size = (f" (up to {float(np.max(np.abs(np.asarray(session.gravity_table[1])))):.0f} "
                 "N·m by the file's own table)")
     if gm in (None, "none"):
-        hint = ("give --limb-mass-kg and --limb-com-cm (or --body-mass-kg)"
-                + (", or --gravity table to remove the file's table" if size else ""))
+        hint = ("give `limb_mass_kg` and `limb_com_cm` (or `body_mass_kg`)"
+                + (", or `gravity` table to remove the file's table" if size else ""))
         return [f"the file is not gravity-corrected and no limb mass was given: the limb's "
                 f"weight stays in the corrected torque{size}; {hint}"]
     return [f"the file says its reading is not gravity-corrected, but gravity model {gm!r} "

@@ -253,7 +253,7 @@ def _noise(unc: Uncertainty, estimated, n: int, fs: float, warnings: list[str]):
     if math.isfinite(estimated.sd_nm):
         if estimated.lower_bound:
             warnings.append(f"sensor noise: {estimated.note}; the bounds may be too narrow: "
-                            "give --noise-nm if it is known")
+                            "give `noise_nm` if it is known")
         return estimated.sd_nm, True, f"estimated from the data: {estimated.note}"
     # too short for the smoother: say so, claim nothing
     need = noise_min_samples(fs)
@@ -261,8 +261,8 @@ def _noise(unc: Uncertainty, estimated, n: int, fs: float, warnings: list[str]):
            if need else "no regular sampling rate to estimate it from")
     warnings.append(f"sensor noise not estimated: {why}; the error bounds leave it out"
                     + (" (parameters only)" if unc.names else " (no bounds given)")
-                    + ": give --noise-nm to include it")
-    return 0.0, False, f"{why}; give --noise-nm"
+                    + ": give `noise_nm` to include it")
+    return 0.0, False, f"{why}; give `noise_nm`"
 
 
 def _reading_gain(model, kin, r, ev: _Evaluated) -> np.ndarray:

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import math
 
-#: Parameters with a dedicated ``apply`` option: name → (option, factor to the option's
-#: unit, the option's unit). Every other effect parameter is given with ``--set NAME=VALUE``.
+#: Parameters with a keyword of their own in
+#: :func:`~isocorrect.correct.settings.settings_from_values`: name → (keyword, factor to the
+#: keyword's unit, the keyword's unit). Every other effect parameter is one of its ``params``.
 PARAMETER_OPTIONS = {
-    "arm_length_m": ("--arm-length-cm", 100.0, "cm"),
-    "limb_mass_kg": ("--limb-mass-kg", 1.0, "kg"),
-    "limb_com_m": ("--limb-com-cm", 100.0, "cm"),
-    "weigh_angle_deg": ("--weigh-angle-deg", 1.0, "deg"),
+    "arm_length_m": ("arm_length_cm", 100.0, "cm"),
+    "limb_mass_kg": ("limb_mass_kg", 1.0, "kg"),
+    "limb_com_m": ("limb_com_cm", 100.0, "cm"),
+    "weigh_angle_deg": ("weigh_angle_deg", 1.0, "deg"),
 }
 
 
@@ -33,9 +34,10 @@ def plausibility_warnings(model, names, sources: dict[str, str] | None = None) -
 
     The values are used as given (only E ≥ 1 and the other hard bounds are
     errors); each warning names the value, its unit, the plausible range from
-    the effect catalogue (:meth:`Model.implausible`) and the command-line option
-    the value came from, in that option's unit, so that a value typed in the
-    wrong unit (metres into a cm option) is seen at once.
+    the effect catalogue (:meth:`Model.implausible`) and the keyword of
+    :func:`~isocorrect.correct.settings.settings_from_values` the value came from, in
+    backticks and in that keyword's unit, so that a value typed in the wrong unit
+    (metres into a cm keyword) is seen at once; the command line names its option.
 
     Parameters
     ----------
@@ -45,7 +47,7 @@ def plausibility_warnings(model, names, sources: dict[str, str] | None = None) -
         The parameters the user gave (those not in ``model`` are skipped).
     sources : dict, optional
         Parameter name → how it was given (:attr:`ApplySettings.sources`);
-        without an entry, the parameter's own option is named.
+        without an entry, the parameter's own keyword is named.
 
     Returns
     -------
@@ -59,9 +61,9 @@ def plausibility_warnings(model, names, sources: dict[str, str] | None = None) -
         src = sources.get(n)
         if n == "E":
             how = src or f"E = {v:g}"
-            hint = ("check the units (cm)" if src and "--offset-cm" in src else
+            hint = ("check the units (cm)" if src and "`offset_cm`" in src else
                     "E is the fraction d/l_e (0.05 for 2 cm on a 40 cm arm), not a percentage"
-                    if src and src.startswith("--E") else "check where the offset came from")
+                    if src and src.startswith("`E`") else "check where the offset came from")
             out.append(f"{how} gives E = {v:.3g}, outside the plausible "
                        f"{_range_text(lo, hi, '1')} (relative offset d/l_e): {hint}; the "
                        "value is used as given")
@@ -74,14 +76,14 @@ def plausibility_warnings(model, names, sources: dict[str, str] | None = None) -
             continue
         opt = PARAMETER_OPTIONS.get(n)
         if opt is not None:
-            flag, k, unit = opt
-            out.append(f"{flag} {v * k:g} is outside the plausible "
+            key, k, unit = opt
+            out.append(f"`{key}` {v * k:g} is outside the plausible "
                        f"{_range_text(lo * k, hi * k, unit)} ({bad.description}): check the "
                        f"units ({unit}); the value is used as given")
         else:
             check = ("check the value (dimensionless)" if bad.unit in ("1", "")
                      else f"check the units ({bad.unit})")
-            out.append(f"--set {n}={v:g} is outside the plausible "
+            out.append(f"`{n}`={v:g} is outside the plausible "
                        f"{_range_text(lo, hi, bad.unit)} ({bad.description}): {check}; the "
                        "value is used as given")
     return out

@@ -165,10 +165,10 @@ def bounds_scope(unc: Uncertainty, model, noise_known: bool = True) -> str:
         text = "bounds: sensor noise only"
     if not noise_known:
         text = ("no bounds" if not covered else text) + (
-            " (sensor noise unknown: too few samples to estimate it; give --noise-nm)")
+            " (sensor noise unknown: too few samples to estimate it; give `noise_nm`)")
     if exact:
         what = " and ".join("E" if n == "E" else "φ" for n in exact)
-        text += (f"; {what} taken as exact (give --offset-sd-cm/--E-sd and --phi-sd-deg, or a "
+        text += (f"; {what} taken as exact (give `offset_sd_cm`/`E_sd` and `phi_sd_deg`, or a "
                  "calibration file, to include them)")
     return text
 

@@ -73,8 +73,8 @@ class ApplySettings:
         SHA-256 of the calibration file the offset came from (recorded in the
         provenance; part of :meth:`fingerprint`).
     sources : dict
-        Parameter name → how the user gave it, as they typed it (``{"E":
-        "--offset-cm 30 with --arm-length-cm 40"}``); only for the words of
+        Parameter name → how the user gave it, its keywords in backticks (``{"E":
+        "`offset_cm` 30 with `arm_length_cm` 40"}``); only for the words of
         the warnings about implausible values (:func:`plausibility_warnings`).
     """
 

@@ -76,7 +76,7 @@ def free_parameters(model: Model, fixed: Sequence[str] = (), extra: Sequence[str
     specs = model.parameter_specs()
     for name in extra:
         if name not in specs:
-            raise ParameterError(f"--free {name}: not a parameter of {model.spec} "
+            raise ParameterError(f"`extra_free` {name}: not a parameter of {model.spec} "
                                  f"(parameters: {', '.join(specs)})")
         if name not in out:
             out.append(name)
@@ -530,7 +530,7 @@ def fit_limb_angle(run: Run, model: Model, fixed: Sequence[str] = ()) -> dict[st
     if not all(n in model.parameter_specs() and any(n in e.free_parameters
                                                     for e in model.effects)
                for n in ("E", "phi_deg")):
-        raise ParameterError("a limb-angle channel only informs the offset: use --model offset")
+        raise ParameterError("a limb-angle channel only informs the offset: use `model` offset")
     meas = run.limb_angle_rad
 
     def resid(m):

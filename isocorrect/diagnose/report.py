@@ -176,7 +176,7 @@ def write_report(folder: str | Path, run, stages: Sequence[tuple[str, Any]], *,
             raise InputError("report folder's parent does not exist", path=folder.parent)
         folder.mkdir()
     elif not folder.is_dir():
-        raise InputError("--report must be a folder", path=folder)
+        raise InputError("`folder` must be a folder", path=folder)
     parts = [f"<h1>isocorrect {html.escape(prov.get('command', 'compare'))}: "
              f"{html.escape(public_file_name(Path(run.source).name) if run.source else '')}</h1>"]
     if summary:

@@ -52,7 +52,7 @@ class Strap(Effect):
         a0 = float(run.kin.alpha_rad[0] / DEG)
         return ({"strap_angle_deg": a0},
                 f"strap fastened at the run's first angle, {a0:.1f}° (a guess: "
-                "strap_angle_deg fixed; set the real angle with --set strap_angle_deg=…)")
+                "strap_angle_deg fixed; set the real angle with `strap_angle_deg`=…)")
 
     def axial_force(self, ctx: Context):
         p = ctx.params

@@ -89,7 +89,7 @@ class TableEvidence:
                     f"mapping (passive RMS {self.rms_raw_nm:.1f} N·m; removing it as the side "
                     f"rule maps it gives {by_rule.rms_after_nm:.1f} N·m): the limb may not "
                     "have been relaxed, or the data may be gravity corrected already; the table "
-                    "is removed as the rule says (--gravity none keeps the reading as it is)"]
+                    "is removed as the rule says (`gravity` none keeps the reading as it is)"]
         return []
 
     def to_dict(self) -> dict[str, Any]:

@@ -193,7 +193,7 @@ def angle_range_warning(alpha_rad) -> str | None:
             else f"beyond ±{ANGLE_LIMIT_DEG:g}°")
     return (f"the arm angle spans {lo:.0f}…{hi:.0f}° in the model frame, {what}, which no "
             "dynamometer arm does: is the angle column in another unit (radians, 0.1°)? "
-            "state it with --unit angle=deg or --unit angle=rad, and check --angle-frame")
+            "state it with `units` angle=deg or `units` angle=rad, and check `angle_frame`")
 
 
 def session_from_frame(df, *, source=None, dialect: str = "simulated") -> Session:

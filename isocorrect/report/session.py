@@ -11,7 +11,7 @@ from __future__ import annotations
 import datetime as _dt
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from isocorrect import __version__
 from isocorrect.correct import ApplySettings, CorrectionResult, correct_file
@@ -81,7 +81,7 @@ def _facts(cs: CorrectedSession) -> dict[str, Any]:
             "calibration": cs.peaks.calibration_id}
 
 
-def _settings(cs: CorrectedSession) -> dict[str, Any]:
+def _settings(cs: CorrectedSession, words: Callable[[str], str] = str) -> dict[str, Any]:
     s, prov = cs.result.summary, cs.result.provenance
     model = s["model"]
     params = {k: v for k, v in model.get("params", {}).items()
@@ -92,10 +92,11 @@ def _settings(cs: CorrectedSession) -> dict[str, Any]:
                                    for k, v in params.items()),
            "parameter SDs": ", ".join(f"{k} = {v:.3g}" for k, v in (unc.get("sd") or {}).items())
            or "none given",
-           "gravity model": s["gravity_model"], "bounds": s["bounds_scope"],
+           "gravity model": s["gravity_model"], "bounds": words(s["bounds_scope"]),
            "uncertainty method": unc.get("method", ""),
-           "sensor noise": (f"{unc['noise_nm']:.3f} N·m ({unc.get('noise_source', '')})"
-                            if unc.get("noise_nm") is not None else unc.get("noise_source", "")),
+           "sensor noise": (f"{unc['noise_nm']:.3f} N·m ({words(unc.get('noise_source', ''))})"
+                            if unc.get("noise_nm") is not None
+                            else words(unc.get("noise_source", ""))),
            "coverage": f"{unc.get('level', 0.95):.0%}",
            "calibration file": prov.get("calibration_sha256") or "none (values given)",
            "correction factor V": "{:.3f} – {:.3f}".format(*s["correction_factor_range"])}
@@ -103,7 +104,8 @@ def _settings(cs: CorrectedSession) -> dict[str, Any]:
 
 
 def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
-                 scrub: Scrubber | None = None, created_utc: str | None = None) -> str:
+                 scrub: Scrubber | None = None, created_utc: str | None = None,
+                 words: Callable[[str], str] = str) -> str:
     """The HTML report of one corrected session.
 
     Parameters
@@ -115,6 +117,9 @@ def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
         Replaces any input name that carries a subject's name (a last guard).
     created_utc : str, optional
         The report's date (default: now).
+    words : callable, optional
+        Rewords each warning and note (and the bounds' scope) for the page: the command line
+        names its options there; by default the library's words (parameters in backticks).
 
     Returns
     -------
@@ -127,7 +132,8 @@ def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
     text = H.page(
         title="Isokinetic session report", subtitle=res.summary["input"], facts=_facts(cs),
         changes=call_changes(ratios), ratios=ratios, figures=figs, reps=res.reps,
-        settings=_settings(cs), warnings=res.summary["warnings"], notes=res.summary["notes"],
+        settings=_settings(cs, words), warnings=[words(w) for w in res.summary["warnings"]],
+        notes=[words(n) for n in res.summary["notes"]],
         provenance=res.provenance,
         footer=f"isocorrect {__version__} · report made {when} UTC · input SHA-256 "
                + ", ".join(res.provenance.get("inputs", {}).values()))
@@ -144,10 +150,11 @@ def report_name(cs: CorrectedSession) -> str:
 
 def write_reports(paths: Sequence[Path], settings: ApplySettings, out_dir: Path, *,
                   thresholds: Thresholds = Thresholds(), involved: str | None = None,
-                  salt: str = "") -> list[Path]:
+                  salt: str = "", words: Callable[[str], str] = str) -> list[Path]:
     """Correct ``paths`` and write one report per file into ``out_dir`` (atomically).
 
-    The files of one subject (:func:`subject_key`) are compared with each other.
+    The files of one subject (:func:`subject_key`) are compared with each other;
+    ``words`` rewords the warnings and notes of each page (:func:`session_page`).
 
     Returns
     -------
@@ -179,7 +186,7 @@ def write_reports(paths: Sequence[Path], settings: ApplySettings, out_dir: Path,
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     for cs, name in zip(sessions, names):
-        text = session_page(cs, ratios[cs.peaks.source], scrub=scrub)
+        text = session_page(cs, ratios[cs.peaks.source], scrub=scrub, words=words)
         written.append(atomic_write(out_dir / name,
                                     lambda tmp, t=text: tmp.write_text(t, encoding="utf-8")))
     return written

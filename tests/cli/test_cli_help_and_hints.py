@@ -1,10 +1,11 @@
 """Every command's help says what each value is in words, and every hint the command line
-prints (its own, and the library's error messages it passes on) names an option that the
-command it speaks of really has."""
+prints (its own, and the library's errors, warnings and notes it passes on, worded as its
+options) names an option that the command it speaks of really has."""
 
 from __future__ import annotations
 
 import ast
+import functools
 import importlib
 import re
 from pathlib import Path
@@ -27,6 +28,7 @@ def _group():
     return typer.main.get_command(app)
 
 
+@functools.lru_cache(maxsize=None)
 def options_of(command: str) -> set[str]:
     cmd = _group().commands[command]
     names = set(ROOT_OPTIONS)
@@ -170,26 +172,29 @@ def test_every_hint_of_the_command_line_names_an_option_its_command_has():
     assert not problems, "\n".join(problems)
 
 
-#: Which commands pass on the messages of each part of the library.
+#: Which commands pass on the messages (errors, warnings, notes) of each part of the library.
 LIBRARY_USERS = {
-    "io/readers": {"inspect", "apply", "estimate-offset", "compare", "diagnose"},
-    "io/session.py": {"inspect", "apply", "estimate-offset", "compare", "diagnose"},
-    "io/write.py": {"apply", "simulate"},
-    "calibrate": {"estimate-offset"},
-    "correct": {"apply"},
-    "batch.py": {"apply"},
+    "io": {"inspect", "apply", "estimate-offset", "compare", "diagnose", "report"},
+    "calibrate": {"estimate-offset", "calibrate-photo"},
+    "correct": {"apply", "report"},
+    "effects": {"apply", "compare", "diagnose", "simulate", "report"},
+    "report/session.py": {"apply", "report"},
+    "batch.py": {"apply"}, "batch_dask.py": {"apply"}, "batch_safety.py": {"apply"},
     "diagnose": {"compare", "diagnose"},
 }
 
 
-def _reword(command: str) -> dict[str, str]:
-    module = {"estimate-offset": "estimate_offset_cmd", "diagnose": "diagnose_cmd"}.get(
-        command, f"{command}_cmd")
-    return getattr(importlib.import_module(f"isocorrect.cli.{module}"), "REWORD", {})
+@functools.lru_cache(maxsize=None)
+def wording_of(command: str) -> tuple:
+    """A command's (flags, known options, reword): how it words the library's messages."""
+    return _group().commands[command].callback.wording
 
 
 def test_every_library_hint_names_an_option_of_each_command_that_prints_it():
-    from isocorrect.cli.common import reworded
+    """The library names keywords (```noise_nm```), no options; each command that prints its
+    messages words them as its own options (:func:`isocorrect.cli.common.worded`), and
+    every option it comes to name is one that command has."""
+    from isocorrect.cli.common import worded
 
     problems = []
     checked = 0
@@ -199,14 +204,33 @@ def test_every_library_hint_names_an_option_of_each_command_that_prints_it():
         for path in files:
             for func, text in _texts(ast.parse(path.read_text(encoding="utf-8"))):
                 for c in users:
-                    words = reworded(text, _reword(c))
+                    words = worded(text, wording_of(c))
                     for named, flag in _claims(words, {c}):
                         checked += 1
                         if flag not in options_of(named or c):
                             problems.append(f"{path.relative_to(PKG)} ({func}) printed by "
                                             f"{named or c}: no {flag} in {words!r}")
-    assert checked > 50
+    assert checked > 150
     assert not problems, "\n".join(problems)
+
+
+def test_the_library_words_become_the_options_of_the_command_that_prints_them():
+    from isocorrect.cli.common import worded
+
+    text = "give `noise_nm`; `gravity` none; `limb_com_cm` 0.2; `strap_k_n_per_m`=9; `fs_hz`"
+    assert worded(text, wording_of("apply")) == (
+        "give --noise-nm; --gravity none; --limb-com-cm 0.2; --set strap_k_n_per_m=9; "
+        "--column time=NAME")
+    # inspect has none of them but --fs: the keywords stay as the library wrote them
+    assert worded(text, wording_of("inspect")) == (
+        "give `noise_nm`; `gravity` none; `limb_com_cm` 0.2; `strap_k_n_per_m`=9; --fs")
+    est = wording_of("estimate-offset")
+    assert worded("`gravity_model` none, `limb_com_m`, `fit_mgl`", est) == \
+        "--gravity none, --limb-com-cm, --fit-limb-weight"
+    # a hint at a correction becomes the apply command line that makes it
+    assert worded("correct with `effects` angle_zero and `params` angle_zero_deg=VALUE", est) \
+        == "correct with isocorrect apply … --effects angle_zero --set angle_zero_deg=VALUE"
+    assert worded(text) == text  # outside a command: the library's words
 
 
 def test_the_hint_walk_finds_a_planted_wrong_option():

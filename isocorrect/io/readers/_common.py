@@ -451,9 +451,9 @@ def unit_override_warning(role: str, column: str, written: str | None,
     """
     if written is None or written == given:
         return None
-    return (f"--unit {role}={UNIT_LABEL.get(given, given)} overrides the unit written in the "
+    return (f"`units` {role}={UNIT_LABEL.get(given, given)} overrides the unit written in the "
             f"header of {column!r} ({UNIT_LABEL.get(written, written)}): the column is read "
-            f"as {UNIT_LABEL.get(given, given)}; drop --unit {role} if the header is right")
+            f"as {UNIT_LABEL.get(given, given)}; drop `units` {role} if the header is right")
 
 
 def frame_override_warning(frame, file_frame) -> str | None:
@@ -469,9 +469,9 @@ def frame_override_warning(frame, file_frame) -> str | None:
     ff = get_frame(file_frame)
     if ff.sign == frame.sign and ff.zero_deg == frame.zero_deg:
         return None
-    return (f"--angle-frame {frame.name} ({frame.formula()}) replaces the file's own frame "
+    return (f"`angle_frame` {frame.name} ({frame.formula()}) replaces the file's own frame "
             f"{ff.name} ({ff.formula()}): angles, velocities and torques are mapped by the "
-            f"frame given; drop --angle-frame to use the file's")
+            f"frame given; drop `angle_frame` to use the file's")
 
 
 def check_roles(columns: dict | None) -> dict[str, str]:

@@ -71,7 +71,7 @@ def read_biodex(raw: RawInput, text: str, *, columns=None, units=None, angle_fra
         else:
             frame = get_frame("model")
             warnings.append("Biodex: the joint is not named in the header; POS_ANAT read in the "
-                            "model frame (use --angle-frame)")
+                            "model frame (use `angle_frame`)")
     else:
         frame = get_frame(angle_frame)
     md = {"vendor": "Biodex", "verified": False,

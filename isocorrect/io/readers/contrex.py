@@ -364,7 +364,7 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
         frame = get_frame("contrex-knee")
         if not names_knee:
             warnings.append("the pattern does not name the knee: the angle column is read in "
-                            "the CON-TREX knee convention (α = angle); use --angle-frame")
+                            "the CON-TREX knee convention (α = angle); use `angle_frame`")
     else:
         frame = get_frame(angle_frame)
 
@@ -374,7 +374,7 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
     pnames = [p or f"column {i + 1}" for i, p in enumerate(pnames[:3])]
     if include_personal:
         md["personal"] = {k: " ".join(v) for _, k, v in sections.get("session", [])}
-    ignored = [f"--column {r}" for r in (columns or {})] + [f"--unit {r}" for r in (units or {})]
+    ignored = [f"`columns` {r}" for r in (columns or {})] + [f"`units` {r}" for r in (units or {})]
     if ignored:
         warnings.append(f"{', '.join(ignored)} not used: a CON-TREX file's columns (torque, "
                         "speed, angle) and units (N·m, °/s, °) are fixed by its format")

@@ -205,7 +205,7 @@ def _frame_and_torque(angle_frame, torque_abs, direction, known: bool,
     if angle_frame is None:
         frame = get_frame("knee")
         warnings.append("the export does not name the joint: position read as knee flexion "
-                        "(angle frame 'knee', α = −position); use --angle-frame for another "
+                        "(angle frame 'knee', α = −position); use `angle_frame` for another "
                         "joint")
     else:
         frame = get_frame(angle_frame)

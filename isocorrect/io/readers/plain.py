@@ -98,7 +98,7 @@ def assign_roles(header: list[str], columns: dict | None, units: dict | None,
             else:
                 u = DEFAULT_UNITS[role]
                 warnings.append(f"no unit in the header of {header[j]!r}: {role} taken as "
-                                f"{UNIT_LABEL[u]} (override with --unit {role}=UNIT)")
+                                f"{UNIT_LABEL[u]} (override with `units` {role}=UNIT)")
         unit[role] = u
     return index, unit, warnings
 
@@ -116,7 +116,7 @@ def same_name(header: list[str], j: int, role: str, name: str) -> None:
     if len(twins) > 1:
         raise InputError(f"{len(twins)} columns are named {header[j].strip()!r} (columns "
                          f"{', '.join(str(k + 1) for k in twins)}): say which holds the {role} "
-                         f"with --column {role}=NUMBER (e.g. --column {role}={twins[0] + 1})",
+                         f"with `columns` {role}=NUMBER (e.g. `columns` {role}={twins[0] + 1})",
                          path=name, column=j + 1)
 
 
@@ -162,7 +162,7 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
         lo, hi = float(np.min(vals["angle"])), float(np.max(vals["angle"]))
         warnings.append(f"the angle column {header[index['angle']]!r} is read as degrees but "
                         f"spans only {lo:.3g}..{hi:.3g}: is it in radians? "
-                        f"(--unit angle=rad)")
+                        f"(`units` angle=rad)")
     # a table isocorrect wrote states its frame: the model frame
     file_frame = "model" if (provenance or {}).get("tool") == "isocorrect" else None
     frame = get_frame(angle_frame, default=file_frame or default_frame or "model")
