@@ -90,8 +90,9 @@ def test_fit_without_the_limb_is_biased_and_says_so():
     assert g["modelled"] is False
     # the example limb's predicted shift has the sign and size of the actual bias
     assert g["example_dE"] < 0 and abs(g["example_dE"] - (est.E - TRUE["E"])) < 0.0015
-    assert any("shape of an unmodelled limb weight" in w and "--limb-mass-kg" in w
-               for w in est.warnings)
+    # the Python caller is told the keywords it can give (the command line says its options)
+    assert any("shape of an unmodelled limb weight" in w and "`limb_mass_kg`" in w
+               and "`limb_com_m`" in w and "--" not in w for w in est.warnings)
 
 
 def test_fit_with_the_limb_contains_the_truth():
@@ -242,17 +243,20 @@ def test_cli_bad_gravity_options_exit_2(tmp_path, grav_run, capsys, extra, words
     assert not out.exists()
 
 
-@pytest.mark.parametrize("args,words", [
-    (["--arm-length-cm", "0.4"], "--arm-length-cm 0.4 cm is outside the plausible 10–80 cm"),
-    (["--arm-length-cm", "400"], "--arm-length-cm 400 cm is outside"),
+@pytest.mark.parametrize("args,words,option", [
+    (["--arm-length-cm", "0.4"], "arm length 0.4 cm is outside the plausible 10–80 cm",
+     "--arm-length-cm"),
+    (["--arm-length-cm", "400"], "arm length 400 cm is outside", "--arm-length-cm"),
     (["--arm-length-cm", "40", "--limb-mass-kg", "45", "--limb-com-cm", "20"],
-     "--limb-mass-kg 45 kg is outside"),
+     "limb mass 45 kg is outside", "--limb-mass-kg"),
     (["--arm-length-cm", "40", "--limb-mass-kg", "4.5", "--limb-com-cm", "0.2"],
-     "--limb-com-cm 0.2 cm is outside"),
+     "limb centre of mass 0.2 cm is outside", "--limb-com-cm"),
 ])
-def test_cli_implausible_values_warn(grav_run, capsys, args, words):
+def test_cli_implausible_values_warn(grav_run, capsys, args, words, option):
     code, _, err = _cli(["estimate-offset", str(grav_run), *args], capsys)
-    assert words in err
+    line = next(ln for ln in err.splitlines() if words in ln)
+    assert line.startswith("warning: ") and line.endswith(f"check {option} and its unit"), err
+    assert "`" not in line
 
 
 def test_cli_plausible_arm_length_does_not_warn(grav_run, capsys):

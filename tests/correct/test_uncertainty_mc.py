@@ -175,7 +175,8 @@ def test_short_session_noise_is_unknown_and_bounds_cover_the_parameters_only():
     res = correct_session(s, m, Uncertainty.build({"E": 0.02}))
     u = res.summary["uncertainty"]
     assert u["noise_nm"] is None
-    assert "too few" in u["noise_source"] and "--noise-nm" in u["noise_source"]
+    assert "too few" in u["noise_source"] and "give `noise_nm`" in u["noise_source"]
+    assert "--" not in u["noise_source"]  # the keyword, not the option
     assert any("sensor noise not estimated" in w for w in res.summary["warnings"])
     assert "sensor noise" not in res.summary["bounds_scope"].split("(")[0]
     # the parameter part, analytic (offset alone: C = R/V, ∂C/∂E = −R V⁻² ∂V/∂E)
