@@ -19,7 +19,12 @@ def register(app: typer.Typer) -> None:
     ))(inspect)
 
 
-@handle_errors(flags={"fs_hz": "--fs"})
+#: Library parameters → the words inspect uses for them (what the gravity table's check
+#: says to do is done when correcting).
+FLAGS = {"fs_hz": "--fs", "gravity": "isocorrect apply --gravity"}
+
+
+@handle_errors(flags=FLAGS)
 def inspect(
     file: str = typer.Argument(..., metavar="FILE", help="The export ('-' for stdin)."),
     as_json: bool = O.JSON,

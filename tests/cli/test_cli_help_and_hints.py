@@ -221,9 +221,11 @@ def test_the_library_words_become_the_options_of_the_command_that_prints_them():
     assert worded(text, wording_of("apply")) == (
         "give --noise-nm; --gravity none; --limb-com-cm 0.2; --set strap_k_n_per_m=9; "
         "--column time=NAME")
-    # inspect has none of them but --fs: the keywords stay as the library wrote them
+    # inspect has none of them but --fs: the keywords stay as the library wrote them, but
+    # for what the correction does (apply's --gravity)
     assert worded(text, wording_of("inspect")) == (
-        "give `noise_nm`; `gravity` none; `limb_com_cm` 0.2; `strap_k_n_per_m`=9; --fs")
+        "give `noise_nm`; isocorrect apply --gravity none; `limb_com_cm` 0.2; "
+        "`strap_k_n_per_m`=9; --fs")
     est = wording_of("estimate-offset")
     assert worded("`gravity_model` none, `limb_com_m`, `fit_mgl`", est) == \
         "--gravity none, --limb-com-cm, --fit-limb-weight"
