@@ -150,7 +150,7 @@ def test_uncorrected_file_without_table_or_mass_warns_that_the_weight_stays(tmp_
     settings = ApplySettings(params=dict(OFFSET), noise_nm=0.0)
     res = correct_session(s, settings.model_for(s), settings.uncertainty())
     (w,) = [w for w in res.summary["warnings"] if "weight stays" in w]
-    assert "--limb-mass-kg" in w
+    assert w.endswith("give `limb_mass_kg` and `limb_com_cm` (or `body_mass_kg`)")  # keywords
     assert w in res.provenance["warnings"]
     # with the limb given, the weight is added back and nothing is said
     settings = ApplySettings(params=dict(OFFSET, **LIMB), noise_nm=0.0)

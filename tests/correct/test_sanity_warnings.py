@@ -150,8 +150,9 @@ def test_torque_override_contradicting_header(tmp_path):
     ang = np.linspace(-90, 0, 300)
     p = _table(tmp_path, "a.csv", "time_s,angle_deg,torque_nm", ang)
     s = read_session(p, units={"torque": "ft-lb"})
-    assert any("--unit torque=ft·lbf overrides the unit written in the header of 'torque_nm'"
-               in w for w in s.warnings)
+    assert any("`units` torque=ft·lbf overrides the unit written in the header of 'torque_nm'"
+               in w and w.endswith("drop `units` torque if the header is right")
+               for w in s.warnings)
     assert not _new(" ".join(read_session(p, units={"torque": "nm"}).warnings))
     # a header that states no unit: the override contradicts nothing
     q = _table(tmp_path, "b.csv", "time_s,angle_deg,torque", ang)
