@@ -178,7 +178,7 @@ def write_report(folder: str | Path, run, stages: Sequence[tuple[str, Any]], *,
         if not folder.parent.exists():
             raise InputError("report folder's parent does not exist", path=folder.parent)
     elif not folder.is_dir():
-        raise InputError("--report must be a folder", path=folder)
+        raise InputError("`folder` must be a folder", path=folder)
     with output_set(folder) as written:
         return _write_page(folder, run, stages, prov, ladder, candidates, summary, stop,
                            written)
