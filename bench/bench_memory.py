@@ -10,6 +10,9 @@ fresh process writing the per-sample CSV with bounds; its peak resident set (``r
 of that process, from ``wait4``) is printed per row, beside the size of the per-sample
 output table in memory (its columns × 8 bytes a row) and the ratio of the two. The same
 run on a 1,000-row file gives the interpreter's own footprint, which is subtracted.
+The sessions are made in processes of their own, and this one stays small: Linux
+carries a process's peak resident set over to the programs it starts, so a large
+parent would be measured instead of the command.
 
 Nothing here is a unit test: the numbers depend on the machine and the libraries.
 """
@@ -24,7 +27,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_apply import APPLY_OPTS, make_session  # noqa: E402
+from bench_apply import APPLY_OPTS  # noqa: E402  (the standard library only, at import)
 
 PY = sys.executable
 
@@ -45,10 +48,29 @@ def output_columns(path: Path) -> int:
         return len(fh.readline().split(","))
 
 
+MAKE = """
+import sys
+from pathlib import Path
+sys.path.insert(0, sys.argv[1])
+from bench_apply import make_session
+make_session(Path(sys.argv[2]), int(sys.argv[3]), fs_hz=1000.0)
+"""
+
+
+def make_input(src: Path, rows: int) -> None:
+    """The simulated session, made in a process of its own.
+
+    Not in this one: a process started from this one inherits its peak resident set
+    (Linux carries the high-water mark across ``exec``), so this process must stay small.
+    """
+    subprocess.run([PY, "-c", MAKE, str(Path(__file__).resolve().parent), str(src), str(rows)],
+                   check=True)
+
+
 def measure(folder: Path, rows: int) -> dict:
     src = folder / f"session_{rows}.csv"
     out = folder / f"out_{rows}.csv"
-    make_session(src, rows, fs_hz=1000.0)
+    make_input(src, rows)
     peak = peak_rss_bytes([PY, "-m", "isocorrect", "-q", "apply", str(src), *APPLY_OPTS,
                            "--out", str(out)])
     ncols = output_columns(out)

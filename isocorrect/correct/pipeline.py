@@ -26,15 +26,18 @@ from pathlib import Path
 
 import numpy as np
 
+from isocorrect.correct.blocks import BLOCK_ROWS, kinematics_block, map_blocks, pointwise
 from isocorrect.correct.gravity import gravity_warnings
 from isocorrect.io.gravity_table import session_table_evidence
+from isocorrect.io.heap import release_free_memory
 from isocorrect.correct.montecarlo import monte_carlo_bounds
 from isocorrect.correct.outcomes import outcomes, peak_at, work_values
 from isocorrect.correct.plausibility import plausibility_warnings
 from isocorrect.segment import segment
 from isocorrect.correct.reptable import rep_table
-from isocorrect.correct.result import (CorrectionResult, bounds_scope, file_angle_deg,
-                                       public_input_name, with_file_angles)
+from isocorrect.correct.result import (CorrectionResult, provenance_record,
+                                       public_input_name, sample_table, summary_record,
+                                       with_file_angles)
 from isocorrect.correct.settings import ApplySettings
 from isocorrect.correct.uncertainty import (Uncertainty, acceleration_variance,
                                             nonlinearity_index, perturbed_models, propagate,
@@ -43,7 +46,7 @@ from isocorrect.diagnose.noise import estimate_noise_floor
 from isocorrect.errors import InputError
 from isocorrect.io.readers import read_session
 from isocorrect.io.readers.c3d import map_path
-from isocorrect.io.write import file_sha256, provenance
+from isocorrect.io.write import file_sha256
 from isocorrect.kinematics import Kinematics
 from isocorrect.signal.noise import NoiseModel, estimate_noise, noise_min_samples
 from isocorrect.units import DEG
@@ -145,6 +148,7 @@ class _Evaluated:
     noise_nm: float | None = None
     tau: float = 1.0
     noise_model: NoiseModel | None = None
+    pending: list = field(default_factory=list)  # perturbed models not yet evaluated
 
 
 def _map_threads(fn, args: list[tuple], parallel: bool) -> list:
@@ -234,14 +238,49 @@ def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs, extra=None) -
         if name not in analytic:
             jobs.append(("beta" if name in moves_beta else "inverse", m_i, name))
     side = [("noise", None, "")]
-    out = _map_threads(evaluate, jobs + side, parallel=n >= 100_000)
+    first, later = (3 if weight else 2), []
+    if n > BLOCK_ROWS and all(pointwise(j[1]) for j in jobs):  # a block's temporaries
+        jobs, later = jobs[:first], jobs[first:]  # the perturbed models' after segmenting
+        out = _evaluate_blocks(jobs, kin, r, lambda: evaluate(*side[0]))
+    else:
+        out = _map_threads(evaluate, jobs + side, parallel=n >= 100_000)
     side_out = dict(zip([j[0] for j in side], out[len(jobs):]))
-    first = 3 if weight else 2
     c = out[0]
     nm = side_out["noise"]
     return _Evaluated(c=c, geom=out[1], grav=c - out[2] if weight else np.zeros(n),
                       perturbed=dict(zip([j[2] for j in jobs[first:]], out[first:len(jobs)])),
-                      noise_nm=nm.sd_nm, tau=nm.tau_samples, noise_model=nm)
+                      noise_nm=nm.sd_nm, tau=nm.tau_samples, noise_model=nm, pending=later)
+
+
+def _evaluate_pending(ev: _Evaluated, kin, r) -> None:
+    """The perturbed models' curves :func:`_evaluate` left for later, into ``ev.perturbed``."""
+    if ev.pending:
+        out = _evaluate_blocks(ev.pending, kin, r, None)
+        ev.perturbed = dict(zip([j[2] for j in ev.pending], out))
+        ev.pending = []
+
+
+def _evaluate_blocks(jobs, kin, r, side) -> list:
+    """The model jobs of :func:`_evaluate` block by block (:mod:`.blocks`), then ``side()``:
+    the same outputs, each one whole array (or the pair of them)."""
+    widths = [1 if what == "inverse" else 2 for what, _, _ in jobs]
+
+    def block(lo: int, hi: int) -> list:
+        kb, rb = kinematics_block(kin, lo, hi), r[lo:hi]
+        res = []
+        for what, m_i, _ in jobs:
+            if what == "geometry":
+                g = m_i.geometry(kb.alpha_rad)
+                res.append((g.V, g.beta_rad))
+            else:
+                res.append(m_i.inverse_and_limb_angle(kb, rb) if what == "beta"
+                           else (m_i.inverse(kb, rb),))
+        return res
+
+    groups, side_out = map_blocks(block, r.size, widths, side)
+    out = [g[0] if what == "inverse" else _KeptGeometry(*g) if what == "geometry" else g
+           for g, (what, _, _) in zip(groups, jobs)]
+    return out + [side_out]
 
 
 # -- stage 3: noise, sensitivities, per-sample variance ------------------------------
@@ -270,39 +309,63 @@ def _reading_gain(model, kin, r, ev: _Evaluated) -> np.ndarray:
     if not model.inverse_gain_varies:
         return 1.0 / ev.geom.V  # C = (R + G_erg + S ds/dα) / V + limb terms
     delta = 1e-3
+    if r.size > BLOCK_ROWS and pointwise(model):  # a block's temporaries, not the whole's
+        def block(lo, hi):
+            c_b = model.inverse(kinematics_block(kin, lo, hi), r[lo:hi] + delta)
+            return [((c_b - ev.c[lo:hi]) / delta,)]
+        return map_blocks(block, r.size, [1])[0][0][0]
     return (model.inverse(kin, r + delta) - ev.c) / delta
 
 
-def _sensitivities(model, unc: Uncertainty, pert, analytic, ev: _Evaluated):
-    """∂C/∂θ_i per sample, and each perturbed model's corrected torque and limb angle."""
+def _perturbed_curves(model, unc: Uncertainty, pert, analytic, ev: _Evaluated):
+    """Each perturbed model's corrected torque (or a function making it: C + h·ΔG/θ for a
+    limb parameter) and limb angle."""
     beta = ev.geom.beta_rad
-    derivs, pert_c, pert_beta = [], [], []
+    pert_c, pert_beta = [], []
     for (m_i, h), name in zip(pert, unc.names):
-        if name in analytic:
-            d_i = ev.grav / float(model.params[name])
-            derivs.append(d_i)
-            pert_c.append(ev.c + h * d_i)
+        if name in analytic:  # made when its outcomes are, one at a time
+            m = float(model.params[name])
+            pert_c.append(lambda h=h, m=m: ev.c + h * (ev.grav / m))
             pert_beta.append(beta)
             continue
         res_i = ev.perturbed[name]
         c_i, b_i = res_i if name in model.limb_angle_parameters else (res_i, beta)
-        derivs.append((c_i - ev.c) / h)
         pert_c.append(c_i)
         pert_beta.append(b_i)
-    return derivs, pert_c, pert_beta
+    return pert_c, pert_beta
 
 
-def _variance(model, unc: Uncertainty, pert, analytic, kin, r, ev: _Evaluated, noise):
-    """∂C/∂R, the per-sample SD and the perturbed curves (corrected torque, limb angle).
+def _sensitivities(model, unc: Uncertainty, pert, analytic, ev: _Evaluated, pert_c,
+                   lo: int, hi: int) -> list:
+    """∂C/∂θ_i at samples ``lo:hi``."""
+    c = ev.c[lo:hi]
+    return [ev.grav[lo:hi] / float(model.params[name]) if name in analytic
+            else (c_i[lo:hi] - c) / h
+            for (_, h), name, c_i in zip(pert, unc.names, pert_c)]
 
-    The sensitivities are freed on return and ``ev.perturbed`` is emptied: each array
-    lives only as long as a later stage needs it.
-    """
+
+def _variance(model, unc: Uncertainty, pert, analytic, kin, r, ev: _Evaluated):
+    """∂C/∂R and the perturbed curves (corrected torque, limb angle); ``ev.perturbed``
+    is emptied: each array lives only as long as a later stage needs it."""
     gain = _reading_gain(model, kin, r, ev)
-    derivs, pert_c, pert_beta = _sensitivities(model, unc, pert, analytic, ev)
-    sd = np.sqrt(propagate(derivs, unc.cov) + (gain * noise.sd_nm) ** 2 + noise.accel_var)
+    pert_c, pert_beta = _perturbed_curves(model, unc, pert, analytic, ev)
     ev.perturbed = {}
-    return gain, sd, pert_c, pert_beta
+    return gain, pert_c, pert_beta
+
+
+def _sample_sd(model, unc: Uncertainty, pert, analytic, ev: _Evaluated, pert_c, gain,
+               noise) -> np.ndarray:
+    """The per-sample SD of the corrected torque, N·m; the sensitivities exist a block of
+    samples at a time."""
+    n, acc = ev.c.size, noise.accel_var
+    sd = np.empty(n)
+    for lo in range(0, n, BLOCK_ROWS):
+        hi = min(lo + BLOCK_ROWS, n)
+        derivs = _sensitivities(model, unc, pert, analytic, ev, pert_c, lo, hi)
+        acc_b = acc[lo:hi] if isinstance(acc, np.ndarray) else acc
+        sd[lo:hi] = np.sqrt(propagate(derivs, unc.cov) + (gain[lo:hi] * noise.sd_nm) ** 2
+                            + acc_b)
+    return sd
 
 
 # -- stage 4: movements and their outcomes ------------------------------------------
@@ -320,6 +383,7 @@ def _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm) -> list[dict]:
     dur = cor_o["duration_s"]
     out = []
     for c_i, b_i in zip(pert_c, pert_beta):
+        c_i = c_i() if callable(c_i) else c_i
         w_i, _ = work_values(seg, b_i, c_i, t)
         with np.errstate(invalid="ignore", divide="ignore"):
             p_i = np.where(dur > 0, w_i / np.where(dur > 0, dur, 1.0), np.nan)
@@ -328,22 +392,19 @@ def _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm) -> list[dict]:
     return out
 
 
-def _movements(session, model, unc, kin, r, t, ev: _Evaluated, gain, noise, hs, pert_c,
-               pert_beta, sm, warnings):
-    """Stages 4 and 5: the segmentation, the raw outcomes and the bounded table."""
-    beta = ev.geom.beta_rad
+def _movements(session, kin, r, t, ev: _Evaluated, noise, sm, warnings):
+    """Stage 4: the segmentation and the outcomes, raw and corrected (before the
+    variance of stage 3 exists: the segmentation's temporaries do not meet it)."""
     seg = segment(t, kin.alpha_dot_rad_s, ev.c, session.extra, noise_nm=noise.sd_nm,
                   metadata=session.metadata, raw_torque_nm=r)
+    release_free_memory(r.size)
     warnings.extend(seg.warnings)
     evidence = session_table_evidence(session, seg)  # the file's gravity table, checked
     if evidence is not None:
         warnings.extend(evidence.warnings())
     raw_o = outcomes(seg, kin.alpha_rad, r, t, **sm)
-    cor_o = outcomes(seg, beta, ev.c, t, **sm)
-    pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)
-    table = _bounded_table(model, unc, kin, r, t, seg, ev.c, beta, gain, noise.sd_nm,
-                           noise.tau, raw_o, cor_o, pert_o, hs, sm, noise.accel_var)
-    return seg, raw_o, table
+    cor_o = outcomes(seg, ev.geom.beta_rad, ev.c, t, **sm)
+    return seg, raw_o, cor_o
 
 
 # -- stage 5: the per-movement table with bounds -------------------------------------
@@ -394,31 +455,6 @@ def _claim_no_bounds(table: _Table, n_movements: int) -> None:
 
 # -- stage 6: tables, summary, provenance --------------------------------------------
 
-def _sample_columns(session, kin, t, r, ev: _Evaluated, sd, z, seg, mc) -> dict:
-    """The per-sample table (:data:`isocorrect.correct.result.SAMPLE_COLUMNS`)."""
-    c, beta = ev.c, ev.geom.beta_rad
-    cols = {
-        "time_s": t,
-        "angle_deg": kin.alpha_rad / DEG,
-        "angle_file_deg": file_angle_deg(session.frame, kin.alpha_rad / DEG),
-        "velocity_deg_s": kin.alpha_dot_rad_s / DEG,
-        "torque_raw_nm": r,
-        "correction_factor": ev.geom.V,
-        "gravity_residual_nm": ev.grav,
-        "torque_corrected_nm": c,
-        "torque_lo_nm": c - z * sd if mc is None else mc["lo"],
-        "torque_hi_nm": c + z * sd if mc is None else mc["hi"],
-        "torque_sd_nm": sd,
-        "limb_angle_deg": beta / DEG,
-        "limb_angle_file_deg": file_angle_deg(session.frame, beta / DEG),
-        "rep": seg.rep.astype(np.int64),
-        "movement": seg.movement.astype(np.int64),
-        "phase": seg.phase,
-        "constant_velocity": seg.constant_velocity.astype(np.int8),
-    }
-    return cols
-
-
 @dataclass
 class _Noise:
     """The sensor noise of a session as the summary reports it."""
@@ -430,59 +466,11 @@ class _Noise:
     accel_var: object = 0.0  # Var C per sample from the noise of α̈, N·m²
 
 
-def _summary(session, model, unc: Uncertainty, name, ev: _Evaluated, sd, seg, noise: _Noise,
-             table: _Table, notes, warnings) -> dict:
-    """The machine summary of one correction."""
-    n, z = len(ev.c), unc.z
-    uncertainty = unc.describe() | {"noise_nm": noise.sd_nm if noise.known else None,
-                                    "noise_source": noise.source,
-                                    "noise_correlation_samples": noise.tau}
-    summary = {
-        "input": name,
-        "dialect": session.dialect,
-        "frame": session.frame,
-        "n_samples": n,
-        "sampling_rate_hz": session.sampling_rate_hz,
-        "model": model.describe(),
-        "uncertainty": uncertainty,
-        # a model without gravity takes the reading as free of the limb's weight: perfect
-        "gravity_model": model.gravity_model if model.has_weight else "perfect",
-        "segmentation": seg.method,
-        "n_movements": seg.n_movements,
-        "n_repetitions": int(np.unique(seg.movement_rep[seg.movement_rep > 0]).size),
-        "correction_factor_range": [float(np.min(ev.geom.V)), float(np.max(ev.geom.V))],
-        "max_gravity_residual_nm": float(np.max(np.abs(ev.grav))) if n else 0.0,
-        "median_bound_halfwidth_nm": (float(np.median(z * sd)) if np.all(np.isfinite(sd))
-                                      else None),
-        "bounds_scope": bounds_scope(unc, model, noise.known),
-        "ratios": table.ratios,
-        "notes": list(notes or []) + seg.notes,
-        "warnings": warnings,
-        "parameter_sd": unc.sd,
-    }
-    summary["uncertainty"] = summary["uncertainty"] | {"nonlinearity_index": table.nonlinearity}
-    mc = table.mc
-    if mc is not None:
-        summary["uncertainty"] = summary["uncertainty"] | mc["record"]
-        summary["median_bound_halfwidth_nm"] = float(np.median(0.5 * (mc["hi"] - mc["lo"])))
-        summary["notes"].append("Monte Carlo bounds: " + mc["record"]["resolution"])
-    return summary
-
-
-def _provenance(session, model, name, summary) -> dict:
-    """The record written with every output of one correction."""
-    return provenance(command="apply", inputs={name: session.sha256}, model=model.describe(),
-                      uncertainty=summary["uncertainty"], dialect=session.dialect,
-                      frame=session.frame, gravity_model=summary["gravity_model"],
-                      segmentation=summary["segmentation"],
-                      bounds_scope=summary["bounds_scope"], notes=summary["notes"],
-                      warnings=summary["warnings"])
-
-
 def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
                     peak_smooth_s: float = 0.1, kin_smooth_s: float | None = None,
                     notes: list[str] | None = None, warnings: list[str] | None = None,
-                    include_personal: bool = False) -> CorrectionResult:
+                    include_personal: bool = False,
+                    release_inputs: bool = False) -> CorrectionResult:
     """Correct one session, with error bounds and per-movement outcomes.
 
     Parameters
@@ -505,6 +493,10 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     include_personal : bool
         Keep a personal prefix of the input's file name (a Cybex export's
         subject name) in the summary and provenance; default: left out.
+    release_inputs : bool
+        Empty ``session.extra`` (the file's set, repetition and phase labels) once the
+        segmentation has used them, so that a long session's labels do not stay in
+        memory to the end: for a caller that drops the session afterwards.
 
     Returns
     -------
@@ -528,15 +520,26 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     pert = perturbed_models(model, unc)
     analytic = _analytic(model, unc)
     ev = _evaluate(model, unc, pert, analytic, kin, r, fs, session.extra)
+    release_free_memory(n)  # each stage's holes handed back before the next one
     warnings = [*session.warnings, *(warnings or []), *gravity_warnings(session, model)]
     sd_n, known, source = _noise(unc, ev.noise_model, n, fs, warnings)
     noise = _Noise(sd_n, known, source, ev.tau if sd_n > 0 else 1.0,
                    acceleration_variance(model, kin, r, ev.c))
-    gain, sd, pert_c, pert_beta = _variance(model, unc, pert, analytic, kin, r, ev, noise)
-    seg, raw_o, table = _movements(session, model, unc, kin, r, t, ev, gain, noise,
-                                   [h for _, h in pert], pert_c, pert_beta,
-                                   _smoothing(peak_smooth_s, fs), warnings)
-    del pert_c, pert_beta, gain  # each array is freed once nothing later needs it
+    sm = _smoothing(peak_smooth_s, fs)
+    seg, raw_o, cor_o = _movements(session, kin, r, t, ev, noise, sm, warnings)
+    if release_inputs:  # the file's labels served the segmentation: nothing later reads them
+        session.extra = {}
+    release_free_memory(n)
+    _evaluate_pending(ev, kin, r)
+    gain, pert_c, pert_beta = _variance(model, unc, pert, analytic, kin, r, ev)
+    pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)
+    sd = _sample_sd(model, unc, pert, analytic, ev, pert_c, gain, noise)
+    del pert_c, pert_beta  # each array is freed once nothing later needs it
+    release_free_memory(n)
+    table = _bounded_table(model, unc, kin, r, t, seg, ev.c, ev.geom.beta_rad, gain,
+                           noise.sd_nm, noise.tau, raw_o, cor_o, pert_o,
+                           [h for _, h in pert], sm, noise.accel_var)
+    del gain, cor_o
     if table.mc is not None:
         sd = table.mc["sd"]
     if not noise.known and not unc.names:  # nothing the bounds could cover: none claimed
@@ -547,16 +550,24 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     table.columns["time_of_peak_raw_s"] = t[raw_peak]
     table.columns["velocity_at_peak_raw_dps"] = kin.alpha_dot_rad_s[raw_peak] / DEG
 
-    cols = _sample_columns(session, kin, t, r, ev, sd, unc.z, seg, table.mc)
+    cols = sample_table(session, kin, t, r, ev, sd, unc.z, seg, table.mc)
     name = public_input_name(session, include_personal)
     if seg.n_movements == 0:
         warnings.append("no repetition found (no movement or contraction above the thresholds)")
-    summary = _summary(session, model, unc, name, ev, sd, seg, noise, table, notes, warnings)
+    summary = summary_record(session, model, unc, name, ev, sd, seg, noise, table, notes,
+                             warnings)
     return CorrectionResult(columns=cols,
                             rep_columns=with_file_angles(table.columns, session.frame),
-                            summary=summary, provenance=_provenance(session, model, name,
-                                                                    summary),
+                            summary=summary,
+                            provenance=provenance_record(session, model, name, summary),
                             model=model)
+
+
+def _drop_unused(session) -> None:
+    """Let go of the columns a correction does not use (a simulated table's truth)."""
+    session.reference_torque_nm = None
+    session.limb_angle_rad = None
+    session.extra.pop("torque_level_nm", None)
 
 
 def correct_file(path, settings: ApplySettings) -> CorrectionResult:
@@ -570,18 +581,20 @@ def correct_file(path, settings: ApplySettings) -> CorrectionResult:
     session = load_session(path, columns=settings.columns, angle_frame=settings.angle_frame,
                            units=settings.units,
                            fallback_angle_frame=settings.calibration_angle_frame)
+    _drop_unused(session)
     model = settings.model_for(session)
     _, g_notes, g_warns = settings.gravity_for(session)
     g_warns = plausibility_warnings(model, settings.params, settings.sources) + g_warns
     res = correct_session(session, model, settings.uncertainty(model),
                           peak_smooth_s=settings.peak_smooth_s,
                           notes=list(settings.notes) + g_notes, warnings=g_warns,
-                          include_personal=settings.include_personal)
+                          include_personal=settings.include_personal, release_inputs=True)
     # what made these outputs, so that a batch can tell whether they are still current
     res.provenance["settings"] = settings.fingerprint()
     res.provenance["settings_sha256"] = settings.fingerprint_sha256()
     if settings.calibration_sha256:
         res.provenance["calibration_sha256"] = settings.calibration_sha256
+    release_free_memory(len(session))  # the correction's arrays, before the writing
     return res
 
 

@@ -7,12 +7,16 @@ name prefix), the angles in the file's own frame, what the error bounds cover.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from isocorrect.correct.uncertainty import Uncertainty
+from isocorrect.io.write import provenance
+from isocorrect.segment.result import PHASES
+from isocorrect.units import DEG
 
 #:
 #: ``angle_deg``/``limb_angle_deg`` are in the model frame, ``angle_file_deg``/
@@ -27,14 +31,135 @@ SAMPLE_COLUMNS = ("time_s", "angle_deg", "angle_file_deg", "velocity_deg_s", "to
                   "torque_lo_nm", "torque_hi_nm", "torque_sd_nm", "limb_angle_deg",
                   "limb_angle_file_deg", "rep", "movement", "phase", "constant_velocity")
 
+
+class SampleTable(Mapping):
+    """The per-sample table (:data:`SAMPLE_COLUMNS`), built from the arrays it derives from.
+
+    A column is made when it is first asked for (``table["torque_lo_nm"]``, then kept);
+    :meth:`block` makes every column of a range of rows only, so that a writer can go
+    through a long session block by block without the whole table ever being in memory.
+    The phase is held as one small code per sample.
+
+    Parameters
+    ----------
+    parts : dict of ndarray
+        ``time_s``, ``alpha_rad``, ``alpha_dot_rad_s``, ``torque_raw_nm``,
+        ``correction_factor``, ``gravity_residual_nm``, ``torque_corrected_nm``,
+        ``torque_sd_nm``, ``beta_rad``, ``rep``, ``movement``, ``phase``,
+        ``constant_velocity``; and ``torque_lo_nm``/``torque_hi_nm`` when the bounds
+        are not ``C ∓ z·SD`` (Monte Carlo).
+    z : float
+        The bounds' multiple of the SD.
+    frame : dict
+        ``Session.frame`` (the file's own angles, :func:`file_angle_deg`).
+    """
+
+    def __init__(self, parts: dict[str, np.ndarray], z: float, frame: dict):
+        self._parts = dict(parts)
+        self._parts["phase"], self._labels = phase_codes(self._parts["phase"])
+        self._z = float(z)
+        self._frame = frame
+        self._made: dict[str, np.ndarray] = {}
+        self.n_rows = int(np.asarray(self._parts["time_s"]).size)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self._made:
+            if name not in SAMPLE_COLUMNS:
+                raise KeyError(name)
+            self._made[name] = self._column(name, 0, self.n_rows)
+        return self._made[name]
+
+    def __iter__(self):
+        return iter(SAMPLE_COLUMNS)
+
+    def __len__(self) -> int:
+        return len(SAMPLE_COLUMNS)
+
+    def block(self, lo: int, hi: int | None = None) -> dict[str, np.ndarray]:
+        """Every column for rows ``lo:hi`` (the same values as the whole columns')."""
+        return {k: self.column(k, lo, hi) for k in SAMPLE_COLUMNS}
+
+    def column(self, name: str, lo: int = 0, hi: int | None = None) -> np.ndarray:
+        """Rows ``lo:hi`` of one column, made for them alone unless already made whole.
+
+        Raises
+        ------
+        KeyError
+            Not a column of the table.
+        """
+        if name not in SAMPLE_COLUMNS:
+            raise KeyError(name)
+        hi = self.n_rows if hi is None else min(hi, self.n_rows)
+        if name in self._made:
+            return self._made[name][lo:hi]
+        return self._column(name, lo, hi)
+
+    def _column(self, name: str, lo: int, hi: int) -> np.ndarray:
+        p = {k: np.asarray(v)[lo:hi] for k, v in self._parts.items()}
+        if name in _DIRECT:
+            return p[name]
+        if name in ("torque_lo_nm", "torque_hi_nm"):
+            if name in p:
+                return p[name]
+            half = self._z * p["torque_sd_nm"]
+            c = p["torque_corrected_nm"]
+            return c - half if name == "torque_lo_nm" else c + half
+        if name == "phase":
+            return self._labels[p["phase"]]
+        if name in ("rep", "movement"):
+            return p[name].astype(np.int64)
+        if name == "constant_velocity":
+            return p[name].astype(np.int8)
+        source = {"angle_deg": "alpha_rad", "angle_file_deg": "alpha_rad",
+                  "velocity_deg_s": "alpha_dot_rad_s", "limb_angle_deg": "beta_rad",
+                  "limb_angle_file_deg": "beta_rad"}[name]
+        deg = p[source] / DEG
+        return file_angle_deg(self._frame, deg) if name.endswith("_file_deg") else deg
+
+
+#: Columns of :class:`SampleTable` that are one of its parts as they are.
+_DIRECT = ("time_s", "torque_raw_nm", "correction_factor", "gravity_residual_nm",
+           "torque_corrected_nm", "torque_sd_nm")
+
+
+def phase_codes(phase) -> tuple[np.ndarray, np.ndarray]:
+    """A column of labels as small codes: ``(codes, labels)``, ``labels[codes] == phase``.
+
+    Parameters
+    ----------
+    phase : array_like of str
+
+    Returns
+    -------
+    (ndarray of uint8, ndarray of str)
+        Codes (int64 past 255 labels) and the distinct labels.
+    """
+    phase = np.asarray(phase)
+    labels = np.asarray(PHASES)
+    if phase.dtype.kind == "U" and phase.dtype.itemsize > labels.dtype.itemsize:
+        labels = labels.astype(phase.dtype)
+    codes = np.zeros(phase.size, dtype=np.uint8)
+    found = np.zeros(phase.size, dtype=bool)
+    for i, lab in enumerate(labels.tolist()):
+        hit = phase == lab
+        codes[hit] = i
+        found |= hit
+    if not found.all():  # labels not among the segmentation's: every distinct one
+        labels, codes = np.unique(phase, return_inverse=True)
+        if labels.size <= 256:
+            codes = codes.astype(np.uint8)
+    return codes.reshape(phase.shape), labels
+
+
 @dataclass
 class CorrectionResult:
     """What :func:`isocorrect.correct.pipeline.correct_session` returns.
 
     Attributes
     ----------
-    columns : dict of ndarray
-        The per-sample table (:data:`SAMPLE_COLUMNS`); :attr:`samples` as a DataFrame.
+    columns : SampleTable or dict of ndarray
+        The per-sample table (:data:`SAMPLE_COLUMNS`), each column made when first
+        asked for; :attr:`samples` as a DataFrame.
     rep_columns : dict of ndarray
         One entry per movement (see :mod:`isocorrect.correct.reptable`);
         :attr:`reps` as a DataFrame.
@@ -45,7 +170,7 @@ class CorrectionResult:
     model : Model
     """
 
-    columns: dict[str, np.ndarray]
+    columns: Mapping[str, np.ndarray]
     rep_columns: dict[str, np.ndarray]
     summary: dict[str, Any]
     provenance: dict[str, Any]
@@ -59,7 +184,7 @@ class CorrectionResult:
         if self._samples is None:
             import pandas as pd
 
-            self._samples = pd.DataFrame(self.columns)
+            self._samples = pd.DataFrame({k: self.columns[k] for k in self.columns})
         return self._samples
 
     @property
@@ -173,6 +298,90 @@ def bounds_scope(unc: Uncertainty, model, noise_known: bool = True) -> str:
     return text
 
 
+def sample_table(session, kin, t, r, ev, sd, z, seg, mc) -> SampleTable:
+    """The per-sample table of a correction (:data:`SAMPLE_COLUMNS`), each column made
+    only when asked for, or block by block as it is written.
 
-__all__ = ["SAMPLE_COLUMNS", "CorrectionResult", "file_angle_deg", "with_file_angles",
-           "public_input_name", "bounds_scope"]
+    Parameters
+    ----------
+    session : Session
+    kin : Kinematics
+    t, r : ndarray
+        Times (s) and reading (N·m).
+    ev
+        The stated model's inverse: ``c``, ``grav`` and ``geom`` (``V``, ``beta_rad``).
+    sd : ndarray
+        Per-sample SD of the corrected torque, N·m.
+    z : float
+        The bounds' multiple of the SD.
+    seg : Segmentation
+    mc : dict or None
+        Monte Carlo bounds (``lo``, ``hi``), which then replace ``C ∓ z·SD``.
+
+    Returns
+    -------
+    SampleTable
+    """
+    parts = {"time_s": t, "alpha_rad": kin.alpha_rad, "alpha_dot_rad_s": kin.alpha_dot_rad_s,
+             "torque_raw_nm": r, "correction_factor": ev.geom.V,
+             "gravity_residual_nm": ev.grav, "torque_corrected_nm": ev.c,
+             "torque_sd_nm": sd, "beta_rad": ev.geom.beta_rad, "rep": seg.rep,
+             "movement": seg.movement, "phase": seg.phase,
+             "constant_velocity": seg.constant_velocity}
+    if mc is not None:
+        parts |= {"torque_lo_nm": mc["lo"], "torque_hi_nm": mc["hi"]}
+    return SampleTable(parts, z, session.frame)
+
+
+def summary_record(session, model, unc: Uncertainty, name, ev, sd, seg, noise, table, notes,
+                   warnings) -> dict:
+    """The machine summary of one correction."""
+    n, z = len(ev.c), unc.z
+    uncertainty = unc.describe() | {"noise_nm": noise.sd_nm if noise.known else None,
+                                    "noise_source": noise.source,
+                                    "noise_correlation_samples": noise.tau}
+    summary = {
+        "input": name,
+        "dialect": session.dialect,
+        "frame": session.frame,
+        "n_samples": n,
+        "sampling_rate_hz": session.sampling_rate_hz,
+        "model": model.describe(),
+        "uncertainty": uncertainty,
+        # a model without gravity takes the reading as free of the limb's weight: perfect
+        "gravity_model": model.gravity_model if model.has_weight else "perfect",
+        "segmentation": seg.method,
+        "n_movements": seg.n_movements,
+        "n_repetitions": int(np.unique(seg.movement_rep[seg.movement_rep > 0]).size),
+        "correction_factor_range": [float(np.min(ev.geom.V)), float(np.max(ev.geom.V))],
+        "max_gravity_residual_nm": float(np.max(np.abs(ev.grav))) if n else 0.0,
+        "median_bound_halfwidth_nm": (float(np.median(z * sd)) if np.all(np.isfinite(sd))
+                                      else None),
+        "bounds_scope": bounds_scope(unc, model, noise.known),
+        "ratios": table.ratios,
+        "notes": list(notes or []) + seg.notes,
+        "warnings": warnings,
+        "parameter_sd": unc.sd,
+    }
+    summary["uncertainty"] = summary["uncertainty"] | {"nonlinearity_index": table.nonlinearity}
+    mc = table.mc
+    if mc is not None:
+        summary["uncertainty"] = summary["uncertainty"] | mc["record"]
+        summary["median_bound_halfwidth_nm"] = float(np.median(0.5 * (mc["hi"] - mc["lo"])))
+        summary["notes"].append("Monte Carlo bounds: " + mc["record"]["resolution"])
+    return summary
+
+
+def provenance_record(session, model, name, summary) -> dict:
+    """The record written with every output of one correction."""
+    return provenance(command="apply", inputs={name: session.sha256}, model=model.describe(),
+                      uncertainty=summary["uncertainty"], dialect=session.dialect,
+                      frame=session.frame, gravity_model=summary["gravity_model"],
+                      segmentation=summary["segmentation"],
+                      bounds_scope=summary["bounds_scope"], notes=summary["notes"],
+                      warnings=summary["warnings"])
+
+
+__all__ = ["SAMPLE_COLUMNS", "SampleTable", "phase_codes", "CorrectionResult", "file_angle_deg", "with_file_angles",
+           "public_input_name", "bounds_scope", "sample_table", "summary_record",
+           "provenance_record"]

@@ -357,18 +357,28 @@ def _table_format(path, fmt: str | None) -> str:
     return "parquet" if Path(str(path)).suffix.lower() in (".parquet", ".pq") else "csv"
 
 
-def _n_rows(cols: dict[str, np.ndarray]) -> int:
+def _n_rows(cols) -> int:
+    if hasattr(cols, "n_rows"):
+        return cols.n_rows
     return len(next(iter(cols.values()))) if cols else 0
 
 
-def _arrow_table(cols: dict[str, np.ndarray], start: int = 0, stop: int | None = None):
+def _rows(cols, name: str, start: int, stop: int | None) -> np.ndarray:
+    """Rows ``start:stop`` of column ``name``; a table that makes its columns on demand
+    (:class:`~isocorrect.correct.result.SampleTable`) makes these rows alone."""
+    if hasattr(cols, "column"):
+        return cols.column(name, start, stop)
+    return np.asarray(cols[name])[start:stop]
+
+
+def _arrow_table(cols, start: int = 0, stop: int | None = None):
     """Rows ``start:stop`` of ``cols`` as a pyarrow table, floats rounded to 6 decimals
     (float32 columns widened to float64: no output is single precision)."""
     import pyarrow as pa
 
     arrays, names = [], []
-    for k, v in cols.items():
-        v = np.asarray(v)[start:stop]
+    for k in cols:
+        v = _rows(cols, k, start, stop)
         if v.dtype.kind == "f":
             v = np.round(v.astype(np.float64, copy=False), 6)
         arrays.append(from_numpy(v))
@@ -376,7 +386,7 @@ def _arrow_table(cols: dict[str, np.ndarray], start: int = 0, stop: int | None =
     return pa.Table.from_arrays(arrays, names=names)
 
 
-def _csv_block(cols: dict[str, np.ndarray], lo: int, hi: int, header: bool) -> bytes:
+def _csv_block(cols, lo: int, hi: int, header: bool) -> bytes:
     """Rows ``lo:hi`` of ``cols`` as CSV bytes (the header too when ``header``)."""
     import io
 
@@ -388,7 +398,7 @@ def _csv_block(cols: dict[str, np.ndarray], lo: int, hi: int, header: bool) -> b
     return buf.getvalue()
 
 
-def _write_csv_blocks(cols: dict[str, np.ndarray], fh) -> None:
+def _write_csv_blocks(cols, fh) -> None:
     """CSV of ``cols`` into ``fh``, :data:`CSV_BLOCK_ROWS` rows at a time.
 
     Blocks are formatted on a few threads (pyarrow releases the GIL) and written in
@@ -446,14 +456,15 @@ def _parquet_writer(cols, prov_text: str, state: dict):
     return writer
 
 
-def write_columns(cols: dict[str, np.ndarray], path: Path, prov: dict[str, Any],
-                  fmt: str | None = None) -> Path:
+def write_columns(cols, path: Path, prov: dict[str, Any], fmt: str | None = None) -> Path:
     """Write a column dict as CSV or Parquet, atomically, with its provenance sidecar.
 
     Parameters
     ----------
-    cols : dict of ndarray
-        Columns of equal length (float, int or text).
+    cols : dict of ndarray, or SampleTable
+        Columns of equal length (float, int or text); a
+        :class:`~isocorrect.correct.result.SampleTable` is written block by block
+        (its whole columns are never made).
     path : Path
         Target; ``-`` writes CSV to stdout (after one ``# isocorrect-provenance:`` line).
     prov : dict

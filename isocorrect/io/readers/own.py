@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from isocorrect.io.arrow import to_numpy
+from isocorrect.io.heap import release_free_memory
 from isocorrect.io.inputs import FIRST_BLOCK, binary_head
 from isocorrect.io.session import Session, angle_range_warning, session_from_frame
 from isocorrect.io.write import PROVENANCE_PREFIX, file_sha256, parse_provenance, sidecar_path
@@ -121,20 +122,20 @@ def _parse(path: Path, skip: int):
         return None
 
 
-def _clean_columns(table) -> _Columns | None:
-    """The table's columns as numpy when every check holds, else None.
+def _clean_columns(present: dict, n_rows: int) -> _Columns | None:
+    """The columns (name → pyarrow column) as numpy when every check holds, else None.
 
     Role columns: numbers, no empty cell, all finite; time strictly increasing;
-    at least two rows; no NUL byte in a text column.
+    at least two rows; no NUL byte in a text column. Each column is taken out of
+    ``present`` as it is converted, so that its pyarrow buffers go at once.
     """
     import pyarrow as pa
 
-    if table.num_rows < 2:
+    if n_rows < 2:
         return None
-    present = set(table.column_names)
     cols = {}
-    for c in (c for c in _WANTED if c in present):
-        col = table.column(c)
+    for c in list(present):
+        col = present.pop(c)
         typ = col.type
         if c in _ROLE_COLUMNS:
             if not (pa.types.is_floating(typ) or pa.types.is_integer(typ)) or col.null_count:
@@ -174,7 +175,13 @@ def read_own_layout(path) -> Session | None:
     sha = hasher.submit(file_sha256, path)
     hasher.shutdown(wait=False)
     table = _parse(path, skip)
-    cols = None if table is None else _clean_columns(table)
+    cols = None
+    if table is not None:
+        n = table.num_rows
+        present = {c: table.column(c) for c in _WANTED if c in table.column_names}
+        del table  # the columns alone hold their buffers now
+        release_free_memory(n)  # the parse's buffers, freed in sizes no array fits
+        cols = _clean_columns(present, n)
     if cols is None:
         sha.cancel()
         return None
