@@ -30,18 +30,16 @@ from isocorrect.correct.blocks import BLOCK_ROWS, kinematics_block, map_blocks, 
 from isocorrect.correct.gravity import gravity_warnings
 from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.io.heap import release_free_memory
-from isocorrect.correct.montecarlo import monte_carlo_bounds
 from isocorrect.correct.outcomes import outcomes, peak_at, work_values
 from isocorrect.correct.plausibility import plausibility_warnings
 from isocorrect.segment import segment
-from isocorrect.correct.reptable import rep_table
+from isocorrect.correct.reptable import bounded_table, claim_no_bounds
 from isocorrect.correct.result import (CorrectionResult, provenance_record,
                                        public_input_name, sample_table, summary_record,
                                        with_file_angles)
 from isocorrect.correct.settings import ApplySettings
 from isocorrect.correct.uncertainty import (Uncertainty, acceleration_variance,
-                                            nonlinearity_index, perturbed_models, propagate,
-                                            use_monte_carlo)
+                                            perturbed_models, propagate)
 from isocorrect.diagnose.noise import estimate_noise_floor
 from isocorrect.errors import InputError
 from isocorrect.io.readers import read_session
@@ -409,48 +407,35 @@ def _movements(session, kin, r, t, ev: _Evaluated, noise, sm, warnings):
 
 # -- stage 5: the per-movement table with bounds -------------------------------------
 
-@dataclass
-class _Table:
-    """The per-movement table, its ratio rows and the Monte Carlo record, if any."""
+def _bounds(model, unc: Uncertainty, pert, analytic, kin, r, t, ev: _Evaluated, seg, raw_o,
+            cor_o, noise, sm):
+    """Stages 3 and 5: the perturbed curves and their outcomes, the per-sample SD, the
+    per-movement table with bounds; each array freed once nothing later needs it.
 
-    columns: dict
-    ratios: list
-    mc: dict | None
-    nonlinearity: float
-
-
-def _bounded_table(model, unc: Uncertainty, kin, r, t, seg, c, beta, gain, noise, tau,
-                   raw_o, cor_o, pert_o, hs, sm, accel_var=0.0) -> _Table:
-    """First-order bounds; Monte Carlo bounds instead when (E, φ) or the limb are
-    poorly known (first order misses the curvature)."""
-    z = unc.z
-    cols, ratio_rows = rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
-                                 beta, tau=tau, accel_var=accel_var)
-    mc, nonlin = None, (nonlinearity_index(model, unc) if unc.names else 0.0)
-    if use_monte_carlo(model, unc):
-        noise_cols, noise_ratios = rep_table(seg, raw_o, cor_o, pert_o, hs, 0.0 * unc.cov,
-                                             gain, noise, z, t, beta, tau=tau,
-                                             accel_var=accel_var)
-        mc = monte_carlo_bounds(model, unc, kin, r, t, seg, c,
-                                np.sqrt((gain * noise) ** 2 + accel_var),
-                                noise_cols, noise_ratios, smooth=sm)
-        cols.update(mc["rep_columns"])
-        for row, (lo_r, hi_r) in zip(ratio_rows, mc["ratio_bounds"]):
-            row["lo"], row["hi"] = lo_r, hi_r
-    # the bounds are built on the smoothed peak and bound the true peak; the recorded peak
-    # lies within them too: raising the upper bound to it only widens the interval (one
-    # side), so the coverage of the true peak stays at least the level (docs/segmentation.md)
-    cols["peak_torque_hi_nm"] = np.maximum(cols["peak_torque_hi_nm"], cols["peak_torque_nm"])
-    return _Table(cols, ratio_rows, mc, nonlin)
-
-
-def _claim_no_bounds(table: _Table, n_movements: int) -> None:
-    """Nothing the bounds could cover: the table's bounds become NaN."""
-    for key in ("peak_torque_lo_nm", "peak_torque_hi_nm", "work_lo_j", "work_hi_j",
-                "power_lo_w", "power_hi_w"):
-        table.columns[key] = np.full(n_movements, np.nan)
-    for row in table.ratios:
-        row["lo"] = row["hi"] = float("nan")
+    Returns
+    -------
+    (Table, ndarray)
+        The per-movement table and the per-sample SD, N·m.
+    """
+    _evaluate_pending(ev, kin, r)
+    gain, pert_c, pert_beta = _variance(model, unc, pert, analytic, kin, r, ev)
+    pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)
+    sd = _sample_sd(model, unc, pert, analytic, ev, pert_c, gain, noise)
+    del pert_c, pert_beta
+    release_free_memory(r.size)
+    table = bounded_table(model, unc, kin, r, t, seg, ev.c, ev.geom.beta_rad, gain,
+                          noise.sd_nm, noise.tau, raw_o, cor_o, pert_o,
+                          [h for _, h in pert], sm, noise.accel_var)
+    if table.mc is not None:
+        sd = table.mc["sd"]
+    if not noise.known and not unc.names:  # nothing the bounds could cover: none claimed
+        sd = np.full(r.size, np.nan)
+        claim_no_bounds(table, seg.n_movements)
+    # when and how fast the arm moved at the raw peak (the reading's own peak sample)
+    raw_peak = np.asarray(raw_o["peak_index"], dtype=np.int64)
+    table.columns["time_of_peak_raw_s"] = t[raw_peak]
+    table.columns["velocity_at_peak_raw_dps"] = kin.alpha_dot_rad_s[raw_peak] / DEG
+    return table, sd
 
 
 # -- stage 6: tables, summary, provenance --------------------------------------------
@@ -530,26 +515,9 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     if release_inputs:  # the file's labels served the segmentation: nothing later reads them
         session.extra = {}
     release_free_memory(n)
-    _evaluate_pending(ev, kin, r)
-    gain, pert_c, pert_beta = _variance(model, unc, pert, analytic, kin, r, ev)
-    pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)
-    sd = _sample_sd(model, unc, pert, analytic, ev, pert_c, gain, noise)
-    del pert_c, pert_beta  # each array is freed once nothing later needs it
-    release_free_memory(n)
-    table = _bounded_table(model, unc, kin, r, t, seg, ev.c, ev.geom.beta_rad, gain,
-                           noise.sd_nm, noise.tau, raw_o, cor_o, pert_o,
-                           [h for _, h in pert], sm, noise.accel_var)
-    del gain, cor_o
-    if table.mc is not None:
-        sd = table.mc["sd"]
-    if not noise.known and not unc.names:  # nothing the bounds could cover: none claimed
-        sd = np.full(n, np.nan)
-        _claim_no_bounds(table, seg.n_movements)
-    # when and how fast the arm moved at the raw peak (the reading's own peak sample)
-    raw_peak = np.asarray(raw_o["peak_index"], dtype=np.int64)
-    table.columns["time_of_peak_raw_s"] = t[raw_peak]
-    table.columns["velocity_at_peak_raw_dps"] = kin.alpha_dot_rad_s[raw_peak] / DEG
-
+    table, sd = _bounds(model, unc, pert, analytic, kin, r, t, ev, seg, raw_o, cor_o, noise,
+                        sm)
+    del cor_o
     cols = sample_table(session, kin, t, r, ev, sd, unc.z, seg, table.mc)
     name = public_input_name(session, include_personal)
     if seg.n_movements == 0:

@@ -10,12 +10,15 @@ arm's acceleration where an effect uses it (:func:`~isocorrect.correct.uncertain
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
+from isocorrect.correct.montecarlo import monte_carlo_bounds
 from isocorrect.correct.outcomes import peak_angle_noise_sd, ratios
 from isocorrect.segment import majority_phases
-from isocorrect.correct.uncertainty import propagate
+from isocorrect.correct.uncertainty import (Uncertainty, nonlinearity_index, propagate,
+                                            use_monte_carlo)
 
 #: Integrated correlation length of the sensor noise for the noise part of the work bound
 #: when none is measured, samples (5 ≈ noise filtered near fs/10); the pipeline
@@ -185,4 +188,58 @@ def ratio_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z,
     return ratio_rows
 
 
-__all__ = ["rep_table", "ratio_table", "NOISE_CORRELATION_SAMPLES"]
+@dataclass
+class Table:
+    """The per-movement table, its ratio rows and the Monte Carlo record, if any."""
+
+    columns: dict
+    ratios: list
+    mc: dict | None
+    nonlinearity: float
+
+
+def bounded_table(model, unc: Uncertainty, kin, r, t, seg, c, beta, gain, noise, tau,
+                  raw_o, cor_o, pert_o, hs, sm, accel_var=0.0) -> Table:
+    """The per-movement table with first-order bounds; Monte Carlo bounds instead when
+    (E, φ) or the limb are poorly known (first order misses the curvature).
+
+    Parameters are those of :func:`rep_table` and
+    :func:`isocorrect.correct.montecarlo.monte_carlo_bounds` (``c``: the corrected
+    torque, N·m; ``sm``: the peak smooths).
+
+    Returns
+    -------
+    Table
+    """
+    z = unc.z
+    cols, ratio_rows = rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
+                                 beta, tau=tau, accel_var=accel_var)
+    mc, nonlin = None, (nonlinearity_index(model, unc) if unc.names else 0.0)
+    if use_monte_carlo(model, unc):
+        noise_cols, noise_ratios = rep_table(seg, raw_o, cor_o, pert_o, hs, 0.0 * unc.cov,
+                                             gain, noise, z, t, beta, tau=tau,
+                                             accel_var=accel_var)
+        mc = monte_carlo_bounds(model, unc, kin, r, t, seg, c,
+                                np.sqrt((gain * noise) ** 2 + accel_var),
+                                noise_cols, noise_ratios, smooth=sm)
+        cols.update(mc["rep_columns"])
+        for row, (lo_r, hi_r) in zip(ratio_rows, mc["ratio_bounds"]):
+            row["lo"], row["hi"] = lo_r, hi_r
+    # the bounds are built on the smoothed peak and bound the true peak; the recorded peak
+    # lies within them too: raising the upper bound to it only widens the interval (one
+    # side), so the coverage of the true peak stays at least the level (docs/segmentation.md)
+    cols["peak_torque_hi_nm"] = np.maximum(cols["peak_torque_hi_nm"], cols["peak_torque_nm"])
+    return Table(cols, ratio_rows, mc, nonlin)
+
+
+def claim_no_bounds(table: Table, n_movements: int) -> None:
+    """Nothing the bounds could cover: the table's bounds become NaN."""
+    for key in ("peak_torque_lo_nm", "peak_torque_hi_nm", "work_lo_j", "work_hi_j",
+                "power_lo_w", "power_hi_w"):
+        table.columns[key] = np.full(n_movements, np.nan)
+    for row in table.ratios:
+        row["lo"] = row["hi"] = float("nan")
+
+
+__all__ = ["rep_table", "ratio_table", "NOISE_CORRELATION_SAMPLES", "Table", "bounded_table",
+           "claim_no_bounds"]
