@@ -14,6 +14,10 @@ The sessions are made in processes of their own, and this one stays small: Linux
 carries a process's peak resident set over to the programs it starts, so a large
 parent would be measured instead of the command.
 
+The library path is measured too: ``correct_file`` in a script, its result only (the
+per-sample columns are made when asked for) and with every column made (as a caller
+reading ``result.samples`` has them), each net of the same on the 1,000-row file.
+
 Nothing here is a unit test: the numbers depend on the machine and the libraries.
 """
 
@@ -67,6 +71,21 @@ def make_input(src: Path, rows: int) -> None:
                    check=True)
 
 
+#: The library path: ``correct_file`` with the same settings, then (``whole``) every column
+#: of the per-sample table, as a caller reading ``result.samples`` gets them.
+LIBRARY = """
+import sys
+from isocorrect.correct import correct_file
+from isocorrect.correct.settings import settings_from_values
+settings = settings_from_values(offset_cm=3, arm_length_cm=40, phi_deg=100, offset_sd_cm=0.4,
+                                phi_sd_deg=5, limb_mass_kg=4.5, limb_com_cm=20,
+                                limb_mass_sd_kg=0.45)
+res = correct_file(sys.argv[1], settings)
+if sys.argv[2] == "whole":
+    table = {k: res.columns[k] for k in res.columns}
+"""
+
+
 def measure(folder: Path, rows: int) -> dict:
     src = folder / f"session_{rows}.csv"
     out = folder / f"out_{rows}.csv"
@@ -74,7 +93,8 @@ def measure(folder: Path, rows: int) -> dict:
     peak = peak_rss_bytes([PY, "-m", "isocorrect", "-q", "apply", str(src), *APPLY_OPTS,
                            "--out", str(out)])
     ncols = output_columns(out)
-    return {"rows": rows, "peak": peak, "ncols": ncols}
+    lib = {how: peak_rss_bytes([PY, "-c", LIBRARY, str(src), how]) for how in ("lazy", "whole")}
+    return {"rows": rows, "peak": peak, "ncols": ncols, "library": lib}
 
 
 def main() -> None:
@@ -83,18 +103,26 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        base = measure(folder, 1_000)["peak"]
+        small = measure(folder, 1_000)
+        base = small["peak"]
         print(f"interpreter and libraries (a 1,000-row file): {base / 1e6:.0f} MB")
         print(f"{'rows':>10} {'peak MB':>9} {'B/row':>7} {'B/row net':>10} "
               f"{'table B/row':>12} {'net/table':>10}")
+        library = []
         for n in args.rows:
             m = measure(folder, n)
             table = 8 * m["ncols"]
             net = (m["peak"] - base) / n
             print(f"{n:>10,} {m['peak'] / 1e6:>9.0f} {m['peak'] / n:>7.0f} {net:>10.0f} "
                   f"{table:>12} {net / table:>9.2f}x")
+            library.append((n, table, {k: (v - small["library"][k]) / n
+                                       for k, v in m["library"].items()}))
             for p in folder.glob(f"*_{n}*"):
                 p.unlink()
+        print("\nlibrary (correct_file in a script, net B/row and against the table):")
+        for n, table, lib in library:
+            print(f"{n:>10,}  result only: {lib['lazy']:>5.0f} ({lib['lazy'] / table:.2f}x)  "
+                  f"with every column made: {lib['whole']:>5.0f} ({lib['whole'] / table:.2f}x)")
 
 
 if __name__ == "__main__":

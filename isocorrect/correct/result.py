@@ -95,27 +95,29 @@ class SampleTable(Mapping):
         return self._column(name, lo, hi)
 
     def _column(self, name: str, lo: int, hi: int) -> np.ndarray:
-        p = {k: np.asarray(v)[lo:hi] for k, v in self._parts.items()}
-        if name in _DIRECT:
-            return p[name]
+        def p(key):
+            return np.asarray(self._parts[key])[lo:hi]
+
+        if name in _DIRECT or name in self._parts and name in ("torque_lo_nm", "torque_hi_nm"):
+            return p(name)
         if name in ("torque_lo_nm", "torque_hi_nm"):
-            if name in p:
-                return p[name]
-            half = self._z * p["torque_sd_nm"]
-            c = p["torque_corrected_nm"]
+            half = self._z * p("torque_sd_nm")
+            c = p("torque_corrected_nm")
             return c - half if name == "torque_lo_nm" else c + half
         if name == "phase":
-            return self._labels[p["phase"]]
+            return self._labels[p("phase")]
         if name in ("rep", "movement"):
-            return p[name].astype(np.int64)
+            return p(name).astype(np.int64)
         if name == "constant_velocity":
-            return p[name].astype(np.int8)
-        source = {"angle_deg": "alpha_rad", "angle_file_deg": "alpha_rad",
-                  "velocity_deg_s": "alpha_dot_rad_s", "limb_angle_deg": "beta_rad",
-                  "limb_angle_file_deg": "beta_rad"}[name]
-        deg = p[source] / DEG
+            return p(name).astype(np.int8)
+        deg = p(_ANGLE_SOURCES[name]) / DEG
         return file_angle_deg(self._frame, deg) if name.endswith("_file_deg") else deg
 
+
+#: The part each angle column of :class:`SampleTable` is made from (rad → degrees).
+_ANGLE_SOURCES = {"angle_deg": "alpha_rad", "angle_file_deg": "alpha_rad",
+                  "velocity_deg_s": "alpha_dot_rad_s", "limb_angle_deg": "beta_rad",
+                  "limb_angle_file_deg": "beta_rad"}
 
 #: Columns of :class:`SampleTable` that are one of its parts as they are.
 _DIRECT = ("time_s", "torque_raw_nm", "correction_factor", "gravity_residual_nm",

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import isocorrect.correct.pipeline as apply_mod
+import isocorrect.correct.reptable as apply_mod  # where the per-movement bounds are made
 from isocorrect.correct import montecarlo as U
 from isocorrect.correct.apply import correct_session
 from isocorrect.correct.montecarlo import MC_DRAWS, parameter_draws

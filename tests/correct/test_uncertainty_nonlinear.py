@@ -21,7 +21,7 @@ import math
 import numpy as np
 import pytest
 
-import isocorrect.correct.pipeline as apply_mod
+import isocorrect.correct.reptable as apply_mod  # where the per-movement bounds are made
 from isocorrect.correct.apply import correct_session
 from isocorrect.correct.montecarlo import interval_from_draws, parameter_draws
 from isocorrect.correct.uncertainty import Uncertainty, nonlinearity_index, use_monte_carlo
