@@ -15,7 +15,6 @@ import numpy as np
 
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.io.write import provenance
-from isocorrect.segment.result import PHASES
 from isocorrect.units import DEG
 
 #:
@@ -38,7 +37,6 @@ class SampleTable(Mapping):
     A column is made when it is first asked for (``table["torque_lo_nm"]``, then kept);
     :meth:`block` makes every column of a range of rows only, so that a writer can go
     through a long session block by block without the whole table ever being in memory.
-    The phase is held as one small code per sample.
 
     Parameters
     ----------
@@ -56,7 +54,6 @@ class SampleTable(Mapping):
 
     def __init__(self, parts: dict[str, np.ndarray], z: float, frame: dict):
         self._parts = dict(parts)
-        self._parts["phase"], self._labels = phase_codes(self._parts["phase"])
         self._z = float(z)
         self._frame = frame
         self._made: dict[str, np.ndarray] = {}
@@ -104,8 +101,6 @@ class SampleTable(Mapping):
             half = self._z * p("torque_sd_nm")
             c = p("torque_corrected_nm")
             return c - half if name == "torque_lo_nm" else c + half
-        if name == "phase":
-            return self._labels[p("phase")]
         if name in ("rep", "movement"):
             return p(name).astype(np.int64)
         if name == "constant_velocity":
@@ -121,36 +116,7 @@ _ANGLE_SOURCES = {"angle_deg": "alpha_rad", "angle_file_deg": "alpha_rad",
 
 #: Columns of :class:`SampleTable` that are one of its parts as they are.
 _DIRECT = ("time_s", "torque_raw_nm", "correction_factor", "gravity_residual_nm",
-           "torque_corrected_nm", "torque_sd_nm")
-
-
-def phase_codes(phase) -> tuple[np.ndarray, np.ndarray]:
-    """A column of labels as small codes: ``(codes, labels)``, ``labels[codes] == phase``.
-
-    Parameters
-    ----------
-    phase : array_like of str
-
-    Returns
-    -------
-    (ndarray of uint8, ndarray of str)
-        Codes (int64 past 255 labels) and the distinct labels.
-    """
-    phase = np.asarray(phase)
-    labels = np.asarray(PHASES)
-    if phase.dtype.kind == "U" and phase.dtype.itemsize > labels.dtype.itemsize:
-        labels = labels.astype(phase.dtype)
-    codes = np.zeros(phase.size, dtype=np.uint8)
-    found = np.zeros(phase.size, dtype=bool)
-    for i, lab in enumerate(labels.tolist()):
-        hit = phase == lab
-        codes[hit] = i
-        found |= hit
-    if not found.all():  # labels not among the segmentation's: every distinct one
-        labels, codes = np.unique(phase, return_inverse=True)
-        if labels.size <= 256:
-            codes = codes.astype(np.uint8)
-    return codes.reshape(phase.shape), labels
+           "torque_corrected_nm", "torque_sd_nm", "phase")
 
 
 @dataclass
@@ -384,6 +350,6 @@ def provenance_record(session, model, name, summary) -> dict:
                       warnings=summary["warnings"])
 
 
-__all__ = ["SAMPLE_COLUMNS", "SampleTable", "phase_codes", "CorrectionResult", "file_angle_deg", "with_file_angles",
+__all__ = ["SAMPLE_COLUMNS", "SampleTable", "CorrectionResult", "file_angle_deg", "with_file_angles",
            "public_input_name", "bounds_scope", "sample_table", "summary_record",
            "provenance_record"]

@@ -21,7 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import isocorrect.io.write as w
-from isocorrect.correct.result import SAMPLE_COLUMNS, SampleTable, phase_codes
+from isocorrect.correct.result import SAMPLE_COLUMNS, SampleTable
 from isocorrect.segment.result import PHASES
 
 PROV = {"tool": "isocorrect", "command": "apply", "created_utc": "2026-01-01T00:00:00+00:00",
@@ -111,13 +111,3 @@ def test_streamed_table_gives_the_bytes_of_one_write(n, block, mc, seed):
         body = (tmp / "streamed.csv").read_bytes()
         (tmp / "streamed.csv").write_bytes(body[: len(body) // 2])
         assert w.verify_output(tmp / "streamed.csv") is not None
-
-
-@settings(max_examples=30, deadline=None)
-@given(labels=st.lists(st.sampled_from([*PHASES, "hold", "x" * 12]), min_size=0, max_size=60))
-def test_phase_codes_give_back_the_labels(labels):
-    phase = np.asarray(labels, dtype=str)
-    codes, lab = phase_codes(phase)
-    assert codes.shape == phase.shape
-    assert np.array_equal(lab[codes], phase)
-    assert codes.dtype.itemsize == 1
