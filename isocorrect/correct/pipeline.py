@@ -1,17 +1,19 @@
 """The correction pipeline: a session in, corrected torque with bounds and outcomes out.
 
-:func:`correct_session` runs these stages, in order:
+:func:`correct_session` runs these stages:
 
 1. the arm's kinematics (α̈ only where an effect needs it) and the reading, checked;
 2. the exact inverse of the model, C = ``Model.inverse(kin, R)``, at the stated
    parameters and at each perturbed one, with the sensor noise and its correlation
-   length (:mod:`isocorrect.signal.noise`), on threads for long sessions;
-3. the sensitivities and the per-sample variance (:mod:`.uncertainty`);
+   length (:mod:`isocorrect.signal.noise`), on threads for long sessions (block by
+   block, :mod:`.blocks`, with the perturbed ones after stage 4);
+3. the sensitivities and the per-sample variance (:mod:`.uncertainty`), after stage 4;
 4. the movements (:func:`isocorrect.correct.reps.segment`) and their outcomes, raw
    and corrected (:mod:`.outcomes`);
 5. the per-movement table with bounds (:mod:`.reptable`), from Monte Carlo
    (:mod:`.montecarlo`) when first order is not enough;
-6. the per-sample table, the summary and the provenance (:mod:`.result`).
+6. the per-sample table (made as it is asked for or written), the summary and the
+   provenance (:mod:`.result`).
 
 :func:`correct_file` reads a file and corrects it with :class:`.settings.ApplySettings`.
 """
