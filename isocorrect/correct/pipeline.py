@@ -1,17 +1,19 @@
 """The correction pipeline: a session in, corrected torque with bounds and outcomes out.
 
-:func:`correct_session` runs these stages, in order:
+:func:`correct_session` runs these stages:
 
 1. the arm's kinematics (α̈ only where an effect needs it) and the reading, checked;
 2. the exact inverse of the model, C = ``Model.inverse(kin, R)``, at the stated
    parameters and at each perturbed one, with the sensor noise and its correlation
-   length (:mod:`isocorrect.signal.noise`), on threads for long sessions;
-3. the sensitivities and the per-sample variance (:mod:`.uncertainty`);
+   length (:mod:`isocorrect.signal.noise`), on threads for long sessions (block by
+   block, :mod:`.blocks`, with the perturbed ones after stage 4);
+3. the sensitivities and the per-sample variance (:mod:`.uncertainty`), after stage 4;
 4. the movements (:func:`isocorrect.correct.reps.segment`) and their outcomes, raw
    and corrected (:mod:`.outcomes`);
 5. the per-movement table with bounds (:mod:`.reptable`), from Monte Carlo
    (:mod:`.montecarlo`) when first order is not enough;
-6. the per-sample table, the summary and the provenance (:mod:`.result`).
+6. the per-sample table (made as it is asked for or written), the summary and the
+   provenance (:mod:`.result`).
 
 :func:`correct_file` reads a file and corrects it with :class:`.settings.ApplySettings`.
 """
@@ -26,24 +28,25 @@ from pathlib import Path
 
 import numpy as np
 
+from isocorrect.correct.blocks import BLOCK_ROWS, kinematics_block, map_blocks, pointwise
 from isocorrect.correct.gravity import gravity_warnings
 from isocorrect.io.gravity_table import session_table_evidence
-from isocorrect.correct.montecarlo import monte_carlo_bounds
+from isocorrect.io.heap import release_free_memory
 from isocorrect.correct.outcomes import outcomes, peak_at, work_values
 from isocorrect.correct.plausibility import plausibility_warnings
 from isocorrect.segment import motion_direction, segment
-from isocorrect.correct.reptable import rep_table
-from isocorrect.correct.result import (CorrectionResult, bounds_scope, file_angle_deg,
-                                       public_input_name, with_file_angles)
+from isocorrect.correct.reptable import bounded_table, claim_no_bounds
+from isocorrect.correct.result import (CorrectionResult, provenance_record,
+                                       public_input_name, sample_table, summary_record,
+                                       with_file_angles)
 from isocorrect.correct.settings import ApplySettings
 from isocorrect.correct.untimed import UNTIMED_SMOOTHING, without_time
 from isocorrect.correct.uncertainty import (Uncertainty, acceleration_variance,
-                                            nonlinearity_index, perturbed_models, propagate,
-                                            use_monte_carlo)
+                                            perturbed_models, propagate)
 from isocorrect.errors import InputError
 from isocorrect.io.readers import read_session
 from isocorrect.io.readers.c3d import map_path
-from isocorrect.io.write import file_sha256, provenance
+from isocorrect.io.write import file_sha256
 from isocorrect.kinematics import Kinematics
 from isocorrect.signal.noise import NoiseModel, estimate_noise, noise_min_samples
 from isocorrect.signal.pairing import repetition_differences
@@ -146,6 +149,7 @@ class _Evaluated:
     noise_nm: float | None = None
     tau: float = 1.0
     noise_model: NoiseModel | None = None
+    pending: list = field(default_factory=list)  # perturbed models not yet evaluated
 
 
 def _map_threads(fn, args: list[tuple], parallel: bool) -> list:
@@ -232,14 +236,49 @@ def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs, extra=None) -
         if name not in analytic:
             jobs.append(("beta" if name in moves_beta else "inverse", m_i, name))
     side = [("noise", None, "")]
-    out = _map_threads(evaluate, jobs + side, parallel=n >= 100_000)
+    first, later = (3 if weight else 2), []
+    if n > BLOCK_ROWS and all(pointwise(j[1]) for j in jobs):  # a block's temporaries
+        jobs, later = jobs[:first], jobs[first:]  # the perturbed models' after segmenting
+        out = _evaluate_blocks(jobs, kin, r, lambda: evaluate(*side[0]))
+    else:
+        out = _map_threads(evaluate, jobs + side, parallel=n >= 100_000)
     side_out = dict(zip([j[0] for j in side], out[len(jobs):]))
-    first = 3 if weight else 2
     c = out[0]
     nm = side_out["noise"]
     return _Evaluated(c=c, geom=out[1], grav=c - out[2] if weight else np.zeros(n),
                       perturbed=dict(zip([j[2] for j in jobs[first:]], out[first:len(jobs)])),
-                      noise_nm=nm.sd_nm, tau=nm.tau_samples, noise_model=nm)
+                      noise_nm=nm.sd_nm, tau=nm.tau_samples, noise_model=nm, pending=later)
+
+
+def _evaluate_pending(ev: _Evaluated, kin, r) -> None:
+    """The perturbed models' curves :func:`_evaluate` left for later, into ``ev.perturbed``."""
+    if ev.pending:
+        out = _evaluate_blocks(ev.pending, kin, r, None)
+        ev.perturbed = dict(zip([j[2] for j in ev.pending], out))
+        ev.pending = []
+
+
+def _evaluate_blocks(jobs, kin, r, side) -> list:
+    """The model jobs of :func:`_evaluate` block by block (:mod:`.blocks`), then ``side()``:
+    the same outputs, each one whole array (or the pair of them)."""
+    widths = [1 if what == "inverse" else 2 for what, _, _ in jobs]
+
+    def block(lo: int, hi: int) -> list:
+        kb, rb = kinematics_block(kin, lo, hi), r[lo:hi]
+        res = []
+        for what, m_i, _ in jobs:
+            if what == "geometry":
+                g = m_i.geometry(kb.alpha_rad)
+                res.append((g.V, g.beta_rad))
+            else:
+                res.append(m_i.inverse_and_limb_angle(kb, rb) if what == "beta"
+                           else (m_i.inverse(kb, rb),))
+        return res
+
+    groups, side_out = map_blocks(block, r.size, widths, side)
+    out = [g[0] if what == "inverse" else _KeptGeometry(*g) if what == "geometry" else g
+           for g, (what, _, _) in zip(groups, jobs)]
+    return out + [side_out]
 
 
 # -- stage 3: noise, sensitivities, per-sample variance ------------------------------
@@ -268,39 +307,63 @@ def _reading_gain(model, kin, r, ev: _Evaluated) -> np.ndarray:
     if not model.inverse_gain_varies:
         return 1.0 / ev.geom.V  # C = (R + G_erg + S ds/dα) / V + limb terms
     delta = 1e-3
+    if r.size > BLOCK_ROWS and pointwise(model):  # a block's temporaries, not the whole's
+        def block(lo, hi):
+            c_b = model.inverse(kinematics_block(kin, lo, hi), r[lo:hi] + delta)
+            return [((c_b - ev.c[lo:hi]) / delta,)]
+        return map_blocks(block, r.size, [1])[0][0][0]
     return (model.inverse(kin, r + delta) - ev.c) / delta
 
 
-def _sensitivities(model, unc: Uncertainty, pert, analytic, ev: _Evaluated):
-    """∂C/∂θ_i per sample, and each perturbed model's corrected torque and limb angle."""
+def _perturbed_curves(model, unc: Uncertainty, pert, analytic, ev: _Evaluated):
+    """Each perturbed model's corrected torque (or a function making it: C + h·ΔG/θ for a
+    limb parameter) and limb angle."""
     beta = ev.geom.beta_rad
-    derivs, pert_c, pert_beta = [], [], []
+    pert_c, pert_beta = [], []
     for (m_i, h), name in zip(pert, unc.names):
-        if name in analytic:
-            d_i = ev.grav / float(model.params[name])
-            derivs.append(d_i)
-            pert_c.append(ev.c + h * d_i)
+        if name in analytic:  # made when its outcomes are, one at a time
+            m = float(model.params[name])
+            pert_c.append(lambda h=h, m=m: ev.c + h * (ev.grav / m))
             pert_beta.append(beta)
             continue
         res_i = ev.perturbed[name]
         c_i, b_i = res_i if name in model.limb_angle_parameters else (res_i, beta)
-        derivs.append((c_i - ev.c) / h)
         pert_c.append(c_i)
         pert_beta.append(b_i)
-    return derivs, pert_c, pert_beta
+    return pert_c, pert_beta
 
 
-def _variance(model, unc: Uncertainty, pert, analytic, kin, r, ev: _Evaluated, noise):
-    """∂C/∂R, the per-sample SD and the perturbed curves (corrected torque, limb angle).
+def _sensitivities(model, unc: Uncertainty, pert, analytic, ev: _Evaluated, pert_c,
+                   lo: int, hi: int) -> list:
+    """∂C/∂θ_i at samples ``lo:hi``."""
+    c = ev.c[lo:hi]
+    return [ev.grav[lo:hi] / float(model.params[name]) if name in analytic
+            else (c_i[lo:hi] - c) / h
+            for (_, h), name, c_i in zip(pert, unc.names, pert_c)]
 
-    The sensitivities are freed on return and ``ev.perturbed`` is emptied: each array
-    lives only as long as a later stage needs it.
-    """
+
+def _variance(model, unc: Uncertainty, pert, analytic, kin, r, ev: _Evaluated):
+    """∂C/∂R and the perturbed curves (corrected torque, limb angle); ``ev.perturbed``
+    is emptied: each array lives only as long as a later stage needs it."""
     gain = _reading_gain(model, kin, r, ev)
-    derivs, pert_c, pert_beta = _sensitivities(model, unc, pert, analytic, ev)
-    sd = np.sqrt(propagate(derivs, unc.cov) + (gain * noise.sd_nm) ** 2 + noise.accel_var)
+    pert_c, pert_beta = _perturbed_curves(model, unc, pert, analytic, ev)
     ev.perturbed = {}
-    return gain, sd, pert_c, pert_beta
+    return gain, pert_c, pert_beta
+
+
+def _sample_sd(model, unc: Uncertainty, pert, analytic, ev: _Evaluated, pert_c, gain,
+               noise) -> np.ndarray:
+    """The per-sample SD of the corrected torque, N·m; the sensitivities exist a block of
+    samples at a time."""
+    n, acc = ev.c.size, noise.accel_var
+    sd = np.empty(n)
+    for lo in range(0, n, BLOCK_ROWS):
+        hi = min(lo + BLOCK_ROWS, n)
+        derivs = _sensitivities(model, unc, pert, analytic, ev, pert_c, lo, hi)
+        acc_b = acc[lo:hi] if isinstance(acc, np.ndarray) else acc
+        sd[lo:hi] = np.sqrt(propagate(derivs, unc.cov) + (gain[lo:hi] * noise.sd_nm) ** 2
+                            + acc_b)
+    return sd
 
 
 # -- stage 4: movements and their outcomes ------------------------------------------
@@ -320,6 +383,7 @@ def _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm) -> list[dict]:
     dur = cor_o["duration_s"]
     out = []
     for c_i, b_i in zip(pert_c, pert_beta):
+        c_i = c_i() if callable(c_i) else c_i
         w_i, _ = work_values(seg, b_i, c_i, t)
         with np.errstate(invalid="ignore", divide="ignore"):
             p_i = np.where(dur > 0, w_i / np.where(dur > 0, dur, 1.0), np.nan)
@@ -328,96 +392,55 @@ def _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm) -> list[dict]:
     return out
 
 
-def _movements(session, model, unc, kin, r, t, ev: _Evaluated, gain, noise, hs, pert_c,
-               pert_beta, sm, warnings):
-    """Stages 4 and 5: the segmentation, the raw outcomes and the bounded table."""
-    beta = ev.geom.beta_rad
+def _movements(session, kin, r, t, ev: _Evaluated, noise, sm, warnings):
+    """Stage 4: the segmentation and the outcomes, raw and corrected (before the
+    variance of stage 3 exists: the segmentation's temporaries do not meet it)."""
     seg = segment(t, kin.alpha_dot_rad_s, ev.c, session.extra, noise_nm=noise.sd_nm,
                   metadata=session.metadata, raw_torque_nm=r)
+    release_free_memory(r.size)
     warnings.extend(seg.warnings)
     evidence = session_table_evidence(session, seg)  # the file's gravity table, checked
     if evidence is not None:
         warnings.extend(evidence.warnings())
     raw_o = outcomes(seg, kin.alpha_rad, r, t, **sm)
-    cor_o = outcomes(seg, beta, ev.c, t, **sm)
-    pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)
-    table = _bounded_table(model, unc, kin, r, t, seg, ev.c, beta, gain, noise.sd_nm,
-                           noise.tau, raw_o, cor_o, pert_o, hs, sm, noise.accel_var)
-    return seg, raw_o, table
+    cor_o = outcomes(seg, ev.geom.beta_rad, ev.c, t, **sm)
+    return seg, raw_o, cor_o
 
 
 # -- stage 5: the per-movement table with bounds -------------------------------------
 
-@dataclass
-class _Table:
-    """The per-movement table, its ratio rows and the Monte Carlo record, if any."""
+def _bounds(model, unc: Uncertainty, pert, analytic, kin, r, t, ev: _Evaluated, seg, raw_o,
+            cor_o, noise, sm):
+    """Stages 3 and 5: the perturbed curves and their outcomes, the per-sample SD, the
+    per-movement table with bounds; each array freed once nothing later needs it.
 
-    columns: dict
-    ratios: list
-    mc: dict | None
-    nonlinearity: float
-
-
-def _bounded_table(model, unc: Uncertainty, kin, r, t, seg, c, beta, gain, noise, tau,
-                   raw_o, cor_o, pert_o, hs, sm, accel_var=0.0) -> _Table:
-    """First-order bounds; Monte Carlo bounds instead when (E, φ) or the limb are
-    poorly known (first order misses the curvature)."""
-    z = unc.z
-    cols, ratio_rows = rep_table(seg, raw_o, cor_o, pert_o, hs, unc.cov, gain, noise, z, t,
-                                 beta, tau=tau, accel_var=accel_var)
-    mc, nonlin = None, (nonlinearity_index(model, unc) if unc.names else 0.0)
-    if use_monte_carlo(model, unc):
-        noise_cols, noise_ratios = rep_table(seg, raw_o, cor_o, pert_o, hs, 0.0 * unc.cov,
-                                             gain, noise, z, t, beta, tau=tau,
-                                             accel_var=accel_var)
-        mc = monte_carlo_bounds(model, unc, kin, r, t, seg, c,
-                                np.sqrt((gain * noise) ** 2 + accel_var),
-                                noise_cols, noise_ratios, smooth=sm)
-        cols.update(mc["rep_columns"])
-        for row, (lo_r, hi_r) in zip(ratio_rows, mc["ratio_bounds"]):
-            row["lo"], row["hi"] = lo_r, hi_r
-    # the bounds are built on the smoothed peak and bound the true peak; the recorded peak
-    # lies within them too: raising the upper bound to it only widens the interval (one
-    # side), so the coverage of the true peak stays at least the level (docs/segmentation.md)
-    cols["peak_torque_hi_nm"] = np.maximum(cols["peak_torque_hi_nm"], cols["peak_torque_nm"])
-    return _Table(cols, ratio_rows, mc, nonlin)
-
-
-def _claim_no_bounds(table: _Table, n_movements: int) -> None:
-    """Nothing the bounds could cover: the table's bounds become NaN."""
-    for key in ("peak_torque_lo_nm", "peak_torque_hi_nm", "work_lo_j", "work_hi_j",
-                "power_lo_w", "power_hi_w"):
-        table.columns[key] = np.full(n_movements, np.nan)
-    for row in table.ratios:
-        row["lo"] = row["hi"] = float("nan")
+    Returns
+    -------
+    (Table, ndarray)
+        The per-movement table and the per-sample SD, N·m.
+    """
+    _evaluate_pending(ev, kin, r)
+    gain, pert_c, pert_beta = _variance(model, unc, pert, analytic, kin, r, ev)
+    pert_o = _perturbed_outcomes(seg, cor_o, pert_c, pert_beta, t, sm)
+    sd = _sample_sd(model, unc, pert, analytic, ev, pert_c, gain, noise)
+    del pert_c, pert_beta
+    release_free_memory(r.size)
+    table = bounded_table(model, unc, kin, r, t, seg, ev.c, ev.geom.beta_rad, gain,
+                          noise.sd_nm, noise.tau, raw_o, cor_o, pert_o,
+                          [h for _, h in pert], sm, noise.accel_var)
+    if table.mc is not None:
+        sd = table.mc["sd"]
+    if not noise.known and not unc.names:  # nothing the bounds could cover: none claimed
+        sd = np.full(r.size, np.nan)
+        claim_no_bounds(table, seg.n_movements)
+    # when and how fast the arm moved at the raw peak (the reading's own peak sample)
+    raw_peak = np.asarray(raw_o["peak_index"], dtype=np.int64)
+    table.columns["time_of_peak_raw_s"] = t[raw_peak]
+    table.columns["velocity_at_peak_raw_dps"] = kin.alpha_dot_rad_s[raw_peak] / DEG
+    return table, sd
 
 
 # -- stage 6: tables, summary, provenance --------------------------------------------
-
-def _sample_columns(session, kin, t, r, ev: _Evaluated, sd, z, seg, mc) -> dict:
-    """The per-sample table (:data:`isocorrect.correct.result.SAMPLE_COLUMNS`)."""
-    c, beta = ev.c, ev.geom.beta_rad
-    cols = {
-        "time_s": t,
-        "angle_deg": kin.alpha_rad / DEG,
-        "angle_file_deg": file_angle_deg(session.frame, kin.alpha_rad / DEG),
-        "velocity_deg_s": kin.alpha_dot_rad_s / DEG,
-        "torque_raw_nm": r,
-        "correction_factor": ev.geom.V,
-        "gravity_residual_nm": ev.grav,
-        "torque_corrected_nm": c,
-        "torque_lo_nm": c - z * sd if mc is None else mc["lo"],
-        "torque_hi_nm": c + z * sd if mc is None else mc["hi"],
-        "torque_sd_nm": sd,
-        "limb_angle_deg": beta / DEG,
-        "limb_angle_file_deg": file_angle_deg(session.frame, beta / DEG),
-        "rep": seg.rep.astype(np.int64),
-        "movement": seg.movement.astype(np.int64),
-        "phase": seg.phase,
-        "constant_velocity": seg.constant_velocity.astype(np.int8),
-    }
-    return cols
-
 
 @dataclass
 class _Noise:
@@ -430,59 +453,11 @@ class _Noise:
     accel_var: object = 0.0  # Var C per sample from the noise of α̈, N·m²
 
 
-def _summary(session, model, unc: Uncertainty, name, ev: _Evaluated, sd, seg, noise: _Noise,
-             table: _Table, notes, warnings) -> dict:
-    """The machine summary of one correction."""
-    n, z = len(ev.c), unc.z
-    uncertainty = unc.describe() | {"noise_nm": noise.sd_nm if noise.known else None,
-                                    "noise_source": noise.source,
-                                    "noise_correlation_samples": noise.tau}
-    summary = {
-        "input": name,
-        "dialect": session.dialect,
-        "frame": session.frame,
-        "n_samples": n,
-        "sampling_rate_hz": session.sampling_rate_hz,
-        "model": model.describe(),
-        "uncertainty": uncertainty,
-        # a model without gravity takes the reading as free of the limb's weight: perfect
-        "gravity_model": model.gravity_model if model.has_weight else "perfect",
-        "segmentation": seg.method,
-        "n_movements": seg.n_movements,
-        "n_repetitions": int(np.unique(seg.movement_rep[seg.movement_rep > 0]).size),
-        "correction_factor_range": [float(np.min(ev.geom.V)), float(np.max(ev.geom.V))],
-        "max_gravity_residual_nm": float(np.max(np.abs(ev.grav))) if n else 0.0,
-        "median_bound_halfwidth_nm": (float(np.median(z * sd)) if np.all(np.isfinite(sd))
-                                      else None),
-        "bounds_scope": bounds_scope(unc, model, noise.known),
-        "ratios": table.ratios,
-        "notes": list(notes or []) + seg.notes,
-        "warnings": warnings,
-        "parameter_sd": unc.sd,
-    }
-    summary["uncertainty"] = summary["uncertainty"] | {"nonlinearity_index": table.nonlinearity}
-    mc = table.mc
-    if mc is not None:
-        summary["uncertainty"] = summary["uncertainty"] | mc["record"]
-        summary["median_bound_halfwidth_nm"] = float(np.median(0.5 * (mc["hi"] - mc["lo"])))
-        summary["notes"].append("Monte Carlo bounds: " + mc["record"]["resolution"])
-    return summary
-
-
-def _provenance(session, model, name, summary) -> dict:
-    """The record written with every output of one correction."""
-    return provenance(command="apply", inputs={name: session.sha256}, model=model.describe(),
-                      uncertainty=summary["uncertainty"], dialect=session.dialect,
-                      frame=session.frame, gravity_model=summary["gravity_model"],
-                      segmentation=summary["segmentation"],
-                      bounds_scope=summary["bounds_scope"], notes=summary["notes"],
-                      warnings=summary["warnings"])
-
-
 def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
                     peak_smooth_s: float = 0.1, kin_smooth_s: float | None = None,
                     notes: list[str] | None = None, warnings: list[str] | None = None,
-                    include_personal: bool = False) -> CorrectionResult:
+                    include_personal: bool = False,
+                    release_inputs: bool = False) -> CorrectionResult:
     """Correct one session, with error bounds and per-movement outcomes.
 
     Parameters
@@ -498,11 +473,17 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         Longest Savitzky–Golay (cubic) window for peak torque, s (and at most 3°).
     kin_smooth_s : float, optional
         Window of the derivative giving α̈, s (None: chosen from the sampling rate).
-    notes, warnings : list of str, optional
-        Notes (where the settings came from) and warnings (an assumed gravity model) to
-        keep in the summary with the session's own.
+    notes : list of str, optional
+        Lines to keep in the summary (where the settings came from).
+    warnings : list of str, optional
+        Warnings to keep with the session's own (e.g. an assumed gravity model).
     include_personal : bool
-        Keep a Cybex file name's subject prefix in the summary and provenance.
+        Keep a personal prefix of the input's file name (a Cybex export's
+        subject name) in the summary and provenance; default: left out.
+    release_inputs : bool
+        Empty ``session.extra`` (the file's set, repetition and phase labels) once the
+        segmentation has used them, so that a long session's labels do not stay in
+        memory to the end: for a caller that drops the session afterwards.
 
     Returns
     -------
@@ -528,36 +509,40 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     ev = _evaluate(model, unc, pert, analytic, kin, r, fs, session.extra)
     if not session.time_known:
         ev.noise_model = ev.noise_model.without_time()
+    release_free_memory(n)  # each stage's holes handed back before the next one
     warnings = [*session.warnings, *(warnings or []), *gravity_warnings(session, model)]
     sd_n, known, source = _noise(unc, ev.noise_model, n, fs, warnings)
     noise = _Noise(sd_n, known, source, ev.tau if sd_n > 0 else 1.0,
                    acceleration_variance(model, kin, r, ev.c))
-    gain, sd, pert_c, pert_beta = _variance(model, unc, pert, analytic, kin, r, ev, noise)
-    seg, raw_o, table = _movements(session, model, unc, kin, r, t, ev, gain, noise,
-                                   [h for _, h in pert], pert_c, pert_beta,
-                                   _smoothing(peak_smooth_s, fs, session.time_known), warnings)
-    del pert_c, pert_beta, gain  # each array is freed once nothing later needs it
-    if table.mc is not None:
-        sd = table.mc["sd"]
-    if not noise.known and not unc.names:  # nothing the bounds could cover: none claimed
-        sd = np.full(n, np.nan)
-        _claim_no_bounds(table, seg.n_movements)
-    # when and how fast the arm moved at the raw peak (the reading's own peak sample)
-    raw_peak = np.asarray(raw_o["peak_index"], dtype=np.int64)
-    table.columns["time_of_peak_raw_s"] = t[raw_peak]
-    table.columns["velocity_at_peak_raw_dps"] = kin.alpha_dot_rad_s[raw_peak] / DEG
-    cols = _sample_columns(session, kin, t, r, ev, sd, unc.z, seg, table.mc)
-    if not session.time_known:
-        notes = [*(notes or []), *without_time(table.columns, cols)]
+    sm = _smoothing(peak_smooth_s, fs, session.time_known)
+    seg, raw_o, cor_o = _movements(session, kin, r, t, ev, noise, sm, warnings)
+    if release_inputs:  # the file's labels served the segmentation: nothing later reads them
+        session.extra = {}
+    release_free_memory(n)
+    table, sd = _bounds(model, unc, pert, analytic, kin, r, t, ev, seg, raw_o, cor_o, noise,
+                        sm)
+    del cor_o
+    if not session.time_known:  # what is in seconds is left empty
+        notes = [*(notes or []), *without_time(table.columns, {})]
+        t = np.full(n, np.nan)
+    cols = sample_table(session, kin, t, r, ev, sd, unc.z, seg, table.mc)
     name = public_input_name(session, include_personal)
     if seg.n_movements == 0:
         warnings.append("no repetition found (no movement or contraction above the thresholds)")
-    summary = _summary(session, model, unc, name, ev, sd, seg, noise, table, notes, warnings)
+    summary = summary_record(session, model, unc, name, ev, sd, seg, noise, table, notes,
+                             warnings)
     return CorrectionResult(columns=cols,
                             rep_columns=with_file_angles(table.columns, session.frame),
-                            summary=summary, provenance=_provenance(session, model, name,
-                                                                    summary),
+                            summary=summary,
+                            provenance=provenance_record(session, model, name, summary),
                             model=model)
+
+
+def _drop_unused(session) -> None:
+    """Let go of the columns a correction does not use (a simulated table's truth)."""
+    session.reference_torque_nm = None
+    session.limb_angle_rad = None
+    session.extra.pop("torque_level_nm", None)
 
 
 def correct_file(path, settings: ApplySettings) -> CorrectionResult:
@@ -571,18 +556,20 @@ def correct_file(path, settings: ApplySettings) -> CorrectionResult:
     session = load_session(path, columns=settings.columns, angle_frame=settings.angle_frame,
                            units=settings.units,
                            fallback_angle_frame=settings.calibration_angle_frame)
+    _drop_unused(session)
     model = settings.model_for(session)
     _, g_notes, g_warns = settings.gravity_for(session)
     g_warns = plausibility_warnings(model, settings.params, settings.sources) + g_warns
     res = correct_session(session, model, settings.uncertainty(model),
                           peak_smooth_s=settings.peak_smooth_s,
                           notes=list(settings.notes) + g_notes, warnings=g_warns,
-                          include_personal=settings.include_personal)
+                          include_personal=settings.include_personal, release_inputs=True)
     # what made these outputs, so that a batch can tell whether they are still current
     res.provenance["settings"] = settings.fingerprint()
     res.provenance["settings_sha256"] = settings.fingerprint_sha256()
     if settings.calibration_sha256:
         res.provenance["calibration_sha256"] = settings.calibration_sha256
+    release_free_memory(len(session))  # the correction's arrays, before the writing
     return res
 
 

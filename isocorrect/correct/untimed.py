@@ -27,7 +27,7 @@ def without_time(rep_columns: dict, sample_columns: dict) -> list[str]:
     rep_columns : dict
         The per-movement table.
     sample_columns : dict
-        The per-sample table (its ``time_s``).
+        The per-sample table (its ``time_s``), where already made as a dict.
 
     Returns
     -------
