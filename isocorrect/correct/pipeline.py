@@ -473,17 +473,14 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         Longest Savitzky–Golay (cubic) window for peak torque, s (and at most 3°).
     kin_smooth_s : float, optional
         Window of the derivative giving α̈, s (None: chosen from the sampling rate).
-    notes : list of str, optional
-        Lines to keep in the summary (where the settings came from).
-    warnings : list of str, optional
-        Warnings to keep with the session's own (e.g. an assumed gravity model).
+    notes, warnings : list of str, optional
+        Notes (where the settings came from) and warnings (an assumed gravity model) to
+        keep in the summary with the session's own.
     include_personal : bool
-        Keep a personal prefix of the input's file name (a Cybex export's
-        subject name) in the summary and provenance; default: left out.
+        Keep a Cybex file name's subject prefix in the summary and provenance.
     release_inputs : bool
-        Empty ``session.extra`` (the file's set, repetition and phase labels) once the
-        segmentation has used them, so that a long session's labels do not stay in
-        memory to the end: for a caller that drops the session afterwards.
+        Empty ``session.extra`` (the file's labels) once the segmentation has used them:
+        for a caller that drops the session afterwards (less memory on long sessions).
 
     Returns
     -------
