@@ -516,15 +516,11 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
 
     Parameters
     ----------
-    torque_nm : ndarray
-        Reading, N·m, in time order.
-    fs_hz : float
-        Sampling rate, Hz.
-    window_s, order, speed_dps, arc_deg
+    torque_nm, fs_hz, window_s, order, speed_dps, arc_deg
         As :func:`estimate_noise_sd`.
     differences : sequence of ndarray, optional
-        Differences between repetitions (e.g.
-        ``isocorrect.diagnose.noise.NoiseFloor.extra["differences"]``).
+        Differences between repetitions
+        (:func:`isocorrect.signal.pairing.repetition_differences`).
     repeat_sd : float, optional
         The SD those differences give, √(mean d²/2): an upper bound (they also hold what
         differs between the repetitions), so the estimate never exceeds it.
