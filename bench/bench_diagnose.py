@@ -16,8 +16,9 @@ several threads (the BLAS library's), wall far above CPU a machine shared with
 other work. The target is a diagnosis in at most ``TARGET_S`` seconds of wall
 time on a quiet machine; on a shared one, compare the CPU time (and the ratio
 to one model evaluation across machines). ``OPENBLAS_NUM_THREADS=1`` in the
-environment keeps the BLAS library on one thread, which costs nothing here and
-spares a shared machine. Nothing here is a unit test: the numbers depend on the
+environment keeps the BLAS library on one thread, which spares a shared machine
+(on a quiet one it costs about half a second). Times are the best of ``--repeat``
+calls (3 by default). Nothing here is a unit test: the numbers depend on the
 machine.
 """
 
@@ -62,7 +63,7 @@ def best_of(fn, repeat: int) -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a shorter run")
-    ap.add_argument("--repeat", type=int, default=1, help="best of this many diagnoses")
+    ap.add_argument("--repeat", type=int, default=3, help="best of this many diagnoses (default 3)")
     ap.add_argument("--thorough", action="store_true",
                     help="also time diagnose_run(..., thorough=True), the careful path")
     args = ap.parse_args()
