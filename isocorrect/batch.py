@@ -390,7 +390,8 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
     folder = Path(out_dir) if out_dir is not None else _out_root(jobs)
     folder.mkdir(parents=True, exist_ok=True)
     with FolderLock(folder):
-        remove_stale_temporaries(o for j in jobs if not j.skip for o in j.outputs)
+        remove_stale_temporaries((o for j in jobs if not j.skip for o in j.outputs),
+                                 folders=[folder])
         results: list[Outcome | None] = [None] * len(jobs)
         todo, why = _triage(jobs, settings, force, results)
         for r in results:

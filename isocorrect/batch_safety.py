@@ -25,7 +25,7 @@ import sys
 from pathlib import Path
 
 from isocorrect.errors import InputError
-from isocorrect.io.atomic import TMP_SUFFIX, node_kind, os_reason
+from isocorrect.io.atomic import PROBE_PREFIX, TMP_SUFFIX, node_kind, os_reason
 
 #: The lock file a batch holds in its output folder.
 LOCK_NAME = ".isocorrect.lock"
@@ -137,19 +137,21 @@ def parent_gone() -> bool:
 
 # -- temporaries ---------------------------------------------------------------------------
 
-def remove_stale_temporaries(outputs) -> int:
+def remove_stale_temporaries(outputs, folders=()) -> int:
     """Remove the temporaries an interrupted write of ``outputs`` (or their sidecars) left.
 
     Only files named as :func:`isocorrect.io.atomic.atomic_write` names its own
-    temporaries of exactly these outputs (``.<name>.<random>.tmp``) are removed; run
-    while holding the folder's :class:`FolderLock`.
+    temporaries of exactly these outputs (``.<name>.<random>.tmp``) are removed, and the
+    writability probes of :func:`isocorrect.io.atomic.writable_folder`
+    (``.isocorrect-probe.<random>.tmp``) in their folders and in ``folders``; run while
+    holding the folder's :class:`FolderLock`.
 
     Returns
     -------
     int
         How many were removed.
     """
-    by_folder: dict[Path, set[str]] = {}
+    by_folder: dict[Path, set[str]] = {Path(f): set() for f in folders}
     for o in outputs:
         o = Path(o)
         by_folder.setdefault(o.parent, set()).update(
@@ -165,7 +167,8 @@ def remove_stale_temporaries(outputs) -> int:
             if not (n.startswith(".") and n.endswith(TMP_SUFFIX)):
                 continue
             base = n[1:-len(TMP_SUFFIX)].rsplit(".", 1)[0]
-            if base in names and e.is_file(follow_symlinks=False):
+            if (base in names or n.startswith(PROBE_PREFIX)) and \
+                    e.is_file(follow_symlinks=False):
                 try:
                     os.unlink(e.path)
                     removed += 1

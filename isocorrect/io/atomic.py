@@ -29,6 +29,9 @@ IN_PLACE_DEVICES = ("/dev/null", "/dev/stdout", "/dev/stderr")
 #: How the temporary files of :func:`atomic_write` are named (prefix ``.<name>.``).
 TMP_SUFFIX = ".tmp"
 
+#: Prefix of the empty files :func:`writable_folder` makes and removes at once.
+PROBE_PREFIX = ".isocorrect-probe."
+
 _KIND = {stat.S_IFIFO: "a named pipe (FIFO)", stat.S_IFSOCK: "a socket",
          stat.S_IFCHR: "a character device", stat.S_IFBLK: "a block device",
          stat.S_IFDIR: "a folder"}
@@ -174,12 +177,13 @@ def writable_folder(folder: str | Path) -> None:
     if not os.access(folder, os.W_OK | os.X_OK):
         raise InputError("output folder is not writable", path=folder)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=".isocorrect-probe.", suffix=TMP_SUFFIX, dir=folder)
+        fd, tmp = tempfile.mkstemp(prefix=PROBE_PREFIX, suffix=TMP_SUFFIX, dir=folder)
     except OSError as exc:
         raise InputError(f"output folder is not writable: {os_reason(exc)}",
                          path=folder) from None
     os.close(fd)
-    os.unlink(tmp)
+    with contextlib.suppress(FileNotFoundError):  # a batch's clean-up may have taken it
+        os.unlink(tmp)
 
 
 def check_output_folder(folder: str | Path) -> Path:
@@ -356,4 +360,5 @@ def is_own_temporary(name: str) -> bool:
 
 __all__ = ["check_output_path", "check_output_folder", "make_output_folder", "writable_folder",
            "output_set", "all_or_none", "atomic_write", "output_target", "in_place_device",
-           "node_kind", "os_reason", "is_own_temporary", "IN_PLACE_DEVICES", "TMP_SUFFIX"]
+           "node_kind", "os_reason", "is_own_temporary", "IN_PLACE_DEVICES", "TMP_SUFFIX",
+           "PROBE_PREFIX"]

@@ -134,6 +134,24 @@ def test_kill_of_the_group_then_a_resume_cleans_up_and_verifies(many, tmp_path, 
     assert len(pd.read_csv(done[-1])) == len(pd.read_csv(done[0]))
 
 
+def test_a_batch_removes_the_probes_a_killed_run_left_and_nothing_else(tmp_path, capsys):
+    """A kill can land while the output folder's writability is probed: the next batch into
+    that folder removes the probe files (ours by name), and leaves other hidden files."""
+    src = _make_folder(tmp_path / "in", 2)
+    out = tmp_path / "out"
+    out.mkdir()
+    probes = [out / ".isocorrect-probe.k1ll3d00.tmp", out / ".isocorrect-probe.zz9.tmp"]
+    for p in probes:
+        p.write_text("")
+    other = out / ".notes.tmp"
+    other.write_text("mine\n")
+    code, _, err = run(["apply", src, *OPTS, "--out", out], capsys)
+    assert code == 0, err
+    assert not any(p.exists() for p in probes)
+    assert other.read_text() == "mine\n"
+    assert len(_outputs(out)) == 2
+
+
 def test_ctrl_c_stops_scheduling_at_once(many, tmp_path):
     out = tmp_path / "out"
     p = _running_batch(many, out, start_new_session=True)
