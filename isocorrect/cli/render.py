@@ -239,17 +239,17 @@ def batch_table(outcomes, counts: dict, console) -> None:
 
 def batch_warnings(outcomes) -> list[str]:
     """The warnings of a batch, one line each; one that every corrected file has (from
-    the options, e.g. an implausible value) is said once; each in the command's words
-    (:func:`~isocorrect.cli.common.worded`)."""
+    the options, e.g. an implausible value) is said once. The outcomes' warnings are
+    already in the command's words (``apply`` words them once, for ``--json`` too)."""
     ok = [o for o in outcomes if o.status == "ok"]
     common = set(ok[0].info.get("warnings", [])) if len(ok) > 1 else set()
     for o in ok[1:]:
         common &= set(o.info.get("warnings", []))
-    lines = [f"warning: all {len(ok)} corrected files: {worded(w)}" for w in sorted(common)]
+    lines = [f"warning: all {len(ok)} corrected files: {w}" for w in sorted(common)]
     for o in outcomes:
         for w in o.info.get("warnings", []):
             if not (o.status == "ok" and w in common):
-                lines.append(f"warning: {o.label}: {worded(w)}")
+                lines.append(f"warning: {o.label}: {w}")
     return lines
 
 
