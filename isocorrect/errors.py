@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from isocorrect.io.privacy import remember
+from isocorrect.messages import keywords_in
 
 
 class IsocorrectError(Exception):
@@ -30,6 +31,12 @@ class IsocorrectError(Exception):
         command-line options itself.
     value
         The offending value, if any.
+
+    Attributes
+    ----------
+    params : tuple of str
+        Every library parameter the error concerns: ``param`` first, then each keyword
+        its message names in backticks (```fs_hz```). The command line names their options.
     """
 
     exit_code = 1
@@ -40,6 +47,8 @@ class IsocorrectError(Exception):
         self.message = message
         self.param = param
         self.value = value
+        self.params = tuple(dict.fromkeys([*([param] if param else []),
+                                           *keywords_in(message)]))
         self.path = None if path is None else str(path)
         if self.path is not None:
             remember([self.path])  # whoever prints this error scrubs the name
@@ -75,21 +84,6 @@ class InputError(IsocorrectError):
     """An input file cannot be read or does not hold usable data (exit code 1)."""
 
     exit_code = 1
-
-
-class IsocorrectWarning(UserWarning):
-    """A structured warning: what happened (``message``), the parameter and value concerned.
-
-    Library code returns or emits these; the command line words them (and names its options).
-    """
-
-    def __init__(self, message: str, *, param: str | None = None, value=None,
-                 path: str | Path | None = None):
-        self.message = message
-        self.param = param
-        self.value = value
-        self.path = None if path is None else str(path)
-        super().__init__(message)
 
 
 class FitError(IsocorrectError):

@@ -253,3 +253,119 @@ def test_tests_mirror_the_packages():
     assert top == {"test_structure.py", "test_readme.py", "test_docs_links.py", "test_samples.py"}
     names = [p.name for p in TESTS.rglob("test_*.py")]
     assert len(names) == len(set(names)), "two test files share a name"
+
+
+# -- warnings and notes are structured (isocorrect.messages) -----------------------------
+
+#: A list that holds a library's warnings, notes or problems (``warnings``, ``est.notes``,
+#: ``check_warns``).
+MESSAGE_LIST = re.compile(r"(^|_)(warnings|notes|problems|warns)$")
+MAKERS = {"warning", "note", "problem", "prefixed"}
+
+
+def _name_of(node) -> str:
+    if isinstance(node, ast.Name):
+        return node.id
+    if isinstance(node, ast.Attribute):
+        return node.attr
+    return ""
+
+
+def _plain_texts(node) -> list[ast.AST]:
+    """The parts of an expression that make a warning as a bare string (a literal, an
+    f-string, a concatenation, ``.format``) instead of with isocorrect.messages."""
+    if isinstance(node, (ast.Constant, ast.JoinedStr)):
+        return [node] if isinstance(node, ast.JoinedStr) or isinstance(node.value, str) else []
+    if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Add, ast.Mod)):
+        return [node]
+    if isinstance(node, ast.Call):
+        name = _name_of(node.func)
+        return [node] if name in ("format", "str", "join") else []
+    if isinstance(node, ast.IfExp):
+        return _plain_texts(node.body) + _plain_texts(node.orelse)
+    if isinstance(node, (ast.List, ast.Tuple, ast.Set)):
+        return [p for e in node.elts for p in _plain_texts(e)]
+    if isinstance(node, (ast.ListComp, ast.GeneratorExp, ast.SetComp)):
+        return _plain_texts(node.elt)
+    if isinstance(node, ast.Starred):
+        return _plain_texts(node.value)
+    return []
+
+
+def _bare_messages(tree: ast.AST) -> list[int]:
+    """Lines where a module puts a bare string into a list of warnings, notes or problems:
+    ``warnings.append(f"...")``, ``notes = ["..."]``, ``Result(warnings=[...])``."""
+    bad = []
+    for node in ast.walk(tree):
+        values = []
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) \
+                and node.func.attr in ("append", "extend", "insert") \
+                and MESSAGE_LIST.search(_name_of(node.func.value)):
+            values = node.args[-1:]
+        elif isinstance(node, ast.Call):
+            values = [k.value for k in node.keywords if k.arg and MESSAGE_LIST.search(k.arg)]
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)) and node.value is not None:
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            if any(MESSAGE_LIST.search(_name_of(t)) for t in targets):
+                values = [node.value]
+        bad += [getattr(p, "lineno", node.lineno) for v in values for p in _plain_texts(v)]
+    return bad
+
+
+def _library_bare_messages(modules: dict[str, Path]) -> dict[str, list[int]]:
+    out = {}
+    for m, p in modules.items():
+        if m.startswith("isocorrect.cli") or m == "isocorrect.__main__":
+            continue
+        lines = _bare_messages(ast.parse(p.read_text(encoding="utf-8")))
+        if lines:
+            out[m] = sorted(set(lines))
+    return out
+
+
+def test_the_library_warns_with_structured_messages():
+    """Every warning, note and problem is made by isocorrect.messages (a code, the keywords
+    it concerns, a value), never put into its list as a bare string."""
+    assert _library_bare_messages(_modules()) == {}
+
+
+def test_the_message_check_finds_bare_strings(tmp_path):
+    planted = tmp_path / "planted.py"
+    planted.write_text(
+        "def f(x, warnings, est):\n"
+        "    warnings.append(f'bad {x}')\n"
+        "    est.notes.extend(['also bad', warning('ok.code', 'fine')])\n"
+        "    notes = ['bad' + x]\n"
+        "    warnings.append(warning('ok.code', f'fine {x}'))\n"
+        "    return Result(warnings=[w.prefixed('a: ') for w in warnings], notes=x)\n")
+    assert _library_bare_messages({"isocorrect.planted": planted}) == \
+        {"isocorrect.planted": [2, 3, 4]}
+
+
+CODE = re.compile(r"^[a-z0-9_]+(\.[a-z0-9_]+)+$")
+
+
+def _message_codes(modules: dict[str, Path]) -> dict[str, list[str]]:
+    """Code → the modules that make a message with it (``warning("code", ...)``)."""
+    codes: dict[str, list[str]] = {}
+    for m, p in modules.items():
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Call) and _name_of(node.func) in ("warning", "note",
+                                                                        "problem"):
+                first = node.args[0] if node.args else None
+                assert isinstance(first, ast.Constant) and isinstance(first.value, str), \
+                    f"{m}:{node.lineno}: a message's code is a literal string"
+                codes.setdefault(first.value, []).append(m)
+    return codes
+
+
+def test_every_message_code_is_documented():
+    """docs/messages.md lists each code the library uses, once, and no code it does not."""
+    codes = _message_codes({m: p for m, p in _modules().items() if m != "isocorrect.messages"})
+    assert codes, "the walk found no message"
+    assert [c for c in codes if not CODE.match(c)] == []
+    doc = (PACKAGE.parent / "docs" / "messages.md").read_text(encoding="utf-8")
+    listed = re.findall(r"^\| `([a-z0-9_.]+)` \|", doc, flags=re.M)
+    assert len(listed) == len(set(listed)), "a code is listed twice"
+    assert sorted(set(codes) - set(listed)) == [], "used but not in docs/messages.md"
+    assert sorted(set(listed) - set(codes)) == [], "in docs/messages.md but not used"

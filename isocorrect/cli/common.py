@@ -264,27 +264,36 @@ def _effect_parameters() -> set[str]:
     return {p.name for e in CATALOGUE.values() for p in e.parameters}
 
 
-def with_options(text: str, flags: dict, known: set[str]) -> str:
-    """A library message with each library keyword it names in backticks (```fs_hz```)
-    as the command's option (``--fs``); an effect parameter (```strap_k_n_per_m```) as
-    ``--set strap_k_n_per_m`` where the command has ``--set``; a keyword the command has
-    no option for stays."""
-    params: set[str] | None = None
+def with_options(text: str, flags: dict, known: set[str],
+                 params: tuple[str, ...] | None = None) -> str:
+    """A library message with each library keyword it concerns (``params``: a
+    :class:`~isocorrect.messages.Message`'s or an error's own, else those it names in
+    backticks), written ```fs_hz``` in its text, as the command's option (``--fs``); an effect
+    parameter (```strap_k_n_per_m```) as ``--set strap_k_n_per_m`` where the command has
+    ``--set``; a keyword the command has no option for stays."""
+    from isocorrect.messages import KEYWORD, keywords_in
+
+    if params is None:
+        params = getattr(text, "params", None)
+    concerned = set(keywords_in(text) if params is None else params)
+    effect_params: set[str] | None = None
 
     def option(m: re.Match) -> str:
-        nonlocal params
+        nonlocal effect_params
         name = m.group(1)
+        if name not in concerned:
+            return m.group(0)
         if name not in flags and name not in LIBRARY_OPTIONS and \
                 "--" + name.replace("_", "-") not in known:
             if "--set" not in known:
                 return m.group(0)
-            params = _effect_parameters() if params is None else params
-            if name not in params:
+            effect_params = _effect_parameters() if effect_params is None else effect_params
+            if name not in effect_params:
                 return m.group(0)
         flag, _ = flag_for(name, flags, known)
         return flag or m.group(0)
 
-    return re.sub(r"`(\w+)`", option, text)
+    return KEYWORD.sub(option, str(text))
 
 
 def worded(text: str, wording: tuple | None = None) -> str:
@@ -301,7 +310,8 @@ def worded(text: str, wording: tuple | None = None) -> str:
     if wording is None:
         return text
     flags, known, reword = wording
-    return with_options(reworded(text, reword), flags, known)
+    return with_options(reworded(text, reword), flags, known,
+                        params=getattr(text, "params", None))
 
 
 #: The keys of a library record whose text (a string or a list of strings) is a message
@@ -347,7 +357,8 @@ def error_text(exc: IsocorrectError, flags: dict[str, str], known: set[str],
     """The one line printed for ``exc``: prefixed with the option and value the user typed
     when the error names a library parameter and not already an option; the command's
     ``reword`` pairs (old words → new) applied."""
-    text = with_options(reworded(str(exc), reword), flags, known)
+    text = with_options(reworded(str(exc), reword), flags, known,
+                        params=getattr(exc, "params", None))
     param = getattr(exc, "param", None)
     if not param:
         return text
