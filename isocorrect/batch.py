@@ -300,7 +300,7 @@ def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcom
         if n_mov:
             info["max_peak_raw_nm"] = float(reps["peak_torque_raw_nm"].max())
             info["max_peak_nm"] = float(reps["peak_torque_nm"].max())
-        warnings = [str(w) for w in res.summary["warnings"]]
+        warnings = list(res.summary["warnings"])
         info["warnings"] = warnings
         n_w = len(warnings)
         reason = ((f"redone, {why}: " if why else "")

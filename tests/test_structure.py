@@ -258,8 +258,10 @@ def test_tests_mirror_the_packages():
 # -- warnings and notes are structured (isocorrect.messages) -----------------------------
 
 #: A list that holds a library's warnings, notes or problems (``warnings``, ``est.notes``,
-#: ``check_warns``).
+#: ``check_warns``, ``summary["notes"]``).
 MESSAGE_LIST = re.compile(r"(^|_)(warnings|notes|problems|warns)$")
+#: A function that returns such a list or one message (``gravity_warnings``, ``_hidden_note``).
+MESSAGE_FUNCTION = re.compile(r"(^|_)(warnings?|notes?|problems?)$")
 MAKERS = {"warning", "note", "problem", "prefixed"}
 
 
@@ -268,16 +270,22 @@ def _name_of(node) -> str:
         return node.id
     if isinstance(node, ast.Attribute):
         return node.attr
+    if isinstance(node, ast.Subscript) and isinstance(node.slice, ast.Constant):
+        return str(node.slice.value)  # summary["notes"]
     return ""
 
 
 def _plain_texts(node) -> list[ast.AST]:
     """The parts of an expression that make a warning as a bare string (a literal, an
     f-string, a concatenation, ``.format``) instead of with isocorrect.messages."""
-    if isinstance(node, (ast.Constant, ast.JoinedStr)):
-        return [node] if isinstance(node, ast.JoinedStr) or isinstance(node.value, str) else []
-    if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Add, ast.Mod)):
+    if isinstance(node, ast.Constant):  # "" is "nothing to say", not a message
+        return [node] if isinstance(node.value, str) and node.value else []
+    if isinstance(node, ast.JoinedStr):
         return [node]
+    if isinstance(node, ast.BinOp):  # text + text is a bare string; list + list is not
+        if _is_text(node):
+            return [node]
+        return _plain_texts(node.left) + _plain_texts(node.right)
     if isinstance(node, ast.Call):
         name = _name_of(node.func)
         return [node] if name in ("format", "str", "join") else []
@@ -290,6 +298,19 @@ def _plain_texts(node) -> list[ast.AST]:
     if isinstance(node, ast.Starred):
         return _plain_texts(node.value)
     return []
+
+
+def _is_text(node) -> bool:
+    """Whether an expression is built from string literals (``"a" + x``, ``f"{x}" % y``)."""
+    if isinstance(node, ast.JoinedStr):
+        return True
+    if isinstance(node, ast.Constant):
+        return isinstance(node.value, str)
+    if isinstance(node, ast.BinOp):
+        return _is_text(node.left) or _is_text(node.right)
+    if isinstance(node, ast.IfExp):
+        return _is_text(node.body) or _is_text(node.orelse)
+    return False
 
 
 def _bare_messages(tree: ast.AST) -> list[int]:
@@ -308,6 +329,10 @@ def _bare_messages(tree: ast.AST) -> list[int]:
             targets = node.targets if isinstance(node, ast.Assign) else [node.target]
             if any(MESSAGE_LIST.search(_name_of(t)) for t in targets):
                 values = [node.value]
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) \
+                and MESSAGE_FUNCTION.search(node.name):
+            values = [r.value for r in ast.walk(node)
+                      if isinstance(r, ast.Return) and r.value is not None]
         bad += [getattr(p, "lineno", node.lineno) for v in values for p in _plain_texts(v)]
     return bad
 
@@ -337,9 +362,13 @@ def test_the_message_check_finds_bare_strings(tmp_path):
         "    est.notes.extend(['also bad', warning('ok.code', 'fine')])\n"
         "    notes = ['bad' + x]\n"
         "    warnings.append(warning('ok.code', f'fine {x}'))\n"
-        "    return Result(warnings=[w.prefixed('a: ') for w in warnings], notes=x)\n")
+        "    summary['notes'].append('bad: ' + x)\n"
+        "    warnings = list(warnings) + [w for w in est.notes]\n"
+        "    return Result(warnings=[w.prefixed('a: ') for w in warnings], notes=x)\n"
+        "def unit_warning(x):\n"
+        "    return f'bad {x}' if x else None\n")
     assert _library_bare_messages({"isocorrect.planted": planted}) == \
-        {"isocorrect.planted": [2, 3, 4]}
+        {"isocorrect.planted": [2, 3, 4, 6, 10]}
 
 
 CODE = re.compile(r"^[a-z0-9_]+(\.[a-z0-9_]+)+$")

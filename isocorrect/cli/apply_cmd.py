@@ -453,8 +453,7 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
     shown = staging.shown if staging is not None else str
     for o in outcomes:  # a file's failure and warnings in apply's words
         o.reason = shown(worded(o.reason))
-        if o.info.get("warnings"):
-            o.info["warnings"] = [worded(w) for w in o.info["warnings"]]
+        o.info = worded_record(o.info)
         o.outputs = [shown(x) for x in o.outputs]
     counts = {k: sum(o.status == k for o in outcomes) for k in ("ok", "skipped", "failed")}
     if json_:

@@ -319,13 +319,24 @@ def worded(text: str, wording: tuple | None = None) -> str:
 MESSAGE_KEYS = ("warnings", "notes", "problems", "bounds_scope", "noise_source", "reason")
 
 
+#: The keys of a library record that hold a list of messages, and the key ``--json`` gives
+#: their codes under (docs/messages.md).
+CODE_KEYS = {"warnings": "warning_codes", "notes": "note_codes", "problems": "problem_codes"}
+
+
 def worded_record(record):
     """A copy of a library record (dicts and lists, as ``--json`` prints it) with every
-    message in it (:data:`MESSAGE_KEYS`) :func:`worded`; ``provenance`` is left as the
-    library wrote it into the output files."""
+    message in it (:data:`MESSAGE_KEYS`) :func:`worded`, each list of messages followed by
+    their codes (:data:`CODE_KEYS`); ``provenance`` is left as the library wrote it into the
+    output files."""
     if isinstance(record, dict):
-        return {k: v if k == "provenance" else _worded_value(v) if k in MESSAGE_KEYS
-                else worded_record(v) for k, v in record.items()}
+        out = {}
+        for k, v in record.items():
+            out[k] = v if k == "provenance" else _worded_value(v) if k in MESSAGE_KEYS \
+                else worded_record(v)
+            if k in CODE_KEYS and isinstance(v, (list, tuple)) and CODE_KEYS[k] not in record:
+                out[CODE_KEYS[k]] = [getattr(m, "code", None) for m in v]
+        return out
     if isinstance(record, (list, tuple)):
         return [worded_record(x) for x in record]
     return record

@@ -4,6 +4,7 @@ and show where it fails."""
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 from typing import List, Optional
 
 import typer
@@ -29,41 +30,43 @@ def register(app: typer.Typer) -> None:
     app.command("compare", help=HELP, cls=command_class())(compare)
 
 
-def check_common(*, bin_deg, arm_length_cm, fs, ladder, report, run_path) -> None:
-    """The option values compare and diagnose share, checked before the run is read."""
+def check_common(o: SimpleNamespace, run_path: Path) -> None:
+    """The values of the options compare and diagnose share (:data:`O.FIT_RUN_OPTIONS`),
+    checked before the run is read."""
     from isocorrect.cli import checks
     from isocorrect.io.write import check_output_path
 
-    checks.positive("--bin-deg", bin_deg)
-    checks.positive("--arm-length-cm", arm_length_cm)
-    checks.sampling_rate("--fs", fs)
-    if ladder is not None:
-        checks.output_suffix(ladder, (".json",), "--ladder")
-        check_output_path(ladder, [run_path])
-    if report is not None:
+    checks.positive("--bin-deg", o.bin_deg)
+    checks.positive("--arm-length-cm", o.arm_length_cm)
+    checks.sampling_rate("--fs", o.fs)
+    if o.ladder is not None:
+        checks.output_suffix(o.ladder, (".json",), "--ladder")
+        check_output_path(o.ladder, [run_path])
+    if o.report is not None:
         from isocorrect.io.atomic import check_output_folder
 
-        check_output_folder(report)
+        check_output_folder(o.report)
 
 
-def setup(run_path: Path, specs: list[str], set_, arm_length_cm, effect_files, *, frame,
-          column, unit, fs):
-    """Read the run and build its models: (run, [(model, fixed)], values, plugins)."""
+def setup(run_path: Path, specs: list[str], o: SimpleNamespace):
+    """Read the run and build its models from the shared options ``o``: (run,
+    [(model, fixed)], values, plugins)."""
     from isocorrect.diagnose.plugins import load_effects
     from isocorrect.diagnose.run import load_run
     from isocorrect.diagnose.workflow import build_models
 
-    plugins = load_effects(effect_files or [])
-    values = parse_set(set_)
-    if "arm_length_m" in values and arm_length_cm is not None:
+    plugins = load_effects(o.effect_file or [])
+    values = parse_set(o.set_)
+    if "arm_length_m" in values and o.arm_length_cm is not None:
         from isocorrect.errors import UsageError
 
         raise UsageError("give the arm length once: --arm-length-cm or --set arm_length_m")
-    if arm_length_cm is not None:
-        values["arm_length_m"] = arm_length_cm / 100.0
+    if o.arm_length_cm is not None:
+        values["arm_length_m"] = o.arm_length_cm / 100.0
     models = build_models(specs, values, plugins)
-    run = load_run(run_path, angle_frame=frame, columns=parse_pairs(column, "--column"),
-                   units=parse_pairs(unit, "--unit"), fs_hz=fs)
+    run = load_run(run_path, angle_frame=o.angle_frame,
+                   columns=parse_pairs(o.column, "--column"),
+                   units=parse_pairs(o.unit, "--unit"), fs_hz=o.fs)
     return run, models, values, plugins
 
 
@@ -126,31 +129,20 @@ def print_json(doc) -> None:
 
 
 @handle_errors(flags=FLAGS)
+@O.shared_options()
 def compare(
     run_path: Path = O.RUN_WITH_REFERENCE,
     model: Optional[List[str]] = O.fit_model(None),
-    set_: Optional[List[str]] = O.FIT_SET,
-    arm_length_cm: Optional[float] = O.FIT_ARM_LENGTH_CM,
-    free: Optional[List[str]] = O.FREE,
-    effect_file: Optional[List[Path]] = O.EFFECT_FILE,
-    bin_deg: float = O.BIN_DEG,
-    json_: bool = O.JSON,
-    ladder: Optional[Path] = O.LADDER,
-    report: Optional[Path] = O.REPORT,
-    angle_frame: Optional[str] = O.ANGLE_FRAME,
-    column: Optional[List[str]] = O.COLUMN,
-    unit: Optional[List[str]] = O.UNIT,
-    fs: Optional[float] = O.FS,
+    **shared,
 ) -> None:
     from isocorrect.cli import render
     from isocorrect.diagnose.compare import fit_limb_angle
     from isocorrect.diagnose.ladder import ladder_text
     from isocorrect.diagnose.workflow import run_compare
 
-    check_common(bin_deg=bin_deg, arm_length_cm=arm_length_cm, fs=fs, ladder=ladder,
-                 report=report, run_path=run_path)
-    run, models, _, _ = setup(run_path, list(model or ["offset"]), set_, arm_length_cm,
-                              effect_file, frame=angle_frame, column=column, unit=unit, fs=fs)
+    o = SimpleNamespace(**shared)
+    check_common(o, run_path)
+    run, models, _, _ = setup(run_path, list(model or ["offset"]), o)
     if run.reference_nm is None:
         if run.limb_angle_rad is None:
             from isocorrect.errors import InputError
@@ -161,15 +153,15 @@ def compare(
         res = fit_limb_angle(run, m, fixed)
         doc = {"model": m.spec, "observable": "limb_angle", "rms_deg": res["rms_deg"],
                "params": res["params"], "provenance": provenance("compare", run, res["model"])}
-        if json_:
+        if o.json_:
             print_json(doc)
         else:
             render.limb_angle_fit(m.spec, res, print)
         return
-    result = run_compare(run, models, extra_free=free or [], bin_deg=bin_deg)
+    result = run_compare(run, models, extra_free=o.free or [], bin_deg=o.bin_deg)
     comps, rows = result.comparisons, result.rows
     prov = provenance("compare", run, result.last.model, models=[c.model.spec for c in comps])
-    if json_:
+    if o.json_:
         print_json({"comparisons": [c.to_dict() for c in comps], "ladder": rows,
                     "provenance": prov})
     else:
@@ -180,11 +172,11 @@ def compare(
         if len(comps) > 1:
             print()
             print(ladder_text(rows))
-    write_extras(ladder, report, run, [(c.model.spec, c) for c in comps], rows, prov,
+    write_extras(o.ladder, o.report, run, [(c.model.spec, c) for c in comps], rows, prov,
                  [f"{c.model.spec}: RMS {c.rms_nm:.3g} N·m ({c.ratio:.2f}× the noise floor)"
                   for c in comps])
     if result.last.reaches_floor:
-        message(apply_hint(result.last.model, effect_files=effect_file or ()))
+        message(apply_hint(result.last.model, effect_files=o.effect_file or ()))
     else:
-        message(diagnose_hint(run_path, result.last.model.spec, set_, free, effect_file,
-                              arm_length_cm))
+        message(diagnose_hint(run_path, result.last.model.spec, o.set_, o.free, o.effect_file,
+                              o.arm_length_cm))

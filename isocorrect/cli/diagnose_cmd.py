@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
+from types import SimpleNamespace
 
 import typer
 
@@ -23,52 +23,41 @@ def register(app: typer.Typer) -> None:
 
 
 @handle_errors(flags=FLAGS)
+@O.shared_options()
 def diagnose(
     run_path: Path = O.RUN_WITH_REFERENCE,
     model: str = O.fit_model("offset"),
-    set_: Optional[List[str]] = O.FIT_SET,
-    arm_length_cm: Optional[float] = O.FIT_ARM_LENGTH_CM,
-    free: Optional[List[str]] = O.FREE,
-    effect_file: Optional[List[Path]] = O.EFFECT_FILE,
     folds: int = typer.Option(5, "--folds", metavar="N",
                               help="Cross-validation folds (whole repetitions)."),
     steps: int = typer.Option(4, "--steps", metavar="N",
                               help="At most this many effects added in turn."),
-    bin_deg: float = O.BIN_DEG,
-    json_: bool = O.JSON,
-    ladder: Optional[Path] = O.LADDER,
-    report: Optional[Path] = O.REPORT,
-    angle_frame: Optional[str] = O.ANGLE_FRAME,
-    column: Optional[List[str]] = O.COLUMN,
-    unit: Optional[List[str]] = O.UNIT,
-    fs: Optional[float] = O.FS,
+    **shared,
 ) -> None:
     from isocorrect.cli import checks, render
     from isocorrect.diagnose.diagnose import diagnose_run
 
+    o = SimpleNamespace(**shared)
     checks.at_least("--folds", folds, 2)
     checks.at_least("--steps", steps, 0)
-    check_common(bin_deg=bin_deg, arm_length_cm=arm_length_cm, fs=fs, ladder=ladder,
-                 report=report, run_path=run_path)
-    run, models, values, plugins = setup(run_path, [model], set_, arm_length_cm, effect_file,
-                                         frame=angle_frame, column=column, unit=unit, fs=fs)
+    check_common(o, run_path)
+    run, models, values, plugins = setup(run_path, [model], o)
     m, fixed = models[0]
     extra = {k: v for k, v in values.items() if k not in fixed}
-    d = diagnose_run(run, m, fixed=fixed, extra_free=free or [], extra_params=extra,
-                     plugins=plugins, folds=folds, steps=steps, bin_deg=bin_deg)
+    d = diagnose_run(run, m, fixed=fixed, extra_free=o.free or [], extra_params=extra,
+                     plugins=plugins, folds=folds, steps=steps, bin_deg=o.bin_deg)
     prov = provenance("diagnose", run, d.final.model, start_model=m.spec,
-                      plugins=[str(p) for p in (effect_file or [])])
+                      plugins=[str(p) for p in (o.effect_file or [])])
     doc = d.to_dict()
     doc["provenance"] = prov
-    if json_:
+    if o.json_:
         print_json(doc)
     else:
         render.comparison(d.base, print)
         print()
         render.candidates(d, print)
-    write_extras(ladder, report, run, [(s.model.spec, s.comparison) for s in d.steps],
+    write_extras(o.ladder, o.report, run, [(s.model.spec, s.comparison) for s in d.steps],
                  [s.row() for s in d.steps], prov, d.words,
                  candidates=[c.to_dict() for c in d.candidates if c.fit is not None],
                  stop=d.stop)
     if d.explained:
-        message(apply_hint(d.final.model, effect_files=effect_file or ()))
+        message(apply_hint(d.final.model, effect_files=o.effect_file or ()))

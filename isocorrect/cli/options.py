@@ -8,7 +8,9 @@ Only typer is imported here, so ``isocorrect --help`` stays fast.
 
 from __future__ import annotations
 
-from typing import Any
+import inspect
+from pathlib import Path
+from typing import Any, Callable, List, Optional
 
 import typer
 
@@ -127,3 +129,38 @@ REPORT = typer.Option(None, "--report", metavar="FOLDER",
 BIN_DEG = typer.Option(15.0, "--bin-deg", metavar="DEG",
                        help="Angle bin width of the failure table, deg.")
 FIT_ARM_LENGTH_CM = arm_length_cm(detail="default: what a simulated run records, else 40 cm")
+
+
+#: The options ``compare`` and ``diagnose`` share after their own, in the order their help
+#: lists them: (parameter name, type, option).
+FIT_RUN_OPTIONS = (
+    ("set_", Optional[List[str]], FIT_SET),
+    ("arm_length_cm", Optional[float], FIT_ARM_LENGTH_CM),
+    ("free", Optional[List[str]], FREE),
+    ("effect_file", Optional[List[Path]], EFFECT_FILE),
+    ("bin_deg", float, BIN_DEG),
+    ("json_", bool, JSON),
+    ("ladder", Optional[Path], LADDER),
+    ("report", Optional[Path], REPORT),
+    ("angle_frame", Optional[str], ANGLE_FRAME),
+    ("column", Optional[List[str]], COLUMN),
+    ("unit", Optional[List[str]], UNIT),
+    ("fs", Optional[float], FS),
+)
+
+
+def shared_options(options: tuple = FIT_RUN_OPTIONS) -> Callable:
+    """Give a command function the shared ``options`` after its own parameters.
+
+    The function declares its own options and ``**shared``; typer sees one signature with
+    both (``__signature__``), and the function gets the shared values in ``shared``.
+    """
+    def add(func: Callable) -> Callable:
+        sig = inspect.signature(func, eval_str=True)
+        own = [p for p in sig.parameters.values() if p.kind is not p.VAR_KEYWORD]
+        more = [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=option,
+                                  annotation=kind) for name, kind, option in options]
+        func.__signature__ = sig.replace(parameters=own + more)
+        return func
+
+    return add

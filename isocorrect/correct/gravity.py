@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
+from isocorrect.messages import Message, note, warning
 
 #: The ergometer gravity models a correction accepts (see :func:`gravity_for`).
 GRAVITY_MODELS = ("none", "perfect", "weigh", "table", "table_in_reading")
@@ -49,8 +50,8 @@ def gravity_for(gravity: str | None, params: dict, session) -> tuple[str, list[s
     InputError
         A table asked for but the file has none.
     """
-    notes: list[str] = []
-    warns: list[str] = []
+    notes: list[Message] = []
+    warns: list[Message] = []
     has_mass = float(params.get("limb_mass_kg", 0.0) or 0.0) > 0
     has_table = session.gravity_table is not None
     corrected = session.gravity_corrected
@@ -60,20 +61,15 @@ def gravity_for(gravity: str | None, params: dict, session) -> tuple[str, list[s
     if gravity is None:
         if corrected is False and has_table:
             gravity = "table_in_reading"
-            notes.append(removed + (" (the limb mass given is not used; `gravity` none "
+            notes.append(note("correct.gravity_table_removed", removed + (" (the limb mass given is not used; `gravity` none "
                                     "would add m·g·l_G·cos β back instead)" if has_mass
-                                    else ""))
+                                    else ""), value="table_in_reading"))
         elif corrected is False:
             gravity = "none"
         else:
             gravity = "perfect"
             if corrected is None:
-                warns.append(
-                    "the file does not say whether the ergometer removed the limb's "
-                    "weight: assumed it did, as a perfect weighing (`gravity` perfect"
-                    + (", C = R/V + ΔG" if has_mass else "; without a limb mass C = R/V")
-                    + "); if it did not, the weight stays in the corrected torque: give "
-                    "`gravity` none with the limb (or `gravity` weigh/table) to state it")
+                warns.append(_assumed_removed(has_mass))
     gravity = str(gravity).lower()
     if gravity not in GRAVITY_MODELS:
         raise ParameterError(f"`gravity` {gravity!r}: choose none, perfect, weigh or table")
@@ -88,16 +84,29 @@ def gravity_for(gravity: str | None, params: dict, session) -> tuple[str, list[s
             path=session.source)
     if gravity == "table" and corrected is False:
         gravity = "table_in_reading"
-        notes.append("`gravity` table: " + removed
-                     + (" (`limb_mass_kg`/`limb_com_cm` given are not used)" if has_mass
-                        else ""))
+        notes.append(note("correct.gravity_table_removed", "`gravity` table: " + removed
+                          + (" (`limb_mass_kg`/`limb_com_cm` given are not used)"
+                             if has_mass else ""), value="table_in_reading"))
     elif gravity == "table" and corrected is None:
-        warns.append("the file does not say whether its gravity table was applied: taken "
-                     "as applied (R = M − G_table), the limb weight modelled from the mass")
+        warns.append(warning("correct.gravity_table_assumed_applied",
+                             "the file does not say whether its gravity table was applied: "
+                             "taken as applied (R = M − G_table), the limb weight modelled "
+                             "from the mass", value="table"))
     return gravity, notes, warns
 
 
-def gravity_warnings(session, model) -> list[str]:
+def _assumed_removed(has_mass: bool) -> Message:
+    """The warning that a file which does not say so is taken as gravity-corrected."""
+    return warning("correct.gravity_assumed_removed",
+                   "the file does not say whether the ergometer removed the limb's "
+                   "weight: assumed it did, as a perfect weighing (`gravity` perfect"
+                   + (", C = R/V + ΔG" if has_mass else "; without a limb mass C = R/V")
+                   + "); if it did not, the weight stays in the corrected torque: give "
+                   "`gravity` none with the limb (or `gravity` weigh/table) to state it",
+                   value="perfect")
+
+
+def gravity_warnings(session, model) -> list[Message]:
     """Warnings when a reading that is not gravity-corrected keeps the limb's weight.
 
     Parameters
@@ -108,7 +117,7 @@ def gravity_warnings(session, model) -> list[str]:
 
     Returns
     -------
-    list of str
+    list of Message
     """
     if session.gravity_corrected is not False:
         return []
@@ -123,11 +132,14 @@ def gravity_warnings(session, model) -> list[str]:
     if gm in (None, "none"):
         hint = ("give `limb_mass_kg` and `limb_com_cm` (or `body_mass_kg`)"
                 + (", or `gravity` table to remove the file's table" if size else ""))
-        return [f"the file is not gravity-corrected and no limb mass was given: the limb's "
-                f"weight stays in the corrected torque{size}; {hint}"]
-    return [f"the file says its reading is not gravity-corrected, but gravity model {gm!r} "
-            f"assumes the ergometer removed the limb's weight: it stays in the corrected "
-            f"torque{size}"]
+        return [warning("correct.limb_weight_kept",
+                        f"the file is not gravity-corrected and no limb mass was given: the "
+                        f"limb's weight stays in the corrected torque{size}; {hint}",
+                        value=gm)]
+    return [warning("correct.limb_weight_kept",
+                    f"the file says its reading is not gravity-corrected, but gravity model "
+                    f"{gm!r} assumes the ergometer removed the limb's weight: it stays in "
+                    f"the corrected torque{size}", value=gm)]
 
 
 __all__ = ["GRAVITY_MODELS", "gravity_for", "gravity_warnings"]

@@ -48,6 +48,7 @@ from isocorrect.io.readers import read_session
 from isocorrect.io.readers.c3d import map_path
 from isocorrect.io.write import file_sha256
 from isocorrect.kinematics import Kinematics
+from isocorrect.messages import warning
 from isocorrect.signal.noise import NoiseModel, estimate_noise, noise_min_samples
 from isocorrect.signal.pairing import repetition_differences
 from isocorrect.units import DEG
@@ -281,6 +282,11 @@ def _evaluate_blocks(jobs, kin, r, side) -> list:
     return out + [side_out]
 
 
+#: The warning for a session in which the segmentation finds nothing to report.
+NO_REPETITION = warning("correct.no_repetition", "no repetition found (no movement or "
+                        "contraction above the thresholds)", value=0)
+
+
 # -- stage 3: noise, sensitivities, per-sample variance ------------------------------
 
 def _noise(unc: Uncertainty, estimated, n: int, fs: float, warnings: list[str]):
@@ -289,16 +295,19 @@ def _noise(unc: Uncertainty, estimated, n: int, fs: float, warnings: list[str]):
         return float(unc.noise_nm), True, "given"
     if math.isfinite(estimated.sd_nm):
         if estimated.lower_bound:
-            warnings.append(f"sensor noise: {estimated.note}; the bounds may be too narrow: "
-                            "give `noise_nm` if it is known")
+            warnings.append(warning("correct.noise_lower_bound",
+                                    f"sensor noise: {estimated.note}; the bounds may be too "
+                                    "narrow: give `noise_nm` if it is known",
+                                    value=estimated.sd_nm))
         return estimated.sd_nm, True, f"estimated from the data: {estimated.note}"
     # too short for the smoother: say so, claim nothing
     need = noise_min_samples(fs)
     why = (f"{n} samples are too few to estimate it, {need} are needed at {fs:g} Hz"
            if need else "no regular sampling rate to estimate it from")
-    warnings.append(f"sensor noise not estimated: {why}; the error bounds leave it out"
-                    + (" (parameters only)" if unc.names else " (no bounds given)")
-                    + ": give `noise_nm` to include it")
+    warnings.append(warning("correct.noise_not_estimated",
+                            f"sensor noise not estimated: {why}; the error bounds leave it out"
+                            + (" (parameters only)" if unc.names else " (no bounds given)")
+                            + ": give `noise_nm` to include it", value=n))
     return 0.0, False, f"{why}; give `noise_nm`"
 
 
@@ -525,7 +534,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     cols = sample_table(session, kin, t, r, ev, sd, unc.z, seg, table.mc)
     name = public_input_name(session, include_personal)
     if seg.n_movements == 0:
-        warnings.append("no repetition found (no movement or contraction above the thresholds)")
+        warnings.append(NO_REPETITION)
     summary = summary_record(session, model, unc, name, ev, sd, seg, noise, table, notes,
                              warnings)
     return CorrectionResult(columns=cols,

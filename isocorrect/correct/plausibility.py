@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from isocorrect.messages import Message, warning
+
 #: Parameters with a keyword of their own in
 #: :func:`~isocorrect.correct.settings.settings_from_values`: name → (keyword, factor to the
 #: keyword's unit, the keyword's unit). Every other effect parameter is one of its ``params``.
@@ -29,7 +31,8 @@ def _range_text(lo: float, hi: float, unit: str) -> str:
     return f"{lo:g}–{hi:g}{u}"
 
 
-def plausibility_warnings(model, names, sources: dict[str, str] | None = None) -> list[str]:
+def plausibility_warnings(model, names,
+                          sources: dict[str, str] | None = None) -> list[Message]:
     """One warning per parameter the user gave that lies outside its plausible range.
 
     The values are used as given (only E ≥ 1 and the other hard bounds are
@@ -51,7 +54,8 @@ def plausibility_warnings(model, names, sources: dict[str, str] | None = None) -
 
     Returns
     -------
-    list of str
+    list of Message
+        Code ``correct.implausible_value``, ``value`` the value in SI.
     """
     sources = sources or {}
     out = []
@@ -64,28 +68,28 @@ def plausibility_warnings(model, names, sources: dict[str, str] | None = None) -
             hint = ("check the units (cm)" if src and "`offset_cm`" in src else
                     "E is the fraction d/l_e (0.05 for 2 cm on a 40 cm arm), not a percentage"
                     if src and src.startswith("`E`") else "check where the offset came from")
-            out.append(f"{how} gives E = {v:.3g}, outside the plausible "
+            out.append(warning("correct.implausible_value", f"{how} gives E = {v:.3g}, outside the plausible "
                        f"{_range_text(lo, hi, '1')} (relative offset d/l_e): {hint}; the "
-                       "value is used as given")
+                       "value is used as given", value=v))
             continue
         if src:
             unit = "" if bad.unit in ("1", "") else f" {bad.unit}"
-            out.append(f"{n} = {v:.3g}{unit} (from {src}) is outside the plausible "
-                       f"{_range_text(lo, hi, bad.unit)} ({bad.description}); the value is "
-                       "used as given")
+            out.append(warning("correct.implausible_value", f"{n} = {v:.3g}{unit} (from {src}) is outside the plausible "
+                       f"{_range_text(lo, hi, bad.unit)} ({bad.description}); the value "
+                       "is used as given", value=v))
             continue
         opt = PARAMETER_OPTIONS.get(n)
         if opt is not None:
             key, k, unit = opt
-            out.append(f"`{key}` {v * k:g} is outside the plausible "
+            out.append(warning("correct.implausible_value", f"`{key}` {v * k:g} is outside the plausible "
                        f"{_range_text(lo * k, hi * k, unit)} ({bad.description}): check the "
-                       f"units ({unit}); the value is used as given")
+                       f"units ({unit}); the value is used as given", value=v))
         else:
             check = ("check the value (dimensionless)" if bad.unit in ("1", "")
                      else f"check the units ({bad.unit})")
-            out.append(f"`{n}`={v:g} is outside the plausible "
-                       f"{_range_text(lo, hi, bad.unit)} ({bad.description}): {check}; the "
-                       "value is used as given")
+            out.append(warning("correct.implausible_value", f"`{n}`={v:g} is outside the plausible "
+                       f"{_range_text(lo, hi, bad.unit)} ({bad.description}): {check}; "
+                       "the value is used as given", value=v))
     return out
 
 

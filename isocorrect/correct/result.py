@@ -15,6 +15,7 @@ import numpy as np
 
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.io.write import provenance
+from isocorrect.messages import note
 from isocorrect.units import DEG
 
 #:
@@ -336,7 +337,9 @@ def summary_record(session, model, unc: Uncertainty, name, ev, sd, seg, noise, t
     if mc is not None:
         summary["uncertainty"] = summary["uncertainty"] | mc["record"]
         summary["median_bound_halfwidth_nm"] = float(np.median(0.5 * (mc["hi"] - mc["lo"])))
-        summary["notes"].append("Monte Carlo bounds: " + mc["record"]["resolution"])
+        summary["notes"].append(note("correct.monte_carlo_bounds",
+                                     "Monte Carlo bounds: " + mc["record"]["resolution"],
+                                     value=mc["record"].get("draws")))
     return summary
 
 

@@ -26,6 +26,7 @@ from isocorrect.correct.uncertainty import Uncertainty, parameter_steps
 from isocorrect.effects import CATALOGUE, Gravity
 from isocorrect.errors import ParameterError, UsageError
 from isocorrect.io.write import file_sha256, to_plain
+from isocorrect.messages import note
 from isocorrect.model import Model
 
 
@@ -213,8 +214,9 @@ def _offset_from_calibration(calibration, arm_m, angle_frame) -> _Offset:
         k = arm_cal / arm_m
         E *= k
         cov = cov * np.array([[k * k, k], [k, 1.0]])
-        out.notes.append(f"E rescaled from the calibration's arm length {arm_cal * 100:g} cm "
-                         f"to {arm_m * 100:g} cm")
+        out.notes.append(note("correct.offset_rescaled",
+                              f"E rescaled from the calibration's arm length "
+                              f"{arm_cal * 100:g} cm to {arm_m * 100:g} cm", value=E))
     else:
         arm_m = arm_cal
     out.params.update(E=E, phi_deg=phi, arm_length_m=arm_m)
@@ -223,18 +225,24 @@ def _offset_from_calibration(calibration, arm_m, angle_frame) -> _Offset:
         cal_frame = None if cal.angle_frame in ("model", "") else cal.angle_frame
         out.calibration_angle_frame = cal_frame
         if cal_frame:
-            out.notes.append(f"the calibration's angle frame {cal_frame} is used for plain "
-                             "tables without a frame of their own; vendor exports are read in "
-                             "their own frames (φ is in the model frame either way)")
+            out.notes.append(note("correct.calibration_frame_used",
+                                  f"the calibration's angle frame {cal_frame} is used for "
+                                  "plain tables without a frame of their own; vendor exports "
+                                  "are read in their own frames (φ is in the model frame "
+                                  "either way)", value=cal_frame))
     elif angle_frame is not None and cal.angle_frame and angle_frame != cal.angle_frame:
         # φ is in the model frame whatever the files' frames: a calibration made on one
         # machine applies to files read in another frame
-        out.notes.append(f"`angle_frame` {angle_frame} differs from the calibration run's "
-                         f"frame {cal.angle_frame}; φ is in the model frame either way")
-    out.notes.append(f"offset from {Path(calibration).name} ({cal.method}): "
-                     f"E = {E:.4f}, φ = {phi:.1f}°")
+        out.notes.append(note("correct.calibration_frame_differs",
+                              f"`angle_frame` {angle_frame} differs from the calibration "
+                              f"run's frame {cal.angle_frame}; φ is in the model frame either "
+                              "way", value=cal.angle_frame))
+    out.notes.append(note("correct.offset_from_calibration",
+                          f"offset from {Path(calibration).name} ({cal.method}): "
+                          f"E = {E:.4f}, φ = {phi:.1f}°", value=E))
     if not getattr(cal, "identifiable", True):
-        out.notes.append("the calibration says its data could not pin E and φ")
+        out.notes.append(note("correct.calibration_not_identifiable",
+                              "the calibration says its data could not pin E and φ"))
     return out
 
 
@@ -253,8 +261,9 @@ def _offset_given(offset_cm, arm_m, phi_deg, E, offset_sd_cm, E_sd, phi_sd_deg) 
         E = float(E)
         if arm_m is None:
             arm_m = 0.40
-            out.notes.append("arm length not given: 40 cm assumed (matters only for strap "
-                             "and friction)")
+            out.notes.append(note("correct.arm_length_assumed",
+                                  "arm length not given: 40 cm assumed (matters only for "
+                                  "strap and friction)", value=arm_m))
     out.params.update(E=E, phi_deg=float(phi_deg), arm_length_m=arm_m)
     if offset_sd_cm is not None and E_sd is not None:
         raise UsageError("give either `offset_sd_cm` or `E_sd`, not both", param="E_sd")
@@ -320,8 +329,10 @@ def _limb(params: dict, sd: dict, notes: list[str], *, limb_mass_kg, limb_mass_s
             sd.setdefault("limb_com_m", seg["limb_com_sd_m"])
         seg_inertia = seg.get("limb_inertia_kgm2")
         # body data are personal: keep only the derived limb values and the table's name
-        notes.append(f"limb from the {get_segment(anthropometry).name} row of Dempster via "
-                     "Winter (2009) Table 4.1 (SD 10 % mass, 5 % COM unless given)")
+        notes.append(note("correct.limb_from_anthropometry",
+                          f"limb from the {get_segment(anthropometry).name} row of Dempster "
+                          "via Winter (2009) Table 4.1 (SD 10 % mass, 5 % COM unless given)",
+                          value=get_segment(anthropometry).name))
     if limb_mass_kg is not None:
         params["limb_mass_kg"] = limb_mass_kg
     if limb_com_cm is not None:

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from isocorrect.messages import note
+
 #: Samples of the isometric peak's moving average without time (0.3 s at 100 Hz).
 ISO_PEAK_SMOOTH_SAMPLES = 31
 #: The peak smooths of :func:`isocorrect.correct.outcomes.outcomes` without time.
@@ -39,8 +41,10 @@ def without_time(rep_columns: dict, sample_columns: dict) -> list[str]:
             rep_columns[key] = np.full(np.shape(rep_columns[key]), np.nan)
     if "time_s" in sample_columns:
         sample_columns["time_s"] = np.full(np.shape(sample_columns["time_s"]), np.nan)
-    return [f"no time: isometric peaks are the moving average of {ISO_PEAK_SMOOTH_SAMPLES} "
-            "samples (0.3 s at 100 Hz)"]
+    return [note("correct.untimed_peaks",
+                 f"no time: isometric peaks are the moving average of "
+                 f"{ISO_PEAK_SMOOTH_SAMPLES} samples (0.3 s at 100 Hz)",
+                 value=ISO_PEAK_SMOOTH_SAMPLES)]
 
 
 __all__ = ["without_time", "UNTIMED_SMOOTHING", "ISO_PEAK_SMOOTH_SAMPLES", "TIMED_OUTCOMES"]

@@ -56,6 +56,7 @@ from isocorrect.diagnose.signatures import describe_residual
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.fit.covariance import Z95
 from isocorrect.fit.leastsq import FitResult, fit_model, information_criteria
+from isocorrect.messages import Message, note
 from isocorrect.model import Model
 from isocorrect.units import DEG
 
@@ -140,16 +141,22 @@ def prepare_fixed(model: Model, run: Run, user_set: Sequence[str] = ()
             changed = [k for k, v in take.items() if v != model.params[k] or k in guessable]
             model = trial
             if changed:
-                notes.append("fixed from the run's provenance (the simulation that made it): "
-                             + ", ".join(f"{k} = {_fmt_value(take[k])}" for k in changed))
+                notes.append(note("diagnose.fixed_from_provenance",
+                                  "fixed from the run's provenance (the simulation that made "
+                                  "it): " + ", ".join(f"{k} = {_fmt_value(take[k])}"
+                                                      for k in changed),
+                                  value={k: take[k] for k in changed}))
     for e in model.effects:
         guess, why = e.fixed_guesses(dict(model.params), run)
         guess = {k: v for k, v in guess.items() if k not in user_set and k not in take}
         if guess:
             model = model.with_params(**guess)
             guessed.extend(guess)
-            notes.append(why)
-    notes.extend(n for n in (e.fit_note(dict(model.params)) for e in model.effects) if n)
+            notes.append(why if isinstance(why, Message) else
+                         note("diagnose.fixed_guess", why, value=guess))
+    for n in (e.fit_note(dict(model.params)) for e in model.effects):
+        if n:  # an effect's own words (a plug-in's string too) as a note
+            notes.append(n if isinstance(n, Message) else note("diagnose.effect_note", n))
     return model, notes, guessed
 
 
@@ -523,13 +530,17 @@ def compare_model(run: Run, model: Model, *, fixed: Sequence[str] = (),
     white = whiteness(resid, step=noise.decorrelation_lag)
     notes = list(run.notes) + notes
     if noise.lower_bound:
-        notes.append(f"noise floor {noise.note}: a lower bound if the export was filtered"
-                     if noise.method == "diff" else f"noise floor {noise.note}")
+        notes.append(note("diagnose.noise_floor_lower_bound",
+                          f"noise floor {noise.note}: a lower bound if the export was filtered"
+                          if noise.method == "diff" else f"noise floor {noise.note}",
+                          value=noise.sd_nm))
     guessed = [g for g in guessed if g not in fit.free]
     if guessed and at_noise_floor(fit.rms_nm, noise.sd_nm):
-        notes.append("the fit reaches the noise floor, but " + ", ".join(guessed)
-                     + " was guessed: a wrong value is absorbed by the fitted parameters "
-                     "without raising the error, so their values depend on the guess")
+        notes.append(note("diagnose.guessed_at_floor",
+                          "the fit reaches the noise floor, but " + ", ".join(guessed)
+                          + " was guessed: a wrong value is absorbed by the fitted parameters "
+                          "without raising the error, so their values depend on the guess",
+                          value=list(guessed)))
     sig = None
     if signature:
         sig = describe_residual(run, resid, noise, effects=fit.model.effects)

@@ -35,6 +35,7 @@ from isocorrect.io.atomic import stat_or_fail
 from isocorrect.io.session import session_from_frame
 from isocorrect.io.write import file_sha256, read_provenance
 from isocorrect.kinematics import Kinematics
+from isocorrect.messages import note
 from isocorrect.units import DEG
 
 
@@ -185,7 +186,8 @@ def run_from_session(session, *, source: str = "") -> Run:
         cond = np.round(speed) * 1e4 + np.round(level)
     rep = np.asarray(ex["rep"]).astype(float) if "rep" in ex else None
     if rep is None:
-        notes.append("no repetition numbers in the file: each movement counts as one")
+        notes.append(note("diagnose.no_repetition_numbers",
+                          "no repetition numbers in the file: each movement counts as one"))
     return Run(session=session, kin=kin, reading_nm=np.asarray(session.torque_nm, float),
                reference_nm=None if ref is None else np.asarray(ref, float),
                limb_angle_rad=session.limb_angle_rad, direction=direction, motion=motion,

@@ -51,6 +51,7 @@ from isocorrect.effects.base import GEOMETRY_NAMES, Context, Effect, Option, Par
 from isocorrect.errors import ParameterError
 from isocorrect.geometry import Geometry
 from isocorrect.kinematics import Kinematics
+from isocorrect.messages import note
 from isocorrect.units import DEG, G
 
 
@@ -116,9 +117,10 @@ class Gravity(Effect):
 
     def fit_note(self, params):
         com = params["limb_com_m"]
-        return (f"gravity: only m·l_G is identifiable; limb_com_m held at {com:g} m, so "
-                f"limb_mass_kg means m·l_G / {com:g} m (ergometer gravity model: "
-                f"{params['gravity_model']})")
+        return note("diagnose.gravity_identifiable",
+                    f"gravity: only m·l_G is identifiable; limb_com_m held at {com:g} m, so "
+                    f"limb_mass_kg means m·l_G / {com:g} m (ergometer gravity model: "
+                    f"{params['gravity_model']})", value=com)
 
     @staticmethod
     def weight_moment(ctx: Context) -> np.ndarray:
