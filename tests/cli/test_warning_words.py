@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from _cli import run
+from _cli import run, short_run as _short
 from isocorrect.calibrate.estimate import estimate_offset
 from isocorrect.correct import correct_file
 from isocorrect.correct.settings import settings_from_values
@@ -24,17 +24,6 @@ from isocorrect.simulation import SimulationSpec, simulate_session
 
 #: An option, as the command line names one.
 OPTION = re.compile(r"(?<![\w-])--[a-z][a-z0-9-]*")
-
-
-def _short(tmp_path, n=12) -> Path:
-    """A run too short to estimate the sensor noise from (a warning names the noise SD)."""
-    p = tmp_path / "short.csv"
-    t = np.arange(n) / 100.0
-    angle = np.linspace(-90.0, -80.0, n)
-    torque = 50.0 * np.sin(np.linspace(0.2, 3.0, n)) + 2.0
-    p.write_text("time_s,angle_deg,velocity_deg_s,torque_nm\n" + "".join(
-        f"{a:.4f},{b:.4f},60,{c:.4f}\n" for a, b, c in zip(t, angle, torque)))
-    return p
 
 
 def _noise_warning(lines) -> str:

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from _cli import run
+from _cli import run, short_run as _short
 from isocorrect.cli.common import with_options, worded_record
 from isocorrect.errors import ParameterError
 from isocorrect.messages import Message, keywords_in, note, prefixed, problem, records, warning
@@ -101,16 +101,6 @@ def test_json_records_give_the_codes_beside_the_words():
     rec = worded_record({"warnings": [w, "plain"], "notes": [], "other": {"notes": [w]}})
     assert rec["warning_codes"] == ["correct.noise_not_estimated", None]
     assert rec["note_codes"] == [] and rec["other"]["note_codes"] == [w.code]
-
-
-def _short(tmp_path, n=12) -> Path:
-    p = tmp_path / "short.csv"
-    t = np.arange(n) / 100.0
-    angle = np.linspace(-90.0, -80.0, n)
-    torque = 50.0 * np.sin(np.linspace(0.2, 3.0, n)) + 2.0
-    p.write_text("time_s,angle_deg,velocity_deg_s,torque_nm\n" + "".join(
-        f"{a:.4f},{b:.4f},60,{c:.4f}\n" for a, b, c in zip(t, angle, torque)))
-    return p
 
 
 def test_apply_json_gives_documented_codes_in_the_order_of_the_words(tmp_path, capsys):
