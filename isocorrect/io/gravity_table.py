@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect.effects.gravity import table_torque
+from isocorrect.messages import Message, warning
 
 #: A mapping fits when it leaves at most this share of the passive reading's RMS ...
 FIT_RMS_RATIO = 0.7
@@ -75,21 +76,28 @@ class TableEvidence:
             return self.candidates[0]
         return None
 
-    def warnings(self) -> list[str]:
-        """What the user must know (nothing when the rule is confirmed or cannot be checked)."""
+    def warnings(self) -> list[Message]:
+        """What the user must know (nothing when the rule is confirmed or cannot be checked):
+        ``read.gravity_table_other_mapping`` (its value: the mapping that fits) or
+        ``read.gravity_table_fits_none``."""
         if self.verdict == "another mapping fits":
             b = self.best
-            return [f"the gravity table does not fit this file's passive movement as the side "
-                    f"rule maps it ({self.rule}); {b.mapping} fits (passive RMS "
-                    f"{self.rms_raw_nm:.1f} → {b.rms_after_nm:.1f} N·m): check the side "
-                    "stated in the file"]
+            return [warning(
+                "read.gravity_table_other_mapping",
+                f"the gravity table does not fit this file's passive movement as the side "
+                f"rule maps it ({self.rule}); {b.mapping} fits (passive RMS "
+                f"{self.rms_raw_nm:.1f} → {b.rms_after_nm:.1f} N·m): check the side "
+                "stated in the file", value=b.mapping)]
         if self.verdict == "none fits":
             by_rule = next(c for c in self.candidates if c.mapping == self.rule)
-            return [f"the gravity table fits none of this file's passive movement under any "
-                    f"mapping (passive RMS {self.rms_raw_nm:.1f} N·m; removing it as the side "
-                    f"rule maps it gives {by_rule.rms_after_nm:.1f} N·m): the limb may not "
-                    "have been relaxed, or the data may be gravity corrected already; the table "
-                    "is removed as the rule says (`gravity` none keeps the reading as it is)"]
+            return [warning(
+                "read.gravity_table_fits_none",
+                f"the gravity table fits none of this file's passive movement under any "
+                f"mapping (passive RMS {self.rms_raw_nm:.1f} N·m; removing it as the side "
+                f"rule maps it gives {by_rule.rms_after_nm:.1f} N·m): the limb may not "
+                "have been relaxed, or the data may be gravity corrected already; the table "
+                "is removed as the rule says (`gravity` none keeps the reading as it is)",
+                value=self.rms_raw_nm)]
         return []
 
     def to_dict(self) -> dict[str, Any]:

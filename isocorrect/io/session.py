@@ -16,6 +16,7 @@ import numpy as np
 from isocorrect.errors import InputError
 from isocorrect.io.privacy import public_path
 from isocorrect.kinematics import Kinematics
+from isocorrect.messages import Message, warning
 from isocorrect.units import DEG
 
 
@@ -56,8 +57,8 @@ class Session:
     metadata : dict
         Non-personal facts (side, program, speeds, sampling rate...). Never
         names or body data unless the user asked for them.
-    warnings : list of str
-        Things the user should know about the file.
+    warnings : list of Message
+        Things the user should know about the file (:mod:`isocorrect.messages`).
     sha256 : str
         Hash of the input bytes.
     provenance : dict
@@ -125,11 +126,13 @@ class Session:
 #: ``Session.metadata`` key: True when the table had neither a time column nor a sampling
 #: rate and its ``time_s`` is the sample index (an isometric table, :func:`angle_is_held`).
 SAMPLE_INDEX_TIME = "time_from_sample_index"
-#: The words of the one warning such a session carries.
-SAMPLE_INDEX_WARNING = ("no time column and no sampling rate: the isometric table is read "
-                        "sample by sample; time to peak, rate of torque development and the "
-                        "noise's correlation in seconds are left empty (a sampling rate, "
-                        "`fs_hz`, would give them)")
+#: The one warning such a session carries.
+SAMPLE_INDEX_WARNING = warning(
+    "read.time_from_sample_index",
+    "no time column and no sampling rate: the isometric table is read "
+    "sample by sample; time to peak, rate of torque development and the "
+    "noise's correlation in seconds are left empty (a sampling rate, "
+    "`fs_hz`, would give them)")
 #: An arm held still stays within this many degrees of its hold angle.
 HOLD_WIDTH_DEG = 2.0
 #: Share of the samples that must sit at a hold angle (the rest: moves between holds).
@@ -246,7 +249,7 @@ def check_values(s: "Session") -> "Session":
 ANGLE_LIMIT_DEG = 360.0
 
 
-def angle_range_warning(alpha_rad) -> str | None:
+def angle_range_warning(alpha_rad) -> Message | None:
     """A warning when the arm angle cannot be one turn of a dynamometer arm, else None.
 
     An arm turns less than one revolution and its angle in the model frame
@@ -261,7 +264,8 @@ def angle_range_warning(alpha_rad) -> str | None:
 
     Returns
     -------
-    str or None
+    Message or None
+        Code ``read.angle_range``; its value: the angle's (min, max), rad.
     """
     a = np.asarray(alpha_rad, dtype=float)
     a = a[np.isfinite(a)]
@@ -272,9 +276,12 @@ def angle_range_warning(alpha_rad) -> str | None:
         return None
     what = ("more than one turn" if hi - lo > ANGLE_LIMIT_DEG
             else f"beyond ±{ANGLE_LIMIT_DEG:g}°")
-    return (f"the arm angle spans {lo:.0f}…{hi:.0f}° in the model frame, {what}, which no "
-            "dynamometer arm does: is the angle column in another unit (radians, 0.1°)? "
-            "state it with `units` angle=deg or `units` angle=rad, and check `angle_frame`")
+    return warning(
+        "read.angle_range",
+        f"the arm angle spans {lo:.0f}…{hi:.0f}° in the model frame, {what}, which no "
+        "dynamometer arm does: is the angle column in another unit (radians, 0.1°)? "
+        "state it with `units` angle=deg or `units` angle=rad, and check `angle_frame`",
+        value=(float(np.min(a)), float(np.max(a))))
 
 
 def session_from_frame(df, *, source=None, dialect: str = "simulated") -> Session:

@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from isocorrect.messages import Message, warning
+
 #: Where a stated count comes from, in the words of the warning.
 _STATED = (("repetitions_in_name", "the file name"),
            ("termination_repetitions", "the protocol's termination value"),
@@ -50,10 +52,12 @@ def stated_counts(metadata: dict[str, Any]) -> dict[str, int]:
     return out
 
 
-def count_warnings(found: int, what: str, stated: dict[str, int]) -> list[str]:
-    """One warning per stated count that differs from the count found, with both numbers."""
-    return [f"{found} {what} found, but {source} states {count}: check the movements "
-            "(per-sample phases) before using the per-repetition outcomes"
+def count_warnings(found: int, what: str, stated: dict[str, int]) -> list[Message]:
+    """One warning per stated count that differs from the count found, with both numbers
+    (code ``segment.count_differs``, its value the count found)."""
+    return [warning("segment.count_differs",
+                    f"{found} {what} found, but {source} states {count}: check the movements "
+                    "(per-sample phases) before using the per-repetition outcomes", value=found)
             for source, count in stated.items() if count != found]
 
 
@@ -97,7 +101,7 @@ def largest_torque_check(t: np.ndarray, c: np.ndarray, movement: np.ndarray,
 
 def cross_checks(t: np.ndarray, c: np.ndarray, movement: np.ndarray, found: int, what: str,
                  metadata: dict[str, Any], noise_nm: float = 0.0
-                 ) -> tuple[dict[str, Any], list[str]]:
+                 ) -> tuple[dict[str, Any], list[Message]]:
     """The cross-checks and their warnings.
 
     Parameters
@@ -115,14 +119,16 @@ def cross_checks(t: np.ndarray, c: np.ndarray, movement: np.ndarray, found: int,
 
     Returns
     -------
-    (checks, warnings) : dict, list of str
+    (checks, warnings) : dict, list of Message
     """
     stated = stated_counts(metadata)
     warnings = count_warnings(found, what, stated)
     big = largest_torque_check(t, c, movement, noise_nm)
     if big["outside"]:
-        warnings.append(
+        warnings.append(warning(
+            "segment.largest_torque_outside",
             f"the largest |torque| ({big['largest_nm']:.1f} N·m at {big['largest_time_s']:.2f} s)"
             f" lies outside every scored movement (largest inside: "
-            f"{big['largest_in_movements_nm']:.1f} N·m): check the movements around that time")
+            f"{big['largest_in_movements_nm']:.1f} N·m): check the movements around that time",
+            value=big["largest_nm"]))
     return {"found": found, "counted": what, "stated": stated, **big}, warnings

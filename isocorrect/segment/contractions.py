@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from isocorrect.messages import note, warning
 from isocorrect.segment.arrays import label, label_median, moving_average, runs
 from isocorrect.segment.result import (ISO_ACTIVE_FRACTION, ISO_MIN_S, ISO_PLATEAU_FACTOR,
                                        ISO_SEPARATION_S, ISO_VALLEY_FRACTION, ISO_WARN_S,
@@ -269,13 +270,15 @@ def separate_from_sweeps(t: np.ndarray, abs_c: np.ndarray, s2: np.ndarray, e2: n
         long_drop &= markers_rep[(s2 + e2) // 2] > 0
     n_near = int(np.sum(dropped & ~long_drop))
     if n_near:
-        notes.append(f"{n_near} still stretch(es) with torque next to a reversal not counted "
-                     "as isometric contractions")
+        notes.append(note("segment.reversal_torque_not_iso",
+                          f"{n_near} still stretch(es) with torque next to a reversal not "
+                          "counted as isometric contractions", value=n_near))
     if np.any(long_drop):
         dur = (e2 - s2)[long_drop] * dt
-        warnings.append(
+        warnings.append(warning(
+            "segment.holds_left_out",
             f"{int(long_drop.sum())} still stretch(es) with torque of "
             f"{float(dur.min()):.1f}–{float(dur.max()):.1f} s (isometric holds?) within "
             f"{ISO_SEPARATION_S:g} s of a movement left out: taken as torque kept at a "
-            "reversal; check the per-sample phases")
+            "reversal; check the per-sample phases", value=int(long_drop.sum())))
     return sep | held

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from isocorrect.messages import Message, note
 from isocorrect.segment.arrays import label, majority_phases, segment_max
 from isocorrect.segment.checks import cross_checks
 from isocorrect.segment.contractions import (separate_from_sweeps, still_contractions,
@@ -110,14 +111,17 @@ def _phase_codes(c, active, iso_sample, sw: Sweeps, mv: Movements, movement: np.
         code[in_passive & ((code == _P["con"]) | (code == _P["ecc"]))] = _P["passive"]
         n_weak = int(np.sum(passive_m & mv.weak & (mv.mode != "passive")))
         if n_weak:
-            notes.append(f"{n_weak} movement(s) with torque below {PASSIVE_FRACTION:.0%} of the "
-                         "file's largest taken as passive (no contraction; out of the ratios)")
+            notes.append(note("segment.weak_as_passive",
+                              f"{n_weak} movement(s) with torque below {PASSIVE_FRACTION:.0%} "
+                              "of the file's largest taken as passive (no contraction; out of "
+                              "the ratios)", value=n_weak))
     n_ret = int(np.sum(sw.is_return))
     if n_ret:
-        notes.append(f"{n_ret} return movement(s) faster than the programmed speed "
-                     f"(median {float(np.median(sw.measured_dps[sw.is_return])):.0f} °/s "
-                     f"against {float(np.median(sw.programmed_dps[sw.is_return])):.0f} °/s) "
-                     "left out of the outcomes (phase 'return')")
+        notes.append(note("segment.returns_left_out",
+                          f"{n_ret} return movement(s) faster than the programmed speed "
+                          f"(median {float(np.median(sw.measured_dps[sw.is_return])):.0f} °/s "
+                          f"against {float(np.median(sw.programmed_dps[sw.is_return])):.0f} "
+                          "°/s) left out of the outcomes (phase 'return')", value=n_ret))
     return code
 
 
@@ -182,8 +186,8 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     n, dt = c.size, _interval(t)
     a_thr = max(0.5, 5.0 * noise_nm, 0.05 * (float(np.percentile(np.abs(c), 99)) if n else 0.0))
     active = np.abs(c) > a_thr
-    notes: list[str] = []
-    warns: list[str] = []
+    notes: list[Message] = []
+    warns: list[Message] = []
     sw = sweeps(t, vel_dps, extra, metadata)
     markers = marker_array(extra, n)
     mv, iso_sample = _movements(t, c, active, sw, markers, noise_nm, notes, warns)
@@ -215,6 +219,6 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
                         programmed_speed_dps=mv.programmed_dps.astype(float),
                         mode=np.asarray(mv.mode, dtype=str),
                         movement_phase=majority_phases(phase_arr, movement, mv.size),
-                        n_returns=int(np.sum(sw.is_return)), warnings=warns + check_warns,
+                        n_returns=int(np.sum(sw.is_return)), warnings=[*warns, *check_warns],
                         sample_interval_s=dt if (n > 1 and math.isfinite(dt)) else 0.0,
                         checks=checks)

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from isocorrect.messages import note
 from isocorrect.segment.arrays import as_int_array, mode_positive
 
 
@@ -114,21 +115,26 @@ def by_markers(mv: Movements, markers, metadata: dict[str, Any], notes: list[str
         m_rep[i] = mode_positive(rep_mark[mv.start[i]:mv.stop[i]])
     keep = m_rep > 0
     if np.any(~keep):
-        notes.append(f"{int((~keep).sum())} movement(s) outside the file's repetition "
-                     "markers left out (positioning before the test)")
+        notes.append(note("segment.outside_markers",
+                          f"{int((~keep).sum())} movement(s) outside the file's repetition "
+                          "markers left out (positioning before the test)",
+                          value=int((~keep).sum())))
     if mov_mark is not None and mv.size:
         mi = mov_mark[mid]
         limit = _marker_limit(metadata, np.unique(mov_mark[mov_mark >= 0]))
         if limit is not None:
             after = keep & (mi >= limit)
             if np.any(after):
-                notes.append(f"{int(after.sum())} movement(s) after the last complete "
-                             "repetition left out (the return to the end position)")
+                notes.append(note("segment.after_last_repetition",
+                                  f"{int(after.sum())} movement(s) after the last complete "
+                                  "repetition left out (the return to the end position)",
+                                  value=int(after.sum())))
             keep &= ~after
         extra_mv = _longest_per_marker(mv, keep, mi)  # one dynamic movement per marker
         if np.any(extra_mv):
-            notes.append(f"{int(extra_mv.sum())} short sweep(s) inside a marked movement "
-                         "left out")
+            notes.append(note("segment.short_sweeps_left_out",
+                              f"{int(extra_mv.sum())} short sweep(s) inside a marked movement "
+                              "left out", value=int(extra_mv.sum())))
         keep &= ~extra_mv
     return mv.take(keep), m_rep[keep]
 

@@ -19,6 +19,7 @@ from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.inputs import FIRST_BLOCK, NOT_TEXT as _NOT_TEXT, read_regular
 from isocorrect.io.session import SAMPLE_INDEX_TIME, Session, angle_range_warning
+from isocorrect.messages import Message, warning
 from isocorrect.signal.derivative import derivative
 from isocorrect.units import DEG, canonical
 
@@ -375,8 +376,10 @@ def auxiliary_column(table: Table, j: int, name: str, warnings: list[str]) -> np
         v = _to_float(c, table.decimal_comma)
         if c and (v is None or not np.isfinite(v)):
             break
-    warnings.append(f"column {colname!r} ignored: it holds a cell that is not a number "
-                    f"(line {int(table.line_no[i])}); the samples are read without it")
+    warnings.append(warning("read.column_ignored",
+                            f"column {colname!r} ignored: it holds a cell that is not a number "
+                            f"(line {int(table.line_no[i])}); the samples are read without it",
+                            value=colname))
     return None
 
 
@@ -434,7 +437,7 @@ def parse_unit_override(units: dict | None) -> dict[str, str]:
 
 
 def unit_override_warning(role: str, column: str, written: str | None,
-                          given: str) -> str | None:
+                          given: str) -> Message | None:
     """A warning when ``--unit ROLE=UNIT`` contradicts the unit written in the column's
     header (``angle_deg`` read as rad, ``torque_nm`` as ft-lb...), else None.
 
@@ -448,30 +451,41 @@ def unit_override_warning(role: str, column: str, written: str | None,
         Canonical unit the header states (None: it states none).
     given : str
         Canonical unit of the override.
+
+    Returns
+    -------
+    Message or None
+        Code ``read.unit_overridden``; its value: the unit given (``rad``, ``ft·lbf``).
     """
     if written is None or written == given:
         return None
-    return (f"`units` {role}={UNIT_LABEL.get(given, given)} overrides the unit written in the "
-            f"header of {column!r} ({UNIT_LABEL.get(written, written)}): the column is read "
-            f"as {UNIT_LABEL.get(given, given)}; drop `units` {role} if the header is right")
+    label = UNIT_LABEL.get(given, given)
+    return warning(
+        "read.unit_overridden",
+        f"`units` {role}={label} overrides the unit written in the "
+        f"header of {column!r} ({UNIT_LABEL.get(written, written)}): the column is read "
+        f"as {label}; drop `units` {role} if the header is right", value=label)
 
 
-def frame_override_warning(frame, file_frame) -> str | None:
+def frame_override_warning(frame, file_frame) -> Message | None:
     """A warning when the angle frame given replaces the one the file itself states.
 
     ``file_frame`` is the frame the reader took from the file (e.g. a CON-TREX
     pattern naming the knee: ``contrex-knee``), not one it assumed; None when
     the file states none. Frames with the same sign and zero map angles alike
-    and give no warning.
+    and give no warning. The warning's code: ``read.frame_overridden``, its value the
+    name of the frame given.
     """
     if file_frame is None:
         return None
     ff = get_frame(file_frame)
     if ff.sign == frame.sign and ff.zero_deg == frame.zero_deg:
         return None
-    return (f"`angle_frame` {frame.name} ({frame.formula()}) replaces the file's own frame "
-            f"{ff.name} ({ff.formula()}): angles, velocities and torques are mapped by the "
-            f"frame given; drop `angle_frame` to use the file's")
+    return warning(
+        "read.frame_overridden",
+        f"`angle_frame` {frame.name} ({frame.formula()}) replaces the file's own frame "
+        f"{ff.name} ({ff.formula()}): angles, velocities and torques are mapped by the "
+        f"frame given; drop `angle_frame` to use the file's", value=frame.name)
 
 
 def check_roles(columns: dict | None) -> dict[str, str]:
@@ -532,8 +546,9 @@ def assemble(*, raw: RawInput, dialect: str, time_s, angle_file_deg, torque_file
             warnings.append(w)
     if velocity_file_deg_s is None:
         alpha_dot = derivative(alpha, t) if t.size >= 2 else np.zeros_like(alpha)
-        warnings.append("no velocity column: velocity derived from the angle "
-                        "(Savitzky–Golay derivative)")
+        warnings.append(warning("read.velocity_derived",
+                                "no velocity column: velocity derived from the angle "
+                                "(Savitzky–Golay derivative)"))
     else:
         alpha_dot = frame.rate_to_model(velocity_file_deg_s) * DEG
     torque = frame.rate_to_model(torque_file_nm)

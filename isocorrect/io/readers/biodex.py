@@ -31,9 +31,13 @@ from isocorrect.signal.derivative import derivative
 from isocorrect.io.readers._common import (
     RawInput, assemble, check_row_lengths, check_time, column_values, split_table,
 )
+from isocorrect.messages import warning
 from isocorrect.units import FT_LBF_TO_NM, to_si
 
-NOT_VERIFIED = "Biodex reader: not verified against a real export (layout from documentation)"
+NOT_VERIFIED = warning(
+    "read.not_verified",
+    "Biodex reader: not verified against a real export (layout from documentation)",
+    value="biodex")
 
 _HDR = re.compile(r"^\s*set\s+rep\s+msec\s+torque\s+position\s+pos_anat\s+velocity\b", re.I)
 
@@ -60,7 +64,9 @@ def read_biodex(raw: RawInput, text: str, *, columns=None, units=None, angle_fra
     if units and "torque" in units:
         tq = to_si(v["torque"], units["torque"])
     elif not ft:
-        warnings.append("Biodex: torque unit not stated in the header; taken as N·m")
+        warnings.append(warning("read.unit_assumed",
+                                "Biodex: torque unit not stated in the header; taken as N·m",
+                                value="N·m"))
     pos, vel = v["pos_anat"], v["velocity"]
     dpos = derivative(pos, t)
     moving = np.abs(vel) > 1.0
@@ -70,8 +76,10 @@ def read_biodex(raw: RawInput, text: str, *, columns=None, units=None, angle_fra
             frame = get_frame("knee")
         else:
             frame = get_frame("model")
-            warnings.append("Biodex: the joint is not named in the header; POS_ANAT read in the "
-                            "model frame (use `angle_frame`)")
+            warnings.append(warning("read.frame_assumed",
+                                    "Biodex: the joint is not named in the header; POS_ANAT "
+                                    "read in the model frame (use `angle_frame`)",
+                                    value="model"))
     else:
         frame = get_frame(angle_frame)
     md = {"vendor": "Biodex", "verified": False,

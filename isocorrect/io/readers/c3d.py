@@ -28,6 +28,7 @@ import numpy as np
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import RawInput, assemble
+from isocorrect.messages import warning
 from isocorrect.units import DEG, to_si
 
 #: The magic of a C3D file: byte 1 is 0x50 (the header's key); byte 0 points at the
@@ -286,8 +287,9 @@ def _marker_beta(c3d, cmap: C3DMap, t_analog: np.ndarray, name: str, warnings: l
         raise InputError(f"markers {cmap.proximal!r}/{cmap.distal!r} are missing in every frame",
                          path=name)
     if (~ok).sum():
-        warnings.append(f"limb markers missing in {(~ok).sum()} of {ok.size} frames: β "
-                        "interpolated over the gaps")
+        warnings.append(warning("read.markers_missing",
+                                f"limb markers missing in {(~ok).sum()} of {ok.size} frames: β "
+                                "interpolated over the gaps", value=int((~ok).sum())))
     return np.interp(t_analog, t_pts[ok], beta[ok])
 
 
@@ -347,8 +349,9 @@ def read_c3d(raw: RawInput, *, c3d_map: C3DMap | None = None, columns=None, unit
         used[role] = labels[i]
     frame_spec = angle_frame or cmap.angle_frame
     if frame_spec is None:
-        warnings.append("C3D: no angle frame in the channel map: the angle read in the model "
-                        "frame (give angle_frame, docs/c3d.md)")
+        warnings.append(warning("read.frame_assumed",
+                                "C3D: no angle frame in the channel map: the angle read in the "
+                                "model frame (give angle_frame, docs/c3d.md)", value="model"))
     frame = get_frame(frame_spec or "model")
     md = {"vendor": "C3D (motion capture)", "analog_rate_hz": rate, "channel_map": cmap.source,
           "channels": used, "software": " ".join(str(x) for x in (_param(

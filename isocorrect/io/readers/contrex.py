@@ -58,6 +58,7 @@ from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import RawInput, assemble, cell_shape, check_time
 from isocorrect.io.session import RATE_RANGE_HZ
+from isocorrect.messages import warning
 
 
 def _num(text: str) -> float | None:
@@ -308,7 +309,9 @@ def _gravity_table(sections, zero, frame, side_name, md: dict, warnings: list[st
             f"the machine's per-degree passive weighing mapped as {rule} (the {side_name or 'right'}"
             "-side rule; checked against the file's passive segments where it has any)")
     elif len(table_vals) not in (0, 360):
-        warnings.append(f"gravity table has {len(table_vals)} values, not 360: ignored")
+        warnings.append(warning("read.gravity_table_ignored",
+                                f"gravity table has {len(table_vals)} values, not 360: ignored",
+                                value=len(table_vals)))
     return gravity_table, candidates
 
 
@@ -347,8 +350,10 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
     invalid = ~valid_positions(angle, name)
     if invalid.any():
         keep = ~invalid
-        warnings.append(f"dropped {int(invalid.sum())} samples whose angle ({angle[invalid][0]:g}°) "
-                        f"is not a valid arm position (before the position was read)")
+        warnings.append(warning("read.samples_dropped",
+                                f"dropped {int(invalid.sum())} samples whose angle "
+                                f"({angle[invalid][0]:g}°) is not a valid arm position (before "
+                                f"the position was read)", value=int(invalid.sum())))
         torque, speed, angle, index, lines = (x[keep] for x in (torque, speed, angle, index,
                                                                  lines))
     t = index / fs
@@ -363,8 +368,10 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
     if angle_frame is None:
         frame = get_frame("contrex-knee")
         if not names_knee:
-            warnings.append("the pattern does not name the knee: the angle column is read in "
-                            "the CON-TREX knee convention (α = angle); use `angle_frame`")
+            warnings.append(warning("read.frame_assumed",
+                                    "the pattern does not name the knee: the angle column is "
+                                    "read in the CON-TREX knee convention (α = angle); use "
+                                    "`angle_frame`", value="contrex-knee"))
     else:
         frame = get_frame(angle_frame)
 
@@ -376,8 +383,10 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
         md["personal"] = {k: " ".join(v) for _, k, v in sections.get("session", [])}
     ignored = [f"`columns` {r}" for r in (columns or {})] + [f"`units` {r}" for r in (units or {})]
     if ignored:
-        warnings.append(f"{', '.join(ignored)} not used: a CON-TREX file's columns (torque, "
-                        "speed, angle) and units (N·m, °/s, °) are fixed by its format")
+        warnings.append(warning("read.options_ignored",
+                                f"{', '.join(ignored)} not used: a CON-TREX file's columns "
+                                "(torque, speed, angle) and units (N·m, °/s, °) are fixed by "
+                                "its format"))
     return assemble(
         raw=raw, dialect="contrex-ctm", time_s=t, angle_file_deg=angle,
         torque_file_nm=torque, frame=frame, velocity_file_deg_s=speed,

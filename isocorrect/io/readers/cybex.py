@@ -62,8 +62,9 @@ from isocorrect.io.readers._common import (
     direction_from_speed, split_table, unit_override_warning,
 )
 from isocorrect.io.readers.headers import unit_from_name
+from isocorrect.messages import warning
 from isocorrect.signal.derivative import derivative
-from isocorrect.units import TO_SI, canonical
+from isocorrect.units import DEG, TO_SI, canonical
 
 
 def _from_file_name(stem: str, include_personal: bool) -> dict:
@@ -128,8 +129,10 @@ def _programmed_speed(md: dict, vel_dps: np.ndarray, dynamic: bool, warnings: li
         return None
     share = float(np.mean(np.abs(speed[moving] - v) <= 0.1 * v))
     if share < 0.25:
-        warnings.append(f"the file name gives {v:g} °/s but only {share:.0%} of the moving "
-                        "samples run at that speed: not taken as the programmed speed")
+        warnings.append(warning("read.name_speed_not_taken",
+                                f"the file name gives {v:g} °/s but only {share:.0%} of the "
+                                "moving samples run at that speed: not taken as the programmed "
+                                "speed", value=float(v) * DEG))
         return None
     return float(v)
 
@@ -204,21 +207,24 @@ def _frame_and_torque(angle_frame, torque_abs, direction, known: bool,
     of motion when it is known, else positive in the model frame (said in ``warnings``)."""
     if angle_frame is None:
         frame = get_frame("knee")
-        warnings.append("the export does not name the joint: position read as knee flexion "
-                        "(angle frame 'knee', α = −position); use `angle_frame` for another "
-                        "joint")
+        warnings.append(warning("read.frame_assumed",
+                                "the export does not name the joint: position read as knee "
+                                "flexion (angle frame 'knee', α = −position); use "
+                                "`angle_frame` for another joint", value="knee"))
     else:
         frame = get_frame(angle_frame)
     # one line per cause: an isometric file has no motion to take a sign from
     if known:
         torque_file = torque_abs * direction
-        warnings.append("Cybex torque is unsigned: its sign is taken from the direction of "
-                        "motion, which is right for concentric work only")
+        warnings.append(warning("read.torque_sign_from_motion",
+                                "Cybex torque is unsigned: its sign is taken from the direction "
+                                "of motion, which is right for concentric work only"))
     else:
         torque_file = torque_abs * frame.sign  # positive in the model frame
-        warnings.append("Cybex torque is unsigned and its direction unknown: the arm does not "
-                        "move (isometric); torque taken as positive in the model frame (knee "
-                        "extension for 'knee')")
+        warnings.append(warning("read.torque_sign_assumed",
+                                "Cybex torque is unsigned and its direction unknown: the arm "
+                                "does not move (isometric); torque taken as positive in the "
+                                "model frame (knee extension for 'knee')"))
     return frame, torque_file
 
 
@@ -244,8 +250,9 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
     js = _column(low, "status", name, required=False)
     status = None if js is None else auxiliary_column(table, js, name, warnings)
     if js is None:
-        warnings.append("no Status column: the export's end-of-file row is recognised by its "
-                        "zero position, torque and speed")
+        warnings.append(warning("read.no_status_column",
+                                "no Status column: the export's end-of-file row is recognised "
+                                "by its zero position, torque and speed"))
     # drop the final all-zero row (status 0): it is the end-of-file marker, not a sample
     if table.rows and _end_row(table.rows[-1], status, (jp, jq, jv)):
         keep = np.arange(len(table.rows) - 1)

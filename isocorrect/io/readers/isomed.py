@@ -33,8 +33,12 @@ import numpy as np
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import RawInput, assemble, cell_shape, check_finite, check_time
+from isocorrect.messages import warning
 
-NOT_VERIFIED = "IsoMed reader: not verified against a real export (layout from documentation)"
+NOT_VERIFIED = warning(
+    "read.not_verified",
+    "IsoMed reader: not verified against a real export (layout from documentation)",
+    value="isomed")
 
 LAYOUT = {"time": 1, "angle": 2, "torque": 3, "velocity": 4, "phase": 5}
 

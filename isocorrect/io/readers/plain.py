@@ -43,11 +43,12 @@ from isocorrect.io.readers._common import (
 from isocorrect.io.readers.headers import find_column, guess_role, unit_from_name
 from isocorrect.io.session import SAMPLE_INDEX_TIME, SAMPLE_INDEX_WARNING, angle_is_held
 from isocorrect.io.write import PROVENANCE_PREFIX, parse_provenance, sidecar_path
+from isocorrect.messages import Message, warning
 from isocorrect.units import DEG, TO_SI
 
 
 def assign_roles(header: list[str], columns: dict | None, units: dict | None,
-                 name: str) -> tuple[dict[str, int], dict[str, str], list[str]]:
+                 name: str) -> tuple[dict[str, int], dict[str, str], list[Message]]:
     """Roles → column index and canonical unit, from names, overrides and defaults.
 
     Returns
@@ -64,7 +65,7 @@ def assign_roles(header: list[str], columns: dict | None, units: dict | None,
     over_units = parse_unit_override(units)
     index: dict[str, int] = {}
     unit: dict[str, str] = {}
-    warnings: list[str] = []
+    warnings: list[Message] = []
     for role, col in over_cols.items():
         index[role] = find_column(header, col, role, name)
     taken = set(index.values())
@@ -100,8 +101,10 @@ def assign_roles(header: list[str], columns: dict | None, units: dict | None,
                 u = "ms"
             else:
                 u = DEFAULT_UNITS[role]
-                warnings.append(f"no unit in the header of {header[j]!r}: {role} taken as "
-                                f"{UNIT_LABEL[u]} (override with `units` {role}=UNIT)")
+                warnings.append(warning("read.unit_assumed",
+                                        f"no unit in the header of {header[j]!r}: {role} "
+                                        f"taken as {UNIT_LABEL[u]} (override with `units` "
+                                        f"{role}=UNIT)", value=UNIT_LABEL[u]))
         unit[role] = u
     return index, unit, warnings
 
@@ -143,7 +146,7 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
     """
     name = raw.name
     index, unit, warn = assign_roles(header, columns, units, name)
-    warnings = list(warnings or []) + warn
+    warnings = [*(warnings or []), *warn]
     if "torque" not in index:
         raise InputError(f"no torque column found (columns: {', '.join(header)}); name it "
                          f"with `columns` torque=NAME", path=name, param="columns")
@@ -156,7 +159,9 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
         check_time(t, name, line_no, index["time"] + 1)
     elif fs_hz:
         t = np.arange(n) / float(fs_hz)
-        warnings.append(f"no time column: time built from the sampling rate {fs_hz:g} Hz")
+        warnings.append(warning("read.time_from_rate",
+                                f"no time column: time built from the sampling rate {fs_hz:g} Hz",
+                                value=float(fs_hz)))
     elif angle_is_held(vals["angle"], vals.get("velocity")):
         t = np.arange(n, dtype=float)  # sample indices: nothing in seconds is taken from them
         warnings.append(SAMPLE_INDEX_WARNING)
@@ -168,9 +173,10 @@ def build_from_columns(raw: RawInput, header: list[str], get, *, n: int, columns
                          param="fs_hz")
     if unit["angle"] == "deg" and radians_suspect(vals["angle"]):
         lo, hi = float(np.min(vals["angle"])), float(np.max(vals["angle"]))
-        warnings.append(f"the angle column {header[index['angle']]!r} is read as degrees but "
-                        f"spans only {lo:.3g}..{hi:.3g}: is it in radians? "
-                        f"(`units` angle=rad)")
+        warnings.append(warning("read.angle_radians_suspected",
+                                f"the angle column {header[index['angle']]!r} is read as "
+                                f"degrees but spans only {lo:.3g}..{hi:.3g}: is it in radians? "
+                                f"(`units` angle=rad)", value=header[index["angle"]]))
     # a table isocorrect wrote states its frame: the model frame
     file_frame = "model" if (provenance or {}).get("tool") == "isocorrect" else None
     frame = get_frame(angle_frame, default=file_frame or default_frame or "model")
