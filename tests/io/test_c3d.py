@@ -137,6 +137,8 @@ def test_marker_gaps_are_interpolated_and_said(tmp_path):
     write_c3d(path, beta, gaps=[50, 51, 52])
     s = read_session(path, c3d_map=MAP)
     assert any("missing in 3 of 200 frames" in w for w in s.warnings)
+    (m,) = [w for w in s.warnings if w.code == "read.markers_missing"]
+    assert m.kind == "warning" and m.value == 3
     np.testing.assert_allclose(s.limb_angle_rad / np.pi * 180, np.interp(s.time_s, t, beta),
                                atol=0.01)
 

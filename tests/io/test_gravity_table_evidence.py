@@ -37,6 +37,10 @@ def test_the_mapping_that_made_the_reading_is_found(side, zero, truth):
     assert ev.best is not None and ev.best.mapping == true_label
     assert ev.verdict == ("rule confirmed" if truth == "rule" else "another mapping fits")
     assert bool(ev.warnings()) == (truth != "rule")
+    for w in ev.warnings():  # the mapping that fits, named in the words and as the value
+        assert (w.kind, w.code, w.value) == ("warning", "read.gravity_table_other_mapping",
+                                             true_label)
+        assert f"; {true_label} fits" in w
 
 
 def test_a_corrected_or_active_reading_fits_no_mapping():
@@ -49,6 +53,8 @@ def test_a_corrected_or_active_reading_fits_no_mapping():
         ev = check_table(alpha, reading, np.ones(alpha.size, bool), cands, RIGHT_RULE)
         assert ev.verdict == "none fits"
         assert "none of this file's passive movement" in ev.warnings()[0]
+        assert ev.warnings()[0].code == "read.gravity_table_fits_none"
+        assert ev.warnings()[0].value == ev.rms_raw_nm
 
 
 def test_too_little_passive_movement_gives_no_verdict():
