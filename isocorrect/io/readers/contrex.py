@@ -315,6 +315,21 @@ def _gravity_table(sections, zero, frame, side_name, md: dict, warnings: list[st
     return gravity_table, candidates
 
 
+def _frame(angle_frame, md: dict, warnings: list):
+    """The angle frame (``angle_frame``, else the CON-TREX knee convention, with a warning
+    when the pattern does not name the knee) and whether the pattern names the knee."""
+    pattern = (md.get("pattern", "") + " " + md.get("protocol_name", "")).lower()
+    names_knee = any(w in pattern for w in ("polv", "knee", "knie"))
+    if angle_frame is not None:
+        return get_frame(angle_frame), names_knee
+    if not names_knee:
+        warnings.append(warning("read.frame_assumed",
+                                "the pattern does not name the knee: the angle column is "
+                                "read in the CON-TREX knee convention (α = angle); use "
+                                "`angle_frame`", value="contrex-knee"))
+    return get_frame("contrex-knee"), names_knee
+
+
 def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
              include_personal=False):
     """Read a CON-TREX MJ .CTM file (see the module docstring).
@@ -363,18 +378,7 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
 
     extra = _markers(sections, index, md, name)
 
-    pattern = (md.get("pattern", "") + " " + md.get("protocol_name", "")).lower()
-    names_knee = any(w in pattern for w in ("polv", "knee", "knie"))
-    if angle_frame is None:
-        frame = get_frame("contrex-knee")
-        if not names_knee:
-            warnings.append(warning("read.frame_assumed",
-                                    "the pattern does not name the knee: the angle column is "
-                                    "read in the CON-TREX knee convention (α = angle); use "
-                                    "`angle_frame`", value="contrex-knee"))
-    else:
-        frame = get_frame(angle_frame)
-
+    frame, names_knee = _frame(angle_frame, md, warnings)
     gravity_table, candidates = _gravity_table(sections, zero, frame, side_name, md,
                                                warnings)
     pnames = (_get(sections, "measurement", "parameter names") or []) + ["", "", ""]
