@@ -81,7 +81,8 @@ class Segmentation:
         (0 for isometric contractions).
     method : str
         ``file markers`` or ``velocity and torque``.
-    notes : list of str
+    notes : list of Message
+        What was left out or taken as passive, as notes (:mod:`isocorrect.messages`).
     motion : ndarray of int
         Direction of the MOTION per movement: +1 ccw, −1 cw, 0 still (isometric).
     measured_speed_dps : ndarray
@@ -96,8 +97,9 @@ class Segmentation:
         (``passive`` if none).
     n_returns : int
         Sweeps taken as returns (left out).
-    warnings : list of str
-        What the user must check (isometric holds left out).
+    warnings : list of Message
+        What the user must check (isometric holds left out, counts that differ from the
+        file's), as warnings (:mod:`isocorrect.messages`).
     sample_interval_s : float
         Median sample interval (0: not known); with ``measured_speed_dps`` it
         gives the arc each sample spans (:func:`peak_widths`).
