@@ -58,6 +58,7 @@ from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers._common import RawInput, assemble, cell_shape, check_time
 from isocorrect.io.session import RATE_RANGE_HZ
+from isocorrect.messages import warning
 
 
 def _num(text: str) -> float | None:
@@ -308,8 +309,25 @@ def _gravity_table(sections, zero, frame, side_name, md: dict, warnings: list[st
             f"the machine's per-degree passive weighing mapped as {rule} (the {side_name or 'right'}"
             "-side rule; checked against the file's passive segments where it has any)")
     elif len(table_vals) not in (0, 360):
-        warnings.append(f"gravity table has {len(table_vals)} values, not 360: ignored")
+        warnings.append(warning("read.gravity_table_ignored",
+                                f"gravity table has {len(table_vals)} values, not 360: ignored",
+                                value=len(table_vals)))
     return gravity_table, candidates
+
+
+def _frame(angle_frame, md: dict, warnings: list):
+    """The angle frame (``angle_frame``, else the CON-TREX knee convention, with a warning
+    when the pattern does not name the knee) and whether the pattern names the knee."""
+    pattern = (md.get("pattern", "") + " " + md.get("protocol_name", "")).lower()
+    names_knee = any(w in pattern for w in ("polv", "knee", "knie"))
+    if angle_frame is not None:
+        return get_frame(angle_frame), names_knee
+    if not names_knee:
+        warnings.append(warning("read.frame_assumed",
+                                "the pattern does not name the knee: the angle column is "
+                                "read in the CON-TREX knee convention (α = angle); use "
+                                "`angle_frame`", value="contrex-knee"))
+    return get_frame("contrex-knee"), names_knee
 
 
 def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=None,
@@ -347,8 +365,10 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
     invalid = ~valid_positions(angle, name)
     if invalid.any():
         keep = ~invalid
-        warnings.append(f"dropped {int(invalid.sum())} samples whose angle ({angle[invalid][0]:g}°) "
-                        f"is not a valid arm position (before the position was read)")
+        warnings.append(warning("read.samples_dropped",
+                                f"dropped {int(invalid.sum())} samples whose angle "
+                                f"({angle[invalid][0]:g}°) is not a valid arm position (before "
+                                f"the position was read)", value=int(invalid.sum())))
         torque, speed, angle, index, lines = (x[keep] for x in (torque, speed, angle, index,
                                                                  lines))
     t = index / fs
@@ -358,16 +378,7 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
 
     extra = _markers(sections, index, md, name)
 
-    pattern = (md.get("pattern", "") + " " + md.get("protocol_name", "")).lower()
-    names_knee = any(w in pattern for w in ("polv", "knee", "knie"))
-    if angle_frame is None:
-        frame = get_frame("contrex-knee")
-        if not names_knee:
-            warnings.append("the pattern does not name the knee: the angle column is read in "
-                            "the CON-TREX knee convention (α = angle); use `angle_frame`")
-    else:
-        frame = get_frame(angle_frame)
-
+    frame, names_knee = _frame(angle_frame, md, warnings)
     gravity_table, candidates = _gravity_table(sections, zero, frame, side_name, md,
                                                warnings)
     pnames = (_get(sections, "measurement", "parameter names") or []) + ["", "", ""]
@@ -376,8 +387,10 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
         md["personal"] = {k: " ".join(v) for _, k, v in sections.get("session", [])}
     ignored = [f"`columns` {r}" for r in (columns or {})] + [f"`units` {r}" for r in (units or {})]
     if ignored:
-        warnings.append(f"{', '.join(ignored)} not used: a CON-TREX file's columns (torque, "
-                        "speed, angle) and units (N·m, °/s, °) are fixed by its format")
+        warnings.append(warning("read.options_ignored",
+                                f"{', '.join(ignored)} not used: a CON-TREX file's columns "
+                                "(torque, speed, angle) and units (N·m, °/s, °) are fixed by "
+                                "its format"))
     return assemble(
         raw=raw, dialect="contrex-ctm", time_s=t, angle_file_deg=angle,
         torque_file_nm=torque, frame=frame, velocity_file_deg_s=speed,
