@@ -394,6 +394,7 @@ def test_every_message_code_is_documented():
     assert codes, "the walk found no message"
     assert [c for c in codes if not CODE.match(c)] == []
     doc = (PACKAGE.parent / "docs" / "messages.md").read_text(encoding="utf-8")
+    doc = doc.split("## Codes")[1]
     listed = re.findall(r"^\| `([a-z0-9_.]+)` \|", doc, flags=re.M)
     assert len(listed) == len(set(listed)), "a code is listed twice"
     assert sorted(set(codes) - set(listed)) == [], "used but not in docs/messages.md"

@@ -20,7 +20,7 @@ DOCS = Path(__file__).resolve().parents[2] / "docs" / "messages.md"
 
 def _documented() -> dict[str, str]:
     return dict(re.findall(r"^\| `([a-z0-9_.]+)` \| (\w+) \|",
-                           DOCS.read_text(encoding="utf-8"), flags=re.M))
+                           DOCS.read_text(encoding="utf-8").split("## Codes")[1], flags=re.M))
 
 
 def _table(path: Path, t, angle, torque, velocity=None) -> Path:

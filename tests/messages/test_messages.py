@@ -24,7 +24,7 @@ DOCS = Path(__file__).resolve().parents[2] / "docs" / "messages.md"
 
 def documented_codes() -> dict[str, str]:
     """Code → kind, as docs/messages.md lists them."""
-    rows = re.findall(r"^\| `([a-z0-9_.]+)` \| (\w+) \|", DOCS.read_text(encoding="utf-8"),
+    rows = re.findall(r"^\| `([a-z0-9_.]+)` \| (\w+) \|", DOCS.read_text(encoding="utf-8").split("## Codes")[1],
                       flags=re.M)
     return dict(rows)
 
