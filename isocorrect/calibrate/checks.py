@@ -24,6 +24,7 @@ from isocorrect.effects.gravity import GRAVITY_MODELS, LIMB_MODELS
 from isocorrect.errors import FitError, UsageError
 from isocorrect.fit.covariance import Z95, ess_covariance
 from isocorrect.geometry import Geometry
+from isocorrect.messages import Message, note, problem, warning
 from isocorrect.units import G
 
 #: The example limb a report uses to size an unmodelled gravity residual: a shank and
@@ -70,12 +71,19 @@ def check_gravity_options(limb_mass_kg=None, limb_com_m=None, gravity_model=None
 
 
 def resolve_gravity(sessions, method, gravity_model, weigh_angle_deg, limb_mass_kg,
-                    limb_com_m, fit_mgl) -> tuple[str, str | None]:
+                    limb_com_m, fit_mgl) -> tuple[str, Message | None]:
     """The ergometer's gravity model for the fit, and a note saying why.
 
     Default as ``apply``: ``none`` when every run says its reading is not
     gravity-corrected, ``weigh`` when only a weighing angle is given,
     ``perfect`` otherwise.
+
+    Returns
+    -------
+    model : str
+    note : Message or None
+        Why that model (when a limb is given or m·g·l_G fitted), or that the limb-angle
+        method does not use the limb options.
 
     Raises
     ------
@@ -96,8 +104,10 @@ def resolve_gravity(sessions, method, gravity_model, weigh_angle_deg, limb_mass_
         return "none", None
     if method == "limb-angle":
         if limb_mass_kg is not None or gravity_model is not None or fit_mgl:
-            return "none", ("limb-angle: the limb's weight does not enter the fit (β follows "
-                            "from the geometry alone); the limb options are not used")
+            return "none", note("calibrate.limb_options_unused",
+                                "limb-angle: the limb's weight does not enter the fit (β "
+                                "follows from the geometry alone); the limb options are not "
+                                "used")
         return "none", None
     why = None
     if gravity_model is None:
@@ -113,7 +123,9 @@ def resolve_gravity(sessions, method, gravity_model, weigh_angle_deg, limb_mass_
                    "limb's weight; `gravity_model` none|weigh states it")
     if limb_mass_kg is None and not fit_mgl:
         return gravity_model, None
-    return gravity_model, f"gravity: {GRAVITY_WORDS[gravity_model]} ({why or 'as given'})"
+    return gravity_model, note("calibrate.gravity_model",
+                               f"gravity: {GRAVITY_WORDS[gravity_model]} ({why or 'as given'})",
+                               value=gravity_model)
 
 
 def gravity_record(gterm, limb_mass_kg, limb_com_m, weigh_angle_deg, x) -> dict[str, Any]:
@@ -198,16 +210,23 @@ def gravity_hint(est, prob, run, loss, fs, model, weigh_angle_deg) -> None:
     if looks is not None:
         mgl, lo, hi, E3, phi3 = looks
         g.update(free_mgl_nm=mgl, free_mgl_interval_nm=[lo, hi])
-        est.warnings.append(
+        est.warnings.append(warning(
+            "calibrate.residual_like_limb_weight",
             f"the residual has the shape of an unmodelled limb weight: with m·g·l_G free the "
             f"fit gives m·g·l_G = {mgl:.2f} N·m [{lo:.2f}, {hi:.2f}] (a {mass:g} kg limb at "
             f"{100 * com:g} cm is {mass * G * com:.2f} N·m) and E = {100 * E3:.2f} %, "
-            f"φ = {phi3:.1f}°; give the limb with {opts}")
+            f"φ = {phi3:.1f}°; give the limb with {opts}", value=mgl))
+    elif abs(g["example_dE"]) > 0.5 * e_half or abs(g["example_dphi_deg"]) > 0.5 * phi_half:
+        est.notes.append(note(
+            "calibrate.limb_weight_unmodelled",
+            f"gravity: the limb's weight is not modelled (no `limb_mass_kg`); {size}, "
+            f"comparable to the 95 % interval: if a limb was on the pad give {opts}",
+            value=g["example_peak_nm"]))
     else:
-        big = abs(g["example_dE"]) > 0.5 * e_half or abs(g["example_dphi_deg"]) > 0.5 * phi_half
-        est.notes.append(f"gravity: the limb's weight is not modelled (no `limb_mass_kg`); {size}"
-                         + (f", comparable to the 95 % interval: if a limb was on the pad give "
-                            f"{opts}" if big else " (small against the interval)"))
+        est.notes.append(note(
+            "calibrate.limb_weight_unmodelled_small",
+            f"gravity: the limb's weight is not modelled (no `limb_mass_kg`); {size} "
+            "(small against the interval)", value=g["example_peak_nm"]))
 
 
 def mgl_checks(est) -> None:
@@ -219,16 +238,22 @@ def mgl_checks(est) -> None:
     corr_e = float(c[0, i] / (sd[0] * sd[i])) if sd[0] > 0 and sd[i] > 0 else 0.0
     est.gravity["corr_E_mgl"] = corr_e
     if abs(corr_e) > 0.95:
-        est.problems.append(f"m·g·l_G and E are entangled (correlation {corr_e:+.3f}): the run "
-                            "cannot tell the limb's weight from the offset; give the limb "
-                            "(`limb_mass_kg`, `limb_com_m`) instead of `fit_mgl`, or "
-                            "record holds at two or more torque levels")
+        est.problems.append(problem(
+            "calibrate.mgl_entangled",
+            f"m·g·l_G and E are entangled (correlation {corr_e:+.3f}): the run "
+            "cannot tell the limb's weight from the offset; give the limb "
+            "(`limb_mass_kg`, `limb_com_m`) instead of `fit_mgl`, or "
+            "record holds at two or more torque levels", value=corr_e))
     elif lo <= 0 <= hi:
-        est.warnings.append(f"m·g·l_G = {est.mgl_nm:.2f} N·m [{lo:.2f}, {hi:.2f}] is "
-                            "indistinguishable from 0: this run does not weigh the limb")
+        est.warnings.append(warning(
+            "calibrate.mgl_indistinguishable_from_zero",
+            f"m·g·l_G = {est.mgl_nm:.2f} N·m [{lo:.2f}, {hi:.2f}] is "
+            "indistinguishable from 0: this run does not weigh the limb", value=est.mgl_nm))
     if est.mgl_nm < 0 and hi < 0:
-        est.warnings.append(f"m·g·l_G = {est.mgl_nm:.2f} N·m is negative: not a limb's weight; "
-                            "check `gravity_model` and the angle frame")
+        est.warnings.append(warning(
+            "calibrate.mgl_negative",
+            f"m·g·l_G = {est.mgl_nm:.2f} N·m is negative: not a limb's weight; "
+            "check `gravity_model` and the angle frame", value=est.mgl_nm))
 
 
 
@@ -372,40 +397,58 @@ def shape_checks(est, prob, x, run, *, loss="linear", f_scale=1.0, alpha_rad=Non
             est.notes.append(_hidden_note(effect, rec, sd_E2, sd_phi2))
 
 
-def _hidden_note(effect, rec, sd_E2, sd_phi2) -> str:
-    """A sensor effect these runs cannot see, though it would move E and φ."""
+def _hidden_note(effect, rec, sd_E2, sd_phi2) -> Message:
+    """A sensor effect these runs cannot see, though it would move E and φ.
+
+    Returns
+    -------
+    Message
+        A note; its value the effect's bound (a gain error as a fraction, an angle
+        zero error in rad).
+    """
     s = rec["sd"]
-    what = (f"a torque-sensor gain error of up to ±{200 * s:.1f} %" if effect == "torque_gain"
-            else f"an angle-encoder zero error of up to ±{2 * s:.1f}°")
-    return (f"{what} would not show in these runs and would widen E to ±{100 * Z95 * sd_E2:.2f} "
+    rest = (f" would not show in these runs and would widen E to ±{100 * Z95 * sd_E2:.2f} "
             f"% points and φ to ±{Z95 * sd_phi2:.0f}°; the intervals assume none. A run that "
             f"measures it: {SENSOR_EFFECTS[effect][1]}")
+    if effect == "torque_gain":
+        return note("calibrate.torque_gain_unseen",
+                    f"a torque-sensor gain error of up to ±{200 * s:.1f} %{rest}", value=2 * s)
+    return note("calibrate.angle_zero_unseen",
+                f"an angle-encoder zero error of up to ±{2 * s:.1f}°{rest}",
+                value=math.radians(2 * s))
 
 
 def _shape_warning(est, effect, rec, cov) -> None:
     """The warning of a sensor effect found in the residual's shape."""
     if not rec["explains_residual"]:
-        est.warnings.append(
+        est.warnings.append(warning(
+            "calibrate.residual_structure",
             f"the residual has structure the offset model cannot make, and a sensor effect "
             f"({effect}) explains only part of it (with it free the residual RMS is "
             f"{rec['residual_rms']:.3g}, {rec['residual_rms'] / est.noise_floor:.1f}× the noise "
             f"floor; E = {100 * rec['E']:.2f} %, φ = {rec['phi_deg']:.1f}°): the intervals of E "
-            f"and φ are widened to cover both fits; {misfit_hint(est.method)}")
+            f"and φ are widened to cover both fits; {misfit_hint(est.method)}",
+            value=rec["residual_rms"]))
         return
     corr = float(cov[0, -1] / math.sqrt(cov[0, 0] * cov[-1, -1])) if cov[0, 0] > 0 else 0.0
     v, s = rec["value"], rec["sd"]
     what = (f"a torque-sensor gain error (torque_gain: the reading × {1 + v:.3f}, "
             f"ε = {100 * v:+.1f} % ± {100 * s:.1f} %)" if effect == "torque_gain" else
             f"an angle-encoder zero error (angle_zero: δ = {v:+.1f}° ± {s:.1f}°)")
-    tied = abs(corr) > 0.95
-    est.warnings.append(
-        f"the residual has the shape of {what}, which the offset model cannot make: with it "
-        f"free the fit gives E = {100 * rec['E']:.2f} %, φ = {rec['phi_deg']:.1f}° (against "
-        f"E = {100 * est.E:.2f} %, φ = {est.phi_deg:.1f}° without it) and leaves "
-        f"{100 * rec['rss_ratio']:.0f} % of the residual; the intervals of E and φ are "
-        f"widened to cover both"
-        + (f" (these runs cannot tell it from E: correlation {corr:+.2f})" if tied else "")
-        + ("; at a single torque level a strap or another term that follows the angle looks "
-           "the same (a gain scales with the torque: holds at two or more torque levels tell "
-           "them apart)" if effect == "torque_gain" else "")
-        + f". A run that measures it apart from E and φ: {SENSOR_EFFECTS[effect][1]}")
+    tied = (f" (these runs cannot tell it from E: correlation {corr:+.2f})"
+            if abs(corr) > 0.95 else "")
+    text = (f"the residual has the shape of {what}, which the offset model cannot make: with "
+            f"it free the fit gives E = {100 * rec['E']:.2f} %, φ = {rec['phi_deg']:.1f}° "
+            f"(against E = {100 * est.E:.2f} %, φ = {est.phi_deg:.1f}° without it) and leaves "
+            f"{100 * rec['rss_ratio']:.0f} % of the residual; the intervals of E and φ are "
+            f"widened to cover both{tied}")
+    run = f". A run that measures it apart from E and φ: {SENSOR_EFFECTS[effect][1]}"
+    if effect == "torque_gain":
+        est.warnings.append(warning(
+            "calibrate.torque_gain_found",
+            f"{text}; at a single torque level a strap or another term that follows the angle "
+            "looks the same (a gain scales with the torque: holds at two or more torque "
+            f"levels tell them apart){run}", value=v))
+    else:
+        est.warnings.append(warning("calibrate.angle_zero_found", f"{text}{run}",
+                                    value=math.radians(v)))

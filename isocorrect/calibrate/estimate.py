@@ -26,20 +26,13 @@ import numpy as np
 
 from isocorrect.calibrate import problems as M
 from isocorrect.calibrate.checks import (  # noqa: F401 (re-exported)
-    EXAMPLE_LIMB,
-    GRAVITY_WORDS,
-    check_gravity_options,
-    gravity_hint,
-    gravity_record,
-    mgl_checks,
-    resolve_gravity,
-    shape_checks,
-    unmodelled_gravity,
-)
+    EXAMPLE_LIMB, GRAVITY_WORDS, check_gravity_options, gravity_hint, gravity_record,
+    mgl_checks, resolve_gravity, shape_checks, unmodelled_gravity)
 from isocorrect.calibrate.identify import check, plausibility_warnings
 from isocorrect.calibrate.schema import Calibration, OffsetNumbers
 from isocorrect.errors import FitError, InputError, UsageError
 from isocorrect.fit.covariance import Z95, block_bootstrap_covariance, ess_covariance
+from isocorrect.messages import Message, note, warning
 from isocorrect.segment import motion_direction
 from isocorrect.signal.derivative import derivative
 from isocorrect.signal.noise import estimate_noise
@@ -187,9 +180,9 @@ class OffsetEstimate(OffsetNumbers):
     mgl_interval_nm: tuple[float, float] | None = None
     full_cov: np.ndarray | None = None
     names: list[str] = field(default_factory=list)
-    problems: list[str] = field(default_factory=list)
-    warnings: list[str] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
+    problems: list[Message] = field(default_factory=list)
+    warnings: list[Message] = field(default_factory=list)
+    notes: list[Message] = field(default_factory=list)
     block_lengths: list[int] | None = None
     min_reference_nm: float | None = None
     frame: dict[str, Any] = field(default_factory=dict)
@@ -356,11 +349,12 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
         cannot use.
     """
     _check_options(method, loss, uncertainty, arm_length_m)
-    notes: list[str] = []
-    warnings: list[str] = plausibility_warnings(arm_length_m, limb_mass_kg, limb_com_m)
+    notes: list[Message] = []
+    warnings: list[Message] = plausibility_warnings(arm_length_m, limb_mass_kg, limb_com_m)
     if method == "auto":
         method, why = choose_method(sessions)
-        notes.append(f"method: {method} (auto: {why})")
+        notes.append(note("calibrate.method_chosen", f"method: {method} (auto: {why})",
+                          value=method))
     grav_model, grav_note = resolve_gravity(sessions, method, gravity_model, weigh_angle_deg,
                                             limb_mass_kg, limb_com_m, fit_mgl)
     if grav_note:
@@ -457,7 +451,8 @@ def _usable(data: Pooled, sessions, method, min_reference_nm, where, notes, warn
         ok = _passive_samples(data, sessions, ok, notes, warnings)
     n_bad = int((~(np.isfinite(data.alpha_rad) & np.isfinite(data.reading_nm))).sum())
     if n_bad:
-        warnings.append(f"{n_bad} samples with a missing angle or torque were left out")
+        warnings.append(warning("calibrate.missing_samples", f"{n_bad} samples with a missing "
+                                "angle or torque were left out", value=n_bad))
     if ok.sum() < 10:
         raise InputError("fewer than 10 usable samples", path=where)
     a = data.alpha_rad[ok]
@@ -471,19 +466,22 @@ def _usable(data: Pooled, sessions, method, min_reference_nm, where, notes, warn
 def _passive_samples(data: Pooled, sessions, ok, notes, warnings) -> np.ndarray:
     """Gravity method: the slow samples outside the acceleration ramps."""
     dropped = ok & (np.abs(data.alpha_ddot) > GRAVITY_MAX_ACCEL)
-    if dropped.any():
-        notes.append(f"gravity: {int(dropped.sum())} samples of acceleration ramps left out "
-                     f"(|α̈| > {GRAVITY_MAX_ACCEL} rad/s²: limb inertia)")
+    if n := int(dropped.sum()):
+        notes.append(note("calibrate.ramp_samples_left_out", f"gravity: {n} samples of "
+                          f"acceleration ramps left out (|α̈| > {GRAVITY_MAX_ACCEL} rad/s²: "
+                          "limb inertia)", value=n))
     ok = ok & ~dropped
     fast = ok & (np.abs(data.alpha_dot) > GRAVITY_MAX_SPEED)
-    if fast.any():
-        notes.append(f"gravity: {int(fast.sum())} samples faster than "
-                     f"{math.degrees(GRAVITY_MAX_SPEED):.0f} °/s left out (the method needs "
-                     "a slow passive sweep; fast movements are likely active)")
+    if n := int(fast.sum()):
+        notes.append(note("calibrate.fast_samples_left_out", f"gravity: {n} samples faster "
+                          f"than {math.degrees(GRAVITY_MAX_SPEED):.0f} °/s left out (the method "
+                          "needs a slow passive sweep; fast movements are likely active)",
+                          value=n))
     for s in sessions:
         if s.gravity_corrected and s.dialect not in ("simulated", "plain"):
-            warnings.append(f"{_source_name(s, 0)}: the file says the ergometer's gravity "
-                            "correction was on; the gravity method needs it off")
+            warnings.append(warning("calibrate.gravity_correction_on", "the file says the "
+                                    "ergometer's gravity correction was on; the gravity method "
+                                    "needs it off").prefixed(f"{_source_name(s, 0)}: "))
     return ok & ~fast
 
 
@@ -511,7 +509,8 @@ def _covariance(prob, x, run, uncertainty, n_boot, seed, loss, fs, warnings):
                                          f_scale=fs)
     _, n_eff = ess_covariance(prob.residual, x, run, prob.lower, loss)
     if len(draws) < 0.8 * n_boot:
-        warnings.append(f"only {len(draws)} of {n_boot} bootstrap refits converged")
+        warnings.append(warning("calibrate.bootstrap_refits_failed", f"only {len(draws)} of "
+                                f"{n_boot} bootstrap refits converged", value=len(draws)))
     return cov_full, n_eff, blocks
 
 
@@ -552,15 +551,18 @@ def _limb_results(est, data, ok, x, cov_full, gterm, grav_model, limb_mass_kg, l
         est.mgl_interval_nm = (float(x[2] - Z95 * sg), float(x[2] + Z95 * sg))
     if method == "gravity" and limb_mass_kg is not None:
         given = limb_mass_kg * G * limb_com_m
-        est.notes.append(f"gravity: the sweep fits m·g·l_G itself ({x[2]:.2f} N·m); the limb "
-                         f"given is {given:.2f} N·m (not used in the fit)")
+        est.notes.append(note("calibrate.limb_given_unused",
+                              f"gravity: the sweep fits m·g·l_G itself ({x[2]:.2f} N·m); the "
+                              f"limb given is {given:.2f} N·m (not used in the fit)",
+                              value=float(x[2])))
     if method == "reference":
         est.gravity = gravity_record(gterm, limb_mass_kg, limb_com_m, weigh_angle_deg, x)
         if gterm is None:
             est.gravity.update(unmodelled_gravity(data.alpha_rad[ok], data.reference_nm[ok], x,
                                                   grav_model, weigh_angle_deg))
     if method == "limb-angle" and fit_zero:
-        est.notes.append(f"β channel zero offset: {math.degrees(x[2]):.2f}°")
+        est.notes.append(note("calibrate.beta_zero", f"β channel zero offset: "
+                              f"{math.degrees(x[2]):.2f}°", value=float(x[2])))
 
 
 def _bootstrap(prob, x, run, *, n_boot, seed, loss, f_scale):

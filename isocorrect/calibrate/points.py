@@ -19,10 +19,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from isocorrect.calibrate.identify import MAX_CORR, MAX_E_HALF, MAX_PHI_HALF_DEG
+from isocorrect.calibrate.photo_checks import result_checks
 from isocorrect.calibrate.schema import METHODS, Calibration
 from isocorrect.fit.covariance import Z95
 from isocorrect.errors import ParameterError
+from isocorrect.messages import Message, problem, warning
 
 #: The calibration file's ``method`` (``manual`` until the schema knows ``points``).
 FILE_METHOD = "points" if "points" in METHODS else "manual"
@@ -315,8 +316,8 @@ class PhotoOffset(Offset):
     alpha_source: str = "image"
     precision: float = float("nan")
     unit: str = "px"
-    warnings: list[str] = field(default_factory=list)
-    problems: list[str] = field(default_factory=list)
+    warnings: list[Message] = field(default_factory=list)
+    problems: list[Message] = field(default_factory=list)
 
 
 def photo_offset(pts: PhotoPoints, arm_length_m: float) -> PhotoOffset:
@@ -357,10 +358,12 @@ def photo_offset(pts: PhotoPoints, arm_length_m: float) -> PhotoOffset:
 
 def _photo_checks(pts, z, sign, scale, arm_length_m, res) -> None:
     """The side stated by the export, the arm's direction, the arm length in a length unit."""
+    name = f"{pts.name}: "
     if pts.export_side and pts.export_side.lower() in SIDES and pts.export_side.lower() != pts.side:
-        res.problems.append(f"{pts.name}: the export states the {pts.export_side.lower()} side "
-                            f"but the points are read as side = {pts.side} (a lateral photo of "
-                            "the other limb is mirrored): set the side")
+        res.problems.append(problem(
+            "photo.side_mismatch", f"the export states the {pts.export_side.lower()} side but "
+            f"the points are read as side = {pts.side} (a lateral photo of the other limb is "
+            "mirrored): set the side", value=pts.export_side.lower()).prefixed(name))
     if pts.mode == "alpha":
         for mode in (("level",) if pts.level is not None else ()) + ("image",):
             seen = math.degrees(offset_vector(z, mode, sign, scale)[0][2])
@@ -369,19 +372,23 @@ def _photo_checks(pts, z, sign, scale, arm_length_m, res) -> None:
             off_m = abs((other - pts.alpha_deg + 180) % 360 - 180)
             ref = "the level reference" if mode == "level" else "the image's horizontal"
             if off > 4 * ALPHA_CHECK_DEG and off_m < ALPHA_CHECK_DEG:
-                res.warnings.append(f"{pts.name}: the arm points as if the photo were mirrored "
-                                    f"(α {pts.alpha_deg:.1f}° stated, {seen:.1f}° against {ref} "
-                                    f"with side = {pts.side}): is it the other side?")
+                res.warnings.append(warning(
+                    "photo.mirrored", f"the arm points as if the photo were mirrored (α "
+                    f"{pts.alpha_deg:.1f}° stated, {seen:.1f}° against {ref} with side = "
+                    f"{pts.side}): is it the other side?", value=math.radians(seen)).prefixed(name))
             elif mode == "level" and off > ALPHA_CHECK_DEG:
-                res.warnings.append(f"{pts.name}: the arm is at {seen:.1f}° against the level "
-                                    f"reference but α = {pts.alpha_deg:.1f}° is stated: check "
-                                    "the time, the angle frame or the level points")
+                res.warnings.append(warning(
+                    "photo.alpha_against_level", f"the arm is at {seen:.1f}° against the level "
+                    f"reference but α = {pts.alpha_deg:.1f}° is stated: check the time, the "
+                    "angle frame or the level points", value=math.radians(seen)).prefixed(name))
     if scale is not None:
         arm = math.hypot(z[2] - z[0], z[3] - z[1]) * scale * arm_length_m
         tol = max(0.01 * arm_length_m, 3 * pts.precision * UNITS_M[pts.unit])
         if abs(arm - arm_length_m) > tol:
-            res.warnings.append(f"{pts.name}: the pad is {100 * arm:.1f} cm from the axis in the "
-                                f"points but the arm length is {100 * arm_length_m:.1f} cm")
+            res.warnings.append(warning(
+                "photo.arm_length_mismatch", f"the pad is {100 * arm:.1f} cm from the axis in "
+                f"the points but the arm length is {100 * arm_length_m:.1f} cm",
+                value=float(arm)).prefixed(name))
 
 
 def chi2_sf_even(x: float, dof: int) -> float:
@@ -459,14 +466,14 @@ class PointsResult:
     chosen : PooledOffset
         Effort photos when there are any (the offset that biases the torque is the
         one under load), else rest, unless a condition was asked for.
-    problems, warnings : list of str
+    problems, warnings : list of Message
         Problems stop the calibration file (unless forced), as for the other methods.
     """
 
     groups: dict[str, PooledOffset]
     chosen: PooledOffset
-    problems: list[str] = field(default_factory=list)
-    warnings: list[str] = field(default_factory=list)
+    problems: list[Message] = field(default_factory=list)
+    warnings: list[Message] = field(default_factory=list)
 
     @property
     def identifiable(self) -> bool:
@@ -544,43 +551,5 @@ def calibrate_points(photos: Sequence[PhotoPoints], arm_length_m: float,
     for r in results:
         out.problems.extend(r.problems)
         out.warnings.extend(r.warnings)
-    _result_checks(out)
+    result_checks(out)
     return out
-
-
-def _result_checks(out: PointsResult) -> None:
-    """Identifiability and plausibility of the chosen offset, and the spread of the photos."""
-    o = out.chosen
-    iv = o.intervals()
-    e_half = 0.5 * (iv["E"][1] - iv["E"][0])
-    if o.condition == "rest" and "effort" not in out.groups:
-        out.warnings.append("photos at rest only: they show the alignment error; the offset "
-                            "during the contraction (what biases the torque) can be centimetres "
-                            "larger: add a photo at effort")
-    for cond, g in out.groups.items():
-        if g.widened:
-            out.warnings.append(
-                f"the {cond} photos disagree by more than the point precision explains "
-                f"(χ² = {g.chi2:.1f} on {g.dof} dof; joint centres up to {g.spread_cm:.1f} cm "
-                f"apart): the joint centre moves over the range; bounds widened by "
-                f"×{math.sqrt(g.chi2 / g.dof):.2f}")
-    mv = out.movement_cm()
-    if mv is not None:
-        out.warnings.append(f"under load the joint centre moves {math.hypot(*mv):.1f} cm "
-                            f"(x {mv[0]:+.1f} cm, y {mv[1]:+.1f} cm) from where it is at rest")
-    if e_half > MAX_E_HALF:
-        out.problems.append(f"E is only known to ±{e_half:.3f} (limit ±{MAX_E_HALF}): click the "
-                            "points more precisely (zoom in), or photograph closer")
-    if o.near_zero:
-        out.warnings.append(f"the joint centre is on the axis within the point precision: E ≈ 0 "
-                            f"(E < {iv['E'][1]:.4f}, d < {iv['d_cm'][1]:.2f} cm); φ means "
-                            "nothing here")
-    else:
-        phi_half = 0.5 * (iv["phi_deg"][1] - iv["phi_deg"][0])
-        if phi_half > MAX_PHI_HALF_DEG:
-            out.problems.append(f"φ is only known to ±{phi_half:.0f}°: click more precisely")
-        if abs(o.correlation) > MAX_CORR:
-            out.problems.append(f"E and φ are entangled (correlation {o.correlation:+.3f})")
-    if o.E > 0.25:
-        out.warnings.append(f"E = {o.E:.3f} is outside the plausible 0–0.25 (d = {o.d_cm:.1f} "
-                            "cm): check the arm length, the pad point and the joint centre")

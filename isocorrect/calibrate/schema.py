@@ -43,6 +43,7 @@ from isocorrect.calibrate.tomlw import dumps as toml_dumps
 from isocorrect.errors import InputError
 from isocorrect.io.inputs import check_regular, parse_document
 from isocorrect.io.write import atomic_write, to_plain
+from isocorrect.messages import Message, warning
 
 #: The schema version this isocorrect writes and reads.
 SCHEMA_VERSION = 1
@@ -107,7 +108,9 @@ class Calibration(OffsetNumbers):
         axis for the knee set-up (+x anterior, +y superior).
     identifiable : bool
         False when the data could not pin E and φ and the file was forced.
-    warnings : list of str
+    warnings : list of Message
+        Read from a file, each has the code ``calibrate.file_warning`` (the file keeps the
+        words only), or ``calibrate.no_covariance`` when the file gives no covariance.
     provenance : dict
     schema_version : int
     path : Path or None
@@ -126,7 +129,7 @@ class Calibration(OffsetNumbers):
     gravity: dict[str, Any] | None = None
     anatomy: dict[str, Any] | None = None
     identifiable: bool = True
-    warnings: list[str] = field(default_factory=list)
+    warnings: list[Message] = field(default_factory=list)
     provenance: dict[str, Any] = field(default_factory=dict)
     schema_version: int = SCHEMA_VERSION
     path: Path | None = None
@@ -236,7 +239,7 @@ class Calibration(OffsetNumbers):
         warnings = doc.get("warnings", [])
         if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
             raise bad("warnings must be a list of strings")
-        warnings = list(warnings)
+        warnings = [warning("calibrate.file_warning", w) for w in warnings]
         cov = _covariance(doc, bad, warnings)
         frame = doc.get("frame", {})
         angle_frame = doc.get("angle_frame", frame.get("name", "model") if isinstance(frame, dict)
@@ -277,7 +280,7 @@ def _check_version(doc: Any, bad) -> None:
         raise bad(f"unknown schema_version {ver} (this isocorrect reads {SCHEMA_VERSION})")
 
 
-def _covariance(doc: dict, bad, warnings: list[str]) -> np.ndarray:
+def _covariance(doc: dict, bad, warnings: list[Message]) -> np.ndarray:
     """The file's covariance of (E, phi_deg), checked; zeros (and a warning appended to
     ``warnings``) when it gives none."""
     if "cov" in doc:
@@ -293,8 +296,8 @@ def _covariance(doc: dict, bad, warnings: list[str]) -> np.ndarray:
             raise bad("cov has a negative variance")
     else:
         cov = np.zeros((2, 2))
-        warnings.append("the calibration file gives no covariance: E and phi are "
-                        "treated as exact")
+        warnings.append(warning("calibrate.no_covariance", "the calibration file gives no "
+                                "covariance: E and phi are treated as exact"))
     return cov
 
 
