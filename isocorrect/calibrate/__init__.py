@@ -7,6 +7,8 @@
 - :mod:`isocorrect.calibrate.identify`: can the runs pin E and φ?
 - :mod:`isocorrect.calibrate.estimate`: :func:`estimate_offset`, the whole pipeline.
 - :mod:`isocorrect.calibrate.runs`: reading calibration runs.
+- :mod:`isocorrect.calibrate.points` and :mod:`isocorrect.calibrate.photo_checks`: the offset
+  from points clicked on photos, and its checks.
 """
 
 from isocorrect.calibrate.schema import Calibration, load_calibration

@@ -2,7 +2,8 @@
 
 A *problem* means the run cannot support the number (the command line then
 writes nothing and exits 1 unless ``--force``); a *warning* means the number
-stands but something is worth knowing.
+stands but something is worth knowing. Each is a :class:`~isocorrect.messages.Message`
+with a ``calibrate.*`` code (docs/messages.md).
 
 =============================  ============================================  =========
 check                          rule                                          kind

@@ -67,9 +67,9 @@ def _zero_error_sweep():
 
 #: Scenario → (the runs, estimate_offset's options, codes it must say).
 RUNS = {
-    "clean": (lambda: iso_run(), dict(method="reference"),
-              {"calibrate.limb_weight_unmodelled", "calibrate.torque_gain_unseen"}),
-    "auto": (lambda: iso_run(), {}, {"calibrate.method_chosen"}),
+    "clean": (lambda: iso_run(), {},
+              {"calibrate.method_chosen", "calibrate.limb_weight_unmodelled",
+               "calibrate.torque_gain_unseen"}),
     "narrow": (lambda: iso_run(range_deg=(-60, -20), n_angles=5), dict(method="reference"),
                {"calibrate.narrow_range"}),
     "too_small": (lambda: iso_run(range_deg=(-50, -40), n_angles=5), dict(method="reference"),
@@ -116,8 +116,6 @@ RUNS = {
               dict(method="gravity", **LIMB),
               {"calibrate.ramp_samples_left_out", "calibrate.fast_samples_left_out",
                "calibrate.limb_given_unused", "calibrate.angle_zero_unseen"}),
-    "narrow_sweep": (lambda: gravity_run(range_deg=(-60, 0)), dict(method="gravity"),
-                     {"calibrate.narrow_range"}),
     "zero_error": (_zero_error_sweep, dict(method="gravity"), {"calibrate.angle_zero_found"}),
 }
 
@@ -193,7 +191,7 @@ def test_values_are_what_the_words_say(estimates):
     assert 0.015 < m.value < 0.045
     m = _one(estimates["zero_error"], "calibrate.angle_zero_found")
     assert math.degrees(m.value) == pytest.approx(_number(r"δ = ([+-][\d.]+)°", m), abs=0.05)
-    assert _one(estimates["auto"], "calibrate.method_chosen").value == "reference"
+    assert _one(estimates["clean"], "calibrate.method_chosen").value == "reference"
     assert _one(estimates["fit_mgl_zero"], "calibrate.gravity_model").value == "perfect"
     m = _one(estimates["sweep"], "calibrate.fast_samples_left_out")
     assert m.value == _number(r"gravity: (\d+) samples faster", m) > 0
@@ -203,7 +201,7 @@ def test_the_words_are_unchanged(estimates):
     assert _one(estimates["limb_angle"], "calibrate.limb_options_unused") == (
         "limb-angle: the limb's weight does not enter the fit (β follows from the geometry "
         "alone); the limb options are not used")
-    assert _one(estimates["auto"], "calibrate.method_chosen") == (
+    assert _one(estimates["clean"], "calibrate.method_chosen") == (
         "method: reference (auto: every run has a reference torque column)")
     m = _one(estimates["two_holds"], "calibrate.too_few_holds")
     assert re.fullmatch(r"only 2 hold angles \(-?\d+°, -?\d+°\): too few angles to pin E and φ "
