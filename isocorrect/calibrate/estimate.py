@@ -109,6 +109,11 @@ def default_min_reference(reference_nm: np.ndarray) -> float:
     return max(1.0, 0.1 * float(np.percentile(ref, 99)))
 
 
+def method_note(method: str, why: str) -> Message:
+    """The note saying which method ``method="auto"`` chose (:func:`choose_method`) and why."""
+    return note("calibrate.method_chosen", f"method: {method} (auto: {why})", value=method)
+
+
 def choose_method(sessions: Sequence) -> tuple[str, str]:
     """``auto``: reference > limb-angle > gravity, from the channels present.
 
@@ -353,8 +358,7 @@ def estimate_offset(sessions: Sequence, *, method: str = "auto", arm_length_m: f
     warnings: list[Message] = plausibility_warnings(arm_length_m, limb_mass_kg, limb_com_m)
     if method == "auto":
         method, why = choose_method(sessions)
-        notes.append(note("calibrate.method_chosen", f"method: {method} (auto: {why})",
-                          value=method))
+        notes.append(method_note(method, why))
     grav_model, grav_note = resolve_gravity(sessions, method, gravity_model, weigh_angle_deg,
                                             limb_mass_kg, limb_com_m, fit_mgl)
     if grav_note:

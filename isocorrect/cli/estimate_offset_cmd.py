@@ -136,11 +136,11 @@ def estimate_offset(
     method = method.lower()
     auto_note = None
     if method == "auto":
-        from isocorrect.calibrate.estimate import choose_method
+        from isocorrect.calibrate.estimate import choose_method, method_note
 
         method, why = choose_method(sessions)
-        auto_note = f"method: {method} (auto: {why})"
-        message(auto_note)
+        auto_note = method_note(method, why)
+        message(worded(auto_note))
     est = run_estimate(sessions, method=method, arm_length_m=arm_length_cm / 100,
                        loss=loss, f_scale=f_scale_nm, min_reference_nm=min_reference_nm,
                        uncertainty=uncertainty, n_boot=n_boot, seed=seed, fit_zero=fit_zero,
