@@ -8,7 +8,6 @@ import json
 import re
 from pathlib import Path
 
-
 from _cli import run
 from conftest import real_data_dir
 
