@@ -67,7 +67,7 @@ def summarize(session, include_personal: bool = False) -> dict:
     n_reps, src = count_repetitions(session, seg)
     md = {k: v for k, v in session.metadata.items()
           if k != "personal" or include_personal}
-    verified = not any("not verified" in w for w in session.warnings)
+    verified = not any(getattr(w, "code", None) == "read.not_verified" for w in session.warnings)
     t = session.time_s
     gt = None
     if session.gravity_table is not None:
