@@ -10,6 +10,7 @@ from typing import List, Optional
 
 import typer
 
+from isocorrect.cli import options as O
 from isocorrect.cli.common import (STATE, command_class, handle_errors, message, parse_pairs,
                                    plugin_effects, register_inputs, worded)
 
@@ -34,38 +35,14 @@ _NOT_FOR_REPORT = ("inputs", "out", "fmt", "json_", "force", "workers", "glob", 
                    "report")
 
 
-def _report_options() -> list[inspect.Parameter]:
+def _apply_options() -> tuple:
+    """The options of ``apply`` a report takes too, in apply's order: (name, type, option)
+    for :func:`~isocorrect.cli.options.shared_options`."""
     from isocorrect.cli.apply_cmd import apply
 
-    own = [
-        inspect.Parameter("inputs", inspect.Parameter.KEYWORD_ONLY, annotation=List[Path],
-                          default=typer.Argument(..., metavar="INPUT...",
-                                                 help="Session files or folders.")),
-        inspect.Parameter("out", inspect.Parameter.KEYWORD_ONLY, annotation=Path,
-                          default=typer.Option(..., "--out", "-o",
-                                               help="Folder for the reports "
-                                                    "(NAME_report.html).")),
-        inspect.Parameter("involved", inspect.Parameter.KEYWORD_ONLY,
-                          annotation=Optional[str],
-                          default=typer.Option(None, "--involved",
-                                               help="The involved side (left|right) for the "
-                                                    "limb symmetry index; default: the "
-                                                    "weaker side of each pair.")),
-        inspect.Parameter("deficit_pct", inspect.Parameter.KEYWORD_ONLY, annotation=float,
-                          default=typer.Option(10.0, "--deficit-threshold-pct",
-                                               help="A side-to-side deficit above this is "
-                                                    "a deficit, %.")),
-        inspect.Parameter("hq_conv", inspect.Parameter.KEYWORD_ONLY, annotation=float,
-                          default=typer.Option(0.6, "--hq-threshold",
-                                               help="A conventional H:Q below this is low.")),
-        inspect.Parameter("hq_func", inspect.Parameter.KEYWORD_ONLY, annotation=float,
-                          default=typer.Option(1.0, "--hq-functional-threshold",
-                                               help="A functional H:Q below this is low.")),
-    ]
-    shared = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY)
-              for p in inspect.signature(apply, eval_str=True).parameters.values()
-              if p.name not in _NOT_FOR_REPORT]
-    return own + shared
+    return tuple((p.name, p.annotation, p.default)
+                 for p in inspect.signature(apply, eval_str=True).parameters.values()
+                 if p.name not in _NOT_FOR_REPORT)
 
 
 def _files(inputs: list[Path], out: Path) -> list[Path]:
@@ -94,17 +71,31 @@ def _thresholds(deficit_pct: float, hq_conv: float, hq_func: float):
     return Thresholds(deficit_pct=deficit_pct, hq_conventional=hq_conv, hq_functional=hq_func)
 
 
-def report(**kw) -> None:
+@O.shared_options(_apply_options())
+def report(
+    inputs: List[Path] = typer.Argument(..., metavar="INPUT...",
+                                        help="Session files or folders."),
+    out: Path = typer.Option(..., "--out", "-o", help="Folder for the reports "
+                                                       "(NAME_report.html)."),
+    involved: Optional[str] = typer.Option(
+        None, "--involved", help="The involved side (left|right) for the limb symmetry "
+                                 "index; default: the weaker side of each pair."),
+    deficit_pct: float = typer.Option(10.0, "--deficit-threshold-pct",
+                                      help="A side-to-side deficit above this is a deficit, %."),
+    hq_conv: float = typer.Option(0.6, "--hq-threshold",
+                                  help="A conventional H:Q below this is low."),
+    hq_func: float = typer.Option(1.0, "--hq-functional-threshold",
+                                  help="A functional H:Q below this is low."),
+    **kw,
+) -> None:
     from isocorrect.cli.apply_cmd import build_settings
     from isocorrect.errors import UsageError
     from isocorrect.io.atomic import check_output_folder
     from isocorrect.report.session import write_reports
 
-    inputs, out = kw.pop("inputs"), kw.pop("out")
-    involved = kw.pop("involved")
     if involved is not None and involved.lower() not in ("left", "right"):
         raise UsageError(f"--involved {involved!r}: choose left or right")
-    th = _thresholds(kw.pop("deficit_pct"), kw.pop("hq_conv"), kw.pop("hq_func"))
+    th = _thresholds(deficit_pct, hq_conv, hq_func)
     show_personal = kw.pop("show_personal")
     kw["columns"] = parse_pairs(kw.pop("column"), "--column")
     kw["units"] = parse_pairs(kw.pop("unit"), "--unit")
@@ -121,9 +112,6 @@ def report(**kw) -> None:
     if not STATE["quiet"]:
         message(f"wrote {len(written)} report(s) under {out}/ (open in a browser; print to PDF "
                 "for paper)")
-
-
-report.__signature__ = inspect.Signature(_report_options())
 
 
 @handle_errors
