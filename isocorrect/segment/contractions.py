@@ -15,6 +15,7 @@ from isocorrect.segment.arrays import label, label_median, moving_average, runs
 from isocorrect.segment.result import (ISO_ACTIVE_FRACTION, ISO_MIN_S, ISO_PLATEAU_FACTOR,
                                        ISO_SEPARATION_S, ISO_VALLEY_FRACTION, ISO_WARN_S,
                                        REST_FRACTION, RFD_WINDOWS_S)
+from isocorrect.signal.stats import robust_sd
 
 #: Onset and offset of a contraction: |C − rest| above this fraction of the file's scale.
 ISO_EDGE_FRACTION = 0.025
@@ -52,7 +53,7 @@ def _rest_noise(c: np.ndarray, rest: np.ndarray) -> float:
     d = np.diff(c)[rest[1:] & rest[:-1]]
     if d.size < 10:
         return 0.0
-    return float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0))
+    return robust_sd(d) / float(np.sqrt(2.0))
 
 
 def still_torque(t: np.ndarray, c: np.ndarray, still: np.ndarray, noise_nm: float) -> StillTorque:
