@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from isocorrect import Kinematics, Model
@@ -32,17 +32,27 @@ KIN = _kinematics()
 CM = 25.0 * np.sin(np.arange(N) / 17.0) + 8.0
 
 
-def _central(f, x, rel=1e-6, bounds=(-math.inf, math.inf)):
-    """Central difference, one-sided where a step would leave ``bounds``."""
+def _central(f, x, rel=1e-6, bounds=(-math.inf, math.inf), rounding=False):
+    """Central difference, one-sided where a step would leave ``bounds``; with ``rounding``
+    also the error the rounding of ``f``'s values alone puts into it (16 ulp of the largest
+    value over the step): a derivative far smaller than the function it comes from is only
+    known to that."""
     h = rel * max(abs(x), 1.0)
     lo, hi = max(x - h, bounds[0]), min(x + h, bounds[1])
-    return (f(hi) - f(lo)) / (hi - lo)
+    f_hi, f_lo = f(hi), f(lo)
+    fd = (f_hi - f_lo) / (hi - lo)
+    if not rounding:
+        return fd
+    big = max(float(np.max(np.abs(f_hi))), float(np.max(np.abs(f_lo))))
+    return fd, 16 * np.finfo(float).eps * big / (hi - lo)
 
 
-def _close(a, b, tol=1e-5):
+def _close(a, b, tol=1e-5, floor=0.0):
+    """Within ``tol`` of the larger of |b| and 1e-3, plus ``floor`` (the difference's
+    rounding error)."""
     a, b = np.broadcast_to(a, (N,)), np.broadcast_to(b, (N,))
     scale = max(float(np.max(np.abs(b))), 1e-3)
-    return float(np.max(np.abs(a - b))) <= tol * scale
+    return float(np.max(np.abs(a - b))) <= tol * scale + floor
 
 
 offsets = st.tuples(st.floats(0.01, 0.4), st.floats(-180.0, 180.0), st.floats(0.2, 0.7))
@@ -98,6 +108,8 @@ def _models():
 
 @settings(max_examples=60, deadline=None)
 @given(offsets, _models())
+@example((0.25, 0.0, 0.5), ("offset+strap", {"strap_k_n_per_m": 513.0, "strap_c_ns_per_m": 0.0,
+                                              "strap_angle_deg": 0.03125}))
 def test_each_effects_hook_derivatives_match_central_differences(offset, spec_params):
     spec, params = spec_params
     E, phi_deg, le = offset
@@ -109,9 +121,10 @@ def test_each_effects_hook_derivatives_match_central_differences(offset, spec_pa
             exact = e.derivatives(ctx, name)
             for key in used:
                 hook = getattr(e, HOOKS[key])
-                fd = _central(lambda x: np.broadcast_to(
-                    hook(ctx.with_param(name, x)), (N,)).astype(float), float(ctx.params[name]))
-                assert _close(exact.get(key, 0.0), fd), (e.name, name, key)
+                fd, rounding = _central(lambda x: np.broadcast_to(
+                    hook(ctx.with_param(name, x)), (N,)).astype(float), float(ctx.params[name]),
+                    rounding=True)
+                assert _close(exact.get(key, 0.0), fd, floor=rounding), (e.name, name, key)
 
 
 @settings(max_examples=60, deadline=None)
@@ -142,9 +155,10 @@ def test_sensor_slopes_and_derivatives_match_central_differences(eps, b):
         slope = np.broadcast_to(e.sensor_slope(r0, ctx), (N,))
         assert _close(slope, Effect.sensor_slope(e, r0, ctx))
         own = e.parameters[0].name
-        fd = _central(lambda x: np.broadcast_to(e.sensor(r0, ctx.with_param(own, x)), (N,)),
-                      float(ctx.params[own]))
-        assert _close(e.sensor_derivative(r0, ctx, own), fd)
+        fd, rounding = _central(lambda x: np.broadcast_to(e.sensor(r0, ctx.with_param(own, x)),
+                                                          (N,)), float(ctx.params[own]),
+                                rounding=True)
+        assert _close(e.sensor_derivative(r0, ctx, own), fd, floor=rounding)
 
 
 class Sag(Effect):
