@@ -139,6 +139,8 @@ HOLD_WIDTH_DEG = 2.0
 HOLD_SHARE = 0.8
 #: The arm goes from hold to hold at most this many times the span of the hold angles.
 HOLD_ARC_FACTOR = 2.5
+#: Samples of the running median the angle is read through before its holds are found.
+HOLD_MEDIAN_SAMPLES = 9
 #: A held arm's velocity stays under this, °/s, where the table gives a velocity.
 HOLD_SPEED_DPS = 2.0
 
@@ -156,14 +158,36 @@ def _hold_runs(a: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
+def _drifts(run: np.ndarray) -> bool:
+    """Whether a run of angles moves across its width as a sweep does, rather than sitting
+    at one angle or stepping between two holds closer than the width.
+
+    Its first and last tenths must differ by a quarter of :data:`HOLD_WIDTH_DEG`, and a
+    straight line must fit the run better than one step between two levels (a sweep is a
+    line; two nearby holds are a step)."""
+    m = run.size
+    tenth = max(m // 10, 1)
+    if abs(float(np.median(run[-tenth:])) - float(np.median(run[:tenth]))) \
+            < HOLD_WIDTH_DEG / 4.0:
+        return False
+    x = run - float(np.mean(run))
+    i = np.arange(m) - (m - 1) / 2.0
+    line_rss = float(np.sum(x * x) - np.sum(i * x) ** 2 / np.sum(i * i))
+    k = np.arange(1, m)  # a step after sample k: the two levels' sums of squares
+    c1, c2 = np.cumsum(x)[:-1], np.cumsum(x * x)[:-1]
+    step_rss = (c2 - c1 ** 2 / k) + ((np.sum(x * x) - c2) - (-c1) ** 2 / (m - k))
+    return float(np.min(step_rss)) >= line_rss
+
+
 def angle_is_held(angle_deg, velocity_deg_s=None) -> bool:
     """Whether a table without time is isometric: its angle held at a few hold angles.
 
-    Time is not known, so speed is not either. The samples are cut into runs that stay
+    Time is not known, so speed is not either. Read through a running median of
+    :data:`HOLD_MEDIAN_SAMPLES` samples (the jitter of a held arm removed, a sweep
+    unchanged), the samples are cut into runs that stay
     within ±:data:`HOLD_WIDTH_DEG`/2 of their first sample; a run is a hold when it holds
-    at least 1 % of the samples (10 at least) and its angle does not drift across it (its
-    first and last tenths within a quarter of the width: a sweep drifts the whole half
-    width in every run). Holds must cover :data:`HOLD_SHARE` of the samples, the arm must
+    at least 1 % of the samples (10 at least) and its angle does not drift across it as a
+    sweep does (:func:`_drifts`: a sweep drifts the whole half width in every run). Holds must cover :data:`HOLD_SHARE` of the samples, the arm must
     go from hold to hold no further than :data:`HOLD_ARC_FACTOR` times the span of the
     hold angles (sweeps back and forth between rests at the ends go many times that), and
     a velocity column, if any, must stay under :data:`HOLD_SPEED_DPS` for that share.
@@ -185,14 +209,15 @@ def angle_is_held(angle_deg, velocity_deg_s=None) -> bool:
         v = np.abs(np.asarray(velocity_deg_s, dtype=float))
         if np.mean(v[np.isfinite(v)] < HOLD_SPEED_DPS) < HOLD_SHARE:
             return False
+    from scipy.ndimage import median_filter  # only for tables without time
+
+    # a running median first: a held arm's jitter (and a lone spike) does not break its hold,
+    # while a sweep, monotone, passes unchanged
+    a = median_filter(a, size=HOLD_MEDIAN_SAMPLES, mode="nearest")
     held, least, levels = 0, max(10, int(0.01 * a.size)), []
     for start, stop in _hold_runs(a):
-        m = stop - start
-        tenth = max(m // 10, 1)
-        first = float(np.median(a[start:start + tenth]))
-        if m >= least and abs(float(np.median(a[stop - tenth:stop])) - first) \
-                < HOLD_WIDTH_DEG / 4.0:
-            held += m
+        if stop - start >= least and not _drifts(a[start:stop]):
+            held += stop - start
             levels.append(float(np.median(a[start:stop])))
     if held < HOLD_SHARE * a.size:
         return False

@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from isocorrect.correct.pipeline import correct_session
@@ -83,6 +83,9 @@ def test_a_sweep_is_never_taken_for_holds(fs, speed, span, sweeps):
 @settings(max_examples=30, deadline=None)
 @given(n_holds=st.integers(1, 8), hold_n=st.integers(200, 3000), jitter=st.floats(0.0, 0.3),
        move_share=st.floats(0.0, 0.03), seed=st.integers(0, 1000))
+# two holds 0.74° apart (closer than a hold's width), and holds whose jitter breaks them up
+@example(n_holds=3, hold_n=200, jitter=0.0, move_share=0.0, seed=8)
+@example(n_holds=8, hold_n=1550, jitter=0.234375, move_share=0.015625, seed=324)
 def test_holds_with_jitter_and_short_moves_are_held(n_holds, hold_n, jitter, move_share, seed):
     rng = np.random.default_rng(seed)
     angles = np.sort(rng.uniform(-90.0, 0.0, n_holds))
