@@ -184,7 +184,8 @@ def angle_is_held(angle_deg, velocity_deg_s=None) -> bool:
 
     Time is not known, so speed is not either. Read through a running median of
     :data:`HOLD_MEDIAN_SAMPLES` samples (the jitter of a held arm removed, a sweep
-    unchanged), the samples are cut into runs that stay
+    unchanged; a sample counts only where it is near that median), the samples are cut into
+    runs that stay
     within ±:data:`HOLD_WIDTH_DEG`/2 of their first sample; a run is a hold when it holds
     at least 1 % of the samples (10 at least) and its angle does not drift across it as a
     sweep does (:func:`_drifts`: a sweep drifts the whole half width in every run). Holds must cover :data:`HOLD_SHARE` of the samples, the arm must
@@ -212,13 +213,15 @@ def angle_is_held(angle_deg, velocity_deg_s=None) -> bool:
     from scipy.ndimage import median_filter  # only for tables without time
 
     # a running median first: a held arm's jitter (and a lone spike) does not break its hold,
-    # while a sweep, monotone, passes unchanged
-    a = median_filter(a, size=HOLD_MEDIAN_SAMPLES, mode="nearest")
+    # while a sweep, monotone, passes unchanged; a sample counts as held only where it is
+    # near that median too (a sweep shorter than the window is flattened by it, not held)
+    med = median_filter(a, size=HOLD_MEDIAN_SAMPLES, mode="nearest")
+    near = np.abs(a - med) <= HOLD_WIDTH_DEG / 2.0
     held, least, levels = 0, max(10, int(0.01 * a.size)), []
-    for start, stop in _hold_runs(a):
-        if stop - start >= least and not _drifts(a[start:stop]):
-            held += stop - start
-            levels.append(float(np.median(a[start:stop])))
+    for start, stop in _hold_runs(med):
+        if stop - start >= least and not _drifts(med[start:stop]):
+            held += int(np.count_nonzero(near[start:stop]))
+            levels.append(float(np.median(med[start:stop])))
     if held < HOLD_SHARE * a.size:
         return False
     arc = float(np.sum(np.abs(np.diff(levels)))) if len(levels) > 1 else 0.0

@@ -72,6 +72,7 @@ def test_a_moving_table_without_time_still_needs_a_rate(tmp_path):
 @settings(max_examples=30, deadline=None)
 @given(fs=st.sampled_from([100.0, 200.0, 1000.0]), speed=st.floats(1.0, 400.0),
        span=st.floats(10.0, 120.0), sweeps=st.integers(1, 6))
+@example(fs=100.0, speed=200.0, span=10.0, sweeps=4)  # sweeps of 5 samples: shorter than a filter
 def test_a_sweep_is_never_taken_for_holds(fs, speed, span, sweeps):
     """Back and forth sweeps at any speed and rate (the time unknown, so only the angle's
     shape tells): never held."""
