@@ -89,12 +89,18 @@ def correction(res, console, full_table: str) -> None:
         message(f"warning: {worded(w)}")
 
 
+def _true(value) -> bool:
+    """A flag read from a table (bool, or its text in a CSV read back)."""
+    return value is True or str(value).lower() in ("true", "1")
+
+
 def rep_cells(r: dict, words: tuple[str, str] = ("ccw", "cw")) -> dict[str, str]:
     """One movement's printed values (never cut: the layout adapts to the width)."""
     named = {"ccw": words[0], "cw": words[1]}
     phase = r["phase"] + (f" ({r['mode']})" if r.get("mode") and r["mode"] != r["phase"] else "")
     return {
-        "rep": str(r["rep"]), "torque": named.get(r["torque_direction"], r["torque_direction"]),
+        "rep": str(r["rep"]) + (" (after set)" if _true(r.get("after_set")) else ""),
+        "torque": named.get(r["torque_direction"], r["torque_direction"]),
         "motion": named.get(r["motion_direction"], r["motion_direction"]),
         "phase": phase, "speed": fmt(r["speed_dps"], 0),
         "peak_raw": fmt(r["peak_torque_raw_nm"]), "peak": fmt(r["peak_torque_nm"]),

@@ -452,6 +452,8 @@ def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
         ok = dyn
     else:
         ok = (seg.kind == "iso") & (mph == "iso")
+    if seg.after_set is not None:
+        ok = ok & ~np.asarray(seg.after_set, bool)  # efforts after the set are not the set's
     if not np.any(ok):
         return out
     groups = np.full(k, np.nan)

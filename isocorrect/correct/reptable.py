@@ -86,6 +86,8 @@ def _movement_columns(seg, t) -> dict:
                                  if seg.programmed_speed_dps is not None else np.zeros(k)),
         "start_s": t[seg.starts] if k else np.zeros(0),
         "end_s": t[seg.stops - 1] if k else np.zeros(0),
+        "after_set": (np.asarray(seg.after_set, bool) if seg.after_set is not None
+                      else np.zeros(k, bool)),
     }
 
 

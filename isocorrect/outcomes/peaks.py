@@ -202,15 +202,18 @@ def calibration_id(provenance: Mapping[str, Any]) -> str:
 
 def _comparable(reps) -> np.ndarray:
     """Movements that enter ratios: con/ecc dynamic ones agreeing with their mode,
-    or isometric ones in a file without dynamic contractions."""
+    or isometric ones in a file without dynamic contractions; never an effort after the
+    set (``after_set``)."""
     phase = reps["phase"].astype(str).to_numpy()
     kind = reps["kind"].astype(str).to_numpy()
     mode = (reps["mode"].astype(object).where(reps["mode"].notna(), "").astype(str).to_numpy()
             if "mode" in reps else np.full(len(reps), ""))
     dyn = (kind == "dynamic") & np.isin(phase, ("con", "ecc")) & ((mode == "") | (mode == phase))
+    in_set = (~reps["after_set"].astype(str).str.lower().isin(("true", "1")).to_numpy()
+              if "after_set" in reps else np.ones(len(reps), bool))
     if dyn.any():
-        return dyn
-    return (kind == "iso") & (phase == "iso")
+        return dyn & in_set
+    return (kind == "iso") & (phase == "iso") & in_set
 
 
 def peaks_from_reps(reps, noise_nm: float | None, level: float, joint: str | None) -> list[Peak]:

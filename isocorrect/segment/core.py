@@ -8,20 +8,22 @@ against what the file states (:mod:`.checks`). The rules: docs/segmentation.md.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
 import numpy as np
 
-from isocorrect.messages import Message, note
+from isocorrect.messages import Message, note, warning
 from isocorrect.segment.arrays import label, majority_phases, segment_max
 from isocorrect.segment.checks import cross_checks
 from isocorrect.segment.contractions import (separate_from_sweeps, still_contractions,
                                              still_torque)
 from isocorrect.segment.movements import Sweeps, sweeps
-from isocorrect.segment.repetitions import Movements, by_markers, by_motion, marker_array
-from isocorrect.segment.result import (PASSIVE_FRACTION, PHASES, SWEEP_ACTIVE_FRACTION,
-                                       SWEEP_CORE_S, Segmentation)
+from isocorrect.segment.repetitions import (Movements, by_markers, by_motion, marker_array,
+                                            split_at_markers)
+from isocorrect.segment.result import (ISO_MIN_S, PASSIVE_FRACTION, PHASES, SPEED_GROUP_REL,
+                                       SWEEP_ACTIVE_FRACTION, SWEEP_CORE_S, Segmentation)
 from isocorrect.units import DEG
 
 _P = {name: i for i, name in enumerate(PHASES)}
@@ -67,6 +69,10 @@ def _movements(t, c, active, sw: Sweeps, markers, noise_nm: float, notes: list[s
         keep = separate_from_sweeps(t, abs_c, s2, e2, sw.starts, sw.stops, s_peak, largest,
                                     None if markers is None else markers[0], notes, warnings)
         s2, e2 = s2[keep], e2[keep]
+    if markers is not None and s2.size:
+        dt = _interval(t)
+        min_n = max(1, int(round(ISO_MIN_S / dt))) if dt > 0 else 1
+        s2, e2 = split_at_markers(s2, e2, markers[0], min_n)
     k_iso, d = s2.size, np.flatnonzero(s_dyn)
     mv = Movements(start=np.concatenate((sw.starts[d], s2)),
                    stop=np.concatenate((sw.stops[d], e2)),
@@ -123,6 +129,33 @@ def _phase_codes(c, active, iso_sample, sw: Sweeps, mv: Movements, movement: np.
                           f"against {float(np.median(sw.programmed_dps[sw.is_return])):.0f} "
                           "°/s) left out of the outcomes (phase 'return')", value=n_ret))
     return code
+
+
+def _after_set_speeds(mv: Movements, after_set: np.ndarray) -> Movements:
+    """Efforts after the set away from the test speed (by more than
+    :data:`SPEED_GROUP_REL`) are scored at their measured speed: no programmed speed."""
+    prog = mv.programmed_dps.astype(float).copy()
+    off = after_set & (prog > 0) & (np.abs(mv.measured_dps - prog) > SPEED_GROUP_REL * prog)
+    prog[off] = 0.0
+    return dataclasses.replace(mv, programmed_dps=prog)
+
+
+def _after_set_warnings(mv: Movements, m_rep: np.ndarray, after_set: np.ndarray,
+                        peak_nm: np.ndarray) -> list[Message]:
+    """One warning per effort after the repetitions the file states: what it is, its speed
+    and its largest |torque|, and that it is kept out of the set's outcomes."""
+    out = []
+    set_reps = np.unique(m_rep[(m_rep > 0) & ~after_set])
+    for i in np.flatnonzero(after_set):  # per effort after the set (one or two)
+        way = {1: "counter-clockwise", -1: "clockwise"}.get(int(mv.motion[i]), "still")
+        out.append(warning(
+            "segment.effort_after_set",
+            f"a movement after the {set_reps.size} repetition(s) the file states is an effort "
+            f"(motion {way} at {float(mv.measured_dps[i]):.0f} °/s, largest |torque| "
+            f"{float(peak_nm[i]):.1f} N·m): scored as repetition {int(m_rep[i])} with "
+            "after_set = true, kept out of the set's ratios and best repetition",
+            value=float(peak_nm[i])))
+    return out
 
 
 def _file_phases(extra: dict[str, Any], n: int) -> np.ndarray | None:
@@ -191,12 +224,18 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
     sw = sweeps(t, vel_dps, extra, metadata)
     markers = marker_array(extra, n)
     mv, iso_sample = _movements(t, c, active, sw, markers, noise_nm, notes, warns)
+    q = c if raw_torque_nm is None else np.asarray(raw_torque_nm, float)
     if markers is not None:
         method = "file markers"
-        mv, m_rep = by_markers(mv, markers, metadata, notes)
+        mv, m_rep, after_set = by_markers(mv, markers, metadata, notes,
+                                          segment_max(np.abs(q), mv.start, mv.stop))
     else:
         method = "velocity and torque"
-        m_rep = by_motion(mv)
+        m_rep, after_set = by_motion(mv), np.zeros(mv.size, bool)
+    if np.any(after_set):
+        mv = _after_set_speeds(mv, after_set)
+        warns.extend(_after_set_warnings(mv, m_rep, after_set,
+                                         segment_max(np.abs(q), mv.start, mv.stop)))
     movement = label(n, mv.start, mv.stop)
     rep_arr = np.where(movement > 0, m_rep[np.maximum(movement - 1, 0)], 0) if mv.size else \
         np.zeros(n, int)
@@ -206,9 +245,8 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
         code, method = given, method + ", file phases"
     target, const = _targets(mv, movement, np.abs(vel_dps), sw.moving)
     phase_arr = np.asarray(PHASES)[code]
-    found = int(np.unique(m_rep[m_rep > 0]).size)
+    found = int(np.unique(m_rep[(m_rep > 0) & ~after_set]).size)
     what = "isometric contractions" if mv.size and np.all(mv.kind == "iso") else "repetitions"
-    q = c if raw_torque_nm is None else np.asarray(raw_torque_nm, float)
     checks, check_warns = cross_checks(t, q, movement, found, what, metadata, noise_nm)
     return Segmentation(phase=phase_arr, rep=rep_arr, movement=movement,
                         constant_velocity=const, starts=mv.start.astype(int),
@@ -221,4 +259,4 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
                         movement_phase=majority_phases(phase_arr, movement, mv.size),
                         n_returns=int(np.sum(sw.is_return)), warnings=[*warns, *check_warns],
                         sample_interval_s=dt if (n > 1 and math.isfinite(dt)) else 0.0,
-                        checks=checks)
+                        checks=checks, after_set=after_set.astype(bool))

@@ -91,8 +91,19 @@ def _longest_per_marker(mv: Movements, keep: np.ndarray, mi: np.ndarray) -> np.n
     return extra_mv
 
 
-def by_markers(mv: Movements, markers, metadata: dict[str, Any], notes: list[str]):
+#: A movement after the repetitions the file states is an effort (scored) when its peak |C|
+#: reaches this fraction of the median peak of the set's movements in the same direction;
+#: below it, it is the return to the end position.
+EFFORT_FRACTION = 0.5
+
+
+def by_markers(mv: Movements, markers, metadata: dict[str, Any], notes: list[str],
+               peak_nm: np.ndarray):
     """Repetition numbers from the file's markers; movements outside them left out.
+
+    Movements after the last repetition the file states are scored when they are efforts
+    (:func:`efforts_after_set`) and flagged ``after_set``; the others are the return to the
+    end position and left out, with a note. Isometric contractions are never returns.
 
     Parameters
     ----------
@@ -103,10 +114,13 @@ def by_markers(mv: Movements, markers, metadata: dict[str, Any], notes: list[str
         ``repetitions``: the repetitions the file states.
     notes : list of str
         Appended to.
+    peak_nm : ndarray
+        Largest |C| per movement, N·m.
 
     Returns
     -------
-    (Movements, rep) : the movements kept and their repetition numbers
+    (Movements, rep, after_set) : the movements kept, their repetition numbers, and per
+    movement kept: an effort after the repetitions the file states
     """
     rep_mark, mov_mark = markers
     mid = (mv.start + mv.stop) // 2
@@ -119,24 +133,103 @@ def by_markers(mv: Movements, markers, metadata: dict[str, Any], notes: list[str
                           f"{int((~keep).sum())} movement(s) outside the file's repetition "
                           "markers left out (positioning before the test)",
                           value=int((~keep).sum())))
+    after_set = np.zeros(mv.size, bool)
     if mov_mark is not None and mv.size:
         mi = mov_mark[mid]
         limit = _marker_limit(metadata, np.unique(mov_mark[mov_mark >= 0]))
         if limit is not None:
-            after = keep & (mi >= limit)
-            if np.any(after):
+            # an isometric contraction is never a return; a dynamic movement is one only when
+            # its torque is not an effort (returns faster than the test speed were told apart
+            # before, from their speed)
+            after = keep & (mi >= limit) & (mv.kind == "dynamic")
+            effort = after & efforts_after_set(mv, keep & ~after, peak_nm)
+            returns = after & ~effort
+            if np.any(returns):
                 notes.append(note("segment.after_last_repetition",
-                                  f"{int(after.sum())} movement(s) after the last complete "
-                                  "repetition left out (the return to the end position)",
-                                  value=int(after.sum())))
-            keep &= ~after
+                                  f"{int(returns.sum())} movement(s) after the last complete "
+                                  "repetition left out (the return to the end position: "
+                                  f"{_speeds(mv.measured_dps[returns])}, torque below "
+                                  f"{EFFORT_FRACTION:.0%} of the set's)",
+                                  value=int(returns.sum())))
+            keep &= ~returns
+            after_set = effort
         extra_mv = _longest_per_marker(mv, keep, mi)  # one dynamic movement per marker
         if np.any(extra_mv):
             notes.append(note("segment.short_sweeps_left_out",
                               f"{int(extra_mv.sum())} short sweep(s) inside a marked movement "
                               "left out", value=int(extra_mv.sum())))
         keep &= ~extra_mv
-    return mv.take(keep), m_rep[keep]
+        after_set &= keep
+    return mv.take(keep), m_rep[keep], after_set[keep]
+
+
+def _speeds(dps: np.ndarray) -> str:
+    """Measured speeds as words: ``35 °/s`` or ``35–90 °/s``."""
+    lo, hi = float(np.min(dps)), float(np.max(dps))
+    return f"{lo:.0f} °/s" if round(lo) == round(hi) else f"{lo:.0f}–{hi:.0f} °/s"
+
+
+def efforts_after_set(mv: Movements, in_set: np.ndarray, peak_nm: np.ndarray) -> np.ndarray:
+    """Which movements are efforts by their torque: a peak |C| of at least
+    :data:`EFFORT_FRACTION` of the median peak of the set's movements in the same motion
+    direction (of all the set's movements where none moves that way).
+
+    Parameters
+    ----------
+    mv : Movements
+    in_set : ndarray of bool
+        The set's own movements (the repetitions the file states).
+    peak_nm : ndarray
+        Largest |C| per movement, N·m.
+
+    Returns
+    -------
+    ndarray of bool, one per movement
+    """
+    out = np.zeros(mv.size, bool)
+    not_passive = ~mv.weak & (mv.mode != "passive")
+    for i in range(mv.size):  # per movement (a handful)
+        ref = in_set & not_passive & (mv.motion == mv.motion[i])
+        if not np.any(ref):
+            ref = in_set & not_passive
+        if not np.any(ref) or not not_passive[i]:
+            continue
+        out[i] = peak_nm[i] >= EFFORT_FRACTION * float(np.median(peak_nm[ref]))
+    return out
+
+
+def split_at_markers(starts: np.ndarray, stops: np.ndarray, rep_mark: np.ndarray,
+                     min_n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Isometric contractions split where the file's repetition markers start a new window.
+
+    The file delimits its contractions: torque held across a window boundary (one
+    contraction following the next without a return to rest) is two contractions.
+    Pieces shorter than ``min_n`` samples (a rise or a fall cut off by the boundary)
+    are dropped.
+
+    Parameters
+    ----------
+    starts, stops : ndarray of int
+        Sample ranges [start, stop) of the contractions.
+    rep_mark : ndarray of int
+        Repetition number per sample from the markers (:func:`marker_array`).
+    min_n : int
+        Shortest piece kept, samples.
+
+    Returns
+    -------
+    (starts, stops) : ndarray of int
+    """
+    out_s: list[int] = []
+    out_e: list[int] = []
+    for a, b in zip(starts.tolist(), stops.tolist()):  # per contraction
+        r = rep_mark[a:b]
+        edges = [a, *(np.flatnonzero(r[1:] != r[:-1]) + 1 + a).tolist(), b]
+        for x, y in zip(edges[:-1], edges[1:]):
+            if y - x >= min_n or len(edges) == 2:
+                out_s.append(x)
+                out_e.append(y)
+    return np.asarray(out_s, dtype=int), np.asarray(out_e, dtype=int)
 
 
 def by_motion(mv: Movements) -> np.ndarray:

@@ -106,6 +106,10 @@ class Segmentation:
     checks : dict
         The cross-checks (:func:`isocorrect.segment.checks.cross_checks`): the count
         found, the counts the file states and where the file's largest |torque| lies.
+    after_set : ndarray of bool or None
+        Per movement: an effort after the repetitions the file states (scored, but not
+        one of the set's repetitions: out of the count, the ratios and the best
+        repetition). None: none.
     """
 
     phase: np.ndarray
@@ -129,6 +133,7 @@ class Segmentation:
     warnings: list[str] = field(default_factory=list)
     sample_interval_s: float = 0.0
     checks: dict = field(default_factory=dict)
+    after_set: np.ndarray | None = None
 
     @property
     def n_movements(self) -> int:
@@ -137,8 +142,11 @@ class Segmentation:
 
     @property
     def n_repetitions(self) -> int:
-        """Distinct repetition numbers among the movements."""
-        return int(np.unique(self.movement_rep[self.movement_rep > 0]).size)
+        """Distinct repetition numbers among the movements (efforts after the set aside)."""
+        in_set = self.movement_rep > 0
+        if self.after_set is not None and self.after_set.size == in_set.size:
+            in_set &= ~self.after_set
+        return int(np.unique(self.movement_rep[in_set]).size)
 
     @functools.cached_property
     def active(self) -> np.ndarray:

@@ -68,7 +68,8 @@ def match(reps, t_peak):
 
 
 def check(doc, expected):
-    reps = list(doc["repetitions"])
+    # the set's movements (at the programmed speed); an effort after the set is scored apart
+    reps = [r for r in doc["repetitions"] if not r.get("after_set")]
     assert len(reps) == len(expected)
     for e in expected:
         r = match(reps, e["time"])

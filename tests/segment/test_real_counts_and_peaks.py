@@ -54,7 +54,8 @@ def _check(path, rows, capsys, tmp_path):
     assert "Traceback" not in err and not re.search(r"\b[A-Z]\w*Error\b", err)
     doc = json.loads(out)
     reps = doc["repetitions"]
-    found = len({r["rep"] for r in reps})
+    # efforts after the set are scored but are not the set's repetitions
+    found = len({r["rep"] for r in reps if not r.get("after_set")})
     assert info["repetitions"] == found, (path.name, info["repetitions"], found)
     for source, count in info["repetitions_stated"].items():
         if count != found:  # said out loud, with both numbers, by both commands
@@ -75,9 +76,11 @@ def test_every_cybex_export(real_data, capsys, tmp_path):
     counts = {}
     for path in sorted((real_data / "cybex").glob("*.csv")):
         counts[path.name.split(" AM ")[1]], _ = _check(path, _cybex_rows(path), capsys, tmp_path)
-    # the counts the file names state: 24 and one isometric contractions, 4 and 5 repetitions
+    # the counts the file names state: 24, five and one isometric contractions, 4 and 5
+    # repetitions
     assert counts == {"55 1 Right 1.csv": 1, "60 4 Right 10.csv": 4, "70 1 Right 6.csv": 1,
-                      "70 24 Right 11.csv": 24, "180 5 Right 2.csv": 5, "60 5 Left 1.csv": 5}
+                      "70 24 Right 11.csv": 24, "180 5 Right 2.csv": 5, "60 5 Left 1.csv": 5,
+                      "70 5 Left 0.csv": 5}
 
 
 def test_every_contrex_export(real_data, capsys, tmp_path):
@@ -86,14 +89,34 @@ def test_every_contrex_export(real_data, capsys, tmp_path):
         assert info["repetitions_stated"]["the protocol's termination value"] == found
 
 
-def test_largest_torque_outside_the_movements_is_said(real_data, capsys, tmp_path):
+def test_the_largest_torque_of_every_file_is_scored_or_said(real_data, capsys, tmp_path):
+    """The file's largest |torque| lies inside a scored movement, or a warning says where."""
+    paths = sorted((real_data / "contrex").glob("*.CTM")) + sorted((real_data / "cybex").glob("*.csv"))
+    for path in paths:
+        rows = _contrex_rows(path) if path.suffix == ".CTM" else _cybex_rows(path)
+        big = max(abs(q) for _, q in rows)
+        code, out, err = _run(["apply", str(path), "-o", str(tmp_path / "o.csv"), *APPLY], capsys)
+        doc = json.loads(out)
+        scored = any(r["peak_torque_raw_nm"] >= big - 0.01 for r in doc["repetitions"])
+        said = any(f"{big:.1f} N·m" in w and "outside every scored movement" in w
+                   for w in doc["warnings"])
+        assert scored or said, (path.name, big)
+
+
+def test_the_best_effort_after_the_set_is_scored_apart(real_data, capsys, tmp_path):
+    """CTM907: a 4th extension follows the 3rd flexion, the set's largest torque; it is scored
+    as repetition 4, flagged after the set at its measured speed, and said in a warning."""
     path = real_data / "contrex" / "CTM907.CTM"
-    code, out, err = _run(["inspect", str(path), "--json"], capsys)
     big = max(abs(q) for _, q in _contrex_rows(path))
-    assert any(f"{big:.1f} N·m" in w and "outside every scored movement" in w
-               for w in json.loads(out)["warnings"])
     code, out, err = _run(["apply", str(path), "-o", str(tmp_path / "o.csv"), *APPLY], capsys)
-    assert any("outside every scored movement" in w for w in json.loads(out)["warnings"])
+    doc = json.loads(out)
+    after = [r for r in doc["repetitions"] if r["after_set"]]
+    assert len(after) == 1 and after[0]["rep"] == 4
+    assert abs(after[0]["peak_torque_raw_nm"] - big) <= 0.01
+    assert 150 < after[0]["speed_dps"] < 220  # its own speed, not the programmed 240 °/s
+    assert any("effort" in w and f"{big:.1f} N·m" in w for w in doc["warnings"])
+    # the set's ratio is at 240 °/s, from the set's own repetitions only
+    assert {round(r["speed_dps"]) for r in doc["ratios"]} == {240}
 
 
 def test_a_practice_trial_is_refused_as_one(real_data, capsys, tmp_path):

@@ -36,8 +36,14 @@ def results():
 def test_movement_count_matches_the_protocol(results, name):
     n_mov, n_rep, speeds = PROTOCOLS[name]
     res = results[name]
-    reps = res.reps
+    every = res.reps
+    reps = every[~every["after_set"]]  # the set's own movements
     assert len(reps) == n_mov, reps[["rep", "torque_direction", "phase", "speed_dps"]]
+    # what follows the set is scored only as an effort: half the set's peak in its direction
+    for _, r in every[every["after_set"]].iterrows():
+        same = reps[reps["motion_direction"] == r["motion_direction"]]
+        assert r["peak_torque_raw_nm"] >= 0.5 * same["peak_torque_raw_nm"].median()
+        assert r["rep"] == n_rep + 1
     assert reps["rep"].nunique() == n_rep
     assert set(reps["kind"]) == {"dynamic"}  # no isometric contraction in a dynamic file
     # every movement runs at one of the programmed speeds (measured within 8 %)

@@ -162,6 +162,26 @@ def _speed_in_position_sense(pos, speed, t, md: dict) -> np.ndarray:
     return sense * speed  # deg/s in the position's sense
 
 
+def marker_repetitions(marker: np.ndarray) -> int:
+    """Repetitions the half-repetition index delimits: the distinct ``index // 2``.
+
+    A dynamic repetition is two movements (indices 2k and 2k + 1); an isometric
+    contraction fills a whole repetition in one window, so the index steps by 2
+    (0, 2, 4, ...). Both count k = index // 2, the closing row's index included in
+    the last window.
+
+    Parameters
+    ----------
+    marker : ndarray of int
+        Half-repetition index per sample, −1 where blank.
+
+    Returns
+    -------
+    int
+    """
+    return int(np.unique(marker[marker >= 0] // 2).size)
+
+
 def _half_repetitions(table, name, used: tuple, md: dict, extra: dict,
                       warnings: list[str]) -> None:
     """The 16-column export's half-repetition index (``extra["half_rep"]``, movement and
@@ -179,7 +199,7 @@ def _half_repetitions(table, name, used: tuple, md: dict, extra: dict,
         extra["rep_marker"] = marker
         n_moves = int(np.unique(marker[marker >= 0]).size)
         md["movements"] = n_moves
-        md["repetitions"] = int(np.ceil(n_moves / 2))
+        md["repetitions"] = marker_repetitions(marker)
     if jh is not None:
         events = {}
         for j in range(len(hdr)):
