@@ -101,7 +101,8 @@ def _use_color(stream) -> bool:
 
 def _console(**kwargs):
     """A rich console whose closed output (``| head``) ends the command quietly, exit 0
-    (rich's own choice is exit code 1)."""
+    (rich's own choice is exit code 1). Text is printed as it is: no rich markup is read
+    from it (``pip install 'isocorrect[c3d]'``, a file name with brackets)."""
     from rich.console import Console
 
     class _Console(Console):
@@ -110,7 +111,7 @@ def _console(**kwargs):
             quiet_broken_pipe()
             raise SystemExit(0)
 
-    return _Console(**kwargs)
+    return _Console(markup=False, **kwargs)
 
 
 def err_console():

@@ -89,6 +89,20 @@ def correction(res, console, full_table: str) -> None:
         message(f"warning: {worded(w)}")
 
 
+class _PlainTable(Table):
+    """A table of plain cells that keeps its labels: text from files, options and messages
+    (a file name, ``pip install 'isocorrect[c3d]'``) is printed as it is, never read as rich
+    markup; so is the title."""
+
+    def __init__(self, title=None, **kw):
+        super().__init__(title=Text(title) if isinstance(title, str) else title, **kw)
+        self.labels: list[str] = []
+
+    def add_row(self, *cells, **kw):
+        self.labels.append(str(cells[0]))
+        super().add_row(*(Text(str(c)) for c in cells), **kw)
+
+
 def _true(value) -> bool:
     """A flag read from a table (bool, or its text in a CSV read back)."""
     return value is True or str(value).lower() in ("true", "1")
@@ -201,7 +215,7 @@ def rep_table(records, console, level: float = 0.95,
     for cols in layouts:
         if _table_width(cells + tail_cells, cols) > console.width:
             continue
-        t = Table(title=title, title_justify="left")
+        t = _PlainTable(title=title, title_justify="left")
         for name, _ in cols:
             t.add_column(name, justify="left" if name in ("torque", "motion", "phase")
                          else "right", no_wrap=True)
@@ -230,7 +244,7 @@ def rep_table(records, console, level: float = 0.95,
 
 def batch_table(outcomes, counts: dict, console) -> None:
     """One line per file of a batch: status and detail."""
-    t = Table(title=f"{len(outcomes)} files: {counts['ok']} ok, {counts['skipped']} "
+    t = _PlainTable(title=f"{len(outcomes)} files: {counts['ok']} ok, {counts['skipped']} "
                     f"skipped, {counts['failed']} failed", title_justify="left")
     for c in ("file", "status", "detail"):
         t.add_column(c)
@@ -243,19 +257,46 @@ def batch_table(outcomes, counts: dict, console) -> None:
     console.print(t)
 
 
+def _names(labels: list[str], shown: int = 4) -> str:
+    """File labels as words: all of a few, else the first ones and how many more."""
+    if len(labels) <= shown:
+        return ", ".join(labels)
+    return ", ".join(labels[:shown]) + f" and {len(labels) - shown} more"
+
+
 def batch_warnings(outcomes) -> list[str]:
-    """The warnings of a batch, one line each; one that every corrected file has (from
-    the options, e.g. an implausible value) is said once. The outcomes' warnings are
-    already in the command's words (``apply`` words them once, for ``--json`` too)."""
+    """The warnings of a batch, one line per kind of warning.
+
+    One that every corrected file has in the same words (from the options, e.g. an
+    implausible value) is said once for all; one that several files have (the same code,
+    or the same words where a warning has no code) is said once with the count and the
+    files, in its words when they are the same, else in the first file's words with a
+    pointer to each file's own values. The outcomes' warnings are already in the command's
+    words (``apply`` words them once, for ``--json`` too).
+    """
     ok = [o for o in outcomes if o.status == "ok"]
     common = set(ok[0].info.get("warnings", [])) if len(ok) > 1 else set()
     for o in ok[1:]:
         common &= set(o.info.get("warnings", []))
     lines = [f"warning: all {len(ok)} corrected files: {w}" for w in sorted(common)]
+    groups: dict[str, list[tuple[str, str]]] = {}
     for o in outcomes:
-        for w in o.info.get("warnings", []):
+        words = o.info.get("warnings", [])
+        codes = o.info.get("warning_codes") or [None] * len(words)
+        for w, code in zip(words, codes):
             if not (o.status == "ok" and w in common):
-                lines.append(f"warning: {o.label}: {w}")
+                groups.setdefault(code or w, []).append((o.label, w))
+    for items in groups.values():
+        labels = list(dict.fromkeys(label for label, _ in items))
+        texts = list(dict.fromkeys(w for _, w in items))
+        if len(labels) == 1:
+            lines.extend(f"warning: {labels[0]}: {w}" for w in texts)
+        elif len(texts) == 1:
+            lines.append(f"warning: {len(labels)} files ({_names(labels)}): {texts[0]}")
+        else:
+            lines.append(f"warning: {len(labels)} files ({_names(labels)}), each with its own "
+                         f"values (see --json or each file's provenance); {items[0][0]}: "
+                         f"{items[0][1]}")
     return lines
 
 
@@ -402,7 +443,7 @@ def _range_text(pl) -> str:
 
 def effect_catalogue(rows: list[dict], console) -> None:
     """The effect catalogue as a table (names never cut; the meaning column wraps)."""
-    t = Table(title="isocorrect effect catalogue (give a value as in 'isocorrect apply … "
+    t = _PlainTable(title="isocorrect effect catalogue (give a value as in 'isocorrect apply … "
                     "--set NAME=VALUE'; simulate, compare and diagnose too)",
               title_justify="left")
     t.add_column("effect", no_wrap=True)
@@ -421,18 +462,6 @@ def effect_catalogue(rows: list[dict], console) -> None:
 
 def _fmt_range(r, unit="", digits=4):
     return f"{r[0]:.{digits}g} … {r[1]:.{digits}g}{(' ' + unit) if unit else ''}"
-
-
-class _PlainTable(Table):
-    """A table of plain cells (no rich markup from file contents) that keeps its labels."""
-
-    def __init__(self, **kw):
-        super().__init__(**kw)
-        self.labels: list[str] = []
-
-    def add_row(self, *cells, **kw):
-        self.labels.append(str(cells[0]))
-        super().add_row(*(Text(str(c)) for c in cells), **kw)
 
 
 def session_info(info: dict, con) -> None:

@@ -255,3 +255,31 @@ def test_apply_rewords_the_readers_hint_at_fs(tmp_path, capsys):
     assert "time column" in err and len(err.strip().splitlines()) == 1
     code, out, err = run(["inspect", f, "--fs", "100", "--json"], capsys)
     assert code == 0, err
+
+
+def test_bracketed_words_survive_the_terminal(tmp_path, capsys, monkeypatch):
+    """Text from files and messages is never read as rich markup: the C3D install hint keeps
+    its extra ``[c3d]`` in a batch's table, and a file name with brackets is printed whole."""
+    import builtins
+
+    from isocorrect.cli.main import main
+
+    real_import = builtins.__import__
+
+    def no_ezc3d(name, *args, **kw):
+        if name == "ezc3d" or name.startswith("ezc3d."):
+            raise ImportError("no ezc3d here")
+        return real_import(name, *args, **kw)
+
+    monkeypatch.setattr(builtins, "__import__", no_ezc3d)
+    folder = tmp_path / "lab [b]"
+    folder.mkdir()
+    (folder / "trial [red].c3d").write_bytes(b"\x02\x50" + b"\x00" * 510)
+    (folder / "c3d-map.toml").write_text('angle_frame = "knee"\n[channels.angle]\nlabel = "A"\n'
+                                         'scale = 1.0\nunit = "deg"\n[channels.torque]\n'
+                                         'label = "T"\nscale = 1.0\nunit = "N*m"\n')
+    with pytest.raises(SystemExit):
+        main(["apply", str(folder), "--E", "0.05", "--phi-deg", "90", "--out",
+              str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert "isocorrect[c3d]" in err and "trial [red].c3d" in err

@@ -106,5 +106,7 @@ def test_no_color_means_no_escape_codes_even_on_a_terminal(monkeypatch):
     monkeypatch.setenv("NO_COLOR", "1")
     con = common.out_console()
     con.file = buf
-    con.print("[bold]peak[/bold] [red]150[/red]")
+    from rich.text import Text
+
+    con.print(Text("peak", style="bold"), Text("150", style="red"))  # styled, no markup read
     assert "\x1b[" not in buf.getvalue() and "peak 150" in buf.getvalue()

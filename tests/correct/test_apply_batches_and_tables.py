@@ -163,12 +163,28 @@ def test_batch_prints_each_files_warnings(clinic, tmp_path, capsys):
     assert code == 0, err
     doc = json.loads(stdout)
     lines = [ln for ln in err.splitlines() if ln.startswith("warning: ")]
-    # a warning every file has is said once, the others once per file
+    # a warning every file has is said once; one kind (code) several files have, once with
+    # their count; the others once per file
     common = set.intersection(*(set(f["warnings"]) for f in doc["files"]))
-    expected = ([f"warning: all {len(doc['files'])} corrected files: {w}" for w in sorted(common)]
-                + [f"warning: {f['file']}: {w}" for f in doc["files"] for w in f["warnings"]
-                   if w not in common])
-    assert expected and lines == expected
+    by_code: dict = {}
+    for f in doc["files"]:
+        for w, c in zip(f["warnings"], f["warning_codes"]):
+            if w not in common:
+                by_code.setdefault(c, []).append((f["file"], w))
+    expected = [f"warning: all {len(doc['files'])} corrected files: {w}" for w in sorted(common)]
+    for items in by_code.values():
+        files = sorted({name for name, _ in items})
+        texts = {w for _, w in items}
+        if len(files) == 1:
+            expected += [f"warning: {items[0][0]}: {w}" for w in dict.fromkeys(w for _, w in items)]
+        else:
+            head = f"warning: {len(files)} files ("
+            line = next(ln for ln in lines if ln.startswith(head) and items[0][1] in ln)
+            assert (len(texts) == 1) == line.endswith(f"): {items[0][1]}")
+            expected.append(line)
+    assert expected and sorted(lines) == sorted(expected)
+    assert len(lines) == len(common) + len(by_code) + sum(
+        len({w for _, w in it}) - 1 for it in by_code.values() if len({n for n, _ in it}) == 1)
     # each plain table does not say whether gravity was removed: one warning each at least
     for f in doc["files"]:
         assert any("does not say whether the ergometer removed" in w for w in f["warnings"])
@@ -323,3 +339,22 @@ def test_missing_output_folder_is_a_usage_error(clinic, tmp_path, capsys):
     # ending with '/' makes the folder
     code, _, err = run(["apply", src, *OPTS, "--out", f"{tmp_path / 'made'}/"], capsys)
     assert code == 0 and (tmp_path / "made" / "knee_corrected.csv").exists(), err
+
+
+def test_real_folder_groups_a_warning_many_files_share(real_data, tmp_path, capsys):
+    """On the real CON-TREX folder, a kind of warning several sessions have is one line with
+    the count of files, not one line per file; every file's own words stay in --json."""
+    code, stdout, err = run(["apply", real_data / "contrex", "--E", "0.05", "--phi-deg", "90",
+                             "--out", tmp_path / "o", "--json"], capsys)
+    assert code == 0, err
+    files = json.loads(stdout)["files"]
+    lines = [ln for ln in err.splitlines() if ln.startswith("warning: ")]
+    codes: dict = {}
+    for f in files:
+        for c in set(f.get("warning_codes", [])):
+            codes[c] = codes.get(c, 0) + 1
+    shared = {c: n for c, n in codes.items() if n > 1}
+    assert shared  # the real folder has kinds of warnings many sessions share
+    assert len(lines) == len(codes)  # one line per kind (each of these files has one of a kind)
+    for n in shared.values():
+        assert sum(ln.startswith(f"warning: {n} files (") for ln in lines) >= 1
