@@ -14,7 +14,7 @@ from rich.table import Table
 from rich.text import Text
 
 from isocorrect.cli.common import message, worded
-from isocorrect.io.frames import direction_words
+from isocorrect.io.frames import direction_words, joint_angle_label
 
 #: Largest number of repetitions the terminal table shows (first and last halves).
 MAX_TABLE_REPS = 30
@@ -73,8 +73,11 @@ def correction(res, console, full_table: str) -> None:
                   f"{fmt(s['median_bound_halfwidth_nm'], 2)} N·m; repetitions from "
                   f"{s['segmentation']}")
     console.print(worded(s["bounds_scope"]))
+    joint = joint_angle_label(fr.get("name"))
     frame_txt = fr.get("description") or fr.get("name", "model")
-    console.print(f"angle of peak β in the file's frame ({frame_txt}); work ∫C dθ over the "
+    where = (f"as {joint}; the file's own angle is in the tables" if joint
+             else f"in the file's frame ({frame_txt})")
+    console.print(f"angle of peak β {where}; work ∫C dθ over the "
                   "arm angle α raw, over the limb angle β corrected")
     rep_table(rep_rows(res.rep_columns), console, level=float(unc["level"]), words=words,
               full_table=full_table)
@@ -103,6 +106,12 @@ class _PlainTable(Table):
         super().add_row(*(Text(str(c)) for c in cells), **kw)
 
 
+def _joint_or_file_angle(r: dict) -> float:
+    """The limb's angle of peak as the joint's clinical angle, else in the file's frame."""
+    v = r.get("angle_of_peak_joint_deg")
+    return v if v is not None and math.isfinite(float(v)) else r["angle_of_peak_limb_file_deg"]
+
+
 def _true(value) -> bool:
     """A flag read from a table (bool, or its text in a CSV read back)."""
     return value is True or str(value).lower() in ("true", "1")
@@ -119,7 +128,7 @@ def rep_cells(r: dict, words: tuple[str, str] = ("ccw", "cw")) -> dict[str, str]
         "phase": phase, "speed": fmt(r["speed_dps"], 0),
         "peak_raw": fmt(r["peak_torque_raw_nm"]), "peak": fmt(r["peak_torque_nm"]),
         "peak_b": f"[{fmt(r['peak_torque_lo_nm'])}, {fmt(r['peak_torque_hi_nm'])}]",
-        "angle": fmt(r["angle_of_peak_limb_file_deg"]),
+        "angle": fmt(_joint_or_file_angle(r)),
         "work_raw": fmt(r["work_raw_j"]), "work": fmt(r["work_j"]),
         "work_b": f"[{fmt(r['work_lo_j'])}, {fmt(r['work_hi_j'])}]",
         "power": f"{fmt(r['power_raw_w'])} → {fmt(r['power_w'])}",

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect.correct.uncertainty import Uncertainty
+from isocorrect.io.frames import direction_words, joint_angle_deg, joint_angle_label
 from isocorrect.io.write import provenance
 from isocorrect.messages import note
 from isocorrect.units import DEG
@@ -25,11 +26,14 @@ from isocorrect.units import DEG
 #: correction: the corrected torque minus that of the same model without gravity.
 #: With a weighing it is the residual ΔG the ergometer left; with ``none`` it is
 #: the whole limb weight m g l_G cos β added back; with the file's table removed
-#: (``table_in_reading``) it is −G_table/V.
+#: (``table_in_reading``) it is −G_table/V. ``joint_angle_deg`` is the limb angle in the
+#: joint's one clinical convention across vendors (knee: 0 = full extension, flexion
+#: positive; :data:`isocorrect.io.frames.JOINT_ANGLES`), empty where the joint is not known.
 SAMPLE_COLUMNS = ("time_s", "angle_deg", "angle_file_deg", "velocity_deg_s", "torque_raw_nm",
                   "correction_factor", "gravity_residual_nm", "torque_corrected_nm",
                   "torque_lo_nm", "torque_hi_nm", "torque_sd_nm", "limb_angle_deg",
-                  "limb_angle_file_deg", "rep", "movement", "phase", "constant_velocity")
+                  "limb_angle_file_deg", "joint_angle_deg", "rep", "movement", "phase",
+                  "constant_velocity")
 
 
 class SampleTable(Mapping):
@@ -107,13 +111,15 @@ class SampleTable(Mapping):
         if name == "constant_velocity":
             return p(name).astype(np.int8)
         deg = p(_ANGLE_SOURCES[name]) / DEG
+        if name == "joint_angle_deg":
+            return joint_angle_deg((self._frame or {}).get("name"), deg)
         return file_angle_deg(self._frame, deg) if name.endswith("_file_deg") else deg
 
 
 #: The part each angle column of :class:`SampleTable` is made from (rad → degrees).
 _ANGLE_SOURCES = {"angle_deg": "alpha_rad", "angle_file_deg": "alpha_rad",
                   "velocity_deg_s": "alpha_dot_rad_s", "limb_angle_deg": "beta_rad",
-                  "limb_angle_file_deg": "beta_rad"}
+                  "limb_angle_file_deg": "beta_rad", "joint_angle_deg": "beta_rad"}
 
 #: Columns of :class:`SampleTable` that are one of its parts as they are.
 _DIRECT = ("time_s", "torque_raw_nm", "correction_factor", "gravity_residual_nm",
@@ -227,12 +233,25 @@ def file_angle_deg(frame: dict, angle_model_deg):
 def with_file_angles(rep_cols: dict, frame: dict) -> dict:
     """The per-movement columns with the angles of peak also in the file's frame
     (``angle_of_peak_raw_file_deg``, ``angle_of_peak_limb_file_deg``), each after
-    its model-frame column."""
+    its model-frame column; the limb's angle of peak in the joint's clinical convention
+    (``angle_of_peak_joint_deg``, :func:`isocorrect.io.frames.joint_angle_deg`); and the
+    directions of torque and motion in anatomical words (``torque_action``,
+    ``motion_action``: extension/flexion for a knee...; empty where the joint is not
+    known), each after its ccw/cw column."""
+    name = (frame or {}).get("name")
+    words = direction_words(name)
+    known = joint_angle_label(name) is not None
     out = {}
     for k, v in rep_cols.items():
         out[k] = v
         if k in ("angle_of_peak_raw_deg", "angle_of_peak_limb_deg"):
             out[k.replace("_deg", "_file_deg")] = file_angle_deg(frame, v)
+        if k == "angle_of_peak_limb_deg":
+            out["angle_of_peak_joint_deg"] = joint_angle_deg(name, v)
+        if k in ("torque_direction", "motion_direction"):
+            turn = np.asarray(v).astype(str)
+            action = np.where(turn == "ccw", words[0], np.where(turn == "cw", words[1], "still"))
+            out[k.replace("_direction", "_action")] = np.where(known, action, "")
     return out
 
 

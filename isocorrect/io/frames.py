@@ -150,6 +150,48 @@ DIRECTION_WORDS: dict[str, tuple[str, str]] = {
 }
 
 
+#: One angle convention per joint, across vendors: the clinical joint angle is
+#: ``sign · α_deg + zero_deg`` of the model angle, named as the clinic names it (knee: 0 = full
+#: extension, flexion positive, whether the file counts flexion (Cybex/HUMAC, Biodex) or
+#: extension (CON-TREX)).
+JOINT_ANGLES: dict[str, tuple[str, float, float]] = {
+    "knee": ("knee flexion (0 = full extension, flexion positive)", -1.0, 0.0),
+    "contrex-knee": ("knee flexion (0 = full extension, flexion positive)", -1.0, 0.0),
+    "elbow": ("elbow flexion (0 = forearm hanging, flexion positive)", 1.0, 90.0),
+    "ankle": ("ankle plantar flexion (0 = foot at a right angle, plantar flexion positive)",
+              -1.0, 0.0),
+}
+
+
+def joint_angle_label(frame_name: str | None) -> str | None:
+    """What :func:`joint_angle_deg` gives for this frame, in words (None: joint not known)."""
+    entry = JOINT_ANGLES.get(str(frame_name or "").lower())
+    return entry[0] if entry else None
+
+
+def joint_angle_deg(frame_name: str | None, angle_model_deg):
+    """A model-frame angle as the clinic's joint angle, ``sign · α_deg + zero_deg``.
+
+    Parameters
+    ----------
+    frame_name : str or None
+        An angle-frame preset's name (``knee``, ``contrex-knee``, ``elbow``, ``ankle``).
+    angle_model_deg : array_like
+        Angle in the model frame, degrees.
+
+    Returns
+    -------
+    ndarray
+        The joint angle in :data:`JOINT_ANGLES`' convention, degrees; NaN where the frame
+        does not say which joint it is.
+    """
+    a = np.asarray(angle_model_deg, dtype=float)
+    entry = JOINT_ANGLES.get(str(frame_name or "").lower())
+    if entry is None:
+        return np.full(a.shape, np.nan)
+    return entry[1] * a + entry[2]
+
+
 def direction_words(frame_name: str | None) -> tuple[str, str]:
     """Words for a counter-clockwise and a clockwise turn in the model frame.
 

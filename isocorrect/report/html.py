@@ -49,10 +49,12 @@ footer { margin-top: 26px; color: var(--mute); font-size: 11.5px; }
 
 #: Columns of the per-repetition table: (header, column or (value, lo, hi), decimals).
 REP_COLUMNS = (
-    ("rep", "rep", 0), ("torque", "torque_direction", None), ("phase", "phase", None),
+    ("rep", "rep", 0), ("torque", ["torque_action", "torque_direction"], None),
+    ("phase", "phase", None),
     ("°/s", "speed_dps", 0), ("peak raw N·m", "peak_torque_raw_nm", 1),
     ("peak N·m [95 %]", ("peak_torque_nm", "peak_torque_lo_nm", "peak_torque_hi_nm"), 1),
-    ("angle of peak °", "angle_of_peak_limb_file_deg", 1), ("work raw J", "work_raw_j", 1),
+    ("angle of peak °", ["angle_of_peak_joint_deg", "angle_of_peak_limb_file_deg"], 1),
+    ("work raw J", "work_raw_j", 1),
     ("work J [95 %]", ("work_j", "work_lo_j", "work_hi_j"), 1),
     ("power raw W", "power_raw_w", 1),
     ("power W [95 %]", ("power_w", "power_lo_w", "power_hi_w"), 1),
@@ -97,7 +99,21 @@ def table(headers: Sequence[str], rows: Iterable[Sequence[str]], *, left: int = 
     return f"<table{tid}><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
+def _present(x: Any) -> bool:
+    """A table value that says something (not missing, not NaN, not blank)."""
+    if x is None:
+        return False
+    if isinstance(x, float):
+        return x == x
+    return str(x).strip() not in ("", "nan")
+
+
 def _cell(row, col, decimals) -> str:
+    """A cell: a column, (value, lo, hi) as ``v [lo, hi]``, or the first of a list of
+    columns that holds a value (the anatomical word, else ccw/cw; the joint's angle, else
+    the file's)."""
+    if isinstance(col, list):
+        col = next((c for c in col if _present(row.get(c))), col[-1])
     if isinstance(col, tuple):
         v, lo, hi = (row.get(c) for c in col)
         return f"{fmt(v, decimals)} [{fmt(lo, decimals)}, {fmt(hi, decimals)}]"
@@ -108,7 +124,10 @@ def rep_table(reps) -> str:
     """The per-repetition table: raw → corrected peak, angle, work and power with bounds."""
     rows = []
     for _, r in reps.iterrows():
-        rows.append([esc(_cell(r, col, d)) for _, col, d in REP_COLUMNS])
+        cells = [esc(_cell(r, col, d)) for _, col, d in REP_COLUMNS]
+        if str(r.get("after_set", "")).lower() in ("true", "1"):
+            cells[0] += " (after the set)"
+        rows.append(cells)
     return table([esc(h) for h, _, _ in REP_COLUMNS], rows, left=3, table_id="reps")
 
 

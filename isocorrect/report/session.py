@@ -128,7 +128,7 @@ def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
     """
     res = cs.result
     figs = F.session_figures(res.samples, res.reps, cs.facts["joint"],
-                             cs.peaks.level)
+                             cs.peaks.level, (res.summary.get("frame") or {}).get("name"))
     when = created_utc or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     text = H.page(
         title="Isokinetic session report", subtitle=res.summary["input"], facts=_facts(cs),

@@ -61,6 +61,8 @@ def _expected(p: dict) -> dict:
             "torque_hi_nm": p.get("torque_hi_nm", c + Z * sd), "torque_sd_nm": sd,
             "limb_angle_deg": p["beta_rad"] / deg,
             "limb_angle_file_deg": -1.0 * (p["beta_rad"] / deg) + 90.0,
+            # the clinical joint angle: the frame below names no joint, so none
+            "joint_angle_deg": np.full(p["beta_rad"].shape, np.nan),
             "rep": p["rep"].astype(np.int64), "movement": p["movement"].astype(np.int64),
             "phase": p["phase"], "constant_velocity": p["constant_velocity"].astype(np.int8)}
 
