@@ -150,7 +150,7 @@ def curve_figure(samples, reps, direction: str, title: str, level: float = 0.95,
     for ax, (_, r) in zip(axes.flat, rows.iterrows()):
         _draw_movement(ax, _movement_rows(samples, int(r["movement"]), frame_name), sign)
         after = " · after the set" if str(r.get("after_set", "")).lower() in ("true", "1") else ""
-        ax.set_title(f"rep {int(r['rep'])} · {r['phase']} · {float(r['speed_dps']):g} °/s"
+        ax.set_title(f"rep {int(r['rep'])} · {r['phase']} · {float(r['speed_dps']):.0f} °/s"
                      f"{after}", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(True, linewidth=0.3, alpha=0.6)

@@ -185,6 +185,41 @@ def list_block(items: Sequence[str], cls: str = "", empty: str = "none") -> str:
     return f"<ul{c}>" + "".join(f"<li>{esc(i)}</li>" for i in items) + "</ul>"
 
 
+def _provenance_rows(prov: Mapping[str, Any]) -> dict[str, str]:
+    """The provenance facts a reader checks, in words."""
+    model = prov.get("model") or {}
+    params = model.get("params") or {}
+    inputs = prov.get("inputs") or {}
+    rows = {"made by": f"isocorrect {prov.get('tool_version', prov.get('version', '?'))}",
+            "made (UTC)": str(prov.get("created_utc", "–")),
+            "command": str(prov.get("command", "–"))}
+    for name, sha in inputs.items():
+        rows[f"input {name}"] = f"SHA-256 {sha}"
+    rows["model"] = "+".join(model.get("effects", [])) or "–"
+    rows["parameters"] = ", ".join(
+        f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
+        for k, v in params.items() if v is not None and k != "gravity_table") or "–"
+    rows["gravity"] = str(prov.get("gravity_model", "–"))
+    if prov.get("calibration_sha256"):
+        rows["calibration file"] = f"SHA-256 {prov['calibration_sha256']}"
+    frame = prov.get("frame") or {}
+    if frame:
+        rows["angle frame"] = f"{frame.get('name', '')}: {frame.get('formula', '')}"
+    return rows
+
+
+def provenance_block(prov: Mapping[str, Any]) -> str:
+    """How the page was made: a table of the facts a reader checks (tool version, date,
+    command, each input's SHA-256, model, parameters, gravity, calibration, angle frame),
+    then the whole record as JSON, folded (``<details>``: open it on screen; printed
+    folded)."""
+    rows = [[esc(k), esc(v)] for k, v in _provenance_rows(prov).items()]
+    raw = esc(json.dumps(prov, indent=1, sort_keys=True, default=str))
+    return (table(["what", "value"], rows, left=2, table_id="provenance-table")
+            + "<details><summary>the whole record (JSON)</summary>"
+            f"<pre id='provenance'>{raw}</pre></details>")
+
+
 def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequence[str],
          ratios: list[dict[str, Any]], figures: Sequence[Mapping[str, str]], reps,
          settings: Mapping[str, Any], warnings: Sequence[str], notes: Sequence[str],
@@ -207,7 +242,8 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
         Label → value of the model, its uncertainty and the calibration used.
     warnings, notes : list of str
     provenance : mapping
-        Shown as JSON.
+        Shown as a readable table (:func:`provenance_block`), the whole record as JSON
+        folded beneath it.
     footer : str
 
     Returns
@@ -225,13 +261,13 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
         "<h2>Ratios</h2>", ratio_table(ratios),
         "<h2>Torque–angle curves</h2>", "".join(figure_block(f) for f in figures),
         "<h2>Per repetition</h2>",
-        '<p class="sub">Peak torque, angle of peak (limb angle, file frame), work and mean '
-        "power; raw, then corrected with its bounds.</p>", rep_table(reps),
+        '<p class="sub">Peak torque, angle of peak (the limb\'s joint angle where the joint is '
+        "known, e.g. knee flexion with 0 = full extension; else the file's frame), work and "
+        "mean power; raw, then corrected with its bounds.</p>", rep_table(reps),
         "<h2>Settings and calibration</h2>", facts_block(settings),
         "<h2>Warnings</h2>", list_block(warnings, "warn", "No warning."),
         "<h2>Notes</h2>", list_block(notes, "", "No note."),
-        "<h2>Provenance</h2>",
-        f"<pre id='provenance'>{esc(json.dumps(provenance, indent=1, sort_keys=True, default=str))}</pre>",
+        "<h2>Provenance</h2>", provenance_block(provenance),
         f"<footer>{esc(footer)}</footer>",
     ]
     return ("<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
@@ -242,4 +278,4 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
             f"<body>{''.join(body)}</body></html>\n")
 
 
-__all__ = ["page", "rep_table", "ratio_table", "table", "esc", "fmt", "CSS"]
+__all__ = ["page", "rep_table", "ratio_table", "table", "esc", "fmt", "CSS", "provenance_block"]

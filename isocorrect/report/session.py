@@ -82,6 +82,57 @@ def _facts(cs: CorrectedSession) -> dict[str, Any]:
             "calibration": cs.peaks.calibration_id}
 
 
+def _catalogue_parameters() -> dict[str, Any]:
+    """Every catalogue parameter by name (its description and unit)."""
+    from isocorrect.effects import CATALOGUE
+
+    return {p.name: p for cls in CATALOGUE.values() for p in cls.parameters}
+
+
+def _in_units(value: float, unit: str) -> str:
+    """A value as a clinic reads it: lengths in cm, the others in their unit."""
+    if unit == "m":
+        return f"{value * 100:.3g} cm"
+    if unit in ("1", ""):
+        return f"{value:.4g}"
+    if unit == "deg":
+        return f"{value:.4g}°"
+    return f"{value:.4g} {unit}"
+
+
+def human_parameters(params: dict[str, Any], sds: dict[str, Any] | None = None) -> list[str]:
+    """Model parameters in words: what each is, its value in the clinic's units, its SD.
+
+    Parameters
+    ----------
+    params : dict
+        Library name → value (SI: m, kg; angles in degrees where the name says so).
+    sds : dict, optional
+        Library name → standard uncertainty, same units.
+
+    Returns
+    -------
+    list of str
+        One phrase per parameter, e.g. ``"distance from the ergometer axis to the pad:
+        40 cm (arm_length_m)"``.
+    """
+    known = _catalogue_parameters()
+    sds = sds or {}
+    out = []
+    for name, value in params.items():
+        p = known.get(name)
+        unit = p.unit if p is not None else ""
+        what = p.description if p is not None else name
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            out.append(f"{what}: {value} ({name})")
+            continue
+        text = _in_units(float(value), unit)
+        if name in sds and sds[name] is not None:
+            text += f" ± {_in_units(float(sds[name]), unit)} (SD)"
+        out.append(f"{what}: {text} ({name})")
+    return out
+
+
 def _settings(cs: CorrectedSession, words: Callable[[str], str] = str) -> dict[str, Any]:
     s, prov = cs.result.summary, cs.result.provenance
     model = s["model"]
@@ -89,10 +140,9 @@ def _settings(cs: CorrectedSession, words: Callable[[str], str] = str) -> dict[s
               if v is not None and k != "gravity_table"}
     unc = s["uncertainty"]
     out = {"effects": ", ".join(model.get("effects", [])),
-           "parameters": ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
-                                   for k, v in params.items()),
+           "parameters": "; ".join(human_parameters(params, unc.get("sd") or {})),
            "parameter SDs": ", ".join(f"{k} = {v:.3g}" for k, v in (unc.get("sd") or {}).items())
-           or "none given",
+           or "none given (E and φ taken as exact)",
            "gravity model": s["gravity_model"], "bounds": words(s["bounds_scope"]),
            "uncertainty method": unc.get("method", ""),
            "sensor noise": (f"{unc['noise_nm']:.3f} N·m ({words(unc.get('noise_source', ''))})"

@@ -143,7 +143,7 @@ def test_layout_of_the_screenshot(browser_page, tmp_path):
     assert width == 1200 and height > 2000
     tops = {}
     for sel in ("header h1", ".facts", "#ratios", "#fig-time", "#fig-ccw", "#fig-cw", "#reps",
-                "#provenance", "footer"):
+                "#provenance-table", "footer"):
         box = page.locator(sel).first.bounding_box()
         assert box is not None, sel
         assert box["width"] > 400 and box["height"] > 10, sel
@@ -152,6 +152,13 @@ def test_layout_of_the_screenshot(browser_page, tmp_path):
     assert list(tops) == sorted(tops, key=tops.get)  # in the reading order
     rows = page.locator("#reps tbody tr")
     assert rows.count() == 6
+    # provenance: a readable table; the whole JSON record folded beneath it, shown on demand
+    prov = page.locator("#provenance-table").inner_text()
+    assert "SHA-256" in prov and "isocorrect" in prov
+    raw = page.locator("details pre#provenance")
+    assert raw.count() == 1 and not raw.is_visible()
+    page.locator("details summary").first.click()
+    assert raw.is_visible() and '"inputs"' in raw.inner_text()
     ratio = page.locator("#ratios tbody tr").first.inner_text()
     assert "H:Q conventional" in ratio and "normal" in ratio
 
