@@ -15,6 +15,7 @@ from typing import Any, Callable, Sequence
 
 from isocorrect import __version__
 from isocorrect.correct import ApplySettings, CorrectionResult, correct_file
+from isocorrect.effects import CATALOGUE
 from isocorrect.errors import UsageError
 from isocorrect.io.atomic import output_set
 from isocorrect.io.privacy import SHORTENED, Scrubber, personal_prefix, public_file_name
@@ -84,8 +85,6 @@ def _facts(cs: CorrectedSession) -> dict[str, Any]:
 
 def _catalogue_parameters() -> dict[str, Any]:
     """Every catalogue parameter by name (its description and unit)."""
-    from isocorrect.effects import CATALOGUE
-
     return {p.name: p for cls in CATALOGUE.values() for p in cls.parameters}
 
 
