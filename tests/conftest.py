@@ -17,7 +17,9 @@ import pytest
 try:  # HYPOTHESIS_PROFILE=ci (set by .ci/run): the same examples on every run, reproducible
     from hypothesis import settings as _hypothesis_settings
 
-    _hypothesis_settings.register_profile("ci", derandomize=True, database=None)
+    # CI: the same examples every run, and no per-example deadline (a loaded machine's timing
+    # is not a failure: speed is measured in bench/)
+    _hypothesis_settings.register_profile("ci", derandomize=True, database=None, deadline=None)
     if os.environ.get("HYPOTHESIS_PROFILE"):
         _hypothesis_settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
 except ImportError:  # hypothesis is a test extra

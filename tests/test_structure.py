@@ -399,3 +399,31 @@ def test_every_message_code_is_documented():
     assert len(listed) == len(set(listed)), "a code is listed twice"
     assert sorted(set(codes) - set(listed)) == [], "used but not in docs/messages.md"
     assert sorted(set(listed) - set(codes)) == [], "in docs/messages.md but not used"
+
+
+#: Standard-library modules and the Python version that brought them.
+_STDLIB_SINCE = {"tomllib": (3, 11), "zoneinfo": (3, 9), "graphlib": (3, 9)}
+
+
+def test_the_python_floor_is_true(root):
+    """Every standard-library module the package imports exists at the floor
+    ``requires-python`` states (tomllib needs 3.11: a 3.10 floor failed every command that
+    reads a C3D or a channel map)."""
+    import ast
+    import tomllib
+
+    spec = tomllib.loads((root / "pyproject.toml").read_text())["project"]["requires-python"]
+    floor = tuple(int(x) for x in re.match(r">=\s*(\d+)\.(\d+)", spec).groups())
+    needs = {}
+    for path in (root / "isocorrect").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module] if isinstance(node, ast.ImportFrom) and node.module
+                     else [])
+            for name in names:
+                top = name.split(".")[0]
+                if top in _STDLIB_SINCE:
+                    needs.setdefault(top, []).append(path.relative_to(root).as_posix())
+    too_new = {m: p for m, p in needs.items() if _STDLIB_SINCE[m] > floor}
+    assert not too_new, f"requires-python {spec} but these need newer: {too_new}"
+    assert "tomllib" in needs  # the check sees the imports it is about
