@@ -35,7 +35,7 @@ from isocorrect.batch_safety import (FolderLock, parent_gone, remove_stale_tempo
                                     skip_reason, worker_init)
 from isocorrect.batch_dask import run_on_dask
 from isocorrect.batch_resume import stale_reason, up_to_date
-from isocorrect.correct import apply as correct_apply
+from isocorrect.correct.pipeline import correct_file
 from isocorrect.correct.pipeline import MAPPED_EXTENSIONS, READABLE_EXTENSIONS, readable_by_default
 from isocorrect.errors import IsocorrectError, UsageError
 from isocorrect.io.atomic import is_own_temporary, os_reason
@@ -292,7 +292,7 @@ def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcom
         check_regular(job.input)  # a FIFO or device is never opened
         job.output.parent.mkdir(parents=True, exist_ok=True)
         check_output_path(job.output, [job.input])
-        res = correct_apply.correct_file(job.input, settings)
+        res = correct_file(job.input, settings)
         written = write_result(res, job.output, fmt)
         reps = res.rep_columns
         n_mov = int(len(reps["movement"]))

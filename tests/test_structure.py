@@ -427,3 +427,23 @@ def test_the_python_floor_is_true(root):
     too_new = {m: p for m, p in needs.items() if _STDLIB_SINCE[m] > floor}
     assert not too_new, f"requires-python {spec} but these need newer: {too_new}"
     assert "tomllib" in needs  # the check sees the imports it is about
+
+
+def test_no_module_only_re_exports(root):
+    """A module holds code: one whose body is only a docstring, imports and ``__all__`` (a shim
+    that keeps an old import path alive) is not kept; packages' ``__init__`` may gather names."""
+    import ast
+
+    shims = []
+    for path in (root / "isocorrect").rglob("*.py"):
+        if path.name in ("__init__.py", "__main__.py"):
+            continue
+        body = ast.parse(path.read_text(encoding="utf-8")).body
+        rest = [n for n in body
+                if not (isinstance(n, (ast.Import, ast.ImportFrom))
+                        or (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))
+                        or (isinstance(n, ast.Assign)
+                            and [getattr(t, "id", None) for t in n.targets] == ["__all__"]))]
+        if body and not rest:
+            shims.append(path.relative_to(root).as_posix())
+    assert shims == []

@@ -308,7 +308,7 @@ def _run_single(inp: Path, settings, *, out, out_is_dir, fmt, json_, force, repo
     import json
 
     from isocorrect.cli import render
-    from isocorrect.correct.apply import correct_file
+    from isocorrect.correct.pipeline import correct_file
     from isocorrect.io.write import output_names, write_columns, write_result
     from isocorrect.errors import InputError
     from isocorrect.io.write import check_output_path

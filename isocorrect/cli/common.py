@@ -490,7 +490,7 @@ def plugin_effects(paths):
         yield []
         return
     from isocorrect import effects as fx
-    from isocorrect.diagnose.plugins import load_effects
+    from isocorrect.effects.registry import load_effects
 
     plugins = load_effects(paths)
     saved = dict(fx.CATALOGUE)

@@ -258,7 +258,7 @@ def monte_carlo_bounds(model, unc: Uncertainty, kin, reading_nm, time_s, seg, ce
     reading_nm, time_s : ndarray
         Reading and sample times.
     seg : Segmentation
-        Movements (:func:`isocorrect.correct.reps.segment`), kept fixed across draws.
+        Movements (:func:`isocorrect.segment.segment`), kept fixed across draws.
     central_nm : ndarray
         Corrected torque at the stated parameters.
     sample_noise_sd_nm : ndarray

@@ -10,7 +10,7 @@
 - per speed and mode, the largest cw peak over the largest ccw peak, between
   comparable movements only.
 
-Movements come from :func:`isocorrect.correct.reps.segment`. See ``docs/physics.md``
+Movements come from :func:`isocorrect.segment.segment`. See ``docs/physics.md``
 (outcomes).
 """
 

@@ -8,7 +8,7 @@
    length (:mod:`isocorrect.signal.noise`), on threads for long sessions (block by
    block, :mod:`.blocks`, with the perturbed ones after stage 4);
 3. the sensitivities and the per-sample variance (:mod:`.uncertainty`), after stage 4;
-4. the movements (:func:`isocorrect.correct.reps.segment`) and their outcomes, raw
+4. the movements (:func:`isocorrect.segment.segment`) and their outcomes, raw
    and corrected (:mod:`.outcomes`);
 5. the per-movement table with bounds (:mod:`.reptable`), from Monte Carlo
    (:mod:`.montecarlo`) when first order is not enough;

@@ -510,7 +510,7 @@ def write_result(result, samples_out, fmt: str | None = None) -> list[Path]:
 
     Parameters
     ----------
-    result : isocorrect.correct.apply.CorrectionResult
+    result : isocorrect.correct.result.CorrectionResult
     samples_out : path
     fmt : {"csv", "parquet"}, optional
         Of the per-sample table (the per-movement one is CSV).

@@ -163,7 +163,7 @@ def test_a_library_error_with_a_parameter_names_the_command_s_option(cmd, param,
 
 
 def test_apply_names_its_own_options_for_library_parameters(files, monkeypatch, capsys):
-    import isocorrect.correct.apply as A
+    import isocorrect.correct.pipeline as A
 
     def broken(*a, **k):
         raise ParameterError("is not plausible", param="limb_com_m", value=0.9)

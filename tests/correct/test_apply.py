@@ -8,7 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from isocorrect.correct.apply import ApplySettings, correct_session
+from isocorrect.correct.pipeline import correct_session
+
+from isocorrect.correct.settings import ApplySettings
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.session import session_from_frame

@@ -232,7 +232,7 @@ def test_cli_refuses_the_internal_gravity_model(clinic, capsys):
 
 
 def test_table_in_reading_refused_for_a_corrected_file():
-    from isocorrect.correct.apply import ApplySettings
+    from isocorrect.correct.settings import ApplySettings
     from isocorrect.errors import ParameterError
     from isocorrect.io.session import session_from_frame
 

@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from isocorrect.correct.apply import ApplySettings, correct_file, correct_session, load_session
+from isocorrect.correct.pipeline import correct_file, correct_session, load_session
+
+from isocorrect.correct.settings import ApplySettings
 from isocorrect.io.session import session_from_frame
 from isocorrect.io.write import file_sha256, read_provenance
 from isocorrect.model import Model
@@ -229,7 +231,10 @@ def test_real_cybex_angle_file_deg_is_the_exported_position(real_data, tmp_path,
     # knee flexion in the file: the angle of peak is positive there, negative in the model frame
     assert (reps["angle_of_peak_limb_file_deg"] > 0).all()
     assert (reps["angle_of_peak_limb_deg"] < 0).all()
-    assert "angle of peak β in the file's frame (knee" in stdout
+    # the terminal gives the knee's one convention; the file's angle stays in the tables
+    assert "angle of peak β as knee flexion (0 = full extension, flexion positive)" in stdout
+    np.testing.assert_allclose(reps["angle_of_peak_joint_deg"], reps["angle_of_peak_limb_file_deg"],
+                               atol=1e-9)  # Cybex counts flexion already
 
 
 # -- P2-7: what the bounds cover -------------------------------------------------------------
@@ -272,7 +277,7 @@ class _FakeSession:
 
 
 def test_public_input_name_drops_the_subject_prefix_of_cybex_names():
-    from isocorrect.correct.apply import public_input_name
+    from isocorrect.correct.result import public_input_name
 
     name = "Doe Jane 10_59_09 AM 60 5 Left 1.csv"
     assert public_input_name(_FakeSession(name, "cybex-16col")) == "… 10_59_09 AM 60 5 Left 1.csv"

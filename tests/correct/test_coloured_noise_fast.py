@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from isocorrect.correct.apply import correct_session
+from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.io.session import session_from_frame
 from isocorrect.model import Model

@@ -178,7 +178,7 @@ def test_angle_range_warnings(tmp_path):
 
 def test_angle_range_on_own_layout_fast_path(tmp_path):
     # isocorrect's own column names are read by apply's own fast path
-    from isocorrect.correct.apply import load_session
+    from isocorrect.correct.pipeline import load_session
 
     p = _table(tmp_path, "own.csv", "time_s,angle_deg,torque_nm",
                np.degrees(np.linspace(-90, 0, 300)))  # degrees of degrees: −5157…0

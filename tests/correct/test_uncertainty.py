@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from isocorrect.correct.apply import correct_session
+from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.uncertainty import Uncertainty, propagate, z_value
 from isocorrect.signal.noise import estimate_noise_sd
 from isocorrect.errors import ParameterError

@@ -13,7 +13,7 @@ import pytest
 
 import isocorrect.correct.reptable as apply_mod  # where the per-movement bounds are made
 from isocorrect.correct import montecarlo as U
-from isocorrect.correct.apply import correct_session
+from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.montecarlo import MC_DRAWS, parameter_draws
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.signal.noise import estimate_noise_sd, noise_min_samples

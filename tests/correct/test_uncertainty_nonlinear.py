@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import isocorrect.correct.reptable as apply_mod  # where the per-movement bounds are made
-from isocorrect.correct.apply import correct_session
+from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.montecarlo import interval_from_draws, parameter_draws
 from isocorrect.correct.uncertainty import Uncertainty, nonlinearity_index, use_monte_carlo
 from isocorrect.io.session import session_from_frame
@@ -167,7 +167,8 @@ def test_real_cybex_file_bounds_hold_the_propagated_distribution(real_data):
     hold 93–97 % of it over the contraction samples; the first-order bounds
     held 85.6 %.
     """
-    from isocorrect.correct.apply import ApplySettings, load_session
+    from isocorrect.correct.pipeline import load_session
+    from isocorrect.correct.settings import ApplySettings
 
     path = real_data / "cybex" / "Tim 10_59_09 AM 60 5 Left 1.csv"
     if not path.exists():

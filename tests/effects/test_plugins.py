@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from isocorrect import Kinematics, Model
-from isocorrect.diagnose.plugins import load_effect_file, load_effects
+from isocorrect.effects.registry import load_effect_file, load_effects
 from isocorrect.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from isocorrect.io.gravity_table import check_table, session_table_evidence
-from isocorrect.correct.reps import segment
+from isocorrect.segment import segment
 from isocorrect.io.frames import get_frame
 from isocorrect.io.readers import read_session
 from isocorrect.io.readers.contrex import LEFT_RULE, RIGHT_RULE, table_mappings

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isocorrect.correct.apply import correct_session
-from isocorrect.correct.reps import segment
+from isocorrect.correct.pipeline import correct_session
+from isocorrect.segment import segment
 from isocorrect.signal.smooth import peak_smooth
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.io.session import session_from_frame

@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from isocorrect.correct.apply import correct_session
+from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.outcomes import peak_at, peak_values, ratios
-from isocorrect.correct.reps import segment
+from isocorrect.segment import segment
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.io.session import session_from_frame
 from isocorrect.model import Model

@@ -6,8 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isocorrect.correct.apply import ApplySettings, correct_file, load_session
-from isocorrect.correct.reps import segment
+from isocorrect.correct.pipeline import correct_file, load_session
+
+from isocorrect.correct.settings import ApplySettings
+from isocorrect.segment import segment
 from isocorrect.errors import ParameterError
 
 SETTINGS = ApplySettings(params={"E": 0.075, "phi_deg": 100.0, "arm_length_m": 0.40})
