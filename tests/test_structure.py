@@ -21,6 +21,9 @@ MAX_FUNCTION_LINES = 80
 LONG_MODULES = set()
 LONG_FUNCTIONS: set[str] = set()
 LAZY_IMPORTERS: set[str] = set()
+#: report takes apply's options from apply's own signature: until they are declared once in
+#: a shared module, report_cmd imports apply_cmd.
+COMMANDS_IMPORTING_COMMANDS = {"isocorrect.cli.report_cmd"}
 
 
 def _modules() -> dict[str, Path]:
@@ -43,11 +46,16 @@ def _resolve(mod: str, node: ast.ImportFrom, is_pkg: bool) -> str:
     return ".".join(base + ([node.module] if node.module else []))
 
 
+_TYPE_ONLY: dict[str, set[str]] = {}
+
+
 def _imports(mod: str, path: Path, known: set[str]) -> tuple[set[str], set[str]]:
-    """(modules imported at module level, names imported inside functions) of one module."""
+    """(modules imported at module level, names imported inside functions) of one module;
+    the imports under ``if TYPE_CHECKING:`` are kept in :data:`_TYPE_ONLY`."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     is_pkg = path.name == "__init__.py"
     top, lazy = set(), set()
+    typed = _TYPE_ONLY.setdefault(mod, set())
 
     def targets(node) -> set[str]:
         if isinstance(node, ast.Import):
@@ -61,8 +69,7 @@ def _imports(mod: str, path: Path, known: set[str]) -> tuple[set[str], set[str]]
             if isinstance(child, ast.FunctionDef) and child.name == "__getattr__" and is_pkg:
                 continue  # a package's lazy re-export of its own modules
             if isinstance(child, (ast.Import, ast.ImportFrom)):
-                if not in_type_check:
-                    (lazy if in_func else top).update(targets(child))
+                (typed if in_type_check else lazy if in_func else top).update(targets(child))
                 continue
             tc = in_type_check or (isinstance(child, ast.If)
                                    and "TYPE_CHECKING" in ast.unparse(child.test))
@@ -127,6 +134,45 @@ def test_no_import_cycles():
     pruned = {a: {b for b in bs if not _is_package_reexport(graph, a, b)}
               for a, bs in graph.items()}
     assert _cycles(pruned) == []
+
+
+def test_no_import_cycles_counting_every_import():
+    """No cycle through any import: module level, inside functions (the command line's lazy
+    ones too) and under ``TYPE_CHECKING``: a cycle hidden from the interpreter is still two
+    modules that cannot be understood one without the other."""
+    mods, graph, lazy = _graph()
+    known = set(mods)
+
+    def own(names):
+        out = set()
+        for n in names:  # a name imported from a module counts as that module
+            while n and n not in known:
+                n = n.rpartition(".")[0]
+            if n:
+                out.add(n)
+        return out
+
+    every = {m: own(graph[m] | lazy[m] | _TYPE_ONLY.get(m, set())) - {m} for m in graph}
+    pruned = {a: {b for b in bs if not _is_package_reexport(every, a, b)}
+              for a, bs in every.items()}
+    assert _cycles(pruned) == []
+
+
+def test_no_command_imports_another():
+    """Each command is options → one library call → rendering: a ``*_cmd`` module imports
+    the library and the command line's shared modules, never another command."""
+    mods, graph, lazy = _graph()
+    bad = {}
+    for m in mods:
+        if m.startswith("isocorrect.cli.") and m.endswith("_cmd"):
+            others = {d for d in graph[m] | lazy[m] | _TYPE_ONLY.get(m, set())
+                      if d.startswith("isocorrect.cli.") and d.split(".")[2].endswith("_cmd")
+                      and not d.startswith(m)}
+            if others:
+                bad[m] = sorted(others)
+    assert {m: v for m, v in bad.items() if m not in COMMANDS_IMPORTING_COMMANDS} == {}
+    assert COMMANDS_IMPORTING_COMMANDS - set(bad) == set(), \
+        "no longer imports a command: remove from COMMANDS_IMPORTING_COMMANDS"
 
 
 def test_library_modules_import_at_the_top():

@@ -9,7 +9,7 @@ import typer
 
 from isocorrect.cli import options as O
 from isocorrect.cli.common import apply_hint, command_class, handle_errors, message
-from isocorrect.cli.compare_cmd import (FLAGS, check_common, print_json, provenance, setup,
+from isocorrect.cli.fit_run import (FLAGS, check_common, print_json, provenance, setup,
                                         write_extras)
 
 HELP = ("Find the effect a model is missing: fit every catalogue effect (and --effect-file "

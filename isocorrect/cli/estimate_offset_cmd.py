@@ -112,7 +112,7 @@ def estimate_offset(
     checks.out_file(out, (".toml", ".json"))
     checks.output_suffix(plot, PLOT_SUFFIXES, "--plot")
     if method.lower() == "points":  # clicked points (photos, motion capture): a closed form
-        from isocorrect.cli.calibrate_photo_cmd import estimate_from_points
+        from isocorrect.cli.calibration_output import estimate_from_points
 
         return estimate_from_points(runs, arm_length_cm=arm_length_cm, out=out, as_json=as_json,
                                     force=force, angle_frame=angle_frame)
@@ -187,28 +187,10 @@ def estimate_offset(
         est.to_calibration(prov).write(out)
     if plot is not None:
         _plot(est, plot)
+    from isocorrect.cli.calibration_output import say_calibration
+
     say_calibration(lambda: worded_record(est.to_dict()),
                     lambda: render.calibration_report(est, bins), out, as_json)
-
-
-def say_calibration(record, report, out: Optional[Path], as_json: bool) -> None:
-    """An estimate on stdout (``record()`` as JSON, or the ``report()`` text) and, on stderr,
-    where the calibration file went and the next command."""
-    import json
-
-    if as_json:
-        rec = record()
-        if out is not None:
-            rec["calibration_file"] = str(out)
-        typer.echo(json.dumps(rec, indent=2))
-    else:
-        typer.echo(report())
-    if out is not None:
-        message(f"wrote {out}")
-        message(f"next: isocorrect apply SESSION --calibration {out}")
-    else:
-        message("nothing written: add -o calibration.toml to keep this calibration for "
-                "'isocorrect apply --calibration'")
 
 
 def _plot(est, path: Path) -> None:

@@ -172,7 +172,7 @@ def test_ctrl_c_stops_scheduling_at_once(many, tmp_path):
 
 
 _HOLD_LOCK = ("import sys, time\n"
-              "from isocorrect.batch_safety import FolderLock\n"
+              "from isocorrect.batch.safety import FolderLock\n"
               "lock = FolderLock(sys.argv[1]).__enter__()\n"
               "print('locked', flush=True)\n"
               "time.sleep(120)\n")

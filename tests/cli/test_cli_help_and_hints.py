@@ -121,13 +121,15 @@ SHARED = {
     # report_cmd holds two commands: each function's words are its own command's
     "report": {"report"}, "_report_options": {"report"}, "_thresholds": {"report", "summarize"},
     "summarize": {"summarize"},
-    # calibrate_photo_cmd also runs estimate-offset --method points
+    # calibration_output's points estimate runs for estimate-offset --method points
     "estimate_from_points": {"estimate-offset"}, "_from_export": {"estimate-offset"},
 }
 #: Commands whose module is a file of cli/ (the others are shared: SHARED, or any command).
 MODULE_COMMANDS = {
     "inspect_cmd": {"inspect"}, "apply_cmd": {"apply"},
-    "estimate_offset_cmd": {"estimate-offset"}, "compare_cmd": {"compare", "diagnose"},
+    "estimate_offset_cmd": {"estimate-offset"}, "compare_cmd": {"compare"},
+    "fit_run": {"compare", "diagnose"},
+    "calibration_output": {"estimate-offset", "calibrate-photo"},
     "diagnose_cmd": {"diagnose"}, "simulate_cmd": {"simulate"}, "effects_cmd": {"effects"},
     "calibrate_photo_cmd": {"calibrate-photo"},
     "main": {"inspect"},  # the root options, which every command has
@@ -179,7 +181,7 @@ LIBRARY_USERS = {
     "correct": {"apply", "report"},
     "effects": {"apply", "compare", "diagnose", "simulate", "report"},
     "report/session.py": {"apply", "report"},
-    "batch.py": {"apply"}, "batch_dask.py": {"apply"}, "batch_safety.py": {"apply"},
+    "batch": {"apply"},
     "diagnose": {"compare", "diagnose"},
 }
 

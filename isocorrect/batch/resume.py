@@ -12,7 +12,7 @@ from isocorrect import __version__
 from isocorrect.io.write import file_sha256, read_provenance, verify_output
 
 if TYPE_CHECKING:
-    from isocorrect.batch import Job
+    from isocorrect.batch.jobs import Job
 
 
 def stale_reason(job: Job, settings=None) -> str | None:

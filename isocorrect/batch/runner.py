@@ -1,4 +1,4 @@
-"""Batches: correct every session of a clinic folder, in parallel, resumably.
+"""Running a batch: correct every session of a clinic folder, in parallel, resumably.
 
 - :func:`discover` walks a folder (recursively) for readable files, optionally
   filtered by glob patterns, skipping the output folder and hidden files;
@@ -17,7 +17,7 @@
   scan leaves out (hidden, ``*_corrected*``, ``.CTA``, not regular) are
   reported as skipped with their reason. The output folder is locked, workers
   die with their parent and Ctrl-C stops scheduling at once
-  (:mod:`isocorrect.batch_safety`; docs/guarantees.md).
+  (:mod:`isocorrect.batch.safety`; docs/guarantees.md).
 """
 
 from __future__ import annotations
@@ -27,75 +27,25 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
-from isocorrect.batch_safety import (FolderLock, parent_gone, remove_stale_temporaries,
+from isocorrect.batch.jobs import Job, Outcome, shown_label
+from isocorrect.batch.safety import (FolderLock, parent_gone, remove_stale_temporaries,
                                     skip_reason, worker_init)
-from isocorrect.batch_dask import run_on_dask
-from isocorrect.batch_resume import stale_reason, up_to_date
-from isocorrect.correct.pipeline import correct_file
-from isocorrect.correct.pipeline import MAPPED_EXTENSIONS, READABLE_EXTENSIONS, readable_by_default
+from isocorrect.batch.cluster import run_on_dask
+from isocorrect.batch.resume import stale_reason, up_to_date
+from isocorrect.correct.pipeline import (MAPPED_EXTENSIONS, READABLE_EXTENSIONS, correct_file,
+                                         readable_by_default)
 from isocorrect.errors import IsocorrectError, UsageError
 from isocorrect.io.atomic import is_own_temporary, os_reason
 from isocorrect.io.inputs import check_regular
-from isocorrect.io.privacy import public_file_name, public_path, scrub
+from isocorrect.io.privacy import public_file_name, scrub
 from isocorrect.io.write import check_output_path, file_sha256, write_result
 
 #: Default extensions picked up by a folder scan (case-insensitive); a ``.c3d`` file too when
 #: its channel map lies beside it (:func:`~isocorrect.correct.pipeline.readable_by_default`).
 DEFAULT_EXTENSIONS = READABLE_EXTENSIONS
 OUTPUT_SUFFIX = "_corrected"
-
-
-@dataclass(frozen=True)
-class Job:
-    """One file to correct: where it is, where its outputs go."""
-
-    input: Path
-    output: Path
-    label: str
-    tag: str = ""  # the content hash that tells same-named files apart (see plan)
-    skip: str = ""  # why a file found in a folder is not corrected (see discover)
-
-    @property
-    def outputs(self) -> tuple[Path, Path]:
-        return self.output, self.output.with_name(self.output.stem + "_reps.csv")
-
-    def shown(self, include_personal: bool = False) -> str:
-        """The label as printed and recorded (:func:`shown_label`), with its tag."""
-        label = shown_label(self.label, include_personal)
-        return f"{label} [{self.tag}]" if self.tag else label
-
-
-@dataclass
-class Outcome:
-    """What happened to one file.
-
-    Attributes
-    ----------
-    label : str
-        The file, relative to the folder it was found in.
-    status : {"ok", "skipped", "failed", "interrupted"}
-    reason : str
-        One line: why it failed or was skipped, or a short result.
-    outputs : list of str
-    seconds : float
-    info : dict
-        Short summary for ``ok`` (movements, largest corrected peak...).
-    """
-
-    label: str
-    status: str
-    reason: str = ""
-    outputs: list[str] = field(default_factory=list)
-    seconds: float = 0.0
-    info: dict[str, Any] = field(default_factory=dict)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"file": self.label, "status": self.status, "reason": self.reason,
-                "outputs": self.outputs, "seconds": round(self.seconds, 4), **self.info}
 
 
 def _matches(name: str, patterns: Sequence[str] | None) -> bool:
@@ -267,17 +217,6 @@ def _tag(path) -> str:
         return "unreadable"
 
 
-def shown_label(label: str, include_personal: bool = False) -> str:
-    """A job's label as printed and recorded: without the subject's name in front of
-    a Cybex/HUMAC export's file name (``cybex/Doe 10_59_09 AM 60 5 Left 1.csv`` →
-    ``cybex/10_59_09 AM 60 5 Left 1.csv``) unless ``include_personal``.
-
-    The folders are kept (they are the user's own layout); output files are
-    named the same way (:func:`plan`).
-    """
-    return public_path(label, include_personal)
-
-
 def run_one(job: Job, settings, fmt: str | None = None, why: str = "") -> Outcome:
     """Correct one file and write its outputs; never raises for a bad file.
 
@@ -351,7 +290,7 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
               out_dir: Path | None = None, scheduler: str | None = None) -> list[Outcome]:
     """Correct every job; return the outcomes in the jobs' order.
 
-    The output folder is locked for the whole batch (:class:`~isocorrect.batch_safety.FolderLock`)
+    The output folder is locked for the whole batch (:class:`~isocorrect.batch.safety.FolderLock`)
     and cleared of the temporaries an interrupted earlier write of these outputs left.
     Workers die with this process. Ctrl-C stops scheduling at once: files already
     running finish (a second Ctrl-C abandons them; nothing partial is left), the rest
@@ -376,7 +315,7 @@ def run_batch(jobs: Sequence[Job], settings, *, workers: int = 1, force: bool = 
     scheduler : str, optional
         Run the files on a Dask cluster instead of local processes: ``local`` (a
         ``LocalCluster`` of ``workers`` processes) or ``tcp://HOST:PORT``
-        (:mod:`isocorrect.batch_dask`). The same resume rule, lock and outcomes.
+        (:mod:`isocorrect.batch.cluster`). The same resume rule, lock and outcomes.
 
     Raises
     ------
@@ -464,7 +403,7 @@ def _run_here(jobs, todo, why, settings, fmt, results, on_start, on_done) -> Non
 
 def _run_dask(jobs, todo, why, settings, fmt, results, workers, scheduler, on_start,
               on_done) -> None:
-    """Run ``todo`` on a Dask cluster (:func:`isocorrect.batch_dask.run_on_dask`)."""
+    """Run ``todo`` on a Dask cluster (:func:`isocorrect.batch.cluster.run_on_dask`)."""
     personal = getattr(settings, "include_personal", False)
 
     def failed(job, exc) -> Outcome:
