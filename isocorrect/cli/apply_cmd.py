@@ -26,7 +26,7 @@ HELP = (
 FLAGS = {"E": "--E", "phi_deg": "--phi-deg", "arm_length_m": ("--arm-length-cm", 100),
          "limb_com_m": ("--limb-com-cm", 100), "gravity_model": "--gravity",
          "noise_nm": "--noise-nm", "params": "--set", "out_dir": "--out",
-         "fs_hz": "--column time=NAME"}
+         "fs_hz": "--column time=NAME", "session_key": "--session"}
 
 #: Library hints at options apply does not have, in apply's words.
 REWORD = {" or give the sampling rate with `fs_hz`": " (apply needs a time column; "
@@ -81,6 +81,7 @@ def apply(
              "one of --workers processes here; tcp://HOST:PORT uses a running scheduler whose "
              "workers see the same folders."),
     report: Optional[str] = typer.Option(None, "--report", metavar="FOLDER", help="Also write the session report of each corrected input into FOLDER (the page 'isocorrect report' makes: NAME_report.html)."),
+    session: Optional[str] = typer.Option(None, "--session", metavar="KEY", help="A session key for inputs whose files give no test date (one test day, e.g. 2025-08-21 or visit-2): ratios pair only sessions of one key; recorded in the provenance."),
     show_personal: bool = O.SHOW_PERSONAL,
 ) -> None:
     from isocorrect.cli import checks
@@ -105,6 +106,7 @@ def apply(
             angle_frame=angle_frame, columns=parse_pairs(column, "--column"),
             units=parse_pairs(unit, "--unit"))
         settings.include_personal = show_personal
+        settings.session_key = checks.session_key(session)
         run = dict(out=out, fmt=fmt, json_=json_, force=force, workers=workers, glob=glob,
                    scheduler=scheduler, report=report)
         if _remote_wanted(inputs, out, report):

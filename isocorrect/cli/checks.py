@@ -142,3 +142,13 @@ def choice(flag: str, value: str | None, choices: tuple[str, ...]) -> None:
     """``value`` (if given) is one of ``choices`` (case-insensitive)."""
     if value is not None and value.lower() not in choices:
         raise UsageError(f"{flag} {value!r}: choose {', '.join(choices[:-1])} or {choices[-1]}")
+
+
+def session_key(value: str | None) -> str | None:
+    """``--session KEY``: a non-empty key of at most 64 printable characters (or None)."""
+    if value is None:
+        return None
+    key = value.strip()
+    if not key or len(key) > 64 or not key.isprintable():
+        raise UsageError(f"--session {value!r}: give a short key such as 2025-08-21 or visit-2")
+    return key

@@ -88,6 +88,7 @@ def report(
                                   help="A functional H:Q below this is low."),
     **kw,
 ) -> None:
+    from isocorrect.cli import checks
     from isocorrect.cli.apply_cmd import build_settings
     from isocorrect.errors import UsageError
     from isocorrect.io.atomic import check_output_folder
@@ -97,11 +98,13 @@ def report(
         raise UsageError(f"--involved {involved!r}: choose left or right")
     th = _thresholds(deficit_pct, hq_conv, hq_func)
     show_personal = kw.pop("show_personal")
+    session_key = kw.pop("session")
     kw["columns"] = parse_pairs(kw.pop("column"), "--column")
     kw["units"] = parse_pairs(kw.pop("unit"), "--unit")
     with plugin_effects(kw.pop("effect_file", None)):
         settings = build_settings(**kw)
         settings.include_personal = show_personal
+        settings.session_key = checks.session_key(session_key)
         check_output_folder(out)
         files = _files(inputs, out)
         register_inputs(files)
@@ -150,10 +153,15 @@ def summarize(
     bad = [v for v in sides.values() if v.lower() not in ("left", "right")]
     if bad:
         raise UsageError(f"--side ...={bad[0]}: choose left or right")
+    notes: list = []
     paths = summarize_folder(folder, out, inputs=inputs, sides=sides, salt=salt,
-                             thresholds=th, involved=involved.lower() if involved else None)
+                             thresholds=th, involved=involved.lower() if involved else None,
+                             notes=notes)
     for p in paths:
         sys.stdout.write(f"{p}\n")
+    if not STATE["quiet"]:
+        for n in notes:
+            message(f"note: {worded(n)}")
 
 
 def register(app: typer.Typer) -> None:

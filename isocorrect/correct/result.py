@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect.correct.uncertainty import Uncertainty
+from isocorrect.io.identity import session_identity
 from isocorrect.io.write import provenance
 from isocorrect.messages import note
 from isocorrect.units import DEG
@@ -344,13 +345,14 @@ def summary_record(session, model, unc: Uncertainty, name, ev, sd, seg, noise, t
 
 
 def provenance_record(session, model, name, summary) -> dict:
-    """The record written with every output of one correction."""
+    """The record written with every output of one correction (``session``: which test
+    session the input records, :func:`isocorrect.io.identity.session_identity`)."""
     return provenance(command="apply", inputs={name: session.sha256}, model=model.describe(),
                       uncertainty=summary["uncertainty"], dialect=session.dialect,
                       frame=session.frame, gravity_model=summary["gravity_model"],
                       segmentation=summary["segmentation"],
                       bounds_scope=summary["bounds_scope"], notes=summary["notes"],
-                      warnings=summary["warnings"])
+                      warnings=summary["warnings"], session=session_identity(session.metadata))
 
 
 __all__ = ["SAMPLE_COLUMNS", "SampleTable", "CorrectionResult", "file_angle_deg", "with_file_angles",

@@ -77,6 +77,10 @@ class ApplySettings:
         Parameter name → how the user gave it, its keywords in backticks (``{"E":
         "`offset_cm` 30 with `arm_length_cm` 40"}``); only for the words of
         the warnings about implausible values (:func:`plausibility_warnings`).
+    session_key : str or None
+        A session key for inputs whose files give no test date (``apply --session``):
+        recorded in the provenance's ``session`` (``key``); the ratios pair only the
+        sessions of one key (docs/summarize.md). Part of :meth:`fingerprint` when given.
     """
 
     params: dict[str, Any] = field(default_factory=dict)
@@ -95,6 +99,7 @@ class ApplySettings:
     include_personal: bool = False
     calibration_sha256: str | None = None
     sources: dict[str, str] = field(default_factory=dict)
+    session_key: str | None = None
 
     def fingerprint(self) -> dict[str, Any]:
         """Everything in these settings that changes an output, JSON-friendly.
@@ -114,6 +119,8 @@ class ApplySettings:
             "calibration_angle_frame": self.calibration_angle_frame,
             "peak_smooth_s": self.peak_smooth_s, "include_personal": self.include_personal,
             "calibration_sha256": self.calibration_sha256, "version": __version__,
+            # only when given: the fingerprints of the outputs made without one are unchanged
+            **({"session_key": self.session_key} if self.session_key is not None else {}),
         }, sort_keys=True)
 
     def fingerprint_sha256(self) -> str:

@@ -21,6 +21,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from isocorrect.io.identity import SESSION
 from isocorrect.io.privacy import EXPORT_NAME
 
 #: Knee, model frame: torque direction → muscle group.
@@ -87,6 +88,10 @@ class FilePeaks:
         The file's own cw/ccw ratios with bounds that include the correlation of
         the two peaks (same calibration): ``speed_dps``, ``cw_phase``,
         ``ccw_phase``, ``ratio_cw_ccw``, ``lo``, ``hi``, ``ratio_cw_ccw_raw``.
+    session : dict
+        Which test session the file records (:func:`isocorrect.io.identity.identity`:
+        ``test_date``, ``test_time``, ``protocol``, ``key``...): the ratios pair
+        peaks by it.
     """
 
     source: str
@@ -97,6 +102,7 @@ class FilePeaks:
     level: float
     peaks: list[Peak] = field(default_factory=list)
     within: list[dict] = field(default_factory=list)
+    session: dict = field(default_factory=dict)
 
 
 def z_of(level: float) -> float:
@@ -144,7 +150,8 @@ def session_facts(metadata: Mapping[str, Any], dialect: str, name: str) -> dict[
     Parameters
     ----------
     metadata : mapping
-        ``Session.metadata`` (CON-TREX: ``side``, ``pattern``; Cybex: ``side``).
+        ``Session.metadata`` (its ``session`` identity first; CON-TREX: ``side``,
+        ``pattern``; Cybex: ``side``).
     dialect : str
         The reader's dialect (Cybex/HUMAC exports and simulated sessions are
         read as knee tests, as their readers do).
@@ -157,9 +164,11 @@ def session_facts(metadata: Mapping[str, Any], dialect: str, name: str) -> dict[
         ``side`` and ``joint`` (either may be None).
     """
     from_name = facts_from_name(name)
-    side = metadata.get("side") or from_name["side"]
+    own = metadata.get(SESSION) or {}
+    side = own.get("side") or metadata.get("side") or from_name["side"]
     text = " ".join(str(metadata.get(k, "")) for k in ("pattern", "protocol_name", "joint"))
-    joint = metadata.get("joint") or _words(text, _JOINT_WORDS) or from_name["joint"]
+    joint = (own.get("joint") or metadata.get("joint") or _words(text, _JOINT_WORDS)
+             or from_name["joint"])
     if joint is None and (str(dialect).startswith("cybex") or dialect == "simulated"):
         joint = "knee"  # Cybex/HUMAC exports read as knee tests; the virtual ergometer's knee
     return {"side": str(side).lower() if side else None, "joint": joint}
@@ -257,7 +266,8 @@ def peaks_from_reps(reps, noise_nm: float | None, level: float, joint: str | Non
 
 
 def file_peaks(reps, provenance: Mapping[str, Any], *, source: str, side: str | None,
-               joint: str | None, subject: str | None = None) -> FilePeaks:
+               joint: str | None, subject: str | None = None,
+               session: Mapping[str, Any] | None = None) -> FilePeaks:
     """:class:`FilePeaks` from a repetition table and its provenance (or summary).
 
     Parameters
@@ -269,6 +279,8 @@ def file_peaks(reps, provenance: Mapping[str, Any], *, source: str, side: str | 
         a ``CorrectionResult.provenance`` updated with its ``summary`` works too.
     source, side, joint, subject
         See :class:`FilePeaks`.
+    session : mapping, optional
+        The session identity (default: the provenance's ``session``).
 
     Returns
     -------
@@ -282,7 +294,8 @@ def file_peaks(reps, provenance: Mapping[str, Any], *, source: str, side: str | 
     return FilePeaks(source=source, side=side, joint=joint, subject=subject,
                      calibration_id=calibration_id(provenance), level=level,
                      peaks=peaks_from_reps(reps, unc.get("noise_nm"), level, joint),
-                     within=within)
+                     within=within, session=dict(session if session is not None
+                                                 else provenance.get(SESSION) or {}))
 
 
 __all__ = ["Peak", "FilePeaks", "KNEE_MUSCLES", "file_peaks", "peaks_from_reps",

@@ -5,6 +5,13 @@
 - side-to-side: limb symmetry index LSI = involved / uninvolved peak (%), and the
   deficit 100 − LSI (%), per speed, muscle group and contraction.
 
+Each ratio pairs the peaks of one test session (:func:`session_of`): an H:Q the
+flexor and extensor peaks of one side's session (same test date and time, or the
+same session key), the side-to-side ratios the two sides' sessions of one test day
+(:func:`day_of`). Files without a test date or key pair only with each other, among
+the files given together, and their rows say so (:data:`UNDATED_NOTE`); files of
+two days never pair.
+
 Bounds are first order on the ratio of two independent peaks,
 (σ_r / r)² = (σ_a / a)² + (σ_b / b)²: exact in that order for a left and a right
 set-up, which have their own calibrations; for two peaks of one set-up (an H:Q)
@@ -20,10 +27,53 @@ import math
 from dataclasses import dataclass
 from typing import Any, Iterable
 
+from isocorrect.messages import note
 from isocorrect.outcomes.peaks import FilePeaks, Peak, z_of
 
 #: Measures, in the order tables list them.
 MEASURES = ("hq_conventional", "hq_functional", "lsi", "deficit")
+
+#: A ratio row's note where its files give no test date (nor a session key).
+UNDATED_NOTE = note("outcomes.undated_pairing",
+                    "no test date: paired only within the files given together")
+
+
+def day_of(f: FilePeaks) -> tuple:
+    """The test day of a file: (test date, session key); (None, None) when undated."""
+    return (f.session.get("test_date"), f.session.get("key"))
+
+
+def session_of(f: FilePeaks) -> tuple:
+    """The test session of a file: its day and time of day (None where not stated)."""
+    return (*day_of(f), f.session.get("test_time"))
+
+
+def _groups(files: Iterable[FilePeaks], key) -> dict[tuple, list[FilePeaks]]:
+    """Files by ``key(f)``, in the order first met."""
+    out: dict[tuple, list[FilePeaks]] = {}
+    for f in files:
+        out.setdefault(key(f), []).append(f)
+    return out
+
+
+def _when(day: tuple, time: str | None = None) -> dict[str, Any]:
+    """The row fields that say which day (and session) a ratio is of."""
+    info: dict[str, Any] = {"test_date": day[0], "session_key": day[1], "test_time": time}
+    if day == (None, None):
+        info["note"] = UNDATED_NOTE
+    return info
+
+
+def _day_text(f: FilePeaks) -> str:
+    """A file's test day as a note names it."""
+    date, key = day_of(f)
+    return " ".join(x for x in (date, f"session {key}" if key else None) if x) or "undated"
+
+
+def _notes(*notes: str | None) -> str | None:
+    """Notes joined with '; ' (None when there is none)."""
+    text = "; ".join(n for n in notes if n)
+    return text or None
 
 
 @dataclass(frozen=True)
@@ -150,7 +200,10 @@ def _best(files: Iterable[FilePeaks], speed: float, muscle: str, contraction: st
 
 
 def hq_ratios(files: list[FilePeaks], th: Thresholds = Thresholds()) -> list[dict[str, Any]]:
-    """Conventional and functional H:Q per side and speed (knee files only).
+    """Conventional and functional H:Q per side, test session and speed (knee files only).
+
+    Both peaks of an H:Q come from one side's session (:func:`session_of`): a file
+    whose session has both peaks gets its own H:Q, whatever the other sessions hold.
 
     Parameters
     ----------
@@ -166,8 +219,8 @@ def hq_ratios(files: list[FilePeaks], th: Thresholds = Thresholds()) -> list[dic
     """
     out = []
     knees = [f for f in files if f.joint == "knee"]
-    for side in sorted({f.side or "" for f in knees}):
-        group = [f for f in knees if (f.side or "") == side]
+    sessions = _groups(knees, lambda f: (f.side or "", *session_of(f)))
+    for (side, *when), group in sorted(sessions.items(), key=lambda kv: str(kv[0])):
         speeds = sorted({p.speed_dps for f in group for p in f.peaks})
         for speed in speeds:
             q = _best(group, speed, "extensor", "con")
@@ -179,7 +232,7 @@ def hq_ratios(files: list[FilePeaks], th: Thresholds = Thresholds()) -> list[dic
                 out.append(_row(measure, raw, cor, th, side=side or None, speed_dps=speed,
                                 muscle="flexor/extensor", contraction=f"{h_kind}/con",
                                 numerator=h[0].source, denominator=q[0].source,
-                                involved=None))
+                                involved=None, **_when(tuple(when[:2]), when[2])))
     return out
 
 
@@ -202,8 +255,14 @@ def side_to_side(involved: tuple[FilePeaks, Peak], uninvolved: tuple[FilePeaks, 
     raw, cor = _pair(fa, a, fb, b)
     info = dict(side=fa.side, involved=fa.side, speed_dps=a.speed_dps, muscle=a.muscle,
                 contraction=a.contraction, numerator=fa.source, denominator=fb.source)
-    if b.speed_dps != a.speed_dps:
-        info["note"] = f"speeds differ: {a.speed_dps:g} vs {b.speed_dps:g} °/s"
+    if day_of(fa) == day_of(fb):
+        info |= _when(day_of(fa))
+        info.pop("test_time")
+    else:  # called on two chosen peaks: :func:`symmetry` never pairs two days
+        info["note"] = f"test days differ: {_day_text(fa)} vs {_day_text(fb)}"
+    speeds = f"speeds differ: {a.speed_dps:g} vs {b.speed_dps:g} °/s" \
+        if b.speed_dps != a.speed_dps else None
+    info["note"] = _notes(info.get("note"), speeds)
     return [_row("lsi", _scale(raw, 100.0), _scale(cor, 100.0), th, **info),
             _row("deficit", _scale(raw, -100.0, 100.0), _scale(cor, -100.0, 100.0), th, **info)]
 
@@ -215,7 +274,8 @@ def symmetry(files: list[FilePeaks], th: Thresholds = Thresholds(),
     Parameters
     ----------
     files : list of FilePeaks
-        The files of one subject (both sides).
+        The files of one subject (both sides). Only the two sides' files of one
+        test day are compared (:func:`day_of`).
     th : Thresholds
     involved : str, optional
         ``left`` or ``right``; default: in each pair, the side with the lower
@@ -227,16 +287,17 @@ def symmetry(files: list[FilePeaks], th: Thresholds = Thresholds(),
     list of dict
     """
     out = []
-    left = [f for f in files if f.side == "left"]
-    right = [f for f in files if f.side == "right"]
-    keys = sorted({(p.speed_dps, p.muscle, p.contraction) for f in files for p in f.peaks})
-    for key in keys:
-        a, b = _best(left, *key), _best(right, *key)
-        if a is None or b is None:
-            continue
-        inv = involved or ("left" if a[1].corrected_nm <= b[1].corrected_nm else "right")
-        pair = (a, b) if inv == "left" else (b, a)
-        out.extend(side_to_side(*pair, th=th))
+    for _, day in sorted(_groups(files, day_of).items(), key=lambda kv: str(kv[0])):
+        left = [f for f in day if f.side == "left"]
+        right = [f for f in day if f.side == "right"]
+        keys = sorted({(p.speed_dps, p.muscle, p.contraction) for f in day for p in f.peaks})
+        for key in keys:
+            a, b = _best(left, *key), _best(right, *key)
+            if a is None or b is None:
+                continue
+            inv = involved or ("left" if a[1].corrected_nm <= b[1].corrected_nm else "right")
+            pair = (a, b) if inv == "left" else (b, a)
+            out.extend(side_to_side(*pair, th=th))
     return out
 
 
@@ -275,5 +336,5 @@ def call_changes(rows: list[dict[str, Any]]) -> list[str]:
     return out
 
 
-__all__ = ["Thresholds", "MEASURES", "ratio_with_bounds", "hq_ratios", "side_to_side",
+__all__ = ["Thresholds", "MEASURES", "UNDATED_NOTE", "day_of", "session_of", "ratio_with_bounds", "hq_ratios", "side_to_side",
            "symmetry", "subject_ratios", "call_changes", "threshold_of"]

@@ -19,25 +19,29 @@ from isocorrect.batch import discover
 from isocorrect.errors import InputError, IsocorrectError
 from isocorrect.io.privacy import personal_prefix
 from isocorrect.io.atomic import all_or_none
+from isocorrect.io.identity import IDENTITY_KEYS, SESSION, identity, session_identity
 from isocorrect.io.readers import read_session
 from isocorrect.io.write import PROVENANCE_PREFIX, atomic_write, file_sha256
 from isocorrect.outcomes.peaks import (KNEE_MUSCLES, FilePeaks, facts_from_name, file_peaks,
                                        session_facts, speed_label, subject_tag)
-from isocorrect.outcomes.ratios import Thresholds, subject_ratios
+from isocorrect.messages import note
+from isocorrect.outcomes.ratios import UNDATED_NOTE, Thresholds, subject_ratios
 
 #: Written when a text value is unknown (never an empty cell: not one of pandas' or R's NA words).
 MISSING = "unknown"
 #: Written when a text value does not apply (the involved side of an H:Q; no note).
 NOT_APPLICABLE = "none"
 #: Text columns where an absent value means "does not apply" rather than "unknown".
-_NOT_APPLICABLE_COLUMNS = ("involved", "note")
+_NOT_APPLICABLE_COLUMNS = ("involved", "note", "session_key")
 #: What ``apply`` names a per-repetition table.
 REPS_SUFFIX = "_corrected_reps.csv"
 
 #: Column → arrow type of the per-movement table.
 OUTCOME_SCHEMA = {
     "subject": "string", "source": "string", "input_sha256": "string", "output": "string",
-    "side": "string", "joint": "string", "rep": "int64", "movement": "int64",
+    "side": "string", "joint": "string", "test_date": "string", "test_time": "string",
+    "protocol": "string", "set": "string", "session_key": "string",
+    "rep": "int64", "movement": "int64",
     "speed_dps": "double", "direction": "string", "muscle": "string",
     "contraction": "string", "kind": "string",
     "peak_torque_raw_nm": "double", "peak_torque_nm": "double",
@@ -52,7 +56,8 @@ OUTCOME_SCHEMA = {
 #: Column → arrow type of the ratio table.
 RATIO_SCHEMA = {
     "subject": "string", "measure": "string", "side": "string", "involved": "string",
-    "speed_dps": "double", "muscle": "string", "contraction": "string",
+    "speed_dps": "double", "test_date": "string", "test_time": "string",
+    "session_key": "string", "muscle": "string", "contraction": "string",
     "numerator": "string", "denominator": "string",
     "raw": "double", "raw_lo": "double", "raw_hi": "double",
     "corrected": "double", "corrected_lo": "double", "corrected_hi": "double",
@@ -84,6 +89,7 @@ class CorrectedOutput:
     side: str | None
     joint: str | None
     subject: str
+    session: dict
 
 
 def sidecar_paths(path: Path) -> list[Path]:
@@ -166,9 +172,12 @@ def index_inputs(folder: Path | None) -> dict[str, Path]:
 
 def _facts(prov: Mapping[str, Any], source: str, original: Path | None,
            sides: Mapping[str, str]) -> dict[str, Any]:
-    """Side and joint: the original input's reader, else the provenance and the name;
-    ``sides`` (public name → side) overrides."""
-    facts = session_facts(prov.get("metadata") or {}, str(prov.get("dialect", "")), source)
+    """Side, joint and session identity: the original input's reader, else the provenance
+    (its ``session``, as the reader gave it) and the name; ``sides`` (public name → side)
+    overrides."""
+    recorded = dict(prov.get(SESSION) or {})
+    metadata = {**(prov.get("metadata") or {}), SESSION: recorded}
+    facts = session_facts(metadata, str(prov.get("dialect", "")), source)
     if original is not None:
         try:
             ses = read_session(original)
@@ -176,8 +185,12 @@ def _facts(prov: Mapping[str, Any], source: str, original: Path | None,
             ses = None
         if ses is not None:
             facts = session_facts(ses.metadata, ses.dialect, source)
+            # the reader's identity, with the key the output was made with
+            recorded = session_identity(ses.metadata, recorded.get("key"))
     if source in sides or Path(source).stem in sides:
         facts["side"] = (sides.get(source) or sides[Path(source).stem]).lower()
+    facts[SESSION] = identity(**{k: v for k, v in recorded.items() if k in IDENTITY_KEYS})
+    facts[SESSION]["side"] = facts["side"]
     return facts
 
 
@@ -199,18 +212,45 @@ def read_output(path: Path, root: Path, inputs: Mapping[str, Path], sides: Mappi
         str(path.parent.resolve().relative_to(root.resolve()))
     return CorrectedOutput(path=path, reps=reps, provenance=prov, source=source, sha256=sha,
                            side=facts["side"], joint=facts["joint"],
-                           subject=subject_tag(key, salt))
+                           subject=subject_tag(key, salt), session=facts[SESSION])
+
+
+def once_per_input(outputs: list[CorrectedOutput]) -> tuple[list[CorrectedOutput], list]:
+    """The outputs with each input (its SHA-256) once: the first in path order is kept.
+
+    Returns
+    -------
+    (outputs, notes)
+        The outputs kept, and one note (``outcomes.duplicate_input``) per output left out.
+    """
+    kept: dict[str, CorrectedOutput] = {}
+    out, notes = [], []
+    for o in outputs:
+        first = kept.get(o.sha256) if o.sha256 else None
+        if first is None:
+            if o.sha256:
+                kept[o.sha256] = o
+            out.append(o)
+            continue
+        notes.append(note("outcomes.duplicate_input",
+                          f"{o.source} is the same input as {first.source} (same SHA-256): "
+                          "counted once", value=o.sha256))
+    return out, notes
 
 
 def outcome_rows(out: CorrectedOutput, root: Path, peaks: FilePeaks) -> list[dict[str, Any]]:
     """The study rows of one output: one per movement."""
     prov = out.provenance
     rel = str(out.path.resolve().relative_to(root.resolve()))
+    ses = out.session
+    when = {"test_date": ses.get("test_date"), "test_time": ses.get("test_time"),
+            "protocol": ses.get("protocol"), "session_key": ses.get("key"),
+            "set": None if ses.get("set") is None else str(ses["set"])}
     rows = []
     for _, r in out.reps.iterrows():
         d = str(r["torque_direction"])
         row = {"subject": out.subject, "source": out.source, "input_sha256": out.sha256 or MISSING,
-               "output": rel, "side": out.side or MISSING, "joint": out.joint or MISSING,
+               "output": rel, "side": out.side or MISSING, "joint": out.joint or MISSING, **when,
                "speed_dps": speed_label(r["speed_dps"]), "direction": d,
                "muscle": KNEE_MUSCLES.get(d, d) if out.joint == "knee" else d,
                "contraction": str(r["phase"]), "level": peaks.level,
@@ -271,7 +311,7 @@ def ratios_path(out: Path) -> Path:
 def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
                      sides: Mapping[str, str] | None = None, salt: str = "",
                      thresholds: Thresholds = Thresholds(),
-                     involved: str | None = None) -> list[Path]:
+                     involved: str | None = None, notes: list | None = None) -> list[Path]:
     """Write the study table of ``folder`` to ``out`` and its ratios beside it.
 
     Parameters
@@ -290,6 +330,10 @@ def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
     thresholds : Thresholds
     involved : str, optional
         See :func:`isocorrect.outcomes.ratios.symmetry`.
+    notes : list, optional
+        Gets the notes of the run (also in the tables' provenance, ``notes``): each
+        output left out as the same input as another (``outcomes.duplicate_input``),
+        and whether undated files were paired (``outcomes.undated_pairing``).
 
     Returns
     -------
@@ -307,20 +351,28 @@ def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
     if not files:
         raise InputError(f"no corrected outputs (*{REPS_SUFFIX}) in this folder", path=folder)
     index = index_inputs(inputs)
-    outputs = [read_output(p, folder, index, sides or {}, salt) for p in files]
+    outputs, said = once_per_input([read_output(p, folder, index, sides or {}, salt)
+                                    for p in files])
     rows, by_subject = [], {}
     for o in outputs:
         fp = file_peaks(o.reps, o.provenance, source=o.source, side=o.side, joint=o.joint,
-                        subject=o.subject)
+                        subject=o.subject, session=o.session)
         rows.extend(outcome_rows(o, folder, fp))
         by_subject.setdefault(o.subject, []).append(fp)
     ratio_rows = []
     for group in by_subject.values():
         for r in subject_ratios(group, thresholds, involved):
+            if r["measure"] in ("lsi", "deficit"):  # two sessions: no one time of day
+                r = r | {"test_time": NOT_APPLICABLE}
             ratio_rows.append(r | {"tool_version": __version__})
+    if any(r.get("note") and UNDATED_NOTE in r["note"] for r in ratio_rows):
+        said.append(UNDATED_NOTE)
+    if notes is not None:
+        notes.extend(said)
     prov = {"tool": "isocorrect", "version": __version__, "command": "summarize",
             "inputs": {o.source: o.sha256 for o in outputs},
-            "thresholds": vars(thresholds), "involved": involved, "salted": bool(salt)}
+            "thresholds": vars(thresholds), "involved": involved, "salted": bool(salt),
+            "notes": [str(n) for n in said]}
     with all_or_none() as written:  # both tables, with their sidecars, or none
         a = write_study_table(_frame(rows, OUTCOME_SCHEMA), out, OUTCOME_SCHEMA,
                               prov | {"table": "outcomes per movement"})
@@ -332,4 +384,4 @@ def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
 
 __all__ = ["OUTCOME_SCHEMA", "RATIO_SCHEMA", "MISSING", "NOT_APPLICABLE", "summarize_folder", "output_provenance",
            "read_reps_table", "read_output", "write_study_table", "ratios_path",
-           "sidecar_paths", "facts_from_name"]
+           "sidecar_paths", "facts_from_name", "once_per_input"]

@@ -123,8 +123,9 @@ def ratio_table(ratios: list[dict[str, Any]]) -> str:
     """The ratios: raw and corrected with bounds, the clinical call of each."""
     if not ratios:
         return '<p class="sub" id="ratios">No ratio: this session has no pair of peaks to ' \
-               "compare (H:Q needs flexor and extensor peaks at one speed; side-to-side " \
-               "needs the other side's file given with it).</p>"
+               "compare (H:Q needs flexor and extensor peaks at one speed in one test " \
+               "session; side-to-side needs the other side's file of the same test day given " \
+               "with it).</p>"
     rows, cls = [], []
     for r in ratios:
         nd = 3 if r["measure"].startswith("hq") else 1

@@ -21,7 +21,7 @@ from isocorrect.io.privacy import SHORTENED, Scrubber, personal_prefix, public_f
 from isocorrect.io.readers import read_session
 from isocorrect.io.write import atomic_write
 from isocorrect.outcomes.peaks import FilePeaks, file_peaks, session_facts, subject_tag
-from isocorrect.outcomes.ratios import Thresholds, call_changes, subject_ratios
+from isocorrect.outcomes.ratios import UNDATED_NOTE, Thresholds, call_changes, subject_ratios
 from isocorrect.report import figures as F
 from isocorrect.report import html as H
 
@@ -73,8 +73,13 @@ def correct_one(path, settings: ApplySettings, salt: str = "") -> CorrectedSessi
 def _facts(cs: CorrectedSession) -> dict[str, Any]:
     s = cs.result.summary
     speeds = sorted({p.speed_dps for p in cs.peaks.peaks})
+    ses = cs.peaks.session
     return {"input": s["input"], "dialect": s["dialect"], "side": cs.facts["side"] or "not stated",
             "joint": cs.facts["joint"] or "not stated",
+            "test date": ses.get("test_date") or "not stated",
+            "test time": ses.get("test_time") or "not stated",
+            **({"protocol": ses["protocol"]} if ses.get("protocol") else {}),
+            **({"session key": ses["key"]} if ses.get("key") else {}),
             "sampling rate": f"{s['sampling_rate_hz']:.0f} Hz, {s['n_samples']} samples",
             "repetitions": f"{s['n_repetitions']} ({s['n_movements']} movements)",
             "speeds": ", ".join(f"{v:g} °/s" for v in speeds) or "–",
@@ -134,11 +139,17 @@ def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
         title="Isokinetic session report", subtitle=res.summary["input"], facts=_facts(cs),
         changes=call_changes(ratios), ratios=ratios, figures=figs, reps=res.reps,
         settings=_settings(cs, words), warnings=[words(w) for w in res.summary["warnings"]],
-        notes=[words(n) for n in res.summary["notes"]],
+        notes=[words(n) for n in res.summary["notes"] + ratio_notes(ratios)],
         provenance=res.provenance,
         footer=f"isocorrect {__version__} · report made {when} UTC · input SHA-256 "
                + ", ".join(res.provenance.get("inputs", {}).values()))
     return scrub(text) if scrub is not None else text
+
+
+def ratio_notes(ratios: list[dict[str, Any]]) -> list[str]:
+    """The notes a page gives about its ratios: that undated files were paired, once."""
+    return [UNDATED_NOTE] if any(UNDATED_NOTE in str(r.get("note") or "") for r in ratios) \
+        else []
 
 
 def report_name(cs: CorrectedSession) -> str:
@@ -193,4 +204,5 @@ def write_reports(paths: Sequence[Path], settings: ApplySettings, out_dir: Path,
 
 
 __all__ = ["CorrectedSession", "correct_one", "session_page", "write_reports", "report_name",
+           "ratio_notes",
            "subject_key"]

@@ -119,7 +119,10 @@ def test_contrex_sides_from_the_original_inputs(real_data, tmp_path, capsys):
     assert code == 0, err
     out = tmp_path / "o.parquet"
     assert run(["summarize", corrected, "-o", out], capsys)[0] == 0
-    assert set(pd.read_parquet(out)["side"]) == {"unknown"}  # the outputs alone do not say
+    # the outputs alone say it: the reader's side is carried in their provenance
+    alone = pd.read_parquet(out)
+    assert dict(alone.groupby("source")["side"].first()) == {"CTM380.CTM": "right",
+                                                             "CTM389.CTM": "left"}
     assert run(["summarize", corrected, "-o", out, "--inputs", src], capsys)[0] == 0
     df = pd.read_parquet(out)
     assert dict(df.groupby("source")["side"].first()) == {"CTM380.CTM": "right",

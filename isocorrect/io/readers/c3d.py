@@ -27,6 +27,7 @@ import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.frames import get_frame
+from isocorrect.io.identity import SESSION, identity
 from isocorrect.io.readers._common import RawInput, assemble
 from isocorrect.messages import warning
 from isocorrect.units import DEG, to_si
@@ -356,6 +357,9 @@ def read_c3d(raw: RawInput, *, c3d_map: C3DMap | None = None, columns=None, unit
     md = {"vendor": "C3D (motion capture)", "analog_rate_hz": rate, "channel_map": cmap.source,
           "channels": used, "software": " ".join(str(x) for x in (_param(
               c3d, "MANUFACTURER", "SOFTWARE", []) or []))}
+    md[SESSION] = identity(
+        test_date=_first(_param(c3d, "TRIAL", "DATE", [])), test_time=_first(_param(
+            c3d, "TRIAL", "TIME", [])), joint=_joint_of(frame_spec))
     session = assemble(raw=raw, dialect="c3d", time_s=t, angle_file_deg=vals["angle"],
                        torque_file_nm=vals["torque"], frame=frame,
                        velocity_file_deg_s=vals.get("velocity"), columns=used,
@@ -366,6 +370,18 @@ def read_c3d(raw: RawInput, *, c3d_map: C3DMap | None = None, columns=None, unit
         session.limb_angle_rad = beta
         session.columns["limb_angle"] = f"markers {cmap.proximal} → {cmap.distal}"
     return session
+
+
+def _first(values) -> Any:
+    """The first value of a C3D parameter (None when it has none)."""
+    flat = list(np.ravel(values)) if values is not None else []
+    return str(flat[0]) if flat else None
+
+
+def _joint_of(frame_spec) -> str | None:
+    """The joint an angle frame names (``knee``, ``ankle``...), if any."""
+    text = str(frame_spec or "").lower()
+    return next((j for j in ("knee", "ankle", "elbow", "shoulder", "hip") if j in text), None)
 
 
 __all__ = ["C3DMap", "Channel", "read_c3d", "load_c3d_map", "c3d_map_from_dict", "find_map",

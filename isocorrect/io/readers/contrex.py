@@ -56,6 +56,7 @@ import numpy as np
 
 from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
+from isocorrect.io.identity import SESSION, identity
 from isocorrect.io.readers._common import RawInput, assemble, cell_shape, check_time
 from isocorrect.io.session import RATE_RANGE_HZ
 from isocorrect.messages import warning
@@ -379,6 +380,11 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
     extra = _markers(sections, index, md, name)
 
     frame, names_knee = _frame(angle_frame, md, warnings)
+    md[SESSION] = identity(test_date=md.get("date"),
+                           test_time=(_get(sections, "measurement", "time (hh/mm/ss)") or [None])[0],
+                           protocol=md.get("protocol_name") or md.get("program"),
+                           side=side_name, joint="knee" if names_knee else None,
+                           speeds_dps=md.get("speeds_dps"))
     gravity_table, candidates = _gravity_table(sections, zero, frame, side_name, md,
                                                warnings)
     pnames = (_get(sections, "measurement", "parameter names") or []) + ["", "", ""]

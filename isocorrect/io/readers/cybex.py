@@ -61,6 +61,7 @@ from isocorrect.io.readers._common import (
     RawInput, assemble, auxiliary_column, check_row_lengths, check_time, column_values,
     direction_from_speed, split_table, unit_override_warning,
 )
+from isocorrect.io.identity import SESSION, identity
 from isocorrect.io.readers.headers import unit_from_name
 from isocorrect.messages import warning
 from isocorrect.signal.derivative import derivative
@@ -294,6 +295,8 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
         # is the machine's return (its torque sign unknown: see the segmentation)
         md["speeds_dps"] = [prog]
         extra["speed_dps"] = np.full(t.size, prog)
+    md[SESSION] = identity(test_time=md.get("time_of_day"), side=md.get("side"), joint="knee",
+                           speeds_dps=md.get("speeds_dps"), set=md.get("set_in_name"))
     _half_repetitions(table, name, (js, jt, jp, jq, jv), md, extra, warnings)
     return assemble(
         raw=raw, dialect=dialect, time_s=t, angle_file_deg=pos, torque_file_nm=torque_file,

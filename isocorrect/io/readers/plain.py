@@ -35,6 +35,7 @@ import numpy as np
 
 from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
+from isocorrect.io.identity import SESSION, identity, identity_from_comments
 from isocorrect.io.readers._common import (
     DEFAULT_UNITS, ROLE_KIND, UNIT_KIND, UNIT_LABEL, RawInput, Table, _is_number, assemble,
     cell_shape, check_finite, check_roles, check_row_lengths, check_time, column_values,
@@ -395,8 +396,7 @@ def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding, default_fr
     vals, extra = got
     prov = _provenance(table.comments) or _sidecar(raw)
     dialect, gc = _dialect(prov)
-    md = {"delimiter": table.delimiter, "decimal_comma": table.decimal_comma,
-          "encoding": encoding}
+    md = _table_metadata(table, encoding)
     try:
         return build_from_columns(raw, header, vals.__getitem__, n=n, columns=columns,
                                   units=units, angle_frame=angle_frame, fs_hz=fs_hz,
@@ -405,6 +405,17 @@ def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding, default_fr
                                   default_frame=default_frame)
     except InputError:
         return None  # e.g. time not increasing: the exact path names the line
+
+
+def _table_metadata(table, encoding: str) -> dict:
+    """What a table says about itself: its dialect, and the session identity its comment
+    lines name (``# test_date: 2025-08-21``...; :func:`isocorrect.io.identity.identity_from_comments`)."""
+    md = {"delimiter": table.delimiter, "decimal_comma": table.decimal_comma,
+          "encoding": encoding}
+    named = identity_from_comments(table.comments)
+    if named:
+        md[SESSION] = identity(**named)
+    return md
 
 
 def _provenance(comments: list[str]) -> dict:
@@ -457,8 +468,7 @@ def _read_plain_exact(raw: RawInput, text: str, *, columns=None, units=None, ang
         v = column_values(table, j, name, required=False)
         extra[h] = v if v is not None else np.array([r[j] for r in table.rows], dtype=object)
     dialect, gc = _dialect(prov)
-    md = {"delimiter": table.delimiter, "decimal_comma": table.decimal_comma,
-          "encoding": encoding}
+    md = _table_metadata(table, encoding)
     return build_from_columns(raw, table.header, get, n=len(table.rows), columns=columns,
                               units=units, angle_frame=angle_frame, fs_hz=fs_hz,
                               dialect=dialect, line_no=table.line_no, provenance=prov,
