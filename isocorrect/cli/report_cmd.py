@@ -117,7 +117,11 @@ def report(
                 "for paper)")
 
 
-@handle_errors
+#: Library keywords → summarize's options (for the words of its notes).
+SUMMARIZE_FLAGS = {"sides": "--side", "inputs": "--inputs"}
+
+
+@handle_errors(flags=SUMMARIZE_FLAGS)
 def summarize(
     folder: Path = typer.Argument(..., metavar="CORRECTED_DIR",
                                   help="Folder of corrected outputs (from 'apply')."),

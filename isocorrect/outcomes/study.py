@@ -333,7 +333,8 @@ def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
     notes : list, optional
         Gets the notes of the run (also in the tables' provenance, ``notes``): each
         output left out as the same input as another (``outcomes.duplicate_input``),
-        and whether undated files were paired (``outcomes.undated_pairing``).
+        whether undated files were paired (``outcomes.undated_pairing``), and how many
+        outputs give no side (``outcomes.side_unknown``).
 
     Returns
     -------
@@ -367,6 +368,12 @@ def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
             ratio_rows.append(r | {"tool_version": __version__})
     if any(r.get("note") and UNDATED_NOTE in r["note"] for r in ratio_rows):
         said.append(UNDATED_NOTE)
+    sideless = [o.source for o in outputs if not o.side]
+    if sideless:
+        said.append(note("outcomes.side_unknown",
+                         f"{len(sideless)} output(s) give no side (first: {sideless[0]}): they "
+                         "enter no side-to-side ratio; give their side with `sides` (or the "
+                         "original inputs with `inputs`)", value=len(sideless)))
     if notes is not None:
         notes.extend(said)
     prov = {"tool": "isocorrect", "version": __version__, "command": "summarize",

@@ -327,3 +327,13 @@ def test_a_report_pairs_one_session_and_one_day_and_says_when_undated(real_data,
     a, b = _cybex_pair(real_data, tmp_path)
     (cy,) = [p for p in write_reports([a, b], st, tmp_path / "cy") if "Left" in p.name]
     assert UNDATED in cy.read_text(encoding="utf-8")
+
+
+def test_outputs_without_a_side_are_told_with_the_option_that_gives_it(root, tmp_path, capsys):
+    sample = root / "sample_data" / "knee_60dps.csv"
+    out = _apply([sample], tmp_path / "out", capsys)
+    df, ratios, err = _summarize(out, tmp_path / "o.csv", capsys)
+    assert set(df["side"]) == {"unknown"}
+    assert "1 output(s) give no side (first: knee_60dps.csv)" in err and "--side" in err
+    _, _, err2 = _summarize(out, tmp_path / "o2.csv", capsys, "--side", "knee_60dps=left")
+    assert "give no side" not in err2
