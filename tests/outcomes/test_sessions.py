@@ -337,3 +337,16 @@ def test_outputs_without_a_side_are_told_with_the_option_that_gives_it(root, tmp
     assert "1 output(s) give no side (first: knee_60dps.csv)" in err and "--side" in err
     _, _, err2 = _summarize(out, tmp_path / "o2.csv", capsys, "--side", "knee_60dps=left")
     assert "give no side" not in err2
+
+
+def test_report_session_key_names_the_day_of_undated_files(real_data, tmp_path, capsys):
+    a, b = _cybex_pair(real_data, tmp_path)
+    code, out, err = run(["-q", "report", a, b, *CALIBRATION, "--session", "visit-1",
+                          "--out", tmp_path / "rep"], capsys)
+    assert code == 0, err
+    (left,) = [Path(p) for p in out.splitlines() if "Left" in p]
+    text = left.read_text(encoding="utf-8")
+    assert "visit-1" in text and UNDATED not in text and "Limb symmetry index" in text
+    code, _, err = run(["report", a, *CALIBRATION, "--session", " ", "--out", tmp_path / "r2"],
+                       capsys)
+    assert code == 2 and "--session" in err
