@@ -56,10 +56,11 @@ def _groups(files: Iterable[FilePeaks], key) -> dict[tuple, list[FilePeaks]]:
     return out
 
 
-def _when(day: tuple, time: str | None = None) -> dict[str, Any]:
-    """The row fields that say which day (and session) a ratio is of."""
+def _when(day: tuple, time: str | None = None, *, two_files: bool = True) -> dict[str, Any]:
+    """The row fields that say which day (and session) a ratio is of; the undated note where
+    its two peaks are of two undated files (one file's own ratio pairs nothing)."""
     info: dict[str, Any] = {"test_date": day[0], "session_key": day[1], "test_time": time}
-    if day == (None, None):
+    if day == (None, None) and two_files:
         info["note"] = UNDATED_NOTE
     return info
 
@@ -232,7 +233,8 @@ def hq_ratios(files: list[FilePeaks], th: Thresholds = Thresholds()) -> list[dic
                 out.append(_row(measure, raw, cor, th, side=side or None, speed_dps=speed,
                                 muscle="flexor/extensor", contraction=f"{h_kind}/con",
                                 numerator=h[0].source, denominator=q[0].source,
-                                involved=None, **_when(tuple(when[:2]), when[2])))
+                                involved=None, **_when(tuple(when[:2]), when[2],
+                                                       two_files=h[0] is not q[0])))
     return out
 
 

@@ -350,3 +350,35 @@ def test_report_session_key_names_the_day_of_undated_files(real_data, tmp_path, 
     code, _, err = run(["report", a, *CALIBRATION, "--session", " ", "--out", tmp_path / "r2"],
                        capsys)
     assert code == 2 and "--session" in err
+
+
+def test_an_undated_files_own_hq_carries_no_pairing_note_but_two_files_do():
+    from isocorrect.outcomes.peaks import FilePeaks, Peak
+    from isocorrect.outcomes.ratios import subject_ratios
+
+    def fp(name, side, peaks, **ses):
+        return FilePeaks(source=name, side=side, joint="knee", subject="s", calibration_id="c",
+                         level=0.95, peaks=[Peak(60.0, d, m, c, v, 1.0, v, 1.0)
+                                            for d, m, c, v in peaks], session=ses)
+
+    own = fp("a.csv", "left", [("ccw", "extensor", "con", 200.0), ("cw", "flexor", "con", 110.0)])
+    ecc = fp("b.csv", "left", [("cw", "flexor", "ecc", 190.0)])
+    rows = subject_ratios([own, ecc])
+    conv = next(r for r in rows if r["measure"] == "hq_conventional")
+    func = next(r for r in rows if r["measure"] == "hq_functional")
+    assert conv["corrected"] == pytest.approx(0.55) and not conv.get("note")
+    assert func["corrected"] == pytest.approx(0.95) and func["note"] == UNDATED
+    # the same files on two dates: the functional H:Q pairs nothing any more
+    dated = [fp("a.csv", "left", [(p.direction, p.muscle, p.contraction, p.corrected_nm)
+                                  for p in own.peaks], test_date="2025-01-01"),
+             fp("b.csv", "left", [("cw", "flexor", "ecc", 190.0)], test_date="2025-01-02")]
+    assert [r["measure"] for r in subject_ratios(dated)] == ["hq_conventional"]
+    # the other side on another day: no LSI; on the same day: one, dated, without a note
+    right = fp("c.csv", "right", [("ccw", "extensor", "con", 250.0)], test_date="2025-01-02")
+    assert not [r for r in subject_ratios([dated[0], right]) if r["measure"] == "lsi"]
+    # right's day holds only the left's eccentric flexor: nothing to compare with its extensor
+    assert not [r for r in subject_ratios([*dated, right]) if r["measure"] == "lsi"]
+    same = fp("c.csv", "right", [("ccw", "extensor", "con", 250.0)], test_date="2025-01-01")
+    (row,) = [r for r in subject_ratios([dated[0], same]) if r["measure"] == "lsi"]
+    assert row["corrected"] == pytest.approx(80.0) and row["test_date"] == "2025-01-01"
+    assert not row.get("note")
