@@ -71,6 +71,8 @@ def own_peaks(reps_csv: Path) -> dict:
         for r in rows:
             if r["kind"] != "dynamic" or r["phase"] != "con" or r["mode"] not in ("con", ""):
                 continue
+            if r.get("after_set", "").lower() in ("true", "1"):
+                continue  # an effort after the set: not the set's, in no ratio
             s = abs(float(r["speed_dps"]))
             key = (float(round(s / 5) * 5 if s > 20 else round(s)), r["torque_direction"])
             out[key] = max(out.get(key, float("-inf")), float(r["peak_torque_nm"]))
