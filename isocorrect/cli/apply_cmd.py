@@ -380,48 +380,14 @@ def _reports(groups: dict, settings, folder, shown=str) -> None:
 
 def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
                scheduler=None, report=None, staging=None) -> int:
+    """A batch through :func:`isocorrect.batch.files.correct_paths`: a progress bar on a
+    terminal, then the table of outcomes, the warnings and the next step."""
     import json
 
     from isocorrect import batch as B
-    from isocorrect.errors import InputError, UsageError
+    from isocorrect.batch.files import correct_paths
 
-    if out is None or str(out) == "-":
-        raise UsageError("a folder or several inputs need --out FOLDER (outputs mirror the tree)")
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out} is a file; a batch needs a folder")
-    B.check_out_folder(inputs, out)
     fmt_ = (fmt or "csv").lower()
-    personal = settings.include_personal
-    jobs = []
-    for p in inputs:
-        if os.path.isdir(p):
-            files = B.discover(p, glob, exclude=[out])
-            if staging is not None:  # a remote folder: fetch the files chosen
-                staging.fetch_inputs(files)
-            jobs.extend(B.plan(files, out / p.resolve().name if len(inputs) > 1 else out,
-                               root=p, fmt=fmt_, include_personal=personal))
-    loose = [p for p in inputs if not os.path.isdir(p)]
-    if loose:
-        jobs.extend(B.plan(loose, out, fmt=fmt_, include_personal=personal))
-    register_inputs(j.input for j in jobs)
-    seen = {}
-    for j in jobs:
-        if j.output in seen:
-            raise UsageError(f"{B.shown_label(str(seen[j.output]), personal)} and "
-                             f"{B.shown_label(str(j.input), personal)} would both write "
-                             f"{j.output}")
-        seen[j.output] = j.input
-    if not jobs:
-        raise InputError("no readable files found (see --glob)", path=inputs[0])
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot create the output folder: {exc.strerror}", path=out) from None
-    if not os.access(out, os.W_OK):
-        raise InputError("output folder is not writable", path=out)
-    if staging is not None and not force:  # earlier remote outputs, for the resume rule
-        staging.fetch_outputs(o for j in jobs if not j.skip for o in j.outputs)
-
     show = (not STATE["quiet"]) and sys.stderr.isatty()
     progress = None
     task = None
@@ -437,18 +403,16 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
             progress.start()
             task = progress.add_task("files", total=n)
 
-    def on_done(o):
-        if staging is not None and o.status == "ok":
-            try:
-                staging.upload(o.outputs)
-            except InputError as exc:
-                o.status, o.reason = "failed", f"cannot write its output: {exc}"
+    def on_progress(o):
         if progress is not None and o.status != "skipped":
             progress.advance(task)
 
     try:
-        outcomes = B.run_batch(jobs, settings, workers=workers, force=force, fmt=fmt_,
-                               on_start=on_start, on_done=on_done, scheduler=scheduler)
+        outcomes = correct_paths(
+            inputs, settings, out=out, fmt=fmt_, force=force, workers=workers,
+            scheduler=scheduler, glob=glob, report=report, staging=staging, words=worded,
+            on_plan=lambda jobs: register_inputs(j.input for j in jobs), on_start=on_start,
+            on_progress=on_progress)
     finally:
         if progress is not None:
             progress.stop()
@@ -479,11 +443,7 @@ def _run_batch(inputs, settings, *, out, fmt, json_, force, workers, glob,
         message(f"interrupted (Ctrl-C): {len(outcomes) - n_int} files done or skipped, {n_int} "
                 "not done; run the same command again to finish them")
     code = B.exit_code(outcomes)
-    if report is not None and code != 130 and len(outcomes) == len(jobs):
-        done: dict[Path, list[Path]] = {}  # the reports mirror the output tree, folder by folder
-        for j, o in zip(jobs, outcomes):
-            if o.status == "ok" or (o.status == "skipped" and o.outputs):
-                done.setdefault(j.output.parent.relative_to(out), []).append(j.input)
-        if done:
-            _reports(done, settings, report, shown)
+    if outcomes.reports and not STATE["quiet"]:
+        message(f"wrote {len(outcomes.reports)} report(s) under {shown(report)}/ (open in a "
+                "browser; print to PDF for paper)")
     return code
