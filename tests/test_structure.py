@@ -1,4 +1,6 @@
-"""The library's shape: imports run one way, no cycles, small modules and functions.
+"""The library's shape: imports run one way, no cycles (counting every import), no command
+importing another, no module that only re-exports, function bodies of a readable size (a
+concept may be one long module; a docstring never counts against its function).
 
 A walk over the package's syntax trees (no import of the code), so the limits hold for every
 module, including ones no test imports.
@@ -12,13 +14,11 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "isocorrect"
 
-MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 
-# Modules and functions still over the limits, or importing the project's own modules inside
+# Functions still over the limit, or importing the project's own modules inside
 # functions. The lists may only shrink: a test below fails when an entry is no longer needed,
 # so the next change that fixes one removes it here.
-LONG_MODULES = set()
 LONG_FUNCTIONS: set[str] = set()
 LAZY_IMPORTERS: set[str] = set()
 #: report takes apply's options from apply's own signature: until they are declared once in
@@ -191,12 +191,16 @@ def test_library_modules_import_at_the_top():
     assert LAZY_IMPORTERS - set(bad) == set(), "no longer lazy: remove from LAZY_IMPORTERS"
 
 
-def test_modules_are_short():
-    mods, _, _ = _graph()
-    long = {m: n for m, p in mods.items()
-            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES}
-    assert {m: n for m, n in long.items() if m not in LONG_MODULES} == {}
-    assert LONG_MODULES - set(long) == set(), "now short: remove from LONG_MODULES"
+def _body_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    """A function's size: the lines of its body, without its signature and docstring (a
+    docstring is never trimmed to fit)."""
+    body = node.body
+    if (body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+            and isinstance(body[0].value.value, str)):
+        body = body[1:]
+    if not body:
+        return 0
+    return node.end_lineno - body[0].lineno + 1
 
 
 def test_functions_are_short():
@@ -205,7 +209,7 @@ def test_functions_are_short():
     for m, p in mods.items():
         for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                n = node.end_lineno - node.lineno + 1
+                n = _body_lines(node)
                 if n > MAX_FUNCTION_LINES and not m.startswith("isocorrect.cli"):
                     long[f"{m}.{node.name}"] = n
     assert {f: n for f, n in long.items() if f not in LONG_FUNCTIONS} == {}
