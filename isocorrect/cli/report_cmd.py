@@ -117,11 +117,7 @@ def report(
                 "for paper)")
 
 
-#: Library keywords → summarize's options (for the words of its notes).
-SUMMARIZE_FLAGS = {"sides": "--side", "inputs": "--inputs"}
-
-
-@handle_errors(flags=SUMMARIZE_FLAGS)
+@handle_errors(flags={"sides": "--side", "inputs": "--inputs"})  # the words of its notes
 def summarize(
     folder: Path = typer.Argument(..., metavar="CORRECTED_DIR",
                                   help="Folder of corrected outputs (from 'apply')."),
