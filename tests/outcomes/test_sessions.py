@@ -382,3 +382,18 @@ def test_an_undated_files_own_hq_carries_no_pairing_note_but_two_files_do():
     (row,) = [r for r in subject_ratios([dated[0], same]) if r["measure"] == "lsi"]
     assert row["corrected"] == pytest.approx(80.0) and row["test_date"] == "2025-01-01"
     assert not row.get("note")
+
+
+def test_a_contrex_header_without_date_lines_gives_its_system_time(real_data, tmp_path):
+    from isocorrect.io.readers import read_session
+
+    data = (real_data / "contrex" / "CTM905.CTM").read_bytes()
+    data = re.sub(rb"^(date \(dd/mm/yyyy\)|time \(hh/mm/ss\))\t[^\r\n]*\r?\n", b"", data,
+                  flags=re.M)
+    stamp = _header_value(data, b"time(system)").split()
+    p = tmp_path / "nodate.CTM"
+    p.write_bytes(data)
+    ses = read_session(p).metadata["session"]
+    d, m, y = re.split(r"[./]", stamp[0])
+    assert ses["test_date"] == f"{y}-{int(m):02d}-{int(d):02d}"
+    assert ses["test_time"] == stamp[1].replace(".", ":")

@@ -56,7 +56,7 @@ import numpy as np
 
 from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
-from isocorrect.io.identity import SESSION, identity
+from isocorrect.io.identity import SESSION, identity, parse_date, parse_time
 from isocorrect.io.readers._common import RawInput, assemble, cell_shape, check_time
 from isocorrect.io.session import RATE_RANGE_HZ
 from isocorrect.messages import warning
@@ -273,6 +273,15 @@ def _metadata(sections, fs: float, name):
     return md, side_name, zero, gravity_corrected
 
 
+def _when(sections, md: dict) -> tuple[str | None, str | None]:
+    """The test's date and time (header text): the ``date``/``time`` lines, else the
+    ``time(system)`` line (``21.8.2025 16.30.31``)."""
+    stamp = ((_get(sections, "measurement", "time(system)") or [""])[0].split() + ["", ""])[:2]
+    date = md.get("date") if parse_date(md.get("date")) else stamp[0]
+    time = (_get(sections, "measurement", "time (hh/mm/ss)") or [None])[0]
+    return date, time if parse_time(time) else stamp[1]
+
+
 def _markers(sections, index: np.ndarray, md: dict, name) -> dict:
     """Movement markers → per-sample movement index (``rep_marker``, ``move``); the
     marker counts go into ``md``."""
@@ -380,8 +389,8 @@ def read_ctm(raw: RawInput, text: str, *, columns=None, units=None, angle_frame=
     extra = _markers(sections, index, md, name)
 
     frame, names_knee = _frame(angle_frame, md, warnings)
-    md[SESSION] = identity(test_date=md.get("date"),
-                           test_time=(_get(sections, "measurement", "time (hh/mm/ss)") or [None])[0],
+    date, time = _when(sections, md)
+    md[SESSION] = identity(test_date=date, test_time=time,
                            protocol=md.get("protocol_name") or md.get("program"),
                            side=side_name, joint="knee" if names_knee else None,
                            speeds_dps=md.get("speeds_dps"))
