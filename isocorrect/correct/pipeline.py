@@ -44,7 +44,6 @@ from isocorrect.correct.untimed import UNTIMED_SMOOTHING, without_time
 from isocorrect.correct.uncertainty import (Uncertainty, acceleration_variance,
                                             perturbed_models, propagate)
 from isocorrect.errors import InputError
-from isocorrect.io.identity import session_identity
 from isocorrect.io.readers import read_session
 from isocorrect.io.readers.c3d import map_path
 from isocorrect.io.write import file_sha256
@@ -572,8 +571,8 @@ def correct_file(path, settings: ApplySettings) -> CorrectionResult:
                           notes=list(settings.notes) + g_notes, warnings=g_warns,
                           include_personal=settings.include_personal, release_inputs=True)
     # what made these outputs, so that a batch can tell whether they are still current
-    if settings.session_key is not None:
-        res.provenance["session"] = session_identity(session.metadata, settings.session_key)
+    if settings.session_key is not None:  # the key given replaces the file's own
+        res.provenance["session"] = res.provenance["session"] | {"key": settings.session_key}
     res.provenance["settings"] = settings.fingerprint()
     res.provenance["settings_sha256"] = settings.fingerprint_sha256()
     if settings.calibration_sha256:

@@ -347,12 +347,14 @@ def summary_record(session, model, unc: Uncertainty, name, ev, sd, seg, noise, t
 def provenance_record(session, model, name, summary) -> dict:
     """The record written with every output of one correction (``session``: which test
     session the input records, :func:`isocorrect.io.identity.session_identity`)."""
+    # a table isocorrect wrote, read back, keeps the session its provenance records
+    ses = session_identity(session.metadata, recorded=(session.provenance or {}).get("session"))
     return provenance(command="apply", inputs={name: session.sha256}, model=model.describe(),
                       uncertainty=summary["uncertainty"], dialect=session.dialect,
                       frame=session.frame, gravity_model=summary["gravity_model"],
                       segmentation=summary["segmentation"],
                       bounds_scope=summary["bounds_scope"], notes=summary["notes"],
-                      warnings=summary["warnings"], session=session_identity(session.metadata))
+                      warnings=summary["warnings"], session=ses)
 
 
 __all__ = ["SAMPLE_COLUMNS", "SampleTable", "CorrectionResult", "file_angle_deg", "with_file_angles",

@@ -125,7 +125,8 @@ def identity_from_comments(comments: Iterable[str]) -> dict[str, Any]:
     return found
 
 
-def session_identity(metadata: Mapping[str, Any], key: str | None = None) -> dict[str, Any]:
+def session_identity(metadata: Mapping[str, Any], key: str | None = None, *,
+                     recorded: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The identity of a read session: its reader's, filled from the other metadata keys
     readers use (``side``, ``joint``, ``speeds_dps``), and ``key`` where one is given.
 
@@ -135,13 +136,16 @@ def session_identity(metadata: Mapping[str, Any], key: str | None = None) -> dic
         ``Session.metadata``.
     key : str, optional
         A session key (``apply --session``): it replaces the file's own.
+    recorded : mapping, optional
+        The identity an isocorrect output records in its provenance (``session``): that
+        of a table isocorrect wrote, read back, where its reader gives none.
 
     Returns
     -------
     dict
         Every key of :data:`IDENTITY_KEYS`.
     """
-    own = dict(metadata.get(SESSION) or {})
+    own = dict(metadata.get(SESSION) or recorded or {})
     for k in ("side", "joint", "speeds_dps"):
         if own.get(k) is None and metadata.get(k) is not None:
             own[k] = metadata[k]

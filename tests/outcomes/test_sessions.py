@@ -397,3 +397,15 @@ def test_a_contrex_header_without_date_lines_gives_its_system_time(real_data, tm
     d, m, y = re.split(r"[./]", stamp[0])
     assert ses["test_date"] == f"{y}-{int(m):02d}-{int(d):02d}"
     assert ses["test_time"] == stamp[1].replace(".", ":")
+
+
+def test_an_output_read_back_keeps_the_session_its_provenance_records(real_data, tmp_path,
+                                                                      capsys):
+    first = _apply([real_data / "contrex" / "CTM914.CTM"], tmp_path / "a", capsys)
+    again = _apply([first / "CTM914_corrected.csv"], tmp_path / "b", capsys, "--session", "v2")
+    rec = json.loads((first / "CTM914_corrected_reps.csv.provenance.json").read_text())
+    rec2 = json.loads((again / "CTM914_corrected_corrected_reps.csv.provenance.json")
+                      .read_text())
+    want = contrex_header(real_data / "contrex" / "CTM914.CTM")
+    assert {k: rec["session"][k] for k in want} == want and rec["session"]["key"] is None
+    assert rec2["session"] == rec["session"] | {"key": "v2"}
