@@ -384,3 +384,30 @@ def test_an_undated_files_own_hq_carries_no_pairing_note_but_two_files_do():
     (row,) = [r for r in subject_ratios([dated[0], same]) if r["measure"] == "lsi"]
     assert row["corrected"] == pytest.approx(80.0) and row["test_date"] == "2025-01-01"
     assert not row.get("note")
+
+
+def test_a_contrex_header_without_date_lines_gives_its_system_time(real_data, tmp_path):
+    from isocorrect.io.readers import read_session
+
+    data = (real_data / "contrex" / "CTM905.CTM").read_bytes()
+    data = re.sub(rb"^(date \(dd/mm/yyyy\)|time \(hh/mm/ss\))\t[^\r\n]*\r?\n", b"", data,
+                  flags=re.M)
+    stamp = _header_value(data, b"time(system)").split()
+    p = tmp_path / "nodate.CTM"
+    p.write_bytes(data)
+    ses = read_session(p).metadata["session"]
+    d, m, y = re.split(r"[./]", stamp[0])
+    assert ses["test_date"] == f"{y}-{int(m):02d}-{int(d):02d}"
+    assert ses["test_time"] == stamp[1].replace(".", ":")
+
+
+def test_an_output_read_back_keeps_the_session_its_provenance_records(real_data, tmp_path,
+                                                                      capsys):
+    first = _apply([real_data / "contrex" / "CTM914.CTM"], tmp_path / "a", capsys)
+    again = _apply([first / "CTM914_corrected.csv"], tmp_path / "b", capsys, "--session", "v2")
+    rec = json.loads((first / "CTM914_corrected_reps.csv.provenance.json").read_text())
+    rec2 = json.loads((again / "CTM914_corrected_corrected_reps.csv.provenance.json")
+                      .read_text())
+    want = contrex_header(real_data / "contrex" / "CTM914.CTM")
+    assert {k: rec["session"][k] for k in want} == want and rec["session"]["key"] is None
+    assert rec2["session"] == rec["session"] | {"key": "v2"}
