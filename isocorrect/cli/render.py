@@ -83,10 +83,30 @@ def correction(res, console, full_table: str) -> None:
                       f"({rr['cw_phase']}/{rr['ccw_phase']}): raw "
                       f"{rr['ratio_cw_ccw_raw']:.3f} → corrected {rr['ratio_cw_ccw']:.3f} "
                       f"[{rr['lo']:.3f}, {rr['hi']:.3f}]")
+    for st in s.get("sets", []):
+        console.print(set_line(st, words))
     for n in s["notes"]:  # notes and warnings are messages: stderr, whatever the data does
         message(f"note: {worded(n)}")
     for w in s["warnings"]:
         message(f"warning: {worded(w)}")
+
+
+def set_line(st: dict, words: tuple[str, str] = ("ccw", "cw")) -> str:
+    """One set's vendor-sheet numbers, raw → corrected (:func:`isocorrect.correct.outcomes.set_outcomes`)."""
+    named = {"ccw": words[0], "cw": words[1]}
+    text = (f"set {named.get(st['torque_direction'], st['torque_direction'])} {st['phase']} "
+            f"{st['speed_dps']:g} °/s, {st['n_repetitions']} rep(s): best rep "
+            f"{st['best_rep_raw']} → {st['best_rep']}, best peak "
+            f"{fmt(st['best_peak_torque_raw_nm'])} → {fmt(st['best_peak_torque_nm'])} N·m, mean "
+            f"peak {fmt(st['mean_peak_torque_raw_nm'])} → {fmt(st['mean_peak_torque_nm'])} N·m, "
+            f"total work {fmt(st['total_work_raw_j'])} → {fmt(st['total_work_j'])} J")
+    if st.get("work_fatigue_pct") is not None and math.isfinite(st["work_fatigue_pct"]):
+        text += (f", work fatigue {fmt(st['work_fatigue_raw_pct'])} → "
+                 f"{fmt(st['work_fatigue_pct'])} %")
+    if "best_peak_torque_bw_pct" in st:
+        text += (f", peak/body mass {fmt(st['best_peak_torque_bw_raw_pct'], 0)} → "
+                 f"{fmt(st['best_peak_torque_bw_pct'], 0)} % BW")
+    return text
 
 
 def rep_cells(r: dict, words: tuple[str, str] = ("ccw", "cw")) -> dict[str, str]:

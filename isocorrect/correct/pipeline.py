@@ -32,7 +32,8 @@ from isocorrect.correct.blocks import BLOCK_ROWS, kinematics_block, map_blocks, 
 from isocorrect.correct.gravity import gravity_warnings
 from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.io.heap import release_free_memory
-from isocorrect.correct.outcomes import outcomes, peak_at, work_values
+from isocorrect.correct.outcomes import (acceleration_times, outcomes, peak_at, per_body_mass,
+                                        sets_of, work_values)
 from isocorrect.correct.plausibility import plausibility_warnings
 from isocorrect.segment import motion_direction, segment
 from isocorrect.correct.reptable import bounded_table, claim_no_bounds
@@ -413,6 +414,11 @@ def _movements(session, kin, r, t, ev: _Evaluated, noise, sm, warnings):
         warnings.extend(evidence.warnings())
     raw_o = outcomes(seg, kin.alpha_rad, r, t, **sm)
     cor_o = outcomes(seg, ev.geom.beta_rad, ev.c, t, **sm)
+    # the arm's speed is the same raw and corrected: one column
+    target = (seg.programmed_speed_dps if seg.programmed_speed_dps is not None
+              else np.zeros(seg.n_movements))
+    acc = acceleration_times(t, kin.alpha_dot_rad_s / DEG, seg.starts, seg.stops, target)
+    cor_o["acceleration_time_s"] = np.where(np.asarray(seg.kind) == "dynamic", acc, np.nan)
     return seg, raw_o, cor_o
 
 
@@ -466,7 +472,8 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
                     peak_smooth_s: float = 0.1, kin_smooth_s: float | None = None,
                     notes: list[str] | None = None, warnings: list[str] | None = None,
                     include_personal: bool = False,
-                    release_inputs: bool = False) -> CorrectionResult:
+                    release_inputs: bool = False,
+                    body_mass_kg: float | None = None) -> CorrectionResult:
     """Correct one session, with error bounds and per-movement outcomes.
 
     Parameters
@@ -490,6 +497,9 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     release_inputs : bool
         Empty ``session.extra`` (the file's labels) once the segmentation has used them:
         for a caller that drops the session afterwards (less memory on long sessions).
+    body_mass_kg : float, optional
+        The subject's body mass: peak torque per body mass per movement
+        (``peak_torque_per_kg_nm_kg`` and its raw form) and per set (``summary["sets"]``).
 
     Returns
     -------
@@ -528,6 +538,11 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     table, sd = _bounds(model, unc, pert, analytic, kin, r, t, ev, seg, raw_o, cor_o, noise,
                         sm)
     del cor_o
+    if body_mass_kg is not None:
+        table.columns["peak_torque_raw_per_kg_nm_kg"] = per_body_mass(
+            table.columns["peak_torque_raw_nm"], body_mass_kg)
+        table.columns["peak_torque_per_kg_nm_kg"] = per_body_mass(
+            table.columns["peak_torque_nm"], body_mass_kg)
     if not session.time_known:  # what is in seconds is left empty
         notes = [*(notes or []), *without_time(table.columns, {})]
         t = np.full(n, np.nan)
@@ -537,6 +552,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         warnings.append(NO_REPETITION)
     summary = summary_record(session, model, unc, name, ev, sd, seg, noise, table, notes,
                              warnings)
+    summary["sets"] = sets_of(table.columns, body_mass_kg)
     return CorrectionResult(columns=cols,
                             rep_columns=with_file_angles(table.columns, session.frame),
                             summary=summary,
@@ -569,7 +585,8 @@ def correct_file(path, settings: ApplySettings) -> CorrectionResult:
     res = correct_session(session, model, settings.uncertainty(model),
                           peak_smooth_s=settings.peak_smooth_s,
                           notes=list(settings.notes) + g_notes, warnings=g_warns,
-                          include_personal=settings.include_personal, release_inputs=True)
+                          include_personal=settings.include_personal, release_inputs=True,
+                          body_mass_kg=settings.body_mass_kg)
     # what made these outputs, so that a batch can tell whether they are still current
     res.provenance["settings"] = settings.fingerprint()
     res.provenance["settings_sha256"] = settings.fingerprint_sha256()

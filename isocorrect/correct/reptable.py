@@ -145,6 +145,8 @@ def rep_table(seg, raw_o, cor_o, pert_o, hs, cov, gain, noise, z, t, beta, tau=N
         "power_raw_w": raw_o["power_w"],
         **_bounded("power", "_w", cor_o["power_w"], z * spw),
         **{key: cor_o[key] for key in cor_o if key.startswith(("time_to_peak", "rfd_"))},
+        "time_to_peak_raw_s": raw_o.get("time_to_peak_s", np.full(k, np.nan)),
+        "acceleration_time_s": cor_o.get("acceleration_time_s", np.full(k, np.nan)),
     }
     rows = {key: (np.broadcast_to(np.asarray(v), (k,)).copy() if np.ndim(v) == 0
                   else np.asarray(v)) for key, v in rows.items()}

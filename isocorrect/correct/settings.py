@@ -77,6 +77,9 @@ class ApplySettings:
         Parameter name → how the user gave it, its keywords in backticks (``{"E":
         "`offset_cm` 30 with `arm_length_cm` 40"}``); only for the words of
         the warnings about implausible values (:func:`plausibility_warnings`).
+    body_mass_kg : float or None
+        The subject's body mass, for peak torque per body mass (N·m/kg, % BW); personal:
+        :meth:`fingerprint` records only that one was given.
     """
 
     params: dict[str, Any] = field(default_factory=dict)
@@ -95,6 +98,7 @@ class ApplySettings:
     include_personal: bool = False
     calibration_sha256: str | None = None
     sources: dict[str, str] = field(default_factory=dict)
+    body_mass_kg: float | None = None
 
     def fingerprint(self) -> dict[str, Any]:
         """Everything in these settings that changes an output, JSON-friendly.
@@ -114,6 +118,8 @@ class ApplySettings:
             "calibration_angle_frame": self.calibration_angle_frame,
             "peak_smooth_s": self.peak_smooth_s, "include_personal": self.include_personal,
             "calibration_sha256": self.calibration_sha256, "version": __version__,
+            # personal: whether one was given, not the value
+            "body_mass": None if self.body_mass_kg is None else "given",
         }, sort_keys=True)
 
     def fingerprint_sha256(self) -> str:
@@ -429,7 +435,8 @@ def settings_from_values(*, calibration=None, offset_cm=None, arm_length_cm=None
         frame) and optional SDs ``offset_sd_cm``/``E_sd``, ``phi_sd_deg``.
     limb_mass_kg, limb_com_cm, limb_mass_sd_kg, limb_com_sd_cm : float, optional
         The limb on the pad; or ``body_mass_kg`` with ``segment_length_cm`` or
-        ``height_cm`` and an ``anthropometry`` table ``TABLE:SEGMENT``.
+        ``height_cm`` and an ``anthropometry`` table ``TABLE:SEGMENT``. ``body_mass_kg``
+        also gives the peak torque per body mass (:attr:`ApplySettings.body_mass_kg`).
     gravity : str, optional
         What the ergometer did about gravity (:data:`USER_GRAVITY_MODELS`);
         ``weigh_angle_deg`` implies ``weigh``.
@@ -470,7 +477,7 @@ def settings_from_values(*, calibration=None, offset_cm=None, arm_length_cm=None
         noise_nm=noise_nm, level=level, columns=columns, angle_frame=angle_frame,
         units=units, notes=notes, sources=dict(sources or {}),
         calibration_sha256=None if calibration is None else file_sha256(calibration),
-        calibration_angle_frame=off.calibration_angle_frame)
+        calibration_angle_frame=off.calibration_angle_frame, body_mass_kg=body_mass_kg)
     check_settings(settings)
     return settings
 

@@ -18,7 +18,7 @@ ISO_PEAK_SMOOTH_SAMPLES = 31
 UNTIMED_SMOOTHING = {"smooth_n": 1, "smooth_n_iso": ISO_PEAK_SMOOTH_SAMPLES}
 #: Per-movement outcomes in seconds, left empty (and every ``time_to_peak*``, ``rfd_*``).
 TIMED_OUTCOMES = ("start_s", "end_s", "duration_s", "power_w", "power_lo_w", "power_hi_w",
-                  "time_of_peak_raw_s")
+                  "time_of_peak_raw_s", "acceleration_time_s")
 
 
 def without_time(rep_columns: dict, sample_columns: dict) -> list[str]:
