@@ -5,7 +5,13 @@ limb's weight (a perfect weighing, a weighing at one angle, its own per-degree t
 or not; a file says so or does not. :func:`gravity_for` decides the model for one
 session from what the user asked and what the file says, with the notes and warnings
 that explain it; :func:`gravity_warnings` says when the weight stays in the corrected
-torque. See ``docs/physics.md`` (gravity).
+torque. A model that rests on what a file does not confirm is warned on every file it
+touches: the weight taken as removed where the file does not say
+(``correct.gravity_assumed_removed``), a table applied where the file does not say
+(``correct.gravity_table_assumed_applied``) and a table whose mapping to the arm's angle
+is not confirmed (``correct.gravity_table_unconfirmed``: the left-side CON-TREX rule,
+:func:`table_unconfirmed`); :mod:`isocorrect.correct.assumptions` recomputes the outcomes
+without each. See ``docs/physics.md`` (gravity) and ``docs/formats.md`` (the gravity table).
 """
 
 from __future__ import annotations
@@ -13,10 +19,53 @@ from __future__ import annotations
 import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
+from isocorrect.io.readers.contrex import LEFT_RULE
 from isocorrect.messages import Message, note, warning
 
 #: The ergometer gravity models a correction accepts (see :func:`gravity_for`).
 GRAVITY_MODELS = ("none", "perfect", "weigh", "table", "table_in_reading")
+
+#: Mappings of a machine's gravity table to the arm angle that no check on real data has
+#: confirmed, with why (docs/formats.md, the CON-TREX gravity table): the left-side rule
+#: rests on the sign of the table on one left file; the one left passive trial does not
+#: bear it out.
+UNCONFIRMED_TABLE_RULES = {
+    LEFT_RULE: "the left-side CON-TREX mapping of the machine's gravity table is not "
+               "confirmed (the one left passive trial does not bear it out)",
+}
+
+
+def table_unconfirmed(session) -> str | None:
+    """Why the mapping of ``session``'s gravity table is not confirmed, or None.
+
+    The mapping is the candidate (``Session.gravity_table_candidates``) the reader chose
+    as ``Session.gravity_table``; it is unconfirmed when it is one of
+    :data:`UNCONFIRMED_TABLE_RULES`.
+
+    Parameters
+    ----------
+    session : Session
+
+    Returns
+    -------
+    str or None
+    """
+    table = getattr(session, "gravity_table", None)
+    cands = getattr(session, "gravity_table_candidates", None) or {}
+    if table is None:
+        return None
+    rule = next((k for k, v in cands.items() if v is table), None)
+    return UNCONFIRMED_TABLE_RULES.get(rule)
+
+
+def _unconfirmed_table(why: str, gravity: str) -> Message:
+    """The warning that a correction uses a gravity table whose mapping is not confirmed."""
+    what = ("removed from the reading" if gravity == "table_in_reading"
+            else "taken as applied by the machine")
+    return warning("correct.gravity_table_unconfirmed",
+                   f"{why}; the table is {what} all the same: the corrected torque, and "
+                   "every ratio it enters, rest on that mapping (`gravity` none with the "
+                   "limb's mass and centre of mass does not use the table)", value=gravity)
 
 
 def gravity_for(gravity: str | None, params: dict, session) -> tuple[str, list[str], list[str]]:
@@ -30,6 +79,9 @@ def gravity_for(gravity: str | None, params: dict, session) -> tuple[str, list[s
     - not corrected, no table: ``none`` (m g l_G cos β added back);
     - the file does not say (Cybex/HUMAC, plain tables): ``perfect``, with a warning;
     - corrected: ``perfect`` (C = R/V + ΔG with a limb mass, R/V without).
+
+    A table whose mapping is not confirmed (:func:`table_unconfirmed`) is used as asked,
+    with the warning ``correct.gravity_table_unconfirmed``.
 
     Parameters
     ----------
@@ -92,6 +144,9 @@ def gravity_for(gravity: str | None, params: dict, session) -> tuple[str, list[s
                              "the file does not say whether its gravity table was applied: "
                              "taken as applied (R = M − G_table), the limb weight modelled "
                              "from the mass", value="table"))
+    why = table_unconfirmed(session) if gravity in ("table", "table_in_reading") else None
+    if why:
+        warns.append(_unconfirmed_table(why, gravity))
     return gravity, notes, warns
 
 
@@ -142,4 +197,39 @@ def gravity_warnings(session, model) -> list[Message]:
                     f"the corrected torque{size}", value=gm)]
 
 
-__all__ = ["GRAVITY_MODELS", "gravity_for", "gravity_warnings"]
+def limb_table_warnings(from_table, model) -> list[Message]:
+    """The warning that the limb ``model`` corrects with is a table's population average.
+
+    Parameters
+    ----------
+    from_table : sequence of str
+        The limb's parameters an anthropometric table gave
+        (:attr:`~isocorrect.correct.settings.ApplySettings.limb_from_table`).
+    model : Model
+        The model of one file: the warning only where it uses the limb (a gravity effect
+        with a limb mass, and not the file's own table removed).
+
+    Returns
+    -------
+    list of Message
+        ``correct.limb_from_table`` (its value: the limb mass, kg), or none.
+    """
+    if not from_table or not getattr(model, "has_weight", False):
+        return []
+    if model.gravity_model == "table_in_reading":
+        return []
+    mass = float(model.params.get("limb_mass_kg", 0.0) or 0.0)
+    if mass <= 0:
+        return []
+    what = " and ".join({"limb_mass_kg": "mass", "limb_com_m": "centre of mass"}[k]
+                        for k in from_table)
+    verb = "is" if len(from_table) == 1 else "are"
+    return [warning("correct.limb_from_table",
+                    f"the limb's {what} {verb} the anthropometric table's population "
+                    f"average (limb mass {mass:.2f} kg), not this person's: the gravity term "
+                    "rests on it; give `limb_mass_kg` and `limb_com_cm` measured to state "
+                    "them", value=mass)]
+
+
+__all__ = ["GRAVITY_MODELS", "limb_table_warnings", "UNCONFIRMED_TABLE_RULES", "gravity_for", "gravity_warnings",
+           "table_unconfirmed"]

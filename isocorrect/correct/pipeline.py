@@ -29,11 +29,11 @@ from pathlib import Path
 import numpy as np
 
 from isocorrect.correct.blocks import BLOCK_ROWS, kinematics_block, map_blocks, pointwise
-from isocorrect.correct.gravity import gravity_warnings
+from isocorrect.correct.gravity import gravity_warnings, limb_table_warnings
 from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.io.heap import release_free_memory
-from isocorrect.correct.outcomes import (acceleration_times, outcomes, peak_at, per_body_mass,
-                                        sets_of, work_values)
+from isocorrect.correct.outcomes import outcomes, peak_at, work_values
+from isocorrect.correct.sets import acceleration_times, with_sets
 from isocorrect.correct.plausibility import plausibility_warnings
 from isocorrect.segment import motion_direction, segment
 from isocorrect.correct.reptable import bounded_table, claim_no_bounds
@@ -471,8 +471,7 @@ class _Noise:
 def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
                     peak_smooth_s: float = 0.1, kin_smooth_s: float | None = None,
                     notes: list[str] | None = None, warnings: list[str] | None = None,
-                    include_personal: bool = False,
-                    release_inputs: bool = False,
+                    include_personal: bool = False, release_inputs: bool = False,
                     body_mass_kg: float | None = None) -> CorrectionResult:
     """Correct one session, with error bounds and per-movement outcomes.
 
@@ -498,8 +497,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         Empty ``session.extra`` (the file's labels) once the segmentation has used them:
         for a caller that drops the session afterwards (less memory on long sessions).
     body_mass_kg : float, optional
-        The subject's body mass: peak torque per body mass per movement
-        (``peak_torque_per_kg_nm_kg`` and its raw form) and per set (``summary["sets"]``).
+        Peak torque per body mass, per movement and per set (``summary["sets"]``).
 
     Returns
     -------
@@ -520,8 +518,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     r = _reading(session)
     t = np.asarray(session.time_s, dtype=float)
     fs = session.sampling_rate_hz if session.time_known else 1.0  # no time: per sample
-    pert = perturbed_models(model, unc)
-    analytic = _analytic(model, unc)
+    pert, analytic = perturbed_models(model, unc), _analytic(model, unc)
     ev = _evaluate(model, unc, pert, analytic, kin, r, fs, session.extra)
     if not session.time_known:
         ev.noise_model = ev.noise_model.without_time()
@@ -538,21 +535,14 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     table, sd = _bounds(model, unc, pert, analytic, kin, r, t, ev, seg, raw_o, cor_o, noise,
                         sm)
     del cor_o
-    if body_mass_kg is not None:
-        table.columns["peak_torque_raw_per_kg_nm_kg"] = per_body_mass(
-            table.columns["peak_torque_raw_nm"], body_mass_kg)
-        table.columns["peak_torque_per_kg_nm_kg"] = per_body_mass(
-            table.columns["peak_torque_nm"], body_mass_kg)
     if not session.time_known:  # what is in seconds is left empty
         notes = [*(notes or []), *without_time(table.columns, {})]
         t = np.full(n, np.nan)
     cols = sample_table(session, kin, t, r, ev, sd, unc.z, seg, table.mc)
     name = public_input_name(session, include_personal)
-    if seg.n_movements == 0:
-        warnings.append(NO_REPETITION)
+    warnings.extend([NO_REPETITION] if seg.n_movements == 0 else [])
     summary = summary_record(session, model, unc, name, ev, sd, seg, noise, table, notes,
-                             warnings)
-    summary["sets"] = sets_of(table.columns, body_mass_kg)
+                             warnings) | {"sets": with_sets(table.columns, body_mass_kg)}
     return CorrectionResult(columns=cols,
                             rep_columns=with_file_angles(table.columns, session.frame),
                             summary=summary,
@@ -581,7 +571,8 @@ def correct_file(path, settings: ApplySettings) -> CorrectionResult:
     _drop_unused(session)
     model = settings.model_for(session)
     _, g_notes, g_warns = settings.gravity_for(session)
-    g_warns = plausibility_warnings(model, settings.params, settings.sources) + g_warns
+    g_warns = (plausibility_warnings(model, settings.params, settings.sources) + g_warns
+               + limb_table_warnings(settings.limb_from_table, model))
     res = correct_session(session, model, settings.uncertainty(model),
                           peak_smooth_s=settings.peak_smooth_s,
                           notes=list(settings.notes) + g_notes, warnings=g_warns,

@@ -80,6 +80,10 @@ class ApplySettings:
     body_mass_kg : float or None
         The subject's body mass, for peak torque per body mass (N·m/kg, % BW); personal:
         :meth:`fingerprint` records only that one was given.
+    limb_from_table : tuple of str
+        The limb's parameters (``limb_mass_kg``, ``limb_com_m``) taken from an
+        anthropometric table, not given: a population average, warned on every file whose
+        correction uses it (:mod:`isocorrect.correct.assumptions`).
     """
 
     params: dict[str, Any] = field(default_factory=dict)
@@ -99,6 +103,7 @@ class ApplySettings:
     calibration_sha256: str | None = None
     sources: dict[str, str] = field(default_factory=dict)
     body_mass_kg: float | None = None
+    limb_from_table: tuple[str, ...] = ()
 
     def fingerprint(self) -> dict[str, Any]:
         """Everything in these settings that changes an output, JSON-friendly.
@@ -314,10 +319,12 @@ def _offset(*, calibration, offset_cm, arm_length_cm, phi_deg, E, offset_sd_cm, 
 
 def _limb(params: dict, sd: dict, notes: list[str], *, limb_mass_kg, limb_mass_sd_kg,
           limb_com_cm, limb_com_sd_cm, body_mass_kg, anthropometry, segment_length_cm,
-          height_cm) -> float | None:
+          height_cm, from_table: list | None = None) -> float | None:
     """Put the limb's mass and centre of mass (given, or from an anthropometric table)
-    into ``params`` and ``sd``; returns the table's limb inertia, if any."""
+    into ``params`` and ``sd``; returns the table's limb inertia, if any. ``from_table``
+    gets the names of the parameters the table gave."""
     seg_inertia = None
+    from_table = [] if from_table is None else from_table
     if body_mass_kg is not None:
         seg = segment_parameters(
             body_mass_kg, anthropometry,
@@ -326,6 +333,7 @@ def _limb(params: dict, sd: dict, notes: list[str], *, limb_mass_kg, limb_mass_s
         if limb_mass_kg is None:
             params["limb_mass_kg"] = seg["limb_mass_kg"]
             sd.setdefault("limb_mass_kg", seg["limb_mass_sd_kg"])
+            from_table.append("limb_mass_kg")
         if limb_com_cm is None:
             if "limb_com_m" not in seg:
                 raise UsageError("`body_mass_kg` needs `segment_length_cm` or `height_cm` for "
@@ -333,6 +341,7 @@ def _limb(params: dict, sd: dict, notes: list[str], *, limb_mass_kg, limb_mass_s
                                  param="limb_com_cm")
             params["limb_com_m"] = seg["limb_com_m"]
             sd.setdefault("limb_com_m", seg["limb_com_sd_m"])
+            from_table.append("limb_com_m")
         seg_inertia = seg.get("limb_inertia_kgm2")
         # body data are personal: keep only the derived limb values and the table's name
         notes.append(note("correct.limb_from_anthropometry",
@@ -462,7 +471,8 @@ def settings_from_values(*, calibration=None, offset_cm=None, arm_length_cm=None
                   phi_deg=phi_deg, E=E, offset_sd_cm=offset_sd_cm, E_sd=E_sd,
                   phi_sd_deg=phi_sd_deg, angle_frame=angle_frame)
     prm, sd, notes = off.params, off.sd, off.notes
-    seg_inertia = _limb(prm, sd, notes, limb_mass_kg=limb_mass_kg,
+    from_table: list[str] = []
+    seg_inertia = _limb(prm, sd, notes, from_table=from_table, limb_mass_kg=limb_mass_kg,
                         limb_mass_sd_kg=limb_mass_sd_kg, limb_com_cm=limb_com_cm,
                         limb_com_sd_cm=limb_com_sd_cm, body_mass_kg=body_mass_kg,
                         anthropometry=anthropometry, segment_length_cm=segment_length_cm,
@@ -477,7 +487,8 @@ def settings_from_values(*, calibration=None, offset_cm=None, arm_length_cm=None
         noise_nm=noise_nm, level=level, columns=columns, angle_frame=angle_frame,
         units=units, notes=notes, sources=dict(sources or {}),
         calibration_sha256=None if calibration is None else file_sha256(calibration),
-        calibration_angle_frame=off.calibration_angle_frame, body_mass_kg=body_mass_kg)
+        calibration_angle_frame=off.calibration_angle_frame, body_mass_kg=body_mass_kg,
+        limb_from_table=tuple(from_table))
     check_settings(settings)
     return settings
 

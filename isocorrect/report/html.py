@@ -30,7 +30,7 @@ h1 { font-size: 22px; margin: 0 0 4px; } h2 { font-size: 17px; margin: 22px 0 8p
 table { border-collapse: collapse; width: 100%; font-size: 12.5px; margin: 6px 0 10px; }
 th, td { border-bottom: 1px solid var(--line); padding: 3px 6px; text-align: right; }
 th { background: #f2f5f9; font-weight: 600; } td.l, th.l { text-align: left; }
-tr.changed td { background: #fff3d6; }
+tr.changed td { background: #fff3d6; } tr.assumed td { border-left: 3px solid #e0b040; }
 figure { margin: 10px 0 18px; } figure img { width: 100%; height: auto; display: block;
   border: 1px solid var(--line); } figcaption { font-size: 12px; color: var(--mute); }
 .warn { color: var(--warn); } ul.warn li { margin: 2px 0; }
@@ -58,7 +58,7 @@ REP_COLUMNS = (
     ("power W [95 %]", ("power_w", "power_lo_w", "power_hi_w"), 1),
 )
 
-_MEASURE_NAMES = {"hq_conventional": "H:Q conventional (Hcon/Qcon)",
+MEASURE_NAMES = {"hq_conventional": "H:Q conventional (Hcon/Qcon)",
                   "hq_functional": "H:Q functional (Hecc/Qcon)",
                   "lsi": "Limb symmetry index, %", "deficit": "Side-to-side deficit, %"}
 
@@ -119,6 +119,14 @@ def _files(r: dict[str, Any]) -> str:
     return text + (f" ({r['note']})" if r.get("note") else "")
 
 
+def _alternatives(r: dict[str, Any], nd: int) -> str:
+    """Beside a call: the call under each alternative assumption that changes it."""
+    alts = [a for a in r.get("alternatives", []) if a["call_changed"]]
+    return "".join(f'<br><span class="warn alt">{esc(a["label"])}: '
+                   f'{esc(fmt(a["corrected"], nd))} ({esc(a["call_corrected"])})</span>'
+                   for a in alts)
+
+
 def ratio_table(ratios: list[dict[str, Any]]) -> str:
     """The ratios: raw and corrected with bounds, the clinical call of each."""
     if not ratios:
@@ -128,7 +136,7 @@ def ratio_table(ratios: list[dict[str, Any]]) -> str:
     rows, cls = [], []
     for r in ratios:
         nd = 3 if r["measure"].startswith("hq") else 1
-        rows.append([esc(_MEASURE_NAMES.get(r["measure"], r["measure"])),
+        rows.append([esc(MEASURE_NAMES.get(r["measure"], r["measure"])),
                      esc(" ".join(str(x) for x in (r.get("side"), r.get("muscle"),
                                                    r.get("contraction")) if x)),
                      esc(fmt(r.get("speed_dps"), 0)),
@@ -138,12 +146,40 @@ def ratio_table(ratios: list[dict[str, Any]]) -> str:
                      esc(fmt(r["threshold"], 2 if nd == 3 else 0)),
                      esc(f"{r['call_raw']} → {r['call_corrected']}"
                          + (" (changed)" if r["call_changed"] else "")
-                         + (" · bounds straddle" if r["bounds_straddle"] else "")),
+                         + (" · bounds straddle" if r["bounds_straddle"] else ""))
+                     + _alternatives(r, nd),
                      esc(_files(r))])
-        cls.append("changed" if r["call_changed"] else "")
+        assumed = any(a["call_changed"] for a in r.get("alternatives", []))
+        cls.append(" ".join(c for c in ("changed" if r["call_changed"] else "",
+                                        "assumed" if assumed else "") if c))
     return table(["measure", "side · muscle · contraction", "°/s", "raw [95 %]",
                   "corrected [95 %]", "threshold", "call raw → corrected", "files"],
                  rows, left=2, row_class=cls, table_id="ratios")
+
+
+#: Columns of the per-set table: (header, corrected key, raw key, decimals).
+SET_COLUMNS = (
+    ("best rep", "best_rep", "best_rep_raw", 0),
+    ("best peak N·m", "best_peak_torque_nm", "best_peak_torque_raw_nm", 1),
+    ("mean peak N·m", "mean_peak_torque_nm", "mean_peak_torque_raw_nm", 1),
+    ("total work J", "total_work_j", "total_work_raw_j", 1),
+    ("work fatigue %", "work_fatigue_pct", "work_fatigue_raw_pct", 1),
+    ("peak / body mass % BW", "best_peak_torque_bw_pct", "best_peak_torque_bw_raw_pct", 0),
+)
+
+
+def set_table(sets: Sequence[Mapping[str, Any]]) -> str:
+    """Per set (speed, torque direction, phase): the vendor sheet's numbers, raw → corrected."""
+    if not sets:
+        return '<p class="sub" id="sets">No set: no dynamic repetitions.</p>'
+    rows = []
+    for st in sets:
+        rows.append([esc(f"{st['torque_direction']} {st['phase']}"),
+                     esc(fmt(st["speed_dps"], 0)), esc(st["n_repetitions"])]
+                    + [esc(f"{fmt(st.get(raw), d)} → {fmt(st.get(cor), d)}")
+                       for _, cor, raw, d in SET_COLUMNS])
+    return table(["torque · phase", "°/s", "reps"] + [esc(h) for h, _, _, _ in SET_COLUMNS],
+                 rows, left=1, table_id="sets")
 
 
 def facts_block(items: Mapping[str, Any]) -> str:
@@ -169,7 +205,8 @@ def list_block(items: Sequence[str], cls: str = "", empty: str = "none") -> str:
 def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequence[str],
          ratios: list[dict[str, Any]], figures: Sequence[Mapping[str, str]], reps,
          settings: Mapping[str, Any], warnings: Sequence[str], notes: Sequence[str],
-         provenance: Mapping[str, Any], footer: str) -> str:
+         provenance: Mapping[str, Any], footer: str, assumed: Sequence[str] = (),
+         sets: Sequence[Mapping[str, Any]] = ()) -> str:
     """The whole page.
 
     Parameters
@@ -190,6 +227,11 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
     provenance : mapping
         Shown as JSON.
     footer : str
+    assumed : list of str
+        Clinical calls an assumption decides, each with its call under the alternative
+        (:func:`isocorrect.correct.assumptions.assumption_calls`): a callout at the top.
+    sets : list of dict
+        Per-set outcomes (:func:`isocorrect.correct.outcomes.set_outcomes`).
 
     Returns
     -------
@@ -200,11 +242,19 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
     if changes:
         callout = ('<div class="callout" id="changes"><b>The correction changes a clinical '
                    "call:</b>" + list_block(changes) + "</div>")
+    if assumed:
+        callout += ('<div class="callout" id="assumed"><b>A clinical call rests on an '
+                    "unconfirmed or default assumption (see the warnings); under the "
+                    "alternative it is another:</b>" + list_block(assumed) + "</div>")
     body = [
         f"<header><h1>{esc(title)}</h1><div class='sub'>{esc(subtitle)}</div></header>",
         facts_block(facts), callout,
         "<h2>Ratios</h2>", ratio_table(ratios),
         "<h2>Torque–angle curves</h2>", "".join(figure_block(f) for f in figures),
+        "<h2>Per set</h2>",
+        '<p class="sub">The repetitions of one speed, torque direction and phase: raw → '
+        "corrected. Work fatigue = (work of the first third − work of the last third) / work "
+        "of the first third × 100, for sets of 9 repetitions or more.</p>", set_table(sets),
         "<h2>Per repetition</h2>",
         '<p class="sub">Peak torque, angle of peak (limb angle, file frame), work and mean '
         "power; raw, then corrected with its bounds.</p>", rep_table(reps),
@@ -223,4 +273,4 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
             f"<body>{''.join(body)}</body></html>\n")
 
 
-__all__ = ["page", "rep_table", "ratio_table", "table", "esc", "fmt", "CSS"]
+__all__ = ["page", "rep_table", "ratio_table", "set_table", "MEASURE_NAMES", "table", "esc", "fmt", "CSS"]

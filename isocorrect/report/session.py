@@ -15,6 +15,8 @@ from typing import Any, Callable, Sequence
 
 from isocorrect import __version__
 from isocorrect.correct import ApplySettings, CorrectionResult, correct_file
+from isocorrect.correct.assumptions import (Alternative, assumption_calls, correct_alternatives,
+                                            ratio_alternatives)
 from isocorrect.errors import UsageError
 from isocorrect.io.atomic import output_set
 from isocorrect.io.privacy import SHORTENED, Scrubber, personal_prefix, public_file_name
@@ -64,10 +66,24 @@ def correct_one(path, settings: ApplySettings, salt: str = "") -> CorrectedSessi
     ses = read_session(path, columns=settings.columns, angle_frame=settings.angle_frame,
                        units=settings.units)
     facts = session_facts(ses.metadata, ses.dialect, res.summary["input"])
+    cs = CorrectedSession(path=path, result=res, facts=facts, peaks=None)
+    cs.peaks = _peaks(cs, res, salt)
+    return cs
+
+
+def _peaks(cs: CorrectedSession, res: CorrectionResult, salt: str) -> FilePeaks:
+    """The peaks of ``res``, a correction of ``cs``'s file (its own or an alternative's)."""
     prov = dict(res.provenance) | {"ratios": res.summary["ratios"]}
-    peaks = file_peaks(res.reps, prov, source=res.summary["input"], side=facts["side"],
-                       joint=facts["joint"], subject=subject_tag(subject_key(path), salt))
-    return CorrectedSession(path=path, result=res, facts=facts, peaks=peaks)
+    return file_peaks(res.reps, prov, source=res.summary["input"], side=cs.facts["side"],
+                      joint=cs.facts["joint"], subject=subject_tag(subject_key(cs.path), salt))
+
+
+def alternative_peaks(cs: CorrectedSession, settings: ApplySettings,
+                      salt: str = "") -> list[tuple[Alternative, FilePeaks]]:
+    """The file's peaks under each alternative to an assumption its warnings state
+    (:func:`isocorrect.correct.assumptions.correct_alternatives`)."""
+    return [(alt, _peaks(cs, res, salt)) for alt, res in
+            correct_alternatives(cs.path, settings, cs.result.summary["warnings"])]
 
 
 def _facts(cs: CorrectedSession) -> dict[str, Any]:
@@ -113,7 +129,8 @@ def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
     ----------
     cs : CorrectedSession
     ratios : list of dict
-        The ratios this file enters.
+        The ratios this file enters (with ``alternatives`` where a file they use rests on
+        an assumption: :func:`isocorrect.correct.assumptions.ratio_alternatives`).
     scrub : Scrubber, optional
         Replaces any input name that carries a subject's name (a last guard).
     created_utc : str, optional
@@ -133,6 +150,7 @@ def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
     text = H.page(
         title="Isokinetic session report", subtitle=res.summary["input"], facts=_facts(cs),
         changes=call_changes(ratios), ratios=ratios, figures=figs, reps=res.reps,
+        assumed=assumption_calls(ratios, H.MEASURE_NAMES), sets=res.summary.get("sets", []),
         settings=_settings(cs, words), warnings=[words(w) for w in res.summary["warnings"]],
         notes=[words(n) for n in res.summary["notes"]],
         provenance=res.provenance,
@@ -178,7 +196,14 @@ def write_reports(paths: Sequence[Path], settings: ApplySettings, out_dir: Path,
         by_subject.setdefault(cs.peaks.subject or "", []).append(cs)
     ratios: dict[str, list] = {}
     for group in by_subject.values():
-        rows = subject_ratios([g.peaks for g in group], thresholds, involved)
+        files = [g.peaks for g in group]
+        rows = subject_ratios(files, thresholds, involved)
+        alts = {g.peaks.source: alternative_peaks(g, settings, salt) for g in group}
+        alts = {k: v for k, v in alts.items() if v}
+        if alts:  # each call beside its value under each alternative assumption
+            rows = ratio_alternatives(
+                rows, files, alts,
+                lambda fs, inv: subject_ratios(fs, thresholds, inv or involved))
         for g in group:
             src = g.peaks.source
             ratios[src] = [r for r in rows if src in (r.get("numerator"), r.get("denominator"))]
@@ -192,5 +217,5 @@ def write_reports(paths: Sequence[Path], settings: ApplySettings, out_dir: Path,
     return written
 
 
-__all__ = ["CorrectedSession", "correct_one", "session_page", "write_reports", "report_name",
+__all__ = ["CorrectedSession", "correct_one", "alternative_peaks", "session_page", "write_reports", "report_name",
            "subject_key"]
