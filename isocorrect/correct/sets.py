@@ -77,9 +77,10 @@ def work_fatigue_index(work_j: np.ndarray, min_reps: int = FATIGUE_MIN_REPS) -> 
     convention as the vendors' descriptions give it, not checked here against a vendor's
     own report) and the HUMAC/NORM "work fatigue"; positive when the work falls. Other
     fatigue indices (peak torque of the first and last 3 or 5 repetitions, slopes) give
-    other numbers for the same set (Gonzales et al., *Open Sports Sci. J.* 10 (2017) 37). When ``n`` is not a
-    multiple of 3 the middle third takes the remainder, so the first and last thirds
-    hold the same count.
+    other numbers for the same set ("Methodological differences in the interpretation of
+    fatigue data from repeated maximal effort knee extensions", *The Open Sports Sciences
+    Journal* 10: 37). When ``n`` is not a multiple of 3 the middle third takes the
+    remainder, so the first and last thirds hold the same count.
 
     Parameters
     ----------
