@@ -100,7 +100,7 @@ def set_line(st: dict, words: tuple[str, str] = ("ccw", "cw")) -> str:
             f"{fmt(st['best_peak_torque_raw_nm'])} → {fmt(st['best_peak_torque_nm'])} N·m, mean "
             f"peak {fmt(st['mean_peak_torque_raw_nm'])} → {fmt(st['mean_peak_torque_nm'])} N·m, "
             f"total work {fmt(st['total_work_raw_j'])} → {fmt(st['total_work_j'])} J")
-    if st.get("work_fatigue_pct") is not None and math.isfinite(st["work_fatigue_pct"]):
+    if st.get("work_fatigue_pct") is not None:
         text += (f", work fatigue {fmt(st['work_fatigue_raw_pct'])} → "
                  f"{fmt(st['work_fatigue_pct'])} %")
     if "best_peak_torque_bw_pct" in st:

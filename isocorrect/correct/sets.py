@@ -167,7 +167,8 @@ def set_outcomes(speed_dps: np.ndarray, direction: np.ndarray, phase: np.ndarray
     Returns
     -------
     list of dict
-        One per set: ``speed_dps``, ``torque_direction``, ``phase``, ``n_repetitions``,
+        One per set (JSON-friendly: None where a value is not known, e.g. the fatigue index
+        of a short set): ``speed_dps``, ``torque_direction``, ``phase``, ``n_repetitions``,
         ``reps`` (their numbers), ``best_rep``, ``best_rep_raw``, and each of
         :data:`SET_OUTCOMES` corrected (``best_peak_torque_nm``) and raw
         (``best_peak_torque_raw_nm``); with a body mass ``best_peak_torque_per_kg_nm_kg``,
@@ -225,7 +226,9 @@ def _set_values(rep, P, W, sfx: str, body_mass_kg, min_fatigue_reps) -> dict[str
         per = float(per_body_mass(row[f"best_peak_torque{sfx}_nm"], body_mass_kg))
         row[f"best_peak_torque_per_kg{sfx}_nm_kg"] = per
         row[f"best_peak_torque_bw{sfx}_pct"] = 100.0 * per
-    return row
+    # a record for JSON: what is not known is None, not NaN
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in row.items()}
 
 def sets_of(rep_columns: dict, body_mass_kg: float | None = None) -> list[dict[str, Any]]:
     """:func:`set_outcomes` of a correction's per-movement table (its columns by name).

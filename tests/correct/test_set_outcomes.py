@@ -10,6 +10,7 @@ work.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -82,7 +83,7 @@ def test_set_outcomes_group_and_best():
     assert flex["best_rep"] == 2 and flex["best_peak_torque_raw_nm"] == pytest.approx(49.5)
     assert ext["best_peak_torque_per_kg_nm_kg"] == pytest.approx(1.5)
     assert ext["best_peak_torque_bw_pct"] == pytest.approx(150.0)
-    assert math.isnan(ext["work_fatigue_pct"])  # 3 repetitions: no endurance set
+    assert ext["work_fatigue_pct"] is None  # 3 repetitions: no endurance set
 
 
 def test_eccentric_work_fatigue_on_magnitudes():
@@ -245,3 +246,33 @@ def test_real_20_rep_set_fatigue(real_data):
     acc = reps["acceleration_time_s"].to_numpy()
     assert np.all(np.isfinite(acc)) and np.all(acc >= 0)
     assert np.all(acc < (reps["end_s"] - reps["start_s"]).to_numpy())
+
+
+def test_sets_on_the_command_line(tmp_path, capsys):
+    from _cli import run
+
+    path, truth = _series(tmp_path)
+    code, out, err = run(["apply", path, "--E", "0", "--phi-deg", "0", "--arm-length-cm", "40",
+                          "--out", f"{tmp_path}/out/", "--json"], capsys)
+    assert code == 0, err
+
+    def no_nan(x):
+        raise AssertionError(f"{x} in the JSON")
+
+    doc = json.loads(out, parse_constant=no_nan)
+    assert [s["n_repetitions"] for s in doc["sets"]] == [N_REPS, N_REPS]
+    a = 1.0 - DECLINE * np.arange(N_REPS)
+    k = N_REPS // 3
+    assert doc["sets"][0]["work_fatigue_pct"] == pytest.approx(
+        (a[:k].sum() - a[-k:].sum()) / a[:k].sum() * 100, abs=0.3)
+    code, out, err = run(["apply", path, "--E", "0", "--phi-deg", "0", "--arm-length-cm", "40",
+                          "--out", f"{tmp_path}/out2/"], capsys)
+    assert code == 0, err
+    lines = [ln for ln in out.splitlines() if ln.startswith("set ")]
+    assert len(lines) == 2 and all(f"{N_REPS} rep(s)" in ln and "work fatigue" in ln
+                                   for ln in lines)
+    # the sidecar of the repetition table holds the sets too
+    side = json.loads((tmp_path / "out2" / "series_60dps_corrected_reps.csv.provenance.json")
+                      .read_text(encoding="utf-8"))
+    prov = side.get("provenance", side)
+    assert [s["n_repetitions"] for s in prov["sets"]] == [N_REPS, N_REPS]
