@@ -166,3 +166,22 @@ def test_scaled_table_moves_the_call_not_the_alternative(real_data, pages):
     assert main < _hq(correct_file(real_data / "contrex" / "CTM914.CTM", s)) < 0.6 <= alt
     assert f"{main:.3f} (low); without removing the unconfirmed left-side table: " \
            f"{alt:.3f} (normal)" in _assumed(pages["scaled"])
+
+
+def test_alternatives_of_a_table_limb():
+    from isocorrect.messages import warning
+
+    s = _settings(body_mass_kg=70, height_cm=175)
+    m = s.params["limb_mass_kg"]
+    assert m == pytest.approx(0.061 * 70)  # Dempster via Winter, leg and foot
+    w = [warning("correct.limb_from_table", "…", value=m)]
+    alts = alternatives_for(s, w)
+    assert [a.settings.params["limb_mass_kg"] for a in alts] == pytest.approx([0.8 * m, 1.2 * m])
+    assert all(a.settings.params["limb_com_m"] == s.params["limb_com_m"] for a in alts)
+    # a measured limb is no table's: no alternative, even if a warning said so
+    given = _settings(limb_mass_kg=4.5, limb_com_cm=20)
+    assert alternatives_for(given, w) == []
+    # the weight not removed: `none`, with the limb given
+    w = [warning("correct.gravity_assumed_removed", "…", value="perfect")]
+    (alt,) = alternatives_for(given, w)
+    assert alt.settings.gravity == "none" and alt.settings.params == given.params
