@@ -92,7 +92,8 @@ def correction(res, console, full_table: str) -> None:
 
 
 def set_line(st: dict, words: tuple[str, str] = ("ccw", "cw")) -> str:
-    """One set's vendor-sheet numbers, raw → corrected (:func:`isocorrect.correct.outcomes.set_outcomes`)."""
+    """One set's vendor-sheet numbers, raw → corrected
+    (:func:`isocorrect.correct.sets.set_outcomes`)."""
     named = {"ccw": words[0], "cw": words[1]}
     text = (f"set {named.get(st['torque_direction'], st['torque_direction'])} {st['phase']} "
             f"{st['speed_dps']:g} °/s, {st['n_repetitions']} rep(s): best rep "

@@ -197,6 +197,36 @@ def gravity_warnings(session, model) -> list[Message]:
                     f"the corrected torque{size}", value=gm)]
 
 
+def confirmed_by_passive(warnings: list, evidence) -> list[Message]:
+    """Drop ``correct.gravity_table_unconfirmed`` from ``warnings`` (in place) when the
+    file's own passive movement confirms the mapping its table was used with
+    (:func:`isocorrect.io.gravity_table.check_table`: verdict ``rule confirmed``).
+
+    Parameters
+    ----------
+    warnings : list of Message
+    evidence : TableEvidence or None
+
+    Returns
+    -------
+    list of Message
+        The note ``correct.gravity_table_confirmed`` when a warning was dropped, else none.
+    """
+    if evidence is None or evidence.verdict != "rule confirmed":
+        return []
+    code = "correct.gravity_table_unconfirmed"
+    kept = [w for w in warnings if getattr(w, "code", None) != code]
+    if len(kept) == len(warnings):
+        return []
+    warnings[:] = kept
+    return [note("correct.gravity_table_confirmed",
+                 f"the mapping of the gravity table ({evidence.rule}), not confirmed in "
+                 f"general, fits this file's own passive movement ({evidence.n_passive} "
+                 f"samples, RMS {evidence.rms_raw_nm:.1f} → "
+                 f"{evidence.candidates[0].rms_after_nm:.1f} N·m): confirmed for this file",
+                 value=evidence.rule)]
+
+
 def limb_table_warnings(from_table, model) -> list[Message]:
     """The warning that the limb ``model`` corrects with is a table's population average.
 
@@ -231,5 +261,5 @@ def limb_table_warnings(from_table, model) -> list[Message]:
                     "them", value=mass)]
 
 
-__all__ = ["GRAVITY_MODELS", "limb_table_warnings", "UNCONFIRMED_TABLE_RULES", "gravity_for", "gravity_warnings",
-           "table_unconfirmed"]
+__all__ = ["GRAVITY_MODELS", "UNCONFIRMED_TABLE_RULES", "confirmed_by_passive", "gravity_for",
+           "gravity_warnings", "limb_table_warnings", "table_unconfirmed"]

@@ -517,5 +517,6 @@ def time_to_peak(time_s: np.ndarray, starts: np.ndarray, peak_index: np.ndarray)
     return t[p] - t[a]
 
 
-__all__ = ["time_to_peak", "outcomes", "ratios", "peak_values", "peak_at", "peak_widths", "peak_max_values",
-           "work_values", "peak_angle_noise_sd", "movement_smooth", "PEAK_SMOOTH_ARC_DEG"]
+__all__ = ["time_to_peak", "outcomes", "ratios", "peak_values", "peak_at", "peak_widths",
+           "peak_max_values", "work_values", "peak_angle_noise_sd", "movement_smooth",
+           "PEAK_SMOOTH_ARC_DEG"]

@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from isocorrect.correct.blocks import BLOCK_ROWS, kinematics_block, map_blocks, pointwise
-from isocorrect.correct.gravity import gravity_warnings, limb_table_warnings
+from isocorrect.correct.gravity import (confirmed_by_passive, gravity_warnings,
+                                        limb_table_warnings)
 from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.io.heap import release_free_memory
 from isocorrect.correct.outcomes import outcomes, peak_at, work_values
@@ -412,6 +413,7 @@ def _movements(session, kin, r, t, ev: _Evaluated, noise, sm, warnings):
     evidence = session_table_evidence(session, seg)  # the file's gravity table, checked
     if evidence is not None:
         warnings.extend(evidence.warnings())
+        seg.notes.extend(confirmed_by_passive(warnings, evidence))
     raw_o = outcomes(seg, kin.alpha_rad, r, t, **sm)
     cor_o = outcomes(seg, ev.geom.beta_rad, ev.c, t, **sm)
     # the arm's speed is the same raw and corrected: one column

@@ -273,4 +273,5 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
             f"<body>{''.join(body)}</body></html>\n")
 
 
-__all__ = ["page", "rep_table", "ratio_table", "set_table", "MEASURE_NAMES", "table", "esc", "fmt", "CSS"]
+__all__ = ["page", "rep_table", "ratio_table", "set_table", "MEASURE_NAMES", "table", "esc", "fmt",
+           "CSS"]

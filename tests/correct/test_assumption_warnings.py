@@ -13,6 +13,7 @@ import dataclasses
 import html
 import re
 
+import numpy as np
 import pytest
 
 from isocorrect.correct import correct_file
@@ -185,3 +186,45 @@ def test_alternatives_of_a_table_limb():
     w = [warning("correct.gravity_assumed_removed", "…", value="perfect")]
     (alt,) = alternatives_for(given, w)
     assert alt.settings.gravity == "none" and alt.settings.params == given.params
+
+
+def _mirrored_to_left(src, dst):
+    """CTM387 (right, a passive trial the right rule fits) as a left file whose table the
+    left rule maps to the same weighing: table'[k] = −table[2·zero − k] (the right rule reads
+    k = zero + a, G = −table; the left one k = zero − a, G = +table)."""
+    text = src.read_bytes().decode("cp1252")
+    lines = text.split("\r\n")
+    zero = next(int(float(ln.split("\t")[1])) for ln in lines
+                if ln.split("\t")[0].strip().lower() == "anatomical zero")
+    rows = {i: j for j, ln in enumerate(lines)
+            for i in range(18) if ln.split("\t")[0].strip() == f"gravity {i}"}
+    table = [float(x) for i in range(18) for x in lines[rows[i]].split("\t")[1:] if x.strip()]
+    assert len(table) == 360
+    mirrored = [-table[(2 * zero - k) % 360] for k in range(360)]
+    for i in range(18):
+        lines[rows[i]] = "\t".join([f"gravity {i}"] + [f" {int(v)}" for v in
+                                                       mirrored[20 * i:20 * i + 20]])
+    out = []
+    for ln in lines:
+        parts = ln.split("\t")
+        if parts[0].strip().lower() == "side" and len(parts) >= 3:
+            ln = "\t".join([parts[0], "1", "left"])
+        out.append(ln)
+    dst.write_bytes("\r\n".join(out).encode("cp1252"))
+    return dst
+
+
+def test_left_rule_confirmed_by_the_file_own_passive_phase(real_data, tmp_path):
+    src = real_data / "contrex" / "CTM387.CTM"
+    left = _mirrored_to_left(src, tmp_path / "CTM387.CTM")
+    res = correct_file(left, _settings())
+    codes = _codes(res)
+    assert UNCONFIRMED not in codes and "read.gravity_table_other_mapping" not in codes
+    notes = [getattr(n, "code", None) for n in res.summary["notes"]]
+    assert "correct.gravity_table_confirmed" in notes
+    # the same weighing is removed: the corrected torque is the right file's
+    right = correct_file(src, _settings())
+    assert np.allclose(res.columns["torque_corrected_nm"], right.columns["torque_corrected_nm"],
+                       atol=1e-9)
+    # the left passive trial itself is not confirmed by its passive phase: still warned
+    assert UNCONFIRMED in _codes(correct_file(real_data / "contrex" / "CTM397.CTM", _settings()))
