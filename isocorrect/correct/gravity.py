@@ -55,6 +55,10 @@ def table_unconfirmed(session) -> str | None:
     if table is None:
         return None
     rule = next((k for k, v in cands.items() if v is table), None)
+    if rule is None:  # a copy of the chosen table: by its values
+        rule = next((k for k, v in cands.items()
+                     if all(np.array_equal(np.asarray(a), np.asarray(b))
+                            for a, b in zip(v, table))), None)
     return UNCONFIRMED_TABLE_RULES.get(rule)
 
 

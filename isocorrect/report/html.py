@@ -59,8 +59,8 @@ REP_COLUMNS = (
 )
 
 MEASURE_NAMES = {"hq_conventional": "H:Q conventional (Hcon/Qcon)",
-                  "hq_functional": "H:Q functional (Hecc/Qcon)",
-                  "lsi": "Limb symmetry index, %", "deficit": "Side-to-side deficit, %"}
+                 "hq_functional": "H:Q functional (Hecc/Qcon)",
+                 "lsi": "Limb symmetry index, %", "deficit": "Side-to-side deficit, %"}
 
 
 def esc(x: Any) -> str:
@@ -231,7 +231,7 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
         Clinical calls an assumption decides, each with its call under the alternative
         (:func:`isocorrect.correct.assumptions.assumption_calls`): a callout at the top.
     sets : list of dict
-        Per-set outcomes (:func:`isocorrect.correct.outcomes.set_outcomes`).
+        Per-set outcomes (:func:`isocorrect.correct.sets.set_outcomes`).
 
     Returns
     -------

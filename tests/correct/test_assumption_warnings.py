@@ -228,3 +228,15 @@ def test_left_rule_confirmed_by_the_file_own_passive_phase(real_data, tmp_path):
                        atol=1e-9)
     # the left passive trial itself is not confirmed by its passive phase: still warned
     assert UNCONFIRMED in _codes(correct_file(real_data / "contrex" / "CTM397.CTM", _settings()))
+
+
+def test_unconfirmed_table_found_on_a_copy(real_data):
+    from isocorrect.correct.gravity import table_unconfirmed
+    from isocorrect.io.readers import read_session
+
+    ses = read_session(real_data / "contrex" / "CTM914.CTM")
+    assert table_unconfirmed(ses)
+    ses.gravity_table = tuple(np.array(x, copy=True) for x in ses.gravity_table)
+    assert table_unconfirmed(ses)  # the mapping is told by its values, not the object
+    right = read_session(real_data / "contrex" / "CTM905.CTM")
+    assert table_unconfirmed(right) is None
