@@ -8,7 +8,11 @@
 - work ``W = ∫ C dθ`` over the active samples (raw: the reading over α; corrected:
   the corrected torque over the limb angle β), mean power ``W / duration``;
 - per speed and mode, the largest cw peak over the largest ccw peak, between
-  comparable movements only.
+  comparable movements only;
+- time to peak (from the movement's first sample to its largest sample) and
+  :func:`time_to_peak`; the acceleration time and the per-set outcomes (best and mean
+  repetition, total work, work fatigue, peak torque per body mass) are in
+  :mod:`isocorrect.correct.sets`.
 
 Movements come from :func:`isocorrect.segment.segment`. See ``docs/physics.md``
 (outcomes).
@@ -370,8 +374,10 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
         concentric), ``power_w`` = work / active duration, ``duration_s``;
         ``peak_max_index`` (the sample of ``peak_max_nm``, the largest recorded sample, as
         vendor reports give it); for isometric contractions (NaN for the others)
-        ``time_to_peak_s`` and ``rfd_0_50_nm_s``, ``rfd_0_100_nm_s``, ``rfd_0_200_nm_s``
-        (:func:`isocorrect.segment.contraction_timing`).
+        ``rfd_0_50_nm_s``, ``rfd_0_100_nm_s``, ``rfd_0_200_nm_s``
+        (:func:`isocorrect.segment.contraction_timing`); ``time_to_peak_s`` for every
+        movement (isometric: from the contraction's onset; dynamic: :func:`time_to_peak`,
+        to the largest sample).
     """
     th = np.asarray(angle_rad, float)
     peak, pidx, sm = peak_values(seg, torque_nm, smooth_n=smooth_n, smooth_n_iso=smooth_n_iso,
@@ -385,6 +391,9 @@ def outcomes(seg: Segmentation, angle_rad: np.ndarray, torque_nm: np.ndarray,
            "peak_smooth_nm": sm, "peak_window_n": peak_widths(seg, smooth_n, arc_deg),
            "work_j": work, "power_w": power, "duration_s": dur}
     out.update(_iso_timing(seg, time_s, torque_nm))
+    dyn = np.asarray(seg.kind) != "iso"
+    ttp = time_to_peak(np.asarray(time_s, float), seg.starts, out["peak_max_index"])
+    out["time_to_peak_s"] = np.where(dyn, ttp, out["time_to_peak_s"])
     return out
 
 
@@ -483,5 +492,33 @@ def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
 
 
 
-__all__ = ["outcomes", "ratios", "peak_values", "peak_at", "peak_widths", "peak_max_values",
-           "work_values", "peak_angle_noise_sd", "movement_smooth", "PEAK_SMOOTH_ARC_DEG"]
+def time_to_peak(time_s: np.ndarray, starts: np.ndarray, peak_index: np.ndarray) -> np.ndarray:
+    """Time from each movement's first sample to its peak sample.
+
+    ``TTP_i = t[p_i] − t[a_i]``, with ``a_i`` the movement's first sample (the
+    segmentation's start: the arm leaving rest, or the reversal) and ``p_i`` its peak
+    sample (the largest sample in the torque's direction, as vendor reports give the peak).
+
+    Parameters
+    ----------
+    time_s : ndarray
+        Sample times, s.
+    starts, peak_index : ndarray of int
+        Each movement's first sample and peak sample.
+
+    Returns
+    -------
+    ndarray
+        Seconds, one per movement.
+    """
+    t = np.asarray(time_s, float)
+    a = np.asarray(starts, dtype=np.int64)
+    p = np.asarray(peak_index, dtype=np.int64)
+    if a.size == 0:
+        return np.zeros(0)
+    return t[p] - t[a]
+
+
+__all__ = ["time_to_peak", "outcomes", "ratios", "peak_values", "peak_at", "peak_widths",
+           "peak_max_values", "work_values", "peak_angle_noise_sd", "movement_smooth",
+           "PEAK_SMOOTH_ARC_DEG"]

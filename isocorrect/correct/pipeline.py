@@ -29,10 +29,12 @@ from pathlib import Path
 import numpy as np
 
 from isocorrect.correct.blocks import BLOCK_ROWS, kinematics_block, map_blocks, pointwise
-from isocorrect.correct.gravity import gravity_warnings
+from isocorrect.correct.gravity import (confirmed_by_passive, gravity_warnings,
+                                        limb_table_warnings)
 from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.io.heap import release_free_memory
 from isocorrect.correct.outcomes import outcomes, peak_at, work_values
+from isocorrect.correct.sets import acceleration_times, with_sets
 from isocorrect.correct.plausibility import plausibility_warnings
 from isocorrect.segment import motion_direction, segment
 from isocorrect.correct.reptable import bounded_table, claim_no_bounds
@@ -411,8 +413,14 @@ def _movements(session, kin, r, t, ev: _Evaluated, noise, sm, warnings):
     evidence = session_table_evidence(session, seg)  # the file's gravity table, checked
     if evidence is not None:
         warnings.extend(evidence.warnings())
+        seg.notes.extend(confirmed_by_passive(warnings, evidence))
     raw_o = outcomes(seg, kin.alpha_rad, r, t, **sm)
     cor_o = outcomes(seg, ev.geom.beta_rad, ev.c, t, **sm)
+    # the arm's speed is the same raw and corrected: one column
+    target = (seg.programmed_speed_dps if seg.programmed_speed_dps is not None
+              else np.zeros(seg.n_movements))
+    acc = acceleration_times(t, kin.alpha_dot_rad_s / DEG, seg.starts, seg.stops, target)
+    cor_o["acceleration_time_s"] = np.where(np.asarray(seg.kind) == "dynamic", acc, np.nan)
     return seg, raw_o, cor_o
 
 
@@ -465,8 +473,8 @@ class _Noise:
 def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
                     peak_smooth_s: float = 0.1, kin_smooth_s: float | None = None,
                     notes: list[str] | None = None, warnings: list[str] | None = None,
-                    include_personal: bool = False,
-                    release_inputs: bool = False) -> CorrectionResult:
+                    include_personal: bool = False, release_inputs: bool = False,
+                    body_mass_kg: float | None = None) -> CorrectionResult:
     """Correct one session, with error bounds and per-movement outcomes.
 
     Parameters
@@ -490,6 +498,8 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     release_inputs : bool
         Empty ``session.extra`` (the file's labels) once the segmentation has used them:
         for a caller that drops the session afterwards (less memory on long sessions).
+    body_mass_kg : float, optional
+        Peak torque per body mass, per movement and per set (``summary["sets"]``).
 
     Returns
     -------
@@ -510,8 +520,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     r = _reading(session)
     t = np.asarray(session.time_s, dtype=float)
     fs = session.sampling_rate_hz if session.time_known else 1.0  # no time: per sample
-    pert = perturbed_models(model, unc)
-    analytic = _analytic(model, unc)
+    pert, analytic = perturbed_models(model, unc), _analytic(model, unc)
     ev = _evaluate(model, unc, pert, analytic, kin, r, fs, session.extra)
     if not session.time_known:
         ev.noise_model = ev.noise_model.without_time()
@@ -533,10 +542,9 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
         t = np.full(n, np.nan)
     cols = sample_table(session, kin, t, r, ev, sd, unc.z, seg, table.mc)
     name = public_input_name(session, include_personal)
-    if seg.n_movements == 0:
-        warnings.append(NO_REPETITION)
+    warnings.extend([NO_REPETITION] if seg.n_movements == 0 else [])
     summary = summary_record(session, model, unc, name, ev, sd, seg, noise, table, notes,
-                             warnings)
+                             warnings) | {"sets": with_sets(table.columns, body_mass_kg)}
     return CorrectionResult(columns=cols,
                             rep_columns=with_file_angles(table.columns, session.frame),
                             summary=summary,
@@ -565,11 +573,13 @@ def correct_file(path, settings: ApplySettings) -> CorrectionResult:
     _drop_unused(session)
     model = settings.model_for(session)
     _, g_notes, g_warns = settings.gravity_for(session)
-    g_warns = plausibility_warnings(model, settings.params, settings.sources) + g_warns
+    g_warns = (plausibility_warnings(model, settings.params, settings.sources) + g_warns
+               + limb_table_warnings(settings.limb_from_table, model))
     res = correct_session(session, model, settings.uncertainty(model),
                           peak_smooth_s=settings.peak_smooth_s,
                           notes=list(settings.notes) + g_notes, warnings=g_warns,
-                          include_personal=settings.include_personal, release_inputs=True)
+                          include_personal=settings.include_personal, release_inputs=True,
+                          body_mass_kg=settings.body_mass_kg)
     # what made these outputs, so that a batch can tell whether they are still current
     if settings.session_key is not None:  # the key given replaces the file's own
         res.provenance["session"] = res.provenance["session"] | {"key": settings.session_key}

@@ -81,6 +81,13 @@ class ApplySettings:
         A session key for inputs whose files give no test date (``apply --session``):
         recorded in the provenance's ``session`` (``key``); the ratios pair only the
         sessions of one key (docs/summarize.md). Part of :meth:`fingerprint` when given.
+    body_mass_kg : float or None
+        The subject's body mass, for peak torque per body mass (N·m/kg, % BW); personal:
+        :meth:`fingerprint` records only that one was given.
+    limb_from_table : tuple of str
+        The limb's parameters (``limb_mass_kg``, ``limb_com_m``) taken from an
+        anthropometric table, not given: a population average, warned on every file whose
+        correction uses it (:mod:`isocorrect.correct.assumptions`).
     """
 
     params: dict[str, Any] = field(default_factory=dict)
@@ -100,6 +107,8 @@ class ApplySettings:
     calibration_sha256: str | None = None
     sources: dict[str, str] = field(default_factory=dict)
     session_key: str | None = None
+    body_mass_kg: float | None = None
+    limb_from_table: tuple[str, ...] = ()
 
     def fingerprint(self) -> dict[str, Any]:
         """Everything in these settings that changes an output, JSON-friendly.
@@ -121,6 +130,9 @@ class ApplySettings:
             "calibration_sha256": self.calibration_sha256, "version": __version__,
             # only when given: the fingerprints of the outputs made without one are unchanged
             **({"session_key": self.session_key} if self.session_key is not None else {}),
+            # personal: whether one was given, not the value (and only then: the fingerprints
+            # of the outputs made without one are unchanged)
+            **({"body_mass": "given"} if self.body_mass_kg is not None else {}),
         }, sort_keys=True)
 
     def fingerprint_sha256(self) -> str:
@@ -315,10 +327,12 @@ def _offset(*, calibration, offset_cm, arm_length_cm, phi_deg, E, offset_sd_cm, 
 
 def _limb(params: dict, sd: dict, notes: list[str], *, limb_mass_kg, limb_mass_sd_kg,
           limb_com_cm, limb_com_sd_cm, body_mass_kg, anthropometry, segment_length_cm,
-          height_cm) -> float | None:
+          height_cm, from_table: list | None = None) -> float | None:
     """Put the limb's mass and centre of mass (given, or from an anthropometric table)
-    into ``params`` and ``sd``; returns the table's limb inertia, if any."""
+    into ``params`` and ``sd``; returns the table's limb inertia, if any. ``from_table``
+    gets the names of the parameters the table gave."""
     seg_inertia = None
+    from_table = [] if from_table is None else from_table
     if body_mass_kg is not None:
         seg = segment_parameters(
             body_mass_kg, anthropometry,
@@ -327,6 +341,7 @@ def _limb(params: dict, sd: dict, notes: list[str], *, limb_mass_kg, limb_mass_s
         if limb_mass_kg is None:
             params["limb_mass_kg"] = seg["limb_mass_kg"]
             sd.setdefault("limb_mass_kg", seg["limb_mass_sd_kg"])
+            from_table.append("limb_mass_kg")
         if limb_com_cm is None:
             if "limb_com_m" not in seg:
                 raise UsageError("`body_mass_kg` needs `segment_length_cm` or `height_cm` for "
@@ -334,6 +349,7 @@ def _limb(params: dict, sd: dict, notes: list[str], *, limb_mass_kg, limb_mass_s
                                  param="limb_com_cm")
             params["limb_com_m"] = seg["limb_com_m"]
             sd.setdefault("limb_com_m", seg["limb_com_sd_m"])
+            from_table.append("limb_com_m")
         seg_inertia = seg.get("limb_inertia_kgm2")
         # body data are personal: keep only the derived limb values and the table's name
         notes.append(note("correct.limb_from_anthropometry",
@@ -436,7 +452,8 @@ def settings_from_values(*, calibration=None, offset_cm=None, arm_length_cm=None
         frame) and optional SDs ``offset_sd_cm``/``E_sd``, ``phi_sd_deg``.
     limb_mass_kg, limb_com_cm, limb_mass_sd_kg, limb_com_sd_cm : float, optional
         The limb on the pad; or ``body_mass_kg`` with ``segment_length_cm`` or
-        ``height_cm`` and an ``anthropometry`` table ``TABLE:SEGMENT``.
+        ``height_cm`` and an ``anthropometry`` table ``TABLE:SEGMENT``. ``body_mass_kg``
+        also gives the peak torque per body mass (:attr:`ApplySettings.body_mass_kg`).
     gravity : str, optional
         What the ergometer did about gravity (:data:`USER_GRAVITY_MODELS`);
         ``weigh_angle_deg`` implies ``weigh``.
@@ -462,7 +479,8 @@ def settings_from_values(*, calibration=None, offset_cm=None, arm_length_cm=None
                   phi_deg=phi_deg, E=E, offset_sd_cm=offset_sd_cm, E_sd=E_sd,
                   phi_sd_deg=phi_sd_deg, angle_frame=angle_frame)
     prm, sd, notes = off.params, off.sd, off.notes
-    seg_inertia = _limb(prm, sd, notes, limb_mass_kg=limb_mass_kg,
+    from_table: list[str] = []
+    seg_inertia = _limb(prm, sd, notes, from_table=from_table, limb_mass_kg=limb_mass_kg,
                         limb_mass_sd_kg=limb_mass_sd_kg, limb_com_cm=limb_com_cm,
                         limb_com_sd_cm=limb_com_sd_cm, body_mass_kg=body_mass_kg,
                         anthropometry=anthropometry, segment_length_cm=segment_length_cm,
@@ -477,7 +495,8 @@ def settings_from_values(*, calibration=None, offset_cm=None, arm_length_cm=None
         noise_nm=noise_nm, level=level, columns=columns, angle_frame=angle_frame,
         units=units, notes=notes, sources=dict(sources or {}),
         calibration_sha256=None if calibration is None else file_sha256(calibration),
-        calibration_angle_frame=off.calibration_angle_frame)
+        calibration_angle_frame=off.calibration_angle_frame, body_mass_kg=body_mass_kg,
+        limb_from_table=tuple(from_table))
     check_settings(settings)
     return settings
 
