@@ -73,6 +73,10 @@ class SimulationSpec:
     hold_s, rise_s, rest_s : float
         Isometric plateau, torque rise/fall time and rest between holds; rest
         between isokinetic sets.
+    lead_s : float
+        Rest before the first movement or contraction, s: the arm still at the start of
+        the range, no muscle torque (only the noise and what the model reads at rest), as
+        a real session starts. 0 (the default) starts with the movement.
     ramp_s : float
         Isokinetic acceleration/deceleration time.
     pause_s : float
@@ -97,6 +101,7 @@ class SimulationSpec:
     hold_s: float = 2.0
     rise_s: float = 0.5
     rest_s: float = 0.5
+    lead_s: float = 0.0
     ramp_s: float = 0.1
     pause_s: float = 0.1
     peak_angle_deg: float | None = None
@@ -132,7 +137,7 @@ class SimulationSpec:
                 f"low-pass {self.lowpass_hz} Hz must lie between 0 and half the sampling rate")
         if self.protocol == "isometric" and self.n_angles < 1:
             raise ParameterError("n_angles must be at least 1")
-        for name in ("hold_s", "rise_s", "rest_s", "ramp_s", "pause_s"):
+        for name in ("hold_s", "rise_s", "rest_s", "lead_s", "ramp_s", "pause_s"):
             if not getattr(self, name) >= 0:
                 raise ParameterError(f"{name} = {getattr(self, name)}: must be zero or positive")
         self._check_size()
@@ -142,17 +147,19 @@ class SimulationSpec:
         """How long the session lasts, s (from the protocol's timing; within a few ramps)."""
         lo, hi = (float(x) for x in self.range_deg)
         if self.protocol == "isometric":
-            per_angle = ((hi - lo) / 30.0 + 0.2 + self.rest_s
-                         + len(self.torques_nm) * self.reps
-                         * (2 * self.rise_s + self.hold_s + self.rest_s))
-            return self.n_angles * per_angle
+            return self.lead_s + self.n_angles * self._isometric_per_angle_s(lo, hi)
         levels = 1 if self.protocol == "passive" else len(self.torques_nm)
         modes = 2 if self.contraction == "con-ecc" else 1
-        total = 0.0
+        total = self.lead_s
         for speed in self.speeds_dps:
             per_rep = 2 * ((hi - lo) / speed + self.ramp_s + self.pause_s)
             total += levels * modes * (self.reps * per_rep + self.rest_s)
         return total
+
+    def _isometric_per_angle_s(self, lo: float, hi: float) -> float:
+        """Duration of one angle of the isometric protocol, s."""
+        return ((hi - lo) / 30.0 + 0.2 + self.rest_s
+                + len(self.torques_nm) * self.reps * (2 * self.rise_s + self.hold_s + self.rest_s))
 
     def n_samples(self) -> float:
         """About how many samples the session has (:meth:`duration_s` × ``fs_hz``)."""
@@ -379,6 +386,7 @@ def simulate_session(model: Model, spec: SimulationSpec):
             return np.ones_like(np.asarray(alpha, float))
         return _bell(np.asarray(alpha, float), lo, hi, peak)
 
+    track.hold(spec.lead_s)  # the arm at rest before the first movement
     if spec.protocol == "isometric":
         _isometric_protocol(track, spec, lo, hi, shape)
     else:

@@ -83,10 +83,28 @@ def correction(res, console, full_table: str) -> None:
                       f"({rr['cw_phase']}/{rr['ccw_phase']}): raw "
                       f"{rr['ratio_cw_ccw_raw']:.3f} → corrected {rr['ratio_cw_ccw']:.3f} "
                       f"[{rr['lo']:.3f}, {rr['hi']:.3f}]")
+    variation(s.get("variation", []), console, words)
     for n in s["notes"]:  # notes and warnings are messages: stderr, whatever the data does
         message(f"note: {worded(n)}")
     for w in s["warnings"]:
         message(f"warning: {worded(w)}")
+
+
+def variation(rows, console, words: tuple[str, str] = ("ccw", "cw")) -> None:
+    """The repetition-to-repetition variation lines (:mod:`isocorrect.correct.variation`):
+    per direction, speed and contraction, the SD and CV of the corrected peak and work."""
+    named = {"ccw": words[0], "cw": words[1]}
+    shown = [r for r in rows if r.get("n_repetitions", 0) >= 2]
+    if not shown:
+        return
+    console.print("variation between repetitions (the subject's, not in the bounds): SD, CV")
+    for r in shown:
+        speed = "" if r["speed_dps"] is None else f" {r['speed_dps']:g} °/s"
+        console.print(
+            f"  {named.get(r['torque_direction'], r['torque_direction'])}{speed} {r['phase']}, "
+            f"{r['n_repetitions']} reps: peak {fmt(r.get('peak_torque_sd_nm'))} N·m, "
+            f"{fmt(r.get('peak_torque_cv_pct'))} %; work {fmt(r.get('work_sd_j'))} J, "
+            f"{fmt(r.get('work_cv_pct'))} %")
 
 
 def rep_cells(r: dict, words: tuple[str, str] = ("ccw", "cw")) -> dict[str, str]:

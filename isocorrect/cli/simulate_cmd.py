@@ -39,6 +39,8 @@ def simulate(
     n_angles: int = typer.Option(7, help="Isometric: number of hold angles over the range."),
     hold_s: float = typer.Option(2.0, help="Isometric plateau, s."),
     ramp_s: float = typer.Option(0.1, help="Isokinetic acceleration ramp, s."),
+    rest_s: float = typer.Option(0.5, help="Rest after each set (isometric: between holds), s: the arm still, no muscle torque."),
+    lead_s: float = typer.Option(0.0, help="Rest before the first movement, s (the arm still at the start of the range)."),
     effects: str = typer.Option("offset", metavar="NAMES", help="Effects: offset,gravity,inertia,strap,friction or a --effect-file effect (',' or '+')."),
     effect_file: Optional[List[Path]] = O.EFFECT_FILE,
     set_: Optional[List[str]] = O.set_option("E=0.1 --set phi_deg=90"),
@@ -65,7 +67,7 @@ def simulate(
             profile=profile.lower(), contraction=contraction.lower(),
             peak_angle_deg=peak_angle_deg, reps=reps, fs_hz=fs, noise_nm=noise_nm,
             lowpass_hz=lowpass_hz, seed=seed, n_angles=n_angles, hold_s=hold_s,
-            ramp_s=ramp_s))
+            ramp_s=ramp_s, rest_s=rest_s, lead_s=lead_s))
 
 
 def _whole(value: float, flag: str) -> int:

@@ -34,13 +34,14 @@ from isocorrect.io.gravity_table import session_table_evidence
 from isocorrect.io.heap import release_free_memory
 from isocorrect.correct.outcomes import outcomes, peak_at, work_values
 from isocorrect.correct.plausibility import plausibility_warnings
-from isocorrect.segment import motion_direction, segment
+from isocorrect.segment import segment
 from isocorrect.correct.reptable import bounded_table, claim_no_bounds
 from isocorrect.correct.result import (CorrectionResult, provenance_record,
                                        public_input_name, sample_table, summary_record,
                                        with_file_angles)
 from isocorrect.correct.settings import ApplySettings
 from isocorrect.correct.untimed import UNTIMED_SMOOTHING, without_time
+from isocorrect.correct.variation import set_variation, variation_columns
 from isocorrect.correct.uncertainty import (Uncertainty, acceleration_variance,
                                             perturbed_models, propagate)
 from isocorrect.errors import InputError
@@ -49,8 +50,8 @@ from isocorrect.io.readers.c3d import map_path
 from isocorrect.io.write import file_sha256
 from isocorrect.kinematics import Kinematics
 from isocorrect.messages import warning
-from isocorrect.signal.noise import NoiseModel, estimate_noise, noise_min_samples
-from isocorrect.signal.pairing import repetition_differences
+from isocorrect.signal.noise import NoiseModel, noise_min_samples
+from isocorrect.signal.rest import session_noise as measured_noise
 from isocorrect.units import DEG
 
 #: Moving-average window for the peak of isometric contractions, s.
@@ -180,8 +181,10 @@ def _analytic(model, unc: Uncertainty) -> set[str]:
 
 
 def session_noise(r, fs, kin, extra=None) -> NoiseModel:
-    """The sensor noise of a reading (:func:`isocorrect.signal.noise.estimate_noise`), its
-    correlation from the differences between repetitions where the run has them.
+    """The sensor noise of a reading (:func:`isocorrect.signal.rest.session_noise`): the
+    measurement noise of the recording, from its high-frequency residual, or from its
+    stretches at rest where the movements' smooth cannot see it; never from the differences
+    between repetitions (the subject's variation: :mod:`isocorrect.correct.variation`).
 
     Parameters
     ----------
@@ -191,19 +194,14 @@ def session_noise(r, fs, kin, extra=None) -> NoiseModel:
         Sampling rate, Hz.
     kin : Kinematics
     extra : dict, optional
-        The session's ``set`` and ``rep`` labels.
+        The session's labels (unused; kept for callers).
 
     Returns
     -------
     NoiseModel
     """
-    ex = extra or {}
     v = np.abs(kin.alpha_dot_rad_s) / DEG
-    rd = repetition_differences(r, kin.alpha_rad, motion_direction(kin.time_s,
-                                                                   kin.alpha_dot_rad_s),
-                                kin.time_s, condition=ex.get("set"), rep=ex.get("rep"))
-    diffs, rep_sd = (None, None) if rd is None else (rd.differences, rd.floor_sd_nm)
-    return estimate_noise(r, fs, speed_dps=v, differences=diffs, repeat_sd=rep_sd)
+    return measured_noise(r, fs, v)
 
 
 def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs, extra=None) -> _Evaluated:
@@ -219,7 +217,7 @@ def _evaluate(model, unc: Uncertainty, pert, analytic, kin, r, fs, extra=None) -
     def evaluate(what, m_i, name):
         if what == "noise":  # its SD and correlation length (work and power bounds)
             if big:
-                return estimate_noise(r_noise, fs, speed_dps=v_noise)
+                return measured_noise(r_noise, fs, v_noise)
             return session_noise(r, fs, kin, extra)
         if what == "geometry":  # only V and β are used again: the rest is freed at once
             g = m_i.geometry(kin.alpha_rad)
@@ -296,8 +294,10 @@ def _noise(unc: Uncertainty, estimated, n: int, fs: float, warnings: list[str]):
     if math.isfinite(estimated.sd_nm):
         if estimated.lower_bound:
             warnings.append(warning("correct.noise_lower_bound",
-                                    f"sensor noise: {estimated.note}; the bounds may be too "
-                                    "narrow: give `noise_nm` if it is known",
+                                    f"sensor noise: {estimated.note}; the error bounds are "
+                                    "lower bounds too (they may be too narrow; the variation "
+                                    "between repetitions is not added to them): give "
+                                    "`noise_nm`, the device's noise, if it is known",
                                     value=estimated.sd_nm))
         return estimated.sd_nm, True, f"estimated from the data: {estimated.note}"
     # too short for the smoother: say so, claim nothing
@@ -446,6 +446,8 @@ def _bounds(model, unc: Uncertainty, pert, analytic, kin, r, t, ev: _Evaluated, 
     raw_peak = np.asarray(raw_o["peak_index"], dtype=np.int64)
     table.columns["time_of_peak_raw_s"] = t[raw_peak]
     table.columns["velocity_at_peak_raw_dps"] = kin.alpha_dot_rad_s[raw_peak] / DEG
+    # how much the repetitions differ: an outcome of its own, never in the bounds
+    table.columns |= variation_columns(table.columns)
     return table, sd
 
 
@@ -536,7 +538,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     if seg.n_movements == 0:
         warnings.append(NO_REPETITION)
     summary = summary_record(session, model, unc, name, ev, sd, seg, noise, table, notes,
-                             warnings)
+                             warnings) | {"variation": set_variation(table.columns)}
     return CorrectionResult(columns=cols,
                             rep_columns=with_file_angles(table.columns, session.frame),
                             summary=summary,

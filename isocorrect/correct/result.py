@@ -350,7 +350,7 @@ def provenance_record(session, model, name, summary) -> dict:
                       frame=session.frame, gravity_model=summary["gravity_model"],
                       segmentation=summary["segmentation"],
                       bounds_scope=summary["bounds_scope"], notes=summary["notes"],
-                      warnings=summary["warnings"])
+                      warnings=summary["warnings"], variation=summary.get("variation", []))
 
 
 __all__ = ["SAMPLE_COLUMNS", "SampleTable", "CorrectionResult", "file_angle_deg", "with_file_angles",

@@ -4,7 +4,8 @@ The estimate of a dynamometer's sensor noise from a recorded session (a Savitzky
 residual whose window follows the arm's speed), modelled as white noise through a
 2nd-order low-pass whose corner is fitted (:func:`estimate_noise`, :class:`NoiseModel`):
 every command's noise SD and correlation length; for movements too fast for a smooth to
-see a low corner, the SD of the differences between repetitions. The robust SD,
+see a low corner, the noise of the stretches at rest (:mod:`isocorrect.signal.rest`), never the
+differences between repetitions (they hold the subject's variation). The robust SD,
 autocorrelation and effective sample size live in :mod:`isocorrect.signal.stats` and are
 re-exported here. See ``docs/uncertainty.md`` (sensor noise).
 """
@@ -42,13 +43,13 @@ NOISE_ARC_DEG = 25.0
 NOISE_STILL_DEG = 2.0
 
 
-def _window_arc_deg(speed_dps: np.ndarray, fs_hz: float, w: int) -> np.ndarray:
+def window_arc_deg(speed_dps: np.ndarray, fs_hz: float, w: int) -> np.ndarray:
     """Arc (°) the arm covers within each ``w``-sample window (``valid`` alignment)."""
     cum = np.concatenate(([0.0], np.cumsum(np.abs(speed_dps) / fs_hz)))
     return cum[w:] - cum[:-w]
 
 
-def _robust_sd_without_jumps(resid: np.ndarray, keep: np.ndarray, w: int) -> tuple[float, np.ndarray]:
+def robust_sd_without_jumps(resid: np.ndarray, keep: np.ndarray, w: int) -> tuple[float, np.ndarray]:
     """Robust SD of ``resid[keep]``, twice leaving out the neighbourhood (``w`` samples) of
     values beyond 4 SD (jumps the smooth cannot follow: torque onsets)."""
     sd = robust_sd(resid[keep])
@@ -151,7 +152,7 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
                 choice[half: half + n_valid] = 0
                 continue
             ok = ((v_near[half: half + n_valid] * (w - 1) / fs_hz <= arc_deg)
-                  | (_window_arc_deg(v, fs_hz, w) <= NOISE_STILL_DEG))
+                  | (window_arc_deg(v, fs_hz, w) <= NOISE_STILL_DEG))
             choice[half: half + n_valid][ok] = j
         r_fft = None
         if ws[0] > 48 and r.size > 8 * ws[0] and np.isfinite(r).all():  # one transform of R
@@ -162,7 +163,7 @@ def noise_residual(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
             if sel.any():
                 res, h0 = savgol_residual(r, w, order, r_fft)
                 z[w // 2: r.size - w // 2][sel] = res[sel] / math.sqrt(max(1.0 - h0, 1e-12))
-    _, keep = _robust_sd_without_jumps(z, np.isfinite(z), w_top)
+    _, keep = robust_sd_without_jumps(z, np.isfinite(z), w_top)
     return (z, keep, ws, choice) if with_windows else (z, keep, ws)
 
 
@@ -239,10 +240,8 @@ CORNER_GRID = tuple(float(f) for f in np.geomspace(0.4, 0.004, 128))
 #: Lags of the family's autocorrelation kept, samples.
 _FAMILY_LAGS = 4096
 #: A smoother must leave at least this fraction of the noise's variance in its residual
-#: for the correction to be trusted (beyond it the corner is not seen by the window) ...
+#: for the correction to be trusted (beyond it the corner is not seen by the window).
 MIN_RESIDUAL_FRACTION = 0.1
-#: ... or this fraction when the corner comes from differences between repetitions.
-MIN_RESIDUAL_FRACTION_REPEATS = 0.04
 
 
 def _butterworth2_power(tan_half_omega: np.ndarray, fc: float) -> np.ndarray:
@@ -313,8 +312,7 @@ def residual_fraction(window: int, order: int, corner_frac: float | None) -> flo
 def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None:
     """The noise family's corner whose smoother residual has the observed autocorrelation.
 
-    Each piece (a noise-only series: differences between repetitions, or a fit
-    residual) is reduced to its Savitzky–Golay residual (``window``, ``order``);
+    Each piece (a noise-only series: a stretch at rest, or a fit residual) is reduced to its Savitzky–Golay residual (``window``, ``order``);
     samples beyond 4 robust SDs are set to zero; the pieces' autocorrelation
     (lags 1..window/2, length-weighted) is matched in least squares to the one each
     corner predicts for that residual.
@@ -396,6 +394,9 @@ class NoiseModel:
     lower_bound : bool
         The noise is correlated beyond what the smooth can see: the SD may be higher.
     note : str
+    seen_corner_hz : float or None
+        The corner the data showed, before it was raised to one the smooth can see (differs
+        from ``corner_hz`` only for a lower bound).
     """
 
     sd_nm: float
@@ -404,6 +405,7 @@ class NoiseModel:
     method: str = "smooth-residual"
     lower_bound: bool = False
     note: str = ""
+    seen_corner_hz: float | None = None
 
     def n_eff(self, n: int) -> float:
         """Effective number of independent samples among ``n``: n / τ, at least 1."""
@@ -425,7 +427,7 @@ class NoiseModel:
                 "method": self.method, "lower_bound": self.lower_bound, "note": self.note}
 
 
-def _trusted_corner(corner: float | None, windows, order: int,
+def trusted_corner(corner: float | None, windows, order: int,
                     least: float = MIN_RESIDUAL_FRACTION) -> tuple[float | None, bool]:
     """The corner, raised until every window leaves ``least`` of the noise in its
     residual; True when it had to be raised (the estimate a lower bound)."""
@@ -454,76 +456,29 @@ def _corner_from_reading(r: np.ndarray, ws, choice: np.ndarray, order: int) -> f
     return fit_noise_corner([r], ws[-1], order)
 
 
-def _fitted_corner(r: np.ndarray, ws, choice: np.ndarray, order: int,
-                   differences) -> tuple[float | None, str]:
-    """The noise's corner, and ``+repetitions`` when the differences between repetitions
-    gave it: what differs between repetitions (the subject) and the torque curve a smooth
-    keeps can only make a noise look more correlated, so the less correlated of the two."""
-    longest = max((np.size(d) for d in differences), default=0) if differences else 0
-    corner = _corner_from_reading(r, ws, choice, order)
-    if longest >= 2 * ws[0] and corner is not None:
-        by_reps = fit_noise_corner(differences, None)
-        if by_reps is None or by_reps > corner:
-            return by_reps, "+repetitions"
-    return corner, ""
-
-
-def _repeats_instead(corner: float | None, windows, order: int, repeat_sd, pooled: int) -> bool:
-    """Whether the differences between repetitions, not the smooth, give the SD: the noise is
-    so correlated that the shortest window keeps under :data:`MIN_RESIDUAL_FRACTION` of it
-    (fast movements, a low corner), and the differences, pooled over the run's
-    repetitions, hold two full windows."""
-    if corner is None or repeat_sd is None or not math.isfinite(repeat_sd) or repeat_sd <= 0:
-        return False
-    return pooled >= 2 * windows[0] and residual_fraction(min(windows), order, corner) \
-        < MIN_RESIDUAL_FRACTION
-
-
-def _from_repeats(corner: float, fs_hz: float, repeat_sd: float) -> NoiseModel:
-    """The noise model whose SD is the differences' own, √(mean d²/2)."""
-    return NoiseModel(repeat_sd, corner * fs_hz, corner_correlation_samples(corner),
-                      "repetitions", False,
-                      f"sensor noise low-passed near {corner * fs_hz:.3g} Hz, beyond what a "
-                      "smooth of these fast movements can see: its SD from the differences "
-                      "between repetitions at the same angle (what differs between them "
-                      "counts as noise: the bounds err wide)")
-
-
 def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int = 3, *,
-                   speed_dps=None, arc_deg: float = NOISE_ARC_DEG,
-                   differences=None, repeat_sd: float | None = None) -> NoiseModel:
+                   speed_dps=None, arc_deg: float = NOISE_ARC_DEG) -> NoiseModel:
     """Sensor noise of a reading, honest for low-passed noise: SD, corner, correlation length.
 
     The Savitzky–Golay residual of :func:`noise_residual` takes the slow part of a
     low-passed noise for signal. The noise is modelled as white noise through a
     2nd-order low-pass of corner f_c (white: no corner); f_c is fitted to the
-    autocorrelation of noise-only pieces (:func:`fit_noise_corner`): the
-    reading's residual over the stretches that keep the full window (rests, slow
-    movements), and from the ``differences`` between repetitions at the same angle
-    when given (the torque cancels, the noise stays; the bias of each piece's
-    removed level allowed for): the higher of the two corners, since what differs
-    between repetitions and the torque curve a smooth keeps can only make a noise
-    look more correlated. Each sample's residual is then divided by the square
-    root of the fraction of the noise its window leaves (:func:`residual_fraction`)
-    instead of the white-noise 1 − h₀. When the shortest window cannot see the
-    corner (it would keep under :data:`MIN_RESIDUAL_FRACTION` of the noise), the
-    corner is raised to one it can and the result is marked a lower bound, unless the
-    run has repetitions: where the shortest window keeps under
-    :data:`MIN_RESIDUAL_FRACTION` of the fitted corner's noise (fast movements under a
-    low corner) and the differences between repetitions, pooled over the run, hold two
-    full windows, their SD ``repeat_sd`` is the estimate (method ``repetitions``): honest
-    for any correlation, wide where the repetitions differ.
+    autocorrelation of the reading's residual over the stretches that keep the full
+    window (rests, slow movements; :func:`fit_noise_corner`). Each sample's residual is
+    then divided by the square root of the fraction of the noise its window leaves
+    (:func:`residual_fraction`) instead of the white-noise 1 − h₀. When the shortest
+    window cannot see the corner (it would keep under :data:`MIN_RESIDUAL_FRACTION` of
+    the noise: fast movements under a low corner), the corner is raised to one the window
+    sees and the estimate is marked a lower bound (:func:`isocorrect.signal.rest.session_noise`
+    then reads it from the stretches at rest). The differences between repetitions are never
+    used: they hold what differs between the subject's repetitions (its variation,
+    :mod:`isocorrect.correct.variation`), not the sensor's noise.
 
     Parameters
     ----------
     torque_nm, fs_hz, window_s, order, speed_dps, arc_deg
         As :func:`estimate_noise_sd`.
-    differences : sequence of ndarray, optional
-        Differences between repetitions
-        (:func:`isocorrect.signal.pairing.repetition_differences`).
-    repeat_sd : float, optional
-        The SD those differences give, √(mean d²/2): an upper bound (they also hold what
-        differs between the repetitions), so the estimate never exceeds it.
+
     Returns
     -------
     NoiseModel
@@ -534,14 +489,8 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     if res is None:
         return NoiseModel(float("nan"), note="too few samples")
     z, keep, ws, choice = res
-    corner, source = _fitted_corner(np.asarray(torque_nm, float), ws, choice, order,
-                                    differences)
-    seen = corner
-    corner, low = _trusted_corner(corner, ws, order, MIN_RESIDUAL_FRACTION_REPEATS if source
-                                  else MIN_RESIDUAL_FRACTION)
-    pooled = sum(np.size(d) for d in differences) if differences else 0
-    if _repeats_instead(seen, ws, order, repeat_sd, pooled):
-        return _from_repeats(seen, fs_hz, float(repeat_sd))
+    seen = _corner_from_reading(np.asarray(torque_nm, float), ws, choice, order)
+    corner, low = trusted_corner(seen, ws, order)
     scale = np.ones(z.size)
     if corner is not None:
         for j, w in enumerate(ws[::-1]):
@@ -553,21 +502,17 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     # (slow movements as well as rests) when they are a quarter of the run
     use = longest if corner is not None and longest.sum() >= 0.25 * keep.sum() else keep
     sd = robust_sd((z * scale)[use])
-    capped = repeat_sd is not None and math.isfinite(repeat_sd) and sd > repeat_sd
-    if capped:  # differences between repetitions hold the noise and what differs: the most
-        sd = float(repeat_sd)
     fc_hz = None if corner is None else corner * fs_hz
     words = ("white" if fc_hz is None else f"low-passed near {fc_hz:.3g} Hz")
-    note = (f"sensor noise {words} (correlation from "
-            + ("differences between repetitions" if source else "the residual itself") + ")"
-            + ("; correlated beyond what the smooth can see: a lower bound" if low else "")
-            + ("; no more than the differences between repetitions allow" if capped else ""))
-    return NoiseModel(sd, fc_hz, corner_correlation_samples(corner),
-                      "smooth-residual" + source, low, note)
+    note = (f"sensor noise {words} (correlation from the residual itself)"
+            + ("; correlated beyond what the smooth can see: a lower bound" if low else ""))
+    return NoiseModel(sd, fc_hz, corner_correlation_samples(corner), "smooth-residual", low,
+                      note, None if seen is None else seen * fs_hz)
 
 
 __all__ = ["robust_sd", "autocorrelation", "effective_sample_size", "estimate_noise_sd",
            "noise_residual", "noise_window", "noise_min_samples", "noise_correlation_samples",
            "NOISE_ARC_DEG", "NOISE_STILL_DEG", "NoiseModel", "estimate_noise", "fit_noise_corner",
            "residual_fraction", "noise_family_acf", "corner_correlation_samples", "CORNER_GRID",
-           "MIN_RESIDUAL_FRACTION", "MIN_RESIDUAL_FRACTION_REPEATS"]
+           "MIN_RESIDUAL_FRACTION", "trusted_corner", "robust_sd_without_jumps",
+           "window_arc_deg"]

@@ -135,3 +135,27 @@ def test_unknown_output_extension_is_refused_before_any_work(tmp_path, name):
     res = cli(["simulate", "-o", str(tmp_path / name)])
     assert res.returncode == 2 and "extension" in res.stderr
     assert not (tmp_path / name).exists()
+
+
+def test_a_session_can_start_and_pause_at_rest(tmp_path):
+    """--lead-s: the arm still at the start of the range with no muscle torque before the first
+    movement; --rest-s: after each set. Both are rest in the phase column and in the duration."""
+    spec = dict(protocol="isokinetic", speeds_dps=[180, 300], torques_nm=[100], reps=2)
+    base = simulate_session(Model("offset", E=0.05), SimulationSpec(**spec))
+    df = simulate_session(Model("offset", E=0.05), SimulationSpec(**spec, lead_s=2.0, rest_s=3.0))
+    lead = df.iloc[:200]
+    assert (lead.phase == "rest").all() and (lead.velocity_deg_s == 0).all()
+    assert (lead.angle_deg == -90.0).all() and (lead.reference_torque_nm == 0).all()
+    assert df.phase.iloc[200] != "rest"
+    # the two sets' rests grow from 0.5 to 3 s each, and 2 s come first
+    assert len(df) - len(base) == 200 + 2 * 250
+    assert SimulationSpec(**spec, lead_s=2.0, rest_s=3.0).duration_s() == pytest.approx(
+        len(df) / 100.0, abs=0.1)
+    with pytest.raises(ic.ParameterError):
+        SimulationSpec(**spec, lead_s=-1.0).check()
+    out = tmp_path / "rests.csv"
+    r = cli(["simulate", "--out", str(out), "--lead-s", "1.5", "--rest-s", "2", "--reps", "1"])
+    assert r.returncode == 0, r.stderr
+    sim = pd.read_csv(out)
+    assert (sim.phase.iloc[:150] == "rest").all() and sim.phase.iloc[150] != "rest"
+    assert (sim.phase.iloc[-200:] == "rest").all()
