@@ -306,9 +306,15 @@ def summary_record(session, model, unc: Uncertainty, name, ev, sd, seg, noise, t
                    warnings) -> dict:
     """The machine summary of one correction."""
     n, z = len(ev.c), unc.z
+    estimated = noise.source != "given" and ev.noise_model is not None
     uncertainty = unc.describe() | {"noise_nm": noise.sd_nm if noise.known else None,
                                     "noise_source": noise.source,
-                                    "noise_correlation_samples": noise.tau}
+                                    "noise_correlation_samples": noise.tau,
+                                    # smooth-residual | rest | given; a lower bound or not
+                                    "noise_method": (ev.noise_model.method if estimated
+                                                     else "given"),
+                                    "noise_lower_bound": bool(estimated and noise.known
+                                                              and ev.noise_model.lower_bound)}
     summary = {
         "input": name,
         "dialect": session.dialect,

@@ -170,3 +170,31 @@ def test_without_its_rest_a_coloured_reading_is_a_lower_bound(real_data, tmp_pat
     assert "lower bound" in res.summary["uncertainty"]["noise_source"]
     sd_reps = min(r["peak_torque_sd_nm"] for r in res.summary["variation"])
     assert res.summary["uncertainty"]["noise_nm"] < 0.2 * sd_reps
+
+
+def test_apply_prints_and_writes_the_variation(real_data, tmp_path, capsys):
+    """What a clinician reads: the CV line in the terminal, the CV columns in the reps CSV,
+    the records in --json; the bounds of the extension peaks within ±2 %."""
+    import json
+
+    import pandas as pd
+
+    from tests._cli import run
+
+    src = real_data / "cybex" / TIM_60
+    code, out, err = run(["apply", src, "--E", "0.05", "--phi-deg", "90", "--out",
+                          f"{tmp_path}/", "--json"], capsys)
+    assert code == 0, err
+    assert "variation between repetitions (the subject's, not in the bounds)" in err
+    assert "extension 60 °/s con, 5 reps: peak" in err
+    doc = json.loads(out)
+    assert [r["torque_direction"] for r in doc["variation"]] == ["ccw", "cw"]
+    assert doc["uncertainty"]["noise_method"] in ("rest", "smooth-residual")
+    reps = pd.read_csv(next(tmp_path.glob("*_reps.csv")))
+    groups = reps.groupby(["torque_direction", "speed_dps", "phase"]).first()
+    cv = {r["torque_direction"]: r["peak_torque_cv_pct"] for r in doc["variation"]}
+    for direction, value in cv.items():
+        assert groups.loc[direction, "peak_torque_cv_pct"].iloc[0] == pytest.approx(value, rel=1e-5)
+    ext = reps[reps.torque_direction == "ccw"]
+    half = (ext.peak_torque_hi_nm - ext.peak_torque_lo_nm) / 2
+    assert (half <= 0.02 * ext.peak_torque_smoothed_nm.abs()).all()
