@@ -49,7 +49,8 @@ def window_arc_deg(speed_dps: np.ndarray, fs_hz: float, w: int) -> np.ndarray:
     return cum[w:] - cum[:-w]
 
 
-def robust_sd_without_jumps(resid: np.ndarray, keep: np.ndarray, w: int) -> tuple[float, np.ndarray]:
+def robust_sd_without_jumps(resid: np.ndarray, keep: np.ndarray,
+                            w: int) -> tuple[float, np.ndarray]:
     """Robust SD of ``resid[keep]``, twice leaving out the neighbourhood (``w`` samples) of
     values beyond 4 SD (jumps the smooth cannot follow: torque onsets)."""
     sd = robust_sd(resid[keep])
@@ -312,10 +313,10 @@ def residual_fraction(window: int, order: int, corner_frac: float | None) -> flo
 def fit_noise_corner(pieces, window: int | None, order: int = 3) -> float | None:
     """The noise family's corner whose smoother residual has the observed autocorrelation.
 
-    Each piece (a noise-only series: a stretch at rest, or a fit residual) is reduced to its Savitzky–Golay residual (``window``, ``order``);
-    samples beyond 4 robust SDs are set to zero; the pieces' autocorrelation
-    (lags 1..window/2, length-weighted) is matched in least squares to the one each
-    corner predicts for that residual.
+    Each piece (a noise-only series: a stretch at rest, or a fit residual) is reduced to
+    its Savitzky–Golay residual (``window``, ``order``); samples beyond 4 robust SDs are
+    set to zero; the pieces' autocorrelation (lags 1..window/2, length-weighted) is
+    matched in least squares to the one each corner predicts for that residual.
 
     Parameters
     ----------
@@ -428,7 +429,7 @@ class NoiseModel:
 
 
 def trusted_corner(corner: float | None, windows, order: int,
-                    least: float = MIN_RESIDUAL_FRACTION) -> tuple[float | None, bool]:
+                   least: float = MIN_RESIDUAL_FRACTION) -> tuple[float | None, bool]:
     """The corner, raised until every window leaves ``least`` of the noise in its
     residual; True when it had to be raised (the estimate a lower bound)."""
     if corner is None:
@@ -469,10 +470,11 @@ def estimate_noise(torque_nm, fs_hz: float, window_s: float = 0.25, order: int =
     (:func:`residual_fraction`) instead of the white-noise 1 − h₀. When the shortest
     window cannot see the corner (it would keep under :data:`MIN_RESIDUAL_FRACTION` of
     the noise: fast movements under a low corner), the corner is raised to one the window
-    sees and the estimate is marked a lower bound (:func:`isocorrect.signal.rest.session_noise`
-    then reads it from the stretches at rest). The differences between repetitions are never
-    used: they hold what differs between the subject's repetitions (its variation,
-    :mod:`isocorrect.correct.variation`), not the sensor's noise.
+    sees and the estimate is marked a lower bound
+    (:func:`isocorrect.signal.rest.session_noise` then reads it from the stretches at
+    rest). The differences between repetitions are never used: they hold what differs
+    between the subject's repetitions (its variation, :mod:`isocorrect.correct.variation`),
+    not the sensor's noise.
 
     Parameters
     ----------

@@ -15,7 +15,6 @@ import math
 from dataclasses import replace
 
 import numpy as np
-from scipy.ndimage import median_filter
 
 from isocorrect.signal.noise import (MIN_RESIDUAL_FRACTION, NOISE_STILL_DEG, NoiseModel,
                                      corner_correlation_samples, estimate_noise,
@@ -97,6 +96,8 @@ def rest_mask(torque_nm, fs_hz: float, speed_dps, window_s: float = 0.25,
     still = _still_mask(speed_dps, fs_hz, w, r.size)
     if not still.any():
         return still
+    from scipy.ndimage import median_filter  # only when a session is corrected
+
     level = np.abs(median_filter(r, size=w, mode="nearest"))
     base = float(np.percentile(level[still], 10))
     top = float(np.percentile(np.abs(r), 99.5))
