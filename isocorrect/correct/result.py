@@ -326,9 +326,15 @@ def summary_record(session, model, unc: Uncertainty, name, ev, sd, seg, noise, t
                    warnings) -> dict:
     """The machine summary of one correction."""
     n, z = len(ev.c), unc.z
+    estimated = noise.source != "given" and ev.noise_model is not None
     uncertainty = unc.describe() | {"noise_nm": noise.sd_nm if noise.known else None,
                                     "noise_source": noise.source,
-                                    "noise_correlation_samples": noise.tau}
+                                    "noise_correlation_samples": noise.tau,
+                                    # smooth-residual | rest | given; a lower bound or not
+                                    "noise_method": (ev.noise_model.method if estimated
+                                                     else "given"),
+                                    "noise_lower_bound": bool(estimated and noise.known
+                                                              and ev.noise_model.lower_bound)}
     summary = {
         "input": name,
         "dialect": session.dialect,
@@ -374,7 +380,7 @@ def provenance_record(session, model, name, summary) -> dict:
                       segmentation=summary["segmentation"],
                       bounds_scope=summary["bounds_scope"], notes=summary["notes"],
                       warnings=summary["warnings"], session=ses,
-                      sets=summary.get("sets", []))
+                      sets=summary.get("sets", []), variation=summary.get("variation", []))
 
 
 __all__ = ["SAMPLE_COLUMNS", "SampleTable", "CorrectionResult", "file_angle_deg", "with_file_angles",

@@ -135,6 +135,7 @@ SET_OUTCOMES = ("best_peak_torque_nm", "mean_peak_torque_nm", "total_work_j",
 def set_outcomes(speed_dps: np.ndarray, direction: np.ndarray, phase: np.ndarray,
                  rep: np.ndarray, peak_raw_nm: np.ndarray, peak_nm: np.ndarray,
                  work_raw_j: np.ndarray, work_j: np.ndarray, *, kind: np.ndarray | None = None,
+                 after_set: np.ndarray | None = None,
                  body_mass_kg: float | None = None,
                  min_fatigue_reps: int = FATIGUE_MIN_REPS) -> list[dict[str, Any]]:
     """The vendor sheet's per-set numbers, raw and corrected.
@@ -161,6 +162,8 @@ def set_outcomes(speed_dps: np.ndarray, direction: np.ndarray, phase: np.ndarray
         Per movement, raw and corrected.
     kind : ndarray of str, optional
         ``dynamic``/``iso`` per movement (isometric contractions are no set here).
+    after_set : ndarray of bool, optional
+        Per movement: an effort after the repetitions the file states (in no set).
     body_mass_kg : float, optional
     min_fatigue_reps : int
 
@@ -185,6 +188,8 @@ def set_outcomes(speed_dps: np.ndarray, direction: np.ndarray, phase: np.ndarray
     ok = np.isin(ph, ("con", "ecc")) & np.isfinite(speed) & (speed > 0)
     if kind is not None:
         ok &= np.asarray(kind, dtype=str) == "dynamic"
+    if after_set is not None:  # an effort after the set is not one of its repetitions
+        ok &= ~np.asarray(after_set, bool)
     groups = np.full(k, np.nan)
     if np.any(ok):
         groups[ok] = _speed_groups(speed[ok])
@@ -249,7 +254,8 @@ def sets_of(rep_columns: dict, body_mass_kg: float | None = None) -> list[dict[s
         return []
     return set_outcomes(c["speed_dps"], c["torque_direction"], c["phase"], c["rep"],
                         c["peak_torque_raw_nm"], c["peak_torque_nm"], c["work_raw_j"],
-                        c["work_j"], kind=c.get("kind"), body_mass_kg=body_mass_kg)
+                        c["work_j"], kind=c.get("kind"), after_set=c.get("after_set"),
+                        body_mass_kg=body_mass_kg)
 
 
 def with_sets(rep_columns: dict, body_mass_kg: float | None = None) -> list[dict[str, Any]]:
