@@ -54,6 +54,10 @@ class Peak:
         Largest corrected peak and its standard uncertainty (from its bounds).
     rep : int
         The repetition the corrected peak is in.
+    cv_pct : float
+        Coefficient of variation of the corrected peak torque between the set's
+        repetitions, % (the patient's own variation: ``peak_torque_cv_pct`` of the
+        repetition table; NaN where not known, e.g. one repetition).
     """
 
     speed_dps: float
@@ -65,6 +69,7 @@ class Peak:
     corrected_nm: float
     corrected_sd_nm: float
     rep: int = 0
+    cv_pct: float = math.nan
 
 
 @dataclass
@@ -225,6 +230,14 @@ def _comparable(reps) -> np.ndarray:
     return (kind == "iso") & (phase == "iso") & in_set
 
 
+def _number(x) -> float:
+    """A table value as a float (NaN for missing or blank)."""
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def peaks_from_reps(reps, noise_nm: float | None, level: float, joint: str | None) -> list[Peak]:
     """The largest peak per speed × direction × contraction of a repetition table.
 
@@ -264,7 +277,7 @@ def peaks_from_reps(reps, noise_nm: float | None, level: float, joint: str | Non
                         contraction=key[2], raw_nm=float(np.nanmax(grp["peak_torque_raw_nm"])),
                         raw_sd_nm=noise, corrected_nm=float(row["peak_torque_nm"]),
                         corrected_sd_nm=half / z if math.isfinite(half) else math.nan,
-                        rep=int(row["rep"])))
+                        rep=int(row["rep"]), cv_pct=_number(row.get("peak_torque_cv_pct"))))
     return out
 
 

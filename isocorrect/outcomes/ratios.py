@@ -141,8 +141,28 @@ def threshold_of(measure: str, th: Thresholds) -> float:
             "lsi": 100.0 - th.deficit_pct, "deficit": th.deficit_pct}[measure]
 
 
-def _row(measure: str, raw: tuple, cor: tuple, th: Thresholds, **info: Any) -> dict[str, Any]:
-    """One ratio row: values, bounds, calls, and whether the correction changed the call."""
+def variation_rel(a: Peak, b: Peak) -> float:
+    """Relative SD of a ratio of two peaks from the patient's own variation between
+    repetitions: √(CV_a² + CV_b²) / 100 (NaN where either CV is not known)."""
+    return math.hypot(a.cv_pct, b.cv_pct) / 100.0
+
+
+def variation_call(measure: str, value: float, sd: float, th: Thresholds) -> str | None:
+    """Whether the corrected value's side of the threshold exceeds what the patient's own
+    variation between repetitions explains: ``beyond`` when |value − threshold| > 1.96 SD
+    (the call holds against the patient's variation), ``within`` otherwise, None where the
+    variation is not known."""
+    if not (math.isfinite(sd) and math.isfinite(value)):
+        return None
+    return "beyond" if abs(value - threshold_of(measure, th)) > 1.959963984540054 * sd \
+        else "within"
+
+
+def _row(measure: str, raw: tuple, cor: tuple, th: Thresholds, *, var_sd: float = math.nan,
+         **info: Any) -> dict[str, Any]:
+    """One ratio row: values, bounds, calls, whether the correction changed the call, and the
+    call against the patient's variation between repetitions (``var_sd``: the SD that
+    variation gives the value, in its units)."""
     thr = threshold_of(measure, th)
     call_raw, call_cor = _call(measure, raw[0], th), _call(measure, cor[0], th)
     lo, hi = cor[2], cor[3]
@@ -151,7 +171,9 @@ def _row(measure: str, raw: tuple, cor: tuple, th: Thresholds, **info: Any) -> d
            "corrected": cor[0], "corrected_lo": lo, "corrected_hi": hi,
            "threshold": thr, "call_raw": call_raw, "call_corrected": call_cor,
            "call_changed": bool(call_raw and call_cor and call_raw != call_cor),
-           "bounds_straddle": bool(math.isfinite(lo) and math.isfinite(hi) and lo < thr < hi)}
+           "bounds_straddle": bool(math.isfinite(lo) and math.isfinite(hi) and lo < thr < hi),
+           "variation_sd": var_sd if math.isfinite(var_sd) else None,
+           "call_vs_variation": variation_call(measure, cor[0], var_sd, th)}
     return row
 
 
@@ -230,7 +252,8 @@ def hq_ratios(files: list[FilePeaks], th: Thresholds = Thresholds()) -> list[dic
                 if q is None or h is None:
                     continue
                 raw, cor = _pair(h[0], h[1], q[0], q[1])
-                out.append(_row(measure, raw, cor, th, side=side or None, speed_dps=speed,
+                out.append(_row(measure, raw, cor, th, var_sd=cor[0] * variation_rel(h[1], q[1]),
+                                side=side or None, speed_dps=speed,
                                 muscle="flexor/extensor", contraction=f"{h_kind}/con",
                                 numerator=h[0].source, denominator=q[0].source,
                                 involved=None, **_when(tuple(when[:2]), when[2],
@@ -265,8 +288,10 @@ def side_to_side(involved: tuple[FilePeaks, Peak], uninvolved: tuple[FilePeaks, 
     speeds = f"speeds differ: {a.speed_dps:g} vs {b.speed_dps:g} °/s" \
         if b.speed_dps != a.speed_dps else None
     info["note"] = _notes(info.get("note"), speeds)
-    return [_row("lsi", _scale(raw, 100.0), _scale(cor, 100.0), th, **info),
-            _row("deficit", _scale(raw, -100.0, 100.0), _scale(cor, -100.0, 100.0), th, **info)]
+    var_sd = 100.0 * cor[0] * variation_rel(a, b)  # the same SD for the LSI and the deficit
+    return [_row("lsi", _scale(raw, 100.0), _scale(cor, 100.0), th, var_sd=var_sd, **info),
+            _row("deficit", _scale(raw, -100.0, 100.0), _scale(cor, -100.0, 100.0), th,
+                 var_sd=var_sd, **info)]
 
 
 def symmetry(files: list[FilePeaks], th: Thresholds = Thresholds(),
@@ -338,5 +363,6 @@ def call_changes(rows: list[dict[str, Any]]) -> list[str]:
     return out
 
 
-__all__ = ["Thresholds", "MEASURES", "UNDATED_NOTE", "day_of", "session_of", "ratio_with_bounds", "hq_ratios", "side_to_side",
+__all__ = ["Thresholds", "MEASURES", "UNDATED_NOTE", "day_of", "session_of", "ratio_with_bounds",
+           "hq_ratios", "side_to_side", "variation_rel", "variation_call",
            "symmetry", "subject_ratios", "call_changes", "threshold_of"]

@@ -62,7 +62,8 @@ RATIO_SCHEMA = {
     "raw": "double", "raw_lo": "double", "raw_hi": "double",
     "corrected": "double", "corrected_lo": "double", "corrected_hi": "double",
     "threshold": "double", "call_raw": "string", "call_corrected": "string",
-    "call_changed": "bool", "bounds_straddle": "bool", "note": "string",
+    "call_changed": "bool", "bounds_straddle": "bool", "variation_sd": "double",
+    "call_vs_variation": "string", "note": "string",
     "tool_version": "string",
 }
 

@@ -146,6 +146,16 @@ def _alternatives(r: dict[str, Any], nd: int) -> str:
                    for a in alts)
 
 
+def _against_variation(r: dict[str, Any]) -> str:
+    """The call against the patient's variation between repetitions, in words."""
+    v = r.get("call_vs_variation")
+    if v == "beyond":
+        return " · beyond the patient's variation"
+    if v == "within":
+        return " · within the patient's variation"
+    return ""
+
+
 def ratio_table(ratios: list[dict[str, Any]]) -> str:
     """The ratios: raw and corrected with bounds, the clinical call of each."""
     if not ratios:
@@ -166,7 +176,8 @@ def ratio_table(ratios: list[dict[str, Any]]) -> str:
                      esc(fmt(r["threshold"], 2 if nd == 3 else 0)),
                      esc(f"{r['call_raw']} → {r['call_corrected']}"
                          + (" (changed)" if r["call_changed"] else "")
-                         + (" · bounds straddle" if r["bounds_straddle"] else ""))
+                         + (" · bounds straddle" if r["bounds_straddle"] else "")
+                         + _against_variation(r))
                      + _alternatives(r, nd),
                      esc(_files(r))])
         assumed = any(a["call_changed"] for a in r.get("alternatives", []))
