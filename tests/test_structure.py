@@ -21,9 +21,7 @@ MAX_FUNCTION_LINES = 80
 # so the next change that fixes one removes it here.
 LONG_FUNCTIONS: set[str] = set()
 LAZY_IMPORTERS: set[str] = set()
-#: report takes apply's options from apply's own signature: until they are declared once in
-#: a shared module, report_cmd imports apply_cmd.
-COMMANDS_IMPORTING_COMMANDS = {"isocorrect.cli.report_cmd"}
+COMMANDS_IMPORTING_COMMANDS: set[str] = set()
 
 
 def _modules() -> dict[str, Path]:
@@ -156,6 +154,18 @@ def test_no_import_cycles_counting_every_import():
     pruned = {a: {b for b in bs if not _is_package_reexport(every, a, b)}
               for a, bs in every.items()}
     assert _cycles(pruned) == []
+
+
+def test_one_command_per_command_module():
+    """Each ``*_cmd`` module registers one command (``app.command(...)`` once)."""
+    mods, _, _ = _graph()
+    many = {}
+    for m, p in mods.items():
+        if m.startswith("isocorrect.cli.") and m.endswith("_cmd"):
+            n = p.read_text(encoding="utf-8").count("app.command(")
+            if n != 1:
+                many[m] = n
+    assert many == {}
 
 
 def test_no_command_imports_another():

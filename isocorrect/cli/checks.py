@@ -152,3 +152,22 @@ def session_key(value: str | None) -> str | None:
     if not key or len(key) > 64 or not key.isprintable():
         raise UsageError(f"--session {value!r}: give a short key such as 2025-08-21 or visit-2")
     return key
+
+
+def thresholds(deficit_pct: float, hq_conv: float, hq_func: float):
+    """The ratios' thresholds from the options (``--deficit-threshold-pct``,
+    ``--hq-threshold``, ``--hq-functional-threshold``), checked.
+
+    Raises
+    ------
+    UsageError
+        A deficit threshold outside (0, 100) or an H:Q threshold that is not positive.
+    """
+    from isocorrect.errors import UsageError
+    from isocorrect.outcomes.ratios import Thresholds
+
+    if not 0 < deficit_pct < 100:
+        raise UsageError(f"--deficit-threshold-pct {deficit_pct:g}: give a value in (0, 100)")
+    if hq_conv <= 0 or hq_func <= 0:
+        raise UsageError("--hq-threshold and --hq-functional-threshold must be positive")
+    return Thresholds(deficit_pct=deficit_pct, hq_conventional=hq_conv, hq_functional=hq_func)

@@ -118,9 +118,9 @@ SHARED = {
     "calibration_report": {"estimate-offset"}, "effect_catalogue": {"effects"},
     "session_info": {"inspect"}, "gravity": {"apply", "estimate-offset"},
     "choices_extra": {"apply"},
-    # report_cmd holds two commands: each function's words are its own command's
-    "report": {"report"}, "_report_options": {"report"}, "_thresholds": {"report", "summarize"},
-    "summarize": {"summarize"},
+    "report": {"report"}, "thresholds": {"report", "summarize"},
+    "summarize": {"summarize"}, "settings_from_options": {"apply", "report"},
+    "build_settings": {"apply", "report"},
     # calibration_output's points estimate runs for estimate-offset --method points
     "estimate_from_points": {"estimate-offset"}, "_from_export": {"estimate-offset"},
 }
@@ -130,6 +130,8 @@ MODULE_COMMANDS = {
     "estimate_offset_cmd": {"estimate-offset"}, "compare_cmd": {"compare"},
     "fit_run": {"compare", "diagnose"},
     "calibration_output": {"estimate-offset", "calibrate-photo"},
+    "apply_settings": {"apply", "report"}, "report_cmd": {"report"},
+    "summarize_cmd": {"summarize"},
     "diagnose_cmd": {"diagnose"}, "simulate_cmd": {"simulate"}, "effects_cmd": {"effects"},
     "calibrate_photo_cmd": {"calibrate-photo"},
     "main": {"inspect"},  # the root options, which every command has
