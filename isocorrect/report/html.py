@@ -49,10 +49,12 @@ footer { margin-top: 26px; color: var(--mute); font-size: 11.5px; }
 
 #: Columns of the per-repetition table: (header, column or (value, lo, hi), decimals).
 REP_COLUMNS = (
-    ("rep", "rep", 0), ("torque", "torque_direction", None), ("phase", "phase", None),
+    ("rep", "rep", 0), ("torque", ["torque_action", "torque_direction"], None),
+    ("phase", "phase", None),
     ("°/s", "speed_dps", 0), ("peak raw N·m", "peak_torque_raw_nm", 1),
     ("peak N·m [95 %]", ("peak_torque_nm", "peak_torque_lo_nm", "peak_torque_hi_nm"), 1),
-    ("angle of peak °", "angle_of_peak_limb_file_deg", 1), ("work raw J", "work_raw_j", 1),
+    ("angle of peak °", ["angle_of_peak_joint_deg", "angle_of_peak_limb_file_deg"], 1),
+    ("work raw J", "work_raw_j", 1),
     ("work J [95 %]", ("work_j", "work_lo_j", "work_hi_j"), 1),
     ("power raw W", "power_raw_w", 1),
     ("power W [95 %]", ("power_w", "power_lo_w", "power_hi_w"), 1),
@@ -97,7 +99,21 @@ def table(headers: Sequence[str], rows: Iterable[Sequence[str]], *, left: int = 
     return f"<table{tid}><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
+def _present(x: Any) -> bool:
+    """A table value that says something (not missing, not NaN, not blank)."""
+    if x is None:
+        return False
+    if isinstance(x, float):
+        return x == x
+    return str(x).strip() not in ("", "nan")
+
+
 def _cell(row, col, decimals) -> str:
+    """A cell: a column, (value, lo, hi) as ``v [lo, hi]``, or the first of a list of
+    columns that holds a value (the anatomical word, else ccw/cw; the joint's angle, else
+    the file's)."""
+    if isinstance(col, list):
+        col = next((c for c in col if _present(row.get(c))), col[-1])
     if isinstance(col, tuple):
         v, lo, hi = (row.get(c) for c in col)
         return f"{fmt(v, decimals)} [{fmt(lo, decimals)}, {fmt(hi, decimals)}]"
@@ -108,7 +124,10 @@ def rep_table(reps) -> str:
     """The per-repetition table: raw → corrected peak, angle, work and power with bounds."""
     rows = []
     for _, r in reps.iterrows():
-        rows.append([esc(_cell(r, col, d)) for _, col, d in REP_COLUMNS])
+        cells = [esc(_cell(r, col, d)) for _, col, d in REP_COLUMNS]
+        if str(r.get("after_set", "")).lower() in ("true", "1"):
+            cells[0] += " (after the set)"
+        rows.append(cells)
     return table([esc(h) for h, _, _ in REP_COLUMNS], rows, left=3, table_id="reps")
 
 
@@ -167,6 +186,41 @@ def list_block(items: Sequence[str], cls: str = "", empty: str = "none") -> str:
     return f"<ul{c}>" + "".join(f"<li>{esc(i)}</li>" for i in items) + "</ul>"
 
 
+def _provenance_rows(prov: Mapping[str, Any]) -> dict[str, str]:
+    """The provenance facts a reader checks, in words."""
+    model = prov.get("model") or {}
+    params = model.get("params") or {}
+    inputs = prov.get("inputs") or {}
+    rows = {"made by": f"isocorrect {prov.get('tool_version', prov.get('version', '?'))}",
+            "made (UTC)": str(prov.get("created_utc", "–")),
+            "command": str(prov.get("command", "–"))}
+    for name, sha in inputs.items():
+        rows[f"input {name}"] = f"SHA-256 {sha}"
+    rows["model"] = "+".join(model.get("effects", [])) or "–"
+    rows["parameters"] = ", ".join(
+        f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
+        for k, v in params.items() if v is not None and k != "gravity_table") or "–"
+    rows["gravity"] = str(prov.get("gravity_model", "–"))
+    if prov.get("calibration_sha256"):
+        rows["calibration file"] = f"SHA-256 {prov['calibration_sha256']}"
+    frame = prov.get("frame") or {}
+    if frame:
+        rows["angle frame"] = f"{frame.get('name', '')}: {frame.get('formula', '')}"
+    return rows
+
+
+def provenance_block(prov: Mapping[str, Any]) -> str:
+    """How the page was made: a table of the facts a reader checks (tool version, date,
+    command, each input's SHA-256, model, parameters, gravity, calibration, angle frame),
+    then the whole record as JSON, folded (``<details>``: open it on screen; printed
+    folded)."""
+    rows = [[esc(k), esc(v)] for k, v in _provenance_rows(prov).items()]
+    raw = esc(json.dumps(prov, indent=1, sort_keys=True, default=str))
+    return (table(["what", "value"], rows, left=2, table_id="provenance-table")
+            + "<details><summary>the whole record (JSON)</summary>"
+            f"<pre id='provenance'>{raw}</pre></details>")
+
+
 def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequence[str],
          ratios: list[dict[str, Any]], figures: Sequence[Mapping[str, str]], reps,
          settings: Mapping[str, Any], warnings: Sequence[str], notes: Sequence[str],
@@ -189,7 +243,8 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
         Label → value of the model, its uncertainty and the calibration used.
     warnings, notes : list of str
     provenance : mapping
-        Shown as JSON.
+        Shown as a readable table (:func:`provenance_block`), the whole record as JSON
+        folded beneath it.
     footer : str
 
     Returns
@@ -207,13 +262,13 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
         "<h2>Ratios</h2>", ratio_table(ratios),
         "<h2>Torque–angle curves</h2>", "".join(figure_block(f) for f in figures),
         "<h2>Per repetition</h2>",
-        '<p class="sub">Peak torque, angle of peak (limb angle, file frame), work and mean '
-        "power; raw, then corrected with its bounds.</p>", rep_table(reps),
+        '<p class="sub">Peak torque, angle of peak (the limb\'s joint angle where the joint is '
+        "known, e.g. knee flexion with 0 = full extension; else the file's frame), work and "
+        "mean power; raw, then corrected with its bounds.</p>", rep_table(reps),
         "<h2>Settings and calibration</h2>", facts_block(settings),
         "<h2>Warnings</h2>", list_block(warnings, "warn", "No warning."),
         "<h2>Notes</h2>", list_block(notes, "", "No note."),
-        "<h2>Provenance</h2>",
-        f"<pre id='provenance'>{esc(json.dumps(provenance, indent=1, sort_keys=True, default=str))}</pre>",
+        "<h2>Provenance</h2>", provenance_block(provenance),
         f"<footer>{esc(footer)}</footer>",
     ]
     return ("<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
@@ -224,4 +279,4 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
             f"<body>{''.join(body)}</body></html>\n")
 
 
-__all__ = ["page", "rep_table", "ratio_table", "table", "esc", "fmt", "CSS"]
+__all__ = ["page", "rep_table", "ratio_table", "table", "esc", "fmt", "CSS", "provenance_block"]
