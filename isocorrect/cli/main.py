@@ -32,6 +32,7 @@ COMMAND_MODULES = (
     "simulate_cmd",
     "effects_cmd",
     "report_cmd",
+    "progress_cmd",
     "calibrate_photo_cmd",
 )
 

@@ -271,6 +271,12 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
         "<h2>Provenance</h2>", provenance_block(provenance),
         f"<footer>{esc(footer)}</footer>",
     ]
+    return document(title, subtitle, body)
+
+
+def document(title: str, subtitle: str, body: Sequence[str]) -> str:
+    """A whole self-contained page: the style sheet, a policy that lets it fetch nothing
+    (images are data URLs), and ``body`` (HTML parts, joined)."""
     return ("<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
             "<meta http-equiv='Content-Security-Policy' content=\"default-src 'none'; "
@@ -279,4 +285,4 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
             f"<body>{''.join(body)}</body></html>\n")
 
 
-__all__ = ["page", "rep_table", "ratio_table", "table", "esc", "fmt", "CSS", "provenance_block"]
+__all__ = ["page", "document", "rep_table", "ratio_table", "table", "esc", "fmt", "CSS", "provenance_block"]
