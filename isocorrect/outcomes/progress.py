@@ -13,7 +13,9 @@ the one before. A change Δ = b − a (and 100·Δ/a %) carries two uncertaintie
 - the **patient's repeatability**: SEM, from the clinic (a test–retest SEM or SRD, in % of the
   baseline) or else from this patient's within-session variation, the pooled SD of the
   repetitions of the two visits, SEM² = Σ (n_i − 1) s_i² / Σ (n_i − 1). The smallest real
-  difference is SRD = 1.96·√2·SEM.
+  difference is SRD = q·√2·SEM: q = 1.96 for the clinic's figures; for an SEM from a handful
+  of repetitions, Student's t quantile with their Σ (n_i − 1) degrees of freedom (the SEM is
+  itself uncertain: 1.96 would call a change where there is none too often).
 
 The call: *improved* when Δ > D, *worse* when Δ < −D, else *no detectable change*, with
 D = √(SRD² + (z σ_m)²): the change exceeds the SRD and its 95 % bounds, measurement and
@@ -29,6 +31,8 @@ import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
+
+from scipy.stats import t as student_t
 
 from isocorrect import __version__
 from isocorrect.errors import InputError, UsageError
@@ -46,7 +50,8 @@ MEASURE_GROUPS = {"peak": ("peak_torque", "peak_per_kg"), "work": ("work",),
 IMPROVED, WORSE, NO_CHANGE, NOT_JUDGED = ("improved", "worse", "no detectable change",
                                           "not judged")
 #: Where the SRD comes from (``srd_source``).
-WITHIN = "SRD from this patient's within-session variation, not a test–retest study"
+WITHIN = ("SRD from this patient's within-session variation, not a test–retest study "
+          "(q·√2·SEM, q Student's t for the repetitions' degrees of freedom)")
 
 #: Column → arrow type of the progress table (docs/commands/progress.md).
 PROGRESS_SCHEMA = {
@@ -57,7 +62,8 @@ PROGRESS_SCHEMA = {
     "change_raw": "double", "change_raw_pct": "double",
     "change": "double", "change_pct": "double", "change_lo": "double", "change_hi": "double",
     "change_pct_lo": "double", "change_pct_hi": "double",
-    "sem": "double", "sem_pct": "double", "srd": "double", "srd_pct": "double",
+    "sem": "double", "sem_pct": "double", "srd": "double", "srd_quantile": "double",
+    "srd_pct": "double",
     "srd_source": "string", "within_sd_from": "double", "within_sd_to": "double",
     "n_reps_from": "int64", "n_reps_to": "int64", "detectable": "double",
     "call_raw": "string", "call": "string", "call_changed": "bool", "reason": "string",
@@ -120,18 +126,19 @@ class Progress:
     level: float = 0.95
 
 
-def pooled_sd(a: VisitValue, b: VisitValue, raw: bool = False) -> float:
-    """The within-session SD of two visits pooled: √(Σ (n_i − 1) s_i² / Σ (n_i − 1)).
+def pooled_sd(a: VisitValue, b: VisitValue, raw: bool = False) -> tuple[float, int]:
+    """The within-session SD of two visits pooled, √(Σ (n_i − 1) s_i² / Σ (n_i − 1)), and its
+    degrees of freedom Σ (n_i − 1).
 
-    A visit with one repetition adds nothing; NaN when neither has two.
+    A visit with one repetition adds nothing; (NaN, 0) when neither has two.
     """
-    num = den = 0.0
+    num, df = 0.0, 0
     for v in (a, b):
         s = v.within_sd_raw if raw else v.within_sd
         if v.n_reps > 1 and math.isfinite(s):
             num += (v.n_reps - 1) * s * s
-            den += v.n_reps - 1
-    return math.sqrt(num / den) if den else math.nan
+            df += v.n_reps - 1
+    return (math.sqrt(num / df) if df else math.nan), df
 
 
 def measurement_sd(a: VisitValue, b: VisitValue) -> float:
@@ -146,24 +153,29 @@ def measurement_sd(a: VisitValue, b: VisitValue) -> float:
 
 
 def smallest_real_difference(a: VisitValue, b: VisitValue, rep: Repeatability,
-                             raw: bool = False) -> tuple[float, float, str]:
-    """(SEM, SRD, source) of the change from visit ``a`` to ``b``, in the measure's unit.
+                             raw: bool = False, level: float = 0.95
+                             ) -> tuple[float, float, float, str]:
+    """(SEM, SRD, q, source) of the change from visit ``a`` to ``b``, in the measure's unit.
 
-    SRD = 1.96·√2·SEM. The clinic's SEM or SRD (% of the baseline) where given, else the SEM
-    from the pooled within-session SD (:func:`pooled_sd`).
+    SRD = q·√2·SEM. From the clinic's test–retest SEM or SRD (% of the baseline) where
+    given, q = 1.96 (at 95 %). Else the SEM is the pooled within-session SD of the two visits
+    (:func:`pooled_sd`), itself estimated from a handful of repetitions: q is then Student's
+    t quantile with their degrees of freedom (2.78 for two visits of three repetitions), so
+    that no true change is called a change more often than 1 − ``level``.
     """
     base = a.raw if raw else a.value
     given = rep.for_measure(a.measure)
-    k = 1.959963984540054 * math.sqrt(2.0)
+    z = z_of(level)
     if given is not None:
         kind, pct = given
         if kind == "srd":
-            return pct / 100 * abs(base) / k, pct / 100 * abs(base), \
+            return pct / 100 * abs(base) / (z * math.sqrt(2.0)), pct / 100 * abs(base), z, \
                 f"SRD given by the clinic ({pct:g} % of the baseline)"
-        return pct / 100 * abs(base), k * pct / 100 * abs(base), \
+        return pct / 100 * abs(base), z * math.sqrt(2.0) * pct / 100 * abs(base), z, \
             f"SRD = 1.96·√2·SEM from the clinic's test–retest SEM ({pct:g} % of the baseline)"
-    sem = pooled_sd(a, b, raw)
-    return sem, k * sem, WITHIN
+    sem, df = pooled_sd(a, b, raw)
+    q = float(student_t.ppf(0.5 + level / 2, df)) if df else math.nan
+    return sem, q * math.sqrt(2.0) * sem, q, WITHIN
 
 
 def call_of(delta: float, detectable: float) -> str:
@@ -199,8 +211,8 @@ def change_row(a: VisitValue, b: VisitValue, rep: Repeatability = Repeatability(
     z = z_of(level)
     d, d_raw = b.value - a.value, b.raw - a.raw
     sd_m = measurement_sd(a, b)
-    sem, srd, source = smallest_real_difference(a, b, rep)
-    _, srd_raw, _ = smallest_real_difference(a, b, rep, raw=True)
+    sem, srd, q, source = smallest_real_difference(a, b, rep, level=level)
+    _, srd_raw, _, _ = smallest_real_difference(a, b, rep, raw=True, level=level)
     det = math.hypot(srd, z * sd_m)
     raw_m = math.hypot(a.raw_sd, b.raw_sd) if math.isfinite(a.raw_sd + b.raw_sd) else 0.0
     call, call_raw = call_of(d, det), call_of(d_raw, math.hypot(srd_raw, z * raw_m))
@@ -214,7 +226,8 @@ def change_row(a: VisitValue, b: VisitValue, rep: Repeatability = Repeatability(
         "change": d, "change_pct": _pct(d, a.value), "change_lo": d - z * sd_m,
         "change_hi": d + z * sd_m, "change_pct_lo": _pct(d - z * sd_m, a.value),
         "change_pct_hi": _pct(d + z * sd_m, a.value), "sem": sem,
-        "sem_pct": _pct(sem, a.value), "srd": srd, "srd_pct": _pct(srd, a.value),
+        "sem_pct": _pct(sem, a.value), "srd": srd, "srd_quantile": q,
+        "srd_pct": _pct(srd, a.value),
         "srd_source": source, "within_sd_from": a.within_sd, "within_sd_to": b.within_sd,
         "n_reps_from": a.n_reps, "n_reps_to": b.n_reps, "detectable": det,
         "call_raw": call_raw, "call": call,

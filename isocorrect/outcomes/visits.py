@@ -371,7 +371,7 @@ def lsi_values(files: list[VisitFile], peaks: Mapping[tuple, VisitValue],
     """The limb symmetry index of one subject's visit per muscle, contraction and speed, the
     involved side fixed across visits (``involved((muscle, contraction, speed))``)."""
     out = []
-    for (side, muscle, contraction, speed), a in sorted(peaks.items(), key=str):
+    for (side, muscle, contraction, speed), a in sorted(peaks.items(), key=lambda kv: str(kv[0])):
         other = "right" if side == "left" else "left"
         b = peaks.get((other, muscle, contraction, speed))
         if side != involved((muscle, contraction, speed)) or b is None:
@@ -412,7 +412,7 @@ def visit_values(files: list[VisitFile], *, body_mass: Callable[[str], float | N
     by_visit: dict[tuple, list[VisitFile]] = {}
     for vf in dated:
         by_visit.setdefault((vf.peaks.subject, vf.visit), []).append(vf)
-    for (subject, visit), group in sorted(by_visit.items(), key=str):
+    for (subject, visit), group in sorted(by_visit.items(), key=lambda kv: str(kv[0])):
         peaks = {(v.side, v.muscle, v.contraction, v.speed_dps): v for v in values
                  if v.measure == "peak_torque" and (v.subject, v.visit) == (subject, visit)}
         out += hq_values(group, peaks)

@@ -192,9 +192,9 @@ def progress_page(result: Progress, *, created_utc: str | None = None,
         '<p class="sub">A change is called improved or worse when it exceeds the SRD and its '
         "95 % bounds, measurement and repeatability combined, exclude zero. Bounds: the peaks' "
         "corrected bounds of each visit (sensor noise and that visit's calibration). SRD = "
-        "1.96·√2·SEM: the clinic's test–retest figure where given, else from this patient's "
-        "within-session variation (the SD of the repetitions), which is not a test–retest "
-        "study.</p>", change_table(result.changes),
+        "1.96·√2·SEM from the clinic's test–retest figure where given; else from this "
+        "patient's within-session variation (the SD of the repetitions; Student's t for their "
+        "few degrees of freedom in place of 1.96), which is not a test–retest study.</p>", change_table(result.changes),
         "<h2>What each visit assumed</h2>", visit_table(result, words),
         "<h2>Notes</h2>", H.list_block([words(n) for n in result.notes], "", "No note."),
         f"<footer>isocorrect {H.esc(__version__)} · page made {H.esc(when)} UTC</footer>"]
