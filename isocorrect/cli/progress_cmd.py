@@ -25,7 +25,8 @@ HELP = (
 
 #: Library keywords → this command's options.
 FLAGS = {"sem_pct": "--sem-pct", "srd_pct": "--srd-pct", "baseline": "--baseline",
-         "sides": "--side", "inputs": "--inputs", "body_mass_kg": "--body-mass-kg"}
+         "sides": "--side", "inputs": "--inputs", "body_mass_kg": "--body-mass-kg",
+         "one_subject": "--patient"}
 
 
 def _percentages(items: list[str] | None, flag: str) -> dict[str, float]:
@@ -127,6 +128,8 @@ def progress(
                                              help="Side of an output whose files do not say "
                                                   "it."),
     salt: str = typer.Option("", "--salt", help="A study secret mixed into the subject tags."),
+    patient: bool = typer.Option(False, "--patient", help="Every output of the folder is one "
+                                 "patient's (visits corrected into folders of their own)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the changes as a "
                                        "tidy table: progress.parquet or progress.csv."),
     report: Optional[Path] = typer.Option(None, "--report", metavar="DIR",
@@ -147,7 +150,7 @@ def progress(
                           srd_pct=_percentages(srd_pct, "--srd-pct"))
     notes: list = []
     files = P.read_visits(path, salt=salt, sides=parse_pairs(side, "--side"), inputs=inputs,
-                          notes=notes)
+                          one_subject=patient, notes=notes)
     result = P.progress(files, baseline=day, repeatability=rep, body_mass_kg=_masses(body_mass),
                         involved=involved.lower() if involved else None, notes=notes)
     _write(result, files, out, report)

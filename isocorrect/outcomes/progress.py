@@ -305,7 +305,9 @@ def _notes(files: list[VisitFile], visits: list[dict], values: list[VisitValue])
     lone = sorted(s for s in subjects if sum(v["subject"] == s for v in visits) < 2)
     if lone:
         out.append(note("progress.one_visit", f"{len(lone)} subject(s) with one visit only: "
-                        "no change to give", value=len(lone)))
+                        "no change to give (visits corrected into folders of their own are "
+                        "tagged as subjects of their own: `one_subject` makes them one "
+                        "patient's)", value=len(lone), params=("one_subject",)))
     one_rep = {v.series for v in values if v.n_reps < 2}
     if one_rep:
         out.append(note("progress.one_repetition", f"{len(one_rep)} series with one repetition "
@@ -362,8 +364,11 @@ def progress(files: list[VisitFile], *, baseline: str | None = None,
 
 
 def read_visits(path: Path, *, salt: str = "", sides: Mapping[str, str] | None = None,
-                inputs: Path | None = None, notes: list | None = None) -> list[VisitFile]:
-    """The files of a corrected output folder or of a study table (CSV or Parquet).
+                inputs: Path | None = None, one_subject: bool = False,
+                notes: list | None = None) -> list[VisitFile]:
+    """The files of a corrected output folder or of a study table (CSV or Parquet);
+    ``one_subject``: every output of the folder is one patient's
+    (:func:`~isocorrect.outcomes.visits.files_from_folder`).
 
     Raises
     ------
@@ -372,7 +377,8 @@ def read_visits(path: Path, *, salt: str = "", sides: Mapping[str, str] | None =
     """
     path = Path(path)
     if path.is_dir():
-        return files_from_folder(path, salt=salt, sides=sides, inputs=inputs, notes=notes)
+        return files_from_folder(path, salt=salt, sides=sides, inputs=inputs,
+                                 one_subject=one_subject, notes=notes)
     if not path.is_file():
         raise InputError("no such folder or table", path=path)
     return files_from_table(path, notes=notes)

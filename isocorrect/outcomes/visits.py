@@ -25,7 +25,7 @@ import numpy as np
 from isocorrect.errors import InputError
 from isocorrect.messages import note
 from isocorrect.outcomes.peaks import (KNEE_MUSCLES, FilePeaks, _comparable, calibration_id,
-                                       file_peaks, speed_label, z_of)
+                                       file_peaks, speed_label, subject_tag, z_of)
 from isocorrect.outcomes.ratios import hq_ratios, side_to_side
 from isocorrect.outcomes.study import (REPS_SUFFIX, index_inputs, once_per_input, read_output)
 
@@ -156,9 +156,14 @@ def visit_of(session: Mapping[str, Any]) -> str | None:
 
 
 def files_from_folder(folder: Path, *, salt: str = "", sides: Mapping[str, str] | None = None,
-                      inputs: Path | None = None, notes: list | None = None) -> list[VisitFile]:
+                      inputs: Path | None = None, one_subject: bool = False,
+                      notes: list | None = None) -> list[VisitFile]:
     """The corrected outputs of ``folder`` (``apply``'s ``*_corrected_reps.csv``, sub-folders
     too), read with their provenance.
+
+    Subjects are tagged as ``summarize`` tags them (the input's subject prefix, else the
+    output's folder under ``folder``); ``one_subject``: every output is one patient's (visits
+    in folders of their own), tagged by ``folder``.
 
     Raises
     ------
@@ -175,8 +180,9 @@ def files_from_folder(folder: Path, *, salt: str = "", sides: Mapping[str, str] 
         notes.extend(said)
     out = []
     for o in outputs:
+        subject = subject_tag(folder.resolve().name, salt) if one_subject else o.subject
         fp = file_peaks(o.reps, o.provenance, source=o.source, side=o.side, joint=o.joint,
-                        subject=o.subject, session=o.session)
+                        subject=subject, session=o.session)
         out.append(VisitFile(peaks=fp, reps=o.reps[_comparable(o.reps)], setup=setup_of(
             o.provenance), visit=visit_of(o.session), sha256=o.sha256))
     return out
