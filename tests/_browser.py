@@ -4,6 +4,7 @@
 ``ISOCORRECT_REQUIRE_BROWSER=1`` (CI), where that is a failure.
 """
 
+import contextlib
 import os
 import shutil
 from pathlib import Path
@@ -29,3 +30,28 @@ def need_browser():
         if os.environ.get("ISOCORRECT_REQUIRE_BROWSER") == "1":
             pytest.fail(f"browser required (ISOCORRECT_REQUIRE_BROWSER=1): {why}")
         pytest.skip(why)
+
+
+@contextlib.contextmanager
+def opened(sync_api, url: str, viewport=(1200, 900)):
+    """A page of the system Chromium at ``url`` (``sync_api``: ``playwright.sync_api``).
+
+    Yields
+    ------
+    (page, problems, requests)
+        ``problems`` gathers the console's errors and warnings and the page's uncaught errors,
+        ``requests`` every URL the page asked for.
+    """
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        page = browser.new_page(viewport={"width": viewport[0], "height": viewport[1]})
+        problems, requests = [], []
+        page.on("console", lambda m: problems.append(m.text) if m.type in ("error", "warning")
+                else None)
+        page.on("pageerror", lambda e: problems.append(str(e)))
+        page.on("request", lambda r: requests.append(r.url))
+        page.goto(url, wait_until="load")
+        try:
+            yield page, problems, requests
+        finally:
+            browser.close()

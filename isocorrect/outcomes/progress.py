@@ -396,8 +396,8 @@ def call_change_sentences(rows: list[dict[str, Any]], setups: Mapping[str, Setup
         out.append(f"{r['measure'].replace('_', ' ')} ({where}, {r['speed_dps']:g} °/s, "
                    f"{r['from_visit']} → {r['to_visit']}): raw says '{r['call_raw']}' "
                    f"({r['change_raw_pct']:+.1f} %), corrected '{r['call']}' "
-                   f"({r['change_pct']:+.1f} %): {r['setup_pct']:+.1f} % of the raw change is "
-                   "the set-up, not the patient")
+                   f"({r['change_pct']:+.1f} %): {r['setup_pct']:+.1f} percentage points of "
+                   "the raw change are the set-up, not the patient")
     return out
 
 

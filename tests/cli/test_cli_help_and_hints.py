@@ -129,7 +129,7 @@ MODULE_COMMANDS = {
     "inspect_cmd": {"inspect"}, "apply_cmd": {"apply"},
     "estimate_offset_cmd": {"estimate-offset"}, "compare_cmd": {"compare", "diagnose"},
     "diagnose_cmd": {"diagnose"}, "simulate_cmd": {"simulate"}, "effects_cmd": {"effects"},
-    "calibrate_photo_cmd": {"calibrate-photo"},
+    "calibrate_photo_cmd": {"calibrate-photo"}, "progress_cmd": {"progress"},
     "main": {"inspect"},  # the root options, which every command has
 }
 #: Options that are arguments of a helper (the caller names the real option).

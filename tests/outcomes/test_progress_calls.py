@@ -144,7 +144,7 @@ def test_a_set_up_change_alone_is_no_strength_change_once_corrected_but_is_raw(n
     for r in changed:  # raw moves by the set-up, the correction takes it out
         assert abs(r["setup_pct"]) > 3.0 and abs(r["change_pct"]) < abs(r["change_raw_pct"])
     text = call_change_sentences(changed[:1])[0]
-    assert "raw says" in text and "the set-up, not the patient" in text
+    assert "raw says" in text and "percentage points of the raw change are the set-up" in text
 
 
 def test_a_clinic_srd_replaces_the_within_session_one():

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from _browser import ARGS, CHROMIUM, need_browser
+from _browser import need_browser, opened
 from _cli import run
 
 #: The 60 °/s concentric files of both days: (name, day's calibration).
@@ -62,24 +62,15 @@ def test_visits_in_folders_of_their_own_are_one_patient_only_when_told(progress_
 @pytest.fixture(scope="module")
 def browser(progress_page):
     need_browser()
-    from playwright.sync_api import sync_playwright
+    import playwright.sync_api as sync_api
 
     from isocorrect.outcomes.progress import progress, read_visits
     from isocorrect.report.progress_page import write_progress_page
 
     path = write_progress_page(progress(read_visits(progress_page / "out", one_subject=True)),
                                progress_page / "page")
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        page = b.new_page(viewport={"width": 1200, "height": 900})
-        problems, requests = [], []
-        page.on("console", lambda m: problems.append(m.text) if m.type in ("error", "warning")
-                else None)
-        page.on("pageerror", lambda e: problems.append(str(e)))
-        page.on("request", lambda r: requests.append(r.url))
-        page.goto(Path(path).as_uri(), wait_until="load")
-        yield page, problems, requests
-        b.close()
+    with opened(sync_api, Path(path).as_uri()) as opened_page:
+        yield opened_page
 
 
 def test_the_page_renders_without_console_errors_or_network(browser):

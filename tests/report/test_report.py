@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from _browser import opened
 from _cli import run
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -93,18 +94,8 @@ def _browser():
 
 @pytest.fixture(scope="module")
 def browser_page(sample_report):
-    pw = _browser()
-    with pw.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        page = browser.new_page(viewport={"width": 1200, "height": 900})
-        problems, requests = [], []
-        page.on("console", lambda m: problems.append(m.text) if m.type in ("error", "warning")
-                else None)
-        page.on("pageerror", lambda e: problems.append(str(e)))
-        page.on("request", lambda r: requests.append(r.url))
-        page.goto(sample_report.as_uri(), wait_until="load")
-        yield page, problems, requests
-        browser.close()
+    with opened(_browser(), sample_report.as_uri()) as opened_page:
+        yield opened_page
 
 
 def test_page_loads_without_console_errors_or_network(browser_page):
