@@ -43,7 +43,7 @@ OUTCOME_SCHEMA = {
     "protocol": "string", "set": "string", "session_key": "string",
     "rep": "int64", "movement": "int64",
     "speed_dps": "double", "direction": "string", "muscle": "string",
-    "contraction": "string", "kind": "string",
+    "contraction": "string", "kind": "string", "after_set": "bool",
     "peak_torque_raw_nm": "double", "peak_torque_nm": "double",
     "peak_torque_lo_nm": "double", "peak_torque_hi_nm": "double",
     "angle_of_peak_raw_deg": "double", "angle_of_peak_deg": "double",
@@ -259,6 +259,7 @@ def outcome_rows(out: CorrectedOutput, root: Path, peaks: FilePeaks) -> list[dic
                "tool_version": str(prov.get("version") or MISSING)}
         for src, dst in _FROM_REPS.items():
             row[dst] = r[src] if src in r else float("nan")
+        row["after_set"] = str(r.get("after_set", "")).lower() in ("true", "1", "1.0")
         rows.append(row)
     return rows
 
