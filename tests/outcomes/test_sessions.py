@@ -64,12 +64,14 @@ def contrex_variant(src: Path, dest: Path, *, date: str | None = None,
 
 
 def own_peaks(reps_csv: Path) -> dict:
-    """(speed, direction) → the largest corrected concentric peak of one output, read with csv."""
+    """(speed, direction) → the largest corrected concentric peak of one output's set (an effort
+    after the set left out), read with csv."""
     out: dict = {}
     with open(reps_csv, encoding="utf-8", newline="") as fh:
         rows = csv.DictReader(line for line in fh if not line.startswith("#"))
         for r in rows:
-            if r["kind"] != "dynamic" or r["phase"] != "con" or r["mode"] not in ("con", ""):
+            if r["kind"] != "dynamic" or r["phase"] != "con" or r["mode"] not in ("con", "") \
+                    or r.get("after_set", "0").lower() in ("1", "true"):  # not in the set
                 continue
             s = abs(float(r["speed_dps"]))
             key = (float(round(s / 5) * 5 if s > 20 else round(s)), r["torque_direction"])
