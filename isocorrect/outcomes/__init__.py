@@ -5,6 +5,8 @@
 - :mod:`.peaks`: the peaks of one corrected file, and what the file says about
   side, joint and subject.
 - :mod:`.study`: ``isocorrect summarize``: one tidy table per study.
+- :mod:`.visits` and :mod:`.progress`: ``isocorrect progress``: a patient's visits, and the
+  change of each measure between them against the smallest real difference.
 """
 
 from __future__ import annotations
