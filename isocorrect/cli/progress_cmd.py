@@ -83,6 +83,10 @@ def _table(result, console) -> None:
         console.print(f"visit {v['visit']}{' (baseline)' if v['baseline'] else ''}: "
                       f"{len(v['files'])} file(s), {', '.join(v['sides'])}; "
                       + "; ".join(dict.fromkeys(_setup(s) for s in v["setups"].values())))
+    if not result.changes:
+        console.print("no change to give: no series (side, muscle, contraction, speed) has a "
+                      "visit after the baseline")
+        return
     t = _PlainTable(title="change across visits (corrected; 95 % bounds; SRD)")
     for col in ("side · muscle · contraction", "°/s", "measure", "visits", "raw %",
                 "corrected %", "[95 %]", "SRD %", "call"):
