@@ -173,7 +173,7 @@ def progress(
         _table(result, con)
     if not STATE["quiet"]:
         for n in result.notes:
-            message(f"note: {worded(n)}")
+            message(f"{getattr(n, 'kind', None) or 'note'}: {worded(n)}")
 
 
 def _write(result, files, out, report) -> None:

@@ -36,7 +36,7 @@ from scipy.stats import t as student_t
 
 from isocorrect import __version__
 from isocorrect.errors import InputError, UsageError
-from isocorrect.messages import note
+from isocorrect.messages import note, warning
 from isocorrect.outcomes.peaks import z_of
 from isocorrect.outcomes.study import _frame, write_study_table
 from isocorrect.outcomes.visits import (MEASURES, Setup, VisitFile, VisitValue,
@@ -116,6 +116,8 @@ class Progress:
     changes : list of dict
         One row per change (:data:`PROGRESS_SCHEMA`).
     notes : list of Message
+        The notes of the reading and of the comparison, and its warnings
+        (``progress.gravity_differs``).
     level : float
     """
 
@@ -308,6 +310,14 @@ def _notes(files: list[VisitFile], visits: list[dict], values: list[VisitValue])
                         "no change to give (visits corrected into folders of their own are "
                         "tagged as subjects of their own: `one_subject` makes them one "
                         "patient's)", value=len(lone), params=("one_subject",)))
+    for subject in sorted(subjects):
+        handled = sorted({s.gravity_model for v in visits if v["subject"] == subject
+                          for s in v["setups"].values()})
+        if len(handled) > 1:
+            out.append(warning("progress.gravity_differs", f"subject {subject}: the visits "
+                               f"handle gravity differently ({', '.join(handled)}): part of a "
+                               "change may be the gravity handling, not the patient",
+                               value=handled))
     one_rep = {v.series for v in values if v.n_reps < 2}
     if one_rep:
         out.append(note("progress.one_repetition", f"{len(one_rep)} series with one repetition "

@@ -95,3 +95,13 @@ def test_the_frame_has_one_row_per_change():
     files = _files([150, 180, 200])
     df = progress_frame(progress(files))
     assert len(df) == len(progress(files).changes) and df["call"].notna().all()
+
+
+def test_visits_with_different_gravity_handling_are_warned_of():
+    files = _files([150, 160])
+    files[1].setup = type(files[1].setup)(**{**vars(files[1].setup), "gravity_model": "weigh"})
+    res = progress(files)
+    got = [m for m in res.notes if m.code == "progress.gravity_differs"]
+    assert len(got) == 1 and got[0].kind == "warning" and "weigh" in got[0]
+    assert not [m for m in progress(_files([150, 160])).notes
+                if m.code == "progress.gravity_differs"]
