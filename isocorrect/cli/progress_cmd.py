@@ -16,9 +16,10 @@ HELP = (
     "Compare a patient's visits (test days): change of corrected peak torque, work, peak per "
     "body mass, H:Q and LSI between the baseline and each later visit, raw and corrected, with "
     "95 % bounds from each visit's measurement and calibration and the smallest real "
-    "difference (SRD = 1.96·√2·SEM: the clinic's test-retest figure, else this patient's "
-    "within-session variation). Each change is called improved, worse or no detectable change; "
-    "a call the correction changes (the set-up moved between visits) comes first. INPUT: a "
+    "difference (SRD = 1.96·√2·SEM from the clinic's test-retest figure; else from this "
+    "patient's within-session variation, Student's t in place of 1.96). Each change is called "
+    "improved, worse or no detectable change; a call the correction changes (the set-up moved "
+    "between visits) comes first. INPUT: a "
     "folder 'apply' wrote, or a table 'summarize' wrote. Exit codes: 0 ok, 1 input error, "
     "2 usage error."
 )
@@ -180,11 +181,11 @@ def _write(result, files, out, report) -> None:
     from isocorrect.outcomes.progress import write_progress_table
     from isocorrect.report.progress_page import write_progress_page
 
+    inputs = {f.peaks.source: f.sha256 for f in files}
     if out is not None:
-        inputs = {f.peaks.source: f.sha256 for f in files}
         message(f"wrote {write_progress_table(result, out, inputs)}")
     if report is not None:
-        message(f"wrote {write_progress_page(result, report, words=worded)} (open in a "
+        message(f"wrote {write_progress_page(result, report, words=worded, inputs=inputs)} (open in a "
                 "browser; print to PDF for paper)")
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import datetime as _dt
 import math
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from isocorrect import __version__
 from isocorrect.io.write import atomic_write
@@ -152,8 +152,17 @@ def visit_table(result: Progress, words: Callable[[str], str] = str) -> str:
                    table_id="visits")
 
 
+def provenance_table(inputs: Mapping[str, str], when: str) -> str:
+    """How the page was made: the tool, the time, and each input's SHA-256."""
+    rows = [["made by", f"isocorrect {__version__} (progress)"], ["made (UTC)", when]]
+    rows += [[f"input {name}", f"SHA-256 {sha or 'unknown'}"] for name, sha in inputs.items()]
+    return H.table(["what", "value"], [[H.esc(a), H.esc(b)] for a, b in rows], left=2,
+                   table_id="provenance-table")
+
+
 def progress_page(result: Progress, *, created_utc: str | None = None,
-                  words: Callable[[str], str] = str) -> str:
+                  words: Callable[[str], str] = str,
+                  inputs: Mapping[str, str] | None = None) -> str:
     """The progress page of ``result``.
 
     Parameters
@@ -163,6 +172,8 @@ def progress_page(result: Progress, *, created_utc: str | None = None,
         The page's date (default: now).
     words : callable, optional
         Rewords each warning and note for the page (the command line names its options).
+    inputs : mapping, optional
+        Input public name → SHA-256, shown as the page's provenance.
 
     Returns
     -------
@@ -196,17 +207,21 @@ def progress_page(result: Progress, *, created_utc: str | None = None,
         "patient's within-session variation (the SD of the repetitions; Student's t for their "
         "few degrees of freedom in place of 1.96), which is not a test–retest study.</p>", change_table(result.changes),
         "<h2>What each visit assumed</h2>", visit_table(result, words),
-        "<h2>Notes</h2>", H.list_block([words(n) for n in result.notes], "", "No note."),
+        "<h2>Warnings and notes</h2>",
+        H.list_block([f"{getattr(n, 'kind', None) or 'note'}: {words(n)}" for n in result.notes],
+                     "", "None."),
+        "<h2>Provenance</h2>", provenance_table(inputs or {}, when),
         f"<footer>isocorrect {H.esc(__version__)} · page made {H.esc(when)} UTC</footer>"]
     return H.document("Progress across visits", facts["visits"], body)
 
 
-def write_progress_page(result: Progress, out_dir: Path,
-                        words: Callable[[str], str] = str) -> Path:
-    """Write :data:`PAGE_NAME` into ``out_dir`` (made if missing), atomically."""
+def write_progress_page(result: Progress, out_dir: Path, words: Callable[[str], str] = str,
+                        inputs: Mapping[str, str] | None = None) -> Path:
+    """Write :data:`PAGE_NAME` into ``out_dir`` (made if missing), atomically; ``inputs``
+    (public name → SHA-256) as its provenance."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    text = progress_page(result, words=words)
+    text = progress_page(result, words=words, inputs=inputs)
     return atomic_write(out_dir / PAGE_NAME, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 

@@ -44,6 +44,7 @@ def test_progress_writes_the_page_and_names_each_visit_set_up(progress_page, cap
     assert code == 0, err
     page = (progress_page / "rep" / "progress.html").read_text(encoding="utf-8")
     assert "E = 0.020" in page and "E = 0.100" in page  # each visit's own calibration
+    assert page.count("SHA-256 ") == 4 and "Provenance" in page
     assert "http://" not in page and "https://" not in page
     assert page.count("<figure") == 4  # left/right × extensor/flexor at 60 °/s
     assert "jonni" not in page.lower()
