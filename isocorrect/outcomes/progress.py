@@ -296,7 +296,8 @@ def _check_baseline(files: list[VisitFile], baseline: str | None) -> None:
                          f"{', '.join(dates) or 'none'})", param="baseline")
 
 
-def _notes(files: list[VisitFile], visits: list[dict], values: list[VisitValue]) -> list:
+def _notes(files: list[VisitFile], visits: list[dict], values: list[VisitValue],
+           rows: list[dict[str, Any]]) -> list:
     out = []
     undated = [f.peaks.source for f in files if not f.visit]
     if undated:
@@ -318,6 +319,14 @@ def _notes(files: list[VisitFile], visits: list[dict], values: list[VisitValue])
                                f"handle gravity differently ({', '.join(handled)}): part of a "
                                "change may be the gravity handling, not the patient",
                                value=handled))
+    moved = sorted({r["to_visit"] for r in rows if r["measure"] == "work"
+                    and not r["same_calibration"]})
+    if moved:
+        out.append(note("progress.work_range", "work is over each visit's own joint excursion: "
+                        "the correction leaves it as read (the muscle's work over the limb's "
+                        "angle is the arm's over its own), and where the set-up differs, the "
+                        "same arm range is another joint range, so part of a work change may "
+                        f"be the set-up (visits {', '.join(moved)})", value=len(moved)))
     one_rep = {v.series for v in values if v.n_reps < 2}
     if one_rep:
         out.append(note("progress.one_repetition", f"{len(one_rep)} series with one repetition "
@@ -370,7 +379,7 @@ def progress(files: list[VisitFile], *, baseline: str | None = None,
     visits = _visits(files, baseline)
     rows = changes(values, repeatability, level, baseline)
     return Progress(visits=visits, values=values, changes=rows,
-                    notes=list(notes or []) + _notes(files, visits, values), level=level)
+                    notes=list(notes or []) + _notes(files, visits, values, rows), level=level)
 
 
 def read_visits(path: Path, *, salt: str = "", sides: Mapping[str, str] | None = None,
