@@ -234,7 +234,10 @@ def change_row(a: VisitValue, b: VisitValue, rep: Repeatability = Repeatability(
         "n_reps_from": a.n_reps, "n_reps_to": b.n_reps, "detectable": det,
         "call_raw": call_raw, "call": call,
         "call_changed": call != call_raw and NOT_JUDGED not in (call, call_raw),
-        "reason": reason_of(call, d, srd, det, unit),
+        "reason": reason_of(call, d, srd, det, unit) + (
+            "; the set-ups differ, and with them the joint's excursion: part of a work change "
+            "may be the set-up" if a.measure == "work" and a.calibration_id != b.calibration_id
+            else ""),
         "setup_pct": _pct(d_raw, a.raw) - _pct(d, a.value),
         "same_calibration": a.calibration_id == b.calibration_id,
         "calibration_from": a.calibration_id, "calibration_to": b.calibration_id,

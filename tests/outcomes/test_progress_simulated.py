@@ -60,3 +60,4 @@ def test_the_set_up_change_is_the_raw_change_and_the_corrected_one_is_none(corre
     assert work and all(r["change_pct"] == pytest.approx(r["change_raw_pct"], abs=0.5)
                         for r in work)
     assert "progress.work_range" in doc["note_codes"]
+    assert all("part of a work change may be the set-up" in r["reason"] for r in work)
