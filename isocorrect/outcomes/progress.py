@@ -305,7 +305,8 @@ def _notes(files: list[VisitFile], visits: list[dict], values: list[VisitValue],
     undated = [f.peaks.source for f in files if not f.visit]
     if undated:
         out.append(note("progress.undated", f"{len(undated)} output(s) give no test date nor "
-                        f"session key (first: {undated[0]}): they are on no visit",
+                        f"session key (first: {undated[0]}): they are on no visit (a session key "
+                        "given when correcting them names their visit)",
                         value=len(undated)))
     subjects = {v["subject"] for v in visits}
     lone = sorted(s for s in subjects if sum(v["subject"] == s for v in visits) < 2)
