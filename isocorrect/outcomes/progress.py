@@ -63,7 +63,7 @@ PROGRESS_SCHEMA = {
     "change": "double", "change_pct": "double", "change_lo": "double", "change_hi": "double",
     "change_pct_lo": "double", "change_pct_hi": "double",
     "sem": "double", "sem_pct": "double", "srd": "double", "srd_quantile": "double",
-    "srd_pct": "double",
+    "srd_pct": "double", "srd_raw_pct": "double",
     "srd_source": "string", "within_sd_from": "double", "within_sd_to": "double",
     "n_reps_from": "int64", "n_reps_to": "int64", "detectable": "double",
     "call_raw": "string", "call": "string", "call_changed": "bool", "reason": "string",
@@ -229,7 +229,7 @@ def change_row(a: VisitValue, b: VisitValue, rep: Repeatability = Repeatability(
         "change_hi": d + z * sd_m, "change_pct_lo": _pct(d - z * sd_m, a.value),
         "change_pct_hi": _pct(d + z * sd_m, a.value), "sem": sem,
         "sem_pct": _pct(sem, a.value), "srd": srd, "srd_quantile": q,
-        "srd_pct": _pct(srd, a.value),
+        "srd_pct": _pct(srd, a.value), "srd_raw_pct": _pct(srd_raw, a.raw),
         "srd_source": source, "within_sd_from": a.within_sd, "within_sd_to": b.within_sd,
         "n_reps_from": a.n_reps, "n_reps_to": b.n_reps, "detectable": det,
         "call_raw": call_raw, "call": call,
@@ -410,7 +410,8 @@ def read_visits(path: Path, *, salt: str = "", sides: Mapping[str, str] | None =
 def call_change_sentences(rows: list[dict[str, Any]], setups: Mapping[str, Setup] | None = None
                           ) -> list[str]:
     """One sentence per change whose call the correction changes: what raw said, what the
-    corrected values say, and how much of the raw change is the set-up."""
+    corrected values say (each with its SRD: the corrected repetitions may vary otherwise than
+    the raw ones), and how much of the raw change is the set-up."""
     out = []
     for r in rows:
         if not r["call_changed"]:
@@ -418,9 +419,10 @@ def call_change_sentences(rows: list[dict[str, Any]], setups: Mapping[str, Setup
         where = " ".join(str(x) for x in (r["side"], r["muscle"], r["contraction"]) if x)
         out.append(f"{r['measure'].replace('_', ' ')} ({where}, {r['speed_dps']:g} °/s, "
                    f"{r['from_visit']} → {r['to_visit']}): raw says '{r['call_raw']}' "
-                   f"({r['change_raw_pct']:+.1f} %), corrected '{r['call']}' "
-                   f"({r['change_pct']:+.1f} %): {r['setup_pct']:+.1f} percentage points of "
-                   "the raw change are the set-up, not the patient")
+                   f"({r['change_raw_pct']:+.1f} %, SRD {r['srd_raw_pct']:.1f} %), corrected "
+                   f"'{r['call']}' ({r['change_pct']:+.1f} %, SRD {r['srd_pct']:.1f} %): "
+                   f"{r['setup_pct']:+.1f} percentage points of the raw change are the set-up, "
+                   "not the patient")
     return out
 
 

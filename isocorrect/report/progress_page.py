@@ -181,8 +181,9 @@ def progress_page(result: Progress, *, created_utc: str | None = None,
     """
     when = created_utc or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     changed = call_change_sentences(result.changes)
-    callout = ('<div class="callout" id="call-changes"><b>The correction changes a call: the '
-               "set-up moved between visits</b>" + H.list_block(changed) + "</div>"
+    callout = ('<div class="callout" id="call-changes"><b>The correction changes a call</b> '
+               "(the set-up moved between visits, or the corrected repetitions vary otherwise "
+               "than the raw ones: each SRD is given)" + H.list_block(changed) + "</div>"
                if changed else "")
     subjects = sorted({v["subject"] for v in result.visits})
     calls = [r["call"] for r in result.changes if r["comparison"] == "baseline"]
