@@ -33,6 +33,7 @@ COMMAND_MODULES = (
     "effects_cmd",
     "report_cmd",
     "summarize_cmd",
+    "progress_cmd",
     "calibrate_photo_cmd",
 )
 

@@ -133,7 +133,7 @@ MODULE_COMMANDS = {
     "apply_settings": {"apply", "report"}, "report_cmd": {"report"},
     "summarize_cmd": {"summarize"},
     "diagnose_cmd": {"diagnose"}, "simulate_cmd": {"simulate"}, "effects_cmd": {"effects"},
-    "calibrate_photo_cmd": {"calibrate-photo"},
+    "calibrate_photo_cmd": {"calibrate-photo"}, "progress_cmd": {"progress"},
     "main": {"inspect"},  # the root options, which every command has
 }
 #: Options that are arguments of a helper (the caller names the real option).
