@@ -22,8 +22,8 @@ def chain_state(model, ctx: Context) -> dict[str, Any]:
     """The forward map's intermediate values that the chain rule needs."""
     n = len(ctx.kin)
     g = ctx.geom
-    r0 = model._reading_before_sensor(ctx)
-    _, axial, gain, _ = model._parts(ctx)
+    r0 = model.reading_before_sensor(ctx)
+    _, axial, gain, _ = model.sensor_parts(ctx)
     q = ctx.cache["q"]
     sensors = [e for e in model.effects if "sensor" in e.hooks]
     inputs, slopes, r = [], [], r0

@@ -334,7 +334,7 @@ class Model:
                 total = total + h[key]
         return total
 
-    def _parts(self, ctx: Context):
+    def sensor_parts(self, ctx: Context):
         """Σ limb, Σ axial, Σ friction gain, Σ ergometer torque (memoised in ``ctx.cache``)."""
         if "parts" not in ctx.cache:
             hooks = self._hooks(ctx)
@@ -376,13 +376,13 @@ class Model:
         (reading_nm, Context)
         """
         ctx = self.context(kin, muscle_torque_nm)
-        return self._sensor(self._reading_before_sensor(ctx), ctx), ctx
+        return self._sensor(self.reading_before_sensor(ctx), ctx), ctx
 
-    def _reading_before_sensor(self, ctx: Context) -> np.ndarray:
+    def reading_before_sensor(self, ctx: Context) -> np.ndarray:
         """R₀ = V·Q − F_axial·ds/dα − g·|Q|·(ds/dα)/s − G_erg + Σ reading_term (memoised)."""
         if "r0" not in ctx.cache:
             g = ctx.geom
-            limb, axial, gain, erg = self._parts(ctx)
+            limb, axial, gain, erg = self.sensor_parts(ctx)
             q = ctx.muscle_torque_nm - limb
             ctx.cache["q"] = q
             ctx.cache["r0"] = (g.V * q - axial * g.ds_dalpha_m
@@ -504,7 +504,7 @@ class Model:
         """
         ctx = self.context(kin)
         r = self._sensor_inverse(as_array(reading_nm, len(kin)).astype(float), ctx)
-        parts = self._parts(ctx)
+        parts = self.sensor_parts(ctx)
         cm = self._inverse_core(ctx, r, parts)
         if any(e.has_reading_term for e in self.effects):
             for _ in range(max_iter):

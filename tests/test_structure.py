@@ -507,3 +507,45 @@ def test_no_module_only_re_exports(root):
         if body and not rest:
             shims.append(path.relative_to(root).as_posix())
     assert shims == []
+
+
+def test_no_private_name_crosses_modules():
+    """A private name (``_x``) is used only in its own module: never imported from another
+    module, nor read through a module alias (``F._pyplot``). A private module (``_common``)
+    serves its own package only."""
+    mods = _modules()
+    known = set(mods)
+    bad = []
+    for m, p in mods.items():
+        tree = ast.parse(p.read_text(encoding="utf-8"))
+        is_pkg = p.name == "__init__.py"
+        package = m if is_pkg else m.rpartition(".")[0]
+        aliases = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                full = _resolve(m, node, is_pkg)
+                if not full.startswith("isocorrect"):
+                    continue
+                private_module = any(part.startswith("_") and not part.startswith("__")
+                                     for part in full.split(".")[1:])
+                parent = full.rpartition(".")[0]
+                if private_module and not (m == parent or m.startswith(parent + ".")):
+                    bad.append(f"{m}: from {full}")
+                for a in node.names:
+                    if f"{full}.{a.name}" in known:
+                        aliases.add(a.asname or a.name)
+                        if a.name.startswith("_") and not f"{full}.{a.name}".startswith(
+                                package + "."):
+                            bad.append(f"{m}: module {full}.{a.name}")
+                    elif a.name.startswith("_") and not a.name.startswith("__"):
+                        bad.append(f"{m}: {a.name} from {full}")
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name.startswith("isocorrect") and a.asname:
+                        aliases.add(a.asname)
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                    and node.value.id in aliases and node.attr.startswith("_")
+                    and not node.attr.startswith("__")):
+                bad.append(f"{m}: {node.value.id}.{node.attr}")
+    assert bad == [], "\n".join(bad)

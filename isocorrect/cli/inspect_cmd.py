@@ -51,11 +51,11 @@ def inspect(
     elif s.source is not None:  # no subject name from a vendor's file name unless asked
         info["source"] = s.public_name(show_personal, full_path=True)
     if as_json:
-        from isocorrect.io.write import _json_default
+        from isocorrect.io.write import json_default
 
         from isocorrect.cli.common import worded_record
 
-        sys.stdout.write(json.dumps(worded_record(info), indent=2, default=_json_default,
+        sys.stdout.write(json.dumps(worded_record(info), indent=2, default=json_default,
                                     ensure_ascii=False) + "\n")
         return
     from isocorrect.cli import render

@@ -78,7 +78,7 @@ def _setup(s) -> str:
 
 
 def _table(result, console) -> None:
-    from isocorrect.cli.render import _PlainTable, fmt
+    from isocorrect.cli.render import PlainTable, fmt
 
     for v in result.visits:
         console.print(f"visit {v['visit']}{' (baseline)' if v['baseline'] else ''}: "
@@ -88,7 +88,7 @@ def _table(result, console) -> None:
         console.print("no change to give: no series (side, muscle, contraction, speed) has a "
                       "visit after the baseline")
         return
-    t = _PlainTable(title="change across visits (corrected; 95 % bounds; SRD)")
+    t = PlainTable(title="change across visits (corrected; 95 % bounds; SRD)")
     for col in ("side · muscle · contraction", "°/s", "measure", "visits", "raw %",
                 "corrected %", "[95 %]", "SRD %", "call"):
         t.add_column(col, justify="left" if col in ("side · muscle · contraction", "measure",

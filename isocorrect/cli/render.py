@@ -95,7 +95,7 @@ def correction(res, console, full_table: str) -> None:
         message(f"warning: {worded(w)}")
 
 
-class _PlainTable(Table):
+class PlainTable(Table):
     """A table of plain cells that keeps its labels: text from files, options and messages
     (a file name, ``pip install 'isocorrect[c3d]'``) is printed as it is, never read as rich
     markup; so is the title."""
@@ -263,7 +263,7 @@ def rep_table(records, console, level: float = 0.95,
     for cols in layouts:
         if _table_width(cells + tail_cells, cols) > console.width:
             continue
-        t = _PlainTable(title=title, title_justify="left")
+        t = PlainTable(title=title, title_justify="left")
         for name, _ in cols:
             t.add_column(name, justify="left" if name in ("torque", "motion", "phase")
                          else "right", no_wrap=True)
@@ -292,7 +292,7 @@ def rep_table(records, console, level: float = 0.95,
 
 def batch_table(outcomes, counts: dict, console) -> None:
     """One line per file of a batch: status and detail."""
-    t = _PlainTable(title=f"{len(outcomes)} files: {counts['ok']} ok, {counts['skipped']} "
+    t = PlainTable(title=f"{len(outcomes)} files: {counts['ok']} ok, {counts['skipped']} "
                     f"skipped, {counts['failed']} failed", title_justify="left")
     for c in ("file", "status", "detail"):
         t.add_column(c)
@@ -491,7 +491,7 @@ def _range_text(pl) -> str:
 
 def effect_catalogue(rows: list[dict], console) -> None:
     """The effect catalogue as a table (names never cut; the meaning column wraps)."""
-    t = _PlainTable(title="isocorrect effect catalogue (give a value as in 'isocorrect apply … "
+    t = PlainTable(title="isocorrect effect catalogue (give a value as in 'isocorrect apply … "
                     "--set NAME=VALUE'; simulate, compare and diagnose too)",
               title_justify="left")
     t.add_column("effect", no_wrap=True)
@@ -514,7 +514,7 @@ def _fmt_range(r, unit="", digits=4):
 
 def session_info(info: dict, con) -> None:
     """What ``inspect`` found in a file, one labelled line per item."""
-    t = _PlainTable(show_header=False, box=None, pad_edge=False)
+    t = PlainTable(show_header=False, box=None, pad_edge=False)
     t.add_column(style="bold")
     t.add_column()
     dialect = info["dialect"]

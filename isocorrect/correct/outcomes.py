@@ -410,7 +410,7 @@ def _iso_timing(seg: Segmentation, time_s: np.ndarray, torque_nm: np.ndarray):
         out[key] = col
     return out
 
-def _speed_groups(speed_dps: np.ndarray) -> np.ndarray:
+def speed_group_labels(speed_dps: np.ndarray) -> np.ndarray:
     """Group label per movement: target speeds within 10 % of each other are one speed.
 
     The label is the group's median speed, rounded to 5 °/s above 20 °/s
@@ -466,7 +466,7 @@ def ratios(seg: Segmentation, peak_nm: np.ndarray) -> list[dict[str, Any]]:
     if not np.any(ok):
         return out
     groups = np.full(k, np.nan)
-    groups[ok] = _speed_groups(seg.target_speed_dps[ok])
+    groups[ok] = speed_group_labels(seg.target_speed_dps[ok])
     for key in np.unique(groups[ok]):
         sel = ok & (groups == key)
         cw_all = sel & (seg.direction < 0)

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from isocorrect.correct.outcomes import _speed_groups
+from isocorrect.correct.outcomes import speed_group_labels
 
 #: Share of the programmed speed the arm must reach for the acceleration time.
 SPEED_REACHED_SHARE = 0.95
@@ -192,7 +192,7 @@ def set_outcomes(speed_dps: np.ndarray, direction: np.ndarray, phase: np.ndarray
         ok &= ~np.asarray(after_set, bool)
     groups = np.full(k, np.nan)
     if np.any(ok):
-        groups[ok] = _speed_groups(speed[ok])
+        groups[ok] = speed_group_labels(speed[ok])
     rep = np.asarray(rep)
     vals = {"_raw": (np.asarray(peak_raw_nm, float), np.asarray(work_raw_j, float)),
             "": (np.asarray(peak_nm, float), np.asarray(work_j, float))}

@@ -75,7 +75,7 @@ def provenance(*, command: str, inputs: dict[str, str] | None = None,
 def write_json(obj: Any, path: str | Path) -> Path:
     """Write JSON atomically (``-``: stdout), every known personal name in public form."""
     text = json.dumps(scrub_record(obj), indent=2, sort_keys=False,
-                      default=_json_default) + "\n"
+                      default=json_default) + "\n"
     if str(path) == "-":
         write_stdout(text.encode())
         return Path("-")
@@ -123,7 +123,7 @@ def to_plain(obj: Any, *, drop_none: bool = False, sort_keys: bool = False,
     return conv(obj)
 
 
-def _json_default(o):
+def json_default(o):
     import numpy as np
 
     if isinstance(o, np.generic):

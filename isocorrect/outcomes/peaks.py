@@ -214,7 +214,7 @@ def calibration_id(provenance: Mapping[str, Any]) -> str:
     return "given-" + hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
-def _comparable(reps) -> np.ndarray:
+def comparable_movements(reps) -> np.ndarray:
     """Movements that enter ratios: con/ecc dynamic ones agreeing with their mode,
     or isometric ones in a file without dynamic contractions; never an effort after the
     set (``after_set``)."""
@@ -261,7 +261,7 @@ def peaks_from_reps(reps, noise_nm: float | None, level: float, joint: str | Non
     if len(reps) == 0:
         return []
     z = z_of(level)
-    sel = reps[_comparable(reps)]
+    sel = reps[comparable_movements(reps)]
     out = []
     speeds = np.array([speed_label(v) for v in sel["speed_dps"].to_numpy(float)])
     noise = float(noise_nm) if noise_nm is not None and math.isfinite(noise_nm) else math.nan

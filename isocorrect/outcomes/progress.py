@@ -38,7 +38,7 @@ from isocorrect import __version__
 from isocorrect.errors import InputError, UsageError
 from isocorrect.messages import note, warning
 from isocorrect.outcomes.peaks import z_of
-from isocorrect.outcomes.study import _frame, write_study_table
+from isocorrect.outcomes.study import table_frame, write_study_table
 from isocorrect.outcomes.visits import (MEASURES, Setup, VisitFile, VisitValue,
                                         files_from_folder, files_from_table, visit_values)
 
@@ -439,7 +439,7 @@ def progress_record(result: Progress) -> dict[str, Any]:
 
 def progress_frame(result: Progress):
     """The changes as a DataFrame with exactly :data:`PROGRESS_SCHEMA`."""
-    return _frame(result.changes, PROGRESS_SCHEMA)
+    return table_frame(result.changes, PROGRESS_SCHEMA)
 
 
 def write_progress_table(result: Progress, path: Path, inputs: Mapping[str, str]) -> Path:

@@ -265,7 +265,7 @@ def outcome_rows(out: CorrectedOutput, root: Path, peaks: FilePeaks) -> list[dic
     return rows
 
 
-def _frame(rows: list[dict[str, Any]], schema: Mapping[str, str]):
+def table_frame(rows: list[dict[str, Any]], schema: Mapping[str, str]):
     """A DataFrame with exactly the schema's columns and dtypes."""
     import pandas as pd
 
@@ -383,10 +383,10 @@ def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
             "thresholds": vars(thresholds), "involved": involved, "salted": bool(salt),
             "notes": [str(n) for n in said]}
     with all_or_none() as written:  # both tables, with their sidecars, or none
-        a = write_study_table(_frame(rows, OUTCOME_SCHEMA), out, OUTCOME_SCHEMA,
+        a = write_study_table(table_frame(rows, OUTCOME_SCHEMA), out, OUTCOME_SCHEMA,
                               prov | {"table": "outcomes per movement"})
         written += [a, *sidecar_paths(a)[:1]]
-        b = write_study_table(_frame(ratio_rows, RATIO_SCHEMA), ratios_path(out), RATIO_SCHEMA,
+        b = write_study_table(table_frame(ratio_rows, RATIO_SCHEMA), ratios_path(out), RATIO_SCHEMA,
                               prov | {"table": "ratios per subject and speed"})
     return [a, b]
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from isocorrect.errors import InputError
 from isocorrect.messages import note
-from isocorrect.outcomes.peaks import (KNEE_MUSCLES, FilePeaks, _comparable, calibration_id,
+from isocorrect.outcomes.peaks import (KNEE_MUSCLES, FilePeaks, comparable_movements, calibration_id,
                                        file_peaks, speed_label, subject_tag, z_of)
 from isocorrect.outcomes.ratios import hq_ratios, side_to_side
 from isocorrect.outcomes.study import (REPS_SUFFIX, index_inputs, once_per_input, read_output)
@@ -183,7 +183,7 @@ def files_from_folder(folder: Path, *, salt: str = "", sides: Mapping[str, str] 
         subject = subject_tag(folder.resolve().name, salt) if one_subject else o.subject
         fp = file_peaks(o.reps, o.provenance, source=o.source, side=o.side, joint=o.joint,
                         subject=subject, session=o.session)
-        out.append(VisitFile(peaks=fp, reps=o.reps[_comparable(o.reps)], setup=setup_of(
+        out.append(VisitFile(peaks=fp, reps=o.reps[comparable_movements(o.reps)], setup=setup_of(
             o.provenance), visit=visit_of(o.session), sha256=o.sha256))
     return out
 
@@ -232,7 +232,7 @@ def files_from_table(path: Path, notes: list | None = None) -> list[VisitFile]:
         fp = file_peaks(reps, prov, source=str(first["source"]), side=side, joint=joint,
                         subject=str(subject), session=session)
         fp.calibration_id = str(first["calibration_id"])
-        out.append(VisitFile(peaks=fp, reps=reps[_comparable(reps)], visit=visit_of(session),
+        out.append(VisitFile(peaks=fp, reps=reps[comparable_movements(reps)], visit=visit_of(session),
                              sha256=str(first.get("input_sha256", "")),
                              setup=Setup(calibration_id=fp.calibration_id,
                                          gravity_model=str(first.get("gravity_model")))))

@@ -33,7 +33,7 @@ CORRECTED_COLOR = "#1f5fa8"
 BAND_COLOR = "#9cc0e8"
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -53,7 +53,7 @@ def png_data_url(fig) -> str:
     -------
     str
     """
-    plt = _pyplot()
+    plt = pyplot()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
     plt.close(fig)
@@ -137,7 +137,7 @@ def curve_figure(samples, reps, direction: str, title: str, level: float = 0.95,
     str
         A PNG data URL; "" when the file has no movement in that direction.
     """
-    plt = _pyplot()
+    plt = pyplot()
     rows = reps[reps["torque_direction"].astype(str) == direction]
     if len(rows) == 0:
         return ""
@@ -181,7 +181,7 @@ def time_figure(samples, frame_name: str | None = None) -> str:
     str
         A PNG data URL.
     """
-    plt = _pyplot()
+    plt = pyplot()
     t = samples["time_s"].to_numpy()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(11.0, 3.4), sharex=True,
                                  gridspec_kw={"height_ratios": (2.2, 1.0)})

@@ -45,7 +45,7 @@ def series_figure(values: Sequence[VisitValue], srd: float, level: float, title:
         Coverage of the bounds (1.96 σ at 0.95).
     title : str
     """
-    plt = F._pyplot()
+    plt = F.pyplot()
     fig, ax = plt.subplots(figsize=(5.2, 3.0))
     x = list(range(len(values)))
     z = z_of(level)

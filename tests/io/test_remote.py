@@ -51,7 +51,7 @@ def _remote_files(fs, base: str) -> dict[str, bytes]:
     return {p[len(base) + 1:]: fs.cat_file(p) for p in fs.find(base)}
 
 
-def _comparable(rel: str, data: bytes) -> bytes:
+def comparable_movements(rel: str, data: bytes) -> bytes:
     """A sidecar without its date (the only field two runs may differ in)."""
     return _DATE.sub('"created_utc": ""', data.decode()).encode() if rel.endswith(".json") \
         else data
@@ -76,7 +76,7 @@ def test_a_remote_folder_batch_writes_what_a_local_one_writes(bucket, tmp_path, 
     got = _remote_files(fs, f"{b}/corrected")
     assert sorted(got) == sorted(want) and len(got) == 20
     for rel in want:
-        assert _comparable(rel, got[rel]) == _comparable(rel, want[rel]), rel
+        assert comparable_movements(rel, got[rel]) == comparable_movements(rel, want[rel]), rel
     assert _remote_files(fs, f"{b}/clinic") == before  # inputs never changed
     assert not any(".tmp" in p for p in fs.find(b))  # no temporary left
 
@@ -210,7 +210,7 @@ def test_a_remote_batch_on_a_local_dask_cluster(bucket, tmp_path, capsys):
     dask, pool = _remote_files(fs, f"{b}/dask"), _remote_files(fs, f"{b}/pool")
     assert len(dask) == 8 and dask.keys() == pool.keys()
     for rel in pool:
-        assert _comparable(rel, dask[rel]) == _comparable(rel, pool[rel]), rel
+        assert comparable_movements(rel, dask[rel]) == comparable_movements(rel, pool[rel]), rel
 
 
 def test_an_output_folder_inside_the_remote_input_folder_is_not_read_back(bucket, capsys):

@@ -134,7 +134,7 @@ class Table:
 _NUMLIKE = re.compile(r'^[\s"\'0-9.,;:|+\-eE\t]*[0-9][\s"\'0-9.,;:|+\-eE\t]*$')
 
 
-def _is_number(cell: str) -> bool:
+def is_number(cell: str) -> bool:
     try:
         float(cell.strip().strip('"').replace(",", "."))
         return True
@@ -179,7 +179,7 @@ def _wide_split(line: str) -> list[str]:
 
 def _numbers_row(cells: list[str]) -> bool:
     """At least two cells, more than half of them numbers."""
-    return len(cells) >= 2 and 2 * sum(_is_number(c) for c in cells) > len(cells)
+    return len(cells) >= 2 and 2 * sum(is_number(c) for c in cells) > len(cells)
 
 
 def _data_like(line: str) -> bool:
@@ -215,13 +215,13 @@ def _find_header(body: list[tuple[int, str]]) -> int | None:
         f0 = _split(probe[0], d)
         after = [_split(t, d) for t in probe[1:]]
         n = len(after[0])
-        words = not any(_is_number(c) for c in f0)
+        words = not any(is_number(c) for c in f0)
         if d is None:
             if n >= 2 and words and all(len(r) == n and _numbers_row(r) for r in after) and (
                     len(f0) == n or len(_wide_split(probe[0])) == n):
                 return k
             continue
-        if n >= 2 and len(f0) == n and any(_is_number(c) for c in after[0]):
+        if n >= 2 and len(f0) == n and any(is_number(c) for c in after[0]):
             if words and all(len(r) == n for r in after):
                 return k
             if weak is None:

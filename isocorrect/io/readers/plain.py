@@ -37,7 +37,7 @@ from isocorrect.errors import InputError
 from isocorrect.io.frames import get_frame
 from isocorrect.io.identity import SESSION, identity, identity_from_comments
 from isocorrect.io.readers._common import (
-    DEFAULT_UNITS, ROLE_KIND, UNIT_KIND, UNIT_LABEL, RawInput, Table, _is_number, assemble,
+    DEFAULT_UNITS, ROLE_KIND, UNIT_KIND, UNIT_LABEL, RawInput, Table, is_number, assemble,
     cell_shape, check_finite, check_roles, check_row_lengths, check_time, column_values,
     parse_unit_override, radians_suspect, split_table, unit_override_warning,
 )
@@ -373,7 +373,7 @@ def _fast(raw, text, *, columns, units, angle_frame, fs_hz, encoding, default_fr
     # columns without a role that hold text in the first rows are read as text
     # (a hint only: a wrong guess costs a second read or the exact rule on that column)
     text_cols = {j for j in range(ncol) if j not in role_cols
-                 and not all(_is_number(r[j]) for r in table.rows)}
+                 and not all(is_number(r[j]) for r in table.rows)}
     text_type = pa.dictionary(pa.int32(), pa.string())
     try:
         arrow = read({c: text_type if j in text_cols else pa.float64()
