@@ -88,3 +88,17 @@ def test_tutorial_two_effect_example_runs_and_prints_what_it_shows(root, tmp_pat
             assert hit is not None, f"{argv[0]}: not printed: {line!r}"
             unused.remove(hit)
     assert "explained: friction + strap" in section
+
+
+def test_api_page_folder_example_runs(root, capsys):
+    """The folder example corrects every bundled sample, then skips them all as current."""
+    text = (root / "docs" / "api.md").read_text(encoding="utf-8")
+    block = re.search(r"## A folder, as `apply` does it\s+```python\n(.*?)```", text, re.S).group(1)
+    env = _run(root, block, "docs/api.md")
+    first, again = env["outcomes"], env["again"]
+    samples = sorted(p.name for p in (root / "sample_data").glob("*.csv"))
+    assert {o.label for o in first if o.status == "ok"} >= set(samples) - {"README.md"}
+    assert [o.status for o in first if o.label == "knee_60dps.csv"] == ["ok"]
+    assert all(o.status == "skipped" for o in again if o.label in samples)
+    printed = capsys.readouterr().out
+    assert "knee_60dps.csv ok" in printed
