@@ -73,7 +73,7 @@ def correction(res, console, full_table: str) -> None:
                   f"{fmt(s['median_bound_halfwidth_nm'], 2)} N·m; repetitions from "
                   f"{s['segmentation']}")
     console.print(worded(s["bounds_scope"]))
-    joint = joint_angle_label(fr.get("name"))
+    joint = joint_angle_label(fr.get("name")) or joint_angle_label(fr.get("joint"))
     frame_txt = fr.get("description") or fr.get("name", "model")
     where = (f"as {joint}; the file's own angle is in the tables" if joint
              else f"in the file's frame ({frame_txt})")

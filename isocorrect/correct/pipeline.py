@@ -38,7 +38,7 @@ from isocorrect.correct.sets import acceleration_times, with_sets
 from isocorrect.correct.plausibility import plausibility_warnings
 from isocorrect.segment import segment
 from isocorrect.correct.reptable import bounded_table, claim_no_bounds
-from isocorrect.correct.result import (CorrectionResult, provenance_record,
+from isocorrect.correct.result import (CorrectionResult, joint_frame, provenance_record,
                                        public_input_name, sample_table, summary_record,
                                        with_file_angles)
 from isocorrect.correct.settings import ApplySettings
@@ -549,7 +549,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
                              warnings) | {"sets": with_sets(table.columns, body_mass_kg),
                                           "variation": set_variation(table.columns)}
     return CorrectionResult(columns=cols,
-                            rep_columns=with_file_angles(table.columns, session.frame),
+                            rep_columns=with_file_angles(table.columns, joint_frame(session)),
                             summary=summary,
                             provenance=provenance_record(session, model, name, summary),
                             model=model)

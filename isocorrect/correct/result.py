@@ -113,7 +113,7 @@ class SampleTable(Mapping):
             return p(name).astype(np.int8)
         deg = p(_ANGLE_SOURCES[name]) / DEG
         if name == "joint_angle_deg":
-            return joint_angle_deg((self._frame or {}).get("name"), deg)
+            return joint_angle_deg(_joint_of(self._frame), deg)
         return file_angle_deg(self._frame, deg) if name.endswith("_file_deg") else deg
 
 
@@ -231,6 +231,21 @@ def file_angle_deg(frame: dict, angle_model_deg):
     return sign * np.asarray(angle_model_deg, dtype=float) + zero
 
 
+def _joint_of(frame: dict | None) -> str | None:
+    """The joint whose clinical angle a frame's model angles give: the frame's own (a preset
+    that names the joint), else the session's joint (``joint`` in :func:`joint_frame`)."""
+    frame = frame or {}
+    name = frame.get("name")
+    return name if joint_angle_label(name) is not None else frame.get("joint")
+
+
+def joint_frame(session) -> dict:
+    """``Session.frame`` with the session's joint beside it (``joint``, from its identity),
+    so that a session in the model frame whose file names the joint gets its joint angle."""
+    ses = (getattr(session, "metadata", None) or {}).get("session") or {}
+    return {**(session.frame or {}), "joint": ses.get("joint")}
+
+
 def with_file_angles(rep_cols: dict, frame: dict) -> dict:
     """The per-movement columns with the angles of peak also in the file's frame
     (``angle_of_peak_raw_file_deg``, ``angle_of_peak_limb_file_deg``), each after
@@ -239,7 +254,7 @@ def with_file_angles(rep_cols: dict, frame: dict) -> dict:
     directions of torque and motion in anatomical words (``torque_action``,
     ``motion_action``: extension/flexion for a knee...; empty where the joint is not
     known), each after its ccw/cw column."""
-    name = (frame or {}).get("name")
+    name = _joint_of(frame)
     words = direction_words(name)
     known = joint_angle_label(name) is not None
     out = {}
@@ -319,7 +334,7 @@ def sample_table(session, kin, t, r, ev, sd, z, seg, mc) -> SampleTable:
              "constant_velocity": seg.constant_velocity}
     if mc is not None:
         parts |= {"torque_lo_nm": mc["lo"], "torque_hi_nm": mc["hi"]}
-    return SampleTable(parts, z, session.frame)
+    return SampleTable(parts, z, joint_frame(session))
 
 
 def summary_record(session, model, unc: Uncertainty, name, ev, sd, seg, noise, table, notes,
@@ -338,7 +353,7 @@ def summary_record(session, model, unc: Uncertainty, name, ev, sd, seg, noise, t
     summary = {
         "input": name,
         "dialect": session.dialect,
-        "frame": session.frame,
+        "frame": joint_frame(session),
         "n_samples": n,
         "sampling_rate_hz": session.sampling_rate_hz,
         "model": model.describe(),

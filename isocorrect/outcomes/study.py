@@ -9,6 +9,8 @@ movement (:data:`OUTCOME_SCHEMA`) and one row per subject × speed × ratio
 
 from __future__ import annotations
 
+import math
+
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +19,7 @@ from typing import Any, Mapping
 from isocorrect import __version__
 from isocorrect.batch import discover
 from isocorrect.errors import InputError, IsocorrectError
+from isocorrect.io.frames import joint_angle_deg
 from isocorrect.io.privacy import personal_prefix
 from isocorrect.io.atomic import all_or_none
 from isocorrect.io.identity import IDENTITY_KEYS, SESSION, identity, session_identity
@@ -47,6 +50,8 @@ OUTCOME_SCHEMA = {
     "peak_torque_raw_nm": "double", "peak_torque_nm": "double",
     "peak_torque_lo_nm": "double", "peak_torque_hi_nm": "double",
     "angle_of_peak_raw_deg": "double", "angle_of_peak_deg": "double",
+    "angle_of_peak_joint_deg": "double", "peak_torque_cv_pct": "double",
+    "work_cv_pct": "double",
     "work_raw_j": "double", "work_j": "double", "work_lo_j": "double", "work_hi_j": "double",
     "power_raw_w": "double", "power_w": "double", "power_lo_w": "double",
     "power_hi_w": "double", "level": "double", "calibration_id": "string",
@@ -73,6 +78,8 @@ _FROM_REPS = {"rep": "rep", "movement": "movement", "kind": "kind",
               "peak_torque_lo_nm": "peak_torque_lo_nm", "peak_torque_hi_nm": "peak_torque_hi_nm",
               "angle_of_peak_raw_file_deg": "angle_of_peak_raw_deg",
               "angle_of_peak_limb_file_deg": "angle_of_peak_deg",
+              "angle_of_peak_joint_deg": "angle_of_peak_joint_deg",
+              "peak_torque_cv_pct": "peak_torque_cv_pct", "work_cv_pct": "work_cv_pct",
               "work_raw_j": "work_raw_j", "work_j": "work_j", "work_lo_j": "work_lo_j",
               "work_hi_j": "work_hi_j", "power_raw_w": "power_raw_w", "power_w": "power_w",
               "power_lo_w": "power_lo_w", "power_hi_w": "power_hi_w"}
@@ -261,8 +268,20 @@ def outcome_rows(out: CorrectedOutput, root: Path, peaks: FilePeaks) -> list[dic
         for src, dst in _FROM_REPS.items():
             row[dst] = r[src] if src in r else float("nan")
         row["after_set"] = str(r.get("after_set", "")).lower() in ("true", "1", "1.0")
+        if not _finite(row["angle_of_peak_joint_deg"]) and "angle_of_peak_limb_deg" in r:
+            # an output made before the column, or in the model frame: the joint's angle
+            # from the model-frame angle and the joint the session states
+            row["angle_of_peak_joint_deg"] = float(joint_angle_deg(out.joint,
+                                                                   r["angle_of_peak_limb_deg"]))
         rows.append(row)
     return rows
+
+
+def _finite(x) -> bool:
+    try:
+        return math.isfinite(float(x))
+    except (TypeError, ValueError):
+        return False
 
 
 def table_frame(rows: list[dict[str, Any]], schema: Mapping[str, str]):

@@ -283,3 +283,45 @@ def separate_from_sweeps(t: np.ndarray, abs_c: np.ndarray, s2: np.ndarray, e2: n
             f"{ISO_SEPARATION_S:g} s of a movement left out: taken as torque kept at a "
             "reversal; check the per-sample phases", value=int(long_drop.sum())))
     return sep | held
+
+
+def cut_contractions(c: np.ndarray, starts: np.ndarray, stops: np.ndarray, kind: np.ndarray,
+                     rep: np.ndarray) -> list:
+    """Warnings for isometric contractions the recording cut while the torque still rose.
+
+    A contraction whose largest |C| is one of its last two samples, followed at once by a
+    drop to less than half of it (the device ended its window: the torque never fell on
+    its own), did not show the subject's maximum: its peak is where the recording stopped.
+
+    Parameters
+    ----------
+    c : ndarray
+        Torque, N·m.
+    starts, stops : ndarray of int
+        Movements' sample ranges.
+    kind : ndarray of str
+        ``iso`` or ``dynamic`` per movement.
+    rep : ndarray of int
+        Repetition number per movement.
+
+    Returns
+    -------
+    list of Message
+        One ``segment.contraction_cut`` warning per such contraction (its value: the
+        repetition number).
+    """
+    out = []
+    n = c.size
+    for a, b, k, r in zip(starts.tolist(), stops.tolist(), kind, rep.tolist()):
+        if k != "iso" or b - a < 3 or b >= n:
+            continue
+        seg = np.abs(c[a:b])
+        top = float(seg.max())
+        if int(np.argmax(seg)) >= b - a - 2 and abs(float(c[b])) < 0.5 * top:
+            out.append(warning(
+                "segment.contraction_cut",
+                f"isometric contraction {r} was still rising when the recording's window ended "
+                f"(its largest |torque|, {top:.1f} N·m, is its last sample): the subject's "
+                "maximum was not reached or not recorded; compare it with the others with care",
+                value=int(r)))
+    return out

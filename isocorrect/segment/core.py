@@ -17,8 +17,8 @@ import numpy as np
 from isocorrect.messages import Message, note, warning
 from isocorrect.segment.arrays import label, majority_phases, segment_max
 from isocorrect.segment.checks import cross_checks
-from isocorrect.segment.contractions import (separate_from_sweeps, still_contractions,
-                                             still_torque)
+from isocorrect.segment.contractions import (cut_contractions, separate_from_sweeps,
+                                             still_contractions, still_torque)
 from isocorrect.segment.movements import Sweeps, sweeps
 from isocorrect.segment.repetitions import (Movements, by_markers, by_motion, marker_array,
                                             split_at_markers)
@@ -236,6 +236,7 @@ def segment(time_s, alpha_dot_rad_s, torque_nm, extra: dict[str, Any] | None = N
         mv = _after_set_speeds(mv, after_set)
         warns.extend(_after_set_warnings(mv, m_rep, after_set,
                                          segment_max(np.abs(q), mv.start, mv.stop)))
+    warns.extend(cut_contractions(q, mv.start, mv.stop, mv.kind, m_rep))
     movement = label(n, mv.start, mv.stop)
     rep_arr = np.where(movement > 0, m_rep[np.maximum(movement - 1, 0)], 0) if mv.size else \
         np.zeros(n, int)

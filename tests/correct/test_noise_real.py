@@ -54,11 +54,14 @@ def test_every_real_export_has_bounds_of_its_measurement_noise(real_data):
         reps = res.reps
         half = (reps["peak_torque_hi_nm"] - reps["peak_torque_lo_nm"]) / 2
         peak = reps["peak_torque_smoothed_nm"].abs()
-        clinical = peak >= 60.0
+        # a contraction the recording cut while it rose has its peak at its edge: said, and
+        # its bound (an edge of a steep rise) is not a measurement of a maximum
+        cut = {w.value for w in res.summary["warnings"] if w.code == "segment.contraction_cut"}
+        clinical = (peak >= 60.0) & ~reps["rep"].isin(cut)
         assert (half[clinical] <= 0.02 * peak[clinical]).all(), (
             path.name, (half / peak)[clinical].max())
         # a noise of at most 1 N·m bounds no peak by more than a few N·m (before: 21 N·m)
-        assert (half <= 3.0).all(), (path.name, half.max())
+        assert (half[~reps["rep"].isin(cut)] <= 3.0).all(), (path.name, half.max())
 
 
 def test_every_real_export_reports_its_variation(real_data):
@@ -66,7 +69,9 @@ def test_every_real_export_reports_its_variation(real_data):
         res = _correct(path)
         rows = res.summary["variation"]
         assert rows, path.name
-        assert sum(r["n_repetitions"] for r in rows) == len(res.reps)
+        # every repetition of a set is in one row; an effort after the set in none
+        assert sum(r["n_repetitions"] for r in rows) == int((~res.reps["after_set"]).sum())
+        assert res.reps.loc[res.reps["after_set"], "peak_torque_cv_pct"].isna().all()
         assert res.provenance["variation"] == rows
         for r in rows:
             if r["n_repetitions"] >= 2:

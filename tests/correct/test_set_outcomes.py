@@ -229,7 +229,8 @@ def test_real_20_rep_set_fatigue(real_data):
     reps = res.reps
     for s in res.summary["sets"]:
         sel = reps[(reps["torque_direction"] == s["torque_direction"])
-                   & (reps["phase"] == s["phase"]) & (reps["kind"] == "dynamic")]
+                   & (reps["phase"] == s["phase"]) & (reps["kind"] == "dynamic")
+                   & ~reps["after_set"]]  # an effort after the set is not one of its reps
         sel = sel.sort_values("rep")
         assert len(sel) == 20 and s["n_repetitions"] == 20
         for col, key in (("work_j", "work_fatigue_pct"), ("work_raw_j", "work_fatigue_raw_pct")):
@@ -243,9 +244,10 @@ def test_real_20_rep_set_fatigue(real_data):
     # a 180 °/s set fatigues: the work of its last third is below its first's
     assert all(s["work_fatigue_pct"] > 5 for s in res.summary["sets"])
     # every repetition reaches 180 °/s after a start, within its movement
-    acc = reps["acceleration_time_s"].to_numpy()
+    acc = reps.loc[~reps["after_set"], "acceleration_time_s"].to_numpy()
     assert np.all(np.isfinite(acc)) and np.all(acc >= 0)
-    assert np.all(acc < (reps["end_s"] - reps["start_s"]).to_numpy())
+    in_set = reps[~reps["after_set"]]
+    assert np.all(acc < (in_set["end_s"] - in_set["start_s"]).to_numpy())
 
 
 def test_sets_on_the_command_line(tmp_path, capsys):

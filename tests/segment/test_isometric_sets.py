@@ -149,3 +149,23 @@ def test_a_set_cut_short_counts_what_it_holds(real_data, capsys, tmp_path):
     short = rows[:cut]
     p = _write(tmp_path, "S 10_59_09 AM 70 4 Left 0.csv", header, short)
     _check(header, short, p, capsys, tmp_path, 4)
+
+
+def test_a_contraction_cut_by_its_window_is_said(real_data, capsys, tmp_path):
+    """The 4th contraction of the real set rises until the device ends its window (its
+    largest torque is its last sample, then 0): a warning names it; on a copy whose torque
+    falls on its own before the window ends, no warning."""
+    path = real_data / "cybex" / NAME
+    doc = _apply(path, capsys, tmp_path / "a")
+    cut = [w for w, c in zip(doc["warnings"], doc["warning_codes"]) if c == "segment.contraction_cut"]
+    assert len(cut) == 1 and "contraction 4 " in cut[0]
+    header, rows = _table(path)
+    jt, jq, jm = _cols(header)
+    b = _boundaries(header, rows)[3]  # the start of the 5th window
+    eased = [list(r) for r in rows]
+    top = max(float(r[jq]) for r in rows[b - 60:b])
+    for k, i in enumerate(range(b - 40, b)):  # the torque eases off over its last 0.4 s
+        eased[i][jq] = f"{top * (1 - (k + 1) / 40) ** 2:.4f}"
+    p = _write(tmp_path, "E 10_59_09 AM 70 5 Left 0.csv", header, eased)
+    doc = _apply(p, capsys, tmp_path / "b")
+    assert "segment.contraction_cut" not in doc["warning_codes"]

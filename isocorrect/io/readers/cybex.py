@@ -163,6 +163,37 @@ def _speed_in_position_sense(pos, speed, t, md: dict) -> np.ndarray:
     return sense * speed  # deg/s in the position's sense
 
 
+#: Status codes of a movement's or a contraction's closing sample (11, 15: end).
+END_STATUS = (11, 15)
+
+
+def closing_rows_kept(marker: np.ndarray, status: np.ndarray | None) -> np.ndarray:
+    """The half-repetition index with each closing sample kept in its own movement.
+
+    The export steps the index on the closing row of a movement or contraction (status
+    11 or 15), which is still that movement's last sample (its torque is the
+    contraction's, not the next one's): such a row takes the index of the row before.
+
+    Parameters
+    ----------
+    marker : ndarray of int
+        Half-repetition index per sample (−1 blank).
+    status : ndarray of int or None
+        The Status column per sample.
+
+    Returns
+    -------
+    ndarray of int
+    """
+    if status is None or marker.size < 2 or status.shape != marker.shape:
+        return marker
+    out = marker.copy()
+    step = np.flatnonzero((marker[1:] != marker[:-1]) & np.isin(status[1:], END_STATUS)
+                          & (marker[:-1] >= 0)) + 1
+    out[step] = marker[step - 1]
+    return out
+
+
 def marker_repetitions(marker: np.ndarray) -> int:
     """Repetitions the half-repetition index delimits: the distinct ``index // 2``.
 
@@ -195,7 +226,8 @@ def _half_repetitions(table, name, used: tuple, md: dict, extra: dict,
     if hv is not None:
         # the half-repetition index; blank before the first movement (and wherever the
         # export leaves it out): -1, no movement
-        marker = np.where(np.isnan(hv), -1, hv).astype(int)
+        marker = closing_rows_kept(np.where(np.isnan(hv), -1, hv).astype(int),
+                                   extra.get("status"))
         extra["half_rep"] = marker
         extra["rep_marker"] = marker
         n_moves = int(np.unique(marker[marker >= 0]).size)
