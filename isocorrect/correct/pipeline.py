@@ -43,7 +43,7 @@ from isocorrect.correct.result import (CorrectionResult, joint_frame, provenance
                                        with_file_angles)
 from isocorrect.correct.settings import ApplySettings
 from isocorrect.correct.untimed import UNTIMED_SMOOTHING, without_time
-from isocorrect.correct.variation import set_variation, variation_columns
+from isocorrect.correct.variation import set_variation, variation_columns, sets_with_cv
 from isocorrect.correct.uncertainty import (Uncertainty, acceleration_variance,
                                             perturbed_models, propagate)
 from isocorrect.errors import InputError
@@ -546,8 +546,10 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     name = public_input_name(session, include_personal)
     warnings.extend([NO_REPETITION] if seg.n_movements == 0 else [])
     summary = summary_record(session, model, unc, name, ev, sd, seg, noise, table, notes,
-                             warnings) | {"sets": with_sets(table.columns, body_mass_kg),
-                                          "variation": set_variation(table.columns)}
+                             warnings)
+    variation = set_variation(table.columns)
+    summary |= {"sets": sets_with_cv(with_sets(table.columns, body_mass_kg), variation),
+                "variation": variation}
     return CorrectionResult(columns=cols,
                             rep_columns=with_file_angles(table.columns, joint_frame(session)),
                             summary=summary,

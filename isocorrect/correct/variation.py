@@ -150,3 +150,21 @@ def variation_columns(rep_columns: dict, rows: list[dict] | None = None) -> dict
 
 __all__ = ["OUTCOMES", "SPEED_TOLERANCE", "mean_sd_cv", "speed_groups", "set_variation",
            "variation_columns"]
+
+
+def sets_with_cv(sets: list[dict], rows: list[dict]) -> list[dict]:
+    """The per-set records (:func:`isocorrect.correct.sets.set_outcomes`) with their CVs
+    between repetitions (``peak_torque_cv_pct``, ``work_cv_pct``) from :func:`set_variation`:
+    the row of the same torque direction and phase whose speed is within 10 % of the set's."""
+    out = []
+    for st in sets:
+        st = dict(st)
+        for r in rows:
+            v, s = r.get("speed_dps"), st.get("speed_dps")
+            if (r["torque_direction"] == st.get("torque_direction") and r["phase"] == st.get("phase")
+                    and v is not None and s is not None and abs(v - s) <= 0.1 * max(abs(s), 1.0)):
+                st["peak_torque_cv_pct"] = r.get("peak_torque_cv_pct")
+                st["work_cv_pct"] = r.get("work_cv_pct")
+                break
+        out.append(st)
+    return out

@@ -127,6 +127,8 @@ def rep_table(reps) -> str:
         cells = [esc(_cell(r, col, d)) for _, col, d in REP_COLUMNS]
         if str(r.get("after_set", "")).lower() in ("true", "1"):
             cells[0] += " (after the set)"
+        if _present(r.get("row_note")):  # a warning about this repetition, beside it
+            cells[0] += f" ({esc(r['row_note'])})"
         rows.append(cells)
     return table([esc(h) for h, _, _ in REP_COLUMNS], rows, left=3, table_id="reps")
 
@@ -198,19 +200,24 @@ SET_COLUMNS = (
     ("peak / body mass % BW", "best_peak_torque_bw_pct", "best_peak_torque_bw_raw_pct", 0),
 )
 
+#: The set's variation between repetitions (corrected only): (header, key, decimals).
+SET_CV_COLUMNS = (("CV peak %", "peak_torque_cv_pct", 1), ("CV work %", "work_cv_pct", 1))
+
 
 def set_table(sets: Sequence[Mapping[str, Any]]) -> str:
-    """Per set (speed, torque direction, phase): the vendor sheet's numbers, raw → corrected."""
+    """Per set (speed, torque direction, phase): the vendor sheet's numbers, raw → corrected,
+    and the patient's variation between its repetitions (CV of peak and work, corrected)."""
     if not sets:
         return '<p class="sub" id="sets">No set: no dynamic repetitions.</p>'
     rows = []
     for st in sets:
-        rows.append([esc(f"{st['torque_direction']} {st['phase']}"),
+        rows.append([esc(f"{st.get('torque_action') or st['torque_direction']} {st['phase']}"),
                      esc(fmt(st["speed_dps"], 0)), esc(st["n_repetitions"])]
                     + [esc(f"{fmt(st.get(raw), d)} → {fmt(st.get(cor), d)}")
-                       for _, cor, raw, d in SET_COLUMNS])
-    return table(["torque · phase", "°/s", "reps"] + [esc(h) for h, _, _, _ in SET_COLUMNS],
-                 rows, left=1, table_id="sets")
+                       for _, cor, raw, d in SET_COLUMNS]
+                    + [esc(fmt(st.get(key), d)) for _, key, d in SET_CV_COLUMNS])
+    return table(["torque · phase", "°/s", "reps"] + [esc(h) for h, _, _, _ in SET_COLUMNS]
+                 + [esc(h) for h, _, _ in SET_CV_COLUMNS], rows, left=1, table_id="sets")
 
 
 def facts_block(items: Mapping[str, Any]) -> str:

@@ -20,6 +20,7 @@ from isocorrect.correct.assumptions import (Alternative, assumption_calls, corre
                                             ratio_alternatives)
 from isocorrect.errors import UsageError
 from isocorrect.io.atomic import output_set
+from isocorrect.io.frames import direction_words
 from isocorrect.io.privacy import SHORTENED, Scrubber, personal_prefix, public_file_name
 from isocorrect.io.readers import read_session
 from isocorrect.io.write import atomic_write
@@ -174,6 +175,38 @@ def _settings(cs: CorrectedSession, words: Callable[[str], str] = str) -> dict[s
     return out
 
 
+#: Warnings about one repetition (their value: its number) and the words beside its row.
+ROW_WARNINGS = {"segment.contraction_cut": "cut by the recording's window: see the warning"}
+
+
+def sets_in_words(summary) -> list[dict[str, Any]]:
+    """The sets a page lists, each with its torque in the joint's words (``torque_action``):
+    the dynamic sets with their CVs, or, in a file of isometric contractions only, each
+    group's variation between its contractions."""
+    frame = summary.get("frame") or {}
+    words = direction_words(frame.get("name"))
+    if words == ("ccw", "cw"):  # a frame that names no joint: the session's joint
+        words = direction_words(frame.get("joint"))
+    named = {"ccw": words[0], "cw": words[1]}
+    rows = summary.get("sets") or [r for r in summary.get("variation", [])
+                                   if r.get("phase") == "iso"]
+    return [{**r, "torque_action": named.get(r.get("torque_direction"), r.get("torque_direction"))}
+            for r in rows]
+
+
+def with_row_notes(reps, warnings):
+    """The repetition table with ``row_note``: the words of each warning about one
+    repetition (:data:`ROW_WARNINGS`), so that the page shows it beside that row."""
+    notes: dict[int, list[str]] = {}
+    for w in warnings:
+        code = getattr(w, "code", None)
+        if code in ROW_WARNINGS and getattr(w, "value", None) is not None:
+            notes.setdefault(int(w.value), []).append(ROW_WARNINGS[code])
+    out = reps.copy()
+    out["row_note"] = [", ".join(notes.get(int(r), [])) for r in out["rep"]]
+    return out
+
+
 def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
                  scrub: Scrubber | None = None, created_utc: str | None = None,
                  words: Callable[[str], str] = str) -> str:
@@ -203,8 +236,9 @@ def session_page(cs: CorrectedSession, ratios: list[dict[str, Any]], *,
     when = created_utc or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     text = H.page(
         title="Isokinetic session report", subtitle=res.summary["input"], facts=_facts(cs),
-        changes=call_changes(ratios), ratios=ratios, figures=figs, reps=res.reps,
-        assumed=assumption_calls(ratios, H.MEASURE_NAMES), sets=res.summary.get("sets", []),
+        changes=call_changes(ratios), ratios=ratios, figures=figs,
+        reps=with_row_notes(res.reps, res.summary["warnings"]),
+        assumed=assumption_calls(ratios, H.MEASURE_NAMES), sets=sets_in_words(res.summary),
         settings=_settings(cs, words), warnings=[words(w) for w in res.summary["warnings"]],
         notes=[words(n) for n in res.summary["notes"] + ratio_notes(ratios)],
         provenance=res.provenance,
