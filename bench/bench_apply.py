@@ -122,8 +122,8 @@ def make_session(path: Path, rows: int, fs_hz: float, seed: int = 1,
     """A simulated knee session of about ``rows`` rows (offset+gravity, noise); ``short``:
     movements of 10° at 300 °/s (thousands of repetitions in a long file)."""
     from isocorrect.io.write import write_columns
-    from isocorrect.model import Model
-    from isocorrect.simulation import SimulationSpec, simulate_session
+    from isocorrect.physics.model import Model
+    from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
     per_rep = 2 * (90 / 60 + 0.3) * fs_hz + 2 * (90 / 180 + 0.3) * fs_hz
     if short:

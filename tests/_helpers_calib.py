@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from isocorrect.io.session import session_from_frame
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 TRUE = dict(E=0.08, phi_deg=110.0, arm_length_m=0.4)
 

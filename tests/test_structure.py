@@ -235,10 +235,11 @@ def test_the_layers_import_one_way():
         for dep in graph[m] | lazy[m]:
             assert not dep.startswith("isocorrect.cli"), (m, dep)
     for m in graph:
-        if m.startswith(("isocorrect.effects", "isocorrect.geometry", "isocorrect.io")):
-            for dep in graph[m]:
+        if m.startswith(("isocorrect.physics", "isocorrect.io")):
+            for dep in graph[m] | lazy[m] | _TYPE_ONLY.get(m, set()):
                 assert not dep.startswith(("isocorrect.correct", "isocorrect.diagnose",
-                                           "isocorrect.calibrate", "isocorrect.batch")), (m, dep)
+                                           "isocorrect.calibrate", "isocorrect.batch",
+                                           "isocorrect.outcomes", "isocorrect.report")), (m, dep)
 
 
 def test_the_correction_does_not_depend_on_diagnosis():
@@ -297,9 +298,9 @@ def test_the_option_check_finds_a_planted_option(tmp_path):
 
 
 TESTS = Path(__file__).resolve().parent
-# Folders of tests/ named after no package or top-level module: physics holds the checks of
-# geometry.py, model.py and kinematics.py; simulate those of simulation.py.
-TEST_FOLDERS_BEYOND_PACKAGES = {"physics", "simulate"}
+# Folders of tests/ named after no package or top-level module: effects holds the checks of
+# physics/effects/, simulate those of physics/simulation.py.
+TEST_FOLDERS_BEYOND_PACKAGES = {"effects", "simulate"}
 
 
 def test_tests_mirror_the_packages():

@@ -4,7 +4,7 @@ Use it with ``--effect-file docs/examples/moving_centre.py`` on ``isocorrect
 compare`` or ``isocorrect diagnose``, or in Python::
 
     from isocorrect import Model
-    from isocorrect.effects.registry import load_effect_file
+    from isocorrect import load_effect_file
     (MovingCentre,) = load_effect_file("docs/examples/moving_centre.py")
     model = Model(["offset", MovingCentre], E=0.1, centre_slope_per_rad=0.05)
 
@@ -41,7 +41,7 @@ import math
 
 import numpy as np
 
-from isocorrect.effects.base import Context, Effect, Parameter
+from isocorrect import Context, Effect, Parameter
 from isocorrect.units import DEG
 
 

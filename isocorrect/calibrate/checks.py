@@ -20,10 +20,10 @@ import numpy as np
 
 from isocorrect.calibrate import problems as M
 from isocorrect.calibrate.identify import misfit_hint
-from isocorrect.effects.gravity import GRAVITY_MODELS, LIMB_MODELS
+from isocorrect.physics.effects.gravity import GRAVITY_MODELS, LIMB_MODELS
 from isocorrect.errors import FitError, UsageError
 from isocorrect.fit.covariance import Z95, ess_covariance
-from isocorrect.geometry import Geometry
+from isocorrect.physics.geometry import Geometry
 from isocorrect.messages import Message, note, problem, warning
 from isocorrect.units import G
 

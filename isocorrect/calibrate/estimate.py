@@ -2,7 +2,7 @@
 
 Pipeline: pool the runs (one file per isometric angle is fine) → pick the
 samples the method can use → linear start → the model's fit from several
-starts (:mod:`isocorrect.calibrate.problems`, on :class:`~isocorrect.model.Model`
+starts (:mod:`isocorrect.calibrate.problems`, on :class:`~isocorrect.physics.model.Model`
 and :mod:`isocorrect.fit`) → covariance that allows for correlated residuals
 (:mod:`isocorrect.fit.covariance`) → identifiability checks
 (:mod:`isocorrect.calibrate.identify`).

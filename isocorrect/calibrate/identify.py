@@ -31,8 +31,8 @@ import math
 
 import numpy as np
 
-from isocorrect.effects.gravity import Gravity
-from isocorrect.effects.offset import Offset
+from isocorrect.physics.effects.gravity import Gravity
+from isocorrect.physics.effects.offset import Offset
 from isocorrect.messages import Message, problem, warning
 
 RANGE_PROBLEM_DEG = {"reference": 20.0, "limb-angle": 20.0, "gravity": 45.0}
@@ -205,8 +205,8 @@ def plausibility_warnings(arm_length_m: float, limb_mass_kg: float | None = None
                           limb_com_m: float | None = None) -> list[Message]:
     """Warnings for values outside the catalogue's plausible ranges (keywords, units).
 
-    The ranges are those of the ``arm_length_m`` (:mod:`isocorrect.effects.offset`),
-    ``limb_mass_kg`` and ``limb_com_m`` (:mod:`isocorrect.effects.gravity`) parameters.
+    The ranges are those of the ``arm_length_m`` (:mod:`isocorrect.physics.effects.offset`),
+    ``limb_mass_kg`` and ``limb_com_m`` (:mod:`isocorrect.physics.effects.gravity`) parameters.
     """
     def plaus(effect, name):
         return next(p.plausible for p in effect.parameters if p.name == name)

@@ -1,8 +1,8 @@
 """The three ways to measure E and φ, as residuals of the model with linear starts.
 
 Every formula is the project's one physics: V and β from
-:class:`isocorrect.geometry.Geometry`, the limb's weight and the ergometer's
-gravity models from :class:`isocorrect.model.Model` with the ``gravity`` effect,
+:class:`isocorrect.physics.geometry.Geometry`, the limb's weight and the ergometer's
+gravity models from :class:`isocorrect.physics.model.Model` with the ``gravity`` effect,
 and the multi-start solver of :func:`isocorrect.fit.leastsq.multistart`.
 
 reference
@@ -11,7 +11,7 @@ reference
     offset+gravity, ``R = V·C_ref + m g l_G · u(α)``, u the reading of a unit
     limb weight at C_m = 0 (the gravity terms are linear in m g l_G).
     Linear start: ``R − R₀ ≈ C (a cos α + b sin α)``
-    (:func:`isocorrect.effects.offset.linear_offset_start`).
+    (:func:`isocorrect.physics.effects.offset.linear_offset_start`).
 limb-angle
     A channel with the limb angle β: ``r = wrap(β(α; E, φ) + β₀ − β_meas)``.
 gravity (a passive sweep, the ergometer's gravity correction off)
@@ -28,13 +28,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from isocorrect.effects.gravity import LIMB_MODELS
-from isocorrect.effects.offset import linear_offset_start
+from isocorrect.physics.effects.gravity import LIMB_MODELS
+from isocorrect.physics.effects.offset import linear_offset_start
 from isocorrect.errors import FitError
 from isocorrect.fit.leastsq import multistart
-from isocorrect.geometry import Geometry
-from isocorrect.kinematics import Kinematics
-from isocorrect.model import Model
+from isocorrect.physics.geometry import Geometry
+from isocorrect.physics.kinematics import Kinematics
+from isocorrect.physics.model import Model
 from isocorrect.units import DEG, G
 
 #: Fits ending with E at or above this are refused (the bound E → 1 was hit).

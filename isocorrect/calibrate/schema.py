@@ -145,7 +145,7 @@ class Calibration(OffsetNumbers):
         return math.radians(self.phi_deg)
 
     def model_params(self) -> dict[str, float]:
-        """``{"E", "phi_deg", "arm_length_m"}`` for :class:`isocorrect.model.Model`."""
+        """``{"E", "phi_deg", "arm_length_m"}`` for :class:`isocorrect.physics.model.Model`."""
         return {"E": float(self.E), "phi_deg": float(self.phi_deg),
                 "arm_length_m": float(self.arm_length_m)}
 

@@ -260,7 +260,7 @@ def flag_for(param: str, flags: dict, known: set[str]) -> tuple[str | None, floa
 
 def _effect_parameters() -> set[str]:
     """The parameter names of every effect known now (the catalogue and loaded plug-ins)."""
-    from isocorrect.effects import CATALOGUE
+    from isocorrect.physics.effects import CATALOGUE
 
     return {p.name for e in CATALOGUE.values() for p in e.parameters}
 
@@ -443,7 +443,7 @@ def apply_hint(model, session: str = "SESSION", out: str | None = None,
     """
     from shlex import quote
 
-    from isocorrect import effects as fx
+    from isocorrect.physics import effects as fx
 
     p = model.params
     parts = [f"isocorrect apply {session}"]
@@ -489,8 +489,8 @@ def plugin_effects(paths):
     if not paths:
         yield []
         return
-    from isocorrect import effects as fx
-    from isocorrect.effects.registry import load_effects
+    from isocorrect.physics import effects as fx
+    from isocorrect.physics.effects.registry import load_effects
 
     plugins = load_effects(paths)
     saved = dict(fx.CATALOGUE)

@@ -44,7 +44,7 @@ def effects(json_: bool = O.JSON,
     import json
     import sys
 
-    from isocorrect.effects import CATALOGUE
+    from isocorrect.physics.effects import CATALOGUE
 
     with plugin_effects(effect_file):
         rows = effect_rows(dict(CATALOGUE))

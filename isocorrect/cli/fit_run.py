@@ -35,7 +35,7 @@ def check_common(o: SimpleNamespace, run_path: Path) -> None:
 def setup(run_path: Path, specs: list[str], o: SimpleNamespace):
     """Read the run and build its models from the shared options ``o``: (run,
     [(model, fixed)], values, plugins)."""
-    from isocorrect.effects.registry import load_effects
+    from isocorrect.physics.effects.registry import load_effects
     from isocorrect.diagnose.run import load_run
     from isocorrect.diagnose.workflow import build_models
 

@@ -83,8 +83,8 @@ def _simulate(out: Path, fmt, effects: str, values: dict, effect_files, spec_arg
     """Write the session: the model, the simulation, the file and what to do next."""
     from isocorrect.cli import checks
     from isocorrect.io.write import check_output_path, output_format, provenance, write_table
-    from isocorrect.model import Model
-    from isocorrect.simulation import SimulationSpec, simulate_session, spec_record
+    from isocorrect.physics.model import Model
+    from isocorrect.physics.simulation import SimulationSpec, simulate_session, spec_record
 
     model = Model(effects, **values)
     spec = SimulationSpec(**spec_args).check()  # first: a session too large says its size

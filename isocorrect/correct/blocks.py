@@ -14,7 +14,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.kinematics import Kinematics
 
 #: Rows of one block of the model's inverse.
 BLOCK_ROWS = 1 << 16
@@ -26,7 +26,7 @@ _NOT_POINTWISE = frozenset({"channel_lag"})
 def pointwise(model) -> bool:
     """Whether ``model``'s inverse at each sample depends on that sample alone.
 
-    True when every effect is a built-in one (its code in :mod:`isocorrect.effects`)
+    True when every effect is a built-in one (its code in :mod:`isocorrect.physics.effects`)
     other than the channel lag, and none adds a reading term (those are removed by an
     iteration whose stopping rule looks at every sample).
 
@@ -39,7 +39,7 @@ def pointwise(model) -> bool:
     bool
     """
     for e in model.effects:
-        if not type(e).__module__.startswith("isocorrect.effects."):
+        if not type(e).__module__.startswith("isocorrect.physics.effects."):
             return False
         if e.name in _NOT_POINTWISE or e.has_reading_term:
             return False

@@ -27,7 +27,7 @@ from isocorrect.correct import outcomes as _outcomes
 from isocorrect.correct.uncertainty import (NONLINEAR_THRESHOLD, Uncertainty,
                                             nonlinearity_index)
 from isocorrect.errors import ParameterError
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.kinematics import Kinematics
 
 #: Monte Carlo draws (a power of two: scrambled Sobol points).
 MC_DRAWS = 256

@@ -50,7 +50,7 @@ from isocorrect.errors import InputError
 from isocorrect.io.readers import read_session
 from isocorrect.io.readers.c3d import map_path
 from isocorrect.io.write import file_sha256
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.kinematics import Kinematics
 from isocorrect.messages import warning
 from isocorrect.signal.noise import NoiseModel, noise_min_samples
 from isocorrect.signal.rest import session_noise as measured_noise
@@ -136,7 +136,7 @@ def _reading(session) -> np.ndarray:
 
 @dataclass
 class _KeptGeometry:
-    """The part of a :class:`~isocorrect.geometry.Geometry` the later stages use."""
+    """The part of a :class:`~isocorrect.physics.geometry.Geometry` the later stages use."""
 
     V: np.ndarray
     beta_rad: np.ndarray

@@ -23,11 +23,11 @@ from isocorrect.calibrate.schema import load_calibration
 from isocorrect.correct.anthropometry import get_segment, segment_parameters
 from isocorrect.correct.gravity import gravity_for
 from isocorrect.correct.uncertainty import Uncertainty, parameter_steps
-from isocorrect.effects import CATALOGUE, Gravity
+from isocorrect.physics.effects import CATALOGUE, Gravity
 from isocorrect.errors import ParameterError, UsageError
 from isocorrect.io.write import file_sha256, to_plain
 from isocorrect.messages import note
-from isocorrect.model import Model
+from isocorrect.physics.model import Model
 
 
 #: The limb's parameters (those of the limb-weight effect): dropped where no limb is used.

@@ -8,7 +8,7 @@ With a reference torque the free parameters θ minimise
 only a limb angle, the geometry E, φ minimise Σ (β(α; θ) − β_measured)².
 
 Which parameters are free: each effect's ``free_parameters``
-(:mod:`isocorrect.effects`, docs/catalogue.md), unless the user fixed them;
+(:mod:`isocorrect.physics.effects`, docs/catalogue.md), unless the user fixed them;
 e.g. E and φ of the offset (not the arm length, the lever the user gave),
 only m of the limb's weight (m·l_G is what a run identifies). A fixed
 parameter only the run can suggest (the strap's fastening angle) takes the
@@ -57,7 +57,7 @@ from isocorrect.errors import InputError, ParameterError
 from isocorrect.fit.covariance import Z95
 from isocorrect.fit.leastsq import FitResult, fit_model, information_criteria
 from isocorrect.messages import Message, note
-from isocorrect.model import Model
+from isocorrect.physics.model import Model
 from isocorrect.units import DEG
 
 #: Words for the direction labels.

@@ -23,7 +23,7 @@ from isocorrect.diagnose.compare import finite_bounds, fit_run
 from isocorrect.diagnose.run import Run
 from isocorrect.errors import FitError
 from isocorrect.fit.leastsq import fit_bounds
-from isocorrect.model import Model
+from isocorrect.physics.model import Model
 
 
 def cross_validated_rms(run: Run, model: Model, free: Sequence[str], start: dict[str, float],

@@ -49,7 +49,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from isocorrect import effects as _fx
+from isocorrect.physics import effects as _fx
 from isocorrect.diagnose.compare import (
     REACH_FACTOR,
     Comparison,
@@ -68,7 +68,7 @@ from isocorrect.diagnose.run import Run
 from isocorrect.diagnose.signatures import describe_residual
 from isocorrect.diagnose.weighing import equivalent_weigh_angles
 from isocorrect.errors import FitError, ParameterError
-from isocorrect.model import Model
+from isocorrect.physics.model import Model
 
 #: ΔBIC below this is strong evidence for the added effect.
 STRONG_DELTA_BIC = -10.0

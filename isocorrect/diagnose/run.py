@@ -34,7 +34,7 @@ from isocorrect.io import readers
 from isocorrect.io.atomic import stat_or_fail
 from isocorrect.io.session import session_from_frame
 from isocorrect.io.write import file_sha256, read_provenance
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.kinematics import Kinematics
 from isocorrect.messages import note
 from isocorrect.units import DEG
 

@@ -39,8 +39,8 @@ from typing import Any
 import numpy as np
 
 from isocorrect.diagnose.noise import REACH_FACTOR, at_noise_floor
-from isocorrect.effects.base import SIGNATURE_FAMILIES
-from isocorrect.effects.registry import effects_with_signature
+from isocorrect.physics.effects.base import SIGNATURE_FAMILIES
+from isocorrect.physics.effects.registry import effects_with_signature
 
 FAMILIES = SIGNATURE_FAMILIES
 

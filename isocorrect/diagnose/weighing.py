@@ -1,7 +1,7 @@
 """Which weighing angles a one-angle gravity weighing could have had.
 
 A one-angle weighing at α_w scales the limb's weight by
-s(α_w) = V(α_w) cos β(α_w) / cos α_w (:func:`isocorrect.effects.gravity.weighing_torque`):
+s(α_w) = V(α_w) cos β(α_w) / cos α_w (:func:`isocorrect.physics.effects.gravity.weighing_torque`):
 the readings depend on α_w only through s, so every angle with the same scale fits a run
 equally well, and no run of the limb can tell them apart; only the ergometer's record of
 where it weighed can (docs/tutorial.md).
@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from isocorrect.geometry import Geometry
+from isocorrect.physics.geometry import Geometry
 from isocorrect.units import DEG
 
 #: Angles nearer vertical than this (|cos α_w| below it) are not weighing angles.

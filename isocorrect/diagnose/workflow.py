@@ -11,12 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
-from isocorrect import effects as _fx
+from isocorrect.physics import effects as _fx
 from isocorrect.diagnose.compare import Comparison, compare_model, free_parameters
 from isocorrect.diagnose.diagnose import cross_validated_rms
 from isocorrect.diagnose.run import Run
 from isocorrect.errors import ParameterError
-from isocorrect.model import Model
+from isocorrect.physics.model import Model
 
 
 def effect_parameter_names(effect) -> set[str]:

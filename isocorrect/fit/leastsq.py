@@ -23,8 +23,8 @@ import numpy as np
 from scipy.special import ndtri
 
 from isocorrect.errors import FitError, ParameterError
-from isocorrect.kinematics import Kinematics
-from isocorrect.model import Model
+from isocorrect.physics.kinematics import Kinematics
+from isocorrect.physics.model import Model
 from isocorrect.signal.noise import effective_sample_size
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from isocorrect.effects.gravity import table_torque
+from isocorrect.physics.effects.gravity import table_torque
 from isocorrect.messages import Message, warning
 
 #: A mapping fits when it leaves at most this share of the passive reading's RMS ...

@@ -15,7 +15,7 @@ import numpy as np
 
 from isocorrect.errors import InputError
 from isocorrect.io.privacy import public_path
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.kinematics import Kinematics
 from isocorrect.messages import Message, warning
 from isocorrect.units import DEG
 
@@ -115,7 +115,7 @@ class Session:
         return shown if full_path else Path(shown).name
 
     def kinematics(self, smooth_s: float | None = None):
-        """:class:`~isocorrect.kinematics.Kinematics` of the arm (α̈ by the Savitzky–Golay
+        """:class:`~isocorrect.physics.kinematics.Kinematics` of the arm (α̈ by the Savitzky–Golay
         derivative of the velocity; ``smooth_s``: its window, s, None: from the rate)."""
         speed = (self.extra or {}).get("speed_dps")
         return Kinematics.from_samples(

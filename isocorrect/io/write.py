@@ -55,7 +55,7 @@ def provenance(*, command: str, inputs: dict[str, str] | None = None,
     inputs
         Input file name → SHA-256.
     model
-        :meth:`isocorrect.model.Model.describe` of the model used.
+        :meth:`isocorrect.physics.model.Model.describe` of the model used.
     **extra
         Anything else worth keeping (settings, seeds, warnings).
     """

@@ -15,7 +15,7 @@ from typing import Any, Callable, Sequence
 
 from isocorrect import __version__
 from isocorrect.correct import ApplySettings, CorrectionResult, correct_file
-from isocorrect.effects import CATALOGUE
+from isocorrect.physics.effects import CATALOGUE
 from isocorrect.correct.assumptions import (Alternative, assumption_calls, correct_alternatives,
                                             ratio_alternatives)
 from isocorrect.errors import UsageError

@@ -19,7 +19,7 @@ OPTS = ["--offset-cm", "3", "--arm-length-cm", "40", "--phi-deg", "100", "--limb
 
 @pytest.fixture()
 def clinic(tmp_path) -> Path:
-    from isocorrect.simulation import simulate
+    from isocorrect.physics.simulation import simulate
 
     root = tmp_path / "clinic"
     names = ["Patient A/left knee.csv", "Patient A/right knee.csv", "Ström Åsa/séance 1.csv",

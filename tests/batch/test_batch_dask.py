@@ -17,7 +17,7 @@ DATES = ("created_utc", "created", "date", "written_utc")
 
 
 def _clinic(root: Path) -> Path:
-    from isocorrect.simulation import simulate
+    from isocorrect.physics.simulation import simulate
 
     for i, name in enumerate(["A/left.csv", "A/right.csv", "B/one.csv", "two.csv"]):
         p = root / name

@@ -22,7 +22,7 @@ OPTS = ["--E", "0.05", "--phi-deg", "90", "--noise-nm", "0.5"]
 
 
 def _make_folder(root: Path, n: int, reps: int = 1) -> Path:
-    from isocorrect.simulation import simulate
+    from isocorrect.physics.simulation import simulate
 
     root.mkdir(parents=True, exist_ok=True)
     df = simulate("offset", params=dict(E=0.05, phi_deg=90), reps=reps, noise_nm=0.5, seed=1)

@@ -9,9 +9,9 @@ import pytest
 
 from isocorrect.calibrate import problems as M
 from isocorrect.calibrate.estimate import estimate_offset
-from isocorrect.geometry import velocity_ratio
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.geometry import velocity_ratio
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 from _helpers_calib import TRUE, gravity_run, iso_run, session, with_limb_noise
 

@@ -8,8 +8,8 @@ import pytest
 
 from isocorrect.calibrate.estimate import estimate_offset
 from isocorrect.fit.covariance import block_length
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 from _helpers_calib import TRUE, iso_run, session
 

@@ -33,8 +33,8 @@ from isocorrect.calibrate.schema import Calibration
 from isocorrect.io.readers import read_session
 from isocorrect.io.session import session_from_frame
 from isocorrect.messages import Message
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = ROOT / "sample_data"

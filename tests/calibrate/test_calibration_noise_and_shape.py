@@ -15,8 +15,8 @@ import pytest
 from _helpers_calib import TRUE, iso_run, session
 
 from isocorrect.calibrate.estimate import estimate_offset
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 
 def _misfit(est) -> bool:

@@ -2,7 +2,7 @@
 with the offset present, docs/physics.md §2) biases a reference fit that leaves it out; with the limb
 given it follows E and φ and the intervals cover the truth.
 
-Truth comes from simulated sessions (isocorrect.simulation with the offset+gravity model),
+Truth comes from simulated sessions (isocorrect.physics.simulation with the offset+gravity model),
 never from the fitting code.
 """
 
@@ -20,9 +20,9 @@ from isocorrect.calibrate.schema import load_calibration
 from isocorrect.cli.main import main
 from isocorrect.io.session import session_from_frame
 from isocorrect.io.write import write_table
-from isocorrect.kinematics import Kinematics
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.kinematics import Kinematics
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 TRUE = dict(E=0.075, phi_deg=100.0, arm_length_m=0.4)
 LIMB = dict(limb_mass_kg=4.5, limb_com_m=0.2)
@@ -68,7 +68,7 @@ def test_reading_with_gravity_is_the_forward_model(gm, wa):
 
 def test_perfect_weighing_residual_is_the_papers_delta_g():
     # R = V·(C − ΔG), ΔG = m g l_G (cos β − cos α / V): an independent form of the same term
-    from isocorrect.geometry import Geometry
+    from isocorrect.physics.geometry import Geometry
 
     a = np.deg2rad(np.linspace(-100, 10, 40))
     g = Geometry.at(a, 0.1, math.radians(90), 0.4)

@@ -32,7 +32,7 @@ def run(args, capsys=None):
 
 @pytest.fixture(scope="module")
 def session_csv(tmp_path_factory) -> Path:
-    from isocorrect.simulation import simulate
+    from isocorrect.physics.simulation import simulate
 
     d = tmp_path_factory.mktemp("in")
     df = simulate("offset+gravity", params=TRUE, protocol="isokinetic", speeds_dps=[60.0],

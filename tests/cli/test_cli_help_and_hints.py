@@ -181,7 +181,7 @@ LIBRARY_USERS = {
     "io": {"inspect", "apply", "estimate-offset", "compare", "diagnose", "report"},
     "calibrate": {"estimate-offset", "calibrate-photo"},
     "correct": {"apply", "report"},
-    "effects": {"apply", "compare", "diagnose", "simulate", "report"},
+    "physics/effects": {"apply", "compare", "diagnose", "simulate", "report"},
     "report/session.py": {"apply", "report"},
     "batch": {"apply"},
     "diagnose": {"compare", "diagnose"},

@@ -103,7 +103,7 @@ def test_estimate_offset_reads_a_table_without_time_at_the_given_rate(fs, tmp_pa
 # -- --effect-file on simulate, apply, effects ----------------------------------------
 
 def test_a_plug_in_effect_works_in_simulate_apply_and_effects(tmp_path, capsys):
-    from isocorrect import effects as fx
+    from isocorrect.physics import effects as fx
 
     before = dict(fx.CATALOGUE)
     f = tmp_path / "mc.csv"

@@ -19,8 +19,8 @@ from isocorrect.correct.settings import settings_from_values
 from isocorrect.io.readers import read_session
 from isocorrect.io.session import session_from_frame
 from isocorrect.io.write import write_table
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 #: An option, as the command line names one.
 OPTION = re.compile(r"(?<![\w-])--[a-z][a-z0-9-]*")

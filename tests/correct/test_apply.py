@@ -14,8 +14,8 @@ from isocorrect.correct.settings import ApplySettings
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.errors import InputError, ParameterError
 from isocorrect.io.session import session_from_frame
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 G = 9.80665
 TRUE = dict(E=0.09, phi_deg=105.0, arm_length_m=0.38, limb_mass_kg=4.2, limb_com_m=0.21)

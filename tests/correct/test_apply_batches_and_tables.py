@@ -24,7 +24,7 @@ SHOWN_NAME = "… " + PUBLIC_NAME  # printed and recorded: marked as shortened
 
 
 def _session_df(seed=0, speed=60.0):
-    from isocorrect.simulation import simulate
+    from isocorrect.physics.simulation import simulate
 
     return simulate("offset", params=dict(E=0.075, phi_deg=100), speeds_dps=[speed],
                     torques_nm=[120.0], reps=2, noise_nm=0.5, profile="physiological",

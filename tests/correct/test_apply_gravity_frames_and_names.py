@@ -19,8 +19,8 @@ from isocorrect.correct.pipeline import correct_file, correct_session, load_sess
 from isocorrect.correct.settings import ApplySettings
 from isocorrect.io.session import session_from_frame
 from isocorrect.io.write import file_sha256, read_provenance
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 from _cli import run
 
 G = 9.80665
@@ -29,7 +29,7 @@ LIMB = dict(limb_mass_kg=4.5, limb_com_m=0.22)
 
 
 def _v_beta(alpha_rad, E, phi_deg):
-    """V and β written out from docs/physics.md §1 (independent of isocorrect.geometry)."""
+    """V and β written out from docs/physics.md §1 (independent of isocorrect.physics.geometry)."""
     phi = math.radians(phi_deg)
     q = 1 - 2 * E * np.cos(alpha_rad - phi) + E * E
     v = (1 - E * np.cos(alpha_rad - phi)) / q
@@ -111,7 +111,7 @@ def test_table_of_a_corrected_file_keeps_its_meaning():
 def test_real_ctm387_passive_phase_with_the_table_removed(real_data):
     """CTM387: a passive 30 °/s sweep (C ≈ 0). With the table removed the corrected torque
     must be near (R − G_table)/V (RMS ≈ 8 N·m), not the doubled weight (≈ 20 N·m)."""
-    from isocorrect.effects.gravity import table_torque
+    from isocorrect.physics.effects.gravity import table_torque
 
     f = real_data / "contrex" / "CTM387.CTM"
     settings = ApplySettings(params=dict(E=0.05, phi_deg=90.0, arm_length_m=0.4),
@@ -309,7 +309,7 @@ def test_real_tim_file_name_prefix_not_in_summary_or_provenance(real_data, tmp_p
 
 @pytest.fixture()
 def folder(tmp_path) -> Path:
-    from isocorrect.simulation import simulate
+    from isocorrect.physics.simulation import simulate
 
     root = tmp_path / "clinic"
     root.mkdir()

@@ -19,11 +19,11 @@ import isocorrect.correct.blocks as B
 import isocorrect.correct.pipeline as P
 from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.uncertainty import Uncertainty
-from isocorrect.effects.base import Effect, Parameter
+from isocorrect.physics.effects.base import Effect, Parameter
 from isocorrect.io.session import session_from_frame
-from isocorrect.kinematics import Kinematics
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.kinematics import Kinematics
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 GEOM = dict(E=0.08, phi_deg=100.0, arm_length_m=0.4)
 MODELS = {
@@ -36,7 +36,7 @@ MODELS = {
 
 
 class _Smoothed(Effect):
-    """A plug-in effect (its code outside isocorrect.effects)."""
+    """A plug-in effect (its code outside isocorrect.physics.effects)."""
 
     name = "smoothed_test_term"
     summary = "test only"

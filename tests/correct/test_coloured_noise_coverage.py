@@ -18,8 +18,8 @@ import pytest
 from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.io.session import session_from_frame
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 N_SESSIONS = 90
 TRUTH = dict(E=0.06, phi_deg=100.0, arm_length_m=0.4)

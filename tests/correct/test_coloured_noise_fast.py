@@ -20,8 +20,8 @@ import pytest
 from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.io.session import session_from_frame
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 TRUTH = dict(E=0.05, phi_deg=95.0, arm_length_m=0.42)
 #: Four concentric repetitions of a physiological torque curve per session.

@@ -14,8 +14,8 @@ from hypothesis.extra import numpy as hnp
 from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.result import CorrectionResult
 from isocorrect.io.session import session_from_frame
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 
 def _by_value(rep_columns: dict) -> list[dict]:

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from isocorrect.effects.base import Parameter, implausible_values
-from isocorrect.model import Model
+from isocorrect.physics.effects.base import Parameter, implausible_values
+from isocorrect.physics.model import Model
 from tests._cli import run
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -12,8 +12,8 @@ from isocorrect.correct.uncertainty import Uncertainty, propagate, z_value
 from isocorrect.signal.noise import estimate_noise_sd
 from isocorrect.errors import ParameterError
 from isocorrect.io.session import Session, session_from_frame
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 
 def _static_session(alpha_deg, reading):

@@ -17,10 +17,10 @@ from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.montecarlo import MC_DRAWS, parameter_draws
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.signal.noise import estimate_noise_sd, noise_min_samples
-from isocorrect.geometry import Geometry
+from isocorrect.physics.geometry import Geometry
 from isocorrect.io.session import Session, session_from_frame
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 POOR = dict(E=0.02, phi_deg=60.0)  # a poorly known direction: the Monte Carlo path
 

@@ -26,8 +26,8 @@ from isocorrect.correct.pipeline import correct_session
 from isocorrect.correct.montecarlo import interval_from_draws, parameter_draws
 from isocorrect.correct.uncertainty import Uncertainty, nonlinearity_index, use_monte_carlo
 from isocorrect.io.session import session_from_frame
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 SD_E, SD_PHI = 0.02, 60.0
 N_SESSIONS = 600

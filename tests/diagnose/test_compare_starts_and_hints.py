@@ -12,7 +12,7 @@ from isocorrect import Model
 from isocorrect.cli.main import main
 from isocorrect.diagnose.compare import REACH_FACTOR, compare_model, recorded_parameters
 from isocorrect.diagnose.diagnose import diagnose_run
-from isocorrect.effects.registry import load_effect_file
+from isocorrect.physics.effects.registry import load_effect_file
 from isocorrect.diagnose.run import load_run
 
 ROOT = Path(__file__).resolve().parents[2]

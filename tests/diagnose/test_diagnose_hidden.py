@@ -15,7 +15,7 @@ import pytest
 
 from isocorrect import Model, SimulationSpec, simulate_session
 from isocorrect.diagnose.diagnose import diagnose_run
-from isocorrect.effects.registry import load_effects
+from isocorrect.physics.effects.registry import load_effects
 from isocorrect.diagnose.run import run_from_session
 from isocorrect.io.session import session_from_frame
 

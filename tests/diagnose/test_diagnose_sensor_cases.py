@@ -104,7 +104,7 @@ def test_equivalent_weighing_angles_share_one_scale():
     assert len(angles) == 2 and any(abs(a + 60.0) < 0.01 for a in angles)
 
     def scale(a_deg):
-        from isocorrect.geometry import Geometry
+        from isocorrect.physics.geometry import Geometry
 
         g = Geometry.at(np.array([math.radians(a_deg)]), E, math.radians(phi), arm)
         return g.V[0] * math.cos(g.beta_rad[0]) / math.cos(math.radians(a_deg))

@@ -101,7 +101,7 @@ def test_a_residual_at_the_floor_that_is_not_white_is_not_explained():
     """A plug-in-free run with a moving joint centre: near the floor in size, but structured."""
     from pathlib import Path
 
-    from isocorrect.effects.registry import load_effects
+    from isocorrect.physics.effects.registry import load_effects
 
     (mc,) = load_effects([Path(__file__).resolve().parents[2] / "docs" / "examples"
                           / "moving_centre.py"])

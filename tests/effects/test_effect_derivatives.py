@@ -11,9 +11,9 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from isocorrect import Kinematics, Model
-from isocorrect.effects.base import Effect, Parameter
+from isocorrect.physics.effects.base import Effect, Parameter
 from isocorrect.fit.leastsq import fit_model
-from isocorrect.geometry import Geometry, geometry_partials
+from isocorrect.physics.geometry import Geometry, geometry_partials
 
 N = 300
 HOOKS = {"limb": "limb_torque", "axial": "axial_force", "gain": "friction_gain",

@@ -10,15 +10,15 @@ import pytest
 
 from isocorrect import Model, SimulationSpec, simulate_session
 from isocorrect.correct import Uncertainty, correct_session
-from isocorrect.effects import CATALOGUE
-from isocorrect.effects.registry import load_effect_file
+from isocorrect.physics.effects import CATALOGUE
+from isocorrect.physics.effects.registry import load_effect_file
 from isocorrect.io.session import session_from_frame
 
 #: A pad of inertia J on the arm (the torque J·α̈ absorbed by the limb), with and without
 #: the flag; a constant pad weight declared as the limb's weight or not; a torque channel
 #: of gain 2 (its sensor hook makes ∂C/∂R = 1/(2V)).
 PLUGINS = '''
-from isocorrect.effects.base import Effect, Parameter
+from isocorrect.physics.effects.base import Effect, Parameter
 
 
 class PadInertia(Effect):

@@ -12,13 +12,13 @@ from isocorrect.correct import correct_session
 from isocorrect.diagnose.compare import compare_model
 from isocorrect.diagnose.diagnose import diagnose_run
 from isocorrect.diagnose.run import run_from_session
-from isocorrect.effects.registry import load_effect_file
+from isocorrect.physics.effects.registry import load_effect_file
 from isocorrect.io.session import session_from_frame
 
 #: A pad that slips by a fixed torque against the motion: no has_reading_term flag.
 SLIP = '''
 import numpy as np
-from isocorrect.effects.base import Effect, Parameter
+from isocorrect.physics.effects.base import Effect, Parameter
 
 
 class PadSlip(Effect):

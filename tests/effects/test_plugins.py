@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from isocorrect import Kinematics, Model
-from isocorrect.effects.registry import load_effect_file, load_effects
+from isocorrect.physics.effects.registry import load_effect_file, load_effects
 from isocorrect.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -48,7 +48,7 @@ def _write(tmp_path, text, name="eff.py"):
     return p
 
 
-HEADER = "from isocorrect.effects.base import Effect, Parameter\n"
+HEADER = "from isocorrect.physics.effects.base import Effect, Parameter\n"
 
 
 @pytest.mark.parametrize("body, words", [
@@ -105,3 +105,23 @@ def test_cli_effect_file_compare(tmp_path, capsys):
     assert c["reaches_noise_floor"]
     lo, hi = c["params"]["centre_slope_per_rad"]["ci95"]
     assert lo <= 0.05 <= hi
+
+
+def test_a_plugin_needs_only_the_names_isocorrect_exports(root):
+    """docs/plugins.md and its example import plug-in names from ``isocorrect`` alone, and
+    those names are the library's own classes and functions."""
+    import re
+
+    import isocorrect
+    from isocorrect.physics import geometry
+    from isocorrect.physics.effects import base, registry
+
+    text = (root / "docs" / "plugins.md").read_text(encoding="utf-8")
+    example = (root / "docs" / "examples" / "moving_centre.py").read_text(encoding="utf-8")
+    for src in (text, example):
+        assert not re.search(r"from isocorrect\.physics\.effects[.\w]* import", src)
+    for name in ("Effect", "Parameter", "Option", "Context"):
+        assert getattr(isocorrect, name) is getattr(base, name)
+    assert isocorrect.load_effect_file is registry.load_effect_file
+    for name in ("limb_angle", "velocity_ratio", "lever"):
+        assert getattr(isocorrect, name) is getattr(geometry, name)

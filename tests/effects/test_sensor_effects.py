@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from isocorrect import Kinematics, Model, SimulationSpec, simulate_session
 from isocorrect.correct import correct_session
-from isocorrect.effects.registry import CATALOGUE
+from isocorrect.physics.effects.registry import CATALOGUE
 from isocorrect.io.session import session_from_frame
 
 G = 9.80665

@@ -72,7 +72,7 @@ def test_a_non_regular_input_is_refused_without_blocking(tmp_path, command, node
 
 
 def test_a_fifo_in_a_batch_is_skipped_and_the_others_run(tmp_path):
-    from isocorrect.simulation import simulate
+    from isocorrect.physics.simulation import simulate
 
     src = tmp_path / "in"
     src.mkdir()

@@ -139,7 +139,7 @@ def test_contrex_peak_per_movement_matches_independent_reading(real_data, fname)
 
 def test_contrex_gravity_table_flattens_the_passive_phase(real_data):
     """CTM387: a passive (CPM) extension at 30 deg/s. Removing G_erg must flatten it."""
-    from isocorrect.effects.gravity import table_torque
+    from isocorrect.physics.effects.gravity import table_torque
 
     s = read_session(real_data / "contrex" / "CTM387.CTM")
     passive = (s.extra["move"] == 1) & (np.abs(np.degrees(s.alpha_dot_rad_s) - 30) < 3)

@@ -26,8 +26,8 @@ from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.errors import InputError
 from isocorrect.io.readers import read_session
 from isocorrect.io.session import angle_is_held
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 from tests._cli import run
 
 TRUTH = dict(E=0.07, phi_deg=95.0, arm_length_m=0.4)

@@ -54,7 +54,7 @@ def test_the_scrubber_knows_every_spelling(who):
 
 
 def _session(path: Path) -> Path:
-    from isocorrect.simulation import simulate
+    from isocorrect.physics.simulation import simulate
 
     simulate("offset", params=dict(E=0.05, phi_deg=90), reps=1, seed=2).to_csv(path, index=False)
     return path

@@ -4,7 +4,7 @@ Each simulated patient is tested on two visits. At each visit the true muscle pe
 the patient's level (changed by a known amount at the second visit); its repetitions vary
 around it with a known SD (the patient's within-session variation). The set-up differs at
 each visit: a true joint-axis offset (E, φ) of its own moves every reading by the exact
-offset factor V(α, E, φ) at the angle of peak (isocorrect.geometry: reading = V × muscle
+offset factor V(α, E, φ) at the angle of peak (isocorrect.physics.geometry: reading = V × muscle
 torque). The visit is corrected with a calibration drawn around its true offset with the SDs
 it states; the corrected bounds carry those SDs (first order) and the sensor noise. Each
 visit then goes through the library as a repetition table and a provenance, as `apply` writes
@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from isocorrect.geometry import velocity_ratio
+from isocorrect.physics.geometry import velocity_ratio
 from isocorrect.outcomes.peaks import file_peaks
 from isocorrect.outcomes.progress import (IMPROVED, NO_CHANGE, WITHIN, WORSE, Repeatability,
                                           call_change_sentences, progress)

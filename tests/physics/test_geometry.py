@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from isocorrect import geometry as g
+from isocorrect.physics import geometry as g
 from isocorrect.errors import ParameterError
 
 ALPHA = np.linspace(-math.pi, 3 * math.pi, 2001)

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from isocorrect import Kinematics, Model
-from isocorrect.effects import CATALOGUE
+from isocorrect.physics.effects import CATALOGUE
 
 OPTIONAL = [n for n in CATALOGUE if n != "offset"]
 COMBOS = [("offset", *c) for r in range(len(OPTIONAL) + 1)

@@ -11,10 +11,10 @@ import pytest
 
 from isocorrect.correct.pipeline import correct_session
 from isocorrect.io.session import session_from_frame
-from isocorrect.model import Model
+from isocorrect.physics.model import Model
 from isocorrect.segment import segment
 from isocorrect.segment.checks import largest_torque_check
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 
 def _session(seed: int, speed: float):

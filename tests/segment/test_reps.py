@@ -10,8 +10,8 @@ from isocorrect.segment import segment
 from isocorrect.signal.smooth import peak_smooth
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.io.session import session_from_frame
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 from isocorrect.units import DEG
 
 M = Model("offset", E=0.08, phi_deg=95, arm_length_m=0.4)

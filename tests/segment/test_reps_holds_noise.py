@@ -12,8 +12,8 @@ from isocorrect.correct.outcomes import peak_at, peak_values, ratios
 from isocorrect.segment import segment
 from isocorrect.correct.uncertainty import Uncertainty
 from isocorrect.io.session import session_from_frame
-from isocorrect.model import Model
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.model import Model
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 from isocorrect.units import DEG
 
 M = Model("offset", E=0.05, phi_deg=90, arm_length_m=0.4)

@@ -11,10 +11,10 @@ from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 from hypothesis.extra import numpy as hnp  # noqa: E402
 
-from isocorrect.model import Model  # noqa: E402
+from isocorrect.physics.model import Model  # noqa: E402
 from isocorrect.segment import contraction_timing, segment  # noqa: E402
 from isocorrect.segment.result import STILL_DPS, SWEEP_MIN_TOP_DPS  # noqa: E402
-from isocorrect.simulation import SimulationSpec, simulate_session  # noqa: E402
+from isocorrect.physics.simulation import SimulationSpec, simulate_session  # noqa: E402
 from isocorrect.units import DEG  # noqa: E402
 
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from isocorrect.model import Model
+from isocorrect.physics.model import Model
 from isocorrect.signal.noise import estimate_noise
 from isocorrect.signal.rest import rest_mask, rest_noise, session_noise
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 
 def _session(seed, noise=1.0, lowpass_hz=None, speed=300.0, lead_s=3.0, rest_s=3.0):

@@ -11,7 +11,7 @@ import pytest
 import isocorrect as ic
 from isocorrect import Kinematics, Model
 from isocorrect.io.write import read_provenance
-from isocorrect.simulation import SimulationSpec, simulate_session
+from isocorrect.physics.simulation import SimulationSpec, simulate_session
 
 COLUMNS = ["time_s", "angle_deg", "velocity_deg_s", "torque_nm", "reference_torque_nm",
            "limb_angle_deg"]

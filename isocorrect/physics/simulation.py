@@ -21,8 +21,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from isocorrect.errors import ParameterError
-from isocorrect.kinematics import Kinematics
-from isocorrect.model import Model
+from isocorrect.physics.kinematics import Kinematics
+from isocorrect.physics.model import Model
 from isocorrect.units import DEG
 
 PROTOCOLS = ("isometric", "isokinetic", "passive")

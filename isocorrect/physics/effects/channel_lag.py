@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from isocorrect.effects.base import Effect, Parameter
+from isocorrect.physics.effects.base import Effect, Parameter
 from isocorrect.errors import ParameterError
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.kinematics import Kinematics
 
 
 class ChannelLag(Effect):

@@ -15,14 +15,14 @@ The catalogue and plug-in loading live in :mod:`.registry`.
 
 from __future__ import annotations
 
-from isocorrect.effects.base import Context, Effect, Option, Parameter
-from isocorrect.effects.friction import Friction
-from isocorrect.effects.gravity import Gravity
-from isocorrect.effects.inertia import Inertia
-from isocorrect.effects.offset import Offset
-from isocorrect.effects.registry import (CATALOGUE, catalogue, get, load_effect_file,
+from isocorrect.physics.effects.base import Context, Effect, Option, Parameter
+from isocorrect.physics.effects.friction import Friction
+from isocorrect.physics.effects.gravity import Gravity
+from isocorrect.physics.effects.inertia import Inertia
+from isocorrect.physics.effects.offset import Offset
+from isocorrect.physics.effects.registry import (CATALOGUE, catalogue, get, load_effect_file,
                                          load_effects)
-from isocorrect.effects.strap import Strap
+from isocorrect.physics.effects.strap import Strap
 
 __all__ = ["CATALOGUE", "catalogue", "get", "load_effect_file", "load_effects", "Context",
            "Effect", "Option", "Parameter", "Offset", "Gravity", "Inertia", "Strap", "Friction"]

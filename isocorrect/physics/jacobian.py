@@ -1,8 +1,8 @@
-"""The derivatives of a :class:`~isocorrect.model.Model`'s reading with respect to its
+"""The derivatives of a :class:`~isocorrect.physics.model.Model`'s reading with respect to its
 parameters, by the chain rule through the forward map (docs/speed.md, "diagnose").
 
 Each effect gives the derivative of its own hooks, the geometry its exact partials and the torque
-channel its slope; :meth:`Model.jacobian <isocorrect.model.Model.jacobian>` puts them together
+channel its slope; :meth:`Model.jacobian <isocorrect.physics.model.Model.jacobian>` puts them together
 with the functions here.
 """
 
@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from isocorrect.effects.base import FD_STEP, Context, as_array
+from isocorrect.physics.effects.base import FD_STEP, Context, as_array
 from isocorrect.errors import ParameterError
-from isocorrect.geometry import GEOMETRY_PARAMS
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.geometry import GEOMETRY_PARAMS
+from isocorrect.physics.kinematics import Kinematics
 
 
 def chain_state(model, ctx: Context) -> dict[str, Any]:

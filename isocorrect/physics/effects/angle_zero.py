@@ -23,8 +23,8 @@ angle_zero_deg : δ, deg (plausible −10…10).
 
 from __future__ import annotations
 
-from isocorrect.effects.base import Effect, Parameter
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.effects.base import Effect, Parameter
+from isocorrect.physics.kinematics import Kinematics
 from isocorrect.units import DEG
 
 

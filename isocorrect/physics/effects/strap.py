@@ -25,9 +25,9 @@ import math
 
 import numpy as np
 
-from isocorrect.effects.base import GEOMETRY_NAMES, Context, Effect, Parameter
-from isocorrect.geometry import Geometry, lever
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.effects.base import GEOMETRY_NAMES, Context, Effect, Parameter
+from isocorrect.physics.geometry import Geometry, lever
+from isocorrect.physics.kinematics import Kinematics
 from isocorrect.units import DEG
 
 

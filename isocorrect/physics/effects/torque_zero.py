@@ -18,7 +18,7 @@ torque_zero_nm : b, N·m (plausible −5…5).
 
 from __future__ import annotations
 
-from isocorrect.effects.base import Context, Effect, Parameter
+from isocorrect.physics.effects.base import Context, Effect, Parameter
 
 
 class TorqueZero(Effect):

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from isocorrect.effects.base import GEOMETRY_NAMES, Context, Effect, Parameter
+from isocorrect.physics.effects.base import GEOMETRY_NAMES, Context, Effect, Parameter
 
 
 class Friction(Effect):

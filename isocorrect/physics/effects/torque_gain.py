@@ -22,7 +22,7 @@ torque_gain_error : ε, dimensionless (plausible −0.1…0.1; 0.03 is a 3 % ove
 
 from __future__ import annotations
 
-from isocorrect.effects.base import Context, Effect, Parameter
+from isocorrect.physics.effects.base import Context, Effect, Parameter
 
 
 class TorqueGain(Effect):

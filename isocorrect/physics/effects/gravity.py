@@ -47,10 +47,10 @@ import math
 
 import numpy as np
 
-from isocorrect.effects.base import GEOMETRY_NAMES, Context, Effect, Option, Parameter
+from isocorrect.physics.effects.base import GEOMETRY_NAMES, Context, Effect, Option, Parameter
 from isocorrect.errors import ParameterError
-from isocorrect.geometry import Geometry
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.geometry import Geometry
+from isocorrect.physics.kinematics import Kinematics
 from isocorrect.messages import note
 from isocorrect.units import DEG, G
 

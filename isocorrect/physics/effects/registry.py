@@ -2,7 +2,7 @@
 
 Every command finds effects here: by name in the catalogue, or as classes a
 user's Python file defines (the plug-in API, docs/plugins.md). A plug-in is a
-subclass of :class:`~isocorrect.effects.base.Effect` with a new name, its own
+subclass of :class:`~isocorrect.physics.effects.base.Effect` with a new name, its own
 parameters and the hooks it overrides; :func:`load_effect_file` runs the file,
 collects the classes and checks them on a short test motion, so mistakes show
 up as one line naming the file.
@@ -19,19 +19,19 @@ from typing import Iterable
 
 import numpy as np
 
-from isocorrect.effects.base import HOOKS, Context, Effect, Option, Parameter, as_array
-from isocorrect.effects.angle_zero import AngleZero
-from isocorrect.effects.channel_lag import ChannelLag
-from isocorrect.effects.friction import Friction
-from isocorrect.effects.gravity import Gravity
-from isocorrect.effects.inertia import Inertia
-from isocorrect.effects.offset import Offset
-from isocorrect.effects.strap import Strap
-from isocorrect.effects.torque_gain import TorqueGain
-from isocorrect.effects.torque_zero import TorqueZero
+from isocorrect.physics.effects.base import HOOKS, Context, Effect, Option, Parameter, as_array
+from isocorrect.physics.effects.angle_zero import AngleZero
+from isocorrect.physics.effects.channel_lag import ChannelLag
+from isocorrect.physics.effects.friction import Friction
+from isocorrect.physics.effects.gravity import Gravity
+from isocorrect.physics.effects.inertia import Inertia
+from isocorrect.physics.effects.offset import Offset
+from isocorrect.physics.effects.strap import Strap
+from isocorrect.physics.effects.torque_gain import TorqueGain
+from isocorrect.physics.effects.torque_zero import TorqueZero
 from isocorrect.errors import InputError, ParameterError
-from isocorrect.geometry import Geometry
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.geometry import Geometry
+from isocorrect.physics.kinematics import Kinematics
 
 #: Built-in effects by name, in the order a model applies them (the sensor's gain
 #: before its zero offset: R = (1 + ε)·R₀ + b).
@@ -128,7 +128,7 @@ def load_effect_file(path: str | Path) -> list[type[Effect]]:
              if isinstance(obj, type) and issubclass(obj, Effect) and obj is not Effect
              and obj.__module__ == modname]
     if not found:
-        raise InputError("defines no subclass of isocorrect.effects.base.Effect", path=path)
+        raise InputError("defines no subclass of isocorrect.physics.effects.base.Effect", path=path)
     for cls in found:
         check_effect_class(cls, path)
     return found

@@ -26,13 +26,13 @@ from typing import Any
 
 import numpy as np
 
-from isocorrect import effects as _fx
-from isocorrect.effects.base import (Context, Effect, Option, Parameter, as_array,
+from isocorrect.physics import effects as _fx
+from isocorrect.physics.effects.base import (Context, Effect, Option, Parameter, as_array,
                                      implausible_values)
 from isocorrect.errors import ParameterError
-from isocorrect import jacobian as _jac
-from isocorrect.geometry import GEOMETRY_PARAMS, Geometry
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics import jacobian as _jac
+from isocorrect.physics.geometry import GEOMETRY_PARAMS, Geometry
+from isocorrect.physics.kinematics import Kinematics
 from isocorrect.units import DEG
 
 
@@ -174,7 +174,7 @@ class Model:
 
         Returns
         -------
-        list of :class:`~isocorrect.effects.base.Implausible`
+        list of :class:`~isocorrect.physics.effects.base.Implausible`
             Empty when every checked value is plausible.
 
         Examples
@@ -429,7 +429,7 @@ class Model:
         The chain rule through the forward map: each effect gives the derivative
         of its own hooks (:meth:`Effect.derivatives`, exact for the built-ins,
         finite differences by default), the geometry its exact partials
-        (:func:`isocorrect.geometry.geometry_partials`) and the torque channel its
+        (:func:`isocorrect.physics.geometry.geometry_partials`) and the torque channel its
         slope. Parameters of angle-channel effects (encoder zero, channel lag),
         which move every term, take central differences of the whole model.
 

@@ -18,7 +18,7 @@ kg·m² (plausible 0.02–1.5; a shank and foot is about 0.2–0.4).
 
 from __future__ import annotations
 
-from isocorrect.effects.base import GEOMETRY_NAMES, Context, Effect, Parameter
+from isocorrect.physics.effects.base import GEOMETRY_NAMES, Context, Effect, Parameter
 
 
 class Inertia(Effect):

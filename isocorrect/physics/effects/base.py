@@ -25,8 +25,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from isocorrect.errors import ParameterError
-from isocorrect.geometry import Geometry, GeometryPartials
-from isocorrect.kinematics import Kinematics
+from isocorrect.physics.geometry import Geometry, GeometryPartials
+from isocorrect.physics.kinematics import Kinematics
 from isocorrect.units import DEG
 
 #: The offset's parameters (public names), on which every geometric quantity depends.
@@ -396,7 +396,7 @@ class Effect:
     def derivatives(self, ctx: Context, name: str) -> dict[str, np.ndarray | float]:
         """∂/∂name of the pad-mechanics hooks this effect uses, at ``ctx``.
 
-        Fits use them for an exact Jacobian (:meth:`isocorrect.model.Model.jacobian`).
+        Fits use them for an exact Jacobian (:meth:`isocorrect.physics.model.Model.jacobian`).
         The default takes central finite differences of the hooks (so plug-ins
         work unchanged); built-in effects override it with exact derivatives.
 

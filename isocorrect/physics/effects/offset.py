@@ -10,7 +10,7 @@ velocity ratio (paper Eqs. 17–18, isometric and isokinetic alike)::
 V is largest, 1 / (1 − E), at α = φ and smallest, 1 / (1 + E), at α = φ + π.
 For E = 10 % that is an 11 % over-reading (4 cm off on a 40 cm arm).
 
-The offset defines the model's geometry (see :mod:`isocorrect.geometry`); it
+The offset defines the model's geometry (see :mod:`isocorrect.physics.geometry`); it
 adds no term of its own. Without it in a model, E = 0.
 
 Parameters
@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from isocorrect.effects.base import Effect, Parameter
+from isocorrect.physics.effects.base import Effect, Parameter
 from isocorrect.errors import ParameterError
 
 
