@@ -14,21 +14,18 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from isocorrect.physics.effects.base import is_pointwise
 from isocorrect.physics.kinematics import Kinematics
 
 #: Rows of one block of the model's inverse.
 BLOCK_ROWS = 1 << 16
 
-#: Built-in effects whose hooks look at other samples than their own (a time shift).
-_NOT_POINTWISE = frozenset({"channel_lag"})
-
-
 def pointwise(model) -> bool:
     """Whether ``model``'s inverse at each sample depends on that sample alone.
 
-    True when every effect is a built-in one (its code in :mod:`isocorrect.physics.effects`)
-    other than the channel lag, and none adds a reading term (those are removed by an
-    iteration whose stopping rule looks at every sample).
+    True when every effect is pointwise (:func:`isocorrect.physics.effects.base.is_pointwise`:
+    as it declares, a built-in one unless it says otherwise) and none adds a reading term
+    (those are removed by an iteration whose stopping rule looks at every sample).
 
     Parameters
     ----------
@@ -38,12 +35,7 @@ def pointwise(model) -> bool:
     -------
     bool
     """
-    for e in model.effects:
-        if not type(e).__module__.startswith("isocorrect.physics.effects."):
-            return False
-        if e.name in _NOT_POINTWISE or e.has_reading_term:
-            return False
-    return True
+    return all(is_pointwise(e) and not e.has_reading_term for e in model.effects)
 
 
 def kinematics_block(kin: Kinematics, lo: int, hi: int) -> Kinematics:

@@ -115,3 +115,27 @@ def test_a_correction_by_tiny_blocks_is_the_correction_in_one(spec, monkeypatch)
         a, b = np.asarray(tiny.rep_columns[k]), np.asarray(one.rep_columns[k])
         assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), k
     assert tiny.summary == one.summary
+
+
+def test_pointwise_is_a_trait_of_each_effect():
+    """Whether the correction may run block by block comes from each effect's own trait: the
+    channel lag declares itself not pointwise, a plug-in is not unless it says so, and no
+    package outside the physics names an effect for it."""
+    import inspect
+
+    from isocorrect.correct import blocks
+    from isocorrect.physics.effects import CATALOGUE
+    from isocorrect.physics.effects.base import Effect, is_pointwise
+
+    for name, cls in CATALOGUE.items():
+        assert is_pointwise(cls()) is (name != "channel_lag"), name
+
+    class Mine(Effect):
+        name = "mine_for_the_test"
+
+    class MineDeclared(Effect):
+        name = "mine_declared"
+        pointwise = True
+
+    assert not is_pointwise(Mine()) and is_pointwise(MineDeclared())
+    assert "channel_lag" not in inspect.getsource(blocks)

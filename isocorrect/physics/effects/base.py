@@ -306,6 +306,10 @@ class Effect:
         The run that identifies the effect (said when it ties with another).
     has_reading_term : bool
         Derived: whether the class overrides :meth:`reading_term`.
+    pointwise : bool or None
+        Whether the effect's hooks at a sample look at that sample alone (the correction
+        may then run block by block). ``None`` (not declared): true for a built-in effect,
+        false for a plug-in (:func:`is_pointwise`); a time shift declares ``False``.
     inverse_gain_varies : bool
         Whether ∂C_m/∂R differs from 1/V (the correction must differentiate
         the inverse); derived True for reading and sensor hooks.
@@ -336,6 +340,7 @@ class Effect:
     needs_acceleration: ClassVar[bool] = False
     identified_by: ClassVar[str] = ""
     has_reading_term: ClassVar[bool] = False
+    pointwise: ClassVar[bool | None] = None
     inverse_gain_varies: ClassVar[bool] = False
     limb_angle_parameters: ClassVar[tuple[str, ...]] = ()
     limb_weight: ClassVar[bool] = False
@@ -528,6 +533,21 @@ def as_array(x, n: int) -> np.ndarray:
     return np.broadcast_to(np.asarray(x, dtype=float), (n,))
 
 
+
+
+
+def is_pointwise(effect: Effect) -> bool:
+    """Whether an effect's hooks at each sample depend on that sample alone: as it declares
+    (:attr:`Effect.pointwise`), else true for a built-in effect (its code in
+    :mod:`isocorrect.physics.effects`) and false for a plug-in, which the library cannot
+    vouch for."""
+    declared = type(effect).pointwise
+    if declared is not None:
+        return bool(declared)
+    return type(effect).__module__.startswith("isocorrect.physics.effects.")
+
+
 __all__ = ["Parameter", "Implausible", "implausible_values", "Option", "Context", "Effect",
+           "is_pointwise",
            "Geometry", "Kinematics", "as_array", "HOOKS", "SIGNATURE_FAMILIES",
            "GEOMETRY_NAMES", "FD_STEP"]

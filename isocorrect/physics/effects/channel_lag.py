@@ -33,6 +33,7 @@ from isocorrect.physics.kinematics import Kinematics
 
 
 class ChannelLag(Effect):
+    pointwise = False  # the torque at a sample is the reading of another (a time shift)
     name = "channel_lag"
     summary = "time lag τ of the torque channel behind the angle channel"
     parameters = (
