@@ -117,3 +117,11 @@ def test_the_link_checker_finds_broken_links(tmp_path):
     assert broken(probe, tmp_path) == [
         "physics.md#no-such-heading (no heading with anchor #no-such-heading)",
         "missing-page.md (no such file)", "../../outside.md (outside the repository)"]
+
+
+def test_development_page_names_every_package(root):
+    """docs/development.md's layout table names every package of the library."""
+    text = (root / "docs" / "development.md").read_text(encoding="utf-8")
+    packages = sorted(p.parent.relative_to(root).as_posix() for p in (root / "isocorrect").glob("*/__init__.py"))
+    missing = [p for p in packages if f"`{p}/`" not in text and not p.endswith("photo_page")]
+    assert missing == []

@@ -239,7 +239,7 @@ def test_the_layers_import_one_way():
             for dep in graph[m] | lazy[m] | _TYPE_ONLY.get(m, set()):
                 assert not dep.startswith(("isocorrect.correct", "isocorrect.diagnose",
                                            "isocorrect.calibrate", "isocorrect.batch",
-                                           "isocorrect.outcomes", "isocorrect.report")), (m, dep)
+                                           "isocorrect.study", "isocorrect.report")), (m, dep)
 
 
 def test_the_correction_does_not_depend_on_diagnosis():

@@ -164,7 +164,7 @@ def thresholds(deficit_pct: float, hq_conv: float, hq_func: float):
         A deficit threshold outside (0, 100) or an H:Q threshold that is not positive.
     """
     from isocorrect.errors import UsageError
-    from isocorrect.outcomes.ratios import Thresholds
+    from isocorrect.study.ratios import Thresholds
 
     if not 0 < deficit_pct < 100:
         raise UsageError(f"--deficit-threshold-pct {deficit_pct:g}: give a value in (0, 100)")

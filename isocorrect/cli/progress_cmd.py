@@ -144,7 +144,7 @@ def progress(
     from isocorrect.cli import checks
     from isocorrect.errors import UsageError
     from isocorrect.io.identity import parse_date
-    from isocorrect.outcomes import progress as P
+    from isocorrect.study import progress as P
 
     checks.out_file(out, (".parquet", ".csv", ".pq"))
     checks.choice("--involved", involved, ("left", "right"))
@@ -178,7 +178,7 @@ def progress(
 
 
 def _write(result, files, out, report) -> None:
-    from isocorrect.outcomes.progress import write_progress_table
+    from isocorrect.study.progress import write_progress_table
     from isocorrect.report.progress_page import write_progress_page
 
     inputs = {f.peaks.source: f.sha256 for f in files}

@@ -45,7 +45,7 @@ def summarize(
 ) -> None:
     from isocorrect.cli import checks
     from isocorrect.errors import InputError, UsageError
-    from isocorrect.outcomes.study import summarize_folder
+    from isocorrect.study.table import summarize_folder
 
     if not folder.is_dir():
         raise InputError("not a folder of corrected outputs", path=folder)

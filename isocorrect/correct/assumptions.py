@@ -183,7 +183,7 @@ def ratio_alternatives(rows: list[dict[str, Any]], files: list, alternatives: di
     Parameters
     ----------
     rows : list of dict
-        The subject's ratio rows (:func:`isocorrect.outcomes.ratios.subject_ratios`), each
+        The subject's ratio rows (:func:`isocorrect.study.ratios.subject_ratios`), each
         with ``numerator``, ``denominator`` (file names), ``corrected``, ``call_corrected``.
     files : list of FilePeaks
         The subject's files, as the rows were computed from.

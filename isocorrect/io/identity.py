@@ -12,7 +12,7 @@ a dict with the keys :data:`IDENTITY_KEYS`, ``None`` where the file does not say
 - ``key``: a session key given by the user (``apply --session``) for files without a date.
 
 Nothing personal goes here (no subject name): a test's date and time identify a session,
-not a person. The ratios pair peaks by it (:mod:`isocorrect.outcomes.ratios`).
+not a person. The ratios pair peaks by it (:mod:`isocorrect.study.ratios`).
 """
 
 from __future__ import annotations

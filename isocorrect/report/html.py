@@ -290,7 +290,7 @@ def page(*, title: str, subtitle: str, facts: Mapping[str, Any], changes: Sequen
     changes : list of str
         Clinical calls the correction changes (a callout at the top).
     ratios : list of dict
-        Rows of :mod:`isocorrect.outcomes.ratios`.
+        Rows of :mod:`isocorrect.study.ratios`.
     figures : list of dict
         From :func:`isocorrect.report.figures.session_figures`.
     reps : pandas.DataFrame

@@ -17,9 +17,9 @@ from typing import Any, Callable, Mapping, Sequence
 
 from isocorrect import __version__
 from isocorrect.io.write import atomic_write
-from isocorrect.outcomes.peaks import z_of
-from isocorrect.outcomes.progress import IMPROVED, WORSE, Progress, call_change_sentences
-from isocorrect.outcomes.visits import Setup, VisitValue
+from isocorrect.study.peaks import z_of
+from isocorrect.study.progress import IMPROVED, WORSE, Progress, call_change_sentences
+from isocorrect.study.visits import Setup, VisitValue
 from isocorrect.report import figures as F
 from isocorrect.report import html as H
 

@@ -2,7 +2,7 @@
 
 :func:`write_reports` is what ``isocorrect report`` runs: each input is corrected
 through :func:`isocorrect.correct.correct_file`, the inputs of one subject are
-compared (:mod:`isocorrect.outcomes.ratios`), and each page shows the ratios its
+compared (:mod:`isocorrect.study.ratios`), and each page shows the ratios its
 file enters. See docs/report.md.
 """
 
@@ -24,8 +24,8 @@ from isocorrect.io.frames import direction_words
 from isocorrect.io.privacy import SHORTENED, Scrubber, personal_prefix, public_file_name
 from isocorrect.io.readers import read_session
 from isocorrect.io.write import atomic_write
-from isocorrect.outcomes.peaks import FilePeaks, file_peaks, session_facts, subject_tag
-from isocorrect.outcomes.ratios import UNDATED_NOTE, Thresholds, call_changes, subject_ratios
+from isocorrect.study.peaks import FilePeaks, file_peaks, session_facts, subject_tag
+from isocorrect.study.ratios import UNDATED_NOTE, Thresholds, call_changes, subject_ratios
 from isocorrect.report import figures as F
 from isocorrect.report import html as H
 

@@ -7,8 +7,8 @@ import pytest
 
 from isocorrect.correct.assumptions import Alternative, assumption_calls, ratio_alternatives
 from isocorrect.correct.settings import ApplySettings
-from isocorrect.outcomes.peaks import FilePeaks, Peak
-from isocorrect.outcomes.ratios import Thresholds, subject_ratios
+from isocorrect.study.peaks import FilePeaks, Peak
+from isocorrect.study.ratios import Thresholds, subject_ratios
 
 
 def _file(source, side, ext, flex):

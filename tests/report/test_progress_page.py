@@ -65,7 +65,7 @@ def browser(progress_page):
     need_browser()
     import playwright.sync_api as sync_api
 
-    from isocorrect.outcomes.progress import progress, read_visits
+    from isocorrect.study.progress import progress, read_visits
     from isocorrect.report.progress_page import write_progress_page
 
     path = write_progress_page(progress(read_visits(progress_page / "out", one_subject=True)),

@@ -47,7 +47,7 @@ def corrected(tmp_path_factory):
 
 
 def test_docs_schema_matches_the_library():
-    from isocorrect.outcomes.study import OUTCOME_SCHEMA, RATIO_SCHEMA
+    from isocorrect.study.table import OUTCOME_SCHEMA, RATIO_SCHEMA
 
     assert doc_schema("outcomes") == OUTCOME_SCHEMA
     assert doc_schema("ratios") == RATIO_SCHEMA
@@ -187,7 +187,7 @@ def test_cybex_names_never_reach_the_table(real_data, tmp_path, capsys):
 @given(who=st.sampled_from(["Doe", "A B", "van der Berg"]), side=st.sampled_from(["Left", "Right"]),
        speed=st.integers(30, 300), reps=st.integers(1, 20))
 def test_side_from_export_names(who, side, speed, reps):
-    from isocorrect.outcomes.peaks import facts_from_name
+    from isocorrect.study.peaks import facts_from_name
 
     name = f"{who} 10_59_09 AM {speed} {reps} {side} 1.csv"
     assert facts_from_name(name)["side"] == side.lower()

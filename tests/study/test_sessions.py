@@ -303,7 +303,7 @@ def test_undated_files_pair_only_within_one_command_and_say_so(real_data, tmp_pa
 def test_a_report_pairs_one_session_and_one_day_and_says_when_undated(real_data, tmp_path):
     from isocorrect.correct import ApplySettings
     from isocorrect.report.session import correct_one, write_reports
-    from isocorrect.outcomes.ratios import subject_ratios
+    from isocorrect.study.ratios import subject_ratios
 
     st = ApplySettings(params={"E": 0.05, "phi_deg": 90.0, "arm_length_m": 0.4},
                        sd={"E": 0.01, "phi_deg": 8.0})
@@ -357,8 +357,8 @@ def test_report_session_key_names_the_day_of_undated_files(real_data, tmp_path, 
 
 
 def test_an_undated_files_own_hq_carries_no_pairing_note_but_two_files_do():
-    from isocorrect.outcomes.peaks import FilePeaks, Peak
-    from isocorrect.outcomes.ratios import subject_ratios
+    from isocorrect.study.peaks import FilePeaks, Peak
+    from isocorrect.study.ratios import subject_ratios
 
     def fp(name, side, peaks, **ses):
         return FilePeaks(source=name, side=side, joint="knee", subject="s", calibration_id="c",

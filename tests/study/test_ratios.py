@@ -12,8 +12,8 @@ from hypothesis import given, settings, strategies as st
 
 from isocorrect.correct import ApplySettings, correct_file
 from isocorrect.io.readers import read_session
-from isocorrect.outcomes.peaks import FilePeaks, Peak, file_peaks, session_facts
-from isocorrect.outcomes.ratios import (Thresholds, call_changes, hq_ratios, ratio_with_bounds,
+from isocorrect.study.peaks import FilePeaks, Peak, file_peaks, session_facts
+from isocorrect.study.ratios import (Thresholds, call_changes, hq_ratios, ratio_with_bounds,
                                         side_to_side, subject_ratios, symmetry)
 
 ROOT = Path(__file__).resolve().parents[2]

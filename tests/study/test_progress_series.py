@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from isocorrect.errors import UsageError
-from isocorrect.outcomes.progress import (NOT_JUDGED, Repeatability, measurement_sd,
+from isocorrect.study.progress import (NOT_JUDGED, Repeatability, measurement_sd,
                                           progress, progress_frame)
-from isocorrect.outcomes.visits import VisitValue
+from isocorrect.study.visits import VisitValue
 from test_progress_calls import visit
 
 DAYS = ["2024-01-15", "2024-04-15", "2024-07-15", "2025-01-15"]

@@ -88,7 +88,7 @@ def test_terminal_table_names_the_visits_and_no_personal_data(corrected, capsys)
 @pytest.mark.parametrize("ext", [".csv", ".parquet"])
 def test_the_tidy_table_has_the_documented_schema(corrected, tmp_path, capsys, ext):
     schema = doc_schema()
-    from isocorrect.outcomes.progress import PROGRESS_SCHEMA
+    from isocorrect.study.progress import PROGRESS_SCHEMA
 
     assert schema == PROGRESS_SCHEMA
     path = tmp_path / f"progress{ext}"

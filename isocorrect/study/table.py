@@ -25,10 +25,10 @@ from isocorrect.io.atomic import all_or_none
 from isocorrect.io.identity import IDENTITY_KEYS, SESSION, identity, session_identity
 from isocorrect.io.readers import read_session
 from isocorrect.io.write import PROVENANCE_PREFIX, atomic_write, file_sha256
-from isocorrect.outcomes.peaks import (KNEE_MUSCLES, FilePeaks, facts_from_name, file_peaks,
+from isocorrect.study.peaks import (KNEE_MUSCLES, FilePeaks, facts_from_name, file_peaks,
                                        session_facts, speed_label, subject_tag)
 from isocorrect.messages import note
-from isocorrect.outcomes.ratios import UNDATED_NOTE, Thresholds, subject_ratios
+from isocorrect.study.ratios import UNDATED_NOTE, Thresholds, subject_ratios
 
 #: Written when a text value is unknown (never an empty cell: not one of pandas' or R's NA words).
 MISSING = "unknown"
@@ -347,10 +347,10 @@ def summarize_folder(folder: Path, out: Path, *, inputs: Path | None = None,
     sides : dict, optional
         Input public name (or its stem) → ``left``/``right``.
     salt : str
-        Mixed into the subject tags (:func:`~isocorrect.outcomes.peaks.subject_tag`).
+        Mixed into the subject tags (:func:`~isocorrect.study.peaks.subject_tag`).
     thresholds : Thresholds
     involved : str, optional
-        See :func:`isocorrect.outcomes.ratios.symmetry`.
+        See :func:`isocorrect.study.ratios.symmetry`.
     notes : list, optional
         Gets the notes of the run (also in the tables' provenance, ``notes``): each
         output left out as the same input as another (``outcomes.duplicate_input``),

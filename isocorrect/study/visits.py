@@ -24,10 +24,10 @@ import numpy as np
 
 from isocorrect.errors import InputError
 from isocorrect.messages import note
-from isocorrect.outcomes.peaks import (KNEE_MUSCLES, FilePeaks, comparable_movements, calibration_id,
+from isocorrect.study.peaks import (KNEE_MUSCLES, FilePeaks, comparable_movements, calibration_id,
                                        file_peaks, speed_label, subject_tag, z_of)
-from isocorrect.outcomes.ratios import hq_ratios, side_to_side
-from isocorrect.outcomes.study import (REPS_SUFFIX, index_inputs, once_per_input, read_output)
+from isocorrect.study.ratios import hq_ratios, side_to_side
+from isocorrect.study.table import (REPS_SUFFIX, index_inputs, once_per_input, read_output)
 
 #: Measures, their unit and the repetition-table columns (value, raw, lo, hi) they come from.
 MEASURES = {"peak_torque": ("N·m", ("peak_torque_nm", "peak_torque_raw_nm",
@@ -44,7 +44,7 @@ class Setup:
     Attributes
     ----------
     calibration_id : str
-        :func:`~isocorrect.outcomes.peaks.calibration_id`.
+        :func:`~isocorrect.study.peaks.calibration_id`.
     E, phi_deg, E_sd, phi_sd_deg, arm_length_m : float
         The offset the file was corrected with (NaN where unknown, e.g. read from a study
         table).
@@ -323,7 +323,7 @@ def _cv(v: VisitValue | None, raw: bool = False) -> float:
 
 def ratio_value(row: Mapping[str, Any], num: VisitValue, den: VisitValue, level: float,
                 **where: Any) -> VisitValue:
-    """A ratio row of :mod:`isocorrect.outcomes.ratios` as a :class:`VisitValue`.
+    """A ratio row of :mod:`isocorrect.study.ratios` as a :class:`VisitValue`.
 
     Its within-session SD is first order from the two peaks' relative ones,
     ``sd_r = r √(cv_num² + cv_den²)`` (raw and corrected alike).

@@ -27,10 +27,10 @@ import pandas as pd
 import pytest
 
 from isocorrect.physics.geometry import velocity_ratio
-from isocorrect.outcomes.peaks import file_peaks
-from isocorrect.outcomes.progress import (IMPROVED, NO_CHANGE, WITHIN, WORSE, Repeatability,
+from isocorrect.study.peaks import file_peaks
+from isocorrect.study.progress import (IMPROVED, NO_CHANGE, WITHIN, WORSE, Repeatability,
                                           call_change_sentences, progress)
-from isocorrect.outcomes.visits import VisitFile, setup_of
+from isocorrect.study.visits import VisitFile, setup_of
 
 N_PATIENTS = 300
 ALPHA = math.radians(-35.0)  # arm angle at the peak (model frame)

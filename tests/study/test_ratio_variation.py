@@ -11,8 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from isocorrect.outcomes.peaks import FilePeaks, Peak
-from isocorrect.outcomes.ratios import Thresholds, hq_ratios, symmetry
+from isocorrect.study.peaks import FilePeaks, Peak
+from isocorrect.study.ratios import Thresholds, hq_ratios, symmetry
 
 
 def _file(side, ext, flex, cv_e, cv_f, date="2026-01-05"):

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Any, Iterable
 
 from isocorrect.messages import note
-from isocorrect.outcomes.peaks import FilePeaks, Peak, z_of
+from isocorrect.study.peaks import FilePeaks, Peak, z_of
 
 #: Measures, in the order tables list them.
 MEASURES = ("hq_conventional", "hq_functional", "lsi", "deficit")

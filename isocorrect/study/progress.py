@@ -2,7 +2,7 @@
 real difference.
 
 For each series (subject × side × joint × measure × muscle × contraction × speed) of
-:func:`~isocorrect.outcomes.visits.visit_values`, every later visit is compared with the
+:func:`~isocorrect.study.visits.visit_values`, every later visit is compared with the
 baseline (the first visit, or the one given), and, with three visits or more, each visit with
 the one before. A change Δ = b − a (and 100·Δ/a %) carries two uncertainties, kept apart:
 
@@ -37,9 +37,9 @@ from scipy.stats import t as student_t
 from isocorrect import __version__
 from isocorrect.errors import InputError, UsageError
 from isocorrect.messages import note, warning
-from isocorrect.outcomes.peaks import z_of
-from isocorrect.outcomes.study import table_frame, write_study_table
-from isocorrect.outcomes.visits import (MEASURES, Setup, VisitFile, VisitValue,
+from isocorrect.study.peaks import z_of
+from isocorrect.study.table import table_frame, write_study_table
+from isocorrect.study.visits import (MEASURES, Setup, VisitFile, VisitValue,
                                         files_from_folder, files_from_table, visit_values)
 
 #: Option key → the measures a clinic's SEM or SRD applies to (``all``: every measure).
@@ -111,7 +111,7 @@ class Progress:
     ----------
     visits : list of dict
         Per subject and visit: ``subject``, ``visit``, ``files``, ``setups`` (one
-        :class:`~isocorrect.outcomes.visits.Setup` per file), ``baseline`` (bool).
+        :class:`~isocorrect.study.visits.Setup` per file), ``baseline`` (bool).
     values : list of VisitValue
     changes : list of dict
         One row per change (:data:`PROGRESS_SCHEMA`).
@@ -350,8 +350,8 @@ def progress(files: list[VisitFile], *, baseline: str | None = None,
     Parameters
     ----------
     files : list of VisitFile
-        From :func:`~isocorrect.outcomes.visits.files_from_folder` or
-        :func:`~isocorrect.outcomes.visits.files_from_table`.
+        From :func:`~isocorrect.study.visits.files_from_folder` or
+        :func:`~isocorrect.study.visits.files_from_table`.
     baseline : str, optional
         The baseline visit (its test date); default each subject's first.
     repeatability : Repeatability
@@ -391,7 +391,7 @@ def read_visits(path: Path, *, salt: str = "", sides: Mapping[str, str] | None =
                 notes: list | None = None) -> list[VisitFile]:
     """The files of a corrected output folder or of a study table (CSV or Parquet);
     ``one_subject``: every output of the folder is one patient's
-    (:func:`~isocorrect.outcomes.visits.files_from_folder`).
+    (:func:`~isocorrect.study.visits.files_from_folder`).
 
     Raises
     ------
