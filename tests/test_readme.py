@@ -67,6 +67,7 @@ def _shell_blocks(text: str):
         yield shlex.split(cmd)[1:], [ln for ln in lines if ln.strip()]
 
 
+@pytest.mark.slow
 def test_tutorial_two_effect_example_runs_and_prints_what_it_shows(root, tmp_path, capsys,
                                                                   monkeypatch):
     """Tutorial §6: the simulate and diagnose commands run, and print the pasted output

@@ -24,6 +24,7 @@ def _sha(p: Path) -> str:
     return hashlib.sha256(p.read_bytes()).hexdigest()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("sh") is None, reason="needs a POSIX shell")
 def test_make_sh_regenerates_the_samples_byte_identically(tmp_path):
     env = dict(os.environ, ISOCORRECT=f"{sys.executable} -m isocorrect")
@@ -39,6 +40,7 @@ def test_readme_commands_are_the_ones_in_make_sh():
         assert rel.split("/")[-1] in readme
 
 
+@pytest.mark.slow
 def test_first_command_of_the_readme(tmp_path):
     out = tmp_path / "out"
     res = subprocess.run([sys.executable, "-m", "isocorrect", "apply",

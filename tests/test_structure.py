@@ -8,6 +8,8 @@ module, including ones no test imports.
 
 from __future__ import annotations
 
+import pytest
+
 import ast
 import re
 from pathlib import Path
@@ -134,6 +136,7 @@ def test_no_import_cycles():
     assert _cycles(pruned) == []
 
 
+@pytest.mark.slow
 def test_no_import_cycles_counting_every_import():
     """No cycle through any import: module level, inside functions (the command line's lazy
     ones too) and under ``TYPE_CHECKING``: a cycle hidden from the interpreter is still two
@@ -168,6 +171,7 @@ def test_one_command_per_command_module():
     assert many == {}
 
 
+@pytest.mark.slow
 def test_no_command_imports_another():
     """Each command is options → one library call → rendering: a ``*_cmd`` module imports
     the library and the command line's shared modules, never another command."""
@@ -213,6 +217,7 @@ def _body_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
     return node.end_lineno - body[0].lineno + 1
 
 
+@pytest.mark.slow
 def test_functions_are_short():
     mods, _, _ = _graph()
     long = {}

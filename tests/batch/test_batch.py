@@ -53,6 +53,7 @@ def _hashes(root: Path):
     return {p: file_sha256(p) for p in root.rglob("*") if p.is_file()}
 
 
+@pytest.mark.slow
 def test_batch_with_a_broken_file_then_resume(clinic, tmp_path, capsys):
     before = _hashes(clinic)
     out = tmp_path / "out"

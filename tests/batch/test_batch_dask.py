@@ -49,6 +49,7 @@ def _tree(out: Path) -> dict[str, object]:
     return files
 
 
+@pytest.mark.slow
 def test_a_local_cluster_batch_equals_the_local_batch(tmp_path, capsys):
     src = _clinic(tmp_path / "in")
     code_a, out_a, err_a = run(["apply", src, *OPTS, "--out", tmp_path / "pool", "--workers",
@@ -80,6 +81,7 @@ def test_a_scheduler_that_is_no_address_is_a_usage_error(tmp_path, capsys, bad):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_no_scheduler_answering_is_one_line(tmp_path, capsys):
     src = _clinic(tmp_path / "in")
     code, _, err = run(["apply", src, *OPTS, "--out", tmp_path / "o", "--scheduler",

@@ -89,6 +89,7 @@ def _running_batch(src, out, workers=2, **kw):
     return p
 
 
+@pytest.mark.slow
 def test_kill_9_of_the_parent_takes_its_workers_down(many, tmp_path):
     out = tmp_path / "out"
     p = _running_batch(many, out)
@@ -106,6 +107,7 @@ def test_kill_9_of_the_parent_takes_its_workers_down(many, tmp_path):
     assert n < 40
 
 
+@pytest.mark.slow
 def test_kill_of_the_group_then_a_resume_cleans_up_and_verifies(many, tmp_path, capsys):
     out = tmp_path / "out"
     p = _running_batch(many, out, start_new_session=True)
@@ -152,6 +154,7 @@ def test_a_batch_removes_the_probes_a_killed_run_left_and_nothing_else(tmp_path,
     assert len(_outputs(out)) == 2
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_scheduling_at_once(many, tmp_path):
     out = tmp_path / "out"
     p = _running_batch(many, out, start_new_session=True)
@@ -178,6 +181,7 @@ _HOLD_LOCK = ("import sys, time\n"
               "time.sleep(120)\n")
 
 
+@pytest.mark.slow
 def test_two_batches_into_one_folder_the_second_is_refused(tmp_path):
     """A live process holds the folder's lock as a running batch does: another batch into
     that folder is refused with its PID; once the holder is gone the folder is free again."""
@@ -205,6 +209,7 @@ def test_two_batches_into_one_folder_the_second_is_refused(tmp_path):
     assert len(_outputs(out)) == 2
 
 
+@pytest.mark.slow
 def test_a_running_batch_refuses_a_second_one(many, tmp_path):
     out = tmp_path / "out"
     first = _running_batch(many, out, workers=1, start_new_session=True)
@@ -262,6 +267,7 @@ def test_one_over_long_output_name_fails_that_file_alone(tmp_path, capsys):
     assert "too long" in failed["reason"]
 
 
+@pytest.mark.slow
 def test_a_full_disk_fails_each_file_with_one_line_and_leaves_nothing(tmp_path, small_tmpfs):
     src = _make_folder(tmp_path / "in", 3, reps=4)
     p = _start(["apply", str(src), *OPTS, "--out", str(small_tmpfs), "--json"])

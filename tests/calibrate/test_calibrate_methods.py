@@ -20,6 +20,7 @@ def _dphi(a, b):
     return abs(float(M.wrap_deg(a - b)))
 
 
+@pytest.mark.slow
 def test_reference_accuracy_paper_protocol():
     # E = 8 %, φ = 110°, l_e = 0.4 m, 0.3 N·m noise at 100 Hz, 25 angles over −100…20°,
     # three torque levels
@@ -47,6 +48,7 @@ def test_linear_start_is_first_order_truth():
     assert _dphi(math.degrees(sol.x[1]), 110) < 1e-6
 
 
+@pytest.mark.slow
 def test_local_minimum_and_multistart():
     df = gravity_run(seed=1)
     s = session(df)
@@ -97,6 +99,7 @@ def test_gravity_accuracy_and_mgl():
     assert est.identifiable
 
 
+@pytest.mark.slow
 def test_gravity_narrow_sweep_is_flagged():
     df = gravity_run(seed=5, range_deg=(-60.0, -20.0))
     est = estimate_offset([session(df)], method="gravity", arm_length_m=0.4)
@@ -125,6 +128,7 @@ def test_several_files_combine_one_per_angle():
     assert abs(est.E - 0.08) < 0.005 and _dphi(est.phi_deg, 110) < 5
 
 
+@pytest.mark.slow
 def test_robust_loss_resists_spikes():
     df = iso_run(n_angles=8, seed=7)
     rng = np.random.default_rng(7)
@@ -139,6 +143,7 @@ def test_robust_loss_resists_spikes():
     assert abs(rob.E - 0.08) < 0.003
 
 
+@pytest.mark.slow
 def test_auto_picks_and_says_which():
     est = estimate_offset([session(iso_run())], arm_length_m=0.4)
     assert est.method == "reference" and "auto" in est.notes[0]
@@ -152,6 +157,7 @@ def test_auto_picks_and_says_which():
     assert est.method == "gravity" and "gravity" in est.notes[0]
 
 
+@pytest.mark.slow
 def test_gravity_method_leaves_out_fast_active_movements():
     """A passive sweep followed by fast active work in one file: only the sweep is fitted."""
     import pandas as pd

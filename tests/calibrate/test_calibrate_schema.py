@@ -59,6 +59,7 @@ _scalars = st.one_of(
 _keys = st.text(min_size=1, max_size=8)
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(st.dictionaries(_keys, st.one_of(
     _scalars, st.lists(st.floats(allow_nan=False), max_size=4),

@@ -152,6 +152,7 @@ def _number(pattern, text):
     return float(re.search(pattern, text).group(1))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(RUNS))
 def test_each_check_says_its_code(estimates, name):
     est = estimates[name]

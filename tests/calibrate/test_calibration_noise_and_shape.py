@@ -86,6 +86,7 @@ def test_an_angle_zero_error_on_a_gravity_sweep_is_named():
         assert est.phi_interval_deg[0] <= TRUE["phi_deg"] <= est.phi_interval_deg[1]
 
 
+@pytest.mark.slow
 def test_clean_sweeps_get_no_shape_warning():
     for k in range(6):
         est = estimate_offset([_sweep(700 + k)], method="gravity")

@@ -105,6 +105,7 @@ def test_fit_with_the_limb_contains_the_truth():
     assert not any("unmodelled limb" in w for w in est.warnings)
 
 
+@pytest.mark.slow
 def test_limb_aware_fit_coverage_and_unaware_fit_bias():
     n = 200
     cov_e = cov_p = 0
@@ -125,6 +126,7 @@ def test_limb_aware_fit_coverage_and_unaware_fit_bias():
     assert miss >= 20 and warned >= 27, (miss, warned)
 
 
+@pytest.mark.slow
 def test_no_gravity_warning_on_offset_only_runs():
     m = Model("offset", **TRUE)
     warned = 0
@@ -264,6 +266,7 @@ def test_cli_plausible_arm_length_does_not_warn(grav_run, capsys):
     assert "plausible" not in err
 
 
+@pytest.mark.slow
 def test_gravity_method_misfit_hint_names_commands_that_run(tmp_path, real_data, capsys):
     # a clinical CON-TREX export: no reference torque and no limb angle, so compare and
     # diagnose cannot run on it; the hint must name what can

@@ -79,6 +79,7 @@ def _save(page, button):
     return Path(dl.value.path()).read_text()
 
 
+@pytest.mark.slow
 def test_formula_in_the_page_agrees_with_python(page, tmp_path, capsys):
     html = _make_page(tmp_path, capsys, [ROOT / "sample_data" / "photo" / "knee_rest.png"])
     _open(page, html)
@@ -130,6 +131,7 @@ def _same(js: dict, py: dict, rel=1e-9):
     assert js["anatomy"]["anterior_cm"] == pytest.approx(py["anatomy"]["anterior_cm"], abs=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("side, E, phi, alpha", [("right", 0.08, 115.0, -40.0),
                                                  ("left", 0.05, -140.0, -75.0),
                                                  ("right", 0.015, 60.0, -90.0)])
@@ -167,6 +169,7 @@ def test_clicks_in_calibration_out_equal_to_cli(page, tmp_path, capsys, side, E,
     assert all(u.startswith(("file:", "data:", "blob:")) for u in page.requests), page.requests
 
 
+@pytest.mark.slow
 def test_keyboard_and_touch(page, tmp_path, capsys):
     html = _make_page(tmp_path, capsys, [ROOT / "sample_data" / "photo" / "knee_effort.png",
                                          ROOT / "sample_data" / "photo" / "knee_rest.png"],
@@ -215,6 +218,7 @@ def test_drag_refines_a_point(page, tmp_path, capsys):
     assert not page.errors, page.errors
 
 
+@pytest.mark.slow
 def test_page_refuses_points_that_cannot_pin_the_offset(page, tmp_path, capsys):
     html = _make_page(tmp_path, capsys, [ROOT / "sample_data" / "photo" / "knee_effort.png"],
                       ["--precision-px", "8"])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 PHOTO = ROOT / "sample_data" / "photo"
 
 
+@pytest.mark.slow
 def test_tool_regenerates_the_sample(tmp_path):
     import matplotlib.image as mpimg
 

@@ -66,6 +66,7 @@ def test_synthetic_photo_gives_back_E_and_phi(tmp_path, capsys, case):
     assert "wrote" in err
 
 
+@pytest.mark.slow
 def test_csv_points_several_photos_pooled(tmp_path, capsys):
     rng = np.random.default_rng(2)
     rows = ["photo,condition,side,alpha_deg,axis_x,axis_y,pad_x,pad_y,joint_x,joint_y,precision"]

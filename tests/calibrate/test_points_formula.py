@@ -110,6 +110,7 @@ def test_covariance_matches_monte_carlo(mode):
     assert np.std(phi) == pytest.approx(math.sqrt(res.cov[1, 1]), rel=0.06)
 
 
+@pytest.mark.slow
 def test_coverage_of_95_percent_bounds():
     """≥ 200 random set-ups per case; left and right, knee and ankle, 3 arm angles pooled."""
     rng = np.random.default_rng(2024)

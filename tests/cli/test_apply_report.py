@@ -4,6 +4,8 @@ same ratios between one subject's files), written atomically; a failed file gets
 
 from __future__ import annotations
 
+import pytest
+
 import re
 import shutil
 from pathlib import Path
@@ -30,6 +32,7 @@ def _clinic(tmp_path) -> Path:
     return root
 
 
+@pytest.mark.slow
 def test_a_batch_writes_the_report_command_s_pages_and_none_for_a_failed_file(tmp_path,
                                                                              capsys):
     clinic = _clinic(tmp_path)
@@ -74,6 +77,7 @@ def test_a_report_folder_that_is_a_file_is_refused_first(tmp_path, capsys):
     assert (tmp_path / "rep").read_text() == "mine" and not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_same_named_sessions_in_two_folders_each_get_their_page(tmp_path, capsys):
     """A clinic tree often repeats a file name in each patient's folder: the pages mirror the
     tree, so neither overwrites the other (and the run does not stop at the clash)."""

@@ -4,8 +4,10 @@ import subprocess
 import sys
 
 import pandas as pd
+import pytest
 
 
+@pytest.mark.slow
 def test_apply_reads_stdin_and_writes_stdout(root, tmp_path):
     sample = (root / "sample_data" / "knee_60dps.csv").read_bytes()
     res = subprocess.run([sys.executable, "-m", "isocorrect", "-q", "apply", "-", "--E", "0.075",
@@ -24,6 +26,7 @@ def test_apply_reads_stdin_and_writes_stdout(root, tmp_path):
     assert np.allclose(df.torque_corrected_nm, truth.torque_nm / V, atol=1e-4)
 
 
+@pytest.mark.slow
 def test_stdin_must_be_the_only_input(root):
     res = subprocess.run([sys.executable, "-m", "isocorrect", "apply", "-",
                           str(root / "sample_data" / "knee_60dps.csv"), "--E", "0.05",

@@ -61,6 +61,7 @@ def sha(p):
     return hashlib.sha256(p.read_bytes()).hexdigest()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("index", range(9))
 def test_bad_file_gives_one_line_and_no_output(tmp_path, index):
     name, content, code, needle = cases(tmp_path)[index]
@@ -78,6 +79,7 @@ def test_bad_file_gives_one_line_and_no_output(tmp_path, index):
     assert sha(f) == before
 
 
+@pytest.mark.slow
 def test_radians_in_a_degree_column_warns_but_works(tmp_path):
     rows = good_rows().splitlines()
     rad = []
@@ -90,6 +92,7 @@ def test_radians_in_a_degree_column_warns_but_works(tmp_path):
     assert "radian" in res.stderr.lower()
 
 
+@pytest.mark.slow
 def test_truncated_ctm(real_data, tmp_path):
     src = real_data / "contrex" / "CTM380.CTM"
     raw = src.read_bytes()
@@ -105,6 +108,7 @@ def test_truncated_ctm(real_data, tmp_path):
         assert not (tmp_path / "o").exists() or not any((tmp_path / "o").rglob("*"))
 
 
+@pytest.mark.slow
 def test_zero_byte_file_inside_a_batch_fails_alone(tmp_path):
     d = tmp_path / "clinic"
     (d / "a").mkdir(parents=True)
@@ -118,6 +122,7 @@ def test_zero_byte_file_inside_a_batch_fails_alone(tmp_path):
     assert "zero.csv" in res.stderr + res.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args,code", [
     (["--E", "1.2", "--phi-deg", "90"], 2),
     (["--offset-cm", "45", "--arm-length-cm", "40", "--phi-deg", "90"], 2),

@@ -194,6 +194,7 @@ def wording_of(command: str) -> tuple:
     return _group().commands[command].callback.wording
 
 
+@pytest.mark.slow
 def test_every_library_hint_names_an_option_of_each_command_that_prints_it():
     """The library names keywords (```noise_nm```), no options; each command that prints its
     messages words them as its own options (:func:`isocorrect.cli.common.worded`), and

@@ -27,6 +27,7 @@ def _simulate(path, *args, capsys):
 
 # -- --arm-length-cm on compare and diagnose ------------------------------------------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("arm_cm", [30.0, 45.0])
 def test_compare_arm_length_cm_is_set_arm_length_m(arm_cm, tmp_path, capsys):
     f = _simulate(tmp_path / "s.csv", "--effects", "offset,strap", "--set", "E=0.08",
@@ -73,6 +74,7 @@ def test_compare_and_diagnose_say_the_same_of_each_option_they_share():
 
 # -- --fs: isometric tables need no time column (with it, time is built from it) ------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fs", [100.0, 250.0])
 def test_estimate_offset_reads_a_table_without_time_at_the_given_rate(fs, tmp_path, capsys):
     f = _simulate(tmp_path / "iso.csv", "--protocol", "isometric", "--n-angles", "6",

@@ -318,6 +318,7 @@ def locked(files):
         shutil.rmtree(d, ignore_errors=True)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv", [
     ["inspect", "locked.csv"], ["apply", "locked.csv", *RUN_OPTS, "-o", "o.csv"],
     ["compare", "locked.csv"], ["diagnose", "locked.csv"],
@@ -345,6 +346,7 @@ def _cli(args, *, stdout=None, limit=None, cwd=None):
                           preexec_fn=set_limit if limit else None)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv", [
     ["--version"], ["effects"], ["effects", "--json"], ["inspect", "{run}"],
     ["inspect", "{run}", "--json"], ["inspect", "{run}", "--show-personal"],
@@ -368,6 +370,7 @@ def test_stdout_that_cannot_take_the_output_is_one_line_naming_it(files, tmp_pat
     assert "Traceback" not in err and err.count("error:") == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv,out", [
     (["summarize", "{corr}", "-o", "s.csv"], "s"),
     (["compare", "{run}", "--report", "rep"], "rep/"),

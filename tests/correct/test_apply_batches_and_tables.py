@@ -308,6 +308,7 @@ def _first_line_then_close(args, cwd) -> tuple[int, str, str]:
     return p.wait(timeout=120), first, err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["simulate", "apply", "help", "table"])
 def test_broken_pipe_exits_quietly(which, tmp_path):
     long = tmp_path / "long.csv"
@@ -341,6 +342,7 @@ def test_missing_output_folder_is_a_usage_error(clinic, tmp_path, capsys):
     assert code == 0 and (tmp_path / "made" / "knee_corrected.csv").exists(), err
 
 
+@pytest.mark.slow
 def test_real_folder_groups_a_warning_many_files_share(real_data, tmp_path, capsys):
     """On the real CON-TREX folder, a kind of warning several sessions have is one line with
     the count of files, not one line per file; every file's own words stay in --json."""

@@ -131,6 +131,7 @@ def pages(tmp_path_factory):
             "scaled_path": scaled / "CTM914.CTM"}
 
 
+@pytest.mark.slow
 def test_page_shows_the_call_without_the_table(real_data, pages):
     s = _settings()
     main = _hq(correct_file(real_data / "contrex" / "CTM914.CTM", s))

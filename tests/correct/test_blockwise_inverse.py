@@ -53,6 +53,7 @@ def _kin(n: int, rng) -> Kinematics:
     return Kinematics(a, rng.normal(size=n), rng.normal(size=n) * 10, np.arange(n) / 500.0)
 
 
+@pytest.mark.slow
 @settings(max_examples=20, deadline=None)
 @given(spec=st.sampled_from(sorted(MODELS)), n=st.integers(2, 700), block=st.integers(1, 97),
        seed=st.integers(0, 2 ** 16))

@@ -44,6 +44,7 @@ def _peaks_inside(rng, seed, lowpass_hz):
     return inside, res.summary["uncertainty"]["noise_nm"] / noise
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("lowpass_hz", [None, 5.0], ids=["white", "lowpass-5Hz"])
 def test_peak_bounds_hold_the_truth_95_percent(lowpass_hz):
     rng = np.random.default_rng(880 if lowpass_hz else 881)

@@ -67,6 +67,7 @@ def _study(lowpass_hz, speeds, n_per_speed, seed, rests=RESTS):
     return np.mean(peaks), np.concatenate(samples).mean(), np.median(ratio), warned
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("lowpass_hz, n, least", [(5.0, 15, 0.90), (None, 10, 0.93)],
                          ids=["lowpass-5Hz", "white"])
 def test_bounds_hold_the_truth_in_fast_movements(lowpass_hz, n, least):

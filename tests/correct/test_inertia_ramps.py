@@ -78,6 +78,7 @@ def test_bounds_hold_the_truth_at_the_ramps(velocity_noise_dps):
     assert np.max(np.abs(np.concatenate(peak_z))) < 4.0
 
 
+@pytest.mark.slow
 def test_acceleration_noise_is_in_the_bounds():
     df = _frame(3, noise_nm=0.0)
     sd_v = 0.5

@@ -46,6 +46,7 @@ def _codes(res):
     return [getattr(w, "code", "") for w in res.summary["warnings"]]
 
 
+@pytest.mark.slow
 def test_every_real_export_has_bounds_of_its_measurement_noise(real_data):
     for path in _exports(real_data):
         res = _correct(path)

@@ -4,6 +4,8 @@ per-movement table holds; on generated tables and on corrected simulated session
 
 from __future__ import annotations
 
+import pytest
+
 import math
 
 import numpy as np
@@ -75,6 +77,7 @@ def _tables(draw):
     return cols
 
 
+@pytest.mark.slow
 @settings(max_examples=80, deadline=None)
 @given(_tables())
 def test_generated_tables_give_the_same_rows(cols):

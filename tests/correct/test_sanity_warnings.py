@@ -200,6 +200,7 @@ def test_frame_override_on_simulated_file(capsys):
     assert not _new(out + err)
 
 
+@pytest.mark.slow
 def test_frame_override_on_contrex(real_data, capsys):
     ctm = real_data / "contrex" / "CTM380.CTM"
     for cmd in (["inspect", ctm], ["apply", ctm, "--E", "0.05", "--phi-deg", "90"]):
@@ -252,6 +253,7 @@ def test_readme_commands_give_no_new_warnings(tmp_path, capsys):
     assert code == 0 and not _new(out + err)
 
 
+@pytest.mark.slow
 def test_real_exports_give_no_new_warnings(real_data, capsys):
     files = sorted(p for p in real_data.rglob("*") if p.suffix.lower() in (".ctm", ".csv"))
     assert files

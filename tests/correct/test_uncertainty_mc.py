@@ -94,6 +94,7 @@ def test_blocks_give_the_bounds_of_the_whole_session(monkeypatch, make):
         assert a["hi"] == pytest.approx(b["hi"], abs=1e-7)
 
 
+@pytest.mark.slow
 def test_cw_ccw_ratio_bounds_take_each_draws_largest_peaks():
     # one ccw movement and two cw movements of equal height at the stated offset, peaking
     # at different angles: in a draw the other cw movement can be the larger, so the

@@ -74,6 +74,7 @@ def sessions():
     return [_session(i) for i in range(N_SESSIONS)]
 
 
+@pytest.mark.slow
 def test_poorly_known_phi_bounds_cover_95_percent(sessions, monkeypatch):
     assert all(use_monte_carlo(m, u) for _, m, u in sessions)
     per_sample, per_peak, n_peaks = _coverage(sessions)

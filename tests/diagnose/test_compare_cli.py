@@ -69,6 +69,7 @@ def test_ljung_box_detects_structure():
     assert whiteness(ar, step=5)["p_value"] > whiteness(ar)["p_value"]
 
 
+@pytest.mark.slow
 def test_cli_compare_ladder_json_report(friction_csv, tmp_path, capsys):
     lad = tmp_path / "ladder.json"
     rep = tmp_path / "rep"
@@ -90,6 +91,7 @@ def test_cli_compare_ladder_json_report(friction_csv, tmp_path, capsys):
     assert not list(rep.glob(".*.tmp"))
 
 
+@pytest.mark.slow
 def test_cli_diagnose_json_fields(friction_csv, capsys):
     code, out, err = _cli(["diagnose", str(friction_csv), "--json"], capsys)
     assert code == 0, err
@@ -103,6 +105,7 @@ def test_cli_diagnose_json_fields(friction_csv, capsys):
     assert c0["effect"] == "friction"
 
 
+@pytest.mark.slow
 def test_cli_human_output(friction_csv, capsys):
     code, out, err = _cli(["diagnose", str(friction_csv)], capsys)
     assert code == 0

@@ -123,6 +123,7 @@ def test_user_set_beats_provenance(readme_csv):
 
 # -- 3. one threshold for "reaches the floor" ------------------------------------------
 
+@pytest.mark.slow
 def test_signature_and_floor_verdict_agree(mc_csv):
     run = load_run(mc_csv)
     d = diagnose_run(run, Model("offset"))

@@ -45,6 +45,7 @@ CASES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("truth,seed", CASES)
 def test_fast_path_concludes_as_the_careful_path(truth, seed, monkeypatch):
     monkeypatch.setattr(leastsq, "SCREEN_MIN_SAMPLES", 2000)

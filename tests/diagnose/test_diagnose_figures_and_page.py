@@ -199,6 +199,7 @@ def test_compare_report_has_the_whiteness_table_but_no_stop(small_run, tmp_path)
     assert '<section id="whiteness">' in text and '<section id="stop">' not in text
 
 
+@pytest.mark.slow
 def test_diagnose_report_carries_the_json_values(tmp_path, capsys):
 
     path = tmp_path / "run.csv"
@@ -223,6 +224,7 @@ def test_diagnose_report_carries_the_json_values(tmp_path, capsys):
 # -- in a browser -----------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_the_page_in_chromium_shows_every_figure(page_with_tie, tmp_path):
     need_browser()
     from playwright.sync_api import sync_playwright

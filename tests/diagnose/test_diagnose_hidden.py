@@ -48,6 +48,7 @@ CASES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("hidden", list(CASES))
 def test_hidden_effect_found(hidden):
     effects, params, spec, names = CASES[hidden]
@@ -72,6 +73,7 @@ def test_hidden_effect_found(hidden):
     assert d.noise_floor_nm == pytest.approx(0.2, rel=0.08)
 
 
+@pytest.mark.slow
 def test_no_hidden_effect_nothing_added():
     run = _run(Model("offset", E=0.08, phi_deg=80.0), speeds_dps=[60, 180], torques_nm=[20, 60])
     d = diagnose_run(run, Model("offset"))
@@ -86,6 +88,7 @@ def moving_centre_run():
     return mc, _run(truth, speeds_dps=[60, 180], torques_nm=[20, 60], seed=7)
 
 
+@pytest.mark.slow
 def test_effect_outside_catalogue_is_not_explained(moving_centre_run):
     _, run = moving_centre_run
     d = diagnose_run(run, Model("offset"))
@@ -99,6 +102,7 @@ def test_effect_outside_catalogue_is_not_explained(moving_centre_run):
     assert doc["explained"] is False
 
 
+@pytest.mark.slow
 def test_moving_centre_plugin_reaches_noise_floor(moving_centre_run):
     mc, run = moving_centre_run
     d = diagnose_run(run, Model("offset"), plugins=[mc])

@@ -10,6 +10,8 @@ channel I is still found and the residual is within the noise the acceleration c
 
 from __future__ import annotations
 
+import pytest
+
 import numpy as np
 
 from isocorrect import Model, SimulationSpec, simulate_session
@@ -50,6 +52,7 @@ def test_inertia_at_300_dps_reaches_the_floor():
     assert d.final.rms_nm <= 1.1 * d.noise_floor_nm
 
 
+@pytest.mark.slow
 def test_inertia_with_a_noisy_velocity_channel():
     """0.3 °/s of white noise on the velocity: I is still found within its interval, and
     the residual is within the noise α̈ then carries (I·V·SD(α̈), about 0.16 N·m here,

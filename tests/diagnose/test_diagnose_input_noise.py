@@ -10,6 +10,8 @@ make (a ripple of three cycles over the range, 0.5 N·m) on top, it must not.
 
 from __future__ import annotations
 
+import pytest
+
 import numpy as np
 
 from isocorrect import Model, SimulationSpec, simulate_session
@@ -35,6 +37,7 @@ def _run(seed: int, velocity_noise_dps: float, ripple_nm: float = 0.0):
     return run_from_session(session_from_frame(df.drop(columns=["acceleration_deg_s2"])))
 
 
+@pytest.mark.slow
 def test_inertia_with_a_noisy_velocity_is_explained():
     """Over three sessions: explained every time, with the floor holding the reading's noise
     and the acceleration's and no more; the truth within the 95 % interval of I in two of
@@ -56,6 +59,7 @@ def test_inertia_with_a_noisy_velocity_is_explained():
     assert inside >= 2
 
 
+@pytest.mark.slow
 def test_a_missing_torque_is_not_hidden_by_the_input_noise():
     run = _run(31, velocity_noise_dps=0.3, ripple_nm=0.5)
     d = diagnose_run(run, Model("offset"))

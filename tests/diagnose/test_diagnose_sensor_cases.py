@@ -62,6 +62,7 @@ def test_a_torque_gain_error_below_one_is_named_or_not_separable():
     assert d.explanation != ["gravity"]
 
 
+@pytest.mark.slow
 def test_a_negative_encoder_zero_with_a_limb_is_named_or_not_separable():
     truth = Model("offset+gravity+angle_zero", E=0.07, phi_deg=110, limb_mass_kg=3.5,
                   limb_com_m=0.2, gravity_model="perfect", angle_zero_deg=-2.5)

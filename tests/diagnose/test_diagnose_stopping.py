@@ -5,6 +5,8 @@ the samples."""
 
 from __future__ import annotations
 
+import pytest
+
 
 from isocorrect import Model, SimulationSpec, simulate_session
 from isocorrect.diagnose.diagnose import TIE_DELTA_BIC, diagnose_run
@@ -33,6 +35,7 @@ def _final_params(d):
     return fit_params(d.final.fit)
 
 
+@pytest.mark.slow
 def test_two_effects_at_once_are_both_named():
     truth = Model("offset+strap+friction", E=0.1, phi_deg=95, friction_coef=0.4,
                   strap_k_n_per_m=800, strap_angle_deg=-90)
@@ -44,6 +47,7 @@ def test_two_effects_at_once_are_both_named():
     assert _inside(p, "friction_coef", 0.4) and _inside(p, "strap_k_n_per_m", 800.0)
 
 
+@pytest.mark.slow
 def test_torque_gain_is_named_or_reported_not_separable():
     truth = Model("offset+torque_gain", E=0.08, phi_deg=100, torque_gain_error=0.03)
     d = diagnose_run(_run(truth, speeds_dps=[60, 180], torques_nm=[20, 60], seed=12),
@@ -58,6 +62,7 @@ def test_torque_gain_is_named_or_reported_not_separable():
         assert _inside(p, "torque_gain_error", 0.03) and _inside(p, "E", 0.08)
 
 
+@pytest.mark.slow
 def test_encoder_zero_with_a_limb_is_not_gravity_alone():
     truth = Model("offset+gravity+angle_zero", E=0.08, phi_deg=100, limb_mass_kg=4.0,
                   limb_com_m=0.2, gravity_model="perfect", angle_zero_deg=3.0)
@@ -72,6 +77,7 @@ def test_encoder_zero_with_a_limb_is_not_gravity_alone():
         assert d.stop["reason"] in ("tie", "outside")
 
 
+@pytest.mark.slow
 def test_far_weighing_is_found_as_gravity_with_its_angle():
     truth = Model("offset+gravity", E=0.1, phi_deg=90, limb_mass_kg=4.5, limb_com_m=0.2,
                   gravity_model="weigh", weigh_angle_deg=-70)
@@ -87,6 +93,7 @@ def test_far_weighing_is_found_as_gravity_with_its_angle():
     assert {"perfect", "weigh"} <= forms
 
 
+@pytest.mark.slow
 def test_the_json_says_why_it_stopped():
     truth = Model("offset+friction", E=0.1, phi_deg=90, friction_coef=0.5)
     d = diagnose_run(_run(truth, speeds_dps=[60, 180], torques_nm=[20, 60], seed=5),
@@ -97,6 +104,7 @@ def test_the_json_says_why_it_stopped():
     assert stop["whiteness"]["step"] >= 1 and stop["at_noise_floor"]
 
 
+@pytest.mark.slow
 def test_a_residual_at_the_floor_that_is_not_white_is_not_explained():
     """A plug-in-free run with a moving joint centre: near the floor in size, but structured."""
     from pathlib import Path

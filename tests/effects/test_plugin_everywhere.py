@@ -77,6 +77,7 @@ def test_apply_inverts_the_plugin(simulated):
     assert np.sqrt(np.mean(err ** 2)) < 0.3  # the noise (0.2 N·m) over V, nothing more
 
 
+@pytest.mark.slow
 def test_compare_fits_the_plugin_and_diagnose_names_it(simulated, plugin):
     _, df = simulated
     s = session_from_frame(df)

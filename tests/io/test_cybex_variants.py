@@ -15,6 +15,7 @@ from _cybex_variants import _core_index, _expected_samples, _real_cybex, _table,
 from isocorrect.io.readers import read_session
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_every_variant_reads_to_the_same_samples(real_data, tmp_path, seed):
     rng = random.Random(seed)

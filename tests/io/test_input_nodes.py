@@ -58,6 +58,7 @@ NODES = {"fifo": (_fifo, "named pipe"), "socket": (_socket, "socket"),
          "chardev": (_chardev, "character device")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 @pytest.mark.parametrize("node", sorted(NODES))
 def test_a_non_regular_input_is_refused_without_blocking(tmp_path, command, node):

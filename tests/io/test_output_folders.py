@@ -39,6 +39,7 @@ def _run(args: list[str], limit_bytes: int) -> subprocess.CompletedProcess:
                           preexec_fn=limit)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", ["compare", "report", "calibrate-photo"])
 @pytest.mark.parametrize("depth", [1, 2])
 def test_a_failed_folder_output_leaves_no_folder(tmp_path, command, depth):
@@ -52,6 +53,7 @@ def test_a_failed_folder_output_leaves_no_folder(tmp_path, command, depth):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", ["compare", "report", "calibrate-photo"])
 def test_a_failed_write_into_an_existing_folder_keeps_the_folder_and_its_files(tmp_path,
                                                                                command):

@@ -131,6 +131,7 @@ def test_errors_name_the_file_without_the_subject(tmp_path, capsys):
         assert "10_59_09 AM 60 5 Left" in err, err
 
 
+@pytest.mark.slow
 def test_compare_diagnose_estimate(session, tmp_path, capsys):
     report = tmp_path / "report"
     code, out, err = run(["compare", session, "--model", "offset+gravity", "--json"], capsys)

@@ -199,6 +199,7 @@ def test_what_is_a_url(text, want):
     assert is_url(text) is want
 
 
+@pytest.mark.slow
 def test_a_remote_batch_on_a_local_dask_cluster(bucket, tmp_path, capsys):
     pytest.importorskip("distributed")
     fs, b = bucket
@@ -235,6 +236,7 @@ def test_without_fsspec_a_url_is_one_usage_line(monkeypatch, capsys):
     assert "pip install 'isocorrect[remote]'" in err
 
 
+@pytest.mark.slow
 def test_file_urls_and_a_remote_report_folder(bucket, tmp_path, capsys):
     fs, b = bucket
     src = CLINIC / "Patient 02" / "knee isometric right.csv"

@@ -4,6 +4,8 @@ reader to the output, over the real exports, the bundled samples and each comman
 
 from __future__ import annotations
 
+import pytest
+
 import json
 import re
 from pathlib import Path
@@ -58,6 +60,7 @@ def test_a_real_clinic_folder(tmp_path, capsys):
     assert any(c.startswith("correct.") for c in seen), seen
 
 
+@pytest.mark.slow
 def test_each_real_file_alone_and_inspected(capsys):
     real = real_data_dir()
     files = [p for p in sorted(real.rglob("*")) if p.suffix.lower() in (".csv", ".ctm")]
@@ -72,6 +75,7 @@ def test_each_real_file_alone_and_inspected(capsys):
         _check(json.loads(out))
 
 
+@pytest.mark.slow
 def test_the_tutorial_run_through_compare_diagnose_and_estimate_offset(tmp_path, capsys):
     run_file = ROOT / "sample_data" / "tutorial" / "knee_phantom_run.csv"
     seen = []

@@ -46,6 +46,7 @@ def _run_module(args):
     return p.returncode, p.stdout, p.stderr
 
 
+@pytest.mark.slow
 def test_report_is_self_contained(sample_report):
     text = sample_report.read_text(encoding="utf-8")
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//)""", text, re.I)
@@ -98,6 +99,7 @@ def browser_page(sample_report):
         yield opened_page
 
 
+@pytest.mark.slow
 def test_page_loads_without_console_errors_or_network(browser_page):
     page, problems, requests = browser_page
     assert problems == []

@@ -83,12 +83,14 @@ def test_every_cybex_export(real_data, capsys, tmp_path):
                       "70 5 Left 0.csv": 5}
 
 
+@pytest.mark.slow
 def test_every_contrex_export(real_data, capsys, tmp_path):
     for path in sorted((real_data / "contrex").glob("*.CTM")):
         found, info = _check(path, _contrex_rows(path), capsys, tmp_path)
         assert info["repetitions_stated"]["the protocol's termination value"] == found
 
 
+@pytest.mark.slow
 def test_the_largest_torque_of_every_file_is_scored_or_said(real_data, capsys, tmp_path):
     """The file's largest |torque| lies inside a scored movement, or a warning says where."""
     paths = sorted((real_data / "contrex").glob("*.CTM")) + sorted((real_data / "cybex").glob("*.csv"))
@@ -128,6 +130,7 @@ def test_a_practice_trial_is_refused_as_one(real_data, capsys, tmp_path):
         assert str(path) in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0])
 def test_generated_cybex_variants(real_data, capsys, tmp_path, seed):
     rng = random.Random(seed)

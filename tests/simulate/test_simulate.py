@@ -22,6 +22,7 @@ def cli(args):
                           text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_same_seed_same_file_and_parameters_recorded(tmp_path):
     args = ["simulate", "--effects", "offset,strap,friction", "--set", "E=0.1", "--set",
             "strap_k_n_per_m=500", "--set", "friction_coef=0.3", "--noise-nm", "0.5",

@@ -155,6 +155,7 @@ def test_noise_correlation_length_of_pure_noise(fs_hz, lowpass_hz):
     assert 0.7 * truth <= est <= 1.3 * truth, f"τ {est:.2f} vs {truth:.2f} samples"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fs_hz", [100.0, 1000.0])
 @pytest.mark.parametrize("speed_dps", [60, 180])
 def test_angle_of_peak_sd_includes_the_noise(speed_dps, fs_hz):

@@ -103,6 +103,7 @@ def _sample_peaks(path, e, phi, side):
                 if p.muscle == "extensor")
 
 
+@pytest.mark.slow
 def test_lsi_bounds_against_a_monte_carlo_of_both_calibrations():
     """Each side corrected with its own calibration drawn from its own distribution: the
     spread of the LSI matches the first-order bounds of two independent peaks."""

@@ -172,6 +172,7 @@ def test_every_cybex_file_gives_its_name_time_side_and_set(real_data, tmp_path):
 
 # --- the pairing rule, through apply and summarize -------------------------------------------
 
+@pytest.mark.slow
 def test_no_ratio_pairs_two_test_days_and_each_session_has_its_own_hq(shifted_contrex,
                                                                       tmp_path, capsys):
     out = _apply([shifted_contrex], tmp_path / "out", capsys)
@@ -204,6 +205,7 @@ def test_no_ratio_pairs_two_test_days_and_each_session_has_its_own_hq(shifted_co
                       | lonely.denominator.isin(["V389.CTM", "V905.CTM"])].shape[0]
 
 
+@pytest.mark.slow
 def test_summarize_on_the_real_contrex_outputs_gives_sides_hq_and_lsi_per_speed_and_day(
         real_data, tmp_path, capsys):
     src = real_data / "contrex"
@@ -300,6 +302,7 @@ def test_undated_files_pair_only_within_one_command_and_say_so(real_data, tmp_pa
     assert l3["corrected"].tolist() == pytest.approx(lsi["corrected"].tolist(), rel=1e-9)
 
 
+@pytest.mark.slow
 def test_a_report_pairs_one_session_and_one_day_and_says_when_undated(real_data, tmp_path):
     from isocorrect.correct import ApplySettings
     from isocorrect.report.session import correct_one, write_reports
@@ -343,6 +346,7 @@ def test_outputs_without_a_side_are_told_with_the_option_that_gives_it(root, tmp
     assert "give no side" not in err2
 
 
+@pytest.mark.slow
 def test_report_session_key_names_the_day_of_undated_files(real_data, tmp_path, capsys):
     a, b = _cybex_pair(real_data, tmp_path)
     code, out, err = run(["-q", "report", a, b, *CALIBRATION, "--session", "visit-1",
