@@ -43,7 +43,7 @@ from isocorrect.correct.result import (CorrectionResult, joint_frame, provenance
                                        with_file_angles)
 from isocorrect.correct.settings import ApplySettings
 from isocorrect.correct.untimed import UNTIMED_SMOOTHING, without_time
-from isocorrect.correct.variation import set_variation, variation_columns, sets_with_cv
+from isocorrect.correct.variation import set_variation, variation_columns
 from isocorrect.correct.uncertainty import (Uncertainty, acceleration_variance,
                                             perturbed_models, propagate)
 from isocorrect.errors import InputError
@@ -455,7 +455,8 @@ def _bounds(model, unc: Uncertainty, pert, analytic, kin, r, t, ev: _Evaluated, 
     table.columns["time_of_peak_raw_s"] = t[raw_peak]
     table.columns["velocity_at_peak_raw_dps"] = kin.alpha_dot_rad_s[raw_peak] / DEG
     # how much the repetitions differ: an outcome of its own, never in the bounds
-    table.columns |= variation_columns(table.columns)
+    table.variation = set_variation(table.columns)
+    table.columns |= variation_columns(table.columns, table.variation)
     return table, sd
 
 
@@ -547,9 +548,7 @@ def correct_session(session, model, uncertainty: Uncertainty | None = None, *,
     warnings.extend([NO_REPETITION] if seg.n_movements == 0 else [])
     summary = summary_record(session, model, unc, name, ev, sd, seg, noise, table, notes,
                              warnings)
-    variation = set_variation(table.columns)
-    summary |= {"sets": sets_with_cv(with_sets(table.columns, body_mass_kg), variation),
-                "variation": variation}
+    summary |= {"sets": with_sets(table.columns, body_mass_kg), "variation": table.variation}
     return CorrectionResult(columns=cols,
                             rep_columns=with_file_angles(table.columns, joint_frame(session)),
                             summary=summary,

@@ -10,7 +10,7 @@ arm's acceleration where an effect uses it (:func:`~isocorrect.correct.uncertain
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -200,6 +200,7 @@ class Table:
     ratios: list
     mc: dict | None
     nonlinearity: float
+    variation: list = field(default_factory=list)
 
 
 def bounded_table(model, unc: Uncertainty, kin, r, t, seg, c, beta, gain, noise, tau,

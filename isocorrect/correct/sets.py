@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from isocorrect.correct.outcomes import speed_group_labels
+from isocorrect.correct.variation import mean_sd_cv
 
 #: Share of the programmed speed the arm must reach for the acceleration time.
 SPEED_REACHED_SHARE = 0.95
@@ -210,6 +211,11 @@ def set_outcomes(speed_dps: np.ndarray, direction: np.ndarray, phase: np.ndarray
                 for sfx, (pk, wk) in vals.items():
                     row.update(_set_values(rep[idx], pk[idx], wk[idx], sfx, body_mass_kg,
                                            min_fatigue_reps))
+                # the patient's variation between the set's own repetitions (corrected)
+                for key, v in (("peak_torque_cv_pct", vals[""][0][idx]),
+                               ("work_cv_pct", vals[""][1][idx])):
+                    cv = mean_sd_cv(np.abs(v))[2]
+                    row[key] = cv if math.isfinite(cv) else None
                 out.append(row)
     return out
 

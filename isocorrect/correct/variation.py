@@ -19,6 +19,8 @@ import math
 
 import numpy as np
 
+from isocorrect.correct.outcomes import speed_group_labels
+
 #: The outcomes whose variation is reported: (rep-table column, name in the records, unit).
 OUTCOMES = (("peak_torque_nm", "peak_torque", "nm"), ("work_j", "work", "j"))
 
@@ -49,26 +51,15 @@ def mean_sd_cv(values) -> tuple[float, float, float]:
     return mean, sd, cv
 
 
-#: Speeds within this fraction of a group's slowest are one speed (a measured 59.7 and
-#: 60.1 °/s are the same programmed 60 °/s; 60 and 180 °/s are not).
-SPEED_TOLERANCE = 0.1
-
-
-def speed_groups(speed_dps) -> np.ndarray:
-    """Each movement's speed as the median of its group: speeds sorted, a new group wherever
-    one exceeds the group's slowest by more than :data:`SPEED_TOLERANCE` (and 1 °/s); NaN
-    stays NaN."""
+def speed_labels(speed_dps) -> np.ndarray:
+    """Each movement's speed as the label of its speed group, the one the ratios and the sets
+    use (:func:`isocorrect.correct.outcomes.speed_group_labels`: speeds within 10 % are one);
+    NaN stays NaN."""
     v = np.asarray(speed_dps, dtype=float)
     out = np.full(v.size, np.nan)
-    order = [i for i in np.argsort(v, kind="stable") if math.isfinite(v[i])]
-    group: list[int] = []
-    for i in [*order, None]:
-        if group and (i is None or v[i] > max(v[group[0]] * (1 + SPEED_TOLERANCE),
-                                              v[group[0]] + 1.0)):
-            out[group] = float(np.median(v[group]))
-            group = []
-        if i is not None:
-            group.append(i)
+    fin = np.isfinite(v)
+    if fin.any():
+        out[fin] = speed_group_labels(v[fin])
     return out
 
 
@@ -98,7 +89,7 @@ def set_variation(rep_columns: dict) -> list[dict]:
     if k == 0:
         return []
     direction = np.asarray(rep_columns["torque_direction"]).astype(str)
-    speed = speed_groups(rep_columns.get("speed_dps", np.zeros(k)))
+    speed = speed_labels(rep_columns.get("speed_dps", np.zeros(k)))
     phase = np.asarray(rep_columns.get("phase", np.full(k, ""))).astype(str)
     after = np.asarray(rep_columns.get("after_set", np.zeros(k, bool)), bool)
     keys, groups = [], {}
@@ -135,7 +126,7 @@ def variation_columns(rep_columns: dict, rows: list[dict] | None = None) -> dict
     if not k:
         return out
     direction = np.asarray(rep_columns["torque_direction"]).astype(str)
-    speed = speed_groups(rep_columns.get("speed_dps", np.zeros(k)))
+    speed = speed_labels(rep_columns.get("speed_dps", np.zeros(k)))
     phase = np.asarray(rep_columns.get("phase", np.full(k, ""))).astype(str)
     after = np.asarray(rep_columns.get("after_set", np.zeros(k, bool)), bool)
     for row in rows:
@@ -148,23 +139,4 @@ def variation_columns(rep_columns: dict, rows: list[dict] | None = None) -> dict
     return out
 
 
-__all__ = ["OUTCOMES", "SPEED_TOLERANCE", "mean_sd_cv", "speed_groups", "set_variation",
-           "variation_columns"]
-
-
-def sets_with_cv(sets: list[dict], rows: list[dict]) -> list[dict]:
-    """The per-set records (:func:`isocorrect.correct.sets.set_outcomes`) with their CVs
-    between repetitions (``peak_torque_cv_pct``, ``work_cv_pct``) from :func:`set_variation`:
-    the row of the same torque direction and phase whose speed is within 10 % of the set's."""
-    out = []
-    for st in sets:
-        st = dict(st)
-        for r in rows:
-            v, s = r.get("speed_dps"), st.get("speed_dps")
-            if (r["torque_direction"] == st.get("torque_direction") and r["phase"] == st.get("phase")
-                    and v is not None and s is not None and abs(v - s) <= 0.1 * max(abs(s), 1.0)):
-                st["peak_torque_cv_pct"] = r.get("peak_torque_cv_pct")
-                st["work_cv_pct"] = r.get("work_cv_pct")
-                break
-        out.append(st)
-    return out
+__all__ = ["OUTCOMES", "mean_sd_cv", "speed_labels", "set_variation", "variation_columns"]

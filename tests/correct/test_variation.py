@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from isocorrect.correct.variation import (mean_sd_cv, set_variation, speed_groups,
+from isocorrect.correct.variation import (mean_sd_cv, set_variation, speed_labels,
                                           variation_columns)
 
 
@@ -48,7 +48,8 @@ def test_groups_by_direction_speed_and_contraction():
     flex = keyed[("cw", 60.0)]  # magnitudes: a cw peak counts as positive
     assert flex["peak_torque_mean_nm"] == pytest.approx(60.0)
     assert flex["work_cv_pct"] == pytest.approx(100 * 10.0 / 50.0)
-    single = keyed[("ccw", 180.5)]  # 180 and 181 °/s: one speed, their median
+    # 180 and 181 °/s: one speed, labelled as the sets and the ratios label it (to 5 °/s)
+    single = keyed[("ccw", 180.0)]
     assert single["n_repetitions"] == 1 and single["peak_torque_sd_nm"] is None
     cols = variation_columns(_reps(), rows)
     assert cols["peak_torque_cv_pct"][:6:2] == pytest.approx([100 * 10.0 / 110.0] * 3)
@@ -56,8 +57,29 @@ def test_groups_by_direction_speed_and_contraction():
 
 
 def test_speeds_within_ten_percent_are_one_speed():
-    got = speed_groups([59.7, 60.3, 180.0, 300.0, 179.0, float("nan"), 0.0, 0.4])
+    got = speed_labels([59.7, 60.3, 180.0, 300.0, 179.0, float("nan"), 0.0, 0.4])
     assert got[0] == got[1] == pytest.approx(60.0)
     assert got[2] == got[4] and got[3] == 300.0 and np.isnan(got[5])
     assert got[6] == got[7]
     assert set_variation({"torque_direction": np.array([])}) == []
+
+
+def test_a_set_gives_the_cv_of_all_its_repetitions():
+    """Speeds that drift within a set (each within 10 % of the one before) are one set for the
+    sets and the ratios; its CV is that of all its repetitions, not of a sub-group."""
+    from isocorrect.correct.sets import set_outcomes
+
+    speed = np.array([100.0, 105.0, 110.5, 116.0, 121.0])
+    peaks = np.array([100.0, 100.0, 150.0, 150.0, 150.0])
+    work = peaks * 1.5
+    d = np.array(["ccw"] * 5)
+    ph = np.array(["con"] * 5)
+    [st] = set_outcomes(speed, d, ph, np.arange(1, 6), peaks, peaks, work, work)
+    assert st["n_repetitions"] == 5
+    want = np.std(peaks, ddof=1) / np.mean(peaks) * 100
+    assert st["peak_torque_cv_pct"] == pytest.approx(want)
+    assert st["work_cv_pct"] == pytest.approx(want)
+    rows = set_variation({"torque_direction": d, "speed_dps": speed, "phase": ph,
+                          "peak_torque_nm": peaks, "work_j": work})
+    assert [r["n_repetitions"] for r in rows] == [5]
+    assert rows[0]["peak_torque_cv_pct"] == pytest.approx(want)
