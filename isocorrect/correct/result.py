@@ -242,8 +242,8 @@ def _joint_of(frame: dict | None) -> str | None:
 def joint_frame(session) -> dict:
     """``Session.frame`` with the session's joint beside it (``joint``, from its identity),
     so that a session in the model frame whose file names the joint gets its joint angle."""
-    ses = (getattr(session, "metadata", None) or {}).get("session") or {}
-    return {**(session.frame or {}), "joint": ses.get("joint")}
+    joint = session_identity(getattr(session, "metadata", None) or {}).get("joint")
+    return {**(session.frame or {}), "joint": joint}
 
 
 def with_file_angles(rep_cols: dict, frame: dict) -> dict:

@@ -163,6 +163,13 @@ JOINT_ANGLES: dict[str, tuple[str, float, float]] = {
 }
 
 
+def joint_of_frame(frame_spec) -> str | None:
+    """The joint an angle frame names (``knee``, ``ankle``, ``elbow``, ``shoulder``, ``hip``,
+    e.g. ``contrex-knee`` → ``knee``), if any: a frame given as ``"sign,zero"`` names none."""
+    text = str(getattr(frame_spec, "name", frame_spec) or "").lower()
+    return next((j for j in ("knee", "ankle", "elbow", "shoulder", "hip") if j in text), None)
+
+
 def joint_angle_label(frame_name: str | None) -> str | None:
     """What :func:`joint_angle_deg` gives for this frame, in words (None: joint not known)."""
     entry = JOINT_ANGLES.get(str(frame_name or "").lower())

@@ -321,7 +321,7 @@ def cut_contractions(c: np.ndarray, starts: np.ndarray, stops: np.ndarray, kind:
             out.append(warning(
                 "segment.contraction_cut",
                 f"isometric contraction {r} was still rising when the recording's window ended "
-                f"(its largest |torque|, {top:.1f} N·m, is its last sample): the subject's "
+                f"(its largest |torque|, {top:.1f} N·m, is at its last samples): the subject's "
                 "maximum was not reached or not recorded; compare it with the others with care",
                 value=int(r)))
     return out

@@ -417,3 +417,14 @@ def test_an_output_read_back_keeps_the_session_its_provenance_records(real_data,
     want = contrex_header(real_data / "contrex" / "CTM914.CTM")
     assert {k: rec["session"][k] for k in want} == want and rec["session"]["key"] is None
     assert rec2["session"] == rec["session"] | {"key": "v2"}
+
+
+@pytest.mark.parametrize("frame, joint", [(None, "knee"), ("knee", "knee"), ("ankle", "ankle"),
+                                          ("elbow", "elbow"), ("-1,0", None)])
+def test_a_cybex_session_names_the_joint_its_angle_frame_names(real_data, frame, joint):
+    """Without a frame a Cybex export is read as a knee test; with another joint's frame its
+    session says that joint (and pairs with that joint's files), never the knee."""
+    from isocorrect.io.readers import read_session
+
+    s = read_session(real_data / "cybex" / "Tim 10_59_09 AM 60 5 Left 1.csv", angle_frame=frame)
+    assert s.metadata["session"]["joint"] == joint

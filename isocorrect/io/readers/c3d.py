@@ -26,7 +26,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
-from isocorrect.io.frames import get_frame
+from isocorrect.io.frames import get_frame, joint_of_frame
 from isocorrect.io.identity import SESSION, identity
 from isocorrect.io.readers._common import RawInput, assemble
 from isocorrect.messages import warning
@@ -359,7 +359,7 @@ def read_c3d(raw: RawInput, *, c3d_map: C3DMap | None = None, columns=None, unit
               c3d, "MANUFACTURER", "SOFTWARE", []) or []))}
     md[SESSION] = identity(
         test_date=_first(_param(c3d, "TRIAL", "DATE", [])), test_time=_first(_param(
-            c3d, "TRIAL", "TIME", [])), joint=_joint_of(frame_spec))
+            c3d, "TRIAL", "TIME", [])), joint=joint_of_frame(frame_spec))
     session = assemble(raw=raw, dialect="c3d", time_s=t, angle_file_deg=vals["angle"],
                        torque_file_nm=vals["torque"], frame=frame,
                        velocity_file_deg_s=vals.get("velocity"), columns=used,
@@ -376,12 +376,6 @@ def _first(values) -> Any:
     """The first value of a C3D parameter (None when it has none)."""
     flat = list(np.ravel(values)) if values is not None else []
     return str(flat[0]) if flat else None
-
-
-def _joint_of(frame_spec) -> str | None:
-    """The joint an angle frame names (``knee``, ``ankle``...), if any."""
-    text = str(frame_spec or "").lower()
-    return next((j for j in ("knee", "ankle", "elbow", "shoulder", "hip") if j in text), None)
 
 
 __all__ = ["C3DMap", "Channel", "read_c3d", "load_c3d_map", "c3d_map_from_dict", "find_map",

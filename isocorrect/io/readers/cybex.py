@@ -55,7 +55,7 @@ from __future__ import annotations
 import numpy as np
 
 from isocorrect.errors import InputError, ParameterError
-from isocorrect.io.frames import get_frame
+from isocorrect.io.frames import get_frame, joint_of_frame
 from isocorrect.io.privacy import EXPORT_NAME
 from isocorrect.io.readers._common import (
     RawInput, assemble, auxiliary_column, check_row_lengths, check_time, column_values,
@@ -347,7 +347,8 @@ def read_cybex(raw: RawInput, text: str, *, dialect: str, columns=None, units=No
         # is the machine's return (its torque sign unknown: see the segmentation)
         md["speeds_dps"] = [prog]
         extra["speed_dps"] = np.full(t.size, prog)
-    md[SESSION] = identity(test_time=md.get("time_of_day"), side=md.get("side"), joint="knee",
+    md[SESSION] = identity(test_time=md.get("time_of_day"), side=md.get("side"),
+                           joint=joint_of_frame(frame),
                            speeds_dps=md.get("speeds_dps"), set=md.get("set_in_name"))
     _half_repetitions(table, name, (js, jt, jp, jq, jv), md, extra, warnings)
     return assemble(
