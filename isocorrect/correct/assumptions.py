@@ -172,8 +172,10 @@ def correct_alternatives(path, settings: ApplySettings, warnings: Sequence,
 
 
 def _key(r: dict[str, Any]) -> tuple:
+    """A ratio row's identity: measure, side, speed, muscle, contraction and the session or
+    day it pairs (two test days give two rows of one measure)."""
     return (r.get("measure"), r.get("side"), r.get("speed_dps"), r.get("muscle"),
-            r.get("contraction"))
+            r.get("contraction"), r.get("test_date"), r.get("test_time"), r.get("session_key"))
 
 
 def ratio_alternatives(rows: list[dict[str, Any]], files: list, alternatives: dict,

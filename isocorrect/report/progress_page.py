@@ -18,7 +18,8 @@ from typing import Any, Callable, Mapping, Sequence
 from isocorrect import __version__
 from isocorrect.io.write import atomic_write
 from isocorrect.study.peaks import z_of
-from isocorrect.study.progress import IMPROVED, WORSE, Progress, call_change_sentences
+from isocorrect.study.progress import (IMPROVED, NO_CHANGE, NOT_JUDGED, WORSE, Progress,
+                                       call_change_sentences)
 from isocorrect.study.visits import Setup, VisitValue
 from isocorrect.report import figures as F
 from isocorrect.report import html as H
@@ -80,10 +81,11 @@ def _figures(result: Progress) -> list[dict[str, str]]:
                      and b["baseline"]), vs[0].visit)
         vs = [v for v in vs if v.visit >= base] or vs
         last = [r for r in result.changes if r["measure"] == "peak_torque"
-                and r["comparison"] == "baseline" and (r["subject"], r["side"], r["muscle"],
-                                                       r["contraction"], r["speed_dps"])
-                == (key[0], key[1], key[4], key[5], key[6])]
-        srd = last[-1]["srd"] if last else math.nan
+                and r["comparison"] == "baseline"
+                and (r["subject"], r["side"], r["joint"], r["muscle"], r["contraction"],
+                     r["speed_dps"]) == (key[0], key[1], key[2], key[4], key[5], key[6])]
+        # the band of the change to the latest visit (rows are ordered call changes first)
+        srd = max(last, key=lambda r: r["to_visit"])["srd"] if last else math.nan
         title = f"{vs[0].side} {vs[0].muscle} {vs[0].contraction}, {vs[0].speed_dps:g} °/s"
         out.append({"id": f"series-{i}", "src": series_figure(vs, srd, result.level, title),
                     "alt": f"Peak torque across visits, {title}: raw, corrected with "
@@ -190,9 +192,9 @@ def progress_page(result: Progress, *, created_utc: str | None = None,
     facts = {"subject": ", ".join(subjects) or "–",
              "visits": ", ".join(dict.fromkeys(v["visit"] for v in result.visits)) or "–",
              "baseline": ", ".join(v["visit"] for v in result.visits if v["baseline"]) or "–",
-             "improved / worse / no detectable change":
-                 f"{calls.count(IMPROVED)} / {calls.count(WORSE)} / "
-                 f"{len(calls) - calls.count(IMPROVED) - calls.count(WORSE)}",
+             "improved / worse / no detectable change / not judged":
+                 f"{calls.count(IMPROVED)} / {calls.count(WORSE)} / {calls.count(NO_CHANGE)} / "
+                 f"{calls.count(NOT_JUDGED)}",
              "bounds": f"{result.level:.0%}"}
     body = [
         "<header><h1>Progress across visits</h1><div class='sub'>Has this patient improved? "

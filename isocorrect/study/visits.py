@@ -361,12 +361,13 @@ def hq_values(files: list[VisitFile], peaks: Mapping[tuple, VisitValue]) -> list
     for row in hq_ratios([vf.peaks for vf in files]):
         k = (row["measure"], row["side"], row["speed_dps"])
         h_kind = row["contraction"].split("/")[0]
-        num = peaks.get((row["side"], "flexor", h_kind, row["speed_dps"]))
-        den = peaks.get((row["side"], "extensor", "con", row["speed_dps"]))
+        side = row["side"] or "unknown"  # the peaks of a file without a side are keyed so
+        num = peaks.get((side, "flexor", h_kind, row["speed_dps"]))
+        den = peaks.get((side, "extensor", "con", row["speed_dps"]))
         if k in seen or num is None or den is None:
             continue
         seen.add(k)
-        out.append(ratio_value(row, num, den, files[0].peaks.level, side=row["side"],
+        out.append(ratio_value(row, num, den, files[0].peaks.level, side=side,
                                measure=row["measure"], muscle="flexor/extensor",
                                contraction=row["contraction"]))
     return out

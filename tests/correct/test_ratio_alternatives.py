@@ -45,3 +45,13 @@ def test_alternative_values_and_calls():
     calls = assumption_calls(out)
     assert calls == ["H:Q conventional (left flexor/extensor con/con, 60 °/s): 0.590 (low); "
                      "without the table: 0.667 (normal)"]
+
+
+def test_rows_of_two_test_days_keep_their_own_alternatives():
+    """One measure on two test days is two rows: an alternative is matched to its own day."""
+    from isocorrect.correct.assumptions import _key
+
+    a = {"measure": "hq_conventional", "side": "left", "speed_dps": 60.0,
+         "muscle": "flexor/extensor", "contraction": "con/con", "test_date": "2024-10-29"}
+    b = dict(a, test_date="2025-08-21")
+    assert _key(a) != _key(b) and _key(a) == _key(dict(a))
