@@ -1,5 +1,7 @@
-"""What ``estimate-offset`` and ``calibrate-photo`` share: saying an estimate (stdout) and
-where its calibration file went (stderr), and the calibration from clicked points."""
+"""How ``estimate-offset`` gives an estimate: on stdout, and on stderr where its calibration
+file went; and its ``--method points`` (the calibration from points clicked on the page
+``calibrate-photo`` writes), kept apart from both command modules so that neither imports
+the other."""
 
 from __future__ import annotations
 
@@ -15,8 +17,6 @@ from isocorrect.cli.common import message, worded
 def say_calibration(record, report, out: Optional[Path], as_json: bool) -> None:
     """An estimate on stdout (``record()`` as JSON, or the ``report()`` text) and, on stderr,
     where the calibration file went and the next command."""
-    import json
-
     if as_json:
         rec = record()
         if out is not None:

@@ -1,5 +1,4 @@
-"""``isocorrect report``: one self-contained HTML page per session, and
-``isocorrect summarize``: the study table of a folder of corrected outputs."""
+"""``isocorrect report``: one self-contained HTML page per session."""
 
 from __future__ import annotations
 

@@ -129,7 +129,7 @@ MODULE_COMMANDS = {
     "inspect_cmd": {"inspect"}, "apply_cmd": {"apply"},
     "estimate_offset_cmd": {"estimate-offset"}, "compare_cmd": {"compare"},
     "fit_run": {"compare", "diagnose"},
-    "calibration_output": {"estimate-offset", "calibrate-photo"},
+    "calibration_output": {"estimate-offset"},
     "apply_settings": {"apply", "report"}, "report_cmd": {"report"},
     "summarize_cmd": {"summarize"},
     "diagnose_cmd": {"diagnose"}, "simulate_cmd": {"simulate"}, "effects_cmd": {"effects"},

@@ -62,15 +62,26 @@ def _scaled_after(path, tmp_path, factor):
     return out
 
 
-@pytest.mark.parametrize("name", ["CTM380.CTM", "CTM388.CTM", "CTM905.CTM", "CTM907.CTM",
-                                  "CTM914.CTM", "CTM389.CTM"])
+#: The sessions whose move to the end position is a push (from their own torque: the others,
+#: CPM/eccentric protocols, end passively).
+PUSHED = {"CTM380.CTM", "CTM384.CTM", "CTM388.CTM", "CTM389.CTM", "CTM905.CTM", "CTM907.CTM",
+          "CTM914.CTM"}
+
+
+@pytest.mark.parametrize("name", ["CTM380.CTM", "CTM384.CTM", "CTM387.CTM", "CTM388.CTM",
+                                  "CTM389.CTM", "CTM397.CTM", "CTM905.CTM", "CTM907.CTM",
+                                  "CTM914.CTM"])
 def test_an_effort_after_the_set_is_scored_and_a_weak_one_is_a_return(real_data, capsys,
                                                                        tmp_path, name):
     path = real_data / "contrex" / name
+    assert {p.name for p in (real_data / "contrex").glob("*.CTM")} >= {name}
     base = _apply(path, capsys, tmp_path / "b")
     set_reps = [r for r in base["repetitions"] if not r["after_set"]]
     after = [r for r in base["repetitions"] if r["after_set"]]
     n_set = len({r["rep"] for r in set_reps})
+    if name not in PUSHED:  # nothing after the set is taken for an effort
+        assert not after and not any("is an effort" in w for w in base["warnings"])
+        return
     assert after, name  # each of these sessions ends with a push into the end position
     for r in after:
         same = [s["peak_torque_raw_nm"] for s in set_reps
@@ -87,3 +98,11 @@ def test_an_effort_after_the_set_is_scored_and_a_weak_one_is_a_return(real_data,
     # the set itself is the same either way
     assert [round(r["peak_torque_raw_nm"], 3) for r in weak["repetitions"]] == \
         [round(r["peak_torque_raw_nm"], 3) for r in set_reps]
+
+
+def test_every_real_contrex_session_is_checked(real_data):
+    """The parametrized list above is every CON-TREX session of the real folder."""
+    names = {p.name for p in (real_data / "contrex").glob("*.CTM")}
+    marks = test_an_effort_after_the_set_is_scored_and_a_weak_one_is_a_return.pytestmark
+    listed = {v for m in marks if m.name == "parametrize" for v in m.args[1]}
+    assert names == listed
