@@ -21,6 +21,7 @@ from pathlib import Path
 from isocorrect.batch.jobs import Job, Outcome, shown_label
 from isocorrect.batch.runner import check_out_folder, discover, plan, run_batch
 from isocorrect.errors import InputError, UsageError
+from isocorrect.io.atomic import check_output_folder, make_output_folder
 from isocorrect.report.session import write_reports
 
 
@@ -96,24 +97,6 @@ def plan_paths(inputs: Sequence[str | Path], out: str | Path, *, glob: Sequence[
     return jobs
 
 
-def prepare_output_folder(out: str | Path) -> Path:
-    """The output folder, created, and writable.
-
-    Raises
-    ------
-    InputError
-        It cannot be created or written.
-    """
-    out = Path(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot create the output folder: {exc.strerror}", path=out) from None
-    if not os.access(out, os.W_OK):
-        raise InputError("output folder is not writable", path=out)
-    return out
-
-
 def report_groups(jobs: Sequence[Job], outcomes: Sequence[Outcome],
                   out: Path) -> dict[Path, list[Path]]:
     """The inputs whose report pages a batch writes, by sub-folder of the output tree (the
@@ -179,13 +162,13 @@ def correct_paths(inputs: Sequence[str | Path], settings, *, out: str | Path, fm
         is an outcome, never an exception.
     """
     fmt = (fmt or "csv").lower()
-    if report is not None and os.path.exists(report) and not os.path.isdir(report):
-        raise UsageError(f"`report` {report} is a file; reports go into a folder")
+    if report is not None:
+        check_output_folder(report)  # refused before any file is corrected
     jobs = plan_paths(inputs, out, glob=glob, fmt=fmt,
                       include_personal=settings.include_personal, staging=staging)
     if on_plan is not None:
         on_plan(jobs)
-    out = prepare_output_folder(out)
+    out = make_output_folder(out)
     if staging is not None and not force:  # earlier remote outputs, for the resume rule
         staging.fetch_outputs(o for j in jobs if not j.skip for o in j.outputs)
 
@@ -209,4 +192,4 @@ def correct_paths(inputs: Sequence[str | Path], settings, *, out: str | Path, fm
     return Outcomes(outcomes, reports)
 
 
-__all__ = ["correct_paths", "plan_paths", "prepare_output_folder", "report_groups", "Outcomes"]
+__all__ = ["correct_paths", "plan_paths", "report_groups", "Outcomes"]
